@@ -1,0 +1,380 @@
+"""Necessary conditions of a slice, derived once by SymPy and lambdified.
+
+The derivation follows Pontryagin's principle line by line, as a reader of a
+textbook would write it::
+
+    H         = L + lam . f + mu * sum_i P(g_i(x1, x2))
+    u*        = solve(dH/du = 0, u)          (d2H/du2 = 2 (1 - w) I > 0)
+    x'        =  dH/dlam
+    lam'      = -dH/dx
+    H(tf)     = 0                             (free tf, autonomous H)
+
+with ``L = w + (1 - w)(u1^2 + u2^2)`` and an exterior penalty ``P(g)`` of each
+state constraint ``g_i >= 0``. The constraint term is derived once for a
+generic constraint ``g(x1, x2)``; the numeric functions sum it over any number
+of constraints, vectorised, so one derivation serves every slice.
+
+Time is scaled to ``tau = t / tf`` on ``[0, 1]``: ``dy/dtau = tf * F(y)``, with
+``tf`` the unknown parameter of `scipy.integrate.solve_bvp`.
+
+The junction conditions of an exact constrained extremal (a touch point of the
+constraint ``g >= 0`` at a free time ``t1``) are derived here too::
+
+    x(t1+)   = x(t1-),      g(x(t1)) = 0,
+    lam(t1+) = lam(t1-) + nu * dg/dx,   nu >= 0,
+    H(t1+)   = H(t1-).
+"""
+
+import functools
+import time
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["NecessaryConditions", "necessary_conditions", "penalty", "penalty_d1", "penalty_d2"]
+
+
+# The exterior penalty P(g) = max(0, -g)^3: zero where the constraint holds,
+# twice continuously differentiable (C2), as Newton's method on the costate
+# equations needs P' and P'' to be continuous.
+def penalty(g):
+    """``P(g) = max(0, -g)^3``."""
+    return np.maximum(-g, 0.0) ** 3
+
+
+def penalty_d1(g):
+    """``P'(g) = -3 max(0, -g)^2``."""
+    return -3.0 * np.maximum(-g, 0.0) ** 2
+
+
+def penalty_d2(g):
+    """``P''(g) = 6 max(0, -g)``."""
+    return 6.0 * np.maximum(-g, 0.0)
+
+
+class _PenaltyFunction(sp.Function):
+    """Base of the symbolic penalty P and its derivatives, printed as P, P', P''."""
+
+    _symbol = "P"
+
+    def _latex(self, printer):
+        return f"{self._symbol}\\left({printer._print(self.args[0])}\\right)"
+
+    def _sympystr(self, printer):
+        return f"{self._symbol}({printer._print(self.args[0])})"
+
+    def _pretty(self, printer):
+        return printer._print_Function(self, func_name=self._symbol)
+
+
+
+class PenaltyD2(_PenaltyFunction):
+    _symbol = "P''"
+
+
+class PenaltyD1(_PenaltyFunction):
+    _symbol = "P'"
+
+    def fdiff(self, argindex=1):
+        return PenaltyD2(self.args[0])
+
+
+class Penalty(_PenaltyFunction):
+    """The exterior penalty P(g) of a constraint g >= 0 (numerically `penalty`)."""
+
+    def fdiff(self, argindex=1):
+        return PenaltyD1(self.args[0])
+
+
+class NecessaryConditions:
+    """The necessary conditions of the slice problem, symbolic and numeric.
+
+    Build it through `necessary_conditions`, which caches one instance per
+    process. Every attribute below is a read-only SymPy object, printable for
+    teaching (`pretty`, `latex`); the ``numeric`` functions are lambdified from
+    them with ``cse=True``.
+
+    Attributes
+    ----------
+    x, lam, u : tuple of Symbol
+        States ``(x1, x2, x3, x4)``, costates ``(lam1, ..., lam4)``, controls.
+    w, mu, tf, nu : Symbol
+        Time weight, penalty weight, final time, junction multiplier.
+    running_cost : Expr
+        ``L = w + (1 - w)(u1^2 + u2^2)``.
+    dynamics : Matrix
+        ``f(x, u)``, shape (4, 1).
+    hamiltonian : Expr
+        ``H(x, u, lam)`` with a generic constraint term ``mu * P(g(x1, x2))``.
+    control_law : dict
+        ``{u1: ..., u2: ...}`` from ``dH/du = 0``.
+    control_hessian : Matrix
+        ``d2H/du2``; positive definite for ``w < 1``.
+    state_equations, costate_equations : Matrix
+        ``x' = dH/dlam`` and ``lam' = -dH/dx`` with ``u = u*``.
+    free_time_condition : Equality
+        ``H(tf) = 0``.
+    scaled_equations : Matrix
+        ``dy/dtau = tf * (x', lam')`` on ``tau in [0, 1]``.
+    constraint_kinds : dict
+        ``{'circle': g, 'halfplane': g}`` with parameters ``a, b, rho`` and
+        ``n1, n2, c``.
+    junction_conditions : dict
+        Touch-point conditions: ``'state'``, ``'costate'``, ``'hamiltonian'``,
+        ``'constraint'``.
+    """
+
+    def __init__(self):
+        start = time.perf_counter()
+        x1, x2, x3, x4 = self.x = sp.symbols("x1:5", real=True)
+        l1, l2, l3, l4 = self.lam = sp.symbols("lambda1:5", real=True)
+        u1, u2 = self.u = sp.symbols("u1:3", real=True)
+        self.w, self.mu, self.tf, self.nu = sp.symbols("w mu t_f nu", positive=True)
+        self.tau = sp.Symbol("tau", nonnegative=True)
+        w, mu = self.w, self.mu
+        x = sp.Matrix(self.x)
+        lam = sp.Matrix(self.lam)
+        u = sp.Matrix(self.u)
+
+        # Constraint g(x1, x2) >= 0 with an exterior penalty P: generic here,
+        # made concrete only when lambdified.
+        self.P = Penalty
+        self.g = sp.Function("g")
+        g = self.g(x1, x2)
+
+        self.running_cost = w + (1 - w) * (u1**2 + u2**2)
+        self.dynamics = sp.Matrix([x3, x4, u1, u2])
+        H = self.running_cost + (lam.T * self.dynamics)[0] + mu * self.P(g)
+        self.hamiltonian = H
+
+        dH_du = sp.Matrix([H.diff(ui) for ui in u])
+        self.control_hessian = sp.hessian(H, u)
+        solution = sp.solve(list(dH_du), list(u), dict=True)
+        if len(solution) != 1:
+            raise RuntimeError("dH/du = 0 must have exactly one solution")
+        # Written in the textbook form u* = -lam_v / (2 (1 - w)), and checked
+        # against what sp.solve found.
+        u_star = {u1: -l3 / (2 * (1 - w)), u2: -l4 / (2 * (1 - w))}
+        if any(sp.simplify(solution[0][k] - v) != 0 for k, v in u_star.items()):
+            raise RuntimeError("control law does not match dH/du = 0")
+        self.control_law = u_star
+
+        self.state_equations = sp.Matrix([H.diff(li) for li in lam]).subs(u_star)
+        self.costate_equations = sp.Matrix([-H.diff(xi) for xi in x]).subs(u_star)
+        H_star = (
+            w + l1 * x3 + l2 * x4 - (l3**2 + l4**2) / (4 * (1 - w)) + mu * self.P(g)
+        )
+        if sp.simplify(H.subs(u_star) - H_star) != 0:
+            raise RuntimeError("optimal Hamiltonian does not match H(u*)")
+        self.optimal_hamiltonian = H_star
+        self.free_time_condition = sp.Eq(self.optimal_hamiltonian, 0)
+        self.scaled_equations = self.tf * sp.Matrix.vstack(
+            self.state_equations, self.costate_equations
+        )
+
+        a, b, rho, n1, n2, c = sp.symbols("a b rho n1 n2 c", real=True)
+        self.constraint_params = {"circle": (a, b, rho), "halfplane": (n1, n2, c)}
+        self.constraint_kinds = {
+            "circle": ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho),
+            "halfplane": n1 * x1 + n2 * x2 - c,
+        }
+
+        lam_minus = sp.Matrix(sp.symbols("lambda1:5__minus", real=True))
+        lam_plus = sp.Matrix(sp.symbols("lambda1:5__plus", real=True))
+        grad_g = sp.Matrix([g.diff(xi) for xi in x])
+        H_of = lambda lm: self.optimal_hamiltonian.subs(dict(zip(self.lam, lm)))  # noqa: E731
+        self.junction_conditions = {
+            "state": sp.Eq(sp.Symbol("x(t_1^+)"), sp.Symbol("x(t_1^-)")),
+            "constraint": sp.Eq(g, 0),
+            "costate": sp.Eq(lam_plus, lam_minus + self.nu * grad_g),
+            "hamiltonian": sp.Eq(H_of(lam_plus), H_of(lam_minus)),
+            "multiplier_sign": sp.Ge(self.nu, 0),
+        }
+
+        self._lambdify()
+        self.derivation_time = time.perf_counter() - start
+
+    # ------------------------------------------------------------------ numeric
+    def _concrete(self, expr, kind):
+        """Replace the generic constraint g(x1, x2) by one of a given kind."""
+        x1, x2 = self.x[:2]
+        return expr.subs(self.g(x1, x2), self.constraint_kinds[kind]).doit()
+
+    def _lambdify(self):
+        x1, x2 = self.x[:2]
+        y = list(self.x) + list(self.lam)
+        w, mu = self.w, self.mu
+        modules = [
+            {"Penalty": penalty, "PenaltyD1": penalty_d1, "PenaltyD2": penalty_d2},
+            "numpy",
+        ]
+        rhs = sp.Matrix.vstack(self.state_equations, self.costate_equations)
+        free = {mu: 0}
+        rhs_free = rhs.subs(free)
+        # The constraint-free right-hand side is linear in y: F0(y) = A(w) y.
+        A = rhs_free.jacobian(y)
+        if any(s in A.free_symbols for s in y):
+            raise RuntimeError("free right-hand side expected to be linear in y")
+        self.rhs_matrix = A
+        self._A = sp.lambdify([w], A, modules="numpy")
+
+        # One constraint's contribution to (lam1', lam2') and its Jacobian in (x1, x2).
+        term = (rhs - rhs_free)[4:6, 0]
+        term_jac = term.jacobian([x1, x2])
+        H0 = self.optimal_hamiltonian.subs(free)
+        H_term = self.optimal_hamiltonian - H0
+        grad_H0 = sp.Matrix([H0]).jacobian(y)
+        grad_H_term = sp.Matrix([H_term]).jacobian([x1, x2])
+        self._H0 = sp.lambdify([y, w], H0, modules="numpy", cse=True)
+        self._grad_H0 = sp.lambdify([y, w], grad_H0, modules="numpy", cse=True)
+
+        self._terms = {}
+        for kind, params in self.constraint_params.items():
+            gk = self.constraint_kinds[kind]
+            args = [x1, x2, params, mu]
+            grad_gk = sp.Matrix([gk]).jacobian([x1, x2])
+            self._terms[kind] = {
+                "g": sp.lambdify([x1, x2, params], gk, modules="numpy"),
+                "grad_g": sp.lambdify([x1, x2, params], grad_gk, modules="numpy"),
+                "rhs": sp.lambdify(args, self._concrete(term, kind), modules=modules, cse=True),
+                "jac": sp.lambdify(args, self._concrete(term_jac, kind), modules=modules, cse=True),
+                "H": sp.lambdify(args, self._concrete(H_term, kind), modules=modules, cse=True),
+                "grad_H": sp.lambdify(
+                    args, self._concrete(grad_H_term, kind), modules=modules, cse=True
+                ),
+            }
+
+    def numeric(self, problem, mu=0.0):
+        """Numeric functions of ``problem`` at penalty weight ``mu``.
+
+        Returns
+        -------
+        NumericConditions
+        """
+        return NumericConditions(self, problem, mu)
+
+    # ------------------------------------------------------------ printing
+    def equations(self):
+        """The conditions as an ordered dict of name -> SymPy object."""
+        return {
+            "Hamiltonian": sp.Eq(sp.Symbol("H"), self.hamiltonian),
+            "control law": [sp.Eq(k, v) for k, v in self.control_law.items()],
+            "d2H/du2": self.control_hessian,
+            "state equations": sp.Eq(
+                sp.Matrix([sp.Symbol(f"\\dot{{x}}_{i + 1}") for i in range(4)]),
+                self.state_equations,
+            ),
+            "costate equations": sp.Eq(
+                sp.Matrix([sp.Symbol(f"\\dot{{\\lambda}}_{i + 1}") for i in range(4)]),
+                self.costate_equations,
+            ),
+            "free final time": self.free_time_condition,
+            "touch-point junction": list(self.junction_conditions.values()),
+        }
+
+    def pretty(self):
+        """The conditions as plain text."""
+        lines = []
+        for name, eq in self.equations().items():
+            lines.append(f"{name}:")
+            for e in eq if isinstance(eq, list) else [eq]:
+                lines.append("  " + sp.pretty(e, use_unicode=False).replace("\n", "\n  "))
+        return "\n".join(lines)
+
+    def latex(self):
+        """The conditions as LaTeX, one ``name: $...$`` line each."""
+        lines = []
+        for name, eq in self.equations().items():
+            for e in eq if isinstance(eq, list) else [eq]:
+                lines.append(f"{name}: $${sp.latex(e)}$$")
+        return "\n".join(lines)
+
+
+class NumericConditions:
+    """The lambdified conditions of one problem, in the shapes `solve_bvp` takes.
+
+    ``y`` is the stacked state-costate, shape (8, m); ``p = [tf]``.
+    """
+
+    def __init__(self, nc, problem, mu):
+        self.problem = problem
+        self.w = problem.w
+        self.mu = float(mu)
+        self.A = np.array(nc._A(problem.w), dtype=float)
+        self._nc = nc
+        self._groups = []
+        for kind in ("circle", "halfplane"):
+            cons = [c for c in problem.constraints if c.kind == kind]
+            if cons:
+                params = np.array([c.params for c in cons], dtype=float).T[:, :, None]
+                self._groups.append((nc._terms[kind], tuple(params)))
+
+    def _sum(self, name, x1, x2, shape):
+        out = np.zeros(shape)
+        if self.mu == 0.0:
+            return out
+        for fns, params in self._groups:
+            val = np.asarray(fns[name](x1[None, :], x2[None, :], params, self.mu))
+            # val has shape shape[:-1] + (k, m) after broadcasting: sum over k.
+            out += np.broadcast_to(val, shape[:-1] + (params[0].shape[0], x1.size)).sum(axis=-2)
+        return out
+
+    def F(self, y):
+        """Physical-time right-hand side ``(x', lam')``, shape (8, m)."""
+        out = self.A @ y
+        if self.mu:
+            out[4:6] += self._sum("rhs", y[0], y[1], (2, 1, y.shape[1]))[:, 0, :]
+        return out
+
+    def dF(self, y):
+        """Jacobian ``dF/dy``, shape (8, 8, m)."""
+        m = y.shape[1]
+        out = np.repeat(self.A[:, :, None], m, axis=2)
+        if self.mu:
+            out[4:6, 0:2] += self._sum("jac", y[0], y[1], (2, 2, m))
+        return out
+
+    def fun(self, tau, y, p):
+        return p[0] * self.F(y)
+
+    def fun_jac(self, tau, y, p):
+        return p[0] * self.dF(y), self.F(y)[:, None, :]
+
+    def H(self, y):
+        """Hamiltonian with ``u = u*``, shape (m,)."""
+        y = np.atleast_2d(y)
+        out = np.asarray(self._nc._H0(y, self.w), dtype=float) * np.ones(y.shape[1])
+        if self.mu:
+            out = out + self._sum("H", y[0], y[1], (y.shape[1],))
+        return out
+
+    def grad_H(self, y):
+        """``dH/dy`` at one point ``y`` (shape (8,)), shape (8,)."""
+        y = np.asarray(y, dtype=float)
+        out = np.asarray(self._nc._grad_H0(y, self.w), dtype=float).ravel()
+        if self.mu:
+            x1, x2 = np.array([y[0]]), np.array([y[1]])
+            out[:2] += self._sum("grad_H", x1, x2, (1, 2, 1))[0, :, 0]
+        return out
+
+    def control(self, y):
+        """Optimal control ``u* = -lam[2:4] / (2 (1 - w))``, shape (2, m)."""
+        return -y[6:8] / (2.0 * (1.0 - self.w))
+
+    def bc(self, ya, yb, p):
+        x0, xf = self.problem.x0, self.problem.xf
+        return np.concatenate([ya[:4] - x0, yb[:4] - xf, self.H(yb[:, None])])
+
+    def bc_jac(self, ya, yb, p):
+        dya = np.zeros((9, 8))
+        dyb = np.zeros((9, 8))
+        dya[:4, :4] = np.eye(4)
+        dyb[4:8, :4] = np.eye(4)
+        dyb[8] = self.grad_H(yb)
+        return dya, dyb, np.zeros((9, 1))
+
+
+@functools.lru_cache(maxsize=1)
+def necessary_conditions():
+    """The process-wide `NecessaryConditions`, derived on first call."""
+    return NecessaryConditions()

@@ -1,0 +1,97 @@
+"""Closed-form unconstrained optimum of a slice, and guesses built from solutions.
+
+Without state constraints the slice separates into two axes. For a fixed final
+time ``T`` each axis is a minimum-energy double integrator whose optimum is a
+cubic position profile with the energy
+
+.. math::
+
+    E(T) = \\frac{12 D^2}{T^3} + \\frac{(v_f - v_0)^2}{T},
+    \\qquad D = L - \\frac{(v_0 + v_f) T}{2},
+
+(``L`` the displacement). The cost ``J(T) = w T + (1 - w) E(T)`` is then
+minimised over ``T``: ``dJ/dT = 0`` is the quartic
+
+.. math::
+
+    w T^4 - (1 - w)(c T^2 + 2 b T + 3 a) = 0
+
+with ``E(T) = a / T^3 + b / T^2 + c / T`` summed over the axes. Its stationary
+point is exactly the free-final-time condition ``H = 0``.
+"""
+
+import numpy as np
+
+__all__ = ["FreeExtremal", "free_extremal"]
+
+
+class FreeExtremal:
+    """The unconstrained optimal extremal between two states, in closed form.
+
+    Parameters
+    ----------
+    x0, xf : array_like, shape (4,)
+    w : float
+    tf : float, optional
+        Final time. If omitted, the optimal one (``H = 0``) is used.
+
+    Attributes
+    ----------
+    tf : float
+    cost, energy : float
+    c2, c3 : ndarray, shape (2,)
+        Cubic coefficients of each axis, ``p(t) = p0 + v0 t + c2 t^2 + c3 t^3``.
+    """
+
+    def __init__(self, x0, xf, w, tf=None):
+        self.x0 = np.asarray(x0, dtype=float)
+        self.xf = np.asarray(xf, dtype=float)
+        self.w = float(w)
+        L = self.xf[:2] - self.x0[:2]
+        v0, vf = self.x0[2:], self.xf[2:]
+        a = 12.0 * np.sum(L**2)
+        b = -12.0 * np.sum(L * (v0 + vf))
+        c = 4.0 * np.sum(v0**2 + v0 * vf + vf**2)
+        self._abc = (a, b, c)
+        self.tf = self.optimal_time() if tf is None else float(tf)
+        T = self.tf
+        R = L - v0 * T
+        S = vf - v0
+        self.c3 = (S * T - 2.0 * R) / T**3
+        self.c2 = (3.0 * R - S * T) / T**2
+        self.energy = a / T**3 + b / T**2 + c / T
+        self.cost = self.w * T + (1.0 - self.w) * self.energy
+
+    def optimal_time(self):
+        """The ``T > 0`` minimising ``J(T)``: the best positive root of dJ/dT."""
+        a, b, c = self._abc
+        w = self.w
+        roots = np.roots([w, 0.0, -(1 - w) * c, -2 * (1 - w) * b, -3 * (1 - w) * a])
+        T = roots[(np.abs(roots.imag) < 1e-9 * np.abs(roots)) & (roots.real > 0)].real
+        if T.size == 0:
+            raise ValueError("no positive stationary final time: degenerate end states")
+        J = w * T + (1 - w) * (a / T**3 + b / T**2 + c / T)
+        T = T[np.argmin(J)]
+        # Polish the root by Newton's method on the quartic.
+        for _ in range(3):
+            f = w * T**4 - (1 - w) * (c * T**2 + 2 * b * T + 3 * a)
+            df = 4 * w * T**3 - (1 - w) * (2 * c * T + 2 * b)
+            T = T - f / df
+        return float(T)
+
+    def __call__(self, t):
+        """Stacked state and costate ``y = (x, lam)`` at times ``t``, shape (8, m)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))[None, :]
+        p0, v0 = self.x0[:2, None], self.x0[2:, None]
+        c2, c3 = self.c2[:, None], self.c3[:, None]
+        pos = p0 + v0 * t + c2 * t**2 + c3 * t**3
+        vel = v0 + 2 * c2 * t + 3 * c3 * t**2
+        u = 2 * c2 + 6 * c3 * t
+        lam_v = -2.0 * (1.0 - self.w) * u
+        lam_p = 12.0 * (1.0 - self.w) * c3 * np.ones_like(t)
+        return np.vstack([pos, vel, lam_p, lam_v])
+
+
+def free_extremal(problem, tf=None):
+    """The closed-form unconstrained extremal of ``problem`` (constraints ignored)."""
+    return FreeExtremal(problem.x0, problem.xf, problem.w, tf=tf)

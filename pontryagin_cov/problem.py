@@ -1,0 +1,220 @@
+"""Validated inputs of one sweep slice: `SliceProblem` and `Circle`.
+
+A slice is the optimal-control problem
+
+.. math::
+
+    \\min J = \\int_0^{t_f} w + (1 - w)(u_1^2 + u_2^2)\\,dt
+
+subject to the double integrator ``x1' = x3, x2' = x4, x3' = u1, x4' = u2``,
+fixed end states ``x(0) = x0``, ``x(tf) = xf``, free ``tf``, and the state
+constraints ``g_i(x1, x2) >= 0``: a corridor ``lo <= x2 <= hi``, optional
+bounds ``x1_lo <= x1 <= x1_hi`` and circular keep-out regions.
+
+Every state constraint is one of two kinds, each written ``g >= 0`` in length
+units so that penalties and multipliers of different constraints compare:
+
+* a half-plane ``g = n1 x1 + n2 x2 - c`` with ``|n| = 1`` (corridor edges and
+  x1 bounds);
+* a circle ``g = ((x1 - a)^2 + (x2 - b)^2 - rho^2) / (2 rho)``, which equals the
+  signed distance to the circle to first order at its boundary.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+__all__ = ["Circle", "SliceProblem", "Constraint"]
+
+
+def _finite(name, value):
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"`{name}` must be finite, got {value!r}.")
+    return value
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circular obstacle (keep-out disc) with centre ``(x, y)`` and radius ``r``."""
+
+    x: float
+    y: float
+    r: float
+
+    def __post_init__(self):
+        for name in ("x", "y", "r"):
+            object.__setattr__(self, name, _finite(f"Circle.{name}", getattr(self, name)))
+        if self.r <= 0:
+            raise ValueError(f"`Circle.r` must be positive, got {self.r!r}.")
+
+    def distance(self, x1, x2):
+        """Signed distance from the points ``(x1, x2)`` to the circle (negative inside)."""
+        return np.hypot(np.asarray(x1) - self.x, np.asarray(x2) - self.y) - self.r
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One state constraint ``g(x1, x2) >= 0`` of a slice.
+
+    Attributes
+    ----------
+    kind : {'circle', 'halfplane'}
+    params : tuple of float
+        ``(a, b, rho)`` for a circle, ``(n1, n2, c)`` for a half-plane.
+    name : str
+        Human-readable label, e.g. ``'obstacle 0'`` or ``'corridor hi'``.
+    """
+
+    kind: str
+    params: tuple
+    name: str
+
+    def g(self, x1, x2):
+        """Constraint value ``g`` (>= 0 is feasible) at the points ``(x1, x2)``."""
+        x1 = np.asarray(x1, dtype=float)
+        x2 = np.asarray(x2, dtype=float)
+        if self.kind == "circle":
+            a, b, rho = self.params
+            return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
+        n1, n2, c = self.params
+        return n1 * x1 + n2 * x2 - c
+
+    def grad(self, x1, x2):
+        """Gradient ``(dg/dx1, dg/dx2)`` at the points, shape (2, ...)."""
+        x1 = np.asarray(x1, dtype=float)
+        x2 = np.asarray(x2, dtype=float)
+        if self.kind == "circle":
+            a, b, rho = self.params
+            return np.array([(x1 - a) / rho, (x2 - b) / rho])
+        n1, n2, _ = self.params
+        return np.array([np.full_like(x1, n1), np.full_like(x2, n2)])
+
+    def distance(self, x1, x2):
+        """Signed Euclidean distance to the constraint boundary (negative = violated)."""
+        if self.kind == "circle":
+            a, b, rho = self.params
+            return np.hypot(np.asarray(x1) - a, np.asarray(x2) - b) - rho
+        return self.g(x1, x2)
+
+
+def _state(name, value):
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"`{name}` must be a sequence of 4 numbers.") from exc
+    if arr.shape != (4,):
+        raise ValueError(
+            f"`{name}` must have shape (4,) = (x1, x2, x3, x4), got shape {arr.shape}."
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"`{name}` must be finite, got {arr.tolist()}.")
+    arr.setflags(write=False)
+    return arr
+
+
+def _interval(name, value):
+    try:
+        lo, hi = value
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`{name}` must be a pair (lo, hi).") from exc
+    lo = _finite(f"{name}[0]", lo)
+    hi = _finite(f"{name}[1]", hi)
+    if not lo < hi:
+        raise ValueError(f"`{name}` must have lo < hi, got ({lo}, {hi}).")
+    return lo, hi
+
+
+class SliceProblem:
+    """One sweep slice: end states, weight, corridor and obstacles.
+
+    Parameters
+    ----------
+    x0, xf : array_like, shape (4,)
+        Initial and final states ``(x1, x2, x3, x4)``: position then velocity.
+    w : float
+        Weight of time in the running cost ``w + (1 - w)|u|^2``, ``0 < w < 1``.
+    corridor : (float, float), optional
+        Bounds ``(lo, hi)`` on ``x2``.
+    obstacles : sequence of Circle, optional
+        Keep-out discs.
+    x1_bounds : (float, float), optional
+        Bounds ``(lo, hi)`` on ``x1``.
+
+    Raises
+    ------
+    ValueError
+        With the name of the offending argument, for any input that does not
+        define a well-posed slice.
+    """
+
+    def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None):
+        self.x0 = _state("x0", x0)
+        self.xf = _state("xf", xf)
+        try:
+            w = float(w)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"`w` must be a number, got {w!r}.") from exc
+        if not math.isfinite(w) or not 0.0 < w < 1.0:
+            raise ValueError(
+                f"`w` must lie in the open interval (0, 1), got {w!r}: at w = 0 "
+                "time costs nothing and tf grows without bound; at w = 1 control "
+                "is free and the problem has no minimum."
+            )
+        self.w = w
+        self.corridor = None if corridor is None else _interval("corridor", corridor)
+        self.x1_bounds = None if x1_bounds is None else _interval("x1_bounds", x1_bounds)
+        obstacles = tuple(obstacles)
+        for i, ob in enumerate(obstacles):
+            if not isinstance(ob, Circle):
+                raise TypeError(
+                    f"`obstacles[{i}]` must be a Circle, got {type(ob).__name__}."
+                )
+        self.obstacles = obstacles
+        self.constraints = self._build_constraints()
+        for name, x in (("x0", self.x0), ("xf", self.xf)):
+            for c in self.constraints:
+                if c.distance(x[0], x[1]) < -1e-12:
+                    where = "inside" if c.kind == "circle" else "outside"
+                    raise ValueError(
+                        f"`{name}` position ({x[0]}, {x[1]}) lies {where} {c.name}."
+                    )
+        if np.allclose(self.x0[:2], self.xf[:2], rtol=0, atol=1e-12) and not (
+            np.any(self.x0[2:]) or np.any(self.xf[2:])
+        ):
+            raise ValueError(
+                "`x0` and `xf` are the same state at rest: the optimum is tf = 0."
+            )
+
+    def _build_constraints(self):
+        cons = []
+        if self.corridor is not None:
+            lo, hi = self.corridor
+            cons.append(Constraint("halfplane", (0.0, 1.0, lo), "corridor lo"))
+            cons.append(Constraint("halfplane", (0.0, -1.0, -hi), "corridor hi"))
+        if self.x1_bounds is not None:
+            lo, hi = self.x1_bounds
+            cons.append(Constraint("halfplane", (1.0, 0.0, lo), "x1 lo"))
+            cons.append(Constraint("halfplane", (-1.0, 0.0, -hi), "x1 hi"))
+        for i, ob in enumerate(self.obstacles):
+            cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
+        return tuple(cons)
+
+    @property
+    def has_constraints(self):
+        return bool(self.constraints)
+
+    def violation(self, x1, x2):
+        """Largest constraint violation (a distance, >= 0) over the points."""
+        if not self.constraints:
+            return 0.0
+        worst = max(float(np.max(-c.distance(x1, x2))) for c in self.constraints)
+        return max(worst, 0.0)
+
+    def __repr__(self):
+        return (
+            f"SliceProblem(x0={self.x0.tolist()}, xf={self.xf.tolist()}, w={self.w}, "
+            f"corridor={self.corridor}, obstacles={list(self.obstacles)}, "
+            f"x1_bounds={self.x1_bounds})"
+        )

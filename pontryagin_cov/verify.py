@@ -1,0 +1,217 @@
+"""The one place that measures a slice solution and decides whether it succeeded.
+
+Every solver (indirect, penalty, direct) hands its solution here as a
+`~pontryagin_cov.results.Trajectory`; this module measures it on a dense grid
+and returns the `~pontryagin_cov.results.SliceResult`:
+
+* cost and energy by Gauss-Legendre quadrature on the solution's own mesh
+  intervals (exact for the piecewise-cubic collocation solution);
+* the Hamiltonian along the solution;
+* the constraint violation on at least 2000 points, refined to the local
+  minimum of each constraint by a bounded scalar minimisation, so that a
+  penetration between samples is not missed.
+"""
+
+import logging
+import warnings
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .results import SliceFailure, SliceResult
+
+__all__ = ["measure", "build_result", "dense_violation", "Tolerances"]
+
+logger = logging.getLogger(__name__)
+
+N_DENSE = 4001
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
+
+
+class Tolerances:
+    """Acceptance thresholds of a slice solution.
+
+    Parameters
+    ----------
+    hamiltonian : float
+        Largest accepted ``max |H|`` (free final time condition along the path).
+    constraint : float
+        Largest accepted constraint violation, a distance.
+    """
+
+    def __init__(self, hamiltonian=1e-6, constraint=1e-6):
+        self.hamiltonian = float(hamiltonian)
+        self.constraint = float(constraint)
+
+
+def _quadrature_nodes(breaks, min_intervals=256):
+    """Gauss nodes and weights on the mesh intervals, subdivided to a minimum count."""
+    breaks = np.asarray(breaks, dtype=float)
+    n_sub = max(1, int(np.ceil(min_intervals / max(len(breaks) - 1, 1))))
+    if n_sub > 1:
+        fine = [np.linspace(a, b, n_sub + 1)[:-1] for a, b in zip(breaks[:-1], breaks[1:])]
+        breaks = np.concatenate(fine + [breaks[-1:]])
+    a, b = breaks[:-1, None], breaks[1:, None]
+    half = (b - a) / 2
+    t = (a + b) / 2 + half * _GL_X[None, :]
+    wq = half * _GL_W[None, :]
+    return t.ravel(), wq.ravel()
+
+
+def dense_violation(problem, x_of_t, tf, n=N_DENSE):
+    """Largest violation (a distance, >= 0) of the problem's constraints.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    x_of_t : callable
+        ``x_of_t(t)`` returns positions with shape (>= 2, m).
+    tf : float
+    n : int
+        Number of grid points (at least 2000); each constraint's grid minimum
+        is then refined by a bounded minimisation over its neighbouring cells.
+
+    Returns
+    -------
+    worst : float
+    per_constraint : dict
+        ``name -> (min distance, time of the minimum)``.
+    """
+    t = np.linspace(0.0, tf, max(int(n), 2000))
+    pos = x_of_t(t)
+    per = {}
+    worst = 0.0
+    h = t[1] - t[0]
+    for c in problem.constraints:
+        d = c.distance(pos[0], pos[1])
+        k = int(np.argmin(d))
+        dmin, tmin = float(d[k]), float(t[k])
+        lo, hi = max(0.0, t[k] - h), min(tf, t[k] + h)
+        if hi > lo:
+            res = minimize_scalar(
+                lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
+                bounds=(lo, hi),
+                method="bounded",
+                options={"xatol": 1e-12 * max(tf, 1.0)},
+            )
+            if res.fun < dmin:
+                dmin, tmin = float(res.fun), float(res.x)
+        per[c.name] = (dmin, tmin)
+        worst = max(worst, -dmin)
+    return worst, per
+
+
+def measure(problem, trajectory, H_of_y=None, n_out=None):
+    """Dense measurements of a solution.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    trajectory : Trajectory
+        ``trajectory(t)`` returns ``y`` (8, m); ``trajectory.control``, if set,
+        returns ``u`` (2, m), else ``u = -lam[2:4] / (2 (1 - w))``.
+    H_of_y : callable, optional
+        Hamiltonian of the solved formulation, ``H_of_y(y)`` -> (m,).
+    n_out : int, optional
+        Number of output times (default: the solution's mesh, at least 201 points).
+
+    Returns
+    -------
+    dict
+    """
+    w = problem.w
+    tf = trajectory.tf
+    control = getattr(trajectory, "control", None)
+
+    def u_of(t, y):
+        return control(t) if control is not None else -y[6:8] / (2.0 * (1.0 - w))
+
+    tq, wq = _quadrature_nodes(trajectory.breaks)
+    yq = trajectory(tq)
+    uq = u_of(tq, yq)
+    energy = float(np.sum(wq * np.sum(uq**2, axis=0)))
+    cost = w * tf + (1.0 - w) * energy
+
+    if n_out is None:
+        t = trajectory.breaks
+        if t.size < 201:
+            t = np.unique(np.concatenate([t, np.linspace(0.0, tf, 201)]))
+    else:
+        t = np.linspace(0.0, tf, int(n_out))
+    y = trajectory(t)
+    u = u_of(t, y)
+    out = {"t": t, "x": y[:4], "lam": y[4:], "u": u, "tf": tf, "cost": cost, "energy": energy}
+
+    t_dense = np.linspace(0.0, tf, N_DENSE)
+    if H_of_y is not None:
+        out["hamiltonian"] = H_of_y(y)
+        out["max_hamiltonian"] = float(np.max(np.abs(H_of_y(trajectory(t_dense)))))
+    else:
+        out["hamiltonian"] = np.full(t.shape, np.nan)
+        out["max_hamiltonian"] = float("nan")
+    worst, per = dense_violation(problem, trajectory, tf)
+    out["max_violation"] = worst
+    out["constraint_distance"] = per
+    return out
+
+
+def build_result(
+    problem,
+    trajectory,
+    *,
+    method,
+    converged,
+    message,
+    tolerances=None,
+    H_of_y=None,
+    raise_on_failure=False,
+    warn=True,
+    **extra,
+):
+    """Measure a solution and judge it: the `SliceResult` every solver returns.
+
+    The verdict, in order: the solver's own convergence (status 1), a positive
+    final time (status 3: a time-reversed extremal is never a solution), the
+    constraint violation (status 2), and ``max |H|`` (status 4).
+    """
+    tol = tolerances or Tolerances()
+    tf = float(trajectory.tf)
+    if not np.isfinite(tf) or tf <= 0:
+        data = {
+            "t": np.array([0.0]), "x": np.full((4, 1), np.nan), "u": np.full((2, 1), np.nan),
+            "lam": np.full((4, 1), np.nan), "tf": tf, "cost": np.nan, "energy": np.nan,
+            "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan,
+            "max_violation": np.nan, "constraint_distance": {},
+        }
+        status, msg = 3, f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
+    else:
+        data = measure(problem, trajectory, H_of_y=H_of_y)
+        if not converged:
+            status, msg = 1, message
+        elif data["max_violation"] > tol.constraint:
+            status = 2
+            msg = (
+                f"constraint violated by {data['max_violation']:.3g} "
+                f"(> {tol.constraint:.3g}); {message}"
+            )
+        elif H_of_y is not None and not data["max_hamiltonian"] <= tol.hamiltonian:
+            status = 4
+            msg = f"max |H| = {data['max_hamiltonian']:.3g} (> {tol.hamiltonian:.3g}); {message}"
+        else:
+            status, msg = 0, message
+    result = SliceResult(
+        success=status == 0,
+        status=status,
+        message=msg,
+        method=method,
+        sol=trajectory,
+        **data,
+        **extra,
+    )
+    if status != 0:
+        if raise_on_failure:
+            raise SliceFailure(result)
+        if warn:
+            warnings.warn(f"slice not solved ({method}): {msg}", RuntimeWarning, stacklevel=3)
+        logger.info("slice failed: %s", msg)
+    return result
