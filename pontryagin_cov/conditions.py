@@ -233,9 +233,11 @@ class NecessaryConditions:
             gk = self.constraint_kinds[kind]
             args = [x1, x2, params, mu]
             grad_gk = sp.Matrix([gk]).jacobian([x1, x2])
+            hess_gk = sp.hessian(gk, [x1, x2])
             self._terms[kind] = {
                 "g": sp.lambdify([x1, x2, params], gk, modules="numpy"),
                 "grad_g": sp.lambdify([x1, x2, params], grad_gk, modules="numpy"),
+                "hess_g": sp.lambdify([x1, x2, params], hess_gk, modules="numpy"),
                 "rhs": sp.lambdify(args, self._concrete(term, kind), modules=modules, cse=True),
                 "jac": sp.lambdify(args, self._concrete(term_jac, kind), modules=modules, cse=True),
                 "H": sp.lambdify(args, self._concrete(H_term, kind), modules=modules, cse=True),
@@ -243,6 +245,21 @@ class NecessaryConditions:
                     args, self._concrete(grad_H_term, kind), modules=modules, cse=True
                 ),
             }
+
+    def constraint_functions(self, constraint):
+        """``(g, grad g, hess g)`` of one constraint at a point ``(x1, x2)``.
+
+        Returns three callables of ``(x1, x2)`` giving a float, shape (2,) and
+        shape (2, 2): the lambdified SymPy derivatives of the constraint kind.
+        """
+        fns = self._terms[constraint.kind]
+        params = tuple(float(v) for v in constraint.params)
+        return (
+            lambda x1, x2: float(fns["g"](x1, x2, params)),
+            lambda x1, x2: np.asarray(fns["grad_g"](x1, x2, params), dtype=float).ravel(),
+            lambda x1, x2: np.asarray(fns["hess_g"](x1, x2, params), dtype=float)
+            * np.ones((2, 2)),
+        )
 
     def numeric(self, problem, mu=0.0):
         """Numeric functions of ``problem`` at penalty weight ``mu``.

@@ -1,0 +1,464 @@
+"""`solve_indirect`: a slice solved by the indirect method with `solve_bvp`.
+
+The route, for a slice with constraints:
+
+1. the free (unconstrained) extremal, from the closed-form guess; if it
+   violates no constraint on a dense grid, it is the answer, with no
+   continuation at all;
+2. otherwise the exact constrained extremal: the trajectory is split at the
+   touch points into arcs, each mapped onto ``[0, 1]`` and stacked into one
+   `solve_bvp` system with the arc durations and the jump multipliers as
+   unknown parameters (`MultiArcBVP`). Its contacts are seeded from the free
+   extremal (where it cuts into a constraint most deeply), and the active set
+   is updated until the solution is verified: every multiplier ``nu >= 0``, no
+   constraint violated anywhere (dense check), ``H = 0`` on every arc;
+3. if that fails, the penalty formulation (`NumericConditions` with ``mu > 0``)
+   is solved by continuation on ``mu``; its solution seeds the multi-arc
+   problem again;
+4. if that fails too, the penalty solution itself is returned, marked
+   ``method='penalty'``, with its measured violation.
+"""
+
+import logging
+import time
+
+import numpy as np
+from scipy.integrate import solve_bvp
+
+from .arcs import detect_contacts
+from .conditions import necessary_conditions
+from .guess import free_extremal
+from .results import Arc, Trajectory
+from .verify import Tolerances, build_result, dense_violation
+
+__all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation"]
+
+logger = logging.getLogger(__name__)
+
+_METHODS = ("auto", "exact", "penalty")
+
+
+def _initial_mesh(problem, guess, n=11):
+    """``(tau, y, p)`` for `solve_bvp` from a guess, or from the closed form."""
+    if guess is None:
+        ext = free_extremal(problem)
+        tau = np.linspace(0.0, 1.0, n)
+        return tau, ext(tau * ext.tf), np.array([ext.tf])
+    sol = getattr(guess, "sol", None)
+    tf = getattr(guess, "tf", None)
+    if not callable(sol) or tf is None:
+        raise TypeError("`guess` must have a callable `sol(t)` and a final time `tf`.")
+    tf = float(tf)
+    if not np.isfinite(tf) or tf <= 0:
+        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
+    tau = np.linspace(0.0, 1.0, max(n, 41))
+    y = np.asarray(sol(tau * tf), dtype=float)
+    if y.shape != (8, tau.size) or not np.all(np.isfinite(y)):
+        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    return tau, y, np.array([tf])
+
+
+def _single_trajectory(res):
+    return Trajectory([res.sol], [float(res.p[0])], knots=[res.x])
+
+
+class MultiArcBVP:
+    """The exact extremal with interior touch points, as one stacked BVP.
+
+    With contacts at ``t_1 < ... < t_K`` the trajectory has ``K + 1`` arcs. Arc
+    ``i`` lasts ``T_i`` and is mapped onto ``tau in [0, 1]``; its state and
+    costate ``y_i`` (8 rows) obey ``dy_i/dtau = T_i A y_i`` (the free
+    equations: no constraint is active inside an arc). The stacked system has
+    ``8 (K + 1)`` states and the parameters ``p = (T_0, ..., T_K, nu_1, ..., nu_K)``.
+
+    Boundary conditions, ``9 + 10 K`` of them::
+
+        x_0(0) = x0,   x_K(1) = xf,   H(y_K(1)) = 0,
+        at junction j (left = y_{j-1}(1), right = y_j(0), constraint g_j):
+          x_right = x_left,  lam_right = lam_left + nu_j dg_j/dx,
+          g_j(x_left) = 0,   H(right) = H(left).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    constraint_indices : sequence of int
+        Index into ``problem.constraints`` of the constraint touched at each
+        junction, in time order.
+    """
+
+    def __init__(self, problem, constraint_indices):
+        self.problem = problem
+        self.nc = necessary_conditions()
+        self.num = self.nc.numeric(problem, mu=0.0)
+        self.A = self.num.A
+        self.indices = list(constraint_indices)
+        self.K = len(self.indices)
+        self.n_arcs = self.K + 1
+        self.funcs = [self.nc.constraint_functions(problem.constraints[i]) for i in self.indices]
+
+    # --- right-hand side -------------------------------------------------
+    def fun(self, tau, Y, p):
+        out = np.empty_like(Y)
+        for i in range(self.n_arcs):
+            s = slice(8 * i, 8 * i + 8)
+            out[s] = p[i] * (self.A @ Y[s])
+        return out
+
+    def fun_jac(self, tau, Y, p):
+        N, m = Y.shape
+        dfdy = np.zeros((N, N, m))
+        dfdp = np.zeros((N, p.size, m))
+        for i in range(self.n_arcs):
+            s = slice(8 * i, 8 * i + 8)
+            dfdy[s, s] = p[i] * self.A[:, :, None]
+            dfdp[s, i] = self.A @ Y[s]
+        return dfdy, dfdp
+
+    # --- boundary conditions ---------------------------------------------
+    def bc(self, ya, yb, p):
+        K = self.K
+        H = lambda y: self.num.H(y[:, None])[0]  # noqa: E731
+        r = [ya[:4] - self.problem.x0, yb[8 * K : 8 * K + 4] - self.problem.xf,
+             [H(yb[8 * K : 8 * K + 8])]]
+        for j in range(1, K + 1):
+            left = yb[8 * (j - 1) : 8 * j]
+            right = ya[8 * j : 8 * j + 8]
+            g, grad_g, _ = self.funcs[j - 1]
+            nu = p[self.n_arcs + j - 1]
+            jump = np.zeros(4)
+            jump[:2] = nu * grad_g(left[0], left[1])
+            r += [right[:4] - left[:4], right[4:] - left[4:] - jump,
+                  [g(left[0], left[1])], [H(right) - H(left)]]
+        return np.concatenate(r)
+
+    def bc_jac(self, ya, yb, p):
+        K, N = self.K, 8 * self.n_arcs
+        M = N + p.size
+        dya, dyb, dp = np.zeros((M, N)), np.zeros((M, N)), np.zeros((M, p.size))
+        dya[0:4, 0:4] = np.eye(4)
+        dyb[4:8, 8 * K : 8 * K + 4] = np.eye(4)
+        dyb[8, 8 * K : 8 * K + 8] = self.num.grad_H(yb[8 * K : 8 * K + 8])
+        row = 9
+        for j in range(1, K + 1):
+            L, R = slice(8 * (j - 1), 8 * j), slice(8 * j, 8 * j + 8)
+            left, right = yb[L], ya[R]
+            _, grad_g, hess_g = self.funcs[j - 1]
+            nu = p[self.n_arcs + j - 1]
+            gg = grad_g(left[0], left[1])
+            # state continuity
+            dya[row : row + 4, R][:, :4] = np.eye(4)
+            dyb[row : row + 4, L][:, :4] = -np.eye(4)
+            # costate jump
+            blk = dya[row + 4 : row + 8, R]
+            blk[:, 4:] = np.eye(4)
+            dya[row + 4 : row + 8, R] = blk
+            blk = dyb[row + 4 : row + 8, L]
+            blk[:, 4:] = -np.eye(4)
+            blk[:2, :2] = -nu * hess_g(left[0], left[1])
+            dyb[row + 4 : row + 8, L] = blk
+            dp[row + 4 : row + 6, self.n_arcs + j - 1] = -gg
+            # g(x_left) = 0
+            dyb[row + 8, L][:2] = gg
+            blk = dyb[row + 8, L]
+            blk[:2] = gg
+            dyb[row + 8, L] = blk
+            # H continuity
+            dya[row + 9, R] = self.num.grad_H(right)
+            dyb[row + 9, L] = -self.num.grad_H(left)
+            row += 10
+        return dya, dyb, dp
+
+    # --- guess and solution ------------------------------------------------
+    def initial_guess(self, seed, tf, times, nus, n=11):
+        """Stacked ``(tau, Y, p)`` from a seed trajectory and contact times."""
+        edges = np.concatenate([[0.0], times, [tf]])
+        T = np.diff(edges)
+        tau = np.linspace(0.0, 1.0, n)
+        Y = np.vstack([seed(edges[i] + tau * T[i]) for i in range(self.n_arcs)])
+        return tau, Y, np.concatenate([T, np.maximum(nus, 0.0)])
+
+    def trajectory(self, res):
+        """The stacked solution as a `Trajectory` in physical time."""
+        pieces = [
+            (lambda s: (lambda tau: res.sol(tau)[s]))(slice(8 * i, 8 * i + 8))
+            for i in range(self.n_arcs)
+        ]
+        return Trajectory(pieces, res.p[: self.n_arcs], knots=[res.x] * self.n_arcs)
+
+    def arcs(self, res):
+        """The arc structure of a solution, as a list of `Arc`."""
+        T = res.p[: self.n_arcs]
+        nus = res.p[self.n_arcs :]
+        edges = np.concatenate([[0.0], np.cumsum(T)])
+        out = []
+        for i in range(self.n_arcs):
+            out.append(Arc("free", float(edges[i]), float(edges[i + 1])))
+            if i < self.K:
+                name = self.problem.constraints[self.indices[i]].name
+                out.append(Arc("touch", float(edges[i + 1]), float(edges[i + 1]),
+                               name, float(nus[i])))
+        return out
+
+
+def _nu_estimate(problem, seed, contact, nc):
+    """Jump multiplier suggested by a seed: the costate change across the contact."""
+    c = problem.constraints[contact.index]
+    _, grad_g, _ = nc.constraint_functions(c)
+    a, b = contact.t_start, contact.t_end
+    width = max(b - a, 1e-9)
+    ya, yb = seed(np.array([max(a - width, 0.0), b + width])).T
+    ym = seed(np.array([contact.t]))[:, 0]
+    gg = grad_g(ym[0], ym[1])
+    return max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
+
+
+def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6):
+    """Active-set loop on the touch points. Returns ``(res, bvp, niter, log)`` or ``None``."""
+    nc = necessary_conditions()
+    if any(c.kind != "touch" for c in contacts):
+        return None, "a boundary arc was detected; only touch points are solved exactly"
+    current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
+    niter = 0
+    guess_seed, guess_tf = seed, tf
+    for _ in range(max_updates):
+        current.sort(key=lambda c: c[1])
+        times = np.array([c[1] for c in current])
+        if np.any(np.diff(np.concatenate([[0.0], times, [guess_tf]])) <= 0):
+            return None, "contact times are not strictly inside (0, tf)"
+        bvp = MultiArcBVP(problem, [c[0] for c in current])
+        tau, Y, p = bvp.initial_guess(guess_seed, guess_tf, times, [c[2] for c in current])
+        res = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
+                        tol=tol, max_nodes=max_nodes)
+        niter += res.niter
+        T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
+        if not res.success or np.any(T <= 0):
+            return None, f"multi-arc solve_bvp failed: {res.message} (durations {T})"
+        traj = bvp.trajectory(res)
+        # Wrong-sign multiplier: that contact is not active; drop the worst one.
+        if np.any(nus < -tolerances.constraint):
+            k = int(np.argmin(nus))
+            current.pop(k)
+            guess_seed, guess_tf = traj, traj.tf
+            current = [(i, t_, max(nu, 0.0)) for (i, _, _), t_, nu in
+                       zip(current, _junction_times(T, k), np.delete(nus, k))]
+            if not current:
+                return None, "every multiplier had the wrong sign"
+            continue
+        worst, per = dense_violation(problem, traj, traj.tf)
+        if worst <= tolerances.constraint:
+            return (res, bvp, traj, niter), "exact multi-arc extremal"
+        # An unlisted violation: add it as a contact and solve again.
+        name, (dmin, tmin) = min(per.items(), key=lambda kv: kv[1][0])
+        index = next(i for i, c in enumerate(problem.constraints) if c.name == name)
+        edges = np.cumsum(T)[:-1]
+        current = [(i, float(t_), float(nu)) for (i, _, _), t_, nu in zip(current, edges, nus)]
+        if any(i == index and abs(t_ - tmin) < 1e-6 * traj.tf for i, t_, _ in current):
+            return None, f"{name} violated by {-dmin:.3g} at a listed contact"
+        current.append((index, tmin, 0.0))
+        guess_seed, guess_tf = traj, traj.tf
+    return None, "active-set updates did not settle"
+
+
+def _junction_times(T, dropped):
+    times = np.cumsum(T)[:-1]
+    return np.delete(times, dropped)
+
+
+def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor=10.0,
+                         min_factor=1.2, tol=1e-6, max_nodes=50000):
+    """Solve the penalty problem for growing ``mu`` until the violation is below ``target``.
+
+    Each step is warm-started from the last accepted one. A failed step is
+    retried with the square root of the growth factor; the continuation gives
+    up when the factor falls below ``min_factor`` or ``mu`` exceeds ``mu_max``.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    start : tuple
+        ``(tau, y, p)`` to start from (e.g. the free extremal's mesh).
+    target : float
+        Violation (a distance) at which to stop.
+
+    Returns
+    -------
+    dict
+        ``res`` (last accepted `solve_bvp` result), ``num`` (its
+        `NumericConditions`), ``violation``, ``steps``, ``niter``,
+        ``history`` (list of ``(mu, violation, n_nodes)``), ``reached``.
+    """
+    nc = necessary_conditions()
+    tau, y, p = start
+    mu = mu0
+    out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
+           "history": [], "reached": False}
+    while mu <= mu_max:
+        num = nc.numeric(problem, mu=mu)
+        res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
+                        tol=tol, max_nodes=max_nodes)
+        out["niter"] += res.niter
+        ok = res.success and res.p[0] > 0
+        if not ok:
+            if out["res"] is None and mu == mu0:
+                mu0 = mu = mu / 10.0  # too stiff a first step: start softer
+                if mu < 1e-2:
+                    break
+                continue
+            factor = np.sqrt(factor)
+            if factor < min_factor:
+                break
+            mu = out["mu"] * factor
+            continue
+        traj = _single_trajectory(res)
+        viol, _ = dense_violation(problem, traj, traj.tf)
+        out.update(res=res, num=num, violation=viol, mu=mu, steps=out["steps"] + 1)
+        out["history"].append((mu, viol, res.x.size))
+        logger.debug("penalty mu=%.3g violation=%.3g nodes=%d", mu, viol, res.x.size)
+        if viol <= target:
+            out["reached"] = True
+            break
+        tau, y, p = res.x, res.y, res.p
+        mu *= factor
+    return out
+
+
+def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20000,
+                   constraint_tol=1e-6, hamiltonian_tol=1e-6, penalty_tol=1e-4,
+                   raise_on_failure=False):
+    """Solve one slice by the indirect method.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
+        Initial guess (states and costates). Default: the closed-form free
+        extremal, with which a free slice converges in one Newton iteration.
+    method : {'auto', 'exact', 'penalty'}
+        ``'auto'`` and ``'exact'`` return the exact (multi-arc) extremal
+        whenever a constraint is active; ``'auto'`` falls back to the penalty
+        solution, marked ``method='penalty'``, where the exact solve fails,
+        ``'exact'`` then reports failure. ``'penalty'`` returns the penalty
+        solution (for comparison and teaching).
+    tol : float
+        `solve_bvp` residual tolerance of the final solve.
+    max_nodes : int
+        `solve_bvp` mesh limit.
+    constraint_tol : float
+        Accepted violation of the exact solution (a distance).
+    hamiltonian_tol : float
+        Accepted ``max |H|``.
+    penalty_tol : float
+        Accepted violation of a penalty solution (its accuracy floor).
+    raise_on_failure : bool
+        Raise `SliceFailure` instead of returning ``success=False``.
+
+    Returns
+    -------
+    SliceResult
+        ``method`` is ``'indirect'`` for an exact extremal (``arcs`` lists its
+        touch points and multipliers, empty when no constraint is active) or
+        ``'penalty'``. ``seed`` tells what seeded the exact solve.
+
+    Examples
+    --------
+    >>> from pontryagin_cov import SliceProblem, solve_indirect
+    >>> res = solve_indirect(SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5))
+    >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
+    7.745967
+    """
+    if method not in _METHODS:
+        raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
+    for name, v in (("tol", tol), ("constraint_tol", constraint_tol),
+                    ("hamiltonian_tol", hamiltonian_tol), ("penalty_tol", penalty_tol)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"`{name}` must be positive and finite, got {v!r}.")
+    if int(max_nodes) < 10:
+        raise ValueError(f"`max_nodes` must be at least 10, got {max_nodes!r}.")
+    started = time.perf_counter()
+    nc = necessary_conditions()
+    num0 = nc.numeric(problem, mu=0.0)
+    tols = Tolerances(hamiltonian=hamiltonian_tol, constraint=constraint_tol)
+    common = dict(raise_on_failure=raise_on_failure)
+
+    tau, y, p = _initial_mesh(problem, guess)
+    res = solve_bvp(num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac, bc_jac=num0.bc_jac,
+                    tol=tol, max_nodes=max_nodes)
+    niter = res.niter
+    free = _single_trajectory(res)
+    if not res.success or res.p[0] <= 0:
+        return build_result(problem, free, method="indirect", converged=res.success,
+                            message=f"free extremal: {res.message}", tolerances=tols,
+                            H_of_y=num0.H, niter=niter, n_nodes=res.x.size,
+                            continuation_steps=0, arcs=[], seed="none",
+                            solve_time=time.perf_counter() - started, **common)
+    viol, _ = dense_violation(problem, free, free.tf) if problem.has_constraints else (0.0, {})
+    if viol <= constraint_tol and method != "penalty":
+        return build_result(problem, free, method="indirect", converged=True,
+                            message="free extremal: no constraint active", tolerances=tols,
+                            H_of_y=num0.H, niter=niter, n_nodes=res.x.size,
+                            continuation_steps=0, arcs=[], seed="none",
+                            solve_time=time.perf_counter() - started, **common)
+
+    failures = []
+    if method != "penalty":
+        contacts = detect_contacts(problem, free, free.tf, band=0.0)
+        found, why = _solve_exact(problem, free, free.tf, contacts, tol=tol,
+                                  max_nodes=max_nodes, tolerances=tols)
+        if found is not None:
+            r, bvp, traj, n_exact = found
+            return build_result(problem, traj, method="indirect", converged=True,
+                                message=why, tolerances=tols, H_of_y=num0.H,
+                                niter=niter + n_exact, n_nodes=r.x.size,
+                                continuation_steps=0, arcs=bvp.arcs(r), seed="free",
+                                solve_time=time.perf_counter() - started, **common)
+        failures.append(f"free seed: {why}")
+
+    target = penalty_tol if method == "penalty" else 10 * penalty_tol
+    cont = penalty_continuation(problem, (res.x, res.y, res.p), target=target,
+                                max_nodes=max_nodes)
+    niter += cont["niter"]
+    if cont["res"] is None:
+        return build_result(problem, free, method="penalty", converged=False,
+                            message="penalty continuation failed at its first step; "
+                            + "; ".join(failures), tolerances=tols, H_of_y=num0.H,
+                            niter=niter, n_nodes=res.x.size, continuation_steps=0,
+                            arcs=[], seed="none",
+                            solve_time=time.perf_counter() - started, **common)
+    pen = _single_trajectory(cont["res"])
+    if method != "penalty":
+        contacts = detect_contacts(problem, pen, pen.tf, band=10 * penalty_tol)
+        found, why = _solve_exact(problem, pen, pen.tf, contacts, tol=tol,
+                                  max_nodes=max_nodes, tolerances=tols)
+        if found is not None:
+            r, bvp, traj, n_exact = found
+            return build_result(problem, traj, method="indirect", converged=True,
+                                message=why, tolerances=tols, H_of_y=num0.H,
+                                niter=niter + n_exact, n_nodes=r.x.size,
+                                continuation_steps=cont["steps"], arcs=bvp.arcs(r),
+                                seed="penalty",
+                                solve_time=time.perf_counter() - started, **common)
+        failures.append(f"penalty seed: {why}")
+        if method == "exact":
+            return build_result(problem, pen, method="penalty", converged=False,
+                                message="exact solve failed: " + "; ".join(failures),
+                                tolerances=tols, H_of_y=cont["num"].H, niter=niter,
+                                n_nodes=cont["res"].x.size,
+                                continuation_steps=cont["steps"], arcs=[], seed="penalty",
+                                solve_time=time.perf_counter() - started, **common)
+        if not cont["reached"] or cont["violation"] > penalty_tol:
+            cont = penalty_continuation(problem, (cont["res"].x, cont["res"].y, cont["res"].p),
+                                        target=penalty_tol, mu0=cont["mu"] * 10,
+                                        max_nodes=max_nodes)
+            niter += cont["niter"]
+            pen = _single_trajectory(cont["res"]) if cont["res"] is not None else pen
+    pen_tols = Tolerances(hamiltonian=hamiltonian_tol, constraint=penalty_tol)
+    note = "penalty-only solution (mu = %.3g, violation %.3g)" % (cont.get("mu", np.nan),
+                                                                   cont["violation"])
+    if failures:
+        note += "; exact solve failed: " + "; ".join(failures)
+    return build_result(problem, pen, method="penalty", converged=cont["res"] is not None,
+                        message=note, tolerances=pen_tols, H_of_y=cont["num"].H,
+                        niter=niter, n_nodes=pen.breaks.size,
+                        continuation_steps=cont["steps"], arcs=[], seed="penalty",
+                        penalty_weight=cont.get("mu"), penalty_history=cont["history"],
+                        solve_time=time.perf_counter() - started, **common)
