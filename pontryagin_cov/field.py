@@ -1,0 +1,473 @@
+"""The field to cover, its circular obstacles, and the MSA sweep direction.
+
+A `Field` is a convex polygon. Obstacles are `~pontryagin_cov.problem.Circle`
+keep-out discs lying inside it; they come from a list, a JSON file
+(``[{"x": .., "y": .., "r": ..}, ...]``) or a seeded random draw with the
+distribution of the original experiment.
+
+Sweep-direction convention
+--------------------------
+Throughout the package ``theta`` is the direction of the **sweep lines**, i.e.
+the direction in which the robot travels along a slice, measured from the
+field's x axis, in ``[0, pi)``. The sweeps advance across the field along the
+normal ``n(theta) = (-sin theta, cos theta)``; the number of sweeps (and of
+turns) is proportional to the width of the field measured along that normal,
+
+.. math::
+
+    d(\\theta) = \\max_v n(\\theta) \\cdot v - \\min_v n(\\theta) \\cdot v .
+
+The MSA criterion (report eq. 17, after Huang) picks
+
+.. math::
+
+    \\theta^* = \\arg\\min S(\\theta), \\qquad
+    S(\\theta) = d_B(\\theta) + \\sum_i d_{H_i}(\\theta),
+
+where ``B`` is the boundary and ``H_i`` are the obstacles. A circle of radius
+``rho`` has the constant width ``2 rho``, so circular obstacles shift ``S`` but
+not ``theta*``; the formula keeps them anyway.
+
+Notes
+-----
+Between two consecutive edge-parallel directions the width of a polygon is
+``(v_i - v_j) . n(theta)`` for a fixed antipodal pair of vertices: a positive
+sinusoid on an interval shorter than ``pi``, hence concave. A sum of concave
+functions is concave, so the minimum of ``S`` over ``[0, pi)`` is attained at
+one of the breakpoints, which are the directions parallel to an edge. The
+minimisation over those finitely many candidates is therefore exact.
+"""
+
+import json
+import logging
+import math
+import os
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from .problem import Circle
+
+__all__ = [
+    "Field",
+    "MSAResult",
+    "width",
+    "msa_cost",
+    "msa_direction",
+    "as_obstacles",
+    "load_obstacles",
+    "save_obstacles",
+    "random_obstacles",
+    "check_obstacles",
+]
+
+logger = logging.getLogger(__name__)
+
+_REL_TOL = 1e-9
+
+
+def _as_vertices(name, vertices):
+    try:
+        v = np.array(vertices, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`{name}` must be a sequence of (x, y) pairs.") from exc
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise ValueError(
+            f"`{name}` must have shape (n, 2): a sequence of (x, y) pairs, got shape {v.shape}."
+        )
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"`{name}` must be finite.")
+    return v
+
+
+class Field:
+    """A convex polygonal field.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (n, 2)
+        The corners as ``(x, y)`` pairs, in either orientation; ``n >= 3``.
+        Repeated closing vertices and collinear vertices are removed.
+
+    Attributes
+    ----------
+    vertices : ndarray, shape (n, 2)
+        The corners, counter-clockwise, without collinear points.
+    area : float
+    bounds : (float, float, float, float)
+        ``(xmin, ymin, xmax, ymax)``.
+
+    Raises
+    ------
+    ValueError
+        Naming `vertices`: fewer than three distinct corners, zero area, or a
+        polygon that is not convex (or not simple).
+
+    Examples
+    --------
+    >>> Field.rectangle(10, 10).area
+    100.0
+    """
+
+    def __init__(self, vertices):
+        v = _as_vertices("vertices", vertices)
+        # Drop consecutive duplicates, including a repeated closing vertex.
+        keep = np.ones(len(v), dtype=bool)
+        scale = max(float(np.ptp(v, axis=0).max()) if len(v) else 0.0, 1.0)
+        for i in range(len(v)):
+            if np.allclose(v[i], v[i - 1], rtol=0, atol=_REL_TOL * scale) and i != 0:
+                keep[i] = False
+        v = v[keep]
+        if len(v) > 1 and np.allclose(v[0], v[-1], rtol=0, atol=_REL_TOL * scale):
+            v = v[:-1]
+        if len(v) < 3:
+            raise ValueError(f"`vertices` must have at least 3 distinct corners, got {len(v)}.")
+        area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        if abs(area2) <= _REL_TOL * scale**2:
+            raise ValueError("`vertices` span no area (all corners collinear).")
+        if area2 < 0:
+            v = v[::-1].copy()
+        # Remove collinear corners, then require a strict left turn at every corner.
+        while True:
+            e_in = v - np.roll(v, 1, axis=0)
+            e_out = np.roll(v, -1, axis=0) - v
+            cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+            flat = np.abs(cross) <= _REL_TOL * scale**2
+            if not flat.any() or len(v) <= 3:
+                break
+            v = v[~flat]
+        if np.any(cross < -_REL_TOL * scale**2):
+            bad = int(np.argmin(cross))
+            raise ValueError(
+                f"`vertices` must describe a convex polygon: the corner {v[bad].tolist()} "
+                "turns the wrong way (general fields are not supported yet)."
+            )
+        # Convex turns everywhere but a winding number above one: a star polygon.
+        ang = np.arctan2(e_out[:, 1], e_out[:, 0]) - np.arctan2(e_in[:, 1], e_in[:, 0])
+        turning = float(np.sum(np.mod(ang + np.pi, 2 * np.pi) - np.pi))
+        if abs(turning - 2 * np.pi) > 1e-6:
+            raise ValueError("`vertices` must describe a simple convex polygon (it winds more than once).")
+        v.setflags(write=False)
+        self.vertices = v
+        self.area = abs(area2) / 2.0
+        self.bounds = (
+            float(v[:, 0].min()), float(v[:, 1].min()), float(v[:, 0].max()), float(v[:, 1].max())
+        )
+
+    @classmethod
+    def rectangle(cls, width, height, origin=(0.0, 0.0)):
+        """The axis-aligned rectangle ``[x0, x0 + width] x [y0, y0 + height]``.
+
+        Raises
+        ------
+        ValueError
+            Naming `width` or `height` when not positive and finite.
+        """
+        for name, val in (("width", width), ("height", height)):
+            val = float(val)
+            if not math.isfinite(val) or val <= 0:
+                raise ValueError(f"`{name}` must be positive and finite, got {val!r}.")
+        x0, y0 = (float(c) for c in origin)
+        w, h = float(width), float(height)
+        return cls([(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)])
+
+    @classmethod
+    def from_json(cls, path):
+        """Read a field from a JSON file: ``{"vertices": [[x, y], ...]}`` or a bare list."""
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+        if isinstance(data, dict):
+            if "vertices" not in data:
+                raise ValueError(f"`path` {path!r}: a field object needs a 'vertices' key.")
+            data = data["vertices"]
+        return cls(data)
+
+    def to_dict(self):
+        return {"vertices": self.vertices.tolist()}
+
+    @property
+    def edges(self):
+        """Edge vectors ``v[i+1] - v[i]``, shape (n, 2)."""
+        return np.roll(self.vertices, -1, axis=0) - self.vertices
+
+    def polygon(self):
+        """The field as a `shapely.geometry.Polygon`."""
+        from shapely.geometry import Polygon
+
+        return Polygon(self.vertices)
+
+    def width(self, theta):
+        """Width across sweep lines of direction `theta` (see the module notes)."""
+        return width(self.vertices, theta)
+
+    def signed_distance(self, x, y):
+        """Distance from the points to the boundary: positive inside, negative outside."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        v = self.vertices
+        e = self.edges
+        L = np.hypot(e[:, 0], e[:, 1])
+        # Inward normal of a counter-clockwise polygon: rotate the edge by +90 degrees.
+        nx, ny = -e[:, 1] / L, e[:, 0] / L
+        d = (x[..., None] - v[:, 0]) * nx + (y[..., None] - v[:, 1]) * ny
+        return d.min(axis=-1)
+
+    def contains(self, x, y, tol=0.0):
+        """Whether the points lie in the closed field (up to `tol`)."""
+        return self.signed_distance(x, y) >= -tol
+
+    def __repr__(self):
+        return f"Field(vertices={self.vertices.tolist()})"
+
+
+def width(vertices, theta):
+    """Width of a point set across sweep lines of direction `theta`.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (n, 2)
+    theta : float or array_like, shape (k,)
+        Sweep-line direction(s) in radians.
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+        ``max n.v - min n.v`` with ``n = (-sin theta, cos theta)``.
+    """
+    v = np.asarray(vertices, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    proj = -np.sin(th)[..., None] * v[:, 0] + np.cos(th)[..., None] * v[:, 1]
+    out = proj.max(axis=-1) - proj.min(axis=-1)
+    return float(out) if out.ndim == 0 else out
+
+
+def msa_cost(field, obstacles, theta):
+    """The MSA cost ``S(theta) = d_B(theta) + sum_i d_Hi(theta)`` (report eq. 17).
+
+    Parameters
+    ----------
+    field : Field
+    obstacles : sequence of Circle
+        Each contributes its constant width ``2 r``.
+    theta : float or array_like
+        Sweep-line direction(s) in radians.
+    """
+    holes = sum(2.0 * ob.r for ob in obstacles)
+    return field.width(theta) + holes
+
+
+class MSAResult(OptimizeResult):
+    """Result of `msa_direction`.
+
+    Attributes
+    ----------
+    theta : float
+        The chosen sweep-line direction in radians, in ``[0, pi)``; among tied
+        minima the smallest angle.
+    theta_deg : float
+    S : float
+        ``S(theta)``.
+    ties : ndarray, shape (k,)
+        Every direction (radians, ascending) whose cost is within the
+        tolerance of the minimum, ``theta`` included.
+    candidates : ndarray, shape (c,)
+        The edge-parallel directions examined.
+    candidate_costs : ndarray, shape (c,)
+    normal : ndarray, shape (2,)
+        ``(-sin theta, cos theta)``: the direction in which the sweeps advance.
+    """
+
+
+def msa_direction(field, obstacles=(), rtol=1e-9):
+    """Sweep-line direction minimising the sum of altitudes (MSA, report eq. 17).
+
+    Parameters
+    ----------
+    field : Field
+    obstacles : sequence of Circle, optional
+    rtol : float, optional
+        Relative tolerance under which two candidate costs count as a tie.
+
+    Returns
+    -------
+    MSAResult
+
+    Notes
+    -----
+    Exact: the minimum of ``S`` lies at an edge-parallel direction (module
+    notes), so only those are evaluated. The square has the tie 0 and 90 degrees.
+
+    Examples
+    --------
+    >>> res = msa_direction(Field.rectangle(10, 10))
+    >>> [round(float(np.degrees(t)), 6) for t in res.ties]
+    [0.0, 90.0]
+    """
+    if not isinstance(field, Field):
+        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
+    obstacles = as_obstacles(obstacles)
+    e = field.edges
+    cand = np.mod(np.arctan2(e[:, 1], e[:, 0]), np.pi)
+    # Angles within rounding of pi are the same direction as 0.
+    cand[np.isclose(cand, np.pi, rtol=0, atol=1e-12)] = 0.0
+    cand = np.sort(cand)
+    # Parallel edges give the same direction up to rounding: keep one of each.
+    cand = cand[np.concatenate([[True], np.diff(cand) > 1e-12])]
+    costs = msa_cost(field, obstacles, cand)
+    cmin = float(costs.min())
+    tie = costs <= cmin + rtol * max(abs(cmin), 1.0)
+    ties = cand[tie]
+    theta = float(ties[0])
+    logger.debug("MSA: theta* = %.6g deg, S = %.6g, ties %s", np.degrees(theta), cmin, np.degrees(ties))
+    return MSAResult(
+        theta=theta,
+        theta_deg=float(np.degrees(theta)),
+        S=float(msa_cost(field, obstacles, theta)),
+        ties=ties,
+        candidates=cand,
+        candidate_costs=costs,
+        normal=np.array([-math.sin(theta), math.cos(theta)]),
+    )
+
+
+def _circle(name, item):
+    if isinstance(item, Circle):
+        return item
+    try:
+        if isinstance(item, dict):
+            missing = {"x", "y", "r"} - set(item)
+            if missing:
+                raise ValueError(f"`{name}` lacks the key(s) {sorted(missing)}.")
+            return Circle(item["x"], item["y"], item["r"])
+        x, y, r = item
+        return Circle(x, y, r)
+    except ValueError as exc:
+        msg = str(exc)
+        if not msg.startswith(f"`{name}`"):
+            msg = f"`{name}`: {msg}"
+        raise ValueError(msg) from None
+    except TypeError:
+        raise ValueError(
+            f"`{name}` must be a Circle, a dict with x, y, r, or an (x, y, r) triple."
+        ) from None
+
+
+def as_obstacles(obstacles, name="obstacles"):
+    """Normalise obstacles to a tuple of `Circle`.
+
+    Parameters
+    ----------
+    obstacles : sequence of Circle, dict or (x, y, r), or None
+    name : str
+        Argument name used in error messages.
+
+    Raises
+    ------
+    ValueError
+        Naming ``obstacles[i]`` for an entry that is not a circle with ``r > 0``.
+    """
+    if obstacles is None:
+        return ()
+    if isinstance(obstacles, (str, bytes, os.PathLike)):
+        raise ValueError(f"`{name}` must be a sequence of circles; use load_obstacles(path) for a file.")
+    return tuple(_circle(f"{name}[{i}]", ob) for i, ob in enumerate(obstacles))
+
+
+def load_obstacles(path):
+    """Read circular obstacles from a JSON file ``[{"x": .., "y": .., "r": ..}, ...]``.
+
+    A top-level object with an ``"obstacles"`` key is accepted as well.
+    """
+    with open(path, encoding="utf-8") as fh:
+        data = json.load(fh)
+    if isinstance(data, dict):
+        data = data.get("obstacles")
+    if not isinstance(data, list):
+        raise ValueError(f"`path` {os.fspath(path)!r} must hold a JSON list of {{x, y, r}} objects.")
+    return as_obstacles(data)
+
+
+def save_obstacles(path, obstacles):
+    """Write obstacles as JSON ``[{"x", "y", "r"}, ...]``, atomically."""
+    from .planner import atomic_write_text
+
+    data = [{"x": ob.x, "y": ob.y, "r": ob.r} for ob in as_obstacles(obstacles)]
+    atomic_write_text(path, json.dumps(data, indent=2))
+
+
+def random_obstacles(n, seed=None, field=None, *, margin=0.1, rad_scale=0.06, radius=None,
+                     max_tries=1000):
+    """Circular obstacles drawn at random, by default as in the original experiment.
+
+    Parameters
+    ----------
+    n : int
+        Number of obstacles, ``>= 0``.
+    seed : int or numpy.random.Generator, optional
+    field : Field, optional
+        Default: the 10 x 10 square.
+    margin : float, optional
+        Centres are uniform in the field's bounding box shrunk by this fraction
+        of its extent on each side: ``[1, 9]^2`` for the 10 x 10 square. Draws
+        whose disc leaves the field are redrawn.
+    rad_scale : float, optional
+        Squared radius ``rad_scale * U(0, 1)``, i.e. ``r = sqrt(rad_scale U)``
+        (the original code's ``rad`` is the squared radius): ``r <= 0.245``.
+    radius : float, optional
+        A fixed radius for every obstacle instead (the obstacle-size study).
+
+    Returns
+    -------
+    tuple of Circle
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"`n` must be a non-negative integer, got {n!r}.")
+    if not 0 <= margin < 0.5:
+        raise ValueError(f"`margin` must lie in [0, 0.5), got {margin!r}.")
+    if radius is None and not rad_scale > 0:
+        raise ValueError(f"`rad_scale` must be positive, got {rad_scale!r}.")
+    if radius is not None and not radius > 0:
+        raise ValueError(f"`radius` must be positive, got {radius!r}.")
+    field = Field.rectangle(10.0, 10.0) if field is None else field
+    rng = np.random.default_rng(seed)
+    xmin, ymin, xmax, ymax = field.bounds
+    dx, dy = xmax - xmin, ymax - ymin
+    lo = np.array([xmin + margin * dx, ymin + margin * dy])
+    hi = np.array([xmax - margin * dx, ymax - margin * dy])
+    out = []
+    for i in range(int(n)):
+        for _ in range(max_tries):
+            x, y = rng.uniform(lo, hi)
+            r = float(radius) if radius is not None else math.sqrt(rad_scale * rng.uniform())
+            if r > 0 and field.signed_distance(x, y) >= r:
+                out.append(Circle(float(x), float(y), r))
+                break
+        else:
+            raise ValueError(
+                f"`n`: could not place obstacle {i} inside the field in {max_tries} draws."
+            )
+    return tuple(out)
+
+
+def check_obstacles(field, obstacles, tol=1e-9):
+    """Validate obstacles against a field.
+
+    Raises
+    ------
+    ValueError
+        Naming ``obstacles[i]`` when a disc is not entirely inside the field
+        (touching the boundary is allowed, as in the report's assumption).
+    """
+    obstacles = as_obstacles(obstacles)
+    for i, ob in enumerate(obstacles):
+        d = float(field.signed_distance(ob.x, ob.y))
+        if d < 0:
+            raise ValueError(
+                f"`obstacles[{i}]` centre ({ob.x}, {ob.y}) lies outside the field."
+            )
+        if d < ob.r - tol * max(1.0, ob.r):
+            raise ValueError(
+                f"`obstacles[{i}]` (centre ({ob.x}, {ob.y}), r = {ob.r}) reaches outside "
+                f"the field: its centre is {d:.6g} from the boundary."
+            )
+    return obstacles
