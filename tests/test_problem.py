@@ -1,0 +1,68 @@
+"""Input validation of SliceProblem and Circle: every bad input names its argument."""
+
+import numpy as np
+import pytest
+
+from pontryagin_cov import Circle, SliceProblem
+
+X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(w=0.0), "w"),
+        (dict(w=1.0), "w"),
+        (dict(w=-0.2), "w"),
+        (dict(w=float("nan")), "w"),
+        (dict(x0=[0, 0, 0]), "x0"),
+        (dict(xf=np.zeros((2, 2))), "xf"),
+        (dict(x0=[0, np.inf, 0, 0]), "x0"),
+        (dict(xf=[10, np.nan, 0, 0]), "xf"),
+        (dict(corridor=(0.6, 0.2)), "corridor"),
+        (dict(corridor=(0.2, 0.2)), "corridor"),
+        (dict(corridor=(0.0,)), "corridor"),
+        (dict(corridor=(0.0, np.inf)), r"corridor\[1\]"),
+        (dict(corridor=(0.5, 0.9)), "x0"),  # end state outside the corridor
+        (dict(obstacles=[Circle(0, 0.4, 0.1)]), "x0"),  # start inside an obstacle
+        (dict(obstacles=[Circle(10, 0.375, 0.2)]), "x0|xf"),
+        (dict(x1_bounds=(1.0, 10.0)), "x0"),
+        (dict(x1_bounds=(5.0, 1.0)), "x1_bounds"),
+        (dict(x0=[1, 1, 0, 0], xf=[1, 1, 0, 0]), "x0"),  # tf* = 0
+    ],
+)
+def test_bad_problem_inputs(kwargs, name):
+    args = dict(x0=X0, xf=XF, w=0.5)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=f"`({name})`"):
+        SliceProblem(**args)
+
+
+@pytest.mark.parametrize("r", [0.0, -0.1, float("nan")])
+def test_bad_circle_radius(r):
+    with pytest.raises(ValueError, match="Circle.r"):
+        Circle(1.0, 2.0, r)
+
+
+def test_obstacles_must_be_circles():
+    with pytest.raises(TypeError, match=r"`obstacles\[0\]`"):
+        SliceProblem(X0, XF, 0.5, obstacles=[(5, 0.3, 0.1)])
+
+
+def test_w_must_be_a_number():
+    with pytest.raises(TypeError, match="`w`"):
+        SliceProblem(X0, XF, "half")
+
+
+def test_constraint_values_in_length_units():
+    p = SliceProblem(X0, XF, 0.5, corridor=(0.125, 0.625), obstacles=[Circle(5, 0.3, 0.15)])
+    names = [c.name for c in p.constraints]
+    assert names == ["corridor lo", "corridor hi", "obstacle 0"]
+    lo, hi, ob = p.constraints
+    assert lo.g(3.0, 0.2) == pytest.approx(0.075)
+    assert hi.g(3.0, 0.2) == pytest.approx(0.425)
+    # circle g = (d^2 - rho^2) / (2 rho) = distance to first order at the boundary
+    assert ob.g(5.0, 0.45) == pytest.approx(0.0)
+    assert ob.g(5.0, 0.451) == pytest.approx(0.001, rel=1e-2)
+    assert ob.distance(5.0, 0.2) == pytest.approx(-0.05)
+    assert p.violation(np.array([5.0]), np.array([0.35])) == pytest.approx(0.1)
