@@ -1,0 +1,273 @@
+"""Coverage metrics of a plan: area covered, overlap, totals, path ratio (shapely).
+
+Definitions
+-----------
+free area
+    The field minus the union of the obstacle discs.
+area covered
+    The union of the discs of radius ``r`` centred along every sweep path (the
+    buffer of the path polyline), intersected with the free area. The turn
+    connectors are **not** included by default: the report does not solve the
+    turns, and on a rectangle a connector along the field edge covers only
+    ground its two sweeps' end discs already cover, so including it would add
+    overlap and no area. Pass ``include_connectors=True`` to count them.
+overlap
+    Ground covered more than once: the sum of the per-sweep covered areas
+    minus the area of their union. Zero for sweeps whose swaths only touch.
+totals
+    Time ``sum tf``, energy ``sum int |u|^2 dt`` and cost ``sum J`` over the
+    solved slices.
+path length, path ratio
+    Length of the sweep paths (connectors separately); the report's path
+    ratio is the path length with obstacles over the path length without
+    them (the straight sweep lines of the same slices).
+
+Discs and buffers are polygons with ``4 * quad_segs`` sides (inscribed), so an
+obstacle's area is underestimated by the relative amount
+``1 - sin(2 pi / N) N / (2 pi)`` with ``N = 4 quad_segs``: ``1.6e-4`` at the
+default ``quad_segs = 64``. Straight swaths clipped to a polygon are exact.
+"""
+
+import logging
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from .field import Field, as_obstacles
+
+__all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration"]
+
+logger = logging.getLogger(__name__)
+
+
+class CoverageMetrics(OptimizeResult):
+    """Metrics of a coverage plan (attribute access, like `scipy.optimize.OptimizeResult`).
+
+    Attributes
+    ----------
+    field_area, obstacle_area, free_area : float
+    area_covered : float
+        Union of the swaths, intersected with the free area.
+    coverage_fraction : float
+        ``area_covered / free_area``.
+    overlap : float
+        Sum of the per-sweep covered areas minus ``area_covered``.
+    time, energy, cost : float
+        Totals over the solved slices.
+    path_length : float
+        Length of the sweep paths.
+    connector_length : float
+        Length of the turn connectors.
+    n_turns : int
+        Number of connectors.
+    path_ratio : float
+        ``path_length / reference_path_length`` (nan without a reference).
+    max_penetration : float
+        Deepest point of any sweep path inside an obstacle (a distance, >= 0).
+    n_slices, n_covered : int
+        Slices given, and slices with a path.
+    slice_area : ndarray, shape (k,)
+        Covered area of each slice alone (0 for a slice without a path).
+    cumulative : dict of ndarray, shape (k,)
+        Per slice index, the running totals ``'area'`` (union so far),
+        ``'coverage_fraction'``, ``'time'``, ``'energy'``, ``'cost'`` and
+        ``'path_length'``: the report's Figs. 11 and 13.
+    include_connectors : bool
+    """
+
+    def totals(self):
+        """The headline totals as a plain dict (the ``"totals"`` of ``plan.json``)."""
+        return {
+            "time": float(self.time),
+            "energy": float(self.energy),
+            "cost": float(self.cost),
+            "area_covered": float(self.area_covered),
+            "coverage_fraction": float(self.coverage_fraction),
+            "overlap": float(self.overlap),
+            "path_length": float(self.path_length),
+            "connector_length": float(self.connector_length),
+            "n_turns": int(self.n_turns),
+            "path_ratio": float(self.path_ratio),
+            "free_area": float(self.free_area),
+            "max_penetration": float(self.max_penetration),
+        }
+
+
+def _path(name, p):
+    arr = np.asarray(p, dtype=float)
+    if arr.ndim != 2 or arr.shape[0] != 2 or arr.shape[1] < 1:
+        raise ValueError(f"`{name}` must have shape (2, m) = (x, y) rows, got shape {arr.shape}.")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"`{name}` must be finite.")
+    return arr
+
+
+def path_length(xy):
+    """Length of the polyline through the points ``xy``, shape (2, m)."""
+    xy = np.asarray(xy, dtype=float)
+    if xy.shape[1] < 2:
+        return 0.0
+    return float(np.sum(np.hypot(*np.diff(xy, axis=1))))
+
+
+def max_penetration(xy, obstacles):
+    """Deepest point of the polyline vertices ``xy`` (2, m) inside any obstacle (>= 0)."""
+    worst = 0.0
+    xy = np.asarray(xy, dtype=float)
+    for ob in obstacles:
+        worst = max(worst, float(np.max(ob.r - np.hypot(xy[0] - ob.x, xy[1] - ob.y))))
+    return worst
+
+
+def _swath(xy, radius, quad_segs):
+    from shapely.geometry import LineString, Point
+
+    if xy.shape[1] == 1 or path_length(xy) == 0.0:
+        return Point(xy[0, 0], xy[1, 0]).buffer(radius, quad_segs=quad_segs)
+    return LineString(xy.T).buffer(radius, quad_segs=quad_segs)
+
+
+def _per_slice(name, values, k):
+    if values is None:
+        return np.zeros(k)
+    arr = np.array([np.nan if v is None else float(v) for v in values], dtype=float)
+    if arr.shape != (k,):
+        raise ValueError(f"`{name}` must have one entry per path ({k}), got {arr.size}.")
+    return arr
+
+
+def coverage_metrics(
+    field,
+    radius,
+    paths,
+    obstacles=(),
+    *,
+    tf=None,
+    energy=None,
+    cost=None,
+    connectors=(),
+    include_connectors=False,
+    reference_path_length=None,
+    quad_segs=64,
+):
+    """Coverage metrics of a set of sweep paths.
+
+    Parameters
+    ----------
+    field : Field
+    radius : float
+        Coverage radius ``r`` of the robot, ``> 0``.
+    paths : sequence of (ndarray, shape (2, m)) or None
+        Sweep paths in the field frame, in sweep order; ``None`` for a slice
+        without a path (infeasible or failed): it covers nothing and adds
+        nothing to the totals.
+    obstacles : sequence of Circle, optional
+    tf, energy, cost : sequence of float, optional
+        Per-slice values (``None``/nan where the slice has no solution).
+    connectors : sequence of ndarray, shape (2, m), optional
+        Turn connectors in the field frame; counted as turns.
+    include_connectors : bool, optional
+        Whether the connectors' swaths count as covered area (default False,
+        see the module notes).
+    reference_path_length : float, optional
+        Path length without obstacles, for the path ratio.
+    quad_segs : int, optional
+        Polygon resolution of discs and round caps (shapely's ``quad_segs``).
+
+    Returns
+    -------
+    CoverageMetrics
+    """
+    import shapely
+
+    if not isinstance(field, Field):
+        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
+    try:
+        radius = float(radius)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`radius` must be a positive number, got {radius!r}.") from exc
+    if not np.isfinite(radius) or radius <= 0:
+        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
+    obstacles = as_obstacles(obstacles)
+    paths = [None if p is None else _path(f"paths[{i}]", p) for i, p in enumerate(paths)]
+    connectors = [_path(f"connectors[{i}]", c) for i, c in enumerate(connectors)]
+    k = len(paths)
+    tf_k = _per_slice("tf", tf, k)
+    en_k = _per_slice("energy", energy, k)
+    cost_k = _per_slice("cost", cost, k)
+
+    fpoly = field.polygon()
+    if obstacles:
+        holes = shapely.union_all(
+            [shapely.Point(o.x, o.y).buffer(o.r, quad_segs=quad_segs) for o in obstacles]
+        )
+        free = fpoly.difference(holes)
+    else:
+        free = fpoly
+    free_area = float(free.area)
+    shapely.prepare(free)
+
+    swaths = []
+    slice_area = np.zeros(k)
+    cum_area = np.zeros(k)
+    union = None
+    for i, p in enumerate(paths):
+        if p is not None:
+            s = _swath(p, radius, quad_segs).intersection(free)
+            slice_area[i] = s.area
+            swaths.append(s)
+            union = s if union is None else union.union(s)
+        cum_area[i] = 0.0 if union is None else union.area
+    if include_connectors:
+        for c in connectors:
+            s = _swath(c, radius, quad_segs).intersection(free)
+            swaths.append(s)
+            union = s if union is None else union.union(s)
+    area_covered = 0.0 if union is None else float(union.area)
+    overlap = float(sum(s.area for s in swaths)) - area_covered
+    # Rounding of the polygon overlay can leave a negative residue of order 1e-12.
+    if abs(overlap) < 1e-9 * max(area_covered, 1.0):
+        overlap = max(overlap, 0.0)
+
+    lengths = np.array([0.0 if p is None else path_length(p) for p in paths])
+    has = np.array([p is not None for p in paths], dtype=bool)
+
+    def total(arr):
+        return np.where(has & np.isfinite(arr), arr, 0.0)
+
+    pen = max([max_penetration(p, obstacles) for p in paths if p is not None] or [0.0])
+    plen = float(lengths.sum())
+    ratio = (
+        plen / float(reference_path_length)
+        if reference_path_length is not None and reference_path_length > 0
+        else float("nan")
+    )
+    return CoverageMetrics(
+        field_area=float(fpoly.area),
+        obstacle_area=float(fpoly.area) - free_area,
+        free_area=free_area,
+        area_covered=area_covered,
+        coverage_fraction=area_covered / free_area if free_area > 0 else float("nan"),
+        overlap=overlap,
+        time=float(total(tf_k).sum()),
+        energy=float(total(en_k).sum()),
+        cost=float(total(cost_k).sum()),
+        path_length=plen,
+        connector_length=float(sum(path_length(c) for c in connectors)),
+        n_turns=len(connectors),
+        path_ratio=ratio,
+        max_penetration=pen,
+        n_slices=k,
+        n_covered=int(has.sum()),
+        slice_area=slice_area,
+        cumulative={
+            "area": cum_area,
+            "coverage_fraction": cum_area / free_area if free_area > 0 else cum_area * np.nan,
+            "time": np.cumsum(total(tf_k)),
+            "energy": np.cumsum(total(en_k)),
+            "cost": np.cumsum(total(cost_k)),
+            "path_length": np.cumsum(lengths),
+        },
+        include_connectors=bool(include_connectors),
+        radius=radius,
+    )
