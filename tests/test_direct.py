@@ -1,0 +1,160 @@
+"""The direct LGL solver against closed forms and the exact multi-arc solution."""
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from pontryagin_cov.direct import solve_direct
+from pontryagin_cov.guess import free_extremal
+from pontryagin_cov.problem import Circle, SliceProblem
+from pontryagin_cov.results import SliceFailure
+from pontryagin_cov.verify import dense_violation
+
+L = 10.0
+
+
+def obstacle_slice():
+    return SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5,
+                        corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
+
+
+@pytest.fixture(scope="module")
+def obstacle_direct():
+    return solve_direct(obstacle_slice(), n_nodes=40)
+
+
+@pytest.fixture(scope="module")
+def obstacle_indirect():
+    from pontryagin_cov.indirect import solve_indirect
+
+    res = solve_indirect(obstacle_slice())
+    assert res.success and res.method == "indirect"
+    return res
+
+
+@pytest.mark.parametrize("w", [0.1, 0.5, 0.9])
+def test_rest_to_rest_closed_form(w):
+    res = solve_direct(SliceProblem([0, 0, 0, 0], [L, 0, 0, 0], w=w), n_nodes=20)
+    assert res.success and res.method == "direct" and res.n_nodes == 20
+    tf = (36 * (1 - w) * L**2 / w) ** 0.25
+    J = w * tf + (1 - w) * 12 * L**2 / tf**3
+    assert res.tf == pytest.approx(tf, abs=1e-7)
+    assert res.cost == pytest.approx(J, abs=1e-7)
+    # Costates of the cubic: lam1 = 12 (1 - w) c3 (constant), lam_v = -2 (1 - w) u.
+    exact = free_extremal(SliceProblem([0, 0, 0, 0], [L, 0, 0, 0], w=w))(res.t_nodes)
+    np.testing.assert_allclose(res.lam_nodes, exact[4:], atol=1e-5)
+    np.testing.assert_allclose(res.lam_control, exact[6:8], atol=1e-5)
+    lam1 = -24 * (1 - w) * L / tf**3
+    np.testing.assert_allclose(res.lam_nodes[0], lam1, atol=1e-5)
+    # The dense costate interpolant satisfies H = 0 (free final time).
+    assert res.max_hamiltonian < 1e-6
+    # ...and between the nodes, state and control are the cubic and its u.
+    t = np.linspace(0, res.tf, 37)
+    np.testing.assert_allclose(res.sol(t)[:4], free_extremal(
+        SliceProblem([0, 0, 0, 0], [L, 0, 0, 0], w=w))(t)[:4], atol=1e-7)
+
+
+@pytest.mark.parametrize("v", [0.5, 1.0])
+def test_equal_end_speeds_closed_form(v):
+    w = 0.5
+    res = solve_direct(SliceProblem([0, 0, v, 0], [L, 0, v, 0], w=w), n_nodes=20)
+
+    def J(T):
+        return w * T + (1 - w) * 12 * (L - v * T) ** 2 / T**3
+
+    best = minimize_scalar(J, bounds=(1.0, 40.0), method="bounded",
+                           options={"xatol": 1e-12})
+    assert res.success
+    assert res.tf == pytest.approx(best.x, abs=1e-7)
+    assert res.cost == pytest.approx(best.fun, abs=1e-7)
+    # lam_v from the KKT multipliers equals the control-based estimate
+    np.testing.assert_allclose(res.lam_nodes[2:], res.lam_control, atol=1e-5)
+
+
+def test_mesh_continuation_and_guess_reuse():
+    p = SliceProblem([0, 0, 1, 0], [L, 1.0, 1, 0], w=0.3)
+    exact = free_extremal(p)
+    staged = solve_direct(p, n_nodes=(8, 20))
+    assert staged.success and staged.n_nodes == 20
+    assert staged.tf == pytest.approx(exact.tf, abs=1e-7)
+    assert staged.cost == pytest.approx(exact.cost, abs=1e-7)
+    again = solve_direct(p, n_nodes=24, guess=staged)
+    assert again.tf == pytest.approx(exact.tf, abs=1e-7)
+    np.testing.assert_allclose(again.lam_nodes, exact(again.t_nodes)[4:], atol=1e-5)
+
+
+def test_obstacle_slice_clears_the_disc(obstacle_direct):
+    res = obstacle_direct
+    p = obstacle_slice()
+    assert res.success, res.message
+    worst, per = dense_violation(p, res.sol, res.tf, n=20001)
+    assert worst <= 1e-4
+    # The path goes over the disc: at the touch the position is on its top.
+    d, t_touch = per["obstacle 0"]
+    x = res.sol(np.array([t_touch]))[:2, 0]
+    assert abs(d) <= 1e-4
+    assert x[0] == pytest.approx(5.0, abs=1e-2)
+    assert x[1] == pytest.approx(0.45, abs=1e-3)
+
+
+def test_nodes_only_rows_pass_through_a_small_disc():
+    # The measured failure that motivates check points: rows at the 20 nodes
+    # only, and the straight free extremal (0.075 deep in the disc) stays put.
+    with pytest.warns(RuntimeWarning, match="constraint violated"):
+        res = solve_direct(obstacle_slice(), n_nodes=20, check_points=0, max_refine=0)
+    assert not res.success and res.status == 2
+    assert res.max_violation == pytest.approx(0.075, abs=1e-6)
+
+
+def test_obstacle_slice_agrees_with_exact_multi_arc(obstacle_direct, obstacle_indirect):
+    d, e = obstacle_direct, obstacle_indirect
+    assert d.cost == pytest.approx(e.cost, rel=1e-5)
+    assert d.tf == pytest.approx(e.tf, abs=1e-4)
+    touch = [a for a in e.arcs if a.kind == "touch"]
+    assert len(touch) == 1
+    mu = d.constraint_multipliers["obstacle 0"]
+    assert np.all(mu["mu"] >= -1e-10)
+    # jump lam(t1+) = lam(t1-) + nu grad g: the rows' multipliers sum to nu
+    assert mu["total"] == pytest.approx(touch[0].multiplier, rel=1e-3)
+    t_active = mu["t"][mu["mu"] > 1e-3 * mu["total"]]
+    np.testing.assert_allclose(t_active, touch[0].t_start, atol=1e-3)
+    # Costates of the x1 axis, which no jump reaches (grad g = (0, 1) at the
+    # touch), agree with the exact ones at every node.
+    exact = e.sol(d.t_nodes)
+    np.testing.assert_allclose(d.lam_nodes[[0, 2]], exact[[4, 6]], atol=1e-6)
+    # The x2 axis has lam2 jumping by nu: its polynomial estimate oscillates
+    # (Gibbs), the control-based lam4 = -2 (1 - w) u2 stays within 1e-3.
+    np.testing.assert_allclose(d.lam_control[1], exact[7], atol=1e-3)
+
+
+def test_non_convergence_is_reported():
+    with pytest.warns(RuntimeWarning, match="direct"):
+        res = solve_direct(obstacle_slice(), n_nodes=20, max_iter=2, max_refine=0)
+    assert not res.success and res.status == 1
+    assert "SLSQP" in res.message
+    with pytest.raises(SliceFailure):
+        solve_direct(obstacle_slice(), n_nodes=20, max_iter=2, max_refine=0,
+                     raise_on_failure=True)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"n_nodes": 3}, "n_nodes"),
+        ({"n_nodes": (20, 10)}, "n_nodes"),
+        ({"n_nodes": "many"}, "n_nodes"),
+        ({"tol": -1.0}, "tol"),
+        ({"max_iter": 0}, "max_iter"),
+        ({"check_points": -1}, "check_points"),
+        ({"check_points": 1.5}, "check_points"),
+        ({"max_refine": -1}, "max_refine"),
+        ({"constraint_tol": 0.0}, "constraint_tol"),
+        ({"hamiltonian_tol": -1.0}, "hamiltonian_tol"),
+        ({"blas_threads": 0}, "blas_threads"),
+        ({"guess": object()}, "guess"),
+    ],
+)
+def test_bad_arguments(kwargs, name):
+    p = SliceProblem([0, 0, 0, 0], [L, 0, 0, 0], w=0.5)
+    with pytest.raises(ValueError, match=f"`{name}"):
+        solve_direct(p, **kwargs)
