@@ -1,0 +1,196 @@
+"""One call per slice: the indirect solution, its warm start and its cross-check.
+
+`solve_slice` solves a slice by one method and, by default, by the other too,
+and records how well the two agree (`cross_check`): the direct LGL solution
+(`~pontryagin_cov.direct.solve_direct`) is an independent check of the exact
+indirect one (`~pontryagin_cov.indirect.solve_indirect`), and a warm start for
+it.
+"""
+
+import logging
+import warnings
+
+import numpy as np
+
+from .direct import solve_direct
+from .indirect import solve_indirect
+from .results import CrossCheck
+
+__all__ = ["solve_slice", "cross_check", "CROSS_CHECK_TOLERANCES"]
+
+logger = logging.getLogger(__name__)
+
+#: Default agreement thresholds of `cross_check`. The costate difference is
+#: reported but not judged by default (``inf``): the direct costate estimate of
+#: a slice with a touch point is one polynomial through the jump of ``lam``,
+#: which oscillates (Gibbs) by a fraction of the jump.
+CROSS_CHECK_TOLERANCES = {
+    "cost_rtol": 1e-5,
+    "tf_atol": 1e-3,
+    "state_atol": 1e-3,
+    "costate_atol": np.inf,
+}
+
+_METHODS = ("indirect", "direct")
+_WARM_STARTS = ("direct", "analytic")
+
+
+def cross_check(a, b, *, n=1001, tolerances=None):
+    """Agreement of two solutions of the same slice.
+
+    Parameters
+    ----------
+    a, b : SliceResult
+        Solutions with ``sol(t)`` returning ``y = (x, lam)``, shape (8, m),
+        ``tf``, ``cost`` and ``max_hamiltonian``; ``a`` is the reference of
+        the relative cost difference.
+    n : int
+        Points of the common normalised time grid ``s = t / tf`` in ``[0, 1]``.
+    tolerances : dict, optional
+        Overrides of `CROSS_CHECK_TOLERANCES` (keys ``cost_rtol``, ``tf_atol``,
+        ``state_atol``, ``costate_atol``).
+
+    Returns
+    -------
+    CrossCheck
+        ``cost_rel_diff = |J_a - J_b| / |J_a|``, ``tf_diff = |tf_a - tf_b|``,
+        the largest state and costate differences on the grid
+        ``y_a(s tf_a) - y_b(s tf_b)``, both ``max |H|``, and ``agree``.
+
+    Notes
+    -----
+    The grid is normalised so that solutions with slightly different final
+    times are compared at the same phase of the sweep: a difference in ``tf``
+    is reported once, in ``tf_diff``, not again in every state.
+    """
+    tol = dict(CROSS_CHECK_TOLERANCES)
+    if tolerances is not None:
+        unknown = set(tolerances) - set(tol)
+        if unknown:
+            raise ValueError(f"`tolerances` has unknown keys {sorted(unknown)}; "
+                             f"expected some of {sorted(tol)}.")
+        tol.update({k: float(v) for k, v in tolerances.items()})
+    if int(n) < 2:
+        raise ValueError(f"`n` must be at least 2, got {n!r}.")
+    for name, r in (("a", a), ("b", b)):
+        if not callable(getattr(r, "sol", None)) or getattr(r, "tf", None) is None:
+            raise ValueError(f"`{name}` must be a solution with `sol(t)` and `tf`.")
+    s = np.linspace(0.0, 1.0, int(n))
+    ya = np.asarray(a.sol(s * a.tf), dtype=float)
+    yb = np.asarray(b.sol(s * b.tf), dtype=float)
+    cost_a, cost_b = float(a.cost), float(b.cost)
+    cost_rel = abs(cost_a - cost_b) / abs(cost_a) if cost_a != 0 else abs(cost_b)
+    tf_diff = abs(float(a.tf) - float(b.tf))
+    dx = float(np.max(np.abs(ya[:4] - yb[:4])))
+    dlam = float(np.max(np.abs(ya[4:] - yb[4:])))
+    diffs = {"cost_rtol": cost_rel, "tf_atol": tf_diff, "state_atol": dx, "costate_atol": dlam}
+    # NaN (a failed measurement) never agrees.
+    agree = all(diffs[k] <= tol[k] for k in diffs)
+    return CrossCheck(
+        cost_rel_diff=cost_rel,
+        tf_diff=tf_diff,
+        max_state_diff=dx,
+        max_costate_diff=dlam,
+        max_hamiltonian=(float(a.max_hamiltonian), float(b.max_hamiltonian)),
+        agree=bool(agree),
+        tolerances=tol,
+    )
+
+
+# `solve_slice` has a boolean argument of the same name.
+_compare = cross_check
+
+
+def solve_slice(problem, method="indirect", *, warm_start="direct", cross_check=True,
+                n_nodes=40, direct_options=None, indirect_options=None,
+                cross_check_tolerances=None, raise_on_failure=False):
+    """Solve one slice and cross-check it with the other method.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    method : {'indirect', 'direct'}
+        The solution returned.
+    warm_start : {'direct', 'analytic'}
+        Guess of the indirect solve: the direct LGL solution (when it
+        succeeded) or the closed-form free extremal. Ignored when
+        ``method='direct'`` (the indirect check then starts from the direct
+        solution).
+    cross_check : bool
+        Solve by the other method too (reusing the warm start when there is
+        one) and attach the comparison as ``result.cross_check``.
+    n_nodes : int or sequence of int
+        LGL nodes of the direct solve.
+    direct_options, indirect_options : dict, optional
+        Further keyword arguments of `solve_direct` and `solve_indirect`.
+    cross_check_tolerances : dict, optional
+        Overrides of `CROSS_CHECK_TOLERANCES`.
+    raise_on_failure : bool
+        Raise `~pontryagin_cov.results.SliceFailure` if the returned solution
+        failed (the auxiliary one only reports).
+
+    Returns
+    -------
+    SliceResult
+        The solution by ``method``, with ``cross_check`` (a `CrossCheck`, or
+        ``None``) and ``counterpart`` (the other method's `SliceResult`, or
+        ``None``).
+
+    Warns
+    -----
+    RuntimeWarning
+        When the two solutions disagree beyond the tolerances.
+
+    Examples
+    --------
+    >>> from pontryagin_cov import SliceProblem
+    >>> from pontryagin_cov.slice import solve_slice
+    >>> res = solve_slice(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5), n_nodes=20)
+    >>> res.method, res.cross_check.agree
+    ('indirect', True)
+    """
+    if method not in _METHODS:
+        raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
+    if warm_start not in _WARM_STARTS:
+        raise ValueError(f"`warm_start` must be one of {_WARM_STARTS}, got {warm_start!r}.")
+    for name, opts in (("direct_options", direct_options), ("indirect_options", indirect_options)):
+        if opts is not None and not isinstance(opts, dict):
+            raise ValueError(f"`{name}` must be a dict of keyword arguments, got {opts!r}.")
+        if opts and ("raise_on_failure" in opts or "guess" in opts):
+            raise ValueError(f"`{name}` must not set `raise_on_failure` or `guess`.")
+    dopts = dict(direct_options or {})
+    iopts = dict(indirect_options or {})
+
+    direct = indirect = None
+    if method == "direct":
+        direct = solve_direct(problem, n_nodes, raise_on_failure=raise_on_failure, **dopts)
+        main = direct
+        if cross_check:
+            indirect = solve_indirect(problem, guess=direct if direct.success else None, **iopts)
+    else:
+        if warm_start == "direct" or cross_check:
+            direct = solve_direct(problem, n_nodes, **dopts)
+        guess = direct if (warm_start == "direct" and direct.success) else None
+        if warm_start == "direct" and guess is None:
+            logger.info("direct warm start failed (%s); indirect from the closed form",
+                        direct.message)
+        indirect = solve_indirect(problem, guess=guess, raise_on_failure=raise_on_failure, **iopts)
+        indirect["warm_start"] = "direct" if guess is not None else "analytic"
+        main = indirect
+
+    other = indirect if main is direct else direct
+    main["counterpart"] = other if cross_check else None
+    main["cross_check"] = None
+    if cross_check:
+        cc = _compare(main, other, tolerances=cross_check_tolerances)
+        main["cross_check"] = cc
+        if not cc.agree:
+            warnings.warn(
+                f"{main.method} and {other.method} solutions disagree: "
+                f"rel. dJ = {cc.cost_rel_diff:.3g}, dtf = {cc.tf_diff:.3g}, "
+                f"max dx = {cc.max_state_diff:.3g}, max dlam = {cc.max_costate_diff:.3g} "
+                f"(tolerances {cc.tolerances})",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+    return main

@@ -1,0 +1,117 @@
+"""solve_slice and cross_check: indirect and direct solutions compared."""
+
+import numpy as np
+import pytest
+
+from pontryagin_cov.direct import solve_direct
+from pontryagin_cov.guess import free_extremal
+from pontryagin_cov.indirect import solve_indirect
+from pontryagin_cov.problem import Circle, SliceProblem
+from pontryagin_cov.results import CrossCheck
+from pontryagin_cov.slice import CROSS_CHECK_TOLERANCES, cross_check, solve_slice
+
+
+def obstacle_slice():
+    return SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5,
+                        corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
+
+
+@pytest.fixture(scope="module")
+def obstacle_result():
+    return solve_slice(obstacle_slice())
+
+
+def test_obstacle_slice_warm_started_and_checked(obstacle_result):
+    res = obstacle_result
+    assert res.success and res.method == "indirect" and res.warm_start == "direct"
+    assert res.counterpart.method == "direct" and res.counterpart.success
+    cc = res.cross_check
+    assert isinstance(cc, CrossCheck) and cc.agree
+    # The record holds the measured differences, recomputed here by hand.
+    d = res.counterpart
+    assert cc.cost_rel_diff == pytest.approx(abs(res.cost - d.cost) / res.cost, rel=1e-12)
+    assert cc.cost_rel_diff < 1e-5
+    assert cc.tf_diff == pytest.approx(abs(res.tf - d.tf), rel=1e-12)
+    s = np.linspace(0, 1, 1001)
+    dx = np.max(np.abs(res.sol(s * res.tf)[:4] - d.sol(s * d.tf)[:4]))
+    assert cc.max_state_diff == pytest.approx(dx, rel=1e-12)
+    assert cc.max_state_diff < 1e-3
+    assert cc.max_hamiltonian == (pytest.approx(res.max_hamiltonian), pytest.approx(d.max_hamiltonian))
+    # The same exact extremal as the indirect solver started from the closed form.
+    ref = solve_indirect(obstacle_slice())
+    assert res.cost == pytest.approx(ref.cost, rel=1e-9)
+    assert res.tf == pytest.approx(ref.tf, abs=1e-7)
+
+
+def test_free_slice_analytic_warm_start_matches_closed_form():
+    p = SliceProblem([0, 0, 1, 0], [10, 0.5, 1, 0], w=0.3)
+    exact = free_extremal(p)
+    res = solve_slice(p, warm_start="analytic", n_nodes=20)
+    assert res.warm_start == "analytic" and res.method == "indirect"
+    assert res.cost == pytest.approx(exact.cost, rel=1e-9)
+    assert res.counterpart.cost == pytest.approx(exact.cost, rel=1e-9)
+    cc = res.cross_check
+    assert cc.agree
+    assert cc.cost_rel_diff < 1e-9 and cc.tf_diff < 1e-7
+    # no touch point: the direct costate estimates are exact too
+    assert cc.max_costate_diff < 1e-5
+
+
+def test_direct_method_checked_by_indirect():
+    p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5)
+    res = solve_slice(p, method="direct", n_nodes=20)
+    assert res.method == "direct" and res.counterpart.method == "indirect"
+    assert res.tf == pytest.approx(60**0.5, abs=1e-7)
+    assert res.cross_check.agree and res.cross_check.tf_diff < 1e-7
+
+
+def test_no_cross_check():
+    p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5)
+    res = solve_slice(p, warm_start="analytic", cross_check=False)
+    assert res.cross_check is None and res.counterpart is None
+    assert res.tf == pytest.approx(60**0.5, abs=1e-7)
+
+
+def test_disagreement_warns(obstacle_result):
+    # A tolerance below the measured difference must trigger the warning.
+    measured = obstacle_result.cross_check.cost_rel_diff
+    assert measured > 0
+    with pytest.warns(RuntimeWarning, match="disagree"):
+        res = solve_slice(obstacle_slice(), warm_start="analytic",
+                          cross_check_tolerances={"cost_rtol": measured / 10})
+    assert not res.cross_check.agree
+    assert res.cross_check.tolerances["cost_rtol"] == measured / 10
+
+
+def test_cross_check_of_different_slices_disagrees():
+    # The free extremal through the disc against the solution around it.
+    p = obstacle_slice()
+    free = solve_direct(SliceProblem(p.x0, p.xf, p.w), n_nodes=20)
+    around = solve_direct(p, n_nodes=40)
+    cc = cross_check(around, free)
+    assert not cc.agree
+    assert cc.cost_rel_diff == pytest.approx(abs(around.cost - free.cost) / around.cost, rel=1e-12)
+    assert cc.cost_rel_diff > CROSS_CHECK_TOLERANCES["cost_rtol"]
+    # the detour over the disc: 0.45 - 0.375 at its top, more than 0.05
+    assert cc.max_state_diff > 0.05
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"method": "shooting"}, "method"),
+        ({"warm_start": "random"}, "warm_start"),
+        ({"direct_options": [1]}, "direct_options"),
+        ({"indirect_options": {"guess": None}}, "indirect_options"),
+    ],
+)
+def test_bad_arguments(kwargs, name):
+    with pytest.raises(ValueError, match=f"`{name}`"):
+        solve_slice(SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5), **kwargs)
+
+
+def test_cross_check_bad_tolerance_key():
+    p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5)
+    r = solve_direct(p, n_nodes=12)
+    with pytest.raises(ValueError, match="`tolerances`"):
+        cross_check(r, r, tolerances={"J": 1.0})
