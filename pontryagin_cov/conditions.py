@@ -22,7 +22,7 @@ constraint ``g >= 0`` at a free time ``t1``) are derived here too::
 
     x(t1+)   = x(t1-),      g(x(t1)) = 0,
     lam(t1+) = lam(t1-) + nu * dg/dx,   nu >= 0,
-    H(t1+)   = H(t1-).
+    H(t1+)   = H(t1-),   which with the jump is  nu * dg/dt(t1) = 0.
 """
 
 import functools
@@ -188,6 +188,8 @@ class NecessaryConditions:
             "constraint": sp.Eq(g, 0),
             "costate": sp.Eq(lam_plus, lam_minus + self.nu * grad_g),
             "hamiltonian": sp.Eq(H_of(lam_plus), H_of(lam_minus)),
+            # H(t1+) - H(t1-) = nu dg/dt: for nu != 0, H continuity is tangency.
+            "tangency": sp.Eq(grad_g[0] * x3 + grad_g[1] * x4, 0),
             "multiplier_sign": sp.Ge(self.nu, 0),
         }
 

@@ -21,6 +21,7 @@ The route, for a slice with constraints:
 
 import logging
 import time
+from dataclasses import replace
 
 import numpy as np
 from scipy.integrate import solve_bvp
@@ -36,6 +37,8 @@ __all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation"]
 logger = logging.getLogger(__name__)
 
 _METHODS = ("auto", "exact", "penalty")
+EXACT_MAX_NODES = 1000  # an exact (piecewise-cubic) solve needing more is diverging
+SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the exact solve
 
 
 def _initial_mesh(problem, guess, n=11):
@@ -76,7 +79,14 @@ class MultiArcBVP:
         x_0(0) = x0,   x_K(1) = xf,   H(y_K(1)) = 0,
         at junction j (left = y_{j-1}(1), right = y_j(0), constraint g_j):
           x_right = x_left,  lam_right = lam_left + nu_j dg_j/dx,
-          g_j(x_left) = 0,   H(right) = H(left).
+          g_j(x_left) = 0,   dg_j/dt(x_left) = 0.
+
+    The last condition stands in for the continuity of H: with the jump above,
+    ``H(right) - H(left) = nu_j dg_j/dt``, so for ``nu_j != 0`` the two are the
+    same, but H continuity is also met by ``nu_j = 0`` at any point where the
+    path merely crosses the boundary, a spurious root that Newton's method
+    finds from a seed that cuts through an obstacle. Tangency excludes it; the
+    continuity of H is then verified on the solution.
 
     Parameters
     ----------
@@ -128,7 +138,7 @@ class MultiArcBVP:
             jump = np.zeros(4)
             jump[:2] = nu * grad_g(left[0], left[1])
             r += [right[:4] - left[:4], right[4:] - left[4:] - jump,
-                  [g(left[0], left[1])], [H(right) - H(left)]]
+                  [g(left[0], left[1])], [grad_g(left[0], left[1]) @ left[2:4]]]
         return np.concatenate(r)
 
     def bc_jac(self, ya, yb, p):
@@ -158,13 +168,14 @@ class MultiArcBVP:
             dyb[row + 4 : row + 8, L] = blk
             dp[row + 4 : row + 6, self.n_arcs + j - 1] = -gg
             # g(x_left) = 0
-            dyb[row + 8, L][:2] = gg
             blk = dyb[row + 8, L]
             blk[:2] = gg
             dyb[row + 8, L] = blk
-            # H continuity
-            dya[row + 9, R] = self.num.grad_H(right)
-            dyb[row + 9, L] = -self.num.grad_H(left)
+            # tangency dg/dt = grad g . v = 0
+            blk = dyb[row + 9, L]
+            blk[:2] = hess_g(left[0], left[1]) @ left[2:4]
+            blk[2:4] = gg
+            dyb[row + 9, L] = blk
             row += 10
         return dya, dyb, dp
 
@@ -200,6 +211,50 @@ class MultiArcBVP:
         return out
 
 
+def _lift_seed(problem, seed, tf, contacts):
+    """Move a seed onto its contacts: each contact point is pushed to the constraint.
+
+    A seed that cuts through an obstacle (the free extremal) is shifted, at each
+    contact time ``t_c``, by the offset ``d_c`` from its position to the nearest
+    boundary point, blended in and out by cubic Hermite ramps that reach
+    neighbouring contacts (or the ends) with zero offset and zero slope.
+    Positions get ``d_c phi(t)`` and velocities ``d_c phi'(t)``; costates are
+    kept.
+    """
+    times = np.array([c.t for c in contacts])
+    offsets = []
+    for c in contacts:
+        x = seed(np.array([c.t]))[:2, 0]
+        con = problem.constraints[c.index]
+        d = float(con.distance(x[0], x[1]))
+        if con.kind == "circle":
+            a, b, rho = con.params
+            r = x - np.array([a, b])
+            n = r / max(np.hypot(*r), 1e-12)
+        else:
+            n = np.array(con.params[:2])
+        offsets.append(-min(d, 0.0) * n)
+    edges = np.concatenate([[0.0], times, [tf]])
+
+    def lifted(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        y = np.array(seed(t), dtype=float)
+        for k, off in enumerate(offsets):
+            lo, tc, hi = edges[k], edges[k + 1], edges[k + 2]
+            phi = np.zeros_like(t)
+            dphi = np.zeros_like(t)
+            for a, b in ((lo, tc), (hi, tc)):
+                sel = (t >= min(a, b)) & (t <= max(a, b))
+                s_ = (t[sel] - a) / (b - a)
+                phi[sel] = s_**2 * (3 - 2 * s_)
+                dphi[sel] = 6 * s_ * (1 - s_) / (b - a)
+            y[:2] += off[:, None] * phi
+            y[2:4] += off[:, None] * dphi
+        return y
+
+    return lifted
+
+
 def _nu_estimate(problem, seed, contact, nc):
     """Jump multiplier suggested by a seed: the costate change across the contact."""
     c = problem.constraints[contact.index]
@@ -212,14 +267,21 @@ def _nu_estimate(problem, seed, contact, nc):
     return max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
 
 
-def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6):
-    """Active-set loop on the touch points. Returns ``(res, bvp, niter, log)`` or ``None``."""
+def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
+                 _current=None):
+    """Active-set loop on the touch points.
+
+    Returns ``((res, bvp, trajectory, niter), message)``, or ``(None, why)``.
+    """
     nc = necessary_conditions()
-    if any(c.kind != "touch" for c in contacts):
-        return None, "a boundary arc was detected; only touch points are solved exactly"
-    current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
+    pruned = _current
+    if _current is not None:
+        current, guess_seed = list(_current), seed
+    else:
+        current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
+        guess_seed = _lift_seed(problem, seed, tf, contacts)
     niter = 0
-    guess_seed, guess_tf = seed, tf
+    guess_tf = tf
     for _ in range(max_updates):
         current.sort(key=lambda c: c[1])
         times = np.array([c[1] for c in current])
@@ -227,8 +289,11 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
             return None, "contact times are not strictly inside (0, tf)"
         bvp = MultiArcBVP(problem, [c[0] for c in current])
         tau, Y, p = bvp.initial_guess(guess_seed, guess_tf, times, [c[2] for c in current])
+        # Every arc of an exact extremal is a cubic, which the collocation
+        # solves exactly on a coarse mesh: a solve that needs many nodes is
+        # diverging, so it is cut short.
         res = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
-                        tol=tol, max_nodes=max_nodes)
+                        tol=tol, max_nodes=min(max_nodes, EXACT_MAX_NODES))
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):
@@ -246,6 +311,17 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
             continue
         worst, per = dense_violation(problem, traj, traj.tf)
         if worst <= tolerances.constraint:
+            if pruned is None and len(current) > 1 and np.any(nus <= tolerances.constraint):
+                # Junctions with nu = 0 are inactive: solve once more without them.
+                keep = nus > tolerances.constraint
+                edges = np.cumsum(T)[:-1]
+                pruned = [(i, float(t_), float(nu)) for (i, _, _), t_, nu, k in
+                          zip(current, edges, nus, keep) if k]
+                found, _ = _solve_exact(problem, traj, traj.tf, [], tol=tol,
+                                        max_nodes=max_nodes, tolerances=tolerances,
+                                        max_updates=1, _current=pruned)
+                if found is not None:
+                    return found, "exact multi-arc extremal"
             return (res, bvp, traj, niter), "exact multi-arc extremal"
         # An unlisted violation: add it as a contact and solve again.
         name, (dmin, tmin) = min(per.items(), key=lambda kv: kv[1][0])
@@ -257,6 +333,45 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         current.append((index, tmin, 0.0))
         guess_seed, guess_tf = traj, traj.tf
     return None, "active-set updates did not settle"
+
+
+def _structures(contacts, tf, long_fraction=0.05):
+    """Candidate junction structures of a seed's contacts, most likely first.
+
+    1. One touch point per contact at its deepest time, except that a contact
+       classified as a boundary arc gets two junctions, at its entry and exit.
+    2. If some contact spans more than ``long_fraction * tf``: entry and exit
+       junctions for each long contact. For a flat constraint (a corridor
+       edge) this is exact: between two touch points at the same height with
+       zero normal velocity, the free arc is the boundary arc itself (x2
+       constant, u2 = 0), so a boundary arc of a half-plane needs no extra
+       conditions beyond its entry and exit junctions.
+    """
+    def split(c):
+        return [replace(c, t=c.t_start, kind="touch"), replace(c, t=c.t_end, kind="touch")]
+
+    first = []
+    for c in contacts:
+        first += split(c) if c.kind == "boundary" else [c]
+    out = [first]
+    if any(c.t_end - c.t_start > long_fraction * tf for c in contacts):
+        second = []
+        for c in contacts:
+            second += split(c) if c.t_end - c.t_start > long_fraction * tf else [c]
+        if second != first:
+            out.append(second)
+    return out
+
+
+def _solve_structures(problem, seed, tf, contacts, **kw):
+    """Try each candidate structure of `_structures`; the first verified one wins."""
+    whys = []
+    for structure in _structures(contacts, tf):
+        found, why = _solve_exact(problem, seed, tf, structure, **kw)
+        if found is not None:
+            return found, why
+        whys.append(why)
+    return None, " / ".join(whys) if whys else "no contact found"
 
 
 def _junction_times(T, dropped):
@@ -402,7 +517,7 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
     failures = []
     if method != "penalty":
         contacts = detect_contacts(problem, free, free.tf, band=0.0)
-        found, why = _solve_exact(problem, free, free.tf, contacts, tol=tol,
+        found, why = _solve_structures(problem, free, free.tf, contacts, tol=tol,
                                   max_nodes=max_nodes, tolerances=tols)
         if found is not None:
             r, bvp, traj, n_exact = found
@@ -413,7 +528,8 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                                 solve_time=time.perf_counter() - started, **common)
         failures.append(f"free seed: {why}")
 
-    target = penalty_tol if method == "penalty" else 10 * penalty_tol
+    # As a seed the penalty solution needs the contact structure only, not accuracy.
+    target = penalty_tol if method == "penalty" else SEED_VIOLATION
     cont = penalty_continuation(problem, (res.x, res.y, res.p), target=target,
                                 max_nodes=max_nodes)
     niter += cont["niter"]
@@ -427,7 +543,7 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
     pen = _single_trajectory(cont["res"])
     if method != "penalty":
         contacts = detect_contacts(problem, pen, pen.tf, band=10 * penalty_tol)
-        found, why = _solve_exact(problem, pen, pen.tf, contacts, tol=tol,
+        found, why = _solve_structures(problem, pen, pen.tf, contacts, tol=tol,
                                   max_nodes=max_nodes, tolerances=tols)
         if found is not None:
             r, bvp, traj, n_exact = found
@@ -445,12 +561,16 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                                 n_nodes=cont["res"].x.size,
                                 continuation_steps=cont["steps"], arcs=[], seed="penalty",
                                 solve_time=time.perf_counter() - started, **common)
-        if not cont["reached"] or cont["violation"] > penalty_tol:
-            cont = penalty_continuation(problem, (cont["res"].x, cont["res"].y, cont["res"].p),
+        if cont["violation"] > penalty_tol:
+            more = penalty_continuation(problem, (cont["res"].x, cont["res"].y, cont["res"].p),
                                         target=penalty_tol, mu0=cont["mu"] * 10,
                                         max_nodes=max_nodes)
-            niter += cont["niter"]
-            pen = _single_trajectory(cont["res"]) if cont["res"] is not None else pen
+            niter += more["niter"]
+            if more["res"] is not None:
+                more["steps"] += cont["steps"]
+                more["history"] = cont["history"] + more["history"]
+                cont = more
+                pen = _single_trajectory(cont["res"])
     pen_tols = Tolerances(hamiltonian=hamiltonian_tol, constraint=penalty_tol)
     note = "penalty-only solution (mu = %.3g, violation %.3g)" % (cont.get("mu", np.nan),
                                                                    cont["violation"])
