@@ -1,0 +1,236 @@
+"""Figures of a coverage plan (matplotlib, imported lazily; no pyplot, so Agg-safe).
+
+* `plot_coverage`: the report's Figs. 9/10: field, obstacles, sweep paths,
+  turn connectors, covered area shaded, infeasible sweeps marked;
+* `plot_cumulative`: Figs. 11/13: cumulative area, time and energy per iteration;
+* `plot_states_controls`: Figs. 12/14: states and controls of each slice;
+* `plot_costates_hamiltonian`: costates and ``H(t)`` (beyond the report);
+* `save_figures`: all of them as PNG (and PDF/SVG on request), written atomically.
+
+States, controls and costates are drawn in each slice's own frame (``x1``
+along the direction of travel, ``x2`` across, zero on the sweep line).
+"""
+
+import io
+import logging
+import os
+
+import numpy as np
+
+__all__ = [
+    "plot_coverage",
+    "plot_cumulative",
+    "plot_states_controls",
+    "plot_costates_hamiltonian",
+    "save_figures",
+    "FORMATS",
+]
+
+logger = logging.getLogger(__name__)
+
+FORMATS = ("png", "pdf", "svg")
+
+
+def _figure(**kw):
+    from matplotlib.figure import Figure
+
+    return Figure(**kw)
+
+
+def _solved(plan):
+    return [(sl, res) for sl, res in zip(plan.geometry, plan.slices) if res.success]
+
+
+def _add_polygon(ax, geom, **kw):
+    """Fill a shapely (Multi)Polygon, holes included."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
+
+    polys = getattr(geom, "geoms", [geom])
+    for i, g in enumerate(polys):
+        if i:
+            kw.pop("label", None)
+        if g.is_empty or g.geom_type != "Polygon":
+            continue
+        verts, codes = [], []
+        for ring in [g.exterior, *g.interiors]:
+            xy = np.asarray(ring.coords)
+            verts.append(xy)
+            codes.append([Path.MOVETO] + [Path.LINETO] * (len(xy) - 2) + [Path.CLOSEPOLY])
+        ax.add_patch(PathPatch(Path(np.vstack(verts), np.concatenate(codes)), **kw))
+
+
+def plot_coverage(plan, ax=None, shade=True, title=None):
+    """Field, obstacles, paths, connectors and the covered area (report Figs. 9/10).
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+    ax : matplotlib Axes, optional
+    shade : bool
+        Shade the covered area (union of the swaths in the free area).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import shapely
+    from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
+
+    from .metrics import _swath
+
+    if ax is None:
+        fig = _figure(figsize=(7, 7.6), layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    field = plan.field
+    paths = plan.paths()
+    if shade and any(p is not None for p in paths):
+        free = field.polygon()
+        for o in plan.obstacles:
+            free = free.difference(shapely.Point(o.x, o.y).buffer(o.r, quad_segs=32))
+        cover = shapely.union_all([_swath(p, plan.radius, 16) for p in paths if p is not None])
+        _add_polygon(ax, cover.intersection(free), facecolor="0.85", edgecolor="none",
+                     label="covered", zorder=1)
+    ax.add_patch(PolygonPatch(field.vertices, closed=True, fill=False, edgecolor="k", lw=1.5,
+                              zorder=3))
+    for o in plan.obstacles:
+        ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k", edgecolor="k", zorder=4))
+    first = True
+    for p in paths:
+        if p is not None:
+            ax.plot(p[0], p[1], color="tab:blue", lw=0.9, zorder=5,
+                    label="sweep paths" if first else None)
+            first = False
+    for i, c in enumerate(plan.connectors):
+        ax.plot(c[0], c[1], color="tab:orange", lw=0.9, ls="--", zorder=5,
+                label="turns (not optimised)" if i == 0 else None)
+    first = True
+    for sl, res in zip(plan.geometry, plan.slices):
+        if not res.success:
+            ax.plot([sl.start[0], sl.end[0]], [sl.start[1], sl.end[1]], color="tab:red",
+                    lw=1.2, ls=":", zorder=6,
+                    label="infeasible / failed sweep" if first else None)
+            first = False
+    x0, y0, x1, y1 = field.bounds
+    pad = 0.03 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    m = plan.metrics
+    ax.set_title(title or (f"{len(plan.slices)} sweeps, {len(plan.obstacles)} obstacles: "
+                           f"coverage {m.coverage_fraction:.4f}, time {m.time:.2f}"))
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize="small")
+    return fig
+
+
+def plot_cumulative(plan):
+    """Cumulative area covered, time and energy per iteration (report Figs. 11/13)."""
+    fig = _figure(figsize=(11, 3.5), layout="constrained")
+    cum = plan.metrics.cumulative
+    k = np.arange(1, len(plan.slices) + 1)
+    for ax, key, label in zip(fig.subplots(1, 3), ("area", "time", "energy"),
+                              ("area covered", "time", r"energy $\int |u|^2 dt$")):
+        ax.plot(k, cum[key], marker=".", lw=1)
+        ax.set_xlabel("iteration (sweep)")
+        ax.set_ylabel(f"cumulative {label}")
+        ax.grid(alpha=0.3)
+    bad = [r["index"] + 1 for r in plan.slices if not r.success]
+    if bad:
+        for ax in fig.axes:
+            for b in bad:
+                ax.axvline(b, color="tab:red", lw=0.6, ls=":")
+    return fig
+
+
+def _each_slice(plan, slices):
+    pairs = _solved(plan)
+    if slices is not None:
+        wanted = set(slices)
+        pairs = [(sl, res) for sl, res in pairs if sl.index in wanted]
+    return pairs
+
+
+def plot_states_controls(plan, slices=None):
+    """States ``x1..x4`` and controls ``u1, u2`` against time (report Figs. 12/14).
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+    slices : iterable of int, optional
+        Slice indices to draw (default: every solved slice).
+    """
+    fig = _figure(figsize=(11, 6), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    labels = ["$x_1$ (along)", "$x_2$ (across)", "$x_3$", "$x_4$", "$u_1$", "$u_2$"]
+    for sl, res in _each_slice(plan, slices):
+        rows = list(res.x) + list(res.u)
+        for ax, row in zip(axes, rows):
+            ax.plot(res.t, row, lw=0.7)
+    for ax, lab in zip(axes, labels):
+        ax.set_xlabel("t")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_costates_hamiltonian(plan, slices=None):
+    """Costates ``lam1..lam4`` and the Hamiltonian ``H(t)`` of each slice."""
+    fig = _figure(figsize=(11, 6), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    labels = [r"$\lambda_1$", r"$\lambda_2$", r"$\lambda_3$", r"$\lambda_4$", "$H$"]
+    for sl, res in _each_slice(plan, slices):
+        for ax, row in zip(axes, list(res.lam) + [np.asarray(res.hamiltonian)]):
+            ax.plot(res.t, row, lw=0.7)
+    for ax, lab in zip(axes, labels):
+        ax.set_xlabel("t")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[5].set_axis_off()
+    return fig
+
+
+def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
+    """Write every figure of `plan` into `out_dir`, atomically.
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+    out_dir : str or path
+        Created if missing.
+    formats : sequence of {'png', 'pdf', 'svg'}
+    dpi : int
+    slices : iterable of int, optional
+        Slices drawn in the trajectory figures.
+
+    Returns
+    -------
+    list of str
+        The written files: ``coverage``, ``cumulative``, ``states_controls``
+        and ``costates_hamiltonian``, one per format.
+    """
+    from .planner import atomic_write_bytes
+
+    formats = (formats,) if isinstance(formats, str) else tuple(formats)
+    for f in formats:
+        if f not in FORMATS:
+            raise ValueError(f"`formats` entries must be among {FORMATS}, got {f!r}.")
+    os.makedirs(out_dir, exist_ok=True)
+    figures = {
+        "coverage": plot_coverage(plan),
+        "cumulative": plot_cumulative(plan),
+        "states_controls": plot_states_controls(plan, slices),
+        "costates_hamiltonian": plot_costates_hamiltonian(plan, slices),
+    }
+    written = []
+    for name, fig in figures.items():
+        for f in formats:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=f, dpi=dpi)
+            written.append(atomic_write_bytes(os.path.join(out_dir, f"{name}.{f}"),
+                                              buf.getvalue()))
+    logger.info("wrote %d figures into %s", len(written), out_dir)
+    return written
