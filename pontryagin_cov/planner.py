@@ -77,6 +77,10 @@ def atomic_write_bytes(path, data):
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        # mkstemp creates the file 0600; give it the usual umask-based mode.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -273,7 +277,7 @@ def _check_feasible(sl, local_discs, ids, obstacles):
 
 
 def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_speed=1.0,
-                preset=None, alternate=None, x1_bounds=True):
+                preset=None, alternate=None, x1_bounds=False):
     """The sweep slices of a field (steps 1-5 of the module notes), not solved.
 
     Parameters
@@ -293,6 +297,11 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
         Back and forth (default) or all in the same direction (``'report'``).
     x1_bounds : bool
         Bound ``x1`` by the sweep's ends (the field edges), as the report does.
+        Off by default: these bounds are active at both end points (``g = 0``
+        at ``t = 0`` and ``tf``), which `solve_indirect` currently takes for
+        contacts outside ``(0, tf)`` and fails on; with ``x3 > 0`` at both ends
+        they are inactive in the interior, and the plan measures how far any
+        path leaves the field (``field_exit``) instead.
 
     Returns
     -------
@@ -506,6 +515,8 @@ class CoveragePlan(OptimizeResult):
     message : str
     cross_check : bool
         Whether the slices were cross-checked (False when requested but unavailable).
+    field_exit : float
+        Farthest any solved path leaves the field (a distance, >= 0).
     solve_time : float
         Wall time of the solves (s); ``wall_time`` includes geometry and metrics.
     """
@@ -630,7 +641,7 @@ def _jsonable(v):
 def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset=None,
                   method="indirect", cross_check=False, *, theta=None, alternate=None,
                   warm_start="auto", include_connectors=False, solver_options=None,
-                  progress=None):
+                  progress=None, x1_bounds=False):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -663,6 +674,8 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         previous one was solved with an obstacle in common.
     include_connectors : bool
         Count the connectors' swaths as covered area (see `metrics`).
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends (see `make_slices`).
     solver_options : dict, optional
         Passed to the slice solver (e.g. ``tol``, ``max_nodes``).
     progress : callable, optional
@@ -686,7 +699,7 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
     obstacles = as_obstacles(obstacles)
     geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
                                 boundary_speed=boundary_speed, preset=preset,
-                                alternate=alternate)
+                                alternate=alternate, x1_bounds=x1_bounds)
     if alternate is None:
         alternate = preset != "report"
     run, checked = _solver(method, cross_check)
@@ -734,6 +747,8 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         connectors=connectors, include_connectors=include_connectors,
         reference_path_length=sum(sl.length for sl, s in zip(geometry, ok) if s),
     )
+    exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
+    field_exit = max(max(exits, default=0.0), 0.0)
     n_inf = sum(1 for r in results if r.status == INFEASIBLE)
     n_ok = sum(ok)
     n_fail = len(results) - n_ok - n_inf
@@ -757,6 +772,6 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         msa=msa, geometry=geometry, slices=results, connectors=connectors, metrics=metrics,
         n_solved=n_ok, n_failed=n_fail, n_infeasible=n_inf, success=n_fail == 0,
         status=status, message=message, cross_check=checked, warm_start=warm_start,
-        alternate=bool(alternate), solve_time=solve_time,
+        alternate=bool(alternate), solve_time=solve_time, field_exit=field_exit,
         wall_time=time.perf_counter() - wall0,
     )

@@ -1,0 +1,211 @@
+"""Slices of a field, Algorithm 1 and `plan_coverage`, against closed forms."""
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from pontryagin_cov.field import Field, random_obstacles
+from pontryagin_cov.planner import INFEASIBLE, _MappedGuess, make_slices, plan_coverage
+from pontryagin_cov.problem import Circle
+
+
+def free_sweep_time(L, v, w):
+    """Optimal tf of a straight sweep of length L with speed v at both ends.
+
+    J(T) = w T + (1 - w) 12 (L - v T)^2 / T^3 (the lateral axis is at rest);
+    dJ/dT = w - (1 - w) 12 (L - v T)(3 L - v T) / T^4 = 0 on (0, L / v).
+    """
+    dJ = lambda T: w - (1 - w) * 12 * (L - v * T) * (3 * L - v * T) / T**4
+    return brentq(dJ, 1e-3 * L / max(v, 1e-3), L / v if v else 100 * L, xtol=1e-14, rtol=1e-15)
+
+
+def rotation(deg):
+    a = math.radians(deg)
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+
+@pytest.mark.parametrize("r, n", [(0.1, 50), (0.125, 40), (0.25, 20)])
+def test_sweep_counts_of_the_original_experiment(r, n):
+    slices, msa = make_slices(Field.rectangle(10, 10), r)
+    assert len(slices) == n
+    assert msa.theta == 0.0
+    assert [s.offset for s in slices] == pytest.approx(r + 2 * r * np.arange(n), abs=1e-12)
+
+
+def test_slices_of_a_rotated_rectangle():
+    R = rotation(30.0)
+    field = Field((R @ np.array([[0, 10, 10, 0], [0, 0, 2, 2]], dtype=float)).T)
+    slices, msa = make_slices(field, 0.25)
+    assert msa.theta_deg == pytest.approx(30.0, abs=1e-9)
+    assert len(slices) == 4
+    for k, sl in enumerate(slices):
+        b = 0.25 + 0.5 * k
+        ends = [R @ [0.0, b], R @ [10.0, b]]
+        start, end = ends if k % 2 == 0 else ends[::-1]
+        assert sl.start == pytest.approx(start, abs=1e-12)
+        assert sl.end == pytest.approx(end, abs=1e-12)
+        assert sl.length == pytest.approx(10.0, rel=1e-12)
+        assert sl.problem.x0 == pytest.approx([0, 0, 1, 0], abs=1e-12)
+        assert sl.problem.xf == pytest.approx([10, 0, 1, 0], abs=1e-12)
+        # x1 of the slice frame points along the direction of travel.
+        assert sl.frame.to_field([[10.0], [0.0]])[:, 0] == pytest.approx(end, abs=1e-12)
+    # Corridors +-2r clipped to the field, in each slice's own x2.
+    assert slices[0].corridor == pytest.approx((-0.25, 0.5))
+    assert slices[1].corridor == pytest.approx((-0.5, 0.5))
+    assert slices[3].corridor == pytest.approx((-0.25, 0.5))  # reversed: x2 points down
+
+
+def test_slices_of_a_hexagon():
+    ang = np.radians(np.arange(0, 360, 60))
+    field = Field(np.c_[np.cos(ang), np.sin(ang)])
+    r = math.sqrt(3) / 8
+    slices, msa = make_slices(field, r, boundary_speed=0.0)
+    assert np.degrees(msa.ties) == pytest.approx([0, 60, 120], abs=1e-9)
+    assert len(slices) == 4
+    for k, sl in enumerate(slices):
+        y = -math.sqrt(3) / 2 + r + 2 * r * k
+        half = 1 - abs(y) / math.sqrt(3)  # chord of the hexagon at height y
+        assert sl.offset == pytest.approx(y, abs=1e-12)
+        assert sl.length == pytest.approx(2 * half, rel=1e-12)
+        assert sorted([sl.start[0], sl.end[0]]) == pytest.approx([-half, half], abs=1e-12)
+        assert sl.problem.x0[2] == 0.0 and sl.problem.xf[2] == 0.0  # rest to rest
+
+
+def test_report_preset_corridor_and_direction():
+    slices, _ = make_slices(Field.rectangle(10, 10), 0.125, preset="report")
+    assert all(s.forward for s in slices)
+    assert slices[5].corridor == pytest.approx((-0.25 + 0.01, 0.25))
+    assert slices[0].corridor == pytest.approx((-0.125, 0.25))  # clipped to the field
+    assert slices[39].corridor == pytest.approx((-0.24, 0.125))
+
+
+def test_obstacles_assigned_to_the_corridors_they_reach():
+    ob = Circle(5.0, 1.0, 0.2)  # y in [0.8, 1.2]
+    slices, _ = make_slices(Field.rectangle(10, 10), 0.125, [ob])
+    # Corridors of sweep k: [0.125 + 0.25 k - 0.25, 0.125 + 0.25 k + 0.25].
+    reached = [s.index for s in slices if s.obstacle_ids]
+    assert reached == [2, 3, 4, 5]
+    loc = slices[3].problem.obstacles[0]  # reversed sweep at y = 0.875
+    assert (loc.x, loc.y, loc.r) == pytest.approx((5.0, -0.125, 0.2))
+
+
+def test_blocking_obstacles_are_reported_and_the_plan_goes_on():
+    field = Field.rectangle(10, 1.0)
+    # Sweep 1 (y = 0.375) has the corridor [0.125, 0.625]: the first disc spans it.
+    # Two touching discs at x = 7 span sweep 2's corridor [0.375, 0.875] together.
+    obs = [Circle(3.0, 0.375, 0.3), Circle(7.0, 0.5, 0.13), Circle(7.0, 0.76, 0.13)]
+    slices, _ = make_slices(field, 0.125, obs)
+    assert slices[1].infeasible is not None and slices[1].blocking == (0,)
+    assert "slice 1" in slices[1].infeasible and "obstacle 0" in slices[1].infeasible
+    assert slices[2].blocking == (1, 2)
+    assert slices[0].infeasible is None and slices[3].infeasible is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        plan = plan_coverage(field, 0.125, obstacles=obs)
+    assert len(plan.slices) == 4
+    assert [r.status == INFEASIBLE for r in plan.slices] == [False, True, True, False]
+    assert plan.n_infeasible == 2 and plan.n_solved == 2
+    assert plan.status == 2 and plan.success
+    assert plan.slices[1].blocking == (0,)
+
+
+def test_mapped_warm_start_reproduces_the_mirrored_free_solution():
+    # Consecutive free sweeps are mirror images: the previous solution mapped into
+    # the next frame (shift by 2r, reversal of time) is exactly the next solution.
+    plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, warm_start=False)
+    a, b = plan.slices[0], plan.slices[1]
+    g = _MappedGuess(a, plan.geometry[0], plan.geometry[1])
+    t = np.linspace(0, b.tf, 31)
+    assert g.tf == pytest.approx(b.tf, rel=1e-12)
+    assert g.sol(t) == pytest.approx(b.sol(t), abs=1e-9)
+
+
+def test_report_obstacle_free_run_total_time():
+    """Case 1: r = 0.1, w = 0.5, 50 sweeps, speed 1 at both ends (report preset)."""
+    plan = plan_coverage(Field.rectangle(10, 10), 0.1, w=0.5, preset="report")
+    T = free_sweep_time(10.0, 1.0, 0.5)
+    assert T == pytest.approx(5.877484899694811, rel=1e-12)
+    assert plan.success and plan.n_solved == 50
+    assert [r.tf for r in plan.slices] == pytest.approx([T] * 50, rel=1e-9)
+    m = plan.metrics
+    assert m.time == pytest.approx(50 * T, rel=1e-9)  # 293.874...
+    assert m.time == pytest.approx(293.26, rel=5e-3)  # the report's figure
+    J = 0.5 * T + 0.5 * 12 * (10 - T) ** 2 / T**3
+    assert m.cost == pytest.approx(50 * J, rel=1e-9)
+    assert m.energy == pytest.approx(50 * 12 * (10 - T) ** 2 / T**3, rel=1e-9)
+    assert m.coverage_fraction == pytest.approx(1.0, abs=1e-6)
+    assert m.area_covered == pytest.approx(100.0, abs=1e-4)
+    assert m.overlap == pytest.approx(0.0, abs=1e-6)
+    assert m.path_length == pytest.approx(500.0, rel=1e-9)
+    assert m.path_ratio == pytest.approx(1.0, rel=1e-9)
+    assert m.n_turns == 49
+
+
+def test_ten_obstacle_plan_every_slice_solved_or_infeasible(tmp_path):
+    obs = random_obstacles(10, seed=0)
+    plan = plan_coverage(Field.rectangle(10, 10), 0.125, w=0.5, obstacles=obs)
+    T = free_sweep_time(10.0, 1.0, 0.5)
+    J = 0.5 * T + 0.5 * 12 * (10 - T) ** 2 / T**3
+    assert len(plan.slices) == 40
+    for res in plan.slices:
+        assert res.success or res.status == INFEASIBLE, res.message
+        if res.success:
+            assert res.max_violation <= 1e-4
+            # Constraints can only make a slice dearer than the free sweep.
+            assert res.cost >= J * (1 - 1e-9)
+    m = plan.metrics
+    assert m.max_penetration <= 1e-4
+    assert plan.field_exit <= 1e-4
+    assert m.n_turns == 39
+    assert m.path_ratio >= 1.0
+    # Totals are the sums over the slices.
+    ok = [r for r in plan.slices if r.success]
+    assert m.time == pytest.approx(sum(r.tf for r in ok), rel=1e-12)
+    assert m.energy == pytest.approx(sum(r.energy for r in ok), rel=1e-12)
+    # plan.json: the inputs, the totals, and every slice with its samples.
+    path = plan.to_json(tmp_path / "plan.json")
+    data = json.loads(open(path).read())
+    assert set(data["totals"]) >= {"time", "energy", "cost", "area_covered",
+                                   "coverage_fraction", "overlap", "path_length"}
+    assert data["totals"]["time"] == pytest.approx(m.time, rel=1e-12)
+    assert data["inputs"]["radius"] == 0.125 and len(data["inputs"]["obstacles"]) == 10
+    assert len(data["slices"]) == 40
+    s0 = data["slices"][0]
+    assert s0["tf"] == pytest.approx(plan.slices[0].tf)
+    assert np.array(s0["trajectory"]["x"]).shape == (4, 101)
+    assert s0["trajectory"]["x"][0][-1] == pytest.approx(10.0, abs=1e-9)
+
+
+def test_figures_written(tmp_path):
+    plan = plan_coverage(Field.rectangle(4, 4), 1.0)
+    files = plan.plot(tmp_path, formats=("png", "svg"))
+    assert len(files) == 8
+    for f in files:
+        head = open(f, "rb").read(8)
+        assert head == b"\x89PNG\r\n\x1a\n" if f.endswith(".png") else head.startswith(b"<?xml")
+    with pytest.raises(ValueError, match="`formats`"):
+        plan.plot(tmp_path, formats=("gif",))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"radius": 0.0}, "`radius`"),
+        ({"radius": 20.0}, "`radius`"),
+        ({"preset": "paper"}, "`preset`"),
+        ({"method": "shooting"}, "`method`"),
+        ({"boundary_speed": -1.0}, "`boundary_speed`"),
+        ({"warm_start": "yes"}, "`warm_start`"),
+        ({"w": 1.0}, "`w`"),
+        ({"obstacles": [(12, 5, 0.1)]}, r"`obstacles\[0\]`"),
+    ],
+)
+def test_bad_arguments_name_themselves(kwargs, match):
+    args = {"field": Field.rectangle(10, 10), "radius": 0.5}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        plan_coverage(**args)
