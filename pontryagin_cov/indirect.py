@@ -24,6 +24,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that out of solve times)
 from scipy.integrate import solve_bvp
 
 from .arcs import detect_contacts
@@ -211,6 +212,25 @@ class MultiArcBVP:
         return out
 
 
+def _circle_offset(problem, con, x):
+    """Offset from a point inside a circle to the side of it the path should take.
+
+    The point is moved across the sweep (along x2) to the circle's upper or
+    lower boundary, whichever is nearer among those that the half-plane
+    constraints (the corridor) allow; without a feasible side, radially.
+    """
+    a, b, rho = con.params
+    h = np.sqrt(max(rho**2 - (x[0] - a) ** 2, 0.0))
+    sides = [np.array([x[0], b + h]), np.array([x[0], b - h])]
+    halfplanes = [c for c in problem.constraints if c.kind == "halfplane"]
+    feasible = [q for q in sides if all(c.g(q[0], q[1]) >= 0 for c in halfplanes)]
+    if feasible:
+        q = min(feasible, key=lambda q: abs(q[1] - x[1]))
+        return q - x
+    r = x - np.array([a, b])
+    return (rho - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12)
+
+
 def _lift_seed(problem, seed, tf, contacts):
     """Move a seed onto its contacts: each contact point is pushed to the constraint.
 
@@ -227,13 +247,12 @@ def _lift_seed(problem, seed, tf, contacts):
         x = seed(np.array([c.t]))[:2, 0]
         con = problem.constraints[c.index]
         d = float(con.distance(x[0], x[1]))
-        if con.kind == "circle":
-            a, b, rho = con.params
-            r = x - np.array([a, b])
-            n = r / max(np.hypot(*r), 1e-12)
+        if d >= 0:
+            offsets.append(np.zeros(2))
+        elif con.kind == "circle":
+            offsets.append(_circle_offset(problem, con, x))
         else:
-            n = np.array(con.params[:2])
-        offsets.append(-min(d, 0.0) * n)
+            offsets.append(-d * np.array(con.params[:2]))
     edges = np.concatenate([[0.0], times, [tf]])
 
     def lifted(t):
@@ -530,8 +549,12 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
 
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     target = penalty_tol if method == "penalty" else SEED_VIOLATION
-    cont = penalty_continuation(problem, (res.x, res.y, res.p), target=target,
-                                max_nodes=max_nodes)
+    if method == "penalty":
+        cont = penalty_continuation(problem, (res.x, res.y, res.p), target=target,
+                                    max_nodes=max_nodes)
+    else:
+        cont = penalty_continuation(problem, (res.x, res.y, res.p), target=target,
+                                    tol=1e-4, max_nodes=min(max_nodes, 5000), mu_max=1e6)
     niter += cont["niter"]
     if cont["res"] is None:
         return build_result(problem, free, method="penalty", converged=False,
