@@ -4,7 +4,9 @@ Subcommands:
 
 * ``slice``: solve one slice and print tf, cost, energy, max |H|, max violation
   and the solve time (``--json`` for JSON);
-* ``derive``: print the necessary conditions (plain text or LaTeX).
+* ``derive``: print the necessary conditions (plain text or LaTeX);
+* ``plan``: plan the coverage of a field and write plan.json, metrics.csv and
+  the figures (default: the report's Case 2).
 
 Each subcommand is a pair ``_add_<name>_parser(subparsers)`` /
 ``_cmd_<name>(args) -> int`` registered in `COMMANDS`.
@@ -86,9 +88,129 @@ def _cmd_derive(args):
     return 0
 
 
+def _add_plan_parser(sub):
+    p = sub.add_parser(
+        "plan",
+        help="plan the coverage of a field (default: the report's Case 2)",
+        description="Plan the coverage of a convex field: MSA sweep direction, one optimal "
+        "slice per sweep (Algorithm 1), metrics and figures. Default: the report's Case 2 "
+        "(10 x 10 field, r = 0.125, w = 0.5, 10 random obstacles with seed 0). Writes "
+        "plan.json, metrics.csv and the figures into --out. Exit status: 0 all slices "
+        "solved, 1 some slice failed, 3 some slice infeasible (none failed).",
+    )
+    p.add_argument("--field", metavar="FILE",
+                   help='JSON field {"vertices": [[x, y], ...]} (default: the 10 x 10 square)')
+    p.add_argument("--obstacles", metavar="FILE",
+                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random)')
+    p.add_argument("--n-obstacles", type=int, default=10,
+                   help="number of random obstacles when no file is given (default 10)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random obstacles (default 0)")
+    p.add_argument("--w", type=float, default=0.5, help="time weight, 0 < w < 1 (default 0.5)")
+    p.add_argument("--radius", type=float, default=0.125,
+                   help="coverage radius r of the robot (default 0.125)")
+    p.add_argument("--boundary-speed", type=float, default=1.0,
+                   help="speed along the sweep at both ends of a slice, 0 = rest to rest "
+                   "(default 1)")
+    p.add_argument("--method", choices=("indirect", "direct"), default="indirect",
+                   help="slice solver (default indirect)")
+    p.add_argument("--no-cross-check", dest="cross_check", action="store_false",
+                   help="skip the cross-check against the other method (it is done by "
+                   "default where the direct solver exists)")
+    p.add_argument("--preset", choices=("report",),
+                   help="'report': the original code's corridors and every sweep in the "
+                   "same direction")
+    p.add_argument("--out", default="plan-output", metavar="DIR",
+                   help="output folder (default plan-output)")
+    p.add_argument("--force", action="store_true", help="overwrite earlier results in --out")
+    p.add_argument("--format", dest="formats", nargs="+", choices=("png", "pdf", "svg"),
+                   default=["png"], help="figure formats (default png)")
+
+
+def _progress_bar(k, n, res, started, stream=None):
+    stream = stream or sys.stderr
+    done = k + 1
+    width = 30
+    fill = int(round(width * done / n))
+    state = "ok" if res.success else ("infeasible" if res.get("infeasible") else "FAILED")
+    stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done:>3}/{n} slice {k:>3} "
+                 f"{state:<10} {time.perf_counter() - started:7.2f} s")
+    if done == n:
+        stream.write("\n")
+    stream.flush()
+
+
+def _cmd_plan(args):
+    import os
+
+    from .field import Field, load_obstacles, random_obstacles
+    from .planner import plan_coverage
+
+    out = args.out
+    targets = ["plan.json", "metrics.csv"]
+    if os.path.isdir(out) and not args.force:
+        existing = [f for f in os.listdir(out)
+                    if f in targets or f.split(".")[0] in ("coverage", "cumulative",
+                                                          "states_controls",
+                                                          "costates_hamiltonian")]
+        if existing:
+            print(f"pontryagin-cov plan: error: {out!r} already holds results "
+                  f"({', '.join(sorted(existing))}); use --force to overwrite them",
+                  file=sys.stderr)
+            return 2
+    field = Field.from_json(args.field) if args.field else Field.rectangle(10.0, 10.0)
+    if args.obstacles:
+        obstacles = load_obstacles(args.obstacles)
+    else:
+        obstacles = random_obstacles(args.n_obstacles, seed=args.seed, field=field)
+    started = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        plan = plan_coverage(
+            field, args.radius, w=args.w, obstacles=obstacles,
+            boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
+            cross_check=args.cross_check,
+            progress=lambda k, n, res: _progress_bar(k, n, res, started),
+        )
+    os.makedirs(out, exist_ok=True)
+    plan.to_json(os.path.join(out, "plan.json"))
+    plan.metrics_csv(os.path.join(out, "metrics.csv"))
+    files = plan.plot(out, formats=args.formats)
+
+    print(f"{'slice':>5}  {'status':<10} {'tf':>10} {'cost':>10} {'energy':>10} "
+          f"{'violation':>10} {'time/s':>8}")
+    for res in plan.slices:
+        state = "ok" if res.success else ("infeasible" if res.get("infeasible") else "FAILED")
+        num = lambda v: f"{v:10.5f}" if v == v else f"{'-':>10}"
+        print(f"{res['index']:>5}  {state:<10} {num(res.tf)} {num(res.cost)} "
+              f"{num(res.energy)} {num(res.max_violation)} {res.get('solve_time', 0.0):8.3f}")
+        if not res.success:
+            print(f"       {res.message}")
+    t = plan.metrics.totals()
+    print()
+    print(f"sweep direction    {plan.theta * 180 / 3.141592653589793:.6g} deg")
+    print(f"slices             {len(plan.slices)} (solved {plan.n_solved}, failed "
+          f"{plan.n_failed}, infeasible {plan.n_infeasible}); turns {t['n_turns']}")
+    if plan.cross_check:
+        bad = plan.cross_check_disagree
+        print(f"cross-check        on: {plan.n_solved - len(bad)} of {plan.n_solved} agree"
+              + (f"; disagree on slices {bad}" if bad else ""))
+    else:
+        print("cross-check        off")
+    for key in ("time", "energy", "cost", "area_covered", "coverage_fraction", "overlap",
+                "path_length", "path_ratio", "max_penetration"):
+        print(f"{key:<18} {t[key]:.10g}")
+    print(f"solve time         {plan.solve_time:.3f} s")
+    print(f"wrote              {os.path.join(out, 'plan.json')}, "
+          f"{os.path.join(out, 'metrics.csv')} and {len(files)} figures")
+    if plan.n_failed:
+        return 1
+    return 3 if plan.n_infeasible else 0
+
+
 COMMANDS = {
     "slice": (_add_slice_parser, _cmd_slice),
     "derive": (_add_derive_parser, _cmd_derive),
+    "plan": (_add_plan_parser, _cmd_plan),
 }
 
 

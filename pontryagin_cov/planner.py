@@ -455,8 +455,10 @@ def _solver(method, cross_check):
                            "cross-check off")
         else:
             def run(problem, guess, options):
-                return solve_slice(problem, guess=guess, method=method, cross_check=True,
-                                   **options)
+                # solve_slice seeds the indirect solve with its own direct solution.
+                key = "indirect_options" if method == "indirect" else "direct_options"
+                return solve_slice(problem, method=method, cross_check=True,
+                                   **{key: options})
             return run, True
     if method == "indirect":
         from .indirect import solve_indirect
@@ -515,6 +517,8 @@ class CoveragePlan(OptimizeResult):
     message : str
     cross_check : bool
         Whether the slices were cross-checked (False when requested but unavailable).
+    cross_check_disagree : list of int
+        Slices whose two solutions disagree beyond the cross-check tolerances.
     field_exit : float
         Farthest any solved path leaves the field (a distance, >= 0).
     solve_time : float
@@ -580,6 +584,8 @@ class CoveragePlan(OptimizeResult):
                        "turns": m.n_turns},
             "success": bool(self.success),
             "message": self.message,
+            "cross_check_disagree": list(self.cross_check_disagree),
+            "field_exit": self.field_exit,
             "solve_time": self.solve_time,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
@@ -747,6 +753,10 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         connectors=connectors, include_connectors=include_connectors,
         reference_path_length=sum(sl.length for sl, s in zip(geometry, ok) if s),
     )
+    disagree = [r["index"] for r in results
+                if r.get("cross_check") is not None and not r["cross_check"].agree]
+    if disagree:
+        logger.warning("cross-check disagrees on slices %s", disagree)
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
     field_exit = max(max(exits, default=0.0), 0.0)
     n_inf = sum(1 for r in results if r.status == INFEASIBLE)
@@ -773,5 +783,6 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         n_solved=n_ok, n_failed=n_fail, n_infeasible=n_inf, success=n_fail == 0,
         status=status, message=message, cross_check=checked, warm_start=warm_start,
         alternate=bool(alternate), solve_time=solve_time, field_exit=field_exit,
+        cross_check_disagree=disagree,
         wall_time=time.perf_counter() - wall0,
     )

@@ -209,3 +209,25 @@ def test_bad_arguments_name_themselves(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         plan_coverage(**args)
+
+
+def test_cli_plan_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
+    from pontryagin_cov.cli import main
+
+    out = tmp_path / "out"
+    args = ["plan", "--n-obstacles", "0", "--radius", "2.5", "--out", str(out)]
+    assert main(args) == 0
+    data = json.loads((out / "plan.json").read_text())
+    T = free_sweep_time(10.0, 1.0, 0.5)
+    assert data["totals"]["time"] == pytest.approx(2 * T, rel=1e-9)
+    assert data["totals"]["coverage_fraction"] == pytest.approx(1.0, abs=1e-6)
+    assert data["counts"] == {"slices": 2, "solved": 2, "failed": 0, "infeasible": 0,
+                              "turns": 1}
+    rows = (out / "metrics.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("slice,status,tf")
+    assert (out / "coverage.png").read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    assert main(args) == 2
+    assert "--force" in capsys.readouterr().err
+    assert main(args + ["--force", "--no-cross-check", "--format", "svg"]) == 0
+    assert (out / "coverage.svg").exists()
