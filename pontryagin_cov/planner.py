@@ -646,7 +646,7 @@ def _jsonable(v):
 
 def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset=None,
                   method="indirect", cross_check=False, *, theta=None, alternate=None,
-                  warm_start="auto", include_connectors=False, solver_options=None,
+                  warm_start=False, include_connectors=False, solver_options=None,
                   progress=None, x1_bounds=False):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
@@ -677,7 +677,11 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
     warm_start : {'auto', True, False}
         Seed each slice with the previous slice's solution mapped into its
         frame. ``'auto'`` does so only when the slice has obstacles and the
-        previous one was solved with an obstacle in common.
+        previous one was solved with an obstacle in common. Off by default:
+        `solve_indirect` uses a guess only for its first (free, linear) solve
+        and seeds the constrained solve from the free extremal, so on the
+        report's Case 2 the warm start changes nothing (benchmarks/bench_plan.py:
+        58 vs 61 Newton iterations, equal wall time).
     include_connectors : bool
         Count the connectors' swaths as covered area (see `metrics`).
     x1_bounds : bool
