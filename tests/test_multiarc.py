@@ -1,0 +1,165 @@
+"""Exact constrained extremals: touch points, mixed contacts, a flat boundary arc."""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from pontryagin_cov import Circle, SliceProblem, solve_indirect
+from pontryagin_cov.arcs import detect_contacts
+from pontryagin_cov.direct import solve_direct
+
+C = (0.125, 0.625)
+X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
+
+
+def verify_exact(res, problem):
+    """Every check of an exact extremal, done again here from the solution itself."""
+    assert res.success and res.method == "indirect"
+    assert res.max_violation <= 1e-9
+    assert res.max_hamiltonian <= 1e-6
+    touches = [a for a in res.arcs if a.kind == "touch"]
+    assert touches
+    cons = {c.name: c for c in problem.constraints}
+    for a in touches:
+        assert a.multiplier > 0
+        c = cons[a.constraint]
+        y = res.sol(np.array([a.t_start]))[:, 0]
+        assert abs(c.g(y[0], y[1])) <= 1e-9  # on the boundary
+        assert abs(c.grad(y[0], y[1]) @ y[2:4]) <= 1e-8  # tangent to it
+        # the costate jumps by nu * grad g, and H is continuous
+        k = list(res.sol.junctions).index(a.t_start)
+        left, right = res.sol.limits(k)
+        jump = np.zeros(4)
+        jump[:2] = a.multiplier * c.grad(left[0], left[1])
+        np.testing.assert_allclose(right[4:] - left[4:], jump, atol=1e-8)
+    return touches
+
+
+def test_obstacle_slice_jump_matches_direct_multiplier():
+    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=[Circle(5, 0.30, 0.15)])
+    exact = solve_indirect(p)
+    (touch,) = verify_exact(exact, p)
+    direct = solve_direct(p, n_nodes=40)
+    assert direct.success
+    nu_direct = direct.constraint_multipliers["obstacle 0"]["total"]
+    assert nu_direct == pytest.approx(touch.multiplier, abs=1e-4)
+    assert abs(direct.cost - exact.cost) / exact.cost < 1e-5
+    # the jump in lam2 itself
+    k = list(exact.sol.junctions).index(touch.t_start)
+    left, right = exact.sol.limits(k)
+    assert right[5] - left[5] == pytest.approx(touch.multiplier * (0.45 - 0.30) / 0.15, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    "obstacles, n_touch",
+    [
+        ([Circle(3.2, 0.28, 0.15)], 1),  # off-centre: contact not at tf / 2
+        ([Circle(3, 0.28, 0.15), Circle(6.5, 0.5, 0.12)], 2),  # two obstacles
+    ],
+)
+def test_touch_points_cross_checked_against_direct(obstacles, n_touch):
+    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=obstacles)
+    exact = solve_indirect(p)
+    touches = verify_exact(exact, p)
+    assert len(touches) == n_touch
+    if n_touch == 1:
+        assert abs(touches[0].t_start - exact.tf / 2) > 0.5
+    direct = solve_direct(p, n_nodes=40, constraint_tol=1e-4)
+    assert direct.success
+    # The direct solution meets the keep-out only to its own tolerance, so it
+    # may undercut the exact optimum by about that much, never more.
+    assert abs(direct.cost - exact.cost) / exact.cost < 1e-5
+    assert direct.cost >= exact.cost - 1e-6 - 10 * direct.max_violation
+    for a in touches:
+        est = direct.constraint_multipliers[a.constraint]["total"]
+        assert est == pytest.approx(a.multiplier, rel=1e-3)
+
+
+def test_obstacle_and_corridor_edge_mixed():
+    """An upward start velocity carries the path over an obstacle and then
+    against the lower corridor edge: two contacts of different kinds."""
+    p = SliceProblem([0, 0.375, 1, 0.2003679156443463], XF, 0.5, corridor=C,
+                     obstacles=[Circle(2.1445905110180172, 0.4472898583727596, 0.23699221883733007)])
+    exact = solve_indirect(p)
+    touches = verify_exact(exact, p)
+    assert [a.constraint for a in touches] == ["obstacle 0", "corridor lo"]
+    # The constrained optimum costs more than either single-constraint problem.
+    only_obstacle = solve_indirect(SliceProblem(p.x0, p.xf, 0.5, obstacles=p.obstacles))
+    assert exact.cost > only_obstacle.cost
+
+
+def test_flat_boundary_arc_closed_form():
+    """Bryson-Denham on the corridor edge: an upward start velocity of 1 and
+    the edge 0.225 above the start give a boundary arc x2 = hi.
+
+    Each end piece of x2 is a cubic from (0.375, +-1) to (hi, 0); it stays
+    below hi only for a duration tau <= 3 L (L = hi - 0.375), and its energy
+    12 (L - tau/2)^2 / tau^3 + 1 / tau decreases in tau, so tau = 3 L with
+    energy 4 / (9 L) each. x1 is the free equal-speed profile, so
+    J = min_T [w T + (1 - w) 12 (10 - T)^2 / T^3] + (1 - w) 8 / (9 L).
+    """
+    w, hi = 0.5, 0.6
+    L = hi - 0.375
+    p = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], w, corridor=(0.125, hi))
+    res = solve_indirect(p)
+    touches = verify_exact(res, p)
+    assert [a.constraint for a in touches] == ["corridor hi", "corridor hi"]
+
+    def dJ(T):
+        return w + (1 - w) * (-24 * (10 - T) / T**3 - 36 * (10 - T) ** 2 / T**4)
+
+    T = brentq(dJ, 1, 9.99, xtol=1e-15, rtol=1e-15)
+    J = w * T + (1 - w) * 12 * (10 - T) ** 2 / T**3 + (1 - w) * 8 / (9 * L)
+    assert res.tf == pytest.approx(T, rel=1e-8)
+    assert res.cost == pytest.approx(J, rel=1e-8)
+    assert touches[0].t_start == pytest.approx(3 * L, rel=1e-8)
+    assert touches[1].t_start == pytest.approx(T - 3 * L, rel=1e-8)
+    # On the arc between them the path rides the edge with u2 = 0.
+    t = np.linspace(touches[0].t_start, touches[1].t_start, 50)[1:-1]
+    y = res.sol(t)
+    np.testing.assert_allclose(y[1], hi, atol=1e-10)
+    np.testing.assert_allclose(y[7], 0.0, atol=1e-9)  # lam4 = -2 (1 - w) u2
+
+
+def test_detect_contacts_touch_and_boundary():
+    """A deep chord through an obstacle and a short dent are touches; a long
+    shallow run along an edge is a boundary arc."""
+    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=[Circle(2.0, 0.35, 0.1)])
+
+    def seed(t):
+        x2 = 0.375 + 0.0 * t  # crosses the obstacle around t = 2
+        x2 = np.where(np.abs(t - 5) < 0.05, 0.124, x2)  # shallow, short
+        x2 = np.where((t > 7) & (t < 9), 0.6251, x2)  # shallow, long
+        return np.vstack([t, x2])
+
+    contacts = detect_contacts(p, seed, 10.0, band=0.0)
+    kinds = [(c.name, c.kind) for c in contacts]
+    assert kinds == [("obstacle 0", "touch"), ("corridor lo", "touch"),
+                     ("corridor hi", "boundary")]
+    assert contacts[0].t == pytest.approx(2.0, abs=2e-3)
+    assert contacts[0].depth == pytest.approx(-0.075, abs=1e-5)
+    assert contacts[2].t_start == pytest.approx(7.0, abs=3e-3)
+    assert contacts[2].t_end == pytest.approx(9.0, abs=3e-3)
+
+
+def test_forty_random_obstacle_slices_all_exact():
+    """40 reproducible slices with one or two obstacles cutting the sweep line."""
+    rng = np.random.default_rng(2026)
+    r, y = 0.125, 0.375
+    outcomes = []
+    while len(outcomes) < 40:
+        obs = []
+        for _ in range(rng.integers(1, 3)):
+            rad = max(np.sqrt(0.06 * rng.uniform()), 0.02)
+            obs.append(Circle(rng.uniform(1, 9), y + rng.uniform(-2 * r, 2 * r), rad))
+        if not all(abs(c.y - y) < c.r for c in obs):
+            continue  # keep slices whose free line cuts every obstacle
+        p = SliceProblem([0, y, 1, 0], [10, y, 1, 0], 0.5, corridor=(y - 2 * r + 0.01, y + 2 * r),
+                         obstacles=obs)
+        res = solve_indirect(p)
+        outcomes.append((res.method, res.success))
+        if res.method == "indirect":
+            verify_exact(res, p)
+        else:
+            assert "penalty-only" in res.message
+    assert outcomes.count(("indirect", True)) == 40
