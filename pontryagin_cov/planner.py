@@ -297,11 +297,12 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
         Back and forth (default) or all in the same direction (``'report'``).
     x1_bounds : bool
         Bound ``x1`` by the sweep's ends (the field edges), as the report does.
-        Off by default: these bounds are active at both end points (``g = 0``
-        at ``t = 0`` and ``tf``), which `solve_indirect` currently takes for
-        contacts outside ``(0, tf)`` and fails on; with ``x3 > 0`` at both ends
-        they are inactive in the interior, and the plan measures how far any
-        path leaves the field (``field_exit``) instead.
+        Off by default: these bounds are touched at both end points (``g = 0``
+        at ``t = 0`` and ``tf``); `solve_indirect` before commit e967b97 took
+        them for contacts outside ``(0, tf)`` and failed, and it is still
+        about 3x slower with them (Case 2: 1.33 s vs 0.46 s, same totals).
+        With ``x3 > 0`` at both ends they are inactive in the interior, and
+        the plan measures how far any path leaves the field (``field_exit``).
 
     Returns
     -------
