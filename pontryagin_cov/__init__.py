@@ -9,6 +9,8 @@ from .problem import Circle, SliceProblem
 from .conditions import NecessaryConditions, necessary_conditions
 from .guess import FreeExtremal, free_extremal
 from .indirect import solve_indirect
+from .direct import solve_direct
+from .slice import cross_check, solve_slice
 from .results import Arc, CrossCheck, SliceFailure, SliceResult, Trajectory
 
 __version__ = "0.1.0"
@@ -26,4 +28,7 @@ __all__ = [
     "free_extremal",
     "necessary_conditions",
     "solve_indirect",
+    "solve_direct",
+    "solve_slice",
+    "cross_check",
 ]

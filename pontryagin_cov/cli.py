@@ -75,6 +75,49 @@ def _cmd_slice(args):
     return 0 if res.success else 1
 
 
+def _add_compare_parser(sub):
+    p = sub.add_parser("compare", help="solve one slice indirectly and directly, side by side")
+    _add_slice_options(p)
+    p.add_argument("--n-nodes", type=int, default=40, help="LGL nodes of the direct solve")
+    p.add_argument("--figure", default="compare.png",
+                   help="figure file (states, controls, costates, H); '' for none")
+
+
+def _cmd_compare(args):
+    from .direct import solve_direct
+    from .indirect import solve_indirect
+    from .slice import cross_check
+
+    problem = _problem_from(args)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ind = solve_indirect(problem)
+        dct = solve_direct(problem, n_nodes=args.n_nodes)
+        check = cross_check(ind, dct)
+    rows = ["success", "tf", "cost", "energy", "max_hamiltonian", "max_violation", "solve_time"]
+    a, b = ind.summary(), dct.summary()
+    if args.json:
+        print(json.dumps({"indirect": a, "direct": b, "cross_check": {
+            k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(check).items()}},
+            indent=2, default=float))
+    else:
+        print(f"{'':<16}  {'indirect':>18}  {'direct (N=%d)' % args.n_nodes:>18}")
+        for k in rows:
+            fa, fb = a[k], b[k]
+            fmt = (lambda v: f"{v:>18.10g}") if isinstance(fa, float) else (lambda v: f"{v!s:>18}")
+            print(f"{k:<16}  {fmt(fa)}  {fmt(fb)}")
+        print(f"relative J difference {check.cost_rel_diff:.3g}, tf difference "
+              f"{check.tf_diff:.3g}, max state difference {check.max_state_diff:.3g}: "
+              + ("agree" if check.agree else "DISAGREE"))
+    if args.figure:
+        from .plotting import plot_comparison
+
+        plot_comparison(ind, dct, args.figure)
+        if not args.json:
+            print(f"figure  {args.figure}")
+    return 0 if (ind.success and dct.success) else 1
+
+
 def _add_derive_parser(sub):
     p = sub.add_parser("derive", help="print the necessary conditions")
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
@@ -209,6 +252,7 @@ def _cmd_plan(args):
 
 COMMANDS = {
     "slice": (_add_slice_parser, _cmd_slice),
+    "compare": (_add_compare_parser, _cmd_compare),
     "derive": (_add_derive_parser, _cmd_derive),
     "plan": (_add_plan_parser, _cmd_plan),
 }

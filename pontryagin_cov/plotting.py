@@ -23,6 +23,7 @@ __all__ = [
     "plot_states_controls",
     "plot_costates_hamiltonian",
     "save_figures",
+    "plot_comparison",
     "FORMATS",
 ]
 
@@ -234,3 +235,41 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
                                               buf.getvalue()))
     logger.info("wrote %d figures into %s", len(written), out_dir)
     return written
+
+
+def plot_comparison(indirect, direct, path=None):
+    """Indirect (lines) against direct (markers at the LGL nodes) for one slice.
+
+    Four panels: states, controls, costates, and H(t) of both. Returns the
+    figure; saves it atomically to ``path`` when given.
+    """
+    fig = _figure(figsize=(11, 7))
+    (ax_x, ax_u), (ax_l, ax_h) = fig.subplots(2, 2)
+    t_d = getattr(direct, "t_nodes", direct.t)
+    x_d = getattr(direct, "x_nodes", direct.x)
+    u_d = getattr(direct, "u_nodes", direct.u)
+    lam_d = getattr(direct, "lam_nodes", direct.lam)
+    for i in range(4):
+        line, = ax_x.plot(indirect.t, indirect.x[i], label=f"x{i + 1}")
+        ax_x.plot(t_d, x_d[i], "o", ms=3, color=line.get_color())
+        line, = ax_l.plot(indirect.t, indirect.lam[i], label=f"lam{i + 1}")
+        ax_l.plot(t_d, lam_d[i], "o", ms=3, color=line.get_color())
+    for i in range(2):
+        line, = ax_u.plot(indirect.t, indirect.u[i], label=f"u{i + 1}")
+        ax_u.plot(t_d, u_d[i], "o", ms=3, color=line.get_color())
+    ax_h.plot(indirect.t, indirect.hamiltonian, label="indirect")
+    ax_h.plot(direct.t, direct.hamiltonian, ".", ms=3, label="direct")
+    for ax, title in ((ax_x, "states"), (ax_u, "controls"), (ax_l, "costates"),
+                      (ax_h, "Hamiltonian H(t)")):
+        ax.set_title(title)
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=7)
+    fig.suptitle("indirect (lines) vs direct LGL (markers at the nodes)")
+    fig.tight_layout()
+    if path is not None:
+        from .planner import atomic_write_bytes
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format=os.path.splitext(str(path))[1].lstrip(".") or "png", dpi=150)
+        atomic_write_bytes(str(path), buf.getvalue())
+    return fig
