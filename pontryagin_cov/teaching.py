@@ -1,0 +1,313 @@
+"""Helpers of the teaching documents in ``derivations/``.
+
+Three jobs, each small:
+
+* `Document`: collects the Markdown of a derivation (text, equations printed
+  by `sympy.latex`, tables, checked numbers, figures). A derivation script
+  asks for the active one with `document`; run on its own, the script gets a
+  document that prints its checks as it goes.
+* The source report's augmented-state formulation, rebuilt in SymPy so that
+  its flaws can be shown rather than asserted: `report_eq5` (its eq. (5): a
+  constant multiplier ``lam5`` times indicator-weighted squared violations)
+  and `augmented_state` (``x5' =`` the sum of squared violations,
+  ``x5(0) = x5(tf) = 0``).
+* `conditions_with_constraints` and `format_conditions`: the package's
+  necessary conditions with the generic penalty term summed over ``N``
+  constraints, in plain text, LaTeX or Markdown (the ``derive`` command).
+"""
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from .conditions import necessary_conditions
+
+__all__ = [
+    "Document",
+    "document",
+    "Indicator",
+    "report_eq5",
+    "augmented_state",
+    "conditions_with_constraints",
+    "format_conditions",
+    "penalty_path",
+    "fmt",
+]
+
+
+# --------------------------------------------------------------------- numbers
+def fmt(value, digits=10, floor=1e-12):
+    """A number as text, deterministic: ``digits`` significant digits, and
+    ``< floor`` for magnitudes below ``floor`` (rounding noise)."""
+    value = float(value)
+    if math.isnan(value):
+        return "nan"
+    if abs(value) < floor:
+        return f"< {floor:.0e}"
+    return f"{value:.{digits}g}"
+
+
+# -------------------------------------------------------------------- document
+class Document:
+    """The Markdown of one derivation, built cell by cell.
+
+    Parameters
+    ----------
+    figures : bool
+        Draw the figures (`figure` calls its ``draw`` function); otherwise
+        only the image link is written.
+    root : str or path, optional
+        Directory the figure paths are relative to (the ``derivations/``
+        folder).
+    echo : bool
+        Print each check as it is made (a script run on its own).
+    """
+
+    def __init__(self, figures=False, root=None, echo=False):
+        self.figures = bool(figures)
+        self.root = root
+        self.echo = bool(echo)
+        self.parts = []
+        self.checks = []
+
+    @property
+    def text(self):
+        """The Markdown so far, ending in one newline."""
+        return "\n\n".join(p.strip("\n") for p in self.parts if p.strip()) + "\n"
+
+    def md(self, text):
+        """A Markdown paragraph (or several)."""
+        self.parts.append(str(text))
+
+    def eq(self, *exprs):
+        """Display equations, one ``$$ ... $$`` block each, printed by `sympy.latex`."""
+        for e in exprs:
+            for item in e if isinstance(e, (list, tuple)) else [e]:
+                self.parts.append("$$" + sp.latex(item) + "$$")
+
+    def eq_named(self, name, expr):
+        """``$$name = latex(expr)$$``: for a matrix, which `sympy.Eq` cannot hold."""
+        self.parts.append("$$" + name + " = " + sp.latex(expr) + "$$")
+
+    def table(self, header, rows):
+        """A Markdown table; cells are written as given (format numbers with `fmt`)."""
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+        self.parts.append("\n".join(lines))
+
+    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=10):
+        """Assert ``|value - expected| <= atol + rtol |expected|`` and record it.
+
+        The line written shows the computed value and the closed form it is
+        checked against, both to ``digits`` significant digits.
+        """
+        value, expected = float(value), float(expected)
+        err = abs(value - expected)
+        ok = err <= atol + rtol * abs(expected)
+        self.checks.append((name, value, expected, ok))
+        if self.echo:
+            print(f"{'ok  ' if ok else 'FAIL'} {name}: {value!r} (expected {expected!r})")
+        if not ok:
+            raise AssertionError(
+                f"{name}: {value!r} differs from the closed form {expected!r} by {err:.3g} "
+                f"(atol {atol:g}, rtol {rtol:g})")
+        shown = "0" if expected == 0 else fmt(expected, digits)
+        self.parts.append(f"- {name}: {fmt(value, digits)} (closed form "
+                          f"{shown}, tolerance {atol + rtol * abs(expected):.0e})")
+
+    def figure(self, path, draw, caption):
+        """An image link; ``draw(full_path)`` writes the figure when ``figures`` is on."""
+        if self.figures:
+            import os
+
+            full = os.path.join(self.root, path) if self.root else path
+            os.makedirs(os.path.dirname(full) or ".", exist_ok=True)
+            draw(full)
+        self.parts.append(f"![{caption}]({path})")
+
+
+_ACTIVE = []
+
+
+def document():
+    """The document a renderer is building, or a new echoing one for a script run."""
+    return _ACTIVE[-1] if _ACTIVE else Document(echo=True)
+
+
+def _push(doc):
+    _ACTIVE.append(doc)
+
+
+def _pop():
+    _ACTIVE.pop()
+
+
+# -------------------------------------------------------- the report's eq. (5)
+class Indicator(sp.Function):
+    """The indicator ``1(z)``: 1 for ``z > 0``, 0 otherwise (the report's eq. (5)).
+
+    Its derivative is a Dirac delta: zero wherever it exists.
+    """
+
+    def fdiff(self, argindex=1):
+        return sp.DiracDelta(self.args[0])
+
+    def _latex(self, printer):
+        return r"\mathbb{1}\left(" + printer._print(self.args[0]) + r"\right)"
+
+    def _sympystr(self, printer):
+        return f"1({printer._print(self.args[0])})"
+
+
+def report_eq5(x_field=10, y_field=10):
+    """The Hamiltonian of the report's eq. (5), with its errors corrected.
+
+    The multiplier ``lam5`` multiplies the sum of the squared violations of
+    the field bounds and of one circular obstacle (centre ``(x0, y0)``,
+    radius ``r_o``), each switched on by an indicator of its violation. The
+    obstacle's indicator has the argument ``r_o^2 - ((x1 - x0)^2 + (x2 - y0)^2)``
+    (the report drops the inner parentheses), and its squared violation sits
+    inside the ``lam5`` bracket (the report closes the bracket before the
+    indicator).
+
+    Returns
+    -------
+    dict
+        ``H`` (Expr), ``violations`` (list of Expr: the squared violations,
+        each times its indicator), ``lam5``, ``obstacle`` (``(x0, y0, r_o)``
+        symbols), ``x``, ``lam``, ``u``, ``w``.
+    """
+    nc = necessary_conditions()
+    x1, x2 = nc.x[:2]
+    lam5 = sp.Symbol("lambda5", real=True)
+    xo, yo = sp.symbols("x_o y_o", real=True)
+    ro = sp.Symbol("r_o", positive=True)
+    d2 = (x1 - xo) ** 2 + (x2 - yo) ** 2
+    X, Y = sp.Integer(x_field), sp.Integer(y_field)
+    violations = [
+        x1**2 * Indicator(-x1),
+        (X - x1) ** 2 * Indicator(x1 - X),
+        x2**2 * Indicator(-x2),
+        (Y - x2) ** 2 * Indicator(x2 - Y),
+        (d2 - ro**2) ** 2 * Indicator(ro**2 - d2),
+    ]
+    lam = sp.Matrix(nc.lam)
+    H = nc.running_cost + (lam.T * nc.dynamics)[0] + lam5 * sp.Add(*violations)
+    return {"H": H, "violations": violations, "lam5": lam5, "obstacle": (xo, yo, ro),
+            "x": nc.x, "lam": nc.lam, "u": nc.u, "w": nc.w}
+
+
+def augmented_state(eq5=None):
+    """The augmented state of the report's formulation.
+
+    ``x5' = sum of the squared violations``, ``x5(0) = 0``, ``x5(tf) = 0``:
+    since ``x5' >= 0``, the end conditions force every violation to vanish.
+    ``lam5`` is then the costate of ``x5``: ``lam5' = -dH/dx5 = 0``.
+
+    Returns
+    -------
+    dict
+        ``x5`` (Symbol), ``rate`` (Eq ``x5' = ...``), ``boundary`` (list of
+        Eq), ``costate`` (Eq ``lam5' = -dH/dx5``).
+    """
+    eq5 = report_eq5() if eq5 is None else eq5
+    x5 = sp.Symbol("x5", real=True)
+    tf = necessary_conditions().tf
+    rate = sp.Add(*eq5["violations"])
+    x5_of = sp.Function("x5")
+    return {
+        "x5": x5,
+        "rate": sp.Eq(sp.Symbol(r"\dot{x}_5"), rate),
+        "boundary": [sp.Eq(x5_of(0), 0), sp.Eq(x5_of(tf), 0)],
+        "costate": sp.Eq(sp.Symbol(r"\dot{\lambda}_5"), -eq5["H"].diff(x5)),
+    }
+
+
+# ------------------------------------------------ conditions with N constraints
+def conditions_with_constraints(n=None):
+    """The package's necessary conditions, the penalty term summed over ``n`` constraints.
+
+    With ``n=None`` the generic single term ``mu P(g(x1, x2))`` of
+    `~pontryagin_cov.conditions.NecessaryConditions` is kept. Otherwise the
+    term becomes ``mu sum_i P(g_i(x1, x2))`` and the Hamiltonian, costate
+    equations and free-time condition are derived again from it (the same
+    lines as the package: ``lam' = -dH/dx`` at ``u = u*``).
+
+    Returns
+    -------
+    dict
+        Name -> SymPy object or list of them, in the order of
+        `NecessaryConditions.equations`.
+    """
+    nc = necessary_conditions()
+    eqs = nc.equations()
+    if n is None:
+        return eqs
+    n = int(n)
+    if n < 0:
+        raise ValueError(f"`n` must be a non-negative number of constraints, got {n!r}.")
+    x1, x2 = nc.x[:2]
+    generic = nc.P(nc.g(x1, x2))
+    terms = sp.Add(*[nc.P(sp.Function(f"g_{i + 1}")(x1, x2)) for i in range(n)])
+    H = nc.hamiltonian.subs(generic, terms)
+    costate = sp.Matrix([-H.diff(xi) for xi in nc.x]).subs(nc.control_law)
+    H_star = nc.optimal_hamiltonian.subs(generic, terms)
+    eqs = dict(eqs)
+    eqs["Hamiltonian"] = sp.Eq(sp.Symbol("H"), H)
+    eqs["costate equations"] = sp.Eq(eqs["costate equations"].lhs, costate)
+    eqs["free final time"] = sp.Eq(H_star, 0)
+    return eqs
+
+
+def format_conditions(fmt_="pretty", n=None):
+    """The necessary conditions as text: ``'pretty'``, ``'latex'`` or ``'markdown'``."""
+    if fmt_ not in ("pretty", "latex", "markdown"):
+        raise ValueError(f"`format` must be 'pretty', 'latex' or 'markdown', got {fmt_!r}.")
+    eqs = conditions_with_constraints(n)
+    lines = []
+    if fmt_ == "markdown":
+        what = ("a generic constraint g" if n is None
+                else f"{n} constraint{'s' if n != 1 else ''} g_i")
+        lines.append(f"# Necessary conditions of a slice ({what})")
+    for name, eq in eqs.items():
+        items = eq if isinstance(eq, list) else [eq]
+        if fmt_ == "pretty":
+            lines.append(f"{name}:")
+            lines += ["  " + sp.pretty(e, use_unicode=False).replace("\n", "\n  ") for e in items]
+        elif fmt_ == "latex":
+            lines += [f"{name}: $${sp.latex(e)}$$" for e in items]
+        else:
+            lines.append(f"\n## {name[0].upper() + name[1:]}\n")
+            lines += [f"$${sp.latex(e)}$$" for e in items]
+    return "\n".join(lines)
+
+
+# -------------------------------------------------------------- penalty path
+def penalty_path(problem, mus, *, tol=1e-6, max_nodes=20000):
+    """The penalty solution at each weight ``mu`` in ``mus`` (increasing), warm-started.
+
+    Returns
+    -------
+    list of dict
+        ``mu``, ``violation`` (a distance), ``tf``, ``cost`` (the running cost
+        ``J`` without the penalty term) and ``trajectory`` of each step.
+    """
+    from .indirect import _initial_mesh, penalty_continuation
+    from .results import Trajectory
+    from .verify import measure
+
+    start = _initial_mesh(problem, None, n=41)
+    rows = []
+    for mu in mus:
+        out = penalty_continuation(problem, start, target=0.0, mu0=float(mu), mu_max=float(mu),
+                                   tol=tol, max_nodes=max_nodes)
+        if out["res"] is None:
+            raise RuntimeError(f"penalty solve failed at mu = {mu:g}")
+        res = out["res"]
+        traj = Trajectory([res.sol], [float(res.p[0])], knots=[res.x])
+        m = measure(problem, traj, H_of_y=out["num"].H)
+        rows.append({"mu": float(out["mu"]), "violation": float(out["violation"]),
+                     "tf": float(res.p[0]), "cost": float(m["cost"]), "trajectory": traj})
+        start = (res.x, res.y, res.p)
+    return rows
