@@ -25,6 +25,7 @@ __all__ = ["measure", "build_result", "dense_violation", "Tolerances"]
 logger = logging.getLogger(__name__)
 
 N_DENSE = 4001
+REFINE_BELOW = 1e-3  # refine a constraint's grid minimum only when it is this close
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
 
 
@@ -69,7 +70,8 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     tf : float
     n : int
         Number of grid points (at least 2000); each constraint's grid minimum
-        is then refined by a bounded minimisation over its neighbouring cells.
+        is then refined, when it lies within ``REFINE_BELOW`` of the boundary,
+        by a bounded minimisation over its neighbouring cells.
 
     Returns
     -------
@@ -87,7 +89,9 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
         k = int(np.argmin(d))
         dmin, tmin = float(d[k]), float(t[k])
         lo, hi = max(0.0, t[k] - h), min(tf, t[k] + h)
-        if hi > lo:
+        # Between samples a path can dip below its grid minimum by at most
+        # about (speed * h)^2 * curvature: far from the boundary nothing to refine.
+        if hi > lo and dmin < REFINE_BELOW:
             res = minimize_scalar(
                 lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
                 bounds=(lo, hi),
