@@ -213,7 +213,7 @@ doc.check("t_f from solve_indirect, rest to rest", res.tf, np.sqrt(60.0), rtol=1
 doc.check("J from solve_indirect, rest to rest", res.cost, 4 / 3 * 0.5 * np.sqrt(60.0), rtol=1e-9)
 c1 = float(consts[c[0]].subs({w: 0.5, Ls: 10, v: 0, T: tf_exact}))
 doc.check("lambda_1 (constant) from solve_indirect", np.mean(res.lam[0]), c1, rtol=1e-8)
-doc.check("max |H| along the solution", res.max_hamiltonian, 0.0, atol=1e-8)
+doc.check("max |H| along the solution", res.max_hamiltonian, 0.0, atol=1e-8, digits=2)
 
 # %% [markdown]
 # On a slice of the code's kind, $x(0) = (0, 0.375, 1, 0)$,

@@ -32,6 +32,8 @@ __all__ = [
     "conditions_with_constraints",
     "format_conditions",
     "penalty_path",
+    "transcription",
+    "junction_display",
     "fmt",
 ]
 
@@ -96,7 +98,7 @@ class Document:
         lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
         self.parts.append("\n".join(lines))
 
-    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=10):
+    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=8):
         """Assert ``|value - expected| <= atol + rtol |expected|`` and record it.
 
         The line written shows the computed value and the closed form it is
@@ -149,6 +151,14 @@ class Indicator(sp.Function):
 
     Its derivative is a Dirac delta: zero wherever it exists.
     """
+
+    @classmethod
+    def eval(cls, z):
+        if z.is_extended_negative or z.is_zero:
+            return sp.S.Zero
+        if z.is_extended_positive:
+            return sp.S.One
+        return None
 
     def fdiff(self, argindex=1):
         return sp.DiracDelta(self.args[0])
@@ -281,6 +291,72 @@ def format_conditions(fmt_="pretty", n=None):
             lines.append(f"\n## {name[0].upper() + name[1:]}\n")
             lines += [f"$${sp.latex(e)}$$" for e in items]
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------ transcription
+def transcription():
+    """The LGL transcription of a slice, in SymPy, from the package's cost and dynamics.
+
+    Nodes ``tau_k``, ``k = 0..N``, on ``[-1, 1]`` with ``t = t_f (tau + 1) / 2``;
+    quadrature weights ``omega_k`` (``w_k`` in `pontryagin_cov.direct`, renamed
+    here so as not to clash with the cost weight ``w``); differentiation matrix
+    ``D``; nodal states ``X_{s,k}`` and controls ``U_{i,k}``.
+
+    Returns
+    -------
+    dict
+        ``cost`` (Eq ``J^N = t_f/2 sum_k omega_k L(U_k)``), ``defects`` (list of
+        Eq, one per state, at node ``k``), ``lagrangian_node`` (the terms of the
+        NLP Lagrangian that hold ``U_k``), ``stationarity`` (list of Eq
+        ``dLagr/dU_{i,k} = 0``), ``nu_solution`` (dict), ``covector`` (list of
+        Eq ``lambda_s(tau_k) = nu_{s,k} / omega_k``), and the symbols.
+    """
+    nc = necessary_conditions()
+    k, j, N = sp.symbols("k j N", integer=True, nonnegative=True)
+    omega = sp.IndexedBase("omega")
+    D = sp.IndexedBase("D")
+    X = [sp.IndexedBase(f"X_{s + 1}") for s in range(4)]
+    U = [sp.IndexedBase(f"U_{i + 1}") for i in range(2)]
+    nu = [sp.IndexedBase(f"nu_{s + 1}") for s in range(4)]
+    tf = nc.tf
+    at_node = {**{xs: X[s][k] for s, xs in enumerate(nc.x)},
+               **{ui: U[i][k] for i, ui in enumerate(nc.u)}}
+    L_k = nc.running_cost.subs(at_node)
+    cost = sp.Eq(sp.Symbol("J^N"), tf / 2 * sp.Sum(omega[k] * L_k, (k, 0, N)))
+    f_k = nc.dynamics.subs(at_node)
+    c_k = [sp.Sum(D[k, j] * X[s][j], (j, 0, N)) - tf / 2 * f_k[s] for s in range(4)]
+    defects = [sp.Eq(c, 0) for c in c_k]
+    # The terms of L = J^N - sum_k nu_k . c_k that depend on U_k (node k alone).
+    lagr = tf / 2 * omega[k] * L_k - sum(nu[s][k] * c_k[s] for s in range(4))
+    stationarity = [sp.Eq(lagr.diff(U[i][k]).doit(), 0) for i in range(2)]
+    nu_solution = sp.solve([e.lhs for e in stationarity], [nu[2][k], nu[3][k]], dict=True)[0]
+    lam_at = [sp.Symbol(rf"\lambda_{s + 1}(\tau_k)") for s in range(4)]
+    covector = [sp.Eq(lam_at[s], nu[s][k] / omega[k]) for s in range(4)]
+    return {"cost": cost, "defects": defects, "lagrangian_node": lagr,
+            "stationarity": stationarity, "nu_solution": nu_solution, "covector": covector,
+            "k": k, "j": j, "N": N, "omega": omega, "D": D, "X": X, "U": U, "nu": nu,
+            "lam_at": lam_at}
+
+
+def junction_display():
+    """The package's touch-point conditions with ``lambda(t_1^-)``, ``lambda(t_1^+)`` names.
+
+    The package names the one-sided costates ``lambda1__minus`` etc.; for
+    print they are renamed, and the sign condition is kept unevaluated (the
+    package's ``nu`` is a positive symbol, so ``nu >= 0`` evaluates to True).
+    """
+    nc = necessary_conditions()
+    jc = nc.junction_conditions
+    rename = {sp.Symbol("x(t_1^+)"): sp.Function("x")(sp.Symbol("t_1^+")),
+              sp.Symbol("x(t_1^-)"): sp.Function("x")(sp.Symbol("t_1^-"))}
+    for side, mark in (("minus", "-"), ("plus", "+")):
+        for i in range(4):
+            rename[sp.Symbol(f"lambda{i + 1}__{side}", real=True)] = sp.Function(
+                f"lambda_{i + 1}")(sp.Symbol(f"t_1^{mark}"))
+    out = {name: (e.xreplace(rename) if isinstance(e, sp.Basic) else e)
+           for name, e in jc.items()}
+    out["multiplier_sign"] = sp.GreaterThan(sp.Symbol("nu"), 0, evaluate=False)
+    return out
 
 
 # -------------------------------------------------------------- penalty path
