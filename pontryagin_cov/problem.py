@@ -114,14 +114,28 @@ def _state(name, value):
     return arr
 
 
-def _interval(name, value):
+def _interval(name, value, one_sided=False):
+    """A pair (lo, hi) with lo < hi; with ``one_sided``, either end may be open.
+
+    An open end is given as ``None`` or an infinity of the right sign and is
+    returned as ``None``: it adds no constraint, and nothing else is dropped.
+    """
     try:
         lo, hi = value
     except (TypeError, ValueError) as exc:
         raise ValueError(f"`{name}` must be a pair (lo, hi).") from exc
-    lo = _finite(f"{name}[0]", lo)
-    hi = _finite(f"{name}[1]", hi)
-    if not lo < hi:
+    ends = []
+    for k, (v, open_value) in enumerate(((lo, -math.inf), (hi, math.inf))):
+        if one_sided and (v is None or (isinstance(v, (int, float)) and v == open_value)):
+            ends.append(None)
+            continue
+        if v is None:
+            raise ValueError(f"`{name}[{k}]` must be a number, got None.")
+        ends.append(_finite(f"{name}[{k}]", v))
+    lo, hi = ends
+    if lo is None and hi is None:
+        raise ValueError(f"`{name}` must bound at least one side, got ({value[0]}, {value[1]}).")
+    if lo is not None and hi is not None and not lo < hi:
         raise ValueError(f"`{name}` must have lo < hi, got ({lo}, {hi}).")
     return lo, hi
 
@@ -136,11 +150,12 @@ class SliceProblem:
     w : float
         Weight of time in the running cost ``w + (1 - w)|u|^2``, ``0 < w < 1``.
     corridor : (float, float), optional
-        Bounds ``(lo, hi)`` on ``x2``.
+        Bounds ``(lo, hi)`` on ``x2``. One side may be open (``None`` or an
+        infinity): a one-sided corridor is one constraint, never none.
     obstacles : sequence of Circle, optional
         Keep-out discs.
     x1_bounds : (float, float), optional
-        Bounds ``(lo, hi)`` on ``x1``.
+        Bounds ``(lo, hi)`` on ``x1``; one side may be open, as for ``corridor``.
 
     Raises
     ------
@@ -163,8 +178,8 @@ class SliceProblem:
                 "is free and the problem has no minimum."
             )
         self.w = w
-        self.corridor = None if corridor is None else _interval("corridor", corridor)
-        self.x1_bounds = None if x1_bounds is None else _interval("x1_bounds", x1_bounds)
+        self.corridor = None if corridor is None else _interval("corridor", corridor, True)
+        self.x1_bounds = None if x1_bounds is None else _interval("x1_bounds", x1_bounds, True)
         obstacles = tuple(obstacles)
         for i, ob in enumerate(obstacles):
             if not isinstance(ob, Circle):
@@ -189,14 +204,15 @@ class SliceProblem:
 
     def _build_constraints(self):
         cons = []
-        if self.corridor is not None:
-            lo, hi = self.corridor
-            cons.append(Constraint("halfplane", (0.0, 1.0, lo), "corridor lo"))
-            cons.append(Constraint("halfplane", (0.0, -1.0, -hi), "corridor hi"))
-        if self.x1_bounds is not None:
-            lo, hi = self.x1_bounds
-            cons.append(Constraint("halfplane", (1.0, 0.0, lo), "x1 lo"))
-            cons.append(Constraint("halfplane", (-1.0, 0.0, -hi), "x1 hi"))
+        for bounds, n, name in ((self.corridor, (0.0, 1.0), "corridor"),
+                                (self.x1_bounds, (1.0, 0.0), "x1")):
+            if bounds is None:
+                continue
+            lo, hi = bounds
+            if lo is not None:
+                cons.append(Constraint("halfplane", (n[0], n[1], lo), f"{name} lo"))
+            if hi is not None:
+                cons.append(Constraint("halfplane", (-n[0], -n[1], -hi), f"{name} hi"))
         for i, ob in enumerate(self.obstacles):
             cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
         return tuple(cons)

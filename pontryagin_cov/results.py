@@ -155,6 +155,16 @@ class SliceResult(OptimizeResult):
         Wall time in seconds.
     """
 
+    def __repr__(self):
+        # A short, always-printable form (OptimizeResult's repr would dump
+        # every array and fails on empty dicts).
+        def fmt(key):
+            v = self.get(key)
+            return f"{v:.10g}" if isinstance(v, float) else repr(v)
+
+        keys = ("method", "success", "status", "tf", "cost", "max_violation", "max_hamiltonian")
+        return "SliceResult(" + ", ".join(f"{k}={fmt(k)}" for k in keys) + ")"
+
     def summary(self):
         """The headline numbers as a plain dict (for printing and JSON)."""
         return {

@@ -45,6 +45,7 @@ def test_rest_to_rest_closed_form(w):
     assert res.energy == pytest.approx(12 * L**2 / tf**3, rel=REL)
     assert res.continuation_steps == 0
     assert res.niter <= 2
+    assert repr(res).startswith("SliceResult(method='indirect', success=True, status=0, tf=")
 
 
 @pytest.mark.parametrize("w", [0.2, 0.5, 0.8])

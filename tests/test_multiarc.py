@@ -163,3 +163,15 @@ def test_forty_random_obstacle_slices_all_exact():
         else:
             assert "penalty-only" in res.message
     assert outcomes.count(("indirect", True)) == 40
+
+
+def test_one_sided_corridor_is_enforced():
+    """The flat boundary arc again, with only the upper edge given: same optimum."""
+    both = solve_indirect(SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5,
+                                       corridor=(0.125, 0.6)))
+    upper = solve_indirect(SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5,
+                                        corridor=(None, 0.6)))
+    free = solve_indirect(SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5))
+    assert upper.success and upper.max_violation <= 1e-9
+    assert upper.cost == pytest.approx(both.cost, rel=1e-10)
+    assert upper.cost - free.cost > 1.0  # the constraint really acts

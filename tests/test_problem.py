@@ -22,7 +22,9 @@ X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
         (dict(corridor=(0.6, 0.2)), "corridor"),
         (dict(corridor=(0.2, 0.2)), "corridor"),
         (dict(corridor=(0.0,)), "corridor"),
-        (dict(corridor=(0.0, np.inf)), r"corridor\[1\]"),
+        (dict(corridor=(0.0, -np.inf)), r"corridor\[1\]"),
+        (dict(corridor=(None, None)), "corridor"),
+        (dict(corridor=(np.nan, 1.0)), r"corridor\[0\]"),
         (dict(corridor=(0.5, 0.9)), "x0"),  # end state outside the corridor
         (dict(obstacles=[Circle(0, 0.4, 0.1)]), "x0"),  # start inside an obstacle
         (dict(obstacles=[Circle(10, 0.375, 0.2)]), "x0|xf"),
@@ -66,3 +68,11 @@ def test_constraint_values_in_length_units():
     assert ob.g(5.0, 0.451) == pytest.approx(0.001, rel=1e-2)
     assert ob.distance(5.0, 0.2) == pytest.approx(-0.05)
     assert p.violation(np.array([5.0]), np.array([0.35])) == pytest.approx(0.1)
+
+
+def test_one_sided_corridor_is_one_constraint_not_none():
+    p = SliceProblem(X0, XF, 0.5, corridor=(None, 0.6))
+    assert [c.name for c in p.constraints] == ["corridor hi"]
+    p = SliceProblem(X0, XF, 0.5, corridor=(0.1, np.inf), x1_bounds=(-np.inf, 10))
+    assert [c.name for c in p.constraints] == ["corridor lo", "x1 hi"]
+    assert p.violation(np.array([3.0]), np.array([0.05])) == pytest.approx(0.05)
