@@ -4,7 +4,7 @@ Subcommands:
 
 * ``slice``: solve one slice and print tf, cost, energy, max |H|, max violation
   and the solve time (``--json`` for JSON);
-* ``derive``: print the necessary conditions (plain text or LaTeX);
+* ``derive``: print the necessary conditions (plain text, LaTeX or Markdown);
 * ``plan``: plan the coverage of a field and write plan.json, metrics.csv and
   the figures (default: the report's Case 2).
 
@@ -46,6 +46,9 @@ def _add_slice_parser(sub):
     _add_slice_options(p)
     p.add_argument("--method", choices=("auto", "exact", "penalty"), default="auto",
                    help="exact multi-arc extremal (auto/exact) or penalty only")
+    p.add_argument("--figure", help="save the path and the costates with their jumps here")
+    p.add_argument("--with-penalty", action="store_true",
+                   help="with --figure: overlay the penalty solution (it smooths the jumps)")
 
 
 def _print_summary(summary, keys):
@@ -63,6 +66,15 @@ def _cmd_slice(args):
         warnings.simplefilter("ignore", RuntimeWarning)
         res = solve_indirect(problem, method=args.method)
     s = res.summary()
+    if args.figure:
+        from .plotting import plot_costate_jumps
+
+        penalty = None
+        if args.with_penalty and problem.has_constraints:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                penalty = solve_indirect(problem, method="penalty", penalty_tol=2e-3)
+        plot_costate_jumps(res, penalty, problem, args.figure)
     if args.json:
         print(json.dumps(s, indent=2))
     else:
@@ -120,14 +132,20 @@ def _cmd_compare(args):
 
 def _add_derive_parser(sub):
     p = sub.add_parser("derive", help="print the necessary conditions")
-    p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
+    p.add_argument("--format", choices=("pretty", "latex", "markdown"), default="pretty",
+                   help="plain text (default), LaTeX or Markdown")
+    p.add_argument("--latex", action="store_true", help="same as --format latex")
+    p.add_argument("--obstacles", type=int, metavar="N",
+                   help="sum the penalty term over N constraints g_1..g_N "
+                        "(default: one generic constraint g)")
 
 
 def _cmd_derive(args):
-    from .conditions import necessary_conditions
+    from .teaching import format_conditions
 
-    nc = necessary_conditions()
-    print(nc.latex() if args.latex else nc.pretty())
+    if args.obstacles is not None and args.obstacles < 0:
+        raise ValueError(f"`--obstacles` must be a non-negative integer, got {args.obstacles}.")
+    print(format_conditions("latex" if args.latex else args.format, args.obstacles))
     return 0
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "plot_costates_hamiltonian",
     "save_figures",
     "plot_comparison",
+    "plot_costate_jumps",
     "FORMATS",
 ]
 
@@ -265,6 +266,66 @@ def plot_comparison(indirect, direct, path=None):
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
     fig.suptitle("indirect (lines) vs direct LGL (markers at the nodes)")
+    fig.tight_layout()
+    if path is not None:
+        from .planner import atomic_write_bytes
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format=os.path.splitext(str(path))[1].lstrip(".") or "png", dpi=150)
+        atomic_write_bytes(str(path), buf.getvalue())
+    return fig
+
+
+def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
+    """The costates of an exact constrained extremal, with their jumps.
+
+    Left: the path ``x2(x1)`` with the constraints of ``problem`` and the touch
+    points. Right: ``lam1`` and ``lam2``, which are constant on each arc and
+    jump by ``nu * dg/dx`` at a touch point (marked, with ``nu``). With a
+    ``penalty`` solution of the same slice, its costates are drawn dashed: the
+    exterior penalty smooths each jump into a steep ramp.
+    """
+    fig = _figure(figsize=(11, 4.2))
+    ax_p, ax_l = fig.subplots(1, 2)
+    ax_p.plot(exact.x[0], exact.x[1], label="exact")
+    if penalty is not None:
+        ax_p.plot(penalty.x[0], penalty.x[1], "--", label="penalty")
+    if problem is not None:
+        from matplotlib.patches import Circle as CirclePatch
+
+        for ob in problem.obstacles:
+            ax_p.add_patch(CirclePatch((ob.x, ob.y), ob.r, color="k", alpha=0.8))
+        for c in problem.constraints:
+            if c.kind == "halfplane" and c.params[0] == 0.0:
+                ax_p.axhline(c.params[2] / c.params[1], color="0.5", lw=0.8, ls=":")
+    touches = [a for a in exact.get("arcs", []) if a.kind == "touch"]
+    for a in touches:
+        y = exact.sol(np.array([a.t_start]))[:, 0]
+        ax_p.plot(y[0], y[1], "o", color="C3")
+    ax_p.set_xlabel("x1")
+    ax_p.set_ylabel("x2")
+    ax_p.set_title("path")
+    ax_p.legend(fontsize=8)
+    for i, color in ((0, "C0"), (1, "C1")):
+        ax_l.plot(exact.t, exact.lam[i], color=color, label=f"lam{i + 1} exact")
+        if penalty is not None:
+            ax_l.plot(penalty.t, penalty.lam[i], "--", color=color, label=f"lam{i + 1} penalty")
+    for a in touches:
+        ax_l.axvline(a.t_start, color="C3", lw=0.8, ls=":")
+        ax_l.annotate(f"nu = {a.multiplier:.4g}\n{a.constraint}", (a.t_start, 0.0),
+                      textcoords="offset points", xytext=(4, 10), fontsize=8, color="C3")
+    if touches and penalty is not None:
+        # Zoom on the first jump: the penalty's ramp against the exact step.
+        t1 = touches[0].t_start
+        inset = ax_l.inset_axes([0.55, 0.3, 0.4, 0.35])
+        tz = np.linspace(t1 - 0.15, t1 + 0.15, 601)
+        inset.plot(tz, exact.sol(tz)[5], color="C1")
+        inset.plot(tz, penalty.sol(tz)[5], "--", color="C1")
+        inset.set_title("lam2 near t1", fontsize=7)
+        inset.tick_params(labelsize=6)
+    ax_l.set_xlabel("t [s]")
+    ax_l.set_title("costates: jump lam(t1+) - lam(t1-) = nu grad g")
+    ax_l.legend(fontsize=8)
     fig.tight_layout()
     if path is not None:
         from .planner import atomic_write_bytes

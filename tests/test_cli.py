@@ -39,3 +39,32 @@ def test_derive_prints_the_conditions(capsys):
     assert main(["derive"]) == 0
     text = capsys.readouterr().out
     assert "u1 = -" in text and "lambda3" in text and "free final time" in text
+
+
+def test_slice_figure_marks_the_jump(tmp_path, capsys):
+    fig = tmp_path / "jumps.png"
+    assert main(["slice", *OBSTACLE_SLICE, "--figure", str(fig)]) == 0
+    out = capsys.readouterr().out
+    assert "nu = 0.0708213" in out
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_costate_jump_figure_with_penalty():
+    import warnings
+
+    from pontryagin_cov import Circle, SliceProblem, solve_indirect
+    from pontryagin_cov.plotting import plot_costate_jumps
+
+    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
+                     obstacles=[Circle(5, 0.30, 0.15)])
+    exact = solve_indirect(p)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        pen = solve_indirect(p, method="penalty", penalty_tol=5e-3)
+    fig = plot_costate_jumps(exact, pen, p)
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert any(t.startswith("nu = 0.07082") for t in texts)
+    ax_l = fig.axes[1]
+    # exact lam2 (solid) is a step of height nu * (0.45 - 0.30) / 0.15 = nu
+    lam2 = ax_l.lines[2].get_ydata()
+    assert lam2.max() - lam2.min() == pytest.approx(exact.arcs[1].multiplier, rel=1e-6)
