@@ -100,7 +100,7 @@ def necessary_conditions_figure(path, n_constraints=None):
     nc = necessary_conditions()
     eqs = teaching.conditions_with_constraints(n_constraints)
     lam_dot = [sp.Symbol(rf"\dot{{\lambda}}_{i + 1}") for i in range(4)]
-    j = nc.junction_conditions
+    j = teaching.junction_display()
     rows = [
         ("Hamiltonian", eqs["Hamiltonian"]),
         ("optimal control", eqs["control law"][0]),

@@ -274,7 +274,8 @@ def format_conditions(fmt_="pretty", n=None):
     """The necessary conditions as text: ``'pretty'``, ``'latex'`` or ``'markdown'``."""
     if fmt_ not in ("pretty", "latex", "markdown"):
         raise ValueError(f"`format` must be 'pretty', 'latex' or 'markdown', got {fmt_!r}.")
-    eqs = conditions_with_constraints(n)
+    eqs = dict(conditions_with_constraints(n))
+    eqs["touch-point junction"] = list(junction_display().values())
     lines = []
     if fmt_ == "markdown":
         what = ("a generic constraint g" if n is None
@@ -288,7 +289,8 @@ def format_conditions(fmt_="pretty", n=None):
         elif fmt_ == "latex":
             lines += [f"{name}: $${sp.latex(e)}$$" for e in items]
         else:
-            lines.append(f"\n## {name[0].upper() + name[1:]}\n")
+            title = name[0].upper() + name[1:] if name[:2].isalpha() else name
+            lines.append(f"\n## {title}\n")
             lines += [f"$${sp.latex(e)}$$" for e in items]
     return "\n".join(lines)
 
