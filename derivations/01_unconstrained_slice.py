@@ -57,7 +57,6 @@ doc.eq(sp.Eq(sp.Symbol("H"), H))
 # gradient vanishes:
 
 # %%
-dH_du = [sp.Eq(sp.Derivative(sp.Symbol("H"), ui), H.diff(ui)) for ui in u]
 doc.eq(*[sp.Eq(H.diff(ui), 0) for ui in u])
 doc.md("Solved for $u$ (SymPy's `solve`, checked against the package's control law):")
 solution = sp.solve([H.diff(ui) for ui in u], list(u), dict=True)

@@ -168,7 +168,8 @@ H_jump = sp.simplify(nc.optimal_hamiltonian.subs(jump)
                      - nc.optimal_hamiltonian.subs(dict(zip(lam, lm))))
 dg_dt = nc.g(x1, x2).diff(x1) * x3 + nc.g(x1, x2).diff(x2) * x4
 assert sp.simplify(H_jump - nc.nu * dg_dt) == 0
-doc.eq(sp.Eq(sp.Symbol(r"H(t_1^+) - H(t_1^-)"), H_jump))
+Hf = sp.Function("H")
+doc.eq(sp.Eq(Hf(sp.Symbol("t_1^+")) - Hf(sp.Symbol("t_1^-")), H_jump, evaluate=False))
 doc.md("That is $\\nu \\, dg/dt$. For $\\nu > 0$ the continuity of $H$ is "
        "the tangency of the path to the boundary:")
 doc.eq(jd["tangency"])
