@@ -525,10 +525,12 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                             H_of_y=num0.H, niter=niter, n_nodes=res.x.size,
                             continuation_steps=0, arcs=[], seed="none",
                             solve_time=time.perf_counter() - started, **common)
-    viol, _ = dense_violation(problem, free, free.tf) if problem.has_constraints else (0.0, {})
+    checked = dense_violation(problem, free, free.tf)
+    viol = checked[0]
     if viol <= constraint_tol and method != "penalty":
         return build_result(problem, free, method="indirect", converged=True,
                             message="free extremal: no constraint active", tolerances=tols,
+                            violation=checked,
                             H_of_y=num0.H, niter=niter, n_nodes=res.x.size,
                             continuation_steps=0, arcs=[], seed="none",
                             solve_time=time.perf_counter() - started, **common)

@@ -91,7 +91,9 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
         lo, hi = max(0.0, t[k] - h), min(tf, t[k] + h)
         # Between samples a path can dip below its grid minimum by at most
         # about (speed * h)^2 * curvature: far from the boundary nothing to refine.
-        if hi > lo and dmin < REFINE_BELOW:
+        # A minimum at a (validated, feasible) end point has nothing to refine.
+        at_end = k in (0, t.size - 1) and dmin >= 0
+        if hi > lo and dmin < REFINE_BELOW and not at_end:
             res = minimize_scalar(
                 lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
                 bounds=(lo, hi),
@@ -105,7 +107,7 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     return worst, per
 
 
-def measure(problem, trajectory, H_of_y=None, n_out=None):
+def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None):
     """Dense measurements of a solution.
 
     Parameters
@@ -118,6 +120,8 @@ def measure(problem, trajectory, H_of_y=None, n_out=None):
         Hamiltonian of the solved formulation, ``H_of_y(y)`` -> (m,).
     n_out : int, optional
         Number of output times (default: the solution's mesh, at least 201 points).
+    violation : tuple, optional
+        ``dense_violation(problem, trajectory, tf)`` if the caller has it already.
 
     Returns
     -------
@@ -153,7 +157,7 @@ def measure(problem, trajectory, H_of_y=None, n_out=None):
     else:
         out["hamiltonian"] = np.full(t.shape, np.nan)
         out["max_hamiltonian"] = float("nan")
-    worst, per = dense_violation(problem, trajectory, tf)
+    worst, per = violation if violation is not None else dense_violation(problem, trajectory, tf)
     out["max_violation"] = worst
     out["constraint_distance"] = per
     return out
@@ -170,6 +174,7 @@ def build_result(
     H_of_y=None,
     raise_on_failure=False,
     warn=True,
+    violation=None,
     **extra,
 ):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
@@ -189,7 +194,7 @@ def build_result(
         }
         status, msg = 3, f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
     else:
-        data = measure(problem, trajectory, H_of_y=H_of_y)
+        data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation)
         if not converged:
             status, msg = 1, message
         elif data["max_violation"] > tol.constraint:
