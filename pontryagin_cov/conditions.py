@@ -179,18 +179,19 @@ class NecessaryConditions:
             "halfplane": n1 * x1 + n2 * x2 - c,
         }
 
-        lam_minus = sp.Matrix(sp.symbols("lambda1:5__minus", real=True))
-        lam_plus = sp.Matrix(sp.symbols("lambda1:5__plus", real=True))
+        lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
+        lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
         grad_g = sp.Matrix([g.diff(xi) for xi in x])
         H_of = lambda lm: self.optimal_hamiltonian.subs(dict(zip(self.lam, lm)))  # noqa: E731
         self.junction_conditions = {
-            "state": sp.Eq(sp.Symbol("x(t_1^+)"), sp.Symbol("x(t_1^-)")),
+            "state": sp.Eq(sp.Function("x")(sp.Symbol("t_1^+")),
+                           sp.Function("x")(sp.Symbol("t_1^-"))),
             "constraint": sp.Eq(g, 0),
             "costate": sp.Eq(lam_plus, lam_minus + self.nu * grad_g),
             "hamiltonian": sp.Eq(H_of(lam_plus), H_of(lam_minus)),
             # H(t1+) - H(t1-) = nu dg/dt: for nu != 0, H continuity is tangency.
             "tangency": sp.Eq(grad_g[0] * x3 + grad_g[1] * x4, 0),
-            "multiplier_sign": sp.Ge(self.nu, 0),
+            "multiplier_sign": sp.GreaterThan(self.nu, 0, evaluate=False),
         }
 
         self._lambdify()

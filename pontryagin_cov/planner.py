@@ -277,7 +277,7 @@ def _check_feasible(sl, local_discs, ids, obstacles):
 
 
 def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_speed=1.0,
-                preset=None, alternate=None, x1_bounds=False):
+                preset=None, alternate=None, x1_bounds=True):
     """The sweep slices of a field (steps 1-5 of the module notes), not solved.
 
     Parameters
@@ -296,13 +296,10 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
     alternate : bool, optional
         Back and forth (default) or all in the same direction (``'report'``).
     x1_bounds : bool
-        Bound ``x1`` by the sweep's ends (the field edges), as the report does.
-        Off by default: these bounds are touched at both end points (``g = 0``
-        at ``t = 0`` and ``tf``); `solve_indirect` before commit e967b97 took
-        them for contacts outside ``(0, tf)`` and failed, and it is still
-        about 3x slower with them (Case 2: 1.33 s vs 0.46 s, same totals).
-        With ``x3 > 0`` at both ends they are inactive in the interior, and
-        the plan measures how far any path leaves the field (``field_exit``).
+        Bound ``x1`` by the sweep's ends (the field edges), as the report does
+        (default). They are touched at both end points (``g = 0`` at ``t = 0``
+        and ``tf``) and, with ``x3 > 0`` there, inactive in between; the plan
+        also measures how far any path leaves the field (``field_exit``).
 
     Returns
     -------
@@ -648,7 +645,7 @@ def _jsonable(v):
 def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset=None,
                   method="indirect", cross_check=False, *, theta=None, alternate=None,
                   warm_start=False, include_connectors=False, solver_options=None,
-                  progress=None, x1_bounds=False):
+                  progress=None, x1_bounds=True):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
