@@ -2,6 +2,8 @@
 
 The route, for a slice with constraints:
 
+0. with a guess (a direct solution, say), the exact solve seeded by the
+   guess's contacts;
 1. the free (unconstrained) extremal, from the closed-form guess; if it
    violates no constraint on a dense grid, it is the answer, with no
    continuation at all;
@@ -39,7 +41,8 @@ logger = logging.getLogger(__name__)
 
 _METHODS = ("auto", "exact", "penalty")
 EXACT_MAX_NODES = 1000  # an exact (piecewise-cubic) solve needing more is diverging
-SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the exact solve
+SEED_VIOLATION = 5e-3
+GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance  # penalty continuation stops here when it only seeds the exact solve
 
 
 def _initial_mesh(problem, guess, n=11):
@@ -60,6 +63,20 @@ def _initial_mesh(problem, guess, n=11):
     if y.shape != (8, tau.size) or not np.all(np.isfinite(y)):
         raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
     return tau, y, np.array([tf])
+
+
+def _guess_trajectory(guess):
+    """A user's guess as a `Trajectory`-like callable with ``tf`` (validated)."""
+    tau, y, p = _initial_mesh(None, guess)  # validates sol and tf
+    sol, tf = guess.sol, float(p[0])
+
+    class _Guess:
+        def __call__(self, t):
+            return np.asarray(sol(np.asarray(t, dtype=float)), dtype=float)
+
+    g = _Guess()
+    g.tf = tf
+    return g
 
 
 def _single_trajectory(res):
@@ -465,8 +482,12 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
     ----------
     problem : SliceProblem
     guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
-        Initial guess (states and costates). Default: the closed-form free
-        extremal, with which a free slice converges in one Newton iteration.
+        A solution of the same slice (a direct one, say) that seeds the
+        constrained solve: its contacts (constraints within ``1e-4``) give
+        the arc structure and its states and costates the initial mesh. The
+        free extremal itself always starts from its closed form, with which
+        it converges in one Newton iteration; where the guess's structure
+        does not verify, the route goes on as without a guess.
     method : {'auto', 'exact', 'penalty'}
         ``'auto'`` and ``'exact'`` return the exact (multi-arc) extremal
         whenever a constraint is active; ``'auto'`` falls back to the penalty
@@ -514,7 +535,11 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
     tols = Tolerances(hamiltonian=hamiltonian_tol, constraint=constraint_tol)
     common = dict(raise_on_failure=raise_on_failure)
 
-    tau, y, p = _initial_mesh(problem, guess)
+    # The free extremal always starts from its closed form: the free problem's
+    # H = 0 condition has several roots (tf < 0 among them), and the closed
+    # form picks the optimal one. A guess seeds the constrained solve instead.
+    seed_guess = _guess_trajectory(guess) if guess is not None else None
+    tau, y, p = _initial_mesh(problem, None)
     res = solve_bvp(num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac, bc_jac=num0.bc_jac,
                     tol=tol, max_nodes=max_nodes)
     niter = res.niter
@@ -536,6 +561,19 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                             solve_time=time.perf_counter() - started, **common)
 
     failures = []
+    if method != "penalty" and seed_guess is not None:
+        contacts = detect_contacts(problem, seed_guess, seed_guess.tf, band=GUESS_BAND)
+        found, why = (_solve_structures(problem, seed_guess, seed_guess.tf, contacts, tol=tol,
+                                        max_nodes=max_nodes, tolerances=tols)
+                      if contacts else (None, "the guess touches no constraint"))
+        if found is not None:
+            r, bvp, traj, n_exact = found
+            return build_result(problem, traj, method="indirect", converged=True,
+                                message=why, tolerances=tols, H_of_y=num0.H,
+                                niter=niter + n_exact, n_nodes=r.x.size,
+                                continuation_steps=0, arcs=bvp.arcs(r), seed="guess",
+                                solve_time=time.perf_counter() - started, **common)
+        failures.append(f"guess seed: {why}")
     if method != "penalty":
         contacts = detect_contacts(problem, free, free.tf, band=0.0)
         found, why = _solve_structures(problem, free, free.tf, contacts, tol=tol,

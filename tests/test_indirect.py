@@ -219,6 +219,24 @@ def test_warm_start_from_previous_solution():
     first = solve_indirect(p)
     again = solve_indirect(p, guess=first)
     assert again.success and again.cost == pytest.approx(first.cost, rel=1e-10)
+    assert again.seed == "guess"  # the guess's touch point seeded the exact solve
+
+
+def test_guess_cannot_lead_the_free_extremal_astray():
+    """A guess far from the optimum (here: twice the optimal tf) changes nothing
+    for a free slice: its extremal starts from the closed form."""
+    p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5)
+    best = solve_indirect(p)
+
+    class Slow:
+        tf = 2 * best.tf
+
+        @staticmethod
+        def sol(t):
+            return best.sol(t / 2)
+
+    res = solve_indirect(p, guess=Slow())
+    assert res.success and res.tf == pytest.approx(best.tf, rel=1e-12)
 
 
 @pytest.mark.parametrize(
