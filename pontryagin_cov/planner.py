@@ -675,11 +675,11 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
     warm_start : {'auto', True, False}
         Seed each slice with the previous slice's solution mapped into its
         frame. ``'auto'`` does so only when the slice has obstacles and the
-        previous one was solved with an obstacle in common. Off by default:
-        `solve_indirect` uses a guess only for its first (free, linear) solve
-        and seeds the constrained solve from the free extremal, so on the
-        report's Case 2 the warm start changes nothing (benchmarks/bench_plan.py:
-        58 vs 61 Newton iterations, equal wall time).
+        previous one was solved with an obstacle in common. A guess seeds
+        `solve_indirect`'s constrained solve with its contacts; a neighbour's
+        contacts rarely are the slice's own, and the free extremal (closed
+        form) seeds as well, so on the report's Case 2 the warm start gains
+        nothing (benchmarks/bench_plan.py): off by default.
     include_connectors : bool
         Count the connectors' swaths as covered area (see `metrics`).
     x1_bounds : bool
