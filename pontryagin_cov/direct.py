@@ -96,161 +96,348 @@ def _blas_threads(limit):
 
 
 class DirectTranscription:
-    """The LGL transcription of one slice: NLP functions and their derivatives.
+    """The multi-segment LGL transcription of one slice: NLP functions and derivatives.
 
     Parameters
     ----------
     problem : SliceProblem
-    n_nodes : int
-        Number of LGL nodes ``n = N + 1``.
+    n_nodes : int or sequence of int
+        LGL nodes of each segment (an int: one segment, the single-interval
+        transcription).
     check_points : int
         Keep-out (and corridor) check points between consecutive nodes.
-    extra_tau : array_like, optional
-        Further check points in ``tau`` (``[-1, 1]``), e.g. where an earlier
-        solution's interpolant dipped into a constraint.
+    extra_tau : array_like or sequence of array_like, optional
+        Further check points in the local ``tau`` (``[-1, 1]``) of each segment
+        (one array per segment; a single array for one segment), e.g. where an
+        earlier solution's interpolant dipped into a constraint.
+    fractions : array_like, shape (K,), optional
+        Segment durations as fractions of ``tf`` (default: equal), the fixed
+        mesh when ``free_breaks`` is false and the initial one otherwise.
+    free_breaks : bool
+        Make the segment durations ``h_k`` decision variables (``tf = sum h_k``)
+        instead of fixed fractions of one ``tf``.
+    touches : sequence of (int, Constraint)
+        Contacts placed at segment junctions: ``(j, c)`` makes ``g_c = 0`` an
+        equality at the junction of segments ``j - 1`` and ``j`` (an interior
+        point constraint; its inequality row or bound there is dropped).
 
     Attributes
     ----------
-    rule : LGL
+    K : int
+        Number of segments.
+    rules : list of LGL
+    M : int
+        Number of distinct state nodes (a junction node is shared).
     n_free : int
-        Length of the free decision vector ``z`` (interior states, all
-        controls, ``tf``).
+        Length of the free decision vector ``z``.
     """
 
-    def __init__(self, problem, n_nodes, check_points, extra_tau=()):
+    def __init__(self, problem, n_nodes, check_points, extra_tau=(), *, fractions=None,
+                 free_breaks=False, touches=(), windows=None):
         self.problem = problem
-        self.rule = q = LGL(n_nodes)
-        n = self.n = q.n
+        nodes = [int(n_nodes)] if np.ndim(n_nodes) == 0 else [int(k) for k in n_nodes]
+        K = self.K = len(nodes)
+        self.nodes = nodes
+        self.rules = [LGL(n) for n in nodes]
         self.w = problem.w
-        # Full vector: X (4, n) state-major, U (2, n), tf.
-        self.n_full = 6 * n + 1
+        fr = np.full(K, 1.0 / K) if fractions is None else np.asarray(fractions, dtype=float)
+        if fr.shape != (K,) or np.any(fr <= 0):
+            raise ValueError(f"`fractions` must be {K} positive numbers, got {fractions!r}.")
+        self.fractions = fr / fr.sum()
+        self.free_breaks = bool(free_breaks) and K > 1
+        M = self.M = sum(n - 1 for n in nodes) + 1
+        Nc = self.n_ctrl = sum(nodes)
+        self.off = np.concatenate([[0], np.cumsum([n - 1 for n in nodes])[:-1]]).astype(int)
+        self.coff = np.concatenate([[0], np.cumsum(nodes)[:-1]]).astype(int)
+        self.iT = 4 * M + 2 * Nc
+        self.n_time = K if self.free_breaks else 1
+        self.n_full = self.iT + self.n_time
+
+        # Full vector: X (4, M) state-major, U (2, Nc), then h (K) or tf.
         fixed = np.zeros(self.n_full, dtype=bool)
+        self.template = np.zeros(self.n_full)
         for s in range(4):
-            fixed[s * n] = fixed[s * n + n - 1] = True
+            fixed[s * M] = fixed[s * M + M - 1] = True
+            self.template[s * M] = problem.x0[s]
+            self.template[s * M + M - 1] = problem.xf[s]
         self.fixed = fixed
         self.free = np.flatnonzero(~fixed)
         self.n_free = self.free.size
-        self.template = np.zeros(self.n_full)
-        for s in range(4):
-            self.template[s * n] = problem.x0[s]
-            self.template[s * n + n - 1] = problem.xf[s]
 
-        # Dynamics Jacobian, constant except the tf column and the tf/2 blocks.
-        self._DX = np.zeros((4 * n, self.n_full))
-        for s in range(4):
-            self._DX[s * n:(s + 1) * n, s * n:(s + 1) * n] = q.D
-        # Index of the variable that is f_s: x3, x4, u1, u2.
-        self._f_cols = [2 * n, 3 * n, 4 * n, 5 * n]
+        # Dynamics rows, segment-major then state then node:
+        # D_k X_s - (h_k / 2) f_s, f = (x3, x4, u1, u2).
+        n_rows = 4 * Nc
+        J0 = np.zeros((n_rows, self.n_full))
+        frow, fcol, fseg = [], [], []
+        for k, (q, n) in enumerate(zip(self.rules, nodes)):
+            o, co = self.off[k], self.coff[k]
+            idx = np.arange(n)
+            for s in range(4):
+                r0 = 4 * co + s * n
+                J0[r0:r0 + n, s * M + o:s * M + o + n] = q.D
+                col = [2 * M + o, 3 * M + o, 4 * M + co, 4 * M + Nc + co][s] + idx
+                frow.append(r0 + idx)
+                fcol.append(col)
+                fseg.append(np.full(n, k))
+        self._J0 = J0
+        self._frow = np.concatenate(frow)
+        self._fcol = np.concatenate(fcol)
+        self._fseg = np.concatenate(fseg)
+        self.n_defects = n_rows
 
-        # Check points strictly between consecutive nodes.
-        k = int(check_points)
-        if k > 0:
-            frac = np.arange(1, k + 1) / (k + 1)
-            tc = (q.x[:-1, None] + np.diff(q.x)[:, None] * frac[None, :]).ravel()
+        # Quadrature of the cost on every segment's own nodes.
+        self._wq = np.concatenate([q.w for q in self.rules])
+        self._cseg = np.concatenate([np.full(n, k) for k, n in enumerate(nodes)])
+
+        # Check points strictly between consecutive nodes of each segment.
+        per_segment = (isinstance(extra_tau, (list, tuple)) and len(extra_tau) > 0
+                       and all(np.ndim(e) == 1 for e in extra_tau))
+        if per_segment:
+            extra = [np.asarray(e, dtype=float).ravel() for e in extra_tau]
         else:
-            tc = np.zeros(0)
-        tc = np.concatenate([tc, np.asarray(extra_tau, dtype=float).ravel()])
-        self.tau_check = tc
-        self.P_check = q.interpolation_matrix(tc) if tc.size else np.zeros((0, n))
+            extra = [np.asarray(extra_tau, dtype=float).ravel()] + [np.zeros(0)] * (K - 1)
+            if K > 1 and extra[0].size:
+                raise ValueError("`extra_tau` must hold one array per segment.")
+        if len(extra) != K:
+            raise ValueError("`extra_tau` must hold one array per segment.")
+        # Rows clustered towards each contact junction, on both sides: a path
+        # that touches at the junction must not cross the boundary next to it.
+        frac_j = (np.arange(1, JUNCTION_ROWS + 1) / (JUNCTION_ROWS + 1)) ** 2
+        for j, _ in touches:
+            j = int(j)
+            if 1 <= j <= K - 1:
+                extra[j - 1] = np.concatenate([extra[j - 1], 1.0 - 2.0 * frac_j])
+                extra[j] = np.concatenate([extra[j], -1.0 + 2.0 * frac_j])
+        extra = [np.unique(e) for e in extra]
+        self.extra_tau = extra
+        kcp = int(check_points)
+        frac = np.arange(1, kcp + 1) / (kcp + 1)
+        P_rows, row_seg, row_tau = [], [], []
+        # Node rows: every distinct node once (a junction belongs to its left segment).
+        P_rows.append(np.eye(M))
+        for k, (q, n) in enumerate(zip(self.rules, nodes)):
+            lo = 0 if k == 0 else 1
+            row_seg.append(np.full(n - lo, k))
+            row_tau.append(q.x[lo:])
+        # ...then the check points.
+        self._P_check_blocks = []
+        for k, (q, n) in enumerate(zip(self.rules, nodes)):
+            tc = (q.x[:-1, None] + np.diff(q.x)[:, None] * frac[None, :]).ravel()
+            tc = np.concatenate([tc, extra[k]])
+            B = np.zeros((tc.size, M))
+            B[:, self.off[k]:self.off[k] + n] = q.interpolation_matrix(tc)
+            P_rows.append(B)
+            self._P_check_blocks.append(B)
+            row_seg.append(np.full(tc.size, k))
+            row_tau.append(tc)
+        # Junction node rows belong to the left segment: fix the node order above.
+        self.P_keepout = np.vstack(P_rows)
+        self.row_seg = np.concatenate(row_seg)
+        self.row_tau = np.concatenate(row_tau)
+        P_check = np.vstack(self._P_check_blocks)
 
-        # Keep-out rows: nodes then check points, for every disc.
         self.circles = [c for c in problem.constraints if c.kind == "circle"]
-        self.tau_keepout = np.concatenate([q.x, tc])
-        self.P_keepout = np.vstack([np.eye(n), self.P_check])
-        # Linear rows of the half-plane constraints at the check points.
+        self.touches = [(int(j), c) for j, c in touches]
+        for j, c in self.touches:
+            if not 1 <= j <= K - 1:
+                raise ValueError(f"`touches`: junction {j} does not exist with {K} segments.")
+        self.touch_nodes = np.array([self.off[j] for j, _ in self.touches], dtype=int)
+        # keep-out rows of each disc, without the junctions where it is an equality
+        self._ko_keep = []
+        for c in self.circles:
+            keep = np.ones(self.P_keepout.shape[0], dtype=bool)
+            for (j, ct), node in zip(self.touches, self.touch_nodes):
+                if ct is c:
+                    keep[node] = False
+            self._ko_keep.append(keep)
         halfplanes = [c for c in problem.constraints if c.kind == "halfplane"]
         rows, rhs = [], []
         for c in halfplanes:
             n1, n2, cc = c.params
-            block = np.zeros((tc.size, self.n_full))
-            block[:, 0:n] = n1 * self.P_check
-            block[:, n:2 * n] = n2 * self.P_check
+            block = np.zeros((P_check.shape[0], self.n_full))
+            block[:, 0:M] = n1 * P_check
+            block[:, M:2 * M] = n2 * P_check
             rows.append(block)
-            rhs.append(np.full(tc.size, cc))
+            rhs.append(np.full(P_check.shape[0], cc))
+        if windows is not None and self.free_breaks:
+            if len(windows) != K - 1:
+                raise ValueError(f"`windows` must hold {K - 1} (lo, hi) pairs.")
+            for j, (wlo, whi) in enumerate(windows):
+                row = np.zeros((2, self.n_full))
+                row[0, self.iT:self.iT + j + 1] = 1.0
+                row[1, self.iT:self.iT + j + 1] = -1.0
+                rows.append(row)
+                rhs.append(np.array([wlo, -whi]))
         self._A_lin = np.vstack(rows)[:, self.free] if rows else np.zeros((0, self.n_free))
         self._b_lin = np.concatenate(rhs) if rhs else np.zeros(0)
 
     # --- vector layout -------------------------------------------------------
+    @property
+    def rule(self):
+        """The LGL rule of a single-segment transcription."""
+        if self.K != 1:
+            raise AttributeError("`rule` is defined for one segment only; use `rules`.")
+        return self.rules[0]
+
     def full(self, z):
         out = self.template.copy()
         out[self.free] = z
         return out
 
-    def unpack(self, z):
-        """``(X (4, n), U (2, n), tf)`` from the free vector ``z``."""
-        f = self.full(z)
-        n = self.n
-        return f[:4 * n].reshape(4, n), f[4 * n:6 * n].reshape(2, n), f[6 * n]
+    def _durations(self, f):
+        return f[self.iT:self.iT + self.K].copy() if self.free_breaks else self.fractions * f[self.iT]
 
-    def pack(self, X, U, tf):
-        f = np.concatenate([np.asarray(X, float).ravel(), np.asarray(U, float).ravel(), [tf]])
+    def unpack(self, z):
+        """``(X (4, M), U (2, n_ctrl), h (K,))`` from the free vector ``z``."""
+        f = self.full(z)
+        M, Nc = self.M, self.n_ctrl
+        return f[:4 * M].reshape(4, M), f[4 * M:4 * M + 2 * Nc].reshape(2, Nc), self._durations(f)
+
+    def segment(self, k, X, U):
+        """States (4, n_k) and controls (2, n_k) of segment ``k``."""
+        o, co, n = self.off[k], self.coff[k], self.nodes[k]
+        return X[:, o:o + n], U[:, co:co + n]
+
+    def pack(self, X, U, h):
+        h = np.asarray(h, dtype=float)
+        tpart = h if self.free_breaks else [float(np.sum(h))]
+        f = np.concatenate([np.asarray(X, float).ravel(), np.asarray(U, float).ravel(), tpart])
         return f[self.free]
 
+    def starts(self, h):
+        return np.concatenate([[0.0], np.cumsum(h)[:-1]])
+
+    def control_times(self, h):
+        """Times of the control nodes (segment by segment), shape (n_ctrl,)."""
+        st = self.starts(h)
+        return np.concatenate([st[k] + h[k] * (q.x + 1.0) / 2.0 for k, q in enumerate(self.rules)])
+
+    def state_times(self, h):
+        """Times of the distinct state nodes, shape (M,)."""
+        t = self.control_times(h)
+        keep = np.ones(self.n_ctrl, dtype=bool)
+        keep[self.coff[1:]] = False
+        return t[keep]
+
+    def row_times(self, h):
+        """Times of the keep-out rows (nodes, then check points)."""
+        st = self.starts(h)
+        return st[self.row_seg] + h[self.row_seg] * (self.row_tau + 1.0) / 2.0
+
     def bounds(self):
-        """Variable bounds of ``z``: corridor and x1 bounds at the nodes, ``tf > 0``."""
-        n = self.n
+        """Variable bounds of ``z``: corridor and x1 bounds at the nodes, positive times."""
+        M = self.M
         lo = np.full(self.n_full, -np.inf)
         hi = np.full(self.n_full, np.inf)
         p = self.problem
         if p.x1_bounds is not None:
-            lo[0:n], hi[0:n] = p.x1_bounds
+            lo[0:M], hi[0:M] = p.x1_bounds
         if p.corridor is not None:
-            lo[n:2 * n], hi[n:2 * n] = p.corridor
-        lo[6 * n] = 1e-8
+            lo[M:2 * M], hi[M:2 * M] = p.corridor
+        lo[self.iT:] = 1e-8
+        for (_, c), node in zip(self.touches, self.touch_nodes):
+            if c.kind == "halfplane":
+                n1, n2, _ = c.params
+                for axis, nk in ((0, n1), (1, n2)):
+                    if nk > 0:
+                        lo[axis * M + node] = -np.inf
+                    elif nk < 0:
+                        hi[axis * M + node] = np.inf
         return list(zip(lo[self.free], hi[self.free]))
 
     # --- objective -----------------------------------------------------------
+    def _running(self, U):
+        return self.w + (1.0 - self.w) * np.sum(U**2, axis=0)
+
     def cost(self, z):
-        _, U, tf = self.unpack(z)
-        run = self.w + (1.0 - self.w) * np.sum(U**2, axis=0)
-        return 0.5 * tf * float(self.rule.w @ run)
+        _, U, h = self.unpack(z)
+        return 0.5 * float(np.sum(h[self._cseg] * self._wq * self._running(U)))
 
     def cost_grad(self, z):
-        _, U, tf = self.unpack(z)
-        n, wq = self.n, self.rule.w
+        _, U, h = self.unpack(z)
+        M, Nc = self.M, self.n_ctrl
         g = np.zeros(self.n_full)
-        g[4 * n:6 * n] = (tf * (1.0 - self.w) * wq[None, :] * U).ravel()
-        g[6 * n] = 0.5 * float(wq @ (self.w + (1.0 - self.w) * np.sum(U**2, axis=0)))
+        g[4 * M:4 * M + 2 * Nc] = ((1.0 - self.w) * (h[self._cseg] * self._wq)[None, :] * U).ravel()
+        per = 0.5 * np.bincount(self._cseg, weights=self._wq * self._running(U), minlength=self.K)
+        if self.free_breaks:
+            g[self.iT:] = per
+        else:
+            g[self.iT] = float(self.fractions @ per)
         return g[self.free]
 
     # --- dynamics rows -------------------------------------------------------
     def defects(self, z):
-        """``D X_s - (tf / 2) f_s`` at every node, stacked by state, shape (4 n,)."""
-        X, U, tf = self.unpack(z)
-        F = np.vstack([X[2], X[3], U[0], U[1]])
-        return (X @ self.rule.D.T - 0.5 * tf * F).ravel()
+        """``D_k X_s - (h_k / 2) f_s`` on every segment, shape (4 n_ctrl,)."""
+        f = self.full(z)
+        h = self._durations(f)
+        return self._J0 @ f - 0.5 * h[self._fseg] * f[self._fcol]
 
     def defects_jac(self, z):
-        X, U, tf = self.unpack(z)
-        n = self.n
-        J = self._DX.copy()
-        F = np.vstack([X[2], X[3], U[0], U[1]])
-        idx = np.arange(n)
-        for s, col in enumerate(self._f_cols):
-            J[s * n + idx, col + idx] -= 0.5 * tf
-        J[:, 6 * n] = -0.5 * F.ravel()
+        f = self.full(z)
+        h = self._durations(f)
+        J = self._J0.copy()
+        J[self._frow, self._fcol] -= 0.5 * h[self._fseg]
+        if self.free_breaks:
+            J[self._frow, self.iT + self._fseg] = -0.5 * f[self._fcol]
+        else:
+            J[self._frow, self.iT] = -0.5 * self.fractions[self._fseg] * f[self._fcol]
         return J[:, self.free]
 
     # --- inequality rows -----------------------------------------------------
     def keepout(self, z):
-        """Keep-out values ``g`` (length units), disc-major, shape (n_circles * m,)."""
+        """Keep-out values ``g`` (length units), disc-major, shape (n_keepout,)."""
         X, _, _ = self.unpack(z)
         p1, p2 = self.P_keepout @ X[0], self.P_keepout @ X[1]
-        return np.concatenate([c.g(p1, p2) for c in self.circles]) if self.circles else np.zeros(0)
+        if not self.circles:
+            return np.zeros(0)
+        return np.concatenate([c.g(p1[k], p2[k]) for c, k in zip(self.circles, self._ko_keep)])
 
     def keepout_jac(self, z):
         X, _, _ = self.unpack(z)
-        n = self.n
+        M = self.M
         P = self.P_keepout
         p1, p2 = P @ X[0], P @ X[1]
         blocks = []
-        for c in self.circles:
-            g1, g2 = c.grad(p1, p2)
-            B = np.zeros((P.shape[0], self.n_full))
-            B[:, 0:n] = g1[:, None] * P
-            B[:, n:2 * n] = g2[:, None] * P
+        for c, k in zip(self.circles, self._ko_keep):
+            g1, g2 = c.grad(p1[k], p2[k])
+            B = np.zeros((int(k.sum()), self.n_full))
+            B[:, 0:M] = g1[:, None] * P[k]
+            B[:, M:2 * M] = g2[:, None] * P[k]
             blocks.append(B[:, self.free])
         return np.vstack(blocks) if blocks else np.zeros((0, self.n_free))
+
+    def keepout_rows(self, i):
+        """Row indices (into `row_times`) of the inequality rows of disc ``i``."""
+        return np.flatnonzero(self._ko_keep[i])
+
+    # --- interior point constraints at the contact junctions -----------------
+    def touch_values(self, z):
+        """``g`` and ``dg/dt = grad g . v`` at each contact junction (touch and tangency)."""
+        X, _, _ = self.unpack(z)
+        out = []
+        for (_, c), n in zip(self.touches, self.touch_nodes):
+            g1, g2 = c.grad(X[0, n], X[1, n])
+            out.extend([float(c.g(X[0, n], X[1, n])), float(g1 * X[2, n] + g2 * X[3, n])])
+        return np.asarray(out)
+
+    def touch_jac(self, z):
+        X, _, _ = self.unpack(z)
+        M = self.M
+        J = np.zeros((2 * len(self.touches), self.n_full))
+        for r, ((_, c), n) in enumerate(zip(self.touches, self.touch_nodes)):
+            g1, g2 = c.grad(X[0, n], X[1, n])
+            J[2 * r, n], J[2 * r, M + n] = g1, g2
+            J[2 * r + 1, 2 * M + n], J[2 * r + 1, 3 * M + n] = g1, g2
+            if c.kind == "circle":  # grad g = (p - centre) / rho
+                rho = c.params[2]
+                J[2 * r + 1, n], J[2 * r + 1, M + n] = X[2, n] / rho, X[3, n] / rho
+        return J[:, self.free]
+
+    def equalities(self, z):
+        return np.concatenate([self.defects(z), self.touch_values(z)])
+
+    def equalities_jac(self, z):
+        return np.vstack([self.defects_jac(z), self.touch_jac(z)])
 
     def inequalities(self, z):
         return np.concatenate([self.keepout(z), self._A_lin @ z - self._b_lin])
@@ -260,7 +447,11 @@ class DirectTranscription:
 
     @property
     def n_keepout(self):
-        return len(self.circles) * self.P_keepout.shape[0]
+        return int(sum(k.sum() for k in self._ko_keep))
+
+    @property
+    def n_equalities(self):
+        return self.n_defects + 2 * len(self.touches)
 
     @property
     def n_inequalities(self):
@@ -268,19 +459,29 @@ class DirectTranscription:
 
     def scale(self, z):
         """Variable scales that make the cost Hessian in ``U`` the identity."""
-        _, _, tf = self.unpack(z)
-        n = self.n
+        _, _, h = self.unpack(z)
+        M, Nc = self.M, self.n_ctrl
         sc = np.ones(self.n_full)
-        sc[4 * n:6 * n] = np.tile(1.0 / np.sqrt(tf * (1.0 - self.w) * self.rule.w), 2)
+        sc[4 * M:4 * M + 2 * Nc] = np.tile(1.0 / np.sqrt(h[self._cseg] * (1.0 - self.w) * self._wq), 2)
         return sc[self.free]
 
     # --- guesses -------------------------------------------------------------
-    def guess_from(self, y_of_t, u_of_t, tf):
-        """Free vector from state and control functions of physical time."""
-        t = tf * (self.rule.x + 1.0) / 2.0
-        X = np.asarray(y_of_t(t), dtype=float)[:4]
-        U = np.asarray(u_of_t(t), dtype=float)
-        return self.pack(X, U, tf)
+    def guess_from(self, y_of_t, u_of_t, h):
+        """Free vector from state and control functions of physical time.
+
+        ``h`` holds the segment durations (the fixed fractions of their sum are
+        used when the breaks are not free).
+        """
+        h = np.asarray(h, dtype=float)
+        if not self.free_breaks:
+            h = self.fractions * float(np.sum(h))
+        X = np.asarray(y_of_t(self.state_times(h)), dtype=float)[:4]
+        st = self.starts(h)
+        U = np.hstack([np.asarray(u_of_t(np.clip(st[k] + h[k] * (q.x + 1.0) / 2.0,
+                                                 st[k] + 1e-12 * h[k], st[k] + h[k] * (1 - 1e-12))),
+                                  dtype=float)
+                       for k, q in enumerate(self.rules)])
+        return self.pack(X, U, h)
 
 
 def _guess_functions(problem, guess):
@@ -315,7 +516,7 @@ def _guess_functions(problem, guess):
 
 
 class _DirectPiece:
-    """``tau01 -> y (8, m)``: the state interpolant and the costate estimates."""
+    """``tau01 -> y (8, m)``: the state interpolant and the costate estimates of a segment."""
 
     def __init__(self, rule, X, lam):
         self.rule = rule
@@ -327,17 +528,44 @@ class _DirectPiece:
 
 
 class _DirectControl:
-    """``t -> u (2, m)``: the interpolant of the nodal controls."""
+    """``t -> u (2, m)``: the interpolants of the nodal controls, segment by segment.
 
-    def __init__(self, rule, U, tf):
-        self.rule, self.U, self.tf = rule, U, tf
+    At a segment break the right limit is returned, as `Trajectory` does.
+    """
+
+    def __init__(self, rules, U_segments, durations):
+        if isinstance(rules, LGL):  # one segment: (rule, U, tf)
+            rules, U_segments, durations = [rules], [U_segments], [durations]
+        self.rules = list(rules)
+        self.U = [np.asarray(u, dtype=float) for u in U_segments]
+        self.durations = np.asarray(durations, dtype=float)
+        self.starts = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        self.tf = float(np.sum(self.durations))
 
     def __call__(self, t):
-        s = 2.0 * np.atleast_1d(np.asarray(t, dtype=float)) / self.tf - 1.0
-        return self.U @ self.rule.interpolation_matrix(np.clip(s, -1.0, 1.0)).T
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        idx = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.rules) - 1)
+        out = np.empty((2, t.size))
+        for k in np.unique(idx):
+            sel = idx == k
+            s = 2.0 * (t[sel] - self.starts[k]) / self.durations[k] - 1.0
+            out[:, sel] = self.U[k] @ self.rules[k].interpolation_matrix(np.clip(s, -1.0, 1.0)).T
+        return out
 
 
-def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads):
+def _trajectory(tr, X, U, h, lam_segments=None):
+    """The `Trajectory` of a transcription's solution (costates zero if not given)."""
+    pieces, u_segs = [], []
+    for k, q in enumerate(tr.rules):
+        Xk, Uk = tr.segment(k, X, U)
+        lam = np.zeros((4, q.n)) if lam_segments is None else lam_segments[k]
+        pieces.append(_DirectPiece(q, Xk, lam))
+        u_segs.append(Uk)
+    return Trajectory(pieces, h, knots=[(q.x + 1.0) / 2.0 for q in tr.rules],
+                      control=_DirectControl(tr.rules, u_segs, h))
+
+
+def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments):
     try:
         stages = [int(n_nodes)] if np.ndim(n_nodes) == 0 else [int(k) for k in n_nodes]
     except (TypeError, ValueError) as exc:
@@ -357,14 +585,23 @@ def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads):
         raise ValueError(f"`max_refine` must be a non-negative integer, got {max_refine!r}.")
     if blas_threads is not None and int(blas_threads) < 1:
         raise ValueError(f"`blas_threads` must be None or a positive integer, got {blas_threads!r}.")
+    if isinstance(segments, str):
+        if segments != "auto":
+            raise ValueError(f"`segments` must be 'auto' or a positive integer, got {segments!r}.")
+    elif (isinstance(segments, bool) or not isinstance(segments, (int, np.integer))
+          or segments < 1 or 4 * segments > stages[0]):
+        raise ValueError(
+            f"`segments` must be 'auto' or a positive integer with at least 4 nodes per "
+            f"segment (n_nodes = {stages[0]}), got {segments!r}."
+        )
     return stages
 
 
 def _solve_nlp(tr, z0, tol, max_iter, scale=None):
     """SLSQP on the scaled variables ``z = scale * zs`` (multipliers are unaffected)."""
     sc = np.ones(tr.n_free) if scale is None else np.asarray(scale, dtype=float)
-    cons = [{"type": "eq", "fun": lambda zs: tr.defects(sc * zs),
-             "jac": lambda zs: tr.defects_jac(sc * zs) * sc}]
+    cons = [{"type": "eq", "fun": lambda zs: tr.equalities(sc * zs),
+             "jac": lambda zs: tr.equalities_jac(sc * zs) * sc}]
     if tr.n_inequalities:
         cons.append({"type": "ineq", "fun": lambda zs: tr.inequalities(sc * zs),
                      "jac": lambda zs: tr.inequalities_jac(sc * zs) * sc})
@@ -376,42 +613,210 @@ def _solve_nlp(tr, z0, tol, max_iter, scale=None):
     return res
 
 
-_DENSE_TAU = np.linspace(-1.0, 1.0, 4001)
+def _minima(t, d, below):
+    """Times of the local minima of the samples ``d(t)`` below ``below`` (parabolic vertex)."""
+    k = np.flatnonzero((d[1:-1] <= d[:-2]) & (d[1:-1] <= d[2:]) & (d[1:-1] < below)) + 1
+    h = t[1] - t[0]
+    out = []
+    for i in k:
+        den = d[i - 1] - 2.0 * d[i] + d[i + 1]
+        off = 0.5 * (d[i - 1] - d[i + 1]) / den if den > 0 else 0.0
+        out.append(t[i] + h * float(np.clip(off, -1.0, 1.0)))
+    return np.asarray(out)
 
 
-def _dipping_points(tr, z, depth):
-    """``tau`` of the local minima where the interpolant violates a constraint by > ``depth``."""
-    if not tr.problem.constraints:
-        return np.zeros(0)
-    X, _, _ = tr.unpack(z)
-    s = _DENSE_TAU
-    P = tr.rule.interpolation_matrix(s)
-    p1, p2 = P @ X[0], P @ X[1]
-    h = s[1] - s[0]
+_N_DENSE = 4001
+
+
+def _dipping_points(tr, traj, depth):
+    """Local minima of the interpolant deeper than ``depth`` in a constraint.
+
+    Returns ``(t, constraints)``: the times and the constraint of each dip.
+    """
+    times, which = [], []
+    for k in range(tr.K):
+        tau = np.linspace(-1.0, 1.0, max(201, int(_N_DENSE * traj.durations[k] / traj.tf)))
+        pos = traj.pieces[k]((tau + 1.0) / 2.0)
+        for c in tr.problem.constraints:
+            found = _minima(tau, c.distance(pos[0], pos[1]), -depth)
+            times.extend((traj.starts[k] + traj.durations[k] * (found + 1.0) / 2.0).tolist())
+            which.extend([c] * found.size)
+    order = np.argsort(times)
+    return np.asarray(times, dtype=float)[order], [which[i] for i in order]
+
+
+def _contacts(problem, traj, eps, arc_min):
+    """Contacts of a (coarse) path: ``[(t, constraint), ...]`` sorted by time.
+
+    A local minimum of a constraint's distance below ``eps`` is a touch point;
+    a half-plane (corridor) distance below ``eps`` over a stretch longer than
+    ``arc_min`` is a boundary arc, contributing its two ends.
+    """
+    t = np.linspace(0.0, traj.tf, _N_DENSE)
+    pos = traj(t)
     found = []
+    for c in problem.constraints:
+        d = c.distance(pos[0], pos[1])
+        near = d < eps
+        if not np.any(near):
+            continue
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], near.astype(int), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if c.kind == "halfplane" and t[b - 1] - t[a] > arc_min:
+                found.extend([(float(t[a]), c), (float(t[b - 1]), c)])
+            else:
+                i = a + int(np.argmin(d[a:b]))
+                tm = _minima(t[i - 1:i + 2], d[i - 1:i + 2], np.inf) if 0 < i < t.size - 1 else []
+                found.append((float(tm[0]) if len(tm) else float(t[i]), c))
+    return sorted(found, key=lambda tc: tc[0])
+
+
+def _merge_contacts(contacts, tf, gap):
+    """Contacts sorted, none closer than ``gap`` to another or to 0 and ``tf`` (first kept)."""
+    out = []
+    for t, c in sorted(contacts, key=lambda tc: tc[0]):
+        if gap <= t <= tf - gap and (not out or t - out[-1][0] >= gap):
+            out.append((float(t), c))
+    return out
+
+
+ACTIVE_G = 1e-7
+
+
+def _next_contacts(tr, res, dips):
+    """The contacts of the next solve, and whether they differ from this one's.
+
+    A junction contact stays if its interior point multiplier is not negative
+    (a negative one says the path wants to leave the boundary there). A row of
+    a constraint with ``g < ACTIVE_G`` (SLSQP meets active rows to rounding)
+    that is not at a junction is a new contact: a touch at its row (the row of
+    least ``g`` of a group), or, for a half-plane active over more than
+    ``ARC_MIN tf``, a boundary arc with contacts at its first and last rows (a
+    segment with all its nodes on the boundary is a resolved arc). Dips of the
+    interpolant between rows (``dips``, from `_dipping_points`) are new
+    contacts too.
+    """
+    X, _, h = tr.unpack(res.x)
+    tf = float(np.sum(h))
+    breaks = np.cumsum(h)[:-1]
+    mult = np.asarray(getattr(res, "multipliers", np.zeros(tr.n_equalities)), dtype=float)
+    eta = mult[tr.n_defects:tr.n_equalities:2]
+    kept = [(float(breaks[j - 1]), c) for (j, c), e in zip(tr.touches, eta) if not e < -1e-9]
+    changed = len(kept) != len(tr.touches)
+    t_rows = tr.row_times(h)
+    p1, p2 = tr.P_keepout @ X[0], tr.P_keepout @ X[1]
+    junction = np.zeros(t_rows.size, dtype=bool)
+    junction[tr.off[1:]] = True
+    new = list(zip(*dips)) if len(dips[0]) else []
     for c in tr.problem.constraints:
-        d = c.distance(p1, p2)
-        k = np.flatnonzero((d[1:-1] <= d[:-2]) & (d[1:-1] <= d[2:]) & (d[1:-1] < -depth)) + 1
-        for i in k:
-            # vertex of the parabola through the three grid values
-            den = d[i - 1] - 2.0 * d[i] + d[i + 1]
-            off = 0.5 * (d[i - 1] - d[i + 1]) / den if den > 0 else 0.0
-            found.append(s[i] + h * float(np.clip(off, -1.0, 1.0)))
-    return np.unique(np.round(np.asarray(found), 14))
+        active = c.g(p1, p2) < ACTIVE_G
+        for t_k, c_k in kept:
+            if c_k is c:  # rows next to a junction contact belong to it
+                active &= np.abs(t_rows - t_k) > BREAK_GAP * tf
+        arc_seg = np.array([np.all(active[tr.off[k]:tr.off[k] + tr.nodes[k]]) for k in range(tr.K)])
+        idx = np.flatnonzero(active & ~junction & ~arc_seg[tr.row_seg])
+        if idx.size == 0:
+            continue
+        idx = idx[np.argsort(t_rows[idx])]
+        for grp in np.split(idx, np.flatnonzero(np.diff(t_rows[idx]) > ARC_MIN * tf) + 1):
+            ta, tb = t_rows[grp[0]], t_rows[grp[-1]]
+            if c.kind == "halfplane" and tb - ta > ARC_MIN * tf:
+                new.extend([(float(ta), c), (float(tb), c)])
+            else:
+                new.append((float(t_rows[grp[int(np.argmin(c.g(p1[grp], p2[grp])))]]), c))
+    # a new contact replaces a kept one of the same constraint close by: the
+    # kept junction is then not where the path meets the boundary
+    gap = BREAK_GAP * tf
+    kept = [(t, c) for t, c in kept if not any(cn is c and abs(tn - t) < gap for tn, cn in new)]
+    merged = _merge_contacts(kept + new, tf, gap)
+    changed = changed or [t for t, _ in merged] != [t for t, _ in kept]
+    return merged, changed
 
 
-def solve_direct(problem, n_nodes=40, *, guess=None, tol=1e-10, max_iter=500, check_points=1,
-                 max_refine=6, constraint_tol=1e-6, scaled=True, hamiltonian_tol=None, blas_threads=1,
-                 raise_on_failure=False):
+def _allocate(n_total, durations, n_min):
+    """Nodes per segment: about ``n_total`` in all, in proportion to the durations."""
+    h = np.asarray(durations, dtype=float)
+    n = np.maximum(n_min, np.round(n_total * h / h.sum()).astype(int))
+    return [int(k) for k in n]
+
+
+COARSE_NODES = 16
+CONTACT_EPS = 1e-3
+ARC_MIN = 0.05
+BREAK_GAP = 0.01
+WINDOW = 2e-3
+JUNCTION_ROWS = 10
+MAX_CONTACTS = 6
+MIN_SEGMENT_NODES = 6
+
+
+def _to_segments(sigma, h):
+    """Normalised times ``sigma = t / tf`` -> one array of local ``tau`` per segment."""
+    h = np.asarray(h, dtype=float)
+    edges = np.concatenate([[0.0], np.cumsum(h)]) / np.sum(h)
+    out = [[] for _ in h]
+    for s in np.asarray(sigma, dtype=float):
+        k = int(np.clip(np.searchsorted(edges, s, side="right") - 1, 0, h.size - 1))
+        tau = 2.0 * (s - edges[k]) / (edges[k + 1] - edges[k]) - 1.0
+        if -1.0 < tau < 1.0:
+            out[k].append(tau)
+    return [np.asarray(o) for o in out]
+
+
+def _costates(tr, res):
+    """Covector-mapped costates ``nu / w`` per segment (each (4, n_k)), and the
+    keep-out multipliers: disc name -> (row times, multipliers)."""
+    n_mult = tr.n_equalities + tr.n_inequalities
+    mult = np.asarray(getattr(res, "multipliers", np.full(n_mult, np.nan)), dtype=float)
+    lam = []
+    for k, q in enumerate(tr.rules):
+        r0 = 4 * tr.coff[k]
+        nu = mult[r0:r0 + 4 * q.n].reshape(4, q.n)
+        lam.append(nu / q.w[None, :])
+    _, _, h = tr.unpack(res.x)
+    t_rows = tr.row_times(h)
+    eta = mult[tr.n_defects:tr.n_equalities:2]
+    mu = mult[tr.n_equalities:tr.n_equalities + tr.n_keepout]
+    out, start = {}, 0
+    for i, c in enumerate(tr.circles):
+        rows = tr.keepout_rows(i)
+        t_c, mu_c = [t_rows[rows]], [mu[start:start + rows.size]]
+        start += rows.size
+        for ((_, ct), node), e in zip(zip(tr.touches, tr.touch_nodes), eta):
+            if ct is c:  # the interior point constraint at a junction
+                t_c.append([t_rows[node]])
+                mu_c.append([e])
+        t_c, mu_c = np.concatenate(t_c), np.concatenate(mu_c)
+        order = np.argsort(t_c, kind="stable")
+        out[c.name] = (t_c[order], mu_c[order])
+    return lam, out
+
+
+def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10, max_iter=500,
+                 check_points=1, max_refine=6, constraint_tol=1e-6, scaled=True,
+                 hamiltonian_tol=None, blas_threads=1, raise_on_failure=False):
     """Solve one slice by the direct LGL pseudospectral method (SLSQP).
 
     Parameters
     ----------
     problem : SliceProblem
     n_nodes : int or sequence of int
-        Number of LGL nodes (``N + 1``, 4 to 400). An increasing sequence, e.g.
+        Number of LGL nodes (``N + 1``, 4 to 400), in all segments together
+        (each segment gets a share in proportion to its duration, at least 6). An increasing sequence, e.g.
         ``(16, 40)``, is a mesh continuation: each solve starts from the
         interpolated solution of the previous one.
+    segments : 'auto' or int
+        ``'auto'`` (default): a coarse single-interval solve (16 nodes, or the
+        first of a sequence) locates the contacts with the constraints; the
+        final solve has one LGL segment between consecutive contacts, with
+        free segment durations, the interior point conditions ``g = 0`` and
+        ``dg/dt = 0`` (touch and tangency) at each contact junction, and
+        state continuity across junctions (the controls may jump). The exact
+        extremal is then a cubic on every segment, which the transcription
+        represents exactly. Contacts that move off their junctions are
+        re-placed (up to ``max_refine`` rounds); if this fails, the solve
+        falls back to one interval. Without constraints: one interval. An
+        int ``K``: ``K`` segments of fixed equal duration.
     guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
         Initial guess: ``sol(t)`` returns ``y = (x, lam)`` with shape (8, m);
         the control is ``sol.control(t)`` when it exists, else
@@ -453,15 +858,21 @@ def solve_direct(problem, n_nodes=40, *, guess=None, tol=1e-10, max_iter=500, ch
         control interpolant. Extra attributes:
 
         ``t_nodes`` : ndarray, shape (n,)
-            Node times.
+            Node times, segment by segment (a junction appears twice: the
+            end of one segment and the start of the next).
         ``x_nodes``, ``u_nodes`` : ndarray, shape (4, n), (2, n)
         ``lam_nodes`` : ndarray, shape (4, n)
-            Costates ``nu_k / w_k`` from the dynamics multipliers.
+            Costates ``nu_k / w_k`` from the dynamics multipliers (per
+            segment, so the jump at a contact junction is resolved).
+        ``segments``, ``segment_nodes``, ``breaks``, ``free_breaks``
+            Number of segments, nodes of each, interior break times, and
+            whether the breaks were free.
         ``lam_control`` : ndarray, shape (2, n)
             Velocity costates ``-2 (1 - w) U_k`` from the control.
         ``constraint_multipliers`` : dict
             Disc name -> dict with ``t`` (row times), ``mu`` (row multipliers,
-            ``>= 0``) and ``total`` (their sum, the estimate of the jump
+            ``>= 0``, including the interior point condition of a contact
+            junction) and ``total`` (their sum, the estimate of the jump
             multiplier ``nu`` of a single touch point).
         ``refinements`` : int
             Check-point refinement rounds taken (summed over stages).
@@ -476,7 +887,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, tol=1e-10, max_iter=500, ch
     >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
     7.745967
     """
-    stages = _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads)
+    stages = _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments)
     if hamiltonian_tol is not None and not (np.isfinite(hamiltonian_tol) and hamiltonian_tol > 0):
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
@@ -486,53 +897,121 @@ def solve_direct(problem, n_nodes=40, *, guess=None, tol=1e-10, max_iter=500, ch
     w = problem.w
     niter = 0
     refinements = 0
-    with _blas_threads(blas_threads):
+    auto = segments == "auto" and problem.has_constraints
+    if auto or segments == "auto":
+        h = np.array([tf0])
+    else:
+        h = np.full(int(segments), tf0 / int(segments))
+    def mesh_loop(stages, h, contacts, auto, y_of_t, u_of_t):
+        """The NLP solves of every stage with their refinement rounds."""
+        nit = refinements = 0
+        free_breaks = auto
+        extra_sigma = np.zeros(0)
+        refined_contacts = False
         for n in stages:
-            extra = np.zeros(0)
-            z0 = None
             for _ in range(int(max_refine) + 1):
-                tr = DirectTranscription(problem, n, check_points, extra)
-                if z0 is None:
-                    z0 = tr.guess_from(y_of_t, u_of_t, tf0)
+                nodes = _allocate(n, h, MIN_SEGMENT_NODES) if h.size > 1 else [n]
+                # an extra row next to a junction would duplicate its node row
+                cut = np.cumsum(h)[:-1] / np.sum(h)
+                extra_sigma = np.array([e for e in extra_sigma
+                                        if np.min(np.abs(cut - e), initial=np.inf) > 0.25 * BREAK_GAP])
+                win = None
+                if free_breaks and refined_contacts:
+                    delta = WINDOW * np.sum(h)
+                    win = [(t - delta, t + delta) for t in np.cumsum(h)[:-1]]
+                tr = DirectTranscription(problem, nodes, check_points, _to_segments(extra_sigma, h),
+                                         fractions=h / h.sum(), free_breaks=free_breaks,
+                                         touches=[(j + 1, c) for j, (_, c) in enumerate(contacts)],
+                                         windows=win)
+                z0 = tr.guess_from(y_of_t, u_of_t, h)
                 res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
-                niter += int(res.nit)
-                new = _dipping_points(tr, res.x, 0.1 * constraint_tol)
-                if new.size == 0 or not res.success:
+                nit += int(res.nit)
+                X, U, h = tr.unpack(res.x)
+                traj = _trajectory(tr, X, U, h)
+                y_of_t, u_of_t = traj, traj.control
+                t_dip, c_dip = _dipping_points(tr, traj, 0.1 * constraint_tol)
+                if not res.success:
                     break
+                if auto:
+                    contacts, changed = _next_contacts(tr, res, (t_dip, c_dip))
+                    logger.debug("direct n=%s: J=%.12g, breaks %s, dips %s -> contacts %s", tr.nodes,
+                                 res.fun, np.round(np.cumsum(h)[:-1], 6), np.round(t_dip, 6),
+                                 [(round(t, 6), c.name) for t, c in contacts])
+                    at_edge = win is not None and any(
+                        min(abs(b - lo), abs(hi - b)) < 1e-9 * traj.tf
+                        for b, (lo, hi) in zip(np.cumsum(h)[:-1], win))
+                    if not changed and t_dip.size == 0 and not at_edge:
+                        break
+                    refined_contacts = True
+                    extra_sigma = np.concatenate([extra_sigma, t_dip / traj.tf])
+                    if len(contacts) > MAX_CONTACTS:
+                        break
+                    if changed:
+                        h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [traj.tf]]))
+                elif t_dip.size == 0:
+                    break
+                else:
+                    extra_sigma = np.concatenate([extra_sigma, t_dip / traj.tf])
                 refinements += 1
-                extra = np.concatenate([extra, new])
-                z0 = res.x
-            X, U, tf = tr.unpack(res.x)
-            logger.debug("direct n=%d: %s (nit=%d, J=%.12g, %d extra rows)",
-                         n, res.message, res.nit, res.fun, extra.size)
-            rule = tr.rule
-            piece = _DirectPiece(rule, X, np.zeros((4, n)))
-            y_of_t = (lambda p, T: (lambda t: p(np.asarray(t) / T)))(piece, tf)
-            u_of_t, tf0 = _DirectControl(rule, U, tf), tf
+            logger.debug("direct n=%s: %s (nit=%d, J=%.12g, %d extra rows)",
+                         tr.nodes, res.message, res.nit, res.fun, extra_sigma.size)
+        return tr, res, t_dip, nit, refinements, contacts
 
-    mult = np.asarray(getattr(res, "multipliers", np.full(4 * n + tr.n_inequalities, np.nan)))
-    nu = mult[:4 * n].reshape(4, n)
-    lam = nu / rule.w[None, :]
-    mu = mult[4 * n:4 * n + tr.n_keepout]
-    t_nodes = tf * (rule.x + 1.0) / 2.0
-    t_rows = tf * (tr.tau_keepout + 1.0) / 2.0
-    order = np.argsort(t_rows)
-    m_rows = tr.P_keepout.shape[0]
-    multipliers = {}
-    for i, c in enumerate(tr.circles):
-        mu_c = mu[i * m_rows:(i + 1) * m_rows]
-        multipliers[c.name] = {"t": t_rows[order], "mu": mu_c[order], "total": float(np.sum(mu_c))}
+    with _blas_threads(blas_threads):
+        if auto:
+            # A coarse single-interval solve locates the contacts; the segment
+            # breaks go there (free), where the exact control has its kinks.
+            if len(stages) > 1:
+                n_coarse, stages = stages[0], stages[1:]
+            else:
+                n_coarse = min(COARSE_NODES, stages[0])
+            tr = DirectTranscription(problem, n_coarse, check_points)
+            z0 = tr.guess_from(y_of_t, u_of_t, h)
+            res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+            niter += int(res.nit)
+            X, U, h = tr.unpack(res.x)
+            traj = _trajectory(tr, X, U, h)
+            tf = traj.tf
+            contacts = _merge_contacts(_contacts(problem, traj, CONTACT_EPS, ARC_MIN * tf), tf,
+                                       BREAK_GAP * tf)
+            logger.debug("direct coarse n=%d: %s; contacts at %s", n_coarse, res.message,
+                         [(round(t, 6), c.name) for t, c in contacts])
+            h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf]]))
+            y_of_t, u_of_t = traj, traj.control
+        else:
+            contacts = []
+        coarse = (h, y_of_t, u_of_t)
+        if auto and len(contacts) <= MAX_CONTACTS:
+            tr, res, t_dip, nit, nref, contacts = mesh_loop(stages, h, contacts, True, y_of_t, u_of_t)
+            niter, refinements = niter + nit, refinements + nref
+            auto = res.success and t_dip.size == 0 and len(contacts) <= MAX_CONTACTS
+            if not auto:
+                logger.info("direct: segments at the contacts failed (%s); one interval instead",
+                            res.message)
+        if not auto:
+            h, y_of_t, u_of_t = coarse
+            if segments == "auto":
+                h = np.array([np.sum(h)])
+            tr, res, t_dip, nit, nref, contacts = mesh_loop(stages, h, [], False, y_of_t, u_of_t)
+            niter, refinements = niter + nit, refinements + nref
+    X, U, h = tr.unpack(res.x)
+    lam, mu = _costates(tr, res)
+    multipliers = {name: {"t": t_c, "mu": mu_c, "total": float(np.sum(mu_c))}
+                   for name, (t_c, mu_c) in mu.items()}
 
-    traj = Trajectory([_DirectPiece(rule, X, lam)], [tf], knots=[(rule.x + 1.0) / 2.0],
-                      control=_DirectControl(rule, U, tf))
+    traj = _trajectory(tr, X, U, h, lam)
+    X_seg = np.hstack([tr.segment(k, X, U)[0] for k in range(tr.K)])
     tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
                       constraint=constraint_tol)
     num0 = necessary_conditions().numeric(problem, mu=0.0)
-    message = f"SLSQP (n={n}): {res.message}"
+    message = f"SLSQP (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
     return build_result(
         problem, traj, method="direct", converged=bool(res.success), message=message,
         tolerances=tols, H_of_y=num0.H, raise_on_failure=raise_on_failure,
-        niter=niter, n_nodes=n, refinements=refinements, solve_time=time.perf_counter() - started,
-        t_nodes=t_nodes, x_nodes=X, u_nodes=U, lam_nodes=lam,
-        lam_control=-2.0 * (1.0 - w) * U, constraint_multipliers=multipliers, nlp=res,
+        niter=niter, n_nodes=tr.n_ctrl, refinements=refinements,
+        solve_time=time.perf_counter() - started,
+        t_nodes=tr.control_times(h), x_nodes=X_seg, u_nodes=U, lam_nodes=np.hstack(lam),
+        lam_control=-2.0 * (1.0 - w) * U, constraint_multipliers=multipliers,
+        segments=tr.K, segment_nodes=list(tr.nodes), breaks=np.cumsum(h)[:-1],
+        free_breaks=tr.free_breaks, nlp=res,
     )

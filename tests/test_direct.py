@@ -98,10 +98,12 @@ def test_obstacle_slice_clears_the_disc(obstacle_direct):
 
 
 def test_nodes_only_rows_pass_through_a_small_disc():
-    # The measured failure that motivates check points: rows at the 20 nodes
-    # only, and the straight free extremal (0.075 deep in the disc) stays put.
+    # The measured failure that motivates check points: one interval, rows at
+    # the 20 nodes only, and the straight free extremal (0.075 deep in the
+    # disc) stays put.
     with pytest.warns(RuntimeWarning, match="constraint violated"):
-        res = solve_direct(obstacle_slice(), n_nodes=20, check_points=0, max_refine=0)
+        res = solve_direct(obstacle_slice(), n_nodes=20, segments=1, check_points=0,
+                           max_refine=0)
     assert not res.success and res.status == 2
     assert res.max_violation == pytest.approx(0.075, abs=1e-6)
 
@@ -151,6 +153,9 @@ def test_non_convergence_is_reported():
         ({"constraint_tol": 0.0}, "constraint_tol"),
         ({"hamiltonian_tol": -1.0}, "hamiltonian_tol"),
         ({"blas_threads": 0}, "blas_threads"),
+        ({"segments": 0}, "segments"),
+        ({"segments": "many"}, "segments"),
+        ({"segments": 6, "n_nodes": 20}, "segments"),
         ({"guess": object()}, "guess"),
     ],
 )
@@ -158,3 +163,66 @@ def test_bad_arguments(kwargs, name):
     p = SliceProblem([0, 0, 0, 0], [L, 0, 0, 0], w=0.5)
     with pytest.raises(ValueError, match=f"`{name}"):
         solve_direct(p, **kwargs)
+
+
+def planner_slice():
+    # A slice of the default coverage plan: the exact extremal touches
+    # obstacle 0 at t = 0.8923 (nu = 1.8676) and obstacle 2 at t = 1.6623
+    # (nu = 0.6315); obstacle 1 stays clear.
+    return SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5, corridor=(-0.25, 0.25),
+                        obstacles=[Circle(1.1322210842282328, -0.11883808639782067, 0.2340199449548335),
+                                   Circle(8.480579390302147, -0.09817156702774277, 0.012818346625399303),
+                                   Circle(2.405244964820472, 0.28043137879909263, 0.1802433721803537)])
+
+
+def test_planner_slice_segments_at_the_touches_match_the_exact_extremal():
+    from pontryagin_cov.slice import CROSS_CHECK_TOLERANCES, solve_slice
+
+    p = planner_slice()
+    res = solve_slice(p)
+    assert res.method == "indirect" and res.success
+    assert res.cost == pytest.approx(3.51882139589243, rel=1e-9)
+    d = res.counterpart
+    assert d.success and d.segments == 3 and d.free_breaks
+    assert CROSS_CHECK_TOLERANCES["state_atol"] == 1e-3  # the default, unchanged
+    assert res.cross_check.agree
+    assert abs(d.cost - res.cost) / res.cost < 1e-5
+    # Breaks at the touch points make every segment's exact solution a cubic:
+    # the direct solution is the exact extremal to the NLP tolerance.
+    assert res.cross_check.cost_rel_diff < 1e-9
+    assert res.cross_check.max_state_diff < 1e-6
+    touches = sorted((a for a in res.arcs if a.kind == "touch"), key=lambda a: a.t_start)
+    assert [a.constraint for a in touches] == ["obstacle 0", "obstacle 2"]
+    np.testing.assert_allclose(d.breaks, [a.t_start for a in touches], atol=1e-6)
+    for a in touches:
+        assert d.constraint_multipliers[a.constraint]["total"] == pytest.approx(a.multiplier, rel=1e-5)
+    assert d.constraint_multipliers["obstacle 1"]["total"] == pytest.approx(0.0, abs=1e-9)
+    # The costate jump lam(t1+) - lam(t1-) = nu grad g sits at the junction,
+    # between the last node of one segment and the first of the next.
+    k = int(np.flatnonzero(np.isclose(d.t_nodes, touches[0].t_start))[0])
+    c = p.constraints[[q.name for q in p.constraints].index("obstacle 0")]
+    x1, x2 = d.x_nodes[0, k], d.x_nodes[1, k]
+    jump = d.lam_nodes[:2, k + 1] - d.lam_nodes[:2, k]
+    np.testing.assert_allclose(jump, touches[0].multiplier * c.grad(x1, x2), atol=1e-4)
+
+
+def test_single_interval_converges_only_algebraically_through_a_touch():
+    # The same slice on one interval: the kink of u2 between nodes costs
+    # accuracy (measured: rel. error in J ~ N^-3.6), segments remove it.
+    p = obstacle_slice()
+    exact = 3.4436284742  # closed form of document 2 (derivations)
+    one = solve_direct(p, n_nodes=20, segments=1)
+    seg = solve_direct(p, n_nodes=20)
+    assert one.segments == 1 and seg.segments == 2
+    assert abs(one.cost - exact) / exact > 1e-7
+    assert seg.cost == pytest.approx(exact, rel=1e-9)
+    assert seg.breaks[0] == pytest.approx(seg.tf / 2, abs=1e-7)  # symmetric slice
+
+
+def test_fixed_segments():
+    p = obstacle_slice()
+    res = solve_direct(p, n_nodes=40, segments=4)
+    assert res.success and res.segments == 4 and not res.free_breaks
+    np.testing.assert_allclose(np.diff(np.concatenate([[0], res.breaks, [res.tf]])), res.tf / 4,
+                               rtol=1e-12)
+    assert res.cost == pytest.approx(3.4436284742, rel=1e-5)
