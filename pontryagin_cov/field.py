@@ -377,6 +377,14 @@ def load_obstacles(path):
     """Read circular obstacles from a JSON file ``[{"x": .., "y": .., "r": ..}, ...]``.
 
     A top-level object with an ``"obstacles"`` key is accepted as well.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    tuple of Circle
     """
     with open(path, encoding="utf-8") as fh:
         data = json.load(fh)
@@ -388,7 +396,13 @@ def load_obstacles(path):
 
 
 def save_obstacles(path, obstacles):
-    """Write obstacles as JSON ``[{"x", "y", "r"}, ...]``, atomically."""
+    """Write obstacles as JSON ``[{"x", "y", "r"}, ...]``, atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+    obstacles : sequence of Circle or of (x, y, r)
+    """
     from .planner import atomic_write_text
 
     data = [{"x": ob.x, "y": ob.y, "r": ob.r} for ob in as_obstacles(obstacles)]
@@ -415,6 +429,8 @@ def random_obstacles(n, seed=None, field=None, *, margin=0.1, rad_scale=0.06, ra
         (the original code's ``rad`` is the squared radius): ``r <= 0.245``.
     radius : float, optional
         A fixed radius for every obstacle instead (the obstacle-size study).
+    max_tries : int, optional
+        Draws per obstacle before giving up with a ValueError.
 
     Returns
     -------
@@ -451,6 +467,13 @@ def random_obstacles(n, seed=None, field=None, *, margin=0.1, rad_scale=0.06, ra
 
 def check_obstacles(field, obstacles, tol=1e-9):
     """Validate obstacles against a field.
+
+    Parameters
+    ----------
+    field : Field
+    obstacles : sequence of Circle or of (x, y, r)
+    tol : float
+        Slack allowed at the field boundary.
 
     Raises
     ------

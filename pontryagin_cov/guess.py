@@ -93,5 +93,16 @@ class FreeExtremal:
 
 
 def free_extremal(problem, tf=None):
-    """The closed-form unconstrained extremal of ``problem`` (constraints ignored)."""
+    """The closed-form unconstrained extremal of ``problem`` (constraints ignored).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    tf : float, optional
+        Fixed final time; default the optimal one (``H = 0``).
+
+    Returns
+    -------
+    FreeExtremal
+    """
     return FreeExtremal(problem.x0, problem.xf, problem.w, tf=tf)

@@ -430,6 +430,12 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         ``(tau, y, p)`` to start from (e.g. the free extremal's mesh).
     target : float
         Violation (a distance) at which to stop.
+    mu0, mu_max : float
+        First and largest penalty weight.
+    factor, min_factor : float
+        Growth factor of ``mu`` per step, and the smallest one tried after failures.
+    tol, max_nodes : float, int
+        `solve_bvp` tolerance and mesh limit of each step.
 
     Returns
     -------

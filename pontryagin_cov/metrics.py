@@ -111,7 +111,8 @@ def path_length(xy):
 
 
 def max_penetration(xy, obstacles):
-    """Deepest point of the polyline vertices ``xy`` (2, m) inside any obstacle (>= 0)."""
+    """Deepest point of the polyline vertices ``xy`` (2, m) inside any of the
+    ``obstacles`` (a sequence of Circle); 0 when none is entered."""
     worst = 0.0
     xy = np.asarray(xy, dtype=float)
     for ob in obstacles:

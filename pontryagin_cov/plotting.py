@@ -71,6 +71,8 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     ax : matplotlib Axes, optional
     shade : bool
         Shade the covered area (union of the swaths in the free area).
+    title : str, optional
+        Figure title; default: sweeps, obstacles, coverage and time.
 
     Returns
     -------
@@ -130,7 +132,16 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
 
 
 def plot_cumulative(plan):
-    """Cumulative area covered, time and energy per iteration (report Figs. 11/13)."""
+    """Cumulative area covered, time and energy per iteration (report Figs. 11/13).
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig = _figure(figsize=(11, 3.5), layout="constrained")
     cum = plan.metrics.cumulative
     k = np.arange(1, len(plan.slices) + 1)
@@ -180,7 +191,18 @@ def plot_states_controls(plan, slices=None):
 
 
 def plot_costates_hamiltonian(plan, slices=None):
-    """Costates ``lam1..lam4`` and the Hamiltonian ``H(t)`` of each slice."""
+    """Costates ``lam1..lam4`` and the Hamiltonian ``H(t)`` of each slice.
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+    slices : iterable of int, optional
+        Slices to draw (default: all solved ones).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig = _figure(figsize=(11, 6), layout="constrained")
     axes = fig.subplots(2, 3).ravel()
     labels = [r"$\lambda_1$", r"$\lambda_2$", r"$\lambda_3$", r"$\lambda_4$", "$H$"]
@@ -240,6 +262,9 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
 
 def plot_comparison(indirect, direct, path=None):
     """Indirect (lines) against direct (markers at the LGL nodes) for one slice.
+
+    ``indirect`` and ``direct`` are the two `SliceResult` of the same slice;
+    ``path`` is an optional output file (its suffix picks the format).
 
     Four panels: states, controls, costates, and H(t) of both. Returns the
     figure; saves it atomically to ``path`` when given.

@@ -13,7 +13,13 @@ __all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "SliceFailure"]
 
 
 class SliceFailure(RuntimeError):
-    """Raised by a solver asked to raise (``raise_on_failure=True``) when it fails."""
+    """Raised by a solver asked to raise (``raise_on_failure=True``) when it fails.
+
+    Parameters
+    ----------
+    result : SliceResult
+        The failed result, kept as ``.result``.
+    """
 
     def __init__(self, result):
         super().__init__(result.message)

@@ -40,8 +40,8 @@ __all__ = [
 
 # --------------------------------------------------------------------- numbers
 def fmt(value, digits=10, floor=1e-12):
-    """A number as text, deterministic: ``digits`` significant digits, and
-    ``< floor`` for magnitudes below ``floor`` (rounding noise)."""
+    """The number ``value`` as text, deterministic: ``digits`` significant
+    digits, and ``< floor`` for magnitudes below ``floor`` (rounding noise)."""
     value = float(value)
     if math.isnan(value):
         return "nan"
@@ -181,6 +181,11 @@ def report_eq5(x_field=10, y_field=10):
     inside the ``lam5`` bracket (the report closes the bracket before the
     indicator).
 
+    Parameters
+    ----------
+    x_field, y_field : float
+        Extent of the field ``[0, x_field] x [0, y_field]`` in the bound terms.
+
     Returns
     -------
     dict
@@ -214,6 +219,11 @@ def augmented_state(eq5=None):
     ``x5' = sum of the squared violations``, ``x5(0) = 0``, ``x5(tf) = 0``:
     since ``x5' >= 0``, the end conditions force every violation to vanish.
     ``lam5`` is then the costate of ``x5``: ``lam5' = -dH/dx5 = 0``.
+
+    Parameters
+    ----------
+    eq5 : dict, optional
+        A `report_eq5` result (default: built here).
 
     Returns
     -------
@@ -271,7 +281,16 @@ def conditions_with_constraints(n=None):
 
 
 def format_conditions(fmt_="pretty", n=None):
-    """The necessary conditions as text: ``'pretty'``, ``'latex'`` or ``'markdown'``."""
+    """The necessary conditions as text.
+
+    Parameters
+    ----------
+    fmt_ : {'pretty', 'latex', 'markdown'}
+        Output format (the CLI's ``--format``).
+    n : int, optional
+        Number of constraints the penalty term is summed over (default: one
+        generic ``g``).
+    """
     if fmt_ not in ("pretty", "latex", "markdown"):
         raise ValueError(f"`format` must be 'pretty', 'latex' or 'markdown', got {fmt_!r}.")
     eqs = dict(conditions_with_constraints(n))
@@ -364,6 +383,13 @@ def junction_display():
 # -------------------------------------------------------------- penalty path
 def penalty_path(problem, mus, *, tol=1e-6, max_nodes=20000):
     """The penalty solution at each weight ``mu`` in ``mus`` (increasing), warm-started.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    mus : sequence of float
+    tol, max_nodes : float, int
+        `solve_bvp` tolerance and mesh limit of each step.
 
     Returns
     -------

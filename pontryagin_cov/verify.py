@@ -179,9 +179,36 @@ def build_result(
 ):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
 
-    The verdict, in order: the solver's own convergence (status 1), a positive
-    final time (status 3: a time-reversed extremal is never a solution), the
-    constraint violation (status 2), and ``max |H|`` (status 4).
+    The verdict, in order: a positive final time (status 3: a time-reversed
+    extremal is never a solution), the solver's own convergence (status 1),
+    the constraint violation (status 2), and ``max |H|`` (status 4).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    trajectory : Trajectory
+        The solution, callable in physical time.
+    method : str
+        ``'indirect'``, ``'penalty'`` or ``'direct'``.
+    converged : bool
+        Whether the solver itself reported convergence.
+    message : str
+        The solver's account, kept in the result's message.
+    tolerances : Tolerances, optional
+    H_of_y : callable, optional
+        Hamiltonian of the solved formulation; without it ``max |H|`` is not judged.
+    raise_on_failure : bool
+        Raise `SliceFailure` instead of returning a failed result.
+    warn : bool
+        Warn (``RuntimeWarning``) on failure.
+    violation : tuple, optional
+        A `dense_violation` result the caller has already computed.
+    **extra
+        Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
+
+    Returns
+    -------
+    SliceResult
     """
     tol = tolerances or Tolerances()
     tf = float(trajectory.tf)
