@@ -6,11 +6,15 @@ Run from the repository root::
 
 Prints the median wall time of `solve_direct` on the free slice and on the
 obstacle slice (target: obstacle slice under 0.3 s at 40 nodes), the same with
-BLAS threads left alone, and the error in J against the number of nodes on the
-obstacle slice (against the finest N), saved as
-``benchmarks/direct_convergence.png``; and a warm-start study: on random
-reproducible obstacle slices, how often the indirect solver reaches the exact
-extremal from the direct guess and from the analytic one, and how fast.
+BLAS threads left alone; the planner slice (two touch points) with segments at
+the contacts and on one interval, with its cross-check against the exact
+indirect solution; a warm-start study on 20 random reproducible obstacle
+slices (how many pass the 1e-6 keep-out check, how often the indirect solver
+reaches the exact extremal from the direct guess and from the analytic one,
+and how fast), for both transcriptions; and the error in J against the number
+of nodes on the obstacle slice against its closed form, for one interval, four
+fixed segments and segments at the contact, saved as
+``benchmarks/direct_convergence.png``.
 """
 
 import argparse
@@ -29,6 +33,12 @@ HERE = pathlib.Path(__file__).resolve().parent
 FREE = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.125, 0.625))
 OBSTACLE = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.125, 0.625),
                         obstacles=[Circle(5, 0.30, 0.15)])
+# A slice of the default plan: touches obstacle 0 at t = 0.8923 and obstacle 2 at t = 1.6623.
+PLANNER = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5, corridor=(-0.25, 0.25),
+                       obstacles=[Circle(1.1322210842282328, -0.11883808639782067, 0.2340199449548335),
+                                  Circle(8.480579390302147, -0.09817156702774277, 0.012818346625399303),
+                                  Circle(2.405244964820472, 0.28043137879909263, 0.1802433721803537)])
+J_PLANNER = 3.51882139589243  # exact indirect (solve_indirect)
 
 
 def median_time(problem, repeat, **kwargs):
@@ -58,7 +68,7 @@ def random_obstacle_slices(count, seed=20170809):
     return out
 
 
-def warm_start_study(count):
+def warm_start_study(count, segments):
     from pontryagin_cov.indirect import solve_indirect
 
     rows = []
@@ -66,7 +76,7 @@ def warm_start_study(count):
         warnings.simplefilter("ignore", RuntimeWarning)
         for prob in random_obstacle_slices(count):
             t0 = time.perf_counter()
-            d = solve_direct(prob, n_nodes=40)
+            d = solve_direct(prob, n_nodes=40, segments=segments)
             t1 = time.perf_counter()
             wd = solve_indirect(prob, guess=d if d.success else None)
             t2 = time.perf_counter()
@@ -74,16 +84,35 @@ def warm_start_study(count):
             t3 = time.perf_counter()
             rows.append((d.success, wd.success and wd.method == "indirect",
                          an.success and an.method == "indirect", t1 - t0, t2 - t1, t3 - t2,
-                         abs(d.cost - wd.cost) / wd.cost if wd.success else np.nan))
+                         abs(d.cost - wd.cost) / wd.cost if wd.success else np.nan,
+                         d.max_violation))
     rows = np.array(rows, dtype=float)
-    print(f"\nwarm-start study: {count} random obstacle slices (seed 20170809)")
-    print(f"  direct N=40 succeeded:              {int(rows[:, 0].sum())}/{count}, "
-          f"median {np.median(rows[:, 3]):.3f} s")
+    print(f"\nwarm-start study: {count} random obstacle slices (seed 20170809), segments={segments!r}")
+    print(f"  direct N=40 passed the 1e-6 keep-out check: {int(rows[:, 0].sum())}/{count}, "
+          f"median {np.median(rows[:, 3]):.3f} s, max {np.max(rows[:, 3]):.3f} s, "
+          f"worst violation {np.max(rows[:, 7]):.2e}")
     print(f"  indirect from the direct guess:     {int(rows[:, 1].sum())}/{count} exact, "
           f"median {np.median(rows[:, 4]):.3f} s (+ the direct solve)")
     print(f"  indirect from the analytic guess:   {int(rows[:, 2].sum())}/{count} exact, "
           f"median {np.median(rows[:, 5]):.3f} s")
-    print(f"  max rel |J_direct - J_indirect|:    {np.nanmax(rows[:, 6]):.3e}")
+    print(f"  max rel |J_direct - J_indirect|:    {np.nanmax(rows[:, 6]):.3e}, "
+          f"median {np.nanmedian(rows[:, 6]):.3e}")
+
+
+def planner_slice(repeat):
+    from pontryagin_cov.slice import solve_slice
+
+    print(f"\nplanner slice (exact J = {J_PLANNER:.14f})")
+    print(f"{'N':>4s} {'segments':>9s} {'median s':>9s} {'rel err J':>10s} {'ok':>3s} "
+          f"{'cross-check':>11s} {'max dx':>9s}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for n in (40, 60):
+            for seg in ("auto", 1):
+                med, r = median_time(PLANNER, repeat if seg == "auto" else 1, n_nodes=n, segments=seg)
+                cc = solve_slice(PLANNER, n_nodes=n, direct_options={"segments": seg}).cross_check
+                print(f"{n:4d} {seg!s:>9s} {med:9.3f} {abs(r.cost - J_PLANNER) / J_PLANNER:10.2e} "
+                      f"{str(r.success)[0]:>3s} {str(cc.agree):>11s} {cc.max_state_diff:9.2e}")
 
 
 def main(argv=None):
@@ -109,25 +138,33 @@ def main(argv=None):
             tag = "1" if threads else "any"
             print(f"{name:10s} {40:4d} {tag:>6s} {med:9.3f} {res.niter:5d} {res.cost:16.12f} {res.tf:12.8f}")
 
+    planner_slice(args.repeat)
     if args.warm_start:
-        warm_start_study(args.warm_start)
+        warm_start_study(args.warm_start, "auto")
+        warm_start_study(args.warm_start, 1)
 
-    # Convergence in N on the obstacle slice.
-    Ns = [12, 16, 20, 24, 32, 40, 48, 64, 80]
-    N_ref = 100
-    ref = solve_direct(OBSTACLE, n_nodes=N_ref)
+    # Convergence in N on the obstacle slice, against its closed form.
+    J_exact = 3.4436284742  # derivations/02 (closed form of the touch extremal)
+    Ns = [16, 20, 24, 32, 40, 48, 64, 80]
+    curves = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        runs = [solve_direct(OBSTACLE, n_nodes=n) for n in Ns]
-    errs = np.array([abs(r.cost - ref.cost) / ref.cost for r in runs])
-    print(f"\nconvergence on the obstacle slice (reference N = {N_ref}, J = {ref.cost:.12f}, "
-          f"success = {ref.success})")
-    print(f"{'N':>4s} {'rel err J':>11s} {'|tf - tf_ref|':>14s} {'nu (touch)':>12s} {'time s':>7s} ok")
-    for n, r, e in zip(Ns, runs, errs):
-        nu = r.constraint_multipliers["obstacle 0"]["total"]
-        print(f"{n:4d} {e:11.3e} {abs(r.tf - ref.tf):14.3e} {nu:12.8f} {r.solve_time:7.3f} {r.success}")
-    slope = np.polyfit(np.log(Ns[2:]), np.log(errs[2:]), 1)[0]
-    print(f"fitted rate: rel err J ~ N^{slope:.2f} (N >= {Ns[2]})")
+        for label, seg in (("one interval", 1), ("4 fixed segments (a break at tf/2: the touch of this symmetric slice)", 4), ("segments at the contact", "auto")):
+            runs = [solve_direct(OBSTACLE, n_nodes=n, segments=seg) for n in Ns]
+            curves[label] = (np.array([abs(r.cost - J_exact) / J_exact for r in runs]), runs)
+    print(f"\nconvergence on the obstacle slice (closed form J = {J_exact})")
+    print(f"{'N':>4s} " + " ".join(f"{k:>24s}" for k in curves))
+    for i, n in enumerate(Ns):
+        print(f"{n:4d} " + " ".join(f"{e[i]:11.3e} ({r[i].solve_time:6.3f} s)".rjust(24)
+                                    for e, r in curves.values()))
+    slopes = {}
+    for k, (e, _) in curves.items():
+        sel = e[1:] > 1e-9
+        if sel.sum() >= 2:
+            slopes[k] = np.polyfit(np.log(np.array(Ns[1:])[sel]), np.log(e[1:][sel]), 1)[0]
+            print(f"fitted rate ({k}): rel err J ~ N^{slopes[k]:.2f} (N >= {Ns[1]})")
+        else:
+            print(f"{k}: rel err J at the NLP tolerance for every N >= {Ns[1]} (max {e[1:].max():.1e})")
 
     if not args.no_figure:
         import matplotlib
@@ -135,14 +172,14 @@ def main(argv=None):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(5, 3.6))
-        ax.loglog(Ns, errs, "o-", label="direct LGL")
-        ax.loglog(Ns, errs[2] * (np.array(Ns) / Ns[2]) ** slope, "k--", lw=0.8,
-                  label=f"N^{slope:.2f}")
-        ax.set_xlabel("number of LGL nodes N")
-        ax.set_ylabel(f"|J_N - J_{N_ref}| / J_{N_ref}")
+        fig, ax = plt.subplots(figsize=(5.5, 3.8))
+        for (k, (e, _)), mark in zip(curves.items(), "osd"):
+            lab = f"{k} (N^{slopes[k]:.1f})" if k in slopes else k
+            ax.loglog(Ns, np.maximum(e, 1e-16), mark + "-", label=lab)
+        ax.set_xlabel("number of LGL nodes N (all segments)")
+        ax.set_ylabel("|J_N - J| / J")
         ax.set_title("Obstacle slice: error in J (touch point)")
-        ax.legend()
+        ax.legend(fontsize=8)
         fig.tight_layout()
         out = HERE / "direct_convergence.png"
         fig.savefig(out, dpi=120)
