@@ -180,6 +180,9 @@ def _add_plan_parser(sub):
     p.add_argument("--preset", choices=("report",),
                    help="'report': the original code's corridors and every sweep in the "
                    "same direction")
+    p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
+                   help="turns as straight connectors (the report, default) or each solved "
+                   "as its own minimum time/energy problem")
     p.add_argument("--out", default="plan-output", metavar="DIR",
                    help="output folder (default plan-output)")
     p.add_argument("--force", action="store_true", help="overwrite earlier results in --out")
@@ -229,7 +232,7 @@ def _cmd_plan(args):
         plan = plan_coverage(
             field, args.radius, w=args.w, obstacles=obstacles,
             boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
-            cross_check=args.cross_check,
+            cross_check=args.cross_check, turns=args.turns,
             progress=lambda k, n, res: _progress_bar(k, n, res, started),
         )
     os.makedirs(out, exist_ok=True)
@@ -260,6 +263,10 @@ def _cmd_plan(args):
     for key in ("time", "energy", "cost", "area_covered", "coverage_fraction", "overlap",
                 "path_length", "path_ratio", "max_penetration"):
         print(f"{key:<18} {t[key]:.10g}")
+    if plan.get("turn_totals"):
+        tt = plan.turn_totals
+        print(f"turns (optimal)    {tt['n_solved']} solved: time {tt['time']:.10g}, "
+              f"energy {tt['energy']:.10g}, cost {tt['cost']:.10g}")
     print(f"solve time         {plan.solve_time:.3f} s")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')} and {len(files)} figures")

@@ -43,7 +43,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .field import Field, as_obstacles, check_obstacles, msa_direction
-from .metrics import coverage_metrics
+from .metrics import coverage_metrics, path_length as path_length_of
 from .problem import Circle, SliceProblem
 from .results import SliceResult
 
@@ -395,6 +395,41 @@ def _connectors(slices, alternate):
     return out
 
 
+def _optimal_turns(geometry, w, connectors, n_samples=101):
+    """Each turn solved as its own small optimal-control problem.
+
+    A turn runs from the end state of one sweep to the start state of the
+    next (both in the field frame): the same double integrator and running
+    cost, free final time, and no constraint: a robot that reaches the field
+    edge at speed ``v`` turns in the headland beyond it. Without constraints
+    the optimum is the closed-form free extremal (`solve_indirect` confirms it
+    in one Newton step). Where a sweep is infeasible, the straight connector
+    is kept and that turn is not solved.
+
+    Returns
+    -------
+    turns : list of SliceResult or None
+    paths : list of ndarray, shape (2, m)
+        The turn paths, or the straight connector where no turn was solved.
+    """
+    from .indirect import solve_indirect
+
+    turns, paths = [], []
+    for k in range(len(geometry) - 1):
+        a, b = geometry[k], geometry[k + 1]
+        if a.problem is None or b.problem is None:
+            turns.append(None)
+            paths.append(connectors[k])
+            continue
+        xa = a.frame.state_to_field(a.problem.xf)[:, 0]
+        xb = b.frame.state_to_field(b.problem.x0)[:, 0]
+        res = solve_indirect(SliceProblem(xa, xb, w))
+        turns.append(res)
+        t = np.linspace(0.0, res.tf, n_samples)
+        paths.append(res.sol(t)[:2])
+    return turns, paths
+
+
 class _MappedGuess:
     """A previous slice's solution expressed in the next slice's frame (warm start).
 
@@ -587,6 +622,7 @@ class CoveragePlan(OptimizeResult):
             "solve_time": self.solve_time,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
+            "turn_totals": self.get("turn_totals"),
             "slices": slices,
         }
 
@@ -645,7 +681,7 @@ def _jsonable(v):
 def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset=None,
                   method="indirect", cross_check=False, *, theta=None, alternate=None,
                   warm_start=False, include_connectors=False, solver_options=None,
-                  progress=None, x1_bounds=True):
+                  progress=None, x1_bounds=True, turns="straight"):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -688,6 +724,13 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         Passed to the slice solver (e.g. ``tol``, ``max_nodes``).
     progress : callable, optional
         ``progress(k, n, result)`` after each slice (the CLI's progress bar).
+    turns : {'straight', 'optimal'}
+        ``'straight'``: turns are straight connectors at the field edge, counted
+        but not optimised (the report). ``'optimal'``: each turn is solved as
+        its own minimum time/energy problem between the two sweeps' end states
+        (`_optimal_turns`); ``plan.turns`` holds the results, the connectors
+        become the turn paths, and ``plan.turn_totals`` their time, energy and
+        cost (kept apart from the sweeps' totals).
 
     Returns
     -------
@@ -702,6 +745,8 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
     wall0 = time.perf_counter()
     if method not in _METHODS:
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
+    if turns not in ("straight", "optimal"):
+        raise ValueError(f"`turns` must be 'straight' or 'optimal', got {turns!r}.")
     if warm_start not in ("auto", True, False):
         raise ValueError(f"`warm_start` must be 'auto', True or False, got {warm_start!r}.")
     obstacles = as_obstacles(obstacles)
@@ -744,6 +789,18 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
             progress(sl.index, n, res)
 
     connectors = _connectors(geometry, alternate)
+    turn_results = []
+    turn_totals = None
+    if turns == "optimal":
+        turn_results, connectors = _optimal_turns(geometry, w, connectors)
+        solved = [r for r in turn_results if r is not None and r.success]
+        turn_totals = {
+            "n_solved": len(solved),
+            "time": float(sum(r.tf for r in solved)),
+            "energy": float(sum(r.energy for r in solved)),
+            "cost": float(sum(r.cost for r in solved)),
+            "path_length": float(sum(path_length_of(p) for p in connectors)),
+        }
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
              for sl, res in zip(geometry, results)]
     ok = [res.success for res in results]
@@ -785,6 +842,6 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         n_solved=n_ok, n_failed=n_fail, n_infeasible=n_inf, success=n_fail == 0,
         status=status, message=message, cross_check=checked, warm_start=warm_start,
         alternate=bool(alternate), solve_time=solve_time, field_exit=field_exit,
-        cross_check_disagree=disagree,
+        cross_check_disagree=disagree, turns=turn_results, turn_totals=turn_totals,
         wall_time=time.perf_counter() - wall0,
     )

@@ -107,9 +107,10 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
             ax.plot(p[0], p[1], color="tab:blue", lw=0.9, zorder=5,
                     label="sweep paths" if first else None)
             first = False
+    turn_label = "optimal turns" if plan.get("turns") else "turns (not optimised)"
     for i, c in enumerate(plan.connectors):
         ax.plot(c[0], c[1], color="tab:orange", lw=0.9, ls="--", zorder=5,
-                label="turns (not optimised)" if i == 0 else None)
+                label=turn_label if i == 0 else None)
     first = True
     for sl, res in zip(plan.geometry, plan.slices):
         if not res.success:

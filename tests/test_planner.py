@@ -231,3 +231,40 @@ def test_cli_plan_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
     assert "--force" in capsys.readouterr().err
     assert main(args + ["--force", "--no-cross-check", "--format", "svg"]) == 0
     assert (out / "coverage.svg").exists()
+
+
+def test_optimal_turns_closed_form():
+    """A back-and-forth turn from speed +1 to -1 along x1 with a lateral step
+    2r = 0.25: per axis E = 4 / T (x1) and 12 * 0.25^2 / T^3 (x2), so
+    dJ/dT = 0 is T^4 - 4 T^2 - 2.25 = 0 at w = 1/2: T = 3 / sqrt(2)."""
+    import warnings
+
+    from pontryagin_cov.field import Field
+    from pontryagin_cov.planner import plan_coverage
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, w=0.5, turns="optimal",
+                             cross_check=False)
+    assert len(plan.turns) == len(plan.slices) - 1 == 3
+    T = 3 / np.sqrt(2)
+    J = 0.5 * T + 0.5 * (4 / T + 0.75 / T**3)
+    for res in plan.turns:
+        assert res.success
+        assert res.tf == pytest.approx(T, rel=1e-10)
+        assert res.cost == pytest.approx(J, rel=1e-10)
+    assert plan.turn_totals["time"] == pytest.approx(3 * T, rel=1e-10)
+    # The turn path leaves the field beyond its edge (a headland turn) and
+    # joins the two sweeps.
+    c = plan.connectors[0]
+    assert c[0].max() > 10.0
+    np.testing.assert_allclose(c[:, 0], plan.geometry[0].end, atol=1e-12)
+    np.testing.assert_allclose(c[:, -1], plan.geometry[1].start, atol=1e-9)
+
+
+def test_turns_argument_is_validated():
+    from pontryagin_cov.field import Field
+    from pontryagin_cov.planner import plan_coverage
+
+    with pytest.raises(ValueError, match="`turns`"):
+        plan_coverage(Field.rectangle(4, 4), 1.0, turns="smooth")
