@@ -183,10 +183,11 @@ doc.check("cross-check: largest costate difference", cc.max_costate_diff, 0.0, a
 # ## Demo: 20 nodes, obstacle slice
 #
 # The obstacle slice of document 2 (closed form $J = 3.4436284742$,
-# $\nu = 0.0708213860$). The touch point lies between nodes, so the direct
-# solution is accurate but not exact; the multipliers of the obstacle rows
-# sum to an estimate of $\nu$, and the costate difference is of the order of
-# half the jump, the oscillation of one polynomial through a step:
+# $\nu = 0.0708213860$), first on one LGL interval (`segments=1`). The touch
+# point lies between nodes, so the direct solution is accurate but not exact;
+# the multipliers of the obstacle rows sum to an estimate of $\nu$, and the
+# costate difference is of the order of half the jump, the oscillation of one
+# polynomial through a step:
 
 # %%
 T = sp.Symbol("T", positive=True)
@@ -198,7 +199,7 @@ tf_touch = min(roots, key=J_of)
 nu_touch = 384 * 0.5 * 0.075 / tf_touch**3
 obstacle = SliceProblem(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5,
                         corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
-direct_o = solve_direct(obstacle, n_nodes=20)
+direct_o = solve_direct(obstacle, n_nodes=20, segments=1)
 indirect_o = solve_indirect(obstacle)
 cc_o = cross_check(indirect_o, direct_o)
 doc.check("J (direct, 20 nodes)", direct_o.cost, J_of(tf_touch), rtol=1e-5, digits=6)
@@ -210,3 +211,28 @@ doc.check("largest violation of the direct path (dense check)", direct_o.max_vio
 doc.check("cross-check: largest costate difference / nu (about 1/2)",
           cc_o.max_costate_diff / nu_touch, 0.5, atol=0.05, digits=2)
 assert cc_o.agree
+
+# %% [markdown]
+# ## Demo: segments that break at the touch point
+#
+# The default transcription (`segments='auto'`) first finds the contacts with
+# a coarse solve, then places one LGL segment between consecutive contacts.
+# The state is shared at each segment junction, the controls may jump there,
+# and a contact junction carries the two conditions $g = 0$ and
+# $\dot g = 0$ (touch and tangency, as in the indirect junction of document
+# 2). Each arc of the exact solution is a cubic, so every segment represents
+# it exactly, and the costate estimate may jump at the junction: the direct
+# solution now agrees with the exact one to the NLP's tolerance, costates
+# included.
+
+# %%
+direct_s = solve_direct(obstacle, n_nodes=20)
+cc_s = cross_check(indirect_o, direct_s)
+doc.check("J (direct, segments at the touch)", direct_s.cost, J_of(tf_touch), rtol=1e-9, digits=9)
+doc.check("segment break at the touch time t_f / 2", direct_s.breaks[0], tf_touch / 2,
+          rtol=1e-6, digits=7)
+doc.check("sum of the obstacle multipliers (estimate of nu)",
+          direct_s.constraint_multipliers["obstacle 0"]["total"], nu_touch, rtol=1e-4, digits=6)
+doc.check("cross-check: largest costate difference / nu", cc_s.max_costate_diff / nu_touch,
+          0.0, atol=1e-2, digits=1)
+assert cc_s.agree
