@@ -1,10 +1,19 @@
 """The direct Legendre-Gauss-Lobatto (LGL) pseudospectral solver of a slice.
 
-The slice is transcribed on the ``n`` LGL nodes ``tau_k`` of ``[-1, 1]``
-(``t = tf (tau + 1) / 2``) into a nonlinear program, solved by SLSQP
-(`scipy.optimize.minimize`) with analytic gradients and Jacobians. It serves
-two purposes: a warm start for the indirect solver and an independent check
-of it.
+The slice is transcribed on LGL nodes ``tau_k`` of ``[-1, 1]`` into a
+nonlinear program, solved by SLSQP (`scipy.optimize.minimize`) with analytic
+gradients and Jacobians. It serves two purposes: a warm start for the
+indirect solver and an independent check of it.
+
+By default (``segments='auto'``) the time interval is split into LGL
+segments: a coarse single-interval solve finds the contacts, and one segment
+runs between consecutive contacts, with free break times, the state shared at
+each junction, the controls free to jump, and ``g = 0``, ``dg/dt = 0`` at a
+contact junction. Every arc of the exact extremal is a cubic, which a segment
+represents exactly, so the solution converges to the exact one at any node
+count; on one interval (``segments=1``, the source report's transcription,
+described below) the touch point lies between nodes and ``J`` converges only
+algebraically (about ``N^-3.2``).
 
 Notes
 -----
@@ -120,6 +129,9 @@ class DirectTranscription:
         Contacts placed at segment junctions: ``(j, c)`` makes ``g_c = 0`` an
         equality at the junction of segments ``j - 1`` and ``j`` (an interior
         point constraint; its inequality row or bound there is dropped).
+    windows : sequence of (float, float), optional
+        With ``free_breaks``: bounds on each interior break time (one pair per
+        junction), keeping a contact junction near the contact it was placed at.
 
     Attributes
     ----------
@@ -330,10 +342,15 @@ class DirectTranscription:
         lo = np.full(self.n_full, -np.inf)
         hi = np.full(self.n_full, np.inf)
         p = self.problem
-        if p.x1_bounds is not None:
-            lo[0:M], hi[0:M] = p.x1_bounds
-        if p.corridor is not None:
-            lo[M:2 * M], hi[M:2 * M] = p.corridor
+        # A one-sided bound has None on its open side: no bound there.
+        for axis, bounds in ((0, p.x1_bounds), (1, p.corridor)):
+            if bounds is None:
+                continue
+            blo, bhi = bounds
+            if blo is not None:
+                lo[axis * M:(axis + 1) * M] = blo
+            if bhi is not None:
+                hi[axis * M:(axis + 1) * M] = bhi
         lo[self.iT:] = 1e-8
         for (_, c), node in zip(self.touches, self.touch_nodes):
             if c.kind == "halfplane":
@@ -837,6 +854,9 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
         is solved again from the last solution.
     constraint_tol : float
         Accepted violation on the dense interpolant (a distance).
+    scaled : bool
+        Solve on controls rescaled so that the cost Hessian is the identity
+        (measured: about 3x fewer SLSQP iterations).
     hamiltonian_tol : float, optional
         Accepted ``max |H|`` of the costate estimates; ``None`` (default)
         reports ``max_hamiltonian`` without judging it. The costate estimate

@@ -1,0 +1,31 @@
+"""Every public function and class documents every one of its arguments."""
+
+import importlib
+import inspect
+
+import pytest
+
+MODULES = ["problem", "conditions", "guess", "arcs", "indirect", "lgl", "direct", "verify",
+           "slice", "field", "planner", "metrics", "plotting", "results", "teaching"]
+
+
+def public_callables():
+    for m in MODULES:
+        mod = importlib.import_module(f"pontryagin_cov.{m}")
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            if callable(obj):
+                yield f"{m}.{name}", obj
+
+
+@pytest.mark.parametrize("name, obj", list(public_callables()))
+def test_every_argument_is_documented(name, obj):
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        pytest.skip("no signature")
+    doc = inspect.getdoc(obj) or ""
+    assert doc, f"{name} has no docstring"
+    missing = [p for p in sig.parameters
+               if p not in ("self", "args", "kwargs") and not p.startswith("_") and p not in doc]
+    assert not missing, f"{name} does not document {missing}"
