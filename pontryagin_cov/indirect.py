@@ -567,31 +567,31 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                             solve_time=time.perf_counter() - started, **common)
 
     failures = []
-    if method != "penalty" and seed_guess is not None:
-        contacts = detect_contacts(problem, seed_guess, seed_guess.tf, band=GUESS_BAND)
-        found, why = (_solve_structures(problem, seed_guess, seed_guess.tf, contacts, tol=tol,
-                                        max_nodes=max_nodes, tolerances=tols)
-                      if contacts else (None, "the guess touches no constraint"))
-        if found is not None:
-            r, bvp, traj, n_exact = found
-            return build_result(problem, traj, method="indirect", converged=True,
-                                message=why, tolerances=tols, H_of_y=num0.H,
-                                niter=niter + n_exact, n_nodes=r.x.size,
-                                continuation_steps=0, arcs=bvp.arcs(r), seed="guess",
-                                solve_time=time.perf_counter() - started, **common)
-        failures.append(f"guess seed: {why}")
+
+    def exact_from(name, seed, band, steps=0):
+        """The verified exact extremal seeded by ``seed``, as a result, or None."""
+        contacts = detect_contacts(problem, seed, seed.tf, band=band)
+        if not contacts:
+            failures.append(f"{name} seed: it touches no constraint")
+            return None
+        found, why = _solve_structures(problem, seed, seed.tf, contacts, tol=tol,
+                                       max_nodes=max_nodes, tolerances=tols)
+        if found is None:
+            failures.append(f"{name} seed: {why}")
+            return None
+        r, bvp, traj, n_exact = found
+        return build_result(problem, traj, method="indirect", converged=True,
+                            message=why, tolerances=tols, H_of_y=num0.H,
+                            niter=niter + n_exact, n_nodes=r.x.size,
+                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name,
+                            solve_time=time.perf_counter() - started, **common)
+
     if method != "penalty":
-        contacts = detect_contacts(problem, free, free.tf, band=0.0)
-        found, why = _solve_structures(problem, free, free.tf, contacts, tol=tol,
-                                  max_nodes=max_nodes, tolerances=tols)
-        if found is not None:
-            r, bvp, traj, n_exact = found
-            return build_result(problem, traj, method="indirect", converged=True,
-                                message=why, tolerances=tols, H_of_y=num0.H,
-                                niter=niter + n_exact, n_nodes=r.x.size,
-                                continuation_steps=0, arcs=bvp.arcs(r), seed="free",
-                                solve_time=time.perf_counter() - started, **common)
-        failures.append(f"free seed: {why}")
+        seeds = [("guess", seed_guess, GUESS_BAND)] if seed_guess is not None else []
+        for name, seed, band in seeds + [("free", free, 0.0)]:
+            found = exact_from(name, seed, band)
+            if found is not None:
+                return found
 
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     target = penalty_tol if method == "penalty" else SEED_VIOLATION
@@ -611,18 +611,9 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
                             solve_time=time.perf_counter() - started, **common)
     pen = _single_trajectory(cont["res"])
     if method != "penalty":
-        contacts = detect_contacts(problem, pen, pen.tf, band=10 * penalty_tol)
-        found, why = _solve_structures(problem, pen, pen.tf, contacts, tol=tol,
-                                  max_nodes=max_nodes, tolerances=tols)
+        found = exact_from("penalty", pen, 10 * penalty_tol, steps=cont["steps"])
         if found is not None:
-            r, bvp, traj, n_exact = found
-            return build_result(problem, traj, method="indirect", converged=True,
-                                message=why, tolerances=tols, H_of_y=num0.H,
-                                niter=niter + n_exact, n_nodes=r.x.size,
-                                continuation_steps=cont["steps"], arcs=bvp.arcs(r),
-                                seed="penalty",
-                                solve_time=time.perf_counter() - started, **common)
-        failures.append(f"penalty seed: {why}")
+            return found
         if method == "exact":
             return build_result(problem, pen, method="penalty", converged=False,
                                 message="exact solve failed: " + "; ".join(failures),
