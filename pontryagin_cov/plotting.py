@@ -177,17 +177,23 @@ def plot_states_controls(plan, slices=None):
     slices : iterable of int, optional
         Slice indices to draw (default: every solved slice).
     """
+    labels = ["$x_1$ (along)", "$x_2$ (across)", "$x_3$", "$x_4$", "$u_1$", "$u_2$"]
+    return _traces(plan, slices, labels, lambda res: list(res.x) + list(res.u))
+
+
+def _traces(plan, slices, labels, rows_of):
+    """A 2 x 3 grid of time traces, one line per slice, one panel per label."""
     fig = _figure(figsize=(11, 6), layout="constrained")
     axes = fig.subplots(2, 3).ravel()
-    labels = ["$x_1$ (along)", "$x_2$ (across)", "$x_3$", "$x_4$", "$u_1$", "$u_2$"]
     for sl, res in _each_slice(plan, slices):
-        rows = list(res.x) + list(res.u)
-        for ax, row in zip(axes, rows):
+        for ax, row in zip(axes, rows_of(res)):
             ax.plot(res.t, row, lw=0.7)
     for ax, lab in zip(axes, labels):
         ax.set_xlabel("t")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
+    for ax in axes[len(labels):]:
+        ax.set_visible(False)
     return fig
 
 
@@ -204,18 +210,9 @@ def plot_costates_hamiltonian(plan, slices=None):
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(figsize=(11, 6), layout="constrained")
-    axes = fig.subplots(2, 3).ravel()
     labels = [r"$\lambda_1$", r"$\lambda_2$", r"$\lambda_3$", r"$\lambda_4$", "$H$"]
-    for sl, res in _each_slice(plan, slices):
-        for ax, row in zip(axes, list(res.lam) + [np.asarray(res.hamiltonian)]):
-            ax.plot(res.t, row, lw=0.7)
-    for ax, lab in zip(axes, labels):
-        ax.set_xlabel("t")
-        ax.set_ylabel(lab)
-        ax.grid(alpha=0.3)
-    axes[5].set_axis_off()
-    return fig
+    return _traces(plan, slices, labels,
+                   lambda res: list(res.lam) + [np.asarray(res.hamiltonian)])
 
 
 def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
