@@ -182,7 +182,8 @@ class NecessaryConditions:
         lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
         lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
         grad_g = sp.Matrix([g.diff(xi) for xi in x])
-        H_of = lambda lm: self.optimal_hamiltonian.subs(dict(zip(self.lam, lm)))  # noqa: E731
+        H_exact = self.optimal_hamiltonian.subs(mu, 0)  # exact conditions: no penalty
+        H_of = lambda lm: H_exact.subs(dict(zip(self.lam, lm)))  # noqa: E731
         self.junction_conditions = {
             "state": sp.Eq(sp.Function("x")(sp.Symbol("t_1^+")),
                            sp.Function("x")(sp.Symbol("t_1^-"))),
@@ -196,6 +197,85 @@ class NecessaryConditions:
 
         self._lambdify()
         self.derivation_time = time.perf_counter() - start
+
+    @functools.cached_property
+    def boundary_arc_conditions(self):
+        """Necessary conditions on a boundary arc of the second-order constraint g >= 0.
+
+        Indirect adjoining (Bryson & Ho, sec. 3.11): on the arc g = 0 and
+        g' = 0, and g'' = 0 is the control constraint adjoined with a
+        multiplier eta(t) >= 0: H_b = L + lam . f - eta g''. The control and
+        eta follow from dH_b/du = 0 and g'' = 0; at the entry the costate jumps
+        along grad g and grad g' (multipliers pi0, pi1), at the exit it is
+        continuous. Derived on first access (not part of the cold derivation).
+
+        For a corridor edge (a half-plane) the arc has u2 = 0 and eta = -lam4
+        (for the upper edge), and the solver represents it exactly by two
+        touch points (entry and exit) enclosing a free arc on the edge, on
+        which eta = 0. Curved boundary arcs (circles) are not solved exactly.
+        """
+        x1, x2, x3, x4 = self.x
+        g = self.g(x1, x2)
+        grad_g = sp.Matrix([g.diff(xi) for xi in self.x])
+        u1, u2 = self.u
+        l3, l4 = self.lam[2:]
+        w, eta = self.w, sp.Symbol("eta", real=True)
+        x = sp.Matrix(self.x)
+        g1 = sp.expand((sp.Matrix([g]).jacobian(x) * self.dynamics)[0])
+        g2 = sp.expand((sp.Matrix([g1]).jacobian(x) * self.dynamics)[0])
+        L = self.running_cost
+        H_b = L + (sp.Matrix(self.lam).T * self.dynamics)[0] - eta * g2
+        u_arc = sp.solve([H_b.diff(u1), H_b.diff(u2)], [u1, u2], dict=True)[0]
+        eta_arc = sp.solve(g2.subs(u_arc), eta)
+        if len(eta_arc) != 1:
+            raise RuntimeError("g'' = 0 must fix the multiplier eta uniquely")
+        pi0, pi1 = sp.symbols("pi0 pi1", real=True)
+        lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
+        lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
+        grad_g1 = sp.Matrix([g1.diff(xi) for xi in x])
+        return {
+            "g'": sp.Eq(sp.Symbol("g'"), g1),
+            "g''": sp.Eq(sp.Symbol("g''"), g2),
+            "on the arc": [sp.Eq(g, 0), sp.Eq(g1, 0), sp.Eq(g2, 0)],
+            "hamiltonian": sp.Eq(sp.Symbol("H_b"), H_b),
+            "control": [sp.Eq(k, v) for k, v in u_arc.items()],
+            "multiplier": sp.Eq(eta, eta_arc[0]),
+            "costate": sp.Eq(sp.Matrix([sp.Symbol(f"\\dot{{\\lambda}}_{i + 1}") for i in range(4)]),
+                             sp.Matrix([-H_b.diff(xi) for xi in self.x])),
+            "entry": sp.Eq(lam_plus, lam_minus + pi0 * grad_g + pi1 * grad_g1),
+            "exit": sp.Eq(lam_plus, lam_minus),
+            "multiplier_sign": sp.GreaterThan(eta, 0, evaluate=False),
+            "_eta": eta, "_u": u_arc, "_eta_value": eta_arc[0],
+        }
+
+    def boundary_arc_functions(self, constraint):
+        """``(eta(y), u(y))`` on a boundary arc of ``constraint``, lambdified.
+
+        ``y`` has shape (8, m); ``eta`` shape (m,), ``u`` shape (2, m): the
+        multiplier of ``g'' = 0`` and the control of the boundary arc.
+        """
+        ba = self.boundary_arc_conditions
+        x1, x2 = self.x[:2]
+        params = self.constraint_params[constraint.kind]
+        concrete = {self.g(x1, x2): self.constraint_kinds[constraint.kind]}
+        eta_e = ba["_eta_value"].subs(concrete).doit()
+        u_e = [ba["_u"][ui].subs(ba["_eta"], ba["_eta_value"]).subs(concrete).doit()
+               for ui in self.u]
+        y = list(self.x) + list(self.lam)
+        vals = tuple(float(v) for v in constraint.params)
+        f_eta = sp.lambdify([y, params, self.w], eta_e, modules="numpy", cse=True)
+        f_u = sp.lambdify([y, params, self.w], u_e, modules="numpy", cse=True)
+
+        def eta(yv, w):
+            yv = np.asarray(yv, dtype=float)
+            return np.asarray(f_eta(yv, vals, w), dtype=float) * np.ones(yv.shape[1])
+
+        def u(yv, w):
+            yv = np.asarray(yv, dtype=float)
+            return np.array([np.asarray(c, dtype=float) * np.ones(yv.shape[1])
+                             for c in f_u(yv, vals, w)])
+
+        return eta, u
 
     # ------------------------------------------------------------------ numeric
     def _concrete(self, expr, kind):
@@ -290,6 +370,8 @@ class NecessaryConditions:
             ),
             "free final time": self.free_time_condition,
             "touch-point junction": list(self.junction_conditions.values()),
+            "boundary arc": [v for k, v in self.boundary_arc_conditions.items()
+                             if not k.startswith("_")],
         }
 
     def pretty(self):

@@ -94,3 +94,26 @@ def test_penalty_term_sums_over_constraints(nc):
     g = ((5.0 - a) ** 2 + (0.35 - b) ** 2 - rho**2) / (2 * rho)
     expected = -10.0 * (-3 * g**2) * np.array([0.0, (0.35 - b) / rho])
     np.testing.assert_allclose(f(pa)[:, 0], expected, rtol=1e-12)
+
+
+def test_boundary_arc_conditions_of_a_corridor_edge(nc):
+    """On the upper edge g = hi - x2: g'' = -u2, so the arc has u2 = 0 and
+    dH_b/du2 = 0 gives eta = -lam4 (the textbook flat-edge result)."""
+    ba = nc.boundary_arc_conditions
+    x1, x2, x3, x4 = nc.x
+    hi = sp.Symbol("hi")
+    edge = {nc.g(x1, x2): hi - x2}
+    g2 = ba["g''"].rhs.subs(edge).doit()
+    assert sp.simplify(g2 + nc.u[1]) == 0
+    eta = ba["multiplier"].rhs.subs(edge).doit()
+    assert sp.simplify(eta + nc.lam[3]) == 0
+    u_arc = {e.lhs: e.rhs for e in ba["control"]}
+    u2 = u_arc[nc.u[1]].subs(ba["_eta"], eta).subs(edge).doit()
+    assert sp.simplify(u2) == 0
+    # On a circle the arc control keeps g'' = 0: it supplies the centripetal
+    # acceleration (|v|^2 / rho toward the centre at a tangent velocity).
+    a, b, rho = nc.constraint_params["circle"]
+    circ = {nc.g(x1, x2): nc.constraint_kinds["circle"]}
+    u_c = [u_arc[ui].subs(ba["_eta"], ba["multiplier"].rhs).subs(circ).doit() for ui in nc.u]
+    g2c = ba["g''"].rhs.subs(circ).doit().subs(dict(zip(nc.u, u_c)))
+    assert sp.simplify(g2c) == 0

@@ -175,3 +175,20 @@ def test_one_sided_corridor_is_enforced():
     assert upper.success and upper.max_violation <= 1e-9
     assert upper.cost == pytest.approx(both.cost, rel=1e-10)
     assert upper.cost - free.cost > 1.0  # the constraint really acts
+
+
+def test_flat_boundary_arc_meets_the_boundary_arc_conditions():
+    """The touch-pair representation of the corridor boundary arc satisfies the
+    textbook boundary-arc conditions (derived by SymPy): between entry and exit
+    the arc control law gives the solution's control, with multiplier eta = 0."""
+    from pontryagin_cov import necessary_conditions
+
+    p = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(0.125, 0.6))
+    res = solve_indirect(p)
+    entry, exit_ = [a.t_start for a in res.arcs if a.kind == "touch"]
+    t = np.linspace(entry, exit_, 60)[1:-1]
+    y = res.sol(t)
+    edge = next(c for c in p.constraints if c.name == "corridor hi")
+    eta, u_arc = necessary_conditions().boundary_arc_functions(edge)
+    np.testing.assert_allclose(eta(y, p.w), 0.0, atol=1e-10)
+    np.testing.assert_allclose(u_arc(y, p.w), -y[6:8] / (2 * (1 - p.w)), atol=1e-10)
