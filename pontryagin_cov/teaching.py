@@ -35,7 +35,37 @@ __all__ = [
     "transcription",
     "junction_display",
     "fmt",
+    "one_minus_w",
+    "ONE_MINUS_W",
 ]
+
+
+# ----------------------------------------------------------------- display
+#: A display symbol for the factor ``1 - w`` (positive for ``0 < w < 1``).
+ONE_MINUS_W = sp.Symbol("(1 - w)", positive=True)
+
+
+def one_minus_w(expr, w=None):
+    """``expr`` with every sum proportional to ``1 - w`` written as ``c (1 - w)``.
+
+    SymPy prints ``2 (1 - w)`` as ``2 - 2 w`` and ``-(1 - w)`` as ``w - 1``,
+    which hides the sign of the energy weight. Each such sum is replaced by a
+    multiple of the display symbol `ONE_MINUS_W`; the result is checked to
+    equal ``expr`` once the symbol is replaced by ``1 - w`` again.
+    """
+    w = necessary_conditions().w if w is None else w
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(lambda e: one_minus_w(e, w))
+    if isinstance(expr, sp.Equality):
+        return sp.Eq(one_minus_w(expr.lhs, w), one_minus_w(expr.rhs, w), evaluate=False)
+
+    def proportional(e):
+        return e.is_Add and e.has(w) and not sp.cancel(e / (1 - w)).has(w)
+
+    out = expr.replace(proportional, lambda e: sp.cancel(e / (1 - w)) * ONE_MINUS_W)
+    if sp.simplify(out.subs(ONE_MINUS_W, 1 - w) - expr) != 0:
+        raise AssertionError("one_minus_w changed the expression")
+    return out
 
 
 # --------------------------------------------------------------------- numbers
@@ -98,11 +128,14 @@ class Document:
         lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
         self.parts.append("\n".join(lines))
 
-    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=8):
+    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=8,
+              kind="closed form"):
         """Assert ``|value - expected| <= atol + rtol |expected|`` and record it.
 
-        The line written shows the computed value and the closed form it is
-        checked against, both to ``digits`` significant digits.
+        The line written shows the computed value and the value it is checked
+        against, both to ``digits`` significant digits. ``kind`` names that
+        value: ``'closed form'`` (an exact value) or ``'expected value'`` (an
+        asymptotic or heuristic one).
         """
         value, expected = float(value), float(expected)
         err = abs(value - expected)
@@ -112,10 +145,10 @@ class Document:
             print(f"{'ok  ' if ok else 'FAIL'} {name}: {value!r} (expected {expected!r})")
         if not ok:
             raise AssertionError(
-                f"{name}: {value!r} differs from the closed form {expected!r} by {err:.3g} "
+                f"{name}: {value!r} differs from the {kind} {expected!r} by {err:.3g} "
                 f"(atol {atol:g}, rtol {rtol:g})")
         shown = "0" if expected == 0 else fmt(expected, digits)
-        self.parts.append(f"- {name}: {fmt(value, digits)} (closed form "
+        self.parts.append(f"- {name}: {fmt(value, digits)} ({kind} "
                           f"{shown}, tolerance {atol + rtol * abs(expected):.0e})")
 
     def figure(self, path, draw, caption):

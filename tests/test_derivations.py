@@ -1,7 +1,7 @@
 """The teaching documents in derivations/: regenerated and compared, their checks run.
 
 Rendering a script executes its cells, and every number it reports goes
-through `Document.check`, which asserts it against a closed form: the
+through `Document.check`, which asserts it against a closed form or an expected value: the
 regeneration test is also the numerical test of each document.
 """
 
