@@ -280,8 +280,15 @@ class DirectTranscription:
                 row[1, self.iT:self.iT + j + 1] = -1.0
                 rows.append(row)
                 rhs.append(np.array([wlo, -whi]))
-        self._A_lin = np.vstack(rows)[:, self.free] if rows else np.zeros((0, self.n_free))
-        self._b_lin = np.concatenate(rhs) if rhs else np.zeros(0)
+        if rows:
+            A = np.vstack(rows)
+            # The fixed end nodes are eliminated from z: their part of each row
+            # is a constant, moved to the right-hand side.
+            self._A_lin = A[:, self.free]
+            self._b_lin = np.concatenate(rhs) - A[:, self.fixed] @ self.template[self.fixed]
+        else:
+            self._A_lin = np.zeros((0, self.n_free))
+            self._b_lin = np.zeros(0)
 
     # --- vector layout -------------------------------------------------------
     @property
@@ -662,19 +669,31 @@ def _dipping_points(tr, traj, depth):
     return np.asarray(times, dtype=float)[order], [which[i] for i in order]
 
 
-def _contacts(problem, traj, eps, arc_min):
+def _contacts(problem, traj, eps, arc_min, t_nodes=None):
     """Contacts of a (coarse) path: ``[(t, constraint), ...]`` sorted by time.
 
     A local minimum of a constraint's distance below ``eps`` is a touch point;
     a half-plane (corridor) distance below ``eps`` over a stretch longer than
-    ``arc_min`` is a boundary arc, contributing its two ends.
+    ``arc_min`` is a boundary arc, contributing its two ends (its entry and
+    exit junctions). With the node times ``t_nodes`` of the path, the whole
+    interval between two consecutive nodes within ``eps`` of a half-plane
+    counts as near it: on a boundary arc of a coarse solve the nodes sit on
+    the edge, but the interpolant between them may bulge away by more than
+    ``eps`` (measured: up to 4e-3 at 16 nodes), which would split the arc.
     """
     t = np.linspace(0.0, traj.tf, _N_DENSE)
     pos = traj(t)
+    if t_nodes is not None:
+        t_nodes = np.asarray(t_nodes, dtype=float)
+        pos_nodes = traj(t_nodes)
     found = []
     for c in problem.constraints:
         d = c.distance(pos[0], pos[1])
         near = d < eps
+        if c.kind == "halfplane" and t_nodes is not None:
+            on = c.distance(pos_nodes[0], pos_nodes[1]) < eps
+            for k in np.flatnonzero(on[:-1] & on[1:]):
+                near |= (t >= t_nodes[k]) & (t <= t_nodes[k + 1])
         if not np.any(near):
             continue
         edges = np.flatnonzero(np.diff(np.concatenate([[0], near.astype(int), [0]])))
@@ -698,6 +717,11 @@ def _merge_contacts(contacts, tf, gap):
 
 
 ACTIVE_G = 1e-7
+# A segment with every node within ARC_G of a half-plane lies on a boundary
+# arc: on it the NLP optimum is degenerate in x2 to the SLSQP tolerance
+# (measured: nodes up to 7e-8 inside the edge with tol=1e-10), so the test
+# is looser than ACTIVE_G.
+ARC_G = 1e-5
 
 
 def _next_contacts(tr, res, dips):
@@ -718,10 +742,23 @@ def _next_contacts(tr, res, dips):
     breaks = np.cumsum(h)[:-1]
     mult = np.asarray(getattr(res, "multipliers", np.zeros(tr.n_equalities)), dtype=float)
     eta = mult[tr.n_defects:tr.n_equalities:2]
-    kept = [(float(breaks[j - 1]), c) for (j, c), e in zip(tr.touches, eta) if not e < -1e-9]
-    changed = len(kept) != len(tr.touches)
     t_rows = tr.row_times(h)
     p1, p2 = tr.P_keepout @ X[0], tr.P_keepout @ X[1]
+    # Segments with every node on a half-plane: resolved boundary arcs (the
+    # node rows come first in the row order, so row i is node i).
+    arc_segs = {}
+    for c in tr.problem.constraints:
+        if c.kind == "halfplane":
+            on = c.g(p1[:tr.M], p2[:tr.M]) < ARC_G
+            arc_segs[id(c)] = np.array([np.all(on[tr.off[k]:tr.off[k] + tr.nodes[k]])
+                                        for k in range(tr.K)])
+    # A junction contact stays if its multiplier is not negative, and it is
+    # not inside a boundary arc of its half-plane (both neighbours on it):
+    # such a junction splits the arc for nothing and is dropped.
+    kept = [(float(breaks[j - 1]), c) for (j, c), e in zip(tr.touches, eta)
+            if not e < -1e-9
+            and not (id(c) in arc_segs and arc_segs[id(c)][j - 1] and arc_segs[id(c)][j])]
+    changed = len(kept) != len(tr.touches)
     junction = np.zeros(t_rows.size, dtype=bool)
     junction[tr.off[1:]] = True
     new = list(zip(*dips)) if len(dips[0]) else []
@@ -730,7 +767,7 @@ def _next_contacts(tr, res, dips):
         for t_k, c_k in kept:
             if c_k is c:  # rows next to a junction contact belong to it
                 active &= np.abs(t_rows - t_k) > BREAK_GAP * tf
-        arc_seg = np.array([np.all(active[tr.off[k]:tr.off[k] + tr.nodes[k]]) for k in range(tr.K)])
+        arc_seg = arc_segs.get(id(c), np.zeros(tr.K, dtype=bool))
         idx = np.flatnonzero(active & ~junction & ~arc_seg[tr.row_seg])
         if idx.size == 0:
             continue
@@ -992,8 +1029,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
             X, U, h = tr.unpack(res.x)
             traj = _trajectory(tr, X, U, h)
             tf = traj.tf
-            contacts = _merge_contacts(_contacts(problem, traj, CONTACT_EPS, ARC_MIN * tf), tf,
-                                       BREAK_GAP * tf)
+            contacts = _merge_contacts(_contacts(problem, traj, CONTACT_EPS, ARC_MIN * tf,
+                                                 tr.state_times(h)), tf, BREAK_GAP * tf)
             logger.debug("direct coarse n=%d: %s; contacts at %s", n_coarse, res.message,
                          [(round(t, 6), c.name) for t, c in contacts])
             h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf]]))

@@ -226,3 +226,99 @@ def test_fixed_segments():
     np.testing.assert_allclose(np.diff(np.concatenate([[0], res.breaks, [res.tf]])), res.tf / 4,
                                rtol=1e-12)
     assert res.cost == pytest.approx(3.4436284742, rel=1e-5)
+
+
+# A Bryson-Denham-like slice: x2 rises from 0.375 at speed 1 to the corridor
+# edge x2 = 0.6 (ell = 0.225), rides it, and leaves at speed -1. The exact
+# extremal (document 2 and test_multiarc): x2 on [0, 3 ell] is Bryson-Denham's
+# cubic, x2 = 0.6 on [3 ell, T - 3 ell] (u2 = 0), its mirror image after; x1
+# is the free cubic of the x1 axis, and J = min_T [w T + (1 - w) 12 (10 - T)^2
+# / T^3] + (1 - w) 8 / (9 ell).
+ELL = 0.225
+
+
+def boundary_arc_slice(corridor):
+    return SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=corridor)
+
+
+def boundary_arc_closed_form(w=0.5):
+    """``(T, J)``: the optimal final time (a root of dJ/dT) and cost."""
+    from scipy.optimize import brentq
+
+    def dJ(T):
+        return w + (1 - w) * (-24 * (L - T) / T**3 - 36 * (L - T) ** 2 / T**4)
+
+    T = brentq(dJ, 1, 9.99, xtol=1e-15, rtol=1e-15)
+    return T, w * T + (1 - w) * 12 * (L - T) ** 2 / T**3 + (1 - w) * 8 / (9 * ELL)
+
+
+def boundary_arc_exact(T, t):
+    """States (4, m) and controls (2, m) of the exact boundary-arc extremal."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    a, b = np.linalg.solve([[T**2, T**3], [2 * T, 3 * T**2]], [L - T, 0.0])
+    s = np.clip(t / (3 * ELL), 0, 1)          # entry arc: 1 - s
+    e = np.clip((T - t) / (3 * ELL), 0, 1)    # exit arc: 1 - e
+    x2 = 0.375 + ELL * (1 - (1 - s) ** 3) - ELL * (1 - e) ** 3
+    v2 = (1 - s) ** 2 - (1 - e) ** 2
+    u2 = -2 / (3 * ELL) * ((1 - s) + (1 - e))
+    X = np.vstack([t + a * t**2 + b * t**3, x2, 1 + 2 * a * t + 3 * b * t**2, v2])
+    return X, np.vstack([2 * a + 6 * b * t, u2])
+
+
+def test_boundary_arc_closed_form_is_consistent():
+    T, J = boundary_arc_closed_form()
+    assert T == pytest.approx(5.877484899694811, abs=1e-12)
+    assert J == pytest.approx(5.416279407362271, rel=1e-14)
+    # ...and it is the minimum over T of the cost of the structure
+    best = minimize_scalar(lambda T: 0.5 * T + 6 * (L - T) ** 2 / T**3, bounds=(1.0, 9.9),
+                           method="bounded", options={"xatol": 1e-12})
+    assert best.x == pytest.approx(T, abs=1e-6)
+    assert best.fun + 4 / (9 * ELL) == pytest.approx(J, rel=1e-14)
+
+
+def test_corridor_rows_include_the_fixed_end_nodes():
+    # The exact extremal, sampled on segments with breaks at its entry and
+    # exit, meets every corridor row of the transcription and has the exact
+    # cost. (A measured bug: the linear check-point rows dropped the terms of
+    # the eliminated end nodes x(0), x(tf), making rows next to the ends up to
+    # 0.011 wrong, so the exact path looked infeasible.)
+    from pontryagin_cov.direct import DirectTranscription
+
+    T, J = boundary_arc_closed_form()
+    p = boundary_arc_slice((0.125, 0.6))
+    hi = [c for c in p.constraints if c.name == "corridor hi"][0]
+    h = np.diff([0.0, 3 * ELL, T - 3 * ELL, T])
+    tr = DirectTranscription(p, [6, 31, 6], 1, fractions=h / T, free_breaks=True,
+                             touches=[(1, hi), (2, hi)])
+    z = tr.guess_from(lambda t: boundary_arc_exact(T, t)[0],
+                      lambda t: boundary_arc_exact(T, t)[1], h)
+    assert np.max(np.abs(tr.defects(z))) < 1e-10
+    assert np.max(np.abs(tr.touch_values(z))) < 1e-12
+    assert tr.inequalities(z).min() > -1e-12
+    assert tr.cost(z) == pytest.approx(J, rel=1e-10)
+
+
+@pytest.mark.parametrize("corridor", [(0.125, 0.6), (None, 0.6)])
+def test_boundary_arc_segments_match_the_closed_form(corridor):
+    # 'auto' places the entry and exit junctions of the boundary arc (g = 0,
+    # dg/dt = 0 at each) with a segment on the edge between them: every arc
+    # of the exact extremal is a cubic on its segment. (Before: 'auto' fell
+    # back to one interval, 5.3e-3 above the optimum, and with the one-sided
+    # corridor to a wrong structure 2.8e-2 above.)
+    T, J = boundary_arc_closed_form()
+    p = boundary_arc_slice(corridor)
+    assert p.corridor == corridor
+    res = solve_direct(p, n_nodes=40)
+    assert res.success and res.segments == 3 and res.free_breaks
+    assert res.cost == pytest.approx(J, rel=1e-7)
+    assert res.tf == pytest.approx(T, abs=1e-4)
+    # J is quadratic in a break time, so the breaks are known to about the
+    # square root of the NLP tolerance (measured: 1.7e-5).
+    np.testing.assert_allclose(res.breaks, [3 * ELL, T - 3 * ELL], atol=1e-4)
+    t = np.linspace(0, res.tf, 201)
+    np.testing.assert_allclose(res.sol(t)[:4], boundary_arc_exact(T, t)[0], atol=1e-4)
+    on = (t > res.breaks[0] + 1e-3) & (t < res.breaks[1] - 1e-3)
+    # On the edge the NLP is flat in x2 (a dent of depth d costs O(d^2)):
+    # measured 1.1e-6 below it, inside the corridor.
+    assert np.max(np.abs(res.sol(t[on])[1] - 0.6)) < 1e-5
+    assert np.max(np.abs(res.sol.control(t[on])[1])) < 1e-4
