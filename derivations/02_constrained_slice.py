@@ -18,7 +18,7 @@ import sympy as sp
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
 from pontryagin_cov.conditions import penalty, penalty_d1, penalty_d2
 from pontryagin_cov.teaching import (Indicator, augmented_state, document, fmt,
-                                     junction_display, penalty_path, report_eq5,
+                                     junction_display, one_minus_w, penalty_path, report_eq5,
                                      transcription)
 
 doc = document()
@@ -95,9 +95,15 @@ assert val == 0
 # %% [markdown]
 # Inside the disc the term is nonzero, but its derivative (the Jacobian entry
 # Newton's method needs) jumps at the boundary: the squared violation times an
-# indicator is only once continuously differentiable. An indicator must
-# therefore be smoothed before Newton's method can be applied, and a smoothed
-# one is an exterior penalty: the package's formulation.
+# indicator is only once continuously differentiable. The report's term is
+# thus already an exterior penalty, of class $C^1$; the augmented-state
+# construction with $\dot x_5$ the sum of squared violations is the one of
+# Kirk (*Optimal Control Theory*, sec. 5.5). The package changes two things:
+# (a) it replaces the unknown constant $\lambda_5$ and the end condition
+# $x_5(t_f) = 0$ by a fixed weight $\mu$ that is driven towards infinity
+# (nothing is left undetermined, and the constraint holds in the limit), and
+# (b) it uses the cube of the violation instead of its square, which makes
+# the penalty $C^2$.
 #
 # ## The penalty formulation
 #
@@ -135,26 +141,70 @@ doc.eq(sp.Eq(sp.Symbol("H"), nc.hamiltonian),
 g_circle = nc.constraint_kinds["circle"]
 doc.eq(sp.Eq(sp.Symbol("g"), g_circle))
 circle_costate = nc.costate_equations.subs(nc.g(x1, x2), g_circle).doit()
-doc.eq(sp.Eq(lamdot[1], sp.simplify(circle_costate[1])))
+doc.eq(sp.Eq(lamdot[1], sp.factor_terms(circle_costate[1])))
 
 # %% [markdown]
 # For a finite $\mu$ the solution violates the constraint a little (the
 # penalty is zero at $g = 0$ and must be paid to push back), and the
 # violation shrinks as $\mu$ grows: the solution approaches the constrained
-# optimum from the infeasible side, with a cost below the constrained one.
+# optimum from the infeasible side, with a cost $J = \int L\,dt$ below the
+# constrained one. The reason: the exact solution is feasible for the penalty
+# problem, where its penalty term is zero, so the penalty optimum satisfies
+# $J_{\mathrm{pen}} \le J_{\mathrm{pen}} + \mu \int P\,dt \le J_{\mathrm{exact}}$.
 #
 # ## The exact touch-point conditions
 #
 # The obstacle constraint is of second order: $g$ depends on the position,
 # its first time derivative on the velocity and only its second on the
-# control. For such a constraint an optimal path typically touches the
-# boundary at isolated points $t_1$ rather than following it. At a touch point
-# the state is continuous, the costate **jumps** along the gradient of $g$
-# with a multiplier $\nu \ge 0$, and $H$ is continuous:
+# control. An optimal path can meet such a boundary at isolated *touch
+# points* or follow it along *boundary arcs* (both occur for second-order
+# constraints: Jacobson, Lele and Speyer, 1971). Which one arises depends on
+# the geometry; on the obstacle slice below a curvature argument settles it,
+# and a boundary arc of a corridor edge is treated in its own section. This
+# section derives the conditions at a touch point $t_1$ (Bryson and Ho,
+# *Applied Optimal Control*, secs. 3.5 and 3.11).
+#
+# **Derivation.** Treat $g(x(t_1)) \ge 0$ as an interior-point constraint:
+# adjoin $-\nu\, g(x(t_1))$ to $J$, together with
+# $\int \lambda^T (f - \dot x)\,dt$ on each of the two arcs $[0, t_1]$ and
+# $[t_1, t_f]$, and integrate $-\int \lambda^T \dot x\,dt$ by parts on each
+# arc. Besides the integrals (which give the costate equations of each arc),
+# the first variation keeps these terms at $t_1$, with $dx = dx(t_1)$ the
+# total variation of the state there and $dt_1$ that of the free time $t_1$:
 
 # %%
 jd = junction_display()
-doc.eq(jd["state"], jd["constraint"], jd["costate"], jd["multiplier_sign"], jd["hamiltonian"])
+t1m, t1p = sp.Symbol("t_1^-"), sp.Symbol("t_1^+")
+lam_m = sp.Matrix([sp.Function(f"lambda_{i + 1}")(t1m) for i in range(4)])
+lam_p = sp.Matrix([sp.Function(f"lambda_{i + 1}")(t1p) for i in range(4)])
+grad_g = sp.Matrix([nc.g(x1, x2).diff(xi) for xi in x])
+dx = sp.Matrix([sp.Symbol(rf"dx_{i + 1}") for i in range(4)])
+dt1 = sp.Symbol("dt_1")
+Hf = sp.Function("H")
+variation = ((lam_p - lam_m - nc.nu * grad_g).T * dx)[0] + (Hf(t1m) - Hf(t1p)) * dt1
+doc.eq(sp.Eq(sp.Symbol(r"\delta J'|_{t_1}"), variation))
+coef = sp.solve([variation.coeff(d) for d in dx], list(lam_p), dict=True)[0]
+assert all(sp.simplify(coef[lam_p[i]] - jd["costate"].rhs[i]) == 0 for i in range(4))
+assert list(jd["costate"].lhs) == list(lam_p)
+
+# %% [markdown]
+# Both must vanish for every $dx(t_1)$ and $dt_1$. The coefficient of
+# $dx(t_1)$ gives the **jump** of the costate along $\nabla g$; the coefficient
+# of $dt_1$ gives the continuity of $H$ (the time $t_1$ is free, and neither
+# $H$ nor $g$ depends on $t$ explicitly); $\nu \ge 0$ because the constraint
+# is an inequality $g \ge 0$ (moving the boundary into the feasible side can
+# only raise the optimal cost). Bryson and Ho write the constraint as
+# $S \le 0$ and the jump as $\lambda(t_1^-) = \lambda(t_1^+) + \nu\, S_x$;
+# with $g = -S$ that is the jump below. The value of $\nu$ depends on how
+# $g$ is scaled (multiplying $g$ by $c > 0$ divides $\nu$ by $c$); the package
+# writes $g$ in length units, with $|\nabla g| = 1$ on a circle, so $\nu$ is
+# the jump of the costate component normal to the boundary. With the state
+# continuous and $g = 0$ at $t_1$, the exact (unpenalised, $\mu = 0$)
+# conditions are:
+
+# %%
+doc.eq(jd["state"], jd["constraint"], jd["costate"], jd["multiplier_sign"],
+       one_minus_w(jd["hamiltonian"].subs(mu, 0)))
 
 # %% [markdown]
 # Because $H^*$ is linear in $\lambda_1, \lambda_2$ and the jump touches
@@ -177,39 +227,73 @@ doc.md("The package's exact solver (`MultiArcBVP`) imposes tangency instead of "
        "the continuity of $H$: with $\\nu = 0$ the continuity of $H$ would also hold "
        "where the path simply crosses the boundary, a spurious solution. The "
        "continuity of $H$ is then verified on the result.")
+doc.md("The signs are not imposed in the boundary-value problem itself, which "
+       "solves for a given set of touch points with $\\nu$ an unknown of either "
+       "sign. They are enforced by the active-set loop around it "
+       "(`solve_indirect`): a touch point whose multiplier comes out negative is "
+       "dropped and the problem solved again, and a dense check of $g$ along "
+       "every arc adds a touch point where the path violates a constraint. A "
+       "solution is returned as exact only when $\\nu \\ge 0$ at every touch, "
+       "$g \\ge 0$ on every arc and $H$ is continuous and zero.")
 
 # %% [markdown]
 # ## The obstacle slice, exactly
 #
 # Sweep from $x(0) = (0, 0.375, 1, 0)$ to $x(t_f) = (10, 0.375, 1, 0)$ with
-# $w = 1/2$, corridor $0.125 \le x_2 \le 0.625$ and the obstacle
-# $(a, b, \rho) = (5, 0.30, 0.15)$, whose top $(5, 0.45)$ sticks $h = 0.075$
-# into the straight path. By symmetry the optimal path touches the top at
-# $t_1 = t_f/2$ with zero transverse velocity. The $x_1$ axis is then the
-# free axis of document 1 ($L = 10$, speed 1 at both ends), and the $x_2$ axis
-# is two rest-to-rest moves of height $h$ and duration $T/2$, each with energy
-# $12 h^2 / (T/2)^3$:
+# $w = 1/2$ (the slice of document 1), the corridor $0.125 \le x_2 \le 0.625$
+# and the obstacle $(a, b, \rho) = (5, 0.30, 0.15)$, whose top $(5, 0.45)$
+# sticks $h = 0.075$ into the straight path. The corridor is the symmetric one,
+# $y_k \pm 2r$ with $r = 0.125$; the original code's lower edge is
+# $y_k - 2r + 0.01 = 0.135$ (erratum 3), which changes nothing here since no
+# path below comes near either edge.
+#
+# **A candidate.** The problem is symmetric about $x_1 = 5$; a path that
+# touches the top at $t_1 = t_f/2$ with zero transverse velocity respects the
+# symmetry. At the top the gradient of $g$ has no $x_1$ component:
+
+# %%
+a_, b_, rho_ = nc.constraint_params["circle"]
+g_sym = g_circle
+grad_top = sp.Matrix([g_sym.diff(x1), g_sym.diff(x2)]).subs({x1: a_, x2: b_ + rho_})
+doc.eq_named(r"\nabla g(a, b + \rho)", sp.simplify(grad_top).T)
+assert sp.simplify(grad_top - sp.Matrix([0, 1])) == sp.zeros(2, 1)
+
+# %% [markdown]
+# so $\lambda_1$ does not jump, and the two axes decouple: the $x_1$ axis is
+# the free axis of document 1 (length $\ell = 10$, speed 1 at both ends), and
+# the $x_2$ axis is two rest-to-rest moves of height $h$ and duration $T/2$,
+# each with $\int u_2^2\,dt = 12 h^2 / (T/2)^3$ (document 1 with $v = 0$),
+# weighted by $1 - w$ in $J$:
 
 # %%
 T = sp.Symbol("T", positive=True)
+hs = sp.Symbol("h", positive=True)
+J_T_sym = w * T + (1 - w) * (12 * (10 - T) ** 2 / T**3 + 2 * 12 * hs**2 / (T / 2) ** 3)
+doc.eq(sp.Eq(sp.Symbol("J(T)"), one_minus_w(J_T_sym)))
 h, Lx, wv = sp.Rational(3, 40), 10, sp.Rational(1, 2)
-J_T = wv * T + (1 - wv) * (12 * (Lx - T) ** 2 + 2 * 12 * h**2 * 8) / T**3
-doc.eq(sp.Eq(sp.Symbol("J(T)"), J_T))
+J_T = J_T_sym.subs({w: wv, hs: h})
 stationary = sp.Poly(sp.numer(sp.together(J_T.diff(T))), T)
 cands = [float(r) for r in stationary.nroots(n=30) if r.is_real and r > 0]
 J_of = sp.lambdify(T, J_T)
 tf_touch = min(cands, key=J_of)
 J_touch = J_of(tf_touch)
+doc.md(f"With $w = 1/2$, $h = 3/40$, $dJ/dT = 0$ reads")
 doc.eq(sp.Eq(stationary.as_expr(), 0))
 
 # %% [markdown]
-# On each half $\lambda_2$ is constant (document 1, with $L = \mp h$, $v = 0$,
-# duration $T/2$): $\lambda_2 = \mp 24 (1 - w) h / (T/2)^3$. At the top,
-# $\nabla g = (0, 1)$, so the jump of $\lambda_2$ is the multiplier:
+# On each half $\lambda_2$ is constant: document 1's $c_1$ with the length
+# $\ell = +h$ (the first half climbs to the top) or $-h$ (the second half
+# descends), $v = 0$ and the duration $T/2$. Since $\nabla g = (0, 1)$ at the
+# top, the jump of $\lambda_2$ is the multiplier $\nu$:
 
 # %%
-nu_T = 2 * 24 * (1 - wv) * h / (T / 2) ** 3
-doc.eq(sp.Eq(sp.Symbol("nu"), nu_T))
+lam2_half = lambda ell: 24 * (1 - w) * (0 - ell) / (T / 2) ** 3  # c_1 of document 1, v = 0
+lam2m, lam2p = lam2_half(hs), lam2_half(-hs)
+nu_T_sym = sp.simplify(lam2p - lam2m)
+doc.eq(sp.Eq(sp.Function("lambda_2")(sp.Symbol("t_1^-")), one_minus_w(lam2m)),
+       sp.Eq(sp.Function("lambda_2")(sp.Symbol("t_1^+")), one_minus_w(lam2p)),
+       sp.Eq(sp.Symbol("nu"), one_minus_w(nu_T_sym)))
+nu_T = nu_T_sym.subs({w: wv, hs: h})
 nu_touch = float(nu_T.subs(T, tf_touch))
 
 problem = SliceProblem(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5,
@@ -228,14 +312,167 @@ doc.check("jump multiplier nu", touch[0].multiplier, nu_touch, rtol=1e-6)
 doc.check("max |H| on both arcs", exact.max_hamiltonian, 0.0, atol=1e-6, digits=2)
 
 # %% [markdown]
+# **Touch, not boundary arc.** To follow the circle the path would need
+# $g'' = 0$ on the arc. At the top ($x_4 = 0$) SymPy gives
+
+# %%
+g1_c = g_sym.diff(x1) * x3 + g_sym.diff(x2) * x4
+g2_c = sp.expand(g1_c.diff(x1) * x3 + g1_c.diff(x2) * x4 + g1_c.diff(x3) * u[0]
+                 + g1_c.diff(x4) * u[1])
+g2_top = sp.simplify(g2_c.subs({x1: a_, x2: b_ + rho_, x4: 0}))
+doc.eq(sp.Eq(sp.Symbol("g''(a, b + \\rho)"), g2_top))
+t_s = sp.Symbol("t", positive=True)
+ys = sp.Symbol("y_0", real=True)
+
+
+def slice_path(T_, h_):
+    """x1(t) and the first half of x2(t) of the symmetric candidate: cubics
+    (document 1) from speed 1 to speed 1 over 10 in T_, and from rest at y_0
+    to rest at y_0 + h_ in T_/2."""
+    s1, s2 = t_s / T_, t_s / (T_ / 2)
+    x1_t = t_s + (10 - T_) * (3 * s1**2 - 2 * s1**3)
+    x2_t = ys + h_ * (3 * s2**2 - 2 * s2**3)
+    ends = [x1_t.subs(t_s, 0), x1_t.diff(t_s).subs(t_s, 0) - 1, x1_t.subs(t_s, T_) - 10,
+            x1_t.diff(t_s).subs(t_s, T_) - 1, x2_t.subs(t_s, 0) - ys, x2_t.diff(t_s).subs(t_s, 0),
+            x2_t.subs(t_s, T_ / 2) - ys - h_, x2_t.diff(t_s).subs(t_s, T_ / 2)]
+    assert all(abs(sp.N(sp.simplify(e).subs({T: 7, hs: 1}))) < 1e-12 for e in ends)
+    return x1_t, x2_t
+
+
+x1_t, x2_t = slice_path(T, hs)
+kappa_T = sp.simplify(sp.Abs(x2_t.diff(t_s, 2)) / x1_t.diff(t_s) ** 2).subs(t_s, T / 2)
+kappa_T = sp.simplify(kappa_T)
+doc.md("so a boundary arc on the circle bends the path with curvature "
+       "$|u_2| / x_3^2 = 1/\\rho$ = " + fmt(1 / 0.15, 3) + ". The candidate curves far "
+       "less where it meets the disc; its curvature $|\\ddot x_2| / \\dot x_1^2$ at "
+       "$t_1 = T/2$ is")
+doc.eq_named(r"\kappa(t_1)", kappa_T)
+kappa_num = abs(exact.sol(np.array([touch[0].t_start]))[7, 0] / (2 * (1 - 0.5))) / y_touch[2] ** 2
+doc.check("path curvature |u_2| / x_3^2 of the exact solution at the touch point", kappa_num,
+          float(kappa_T.subs({hs: h, T: tf_touch})), rtol=1e-6, digits=3)
+doc.md("about 1/500 of the circle's, so the path leaves the circle at once on "
+       "both sides: no boundary arc. The same holds on the report's geometries, "
+       "where the path's curvature at a touch stays far below $1/\\rho$.")
+
+# %% [markdown]
+# **Passing under.** The symmetric candidate is not the only one: the path
+# may pass under the disc, touching its bottom $(5, 0.15)$ with a descent of
+# $h' = 0.375 - 0.15 = 0.225$, inside the corridor ($x_2 \ge 0.15 > 0.125$
+# on the monotone cubics). Its cost is the same $J(T)$ with $h'$ for $h$.
+# SymPy's cubics above, evaluated densely, confirm that it clears the disc
+# and the corridor, and it costs more than passing over:
+
+# %%
+h_under = sp.Rational(9, 40)
+J_under_T = J_T_sym.subs({w: wv, hs: h_under})
+st_u = sp.Poly(sp.numer(sp.together(J_under_T.diff(T))), T)
+cand_u = [float(r) for r in st_u.nroots(n=30) if r.is_real and r > 0]
+J_under_of = sp.lambdify(T, J_under_T)
+tf_under = min(cand_u, key=J_under_of)
+x1_u, x2_u = slice_path(tf_under, -h_under)
+t_grid = np.linspace(0.0, tf_under / 2, 20001)
+p1 = sp.lambdify(t_s, x1_u)(t_grid)
+p2 = sp.lambdify(t_s, x2_u.subs(ys, sp.Rational(3, 8)))(t_grid)
+g_of = sp.lambdify((x1, x2), g_circle.subs({a_: 5, b_: sp.Rational(3, 10), rho_: sp.Rational(3, 20)}))
+assert np.min(g_of(p1, p2)) > -1e-12 and np.min(p2) >= 0.125
+doc.table(["candidate", "t_f", "J"],
+          [["over the disc (touch at the top)", fmt(tf_touch, 8), fmt(J_of(tf_touch), 8)],
+           ["under the disc (touch at the bottom)", fmt(tf_under, 8), fmt(J_under_of(tf_under), 8)]])
+assert J_under_of(tf_under) > J_of(tf_touch)
+doc.md("The package's solver, started from its default guess, converges to the "
+       "cheaper one. This compares the two symmetric candidates; it is not a "
+       "proof that no other extremal is cheaper.")
+# %% [markdown]
+# ## Boundary arcs of a corridor edge
+#
+# A corridor edge is flat, and a boundary arc on it is cheap: riding the edge
+# needs no control. With an upward start velocity, $x(0) = (0, 0.375, 1, 1)$,
+# $x(t_f) = (10, 0.375, 1, -1)$, $w = 1/2$ and the upper edge at
+# $x_2 = 0.6$, a height $d = 0.225$ above the start, the optimal path rides
+# the edge. The package's boundary-arc conditions (the constraint $g'' = 0$
+# adjoined with a multiplier $\eta \ge 0$, Bryson and Ho sec. 3.11), for the
+# upper edge $g = 0.6 - x_2$:
+
+# %%
+ba = nc.boundary_arc_conditions
+g_edge = nc.constraint_kinds["halfplane"].subs(dict(zip(nc.constraint_params["halfplane"],
+                                                       (0, -1, sp.Rational(-3, 5)))))
+edge = {nc.g(x1, x2): g_edge}
+doc.eq(sp.Eq(sp.Symbol("g"), g_edge), sp.Eq(ba["g''"].lhs, ba["g''"].rhs.subs(edge).doit()),
+       *[one_minus_w(e.subs(ba["_eta"], ba["_eta_value"]).subs(edge).doit())
+         for e in ba["control"]],
+       sp.Eq(ba["multiplier"].lhs, ba["multiplier"].rhs.subs(edge).doit()))
+
+# %% [markdown]
+# On the arc $u_2 = 0$, and $\eta = -\lambda_4$. The package represents such
+# an arc exactly by two touch points of the edge (entry and exit) enclosing a
+# free arc that lies on the edge ($x_2$ constant, $u_2 = 0$, so
+# $\lambda_4 = 0$ and $\eta = 0$ there). Each end piece of $x_2$ is a
+# minimum-energy cubic from $(x_2, x_4) = (0.375, \pm 1)$ to $(0.6, 0)$ of
+# duration $\tau$; its energy $E(\tau) = \int u_2^2\,dt$ and the acceleration
+# $\ddot x_2$ at its arrival on the edge ($t = \tau$) are:
+
+# %%
+tau_s, d_s = sp.symbols("tau d", positive=True)
+c2_, c3_ = sp.symbols("c2 c3", real=True)
+piece = t_s + c2_ * t_s**2 + c3_ * t_s**3  # x2 - 0.375, leaving at speed 1
+sol_p = sp.solve([piece.subs(t_s, tau_s) - d_s, piece.diff(t_s).subs(t_s, tau_s)], [c2_, c3_])
+piece = piece.subs(sol_p)
+E_tau = sp.factor(sp.integrate(piece.diff(t_s, 2) ** 2, (t_s, 0, tau_s)))
+doc.eq(sp.Eq(sp.Symbol(r"E(\tau)"), E_tau),
+       sp.Eq(sp.Symbol(r"\frac{dE}{d\tau}"), sp.factor(E_tau.diff(tau_s))),
+       sp.Eq(sp.Symbol(r"\ddot{x}_2"), sp.factor(piece.diff(t_s, 2).subs(t_s, tau_s))))
+assert sp.simplify(E_tau.subs(tau_s, 3 * d_s) - sp.Rational(4, 9) / d_s) == 0
+
+# %% [markdown]
+# The piece arrives on the edge from below only if $\ddot x_2(\tau) \le 0$,
+# i.e. $\tau \le 3 d$; its energy decreases in $\tau$, so $\tau = 3 d$, with
+# $E = 4/(9 d)$ and $u_2 = 0$ at the entry (the control is continuous). The
+# $x_1$ axis is again document 1's free axis, so the entry is at $3 d$, the
+# exit at $T - 3 d$ and
+
+# %%
+J_arc_T = w * T + (1 - w) * (12 * (10 - T) ** 2 / T**3 + 2 * E_tau.subs(tau_s, 3 * d_s))
+doc.eq(sp.Eq(sp.Symbol("J(T)"), one_minus_w(J_arc_T)))
+d_val = sp.Rational(9, 40)
+J_arc = J_arc_T.subs({w: wv, d_s: d_val})
+st_a = sp.Poly(sp.numer(sp.together(J_arc.diff(T))), T)
+tf_arc = [float(r) for r in st_a.nroots(n=30) if r.is_real and r > 0]
+assert len(tf_arc) == 1
+tf_arc = tf_arc[0]
+arc_problem = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(0.125, 0.6))
+arc_res = solve_indirect(arc_problem)
+arc_touch = [a for a in arc_res.arcs if a.kind == "touch"]
+assert [a.constraint for a in arc_touch] == ["corridor hi", "corridor hi"]
+on_edge = arc_res.sol(np.linspace(arc_touch[0].t_start, arc_touch[1].t_start, 50)[1:-1])
+doc.md("`solve_indirect` on this slice against the closed form:")
+doc.check("t_f", arc_res.tf, tf_arc, rtol=1e-8)
+doc.check("J", arc_res.cost, float(J_arc.subs(T, tf_arc)), rtol=1e-8)
+doc.check("entry time (3 d)", arc_touch[0].t_start, 3 * float(d_val), rtol=1e-8)
+doc.check("exit time (T - 3 d)", arc_touch[1].t_start, tf_arc - 3 * float(d_val), rtol=1e-8)
+doc.check("largest |x_2 - 0.6| between entry and exit", np.max(np.abs(on_edge[1] - 0.6)),
+          0.0, atol=1e-9, digits=2)
+doc.check("largest |lambda_4| (so u_2 = 0 and eta = 0) between them",
+          np.max(np.abs(on_edge[7])), 0.0, atol=1e-8, digits=2)
+
+# %% [markdown]
+# Curved boundary arcs (on a circle) are not solved exactly by the package:
+# such a seed is classified as a boundary contact, entry and exit junctions
+# are tried, and if no exact solution verifies, the penalty solution is
+# returned, marked `method='penalty'`. On the report's geometries none arises:
+# the path's curvature at a touch stays far below $1/\rho$, as on the
+# obstacle slice above.
+#
 # ## The penalty solution approaches it
 #
 # `penalty_path` solves the penalty problem for growing $\mu$, each solve
 # warm-started from the last (the continuation `penalty_continuation` of the
 # package). Columns: the largest violation (a distance), the cost
-# $J = \int L\,dt$ without the penalty term, its gap to the exact optimum, and
-# the change of $\lambda_2$ between $t_f/4$ and $3 t_f/4$ (the exact solution
-# jumps by $\nu$ there and is constant otherwise):
+# $J = \int L\,dt$ without the penalty term, its gap to the exact optimum,
+# $\nu$ times the violation (the first-order estimate of that gap: moving the
+# boundary by $\delta$ changes the optimal cost by $\nu\,\delta$, with $g$ in
+# length units), and the change of $\lambda_2$ between $t_f/4$ and $3 t_f/4$
+# (the exact solution jumps by $\nu$ there and is constant otherwise):
 
 # %%
 rows = penalty_path(problem, [1e2, 1e3, 1e4, 1e5, 1e6, 1e7])
@@ -245,8 +482,10 @@ for r in rows:
     y = tr(np.array([0.25 * tr.tf, 0.75 * tr.tf]))
     r["lam2_jump"] = float(y[5, 1] - y[5, 0])
     table.append([f"{r['mu']:.0e}", fmt(r["violation"], 4), fmt(r["tf"], 8), fmt(r["cost"], 8),
-                  fmt(J_touch - r["cost"], 3), fmt(r["lam2_jump"], 4)])
-doc.table(["mu", "violation", "t_f", "J", "J_exact - J", "lambda_2 jump"], table)
+                  fmt(J_touch - r["cost"], 3), fmt(nu_touch * r["violation"], 3),
+                  fmt(r["lam2_jump"], 4)])
+doc.table(["mu", "violation", "t_f", "J", "J_exact - J", "nu * violation", "lambda_2 jump"],
+          table)
 assert all(r["cost"] < J_touch for r in rows)
 assert all(a["violation"] > b["violation"] for a, b in zip(rows, rows[1:]))
 
@@ -256,15 +495,20 @@ assert all(a["violation"] > b["violation"] for a, b in zip(rows, rows[1:]))
 # $\delta \propto \tau^2$ (the relative curvature of path and circle); the
 # penalty force $3 \mu \delta^2$ acting over $\tau$ must supply the same
 # impulse $\nu$ as the exact jump, so $\mu \delta^{5/2} \propto \nu$, i.e.
-# $\delta \propto \mu^{-2/5}$. The measured slope over the last decade:
+# $\delta \propto \mu^{-2/5}$. This scaling argument gives the expected
+# values below (asymptotic, not closed forms); the measured slope is over
+# the last decade:
 
 # %%
-slope = np.log10(rows[-2]["violation"] / rows[-1]["violation"])
-doc.check("slope of log(violation) per decade of mu", slope, 0.4, atol=2e-3, digits=4)
-doc.check("lambda_2 jump of the penalty solution at mu = 1e7 (exact: nu)",
-          rows[-1]["lam2_jump"], nu_touch, rtol=1e-2, digits=4)
-doc.check("J of the penalty solution at mu = 1e7", rows[-1]["cost"], J_touch, rtol=2e-5,
-          digits=8)
+slope = np.log10(rows[-1]["violation"] / rows[-2]["violation"])
+doc.check("slope of log10(violation) per decade of mu", slope, -0.4, atol=2e-3, digits=4,
+          kind="expected value")
+doc.check("(J_exact - J) / (nu * violation) at mu = 1e7", (J_touch - rows[-1]["cost"])
+          / (nu_touch * rows[-1]["violation"]), 1.0, atol=1e-2, digits=3, kind="expected value")
+doc.check("lambda_2 jump of the penalty solution at mu = 1e7 (limit: nu)",
+          rows[-1]["lam2_jump"], nu_touch, rtol=1e-2, digits=4, kind="expected value")
+doc.check("J of the penalty solution at mu = 1e7 (limit: the exact J)", rows[-1]["cost"],
+          J_touch, rtol=2e-5, digits=8, kind="expected value")
 
 # %% [markdown]
 # The costate $\lambda_2$ of the exact solution jumps at the touch point;
@@ -298,8 +542,9 @@ def draw_costate_jump(path):
     ax1.set(xlabel="t", ylabel="lambda_2", title="costate lambda_2")
     ax1.legend(fontsize=8)
     ax2.set(xlabel="t", ylabel="lambda_2", title="near the touch point t_f / 2")
-    ax3.set(xlabel="x_1", ylabel="x_2", title="path and obstacle", xlim=(3.5, 6.5),
-            ylim=(0.3, 0.47))
+    ax3.set(xlabel="x_1", ylabel="x_2", title="path x_2 against x_1 near the obstacle (equal scales)",
+            xlim=(4.4, 5.6), ylim=(0.28, 0.5))
+    ax3.set_aspect("equal")
     fig.tight_layout()
     fig.savefig(path, dpi=100, metadata={"Software": None})
     plt.close(fig)
@@ -307,16 +552,25 @@ def draw_costate_jump(path):
 
 doc.figure("figures/costate_jump.png", draw_costate_jump,
            "lambda_2 and x_2 of the exact and penalty solutions on the obstacle slice")
+doc.md("Top: $\\lambda_2(t)$; middle: the same near $t_f/2$; bottom: the path, "
+       "$x_2$ against $x_1$, near the obstacle, with equal axis scales (the "
+       "disc is drawn grey). At $\\mu = 10^7$ the penalty curves cannot be told "
+       "from the exact ones at this scale (the violation is "
+       + fmt(rows[-1]["violation"], 2) + ").")
 
 # %% [markdown]
 # ## Errata of the source report
 #
 # Equation numbers are the report's. Each item gives the corrected form.
 #
-# 1. **Eq. (1), $0 \le w \le 1$.** Must be $0 < w < 1$: at $w = 1$ the
+# 1. **Eq. (1), $0 \le w \le 1$.** Must be $w < 1$: at $w = 1$ the
 #    Hessian $\partial^2 H / \partial u^2 = 2(1 - w) I$ vanishes and the
-#    problem has no solution with unbounded controls; at $w = 0$,
-#    $t_f^* = (36 (1 - w) L^2 / w)^{1/4}$ is infinite (document 1).
+#    problem has no solution with unbounded controls. The end $w = 0$ depends
+#    on the end speed (document 1): rest to rest (the report's eq. (2)) it has
+#    no optimal $t_f$ (the cost decreases for ever as $t_f$ grows), so
+#    $w > 0$ is needed there; with speed $v \ne 0$ at both ends (the code's
+#    slices) coasting at speed $v$, $t_f = \ell / v$, is a solution of zero
+#    cost. The package takes $0 < w < 1$.
 # 2. **Eq. (2) and eq. (14), rest to rest at $x_2 = 0$.** The code sweeps
 #    along $y_k$ with speed 1 at both ends:
 #    $x(0) = (0, y_k, 1, 0)$, $x(t_f) = (10, y_k, 1, 0)$. The two give
@@ -350,7 +604,8 @@ doc.figure("figures/costate_jump.png", draw_costate_jump,
 #    solution).
 # 7. **Before eq. (9): "since the final time $t_f$ is not free".** Must read
 #    "free": $H(t_f) = 0$ is the transversality condition of a free final
-#    time (document 1). With a fixed $t_f$, $H$ would be a nonzero constant.
+#    time (document 1). With a fixed $t_f$, $H$ would still be constant (it is
+#    autonomous), but an unknown constant, not zero in general.
 # 8. **Eq. (11), the discrete cost.** It swaps the weights of eq. (1) (the
 #    code uses eq. (1)) and omits the quadrature weights $\omega_k$ and the time
 #    scale $t_f/2$ of the map $t = t_f (\tau + 1)/2$. Correct (document 3):
@@ -369,10 +624,27 @@ doc.eq(tr_sym["cost"])
 doc.eq(*tr_sym["defects"])
 
 # %% [markdown]
-# 10. **Eqs. (4) and (16), the obstacle radius.** In the code the obstacle
-#     parameter `rad` is already the *squared* radius: the constraint is
-#     $(x_1 - x_c)^2 + (x_2 - y_c)^2 \ge \mathrm{rad}$, so $r_o = \sqrt{\mathrm{rad}}$.
-#     Eq. (16) holds at the nodes only (the code checked 300 evenly spaced
-#     times): a path may pass through a disc smaller than the node spacing
-#     between two nodes. The package's direct solver adds check points between
-#     the nodes for this reason.
+# 10. **Eqs. (10)-(16), the transcription.** They describe an LGL
+#     pseudospectral method, but the runs used PROPT's 'fem1s' spline
+#     collocation with 1000 points (main runs) or 10 points (the three
+#     parameter studies); the LGL transcription of document 3 is the package's,
+#     not the one the report's numbers come from.
+# 11. **The reported "energy".** The obstacle-free run's energy 20.0007, and the
+#     "$\|u_1^2 + u_2^2\|^2$" of the weight study, are 0.1 times a trapezoid sum
+#     of $|u|$ over the sample indices, not $\int (u_1^2 + u_2^2)\,dt$: they
+#     cannot be compared with the energy term of eq. (1).
+# 12. **Eq. (3), $r = 0.1$.** That is the coverage radius of the obstacle-free
+#     run only; the obstacle runs used $r = 0.125$ (10 obstacles, weight study)
+#     and $r = 0.25$ (obstacle number and size studies), with the corridors of
+#     erratum 3.
+#
+# ## Notes on the original code
+#
+# - **The obstacle radius.** In the code the obstacle parameter `rad` is the
+#   *squared* radius: the constraint is
+#   $(x_1 - x_c)^2 + (x_2 - y_c)^2 \ge \mathrm{rad}$, so $r_o = \sqrt{\mathrm{rad}}$.
+#   The report's eqs. (4) and (16), written with $r_o^2$, agree with this.
+# - **Where the keep-out constraint holds.** Eq. (16) holds at the nodes only
+#   (the code checked 300 evenly spaced times): a path may pass through a
+#   disc smaller than the node spacing between two nodes. The package's
+#   direct solver adds check points between the nodes for this reason.

@@ -395,8 +395,8 @@ def transcription():
 def junction_display():
     """The package's touch-point conditions with ``lambda(t_1^-)``, ``lambda(t_1^+)`` names.
 
-    The package names the one-sided costates ``lambda1__minus`` etc.; for
-    print they are renamed, and the sign condition is kept unevaluated (the
+    The package names the one-sided costates ``lambda1^-`` (formerly
+    ``lambda1__minus``) etc.; for print they are renamed, and the sign condition is kept unevaluated (the
     package's ``nu`` is a positive symbol, so ``nu >= 0`` evaluates to True).
     """
     nc = necessary_conditions()
@@ -405,8 +405,10 @@ def junction_display():
               sp.Symbol("x(t_1^-)"): sp.Function("x")(sp.Symbol("t_1^-"))}
     for side, mark in (("minus", "-"), ("plus", "+")):
         for i in range(4):
-            rename[sp.Symbol(f"lambda{i + 1}__{side}", real=True)] = sp.Function(
-                f"lambda_{i + 1}")(sp.Symbol(f"t_1^{mark}"))
+            one_sided = sp.Function(f"lambda_{i + 1}")(sp.Symbol(f"t_1^{mark}"))
+            # both spellings of the package's one-sided costates
+            rename[sp.Symbol(f"lambda{i + 1}__{side}", real=True)] = one_sided
+            rename[sp.Symbol(f"lambda{i + 1}^{mark}", real=True)] = one_sided
     out = {name: (e.xreplace(rename) if isinstance(e, sp.Basic) else e)
            for name, e in jc.items()}
     out["multiplier_sign"] = sp.GreaterThan(sp.Symbol("nu"), 0, evaluate=False)
