@@ -1022,12 +1022,26 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
                 n_coarse, stages = stages[0], stages[1:]
             else:
                 n_coarse = min(COARSE_NODES, stages[0])
-            tr = DirectTranscription(problem, n_coarse, check_points)
-            z0 = tr.guess_from(y_of_t, u_of_t, h)
-            res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
-            niter += int(res.nit)
-            X, U, h = tr.unpack(res.x)
-            traj = _trajectory(tr, X, U, h)
+            # A path through a disc smaller than the coarse row spacing is
+            # feasible at the rows: rows at the dips deeper than CONTACT_EPS,
+            # and solve again, so that the contacts are found on a path that
+            # goes round the disc (measured: random slice #14 of the benchmark,
+            # 0.066 deep in its disc at 16 nodes; the segment solve from there
+            # did not converge).
+            extra = np.zeros(0)
+            for _ in range(int(max_refine) + 1):
+                tr = DirectTranscription(problem, n_coarse, check_points, extra)
+                z0 = tr.guess_from(y_of_t, u_of_t, h)
+                res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+                niter += int(res.nit)
+                X, U, h = tr.unpack(res.x)
+                traj = _trajectory(tr, X, U, h)
+                y_of_t, u_of_t = traj, traj.control
+                t_dip, _ = _dipping_points(tr, traj, CONTACT_EPS)
+                if not res.success or t_dip.size == 0:
+                    break
+                refinements += 1
+                extra = np.unique(np.concatenate([extra, 2.0 * t_dip / traj.tf - 1.0]))
             tf = traj.tf
             contacts = _merge_contacts(_contacts(problem, traj, CONTACT_EPS, ARC_MIN * tf,
                                                  tr.state_times(h)), tf, BREAK_GAP * tf)

@@ -322,3 +322,23 @@ def test_boundary_arc_segments_match_the_closed_form(corridor):
     # measured 1.1e-6 below it, inside the corridor.
     assert np.max(np.abs(res.sol(t[on])[1] - 0.6)) < 1e-5
     assert np.max(np.abs(res.sol.control(t[on])[1])) < 1e-4
+
+
+def test_small_disc_on_the_sweep_line_segments_at_the_touch():
+    # Random slice #14 of benchmarks/bench_direct.py: the disc (diameter 0.27)
+    # sits on the sweep line, smaller than the row spacing of the coarse
+    # 16-node solve, whose path went straight through it (0.066 deep); the
+    # segment solve from there failed and the one-interval fallback missed the
+    # keep-out check (1.08e-5). Rows at the coarse dips make the coarse path go
+    # round the disc. Exact extremal (solve_indirect): one touch at
+    # t = 2.111829364717133 with nu = 0.15681217574143877.
+    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.135, 0.625),
+                     obstacles=[Circle(3.319460885021323, 0.3782602237104796, 0.13311898723246582)])
+    res = solve_direct(p, n_nodes=40)
+    assert res.success and res.segments == 2 and res.free_breaks
+    assert res.max_violation <= 1e-6
+    assert res.cost == pytest.approx(3.451178287473442, rel=1e-9)
+    assert res.tf == pytest.approx(5.887858587725261, abs=1e-5)
+    assert res.breaks[0] == pytest.approx(2.111829364717133, abs=1e-5)
+    assert res.constraint_multipliers["obstacle 0"]["total"] == pytest.approx(0.15681217574143877,
+                                                                              rel=1e-4)
