@@ -85,9 +85,11 @@ def output_name(name):
 def necessary_conditions_figure(path, n_constraints=None):
     """Draw the main necessary conditions with matplotlib's mathtext to ``path``.
 
-    The lines are printed by `sympy.latex` from the package's expressions:
-    the Hamiltonian, the control law, the costate equations, the free-time
-    condition and the touch-point jump and tangency conditions.
+    The lines are printed by `sympy.latex` from the package's expressions, in
+    two groups that are alternative formulations: (A) the penalty
+    formulation (Hamiltonian with ``mu P(g)``, control law, costate
+    equations, free-time condition) and (B) the exact touch-point conditions
+    (``mu = 0``: jump, tangency, sign of ``nu``, continuity of ``H``).
     """
     import matplotlib
 
@@ -101,20 +103,27 @@ def necessary_conditions_figure(path, n_constraints=None):
     eqs = teaching.conditions_with_constraints(n_constraints)
     lam_dot = [sp.Symbol(rf"\dot{{\lambda}}_{i + 1}") for i in range(4)]
     j = teaching.junction_display()
+    mu = nc.mu
+    j_H = teaching.one_minus_w(j["hamiltonian"].subs(mu, 0))
+    # Two alternative formulations: the penalty one the solver continues in
+    # mu, and the exact touch-point conditions (no penalty term, mu = 0).
     rows = [
+        ("A. Penalty formulation", None),
         ("Hamiltonian", eqs["Hamiltonian"]),
-        ("optimal control", eqs["control law"][0]),
-        ("", eqs["control law"][1]),
+        ("optimal control", teaching.one_minus_w(eqs["control law"][0])),
+        ("", teaching.one_minus_w(eqs["control law"][1])),
         ("costate equations", sp.Eq(lam_dot[0], eqs["costate equations"].rhs[0])),
         ("", sp.Eq(lam_dot[1], eqs["costate equations"].rhs[1])),
         ("", sp.Eq(lam_dot[2], eqs["costate equations"].rhs[2])),
         ("", sp.Eq(lam_dot[3], eqs["costate equations"].rhs[3])),
-        ("free final time", eqs["free final time"]),
+        ("free final time", teaching.one_minus_w(eqs["free final time"])),
+        ("B. Exact junction conditions (mu = 0; otherwise as A)", None),
         ("touch point $t_1$", j["constraint"]),
         ("", sp.Eq(j["costate"].lhs[0], j["costate"].rhs[0])),
         ("", sp.Eq(j["costate"].lhs[1], j["costate"].rhs[1])),
         ("", j["tangency"]),
         ("", j["multiplier_sign"]),
+        ("", j_H),
     ]
     fig = plt.figure(figsize=(11, 0.46 * len(rows) + 0.6))
     fig.text(0.01, 1 - 0.25 / (0.46 * len(rows) + 0.6),
@@ -122,8 +131,11 @@ def necessary_conditions_figure(path, n_constraints=None):
              weight="bold", va="top")
     for k, (label, e) in enumerate(rows):
         y = 1 - (0.75 + 0.46 * k) / (0.46 * len(rows) + 0.6)
-        fig.text(0.01, y, label, fontsize=11, va="center")
-        fig.text(0.20, y, "$" + sp.latex(e) + "$", fontsize=12, va="center")
+        if e is None:  # a heading: which formulation the lines below belong to
+            fig.text(0.01, y, label, fontsize=11.5, va="center", style="italic")
+            continue
+        fig.text(0.03, y, label, fontsize=11, va="center")
+        fig.text(0.22, y, "$" + sp.latex(e) + "$", fontsize=12, va="center")
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110, metadata={"Software": None})
     plt.close(fig)

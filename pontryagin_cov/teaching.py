@@ -363,7 +363,8 @@ def transcription():
         Eq, one per state, at node ``k``), ``lagrangian_node`` (the terms of the
         NLP Lagrangian that hold ``U_k``), ``stationarity`` (list of Eq
         ``dLagr/dU_{i,k} = 0``), ``nu_solution`` (dict), ``covector`` (list of
-        Eq ``lambda_s(tau_k) = nu_{s,k} / omega_k``), and the symbols.
+        Eq ``lambda_s(tau_k) = eta_{s,k} / omega_k``), and the symbols (the
+        defect multipliers ``eta_{s,k}`` under the key ``nu``).
     """
     nc = necessary_conditions()
     k, j, N = sp.symbols("k j N", integer=True, nonnegative=True)
@@ -371,7 +372,8 @@ def transcription():
     D = sp.IndexedBase("D")
     X = [sp.IndexedBase(f"X_{s + 1}") for s in range(4)]
     U = [sp.IndexedBase(f"U_{i + 1}") for i in range(2)]
-    nu = [sp.IndexedBase(f"nu_{s + 1}") for s in range(4)]
+    # eta_{s,k}: the defect multipliers (named apart from the jump multiplier nu)
+    nu = [sp.IndexedBase(f"eta_{s + 1}") for s in range(4)]
     tf = nc.tf
     at_node = {**{xs: X[s][k] for s, xs in enumerate(nc.x)},
                **{ui: U[i][k] for i, ui in enumerate(nc.u)}}
@@ -384,7 +386,7 @@ def transcription():
     lagr = tf / 2 * omega[k] * L_k - sum(nu[s][k] * c_k[s] for s in range(4))
     stationarity = [sp.Eq(lagr.diff(U[i][k]).doit(), 0) for i in range(2)]
     nu_solution = sp.solve([e.lhs for e in stationarity], [nu[2][k], nu[3][k]], dict=True)[0]
-    lam_at = [sp.Symbol(rf"\lambda_{s + 1}(\tau_k)") for s in range(4)]
+    lam_at = [sp.Function(f"lambda_{s + 1}")(sp.Symbol("tau_k")) for s in range(4)]
     covector = [sp.Eq(lam_at[s], nu[s][k] / omega[k]) for s in range(4)]
     return {"cost": cost, "defects": defects, "lagrangian_node": lagr,
             "stationarity": stationarity, "nu_solution": nu_solution, "covector": covector,
