@@ -71,7 +71,8 @@ def detect_contacts(
         deepest violation is at most ``shallow`` is a boundary arc; anything
         else is a touch point at the deepest time of the run.
     n : int
-        Number of grid points.
+        Least number of grid points (more for small obstacles, as in
+        `~pontryagin_cov.verify.dense_times`).
 
     Returns
     -------
@@ -87,12 +88,19 @@ def detect_contacts(
     """
     if band < 0:
         raise ValueError(f"`band` must be non-negative, got {band!r}.")
-    t = np.linspace(0.0, tf, int(n))
-    pos = sol(t)
+    from .verify import dense_times
+
+    t, pos, _ = dense_times(problem, sol, tf, n)
     contacts = []
     for i, c in enumerate(problem.constraints):
         d = c.distance(pos[0], pos[1])
         for a, b in _runs(d < band):
+            if (a == 0 or b == t.size - 1) and d[a if a == 0 else b] >= -band:
+                # A run that only grazes a (feasible) end state on its boundary,
+                # such as x1 >= 0 at the start, is no interior contact.
+                k = a + int(np.argmin(d[a : b + 1]))
+                if k in (0, t.size - 1) or d[k] >= 0:
+                    continue
             k = a + int(np.argmin(d[a : b + 1]))
             span = t[b] - t[a]
             flat = -d[k] <= shallow

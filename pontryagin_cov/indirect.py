@@ -229,47 +229,128 @@ class MultiArcBVP:
         return out
 
 
-def _circle_offset(problem, con, x):
-    """Offset from a point inside a circle to the side of it the path should take.
+def _circle_sides(problem, index, x):
+    """Where a point inside a circle may leave it across the sweep: up or down.
 
-    The point is moved across the sweep (along x2) to the circle's upper or
-    lower boundary, whichever is nearer among those that the half-plane
-    constraints (the corridor) allow; without a feasible side, radially.
+    The point is moved along x2 out of the circle, and out of every circle
+    whose chord at the same x1 overlaps (transitively) the first one's.
+    Returns ``{'up': (i, q), 'down': (i, q)}`` with the boundary point ``q``
+    and the index ``i`` of the circle it lies on, for the sides that the
+    half-plane constraints (the corridor) allow.
     """
-    a, b, rho = con.params
-    h = np.sqrt(max(rho**2 - (x[0] - a) ** 2, 0.0))
-    sides = [np.array([x[0], b + h]), np.array([x[0], b - h])]
+    chords = {}
+    for i, c in enumerate(problem.constraints):
+        if c.kind == "circle":
+            a, b, rho = c.params
+            if abs(x[0] - a) < rho:
+                h = np.sqrt(rho**2 - (x[0] - a) ** 2)
+                chords[i] = (b - h, b + h)
+    lo, hi = chords.get(index, (x[1], x[1]))
+    lo_i = hi_i = index
+    grown = True
+    while grown:
+        grown = False
+        for i, (clo, chi) in chords.items():
+            if clo < hi and chi > lo and (clo < lo or chi > hi):
+                if clo < lo:
+                    lo, lo_i = clo, i
+                if chi > hi:
+                    hi, hi_i = chi, i
+                grown = True
     halfplanes = [c for c in problem.constraints if c.kind == "halfplane"]
-    feasible = [q for q in sides if all(c.g(q[0], q[1]) >= 0 for c in halfplanes)]
-    if feasible:
-        q = min(feasible, key=lambda q: abs(q[1] - x[1]))
-        return q - x
-    r = x - np.array([a, b])
-    return (rho - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12)
+    sides = {"up": (hi_i, np.array([x[0], hi])), "down": (lo_i, np.array([x[0], lo]))}
+    return {k: (i, q) for k, (i, q) in sides.items()
+            if all(c.g(q[0], q[1]) >= 0 for c in halfplanes)}
 
 
-def _lift_seed(problem, seed, tf, contacts):
+def _circle_groups(problem):
+    """Group label of each circle constraint: overlapping discs share a label."""
+    idx = [i for i, c in enumerate(problem.constraints) if c.kind == "circle"]
+    parent = {i: i for i in idx}
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for m, i in enumerate(idx):
+        ai, bi, ri = problem.constraints[i].params
+        for j in idx[m + 1:]:
+            aj, bj, rj = problem.constraints[j].params
+            if np.hypot(ai - aj, bi - bj) < ri + rj:
+                parent[find(i)] = find(j)
+    return {i: find(i) for i in idx}
+
+
+def _lift_seed(problem, seed, tf, contacts, flips=()):
     """Move a seed onto its contacts: each contact point is pushed to the constraint.
 
     A seed that cuts through an obstacle (the free extremal) is shifted, at each
-    contact time ``t_c``, by the offset ``d_c`` from its position to the nearest
-    boundary point, blended in and out by cubic Hermite ramps that reach
-    neighbouring contacts (or the ends) with zero offset and zero slope.
-    Positions get ``d_c phi(t)`` and velocities ``d_c phi'(t)``; costates are
-    kept.
+    contact time ``t_c``, by the offset ``d_c`` from its position to a boundary
+    point across the sweep (`_circle_sides`), blended in and out by cubic
+    Hermite ramps that reach neighbouring contacts (or the ends) with zero
+    offset and zero slope. Positions get ``d_c phi(t)`` and velocities
+    ``d_c phi'(t)``; costates are kept. The contacts of a group of overlapping
+    discs all pass on one side: the nearer side of its deepest contact, or the
+    other one for the groups listed in ``flips``.
+
+    Returns
+    -------
+    lifted : callable or None
+        None when a side asked for is not allowed (a corridor edge is in the way).
+    contacts : list of Contact
+        With the index of the circle each contact was moved onto.
     """
+    groups = _circle_groups(problem)
     times = np.array([c.t for c in contacts])
-    offsets = []
-    for c in contacts:
-        x = seed(np.array([c.t]))[:2, 0]
+    points = [seed(np.array([c.t]))[:2, 0] for c in contacts]
+    direction = {}
+    for c, x in sorted(zip(contacts, points), key=lambda cx: cx[0].depth):
+        con = problem.constraints[c.index]
+        if con.kind == "circle" and groups[c.index] not in direction:
+            sides = _circle_sides(problem, c.index, x)
+            if sides:
+                near = min(sides, key=lambda k: abs(sides[k][1][1] - x[1]))
+                direction[groups[c.index]] = near
+    for g in flips:
+        if g in direction:
+            direction[g] = "down" if direction[g] == "up" else "up"
+    offsets, placed, envelope = [], [], {}
+    for c, x in zip(contacts, points):
         con = problem.constraints[c.index]
         d = float(con.distance(x[0], x[1]))
-        if d >= 0:
-            offsets.append(np.zeros(2))
-        elif con.kind == "circle":
-            offsets.append(_circle_offset(problem, con, x))
-        else:
+        if con.kind == "circle" and groups[c.index] in direction:
+            sides = _circle_sides(problem, c.index, x)
+            side = direction[groups[c.index]]
+            if side not in sides:
+                return None, contacts
+            index, q = sides[side]
+            # A group passed on one side touches it where its envelope is
+            # highest (passing above) or lowest (below): keep that contact only.
+            height = q[1] if side == "up" else -q[1]
+            g = groups[c.index]
+            if g in envelope and envelope[g][0] >= height:
+                continue
+            if g in envelope:
+                k = envelope[g][1]
+                offsets.pop(k)
+                placed.pop(k)
+                envelope = {h: (v, i - (i > k)) for h, (v, i) in envelope.items()}
+            envelope[g] = (height, len(placed))
+            offsets.append(q - x if d < 0 else np.zeros(2))
+            placed.append(replace(c, index=index, name=problem.constraints[index].name))
+        elif d < 0 and con.kind == "halfplane":
             offsets.append(-d * np.array(con.params[:2]))
+            placed.append(c)
+        elif d < 0:
+            r = x - np.array(con.params[:2])
+            offsets.append((con.params[2] - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12))
+            placed.append(c)
+        else:
+            offsets.append(np.zeros(2))
+            placed.append(c)
+    times = np.array([c.t for c in placed])
     edges = np.concatenate([[0.0], times, [tf]])
 
     def lifted(t):
@@ -288,7 +369,7 @@ def _lift_seed(problem, seed, tf, contacts):
             y[2:4] += off[:, None] * dphi
         return y
 
-    return lifted
+    return lifted, placed
 
 
 def _nu_estimate(problem, seed, contact, nc):
@@ -304,7 +385,7 @@ def _nu_estimate(problem, seed, contact, nc):
 
 
 def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
-                 _current=None):
+                 flips=(), _current=None):
     """Active-set loop on the touch points.
 
     Returns ``((res, bvp, trajectory, niter), message)``, or ``(None, why)``.
@@ -314,8 +395,10 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
     if _current is not None:
         current, guess_seed = list(_current), seed
     else:
+        guess_seed, contacts = _lift_seed(problem, seed, tf, contacts, flips)
+        if guess_seed is None:
+            return None, "no other side to pass on"
         current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
-        guess_seed = _lift_seed(problem, seed, tf, contacts)
     niter = 0
     guess_tf = tf
     for _ in range(max_updates):
@@ -400,14 +483,45 @@ def _structures(contacts, tf, long_fraction=0.05):
 
 
 def _solve_structures(problem, seed, tf, contacts, **kw):
-    """Try each candidate structure of `_structures`; the first verified one wins."""
+    """Solve the candidate structures of `_structures`; the cheapest verified one wins.
+
+    Each structure is solved as seeded and with each group of overlapping
+    discs passed on its other side (`_lift_seed` with ``flips``): the nearer
+    side is not always the cheaper one, for instance when a second obstacle
+    squeezes the path on that side. The cheapest verified extremal of the
+    first structure that has one is returned.
+    """
     whys = []
+    groups = _circle_groups(problem)
     for structure in _structures(contacts, tf):
-        found, why = _solve_exact(problem, seed, tf, structure, **kw)
-        if found is not None:
-            return found, why
-        whys.append(why)
+        flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
+                                               if c.index in groups})]
+        best, best_cost, tried = None, np.inf, 0
+        for flip in flips:
+            found, why = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
+            if found is None:
+                whys.append(why)
+                continue
+            tried += 1
+            cost = _extremal_cost(problem, found)
+            if cost < best_cost:
+                best, best_cost = found, cost
+        if best is not None:
+            note = "exact multi-arc extremal"
+            if tried > 1:
+                note += f" (the cheapest of {tried} verified side choices)"
+            return best, note
     return None, " / ".join(whys) if whys else "no contact found"
+
+
+def _extremal_cost(problem, found):
+    """J of a solved multi-arc extremal (exact piecewise quadrature)."""
+    from .verify import _quadrature_nodes
+
+    traj = found[2]
+    tq, wq = _quadrature_nodes(traj.breaks, min_intervals=1)
+    u = -traj(tq)[6:8] / (2.0 * (1.0 - problem.w))
+    return problem.w * traj.tf + (1.0 - problem.w) * float(np.sum(wq * np.sum(u**2, axis=0)))
 
 
 def _junction_times(T, dropped):

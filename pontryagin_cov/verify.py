@@ -7,9 +7,10 @@ and returns the `~pontryagin_cov.results.SliceResult`:
 * cost and energy by Gauss-Legendre quadrature on the solution's own mesh
   intervals (exact for the piecewise-cubic collocation solution);
 * the Hamiltonian along the solution;
-* the constraint violation on at least 2000 points, refined to the local
-  minimum of each constraint by a bounded scalar minimisation, so that a
-  penetration between samples is not missed.
+* the constraint violation on at least 2000 points (more for small
+  obstacles or fast paths, so that no disc fits between two samples), with
+  every local minimum near a boundary refined by a bounded scalar
+  minimisation, so that a penetration between samples is not missed.
 """
 
 import logging
@@ -20,12 +21,14 @@ from scipy.optimize import minimize_scalar
 
 from .results import SliceFailure, SliceResult
 
-__all__ = ["measure", "build_result", "dense_violation", "Tolerances"]
+__all__ = ["measure", "build_result", "dense_violation", "dense_times", "Tolerances"]
 
 logger = logging.getLogger(__name__)
 
 N_DENSE = 4001
-REFINE_BELOW = 1e-3  # refine a constraint's grid minimum only when it is this close
+MAX_DENSE = 400_001  # the finest dense grid
+REFINE_BELOW = 1e-3  # refine a local minimum of a constraint at least this close
+MAX_REFINED = 16  # local minima refined per constraint
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
 
 
@@ -59,6 +62,35 @@ def _quadrature_nodes(breaks, min_intervals=256):
     return t.ravel(), wq.ravel()
 
 
+def dense_times(problem, x_of_t, tf, n=N_DENSE):
+    """A sampling of ``[0, tf]`` fine enough for the problem's smallest obstacle.
+
+    At least ``n`` points, and more where the path is fast or an obstacle
+    small: the spacing keeps ``speed * h`` below a quarter of the smallest
+    circle radius, so that no disc fits between two samples (up to
+    `MAX_DENSE` points).
+
+    Returns
+    -------
+    t : ndarray, shape (m,)
+    pos : ndarray, shape (>= 2, m)
+        ``x_of_t(t)``.
+    h_speed : float
+        The largest distance travelled between two samples.
+    """
+    t = np.linspace(0.0, tf, max(int(n), 2000))
+    pos = x_of_t(t)
+    step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1])))) if t.size > 1 else 0.0
+    radii = [c.params[2] for c in problem.constraints if c.kind == "circle"]
+    if radii and step > 0:
+        needed = int(np.ceil(t.size * step / (0.25 * min(radii))))
+        if needed > t.size:
+            t = np.linspace(0.0, tf, min(needed, MAX_DENSE))
+            pos = x_of_t(t)
+            step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
+    return t, pos, step
+
+
 def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     """Largest violation (a distance, >= 0) of the problem's constraints.
 
@@ -69,9 +101,12 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
         ``x_of_t(t)`` returns positions with shape (>= 2, m).
     tf : float
     n : int
-        Number of grid points (at least 2000); each constraint's grid minimum
-        is then refined, when it lies within ``REFINE_BELOW`` of the boundary,
-        by a bounded minimisation over its neighbouring cells.
+        Least number of grid points (at least 2000; more for small obstacles
+        or fast paths, see `dense_times`). Every local minimum of a
+        constraint's distance that lies within reach of the boundary (closer
+        than twice the distance travelled between samples, or `REFINE_BELOW`)
+        is refined by a bounded minimisation over its neighbouring cells, the
+        lowest `MAX_REFINED` of them per constraint.
 
     Returns
     -------
@@ -79,24 +114,21 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     per_constraint : dict
         ``name -> (min distance, time of the minimum)``.
     """
-    t = np.linspace(0.0, tf, max(int(n), 2000))
-    pos = x_of_t(t)
+    t, pos, step = dense_times(problem, x_of_t, tf, n)
     per = {}
     worst = 0.0
-    h = t[1] - t[0]
+    reach = max(REFINE_BELOW, 2.0 * step)
     for c in problem.constraints:
         d = c.distance(pos[0], pos[1])
-        k = int(np.argmin(d))
-        dmin, tmin = float(d[k]), float(t[k])
-        lo, hi = max(0.0, t[k] - h), min(tf, t[k] + h)
-        # Between samples a path can dip below its grid minimum by at most
-        # about (speed * h)^2 * curvature: far from the boundary nothing to refine.
-        # A minimum at a (validated, feasible) end point has nothing to refine.
-        at_end = k in (0, t.size - 1) and dmin >= 0
-        if hi > lo and dmin < REFINE_BELOW and not at_end:
+        k0 = int(np.argmin(d))
+        dmin, tmin = float(d[k0]), float(t[k0])
+        # Interior local minima near the boundary; a minimum at a (validated,
+        # feasible) end point has nothing to refine.
+        inner = np.flatnonzero((d[1:-1] <= d[:-2]) & (d[1:-1] <= d[2:]) & (d[1:-1] < reach)) + 1
+        for k in inner[np.argsort(d[inner])][:MAX_REFINED]:
             res = minimize_scalar(
                 lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
-                bounds=(lo, hi),
+                bounds=(t[k - 1], t[k + 1]),
                 method="bounded",
                 options={"xatol": 1e-12 * max(tf, 1.0)},
             )

@@ -192,3 +192,50 @@ def test_flat_boundary_arc_meets_the_boundary_arc_conditions():
     eta, u_arc = necessary_conditions().boundary_arc_functions(edge)
     np.testing.assert_allclose(eta(y, p.w), 0.0, atol=1e-10)
     np.testing.assert_allclose(u_arc(y, p.w), -y[6:8] / (2 * (1 - p.w)), atol=1e-10)
+
+
+def test_small_obstacle_between_dense_samples_is_not_missed():
+    """A long slice (L = 1000) with a disc of radius 0.1 on the line: a fixed
+    grid of 4001 samples steps 0.37 units and would step over it."""
+    p = SliceProblem([0, 0, 1, 0], [1000, 0, 1, 0], 0.5, obstacles=[Circle(500.6, 0.0, 0.1)])
+    res = solve_indirect(p)
+    verify_exact(res, p)
+    t = np.linspace(0, res.tf, 400001)
+    y = res.sol(t)
+    assert p.constraints[0].distance(y[0], y[1]).min() >= -1e-9
+
+
+def test_cheaper_side_of_an_obstacle_is_chosen():
+    """Disc A sits on the line; under it disc B squeezes the nearer (lower)
+    side. Forcing the upper side with a third disc under A gives a path that
+    is feasible for the two-disc slice, so the two-disc optimum can be no
+    dearer than it; passing under A costs 3.50536 (measured) and is rejected."""
+    A, B = Circle(5, 0.02, 0.3), Circle(4.0, -0.6, 0.4)
+    res = solve_indirect(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, obstacles=[A, B]))
+    forced = solve_indirect(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5,
+                                         obstacles=[A, B, Circle(5, -0.4, 0.15)]))
+    assert res.success and forced.success
+    assert res.cost == pytest.approx(forced.cost, rel=1e-9)
+    assert res.sol(np.array([res.tf / 2]))[1, 0] > 0.3  # over A
+
+
+@pytest.mark.parametrize("corridor, above", [(None, True), ((-0.35, None), True)])
+def test_overlapping_discs_passed_as_one(corridor, above):
+    obstacles = ([Circle(5, 0.05, 0.3), Circle(5.4, -0.25, 0.3)] if corridor is None
+                 else [Circle(5, 0.1, 0.3), Circle(5.2, -0.1, 0.3)])
+    p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, corridor=corridor, obstacles=obstacles)
+    res = solve_indirect(p)
+    verify_exact(res, p)
+    x2_at = res.sol(np.linspace(0, res.tf, 2001))
+    k = np.argmin(np.abs(x2_at[0] - 5.0))
+    assert (x2_at[1, k] > 0.34) == above
+
+
+def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
+    """Contacts of x1 >= 0 and x1 <= 10 at the end states are no interior contacts."""
+    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=[Circle(5, 0.30, 0.15)],
+                     x1_bounds=(0.0, 10.0))
+    guess = solve_direct(p, n_nodes=40, constraint_tol=1e-4)
+    res = solve_indirect(p, guess=guess)
+    assert res.seed == "guess"
+    verify_exact(res, p)
