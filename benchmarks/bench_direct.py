@@ -11,7 +11,9 @@ the contacts and on one interval, with its cross-check against the exact
 indirect solution; a warm-start study on 20 random reproducible obstacle
 slices (how many pass the 1e-6 keep-out check, how often the indirect solver
 reaches the exact extremal from the direct guess and from the analytic one,
-and how fast), for both transcriptions; and the error in J against the number
+and how fast), for both transcriptions; the boundary-arc slice (a corridor edge,
+two-sided and one-sided, against its closed form) with 'auto', one interval
+and four fixed segments; and the error in J against the number
 of nodes on the obstacle slice against its closed form, for one interval, four
 fixed segments and segments at the contact, saved as
 ``benchmarks/direct_convergence.png``.
@@ -39,6 +41,11 @@ PLANNER = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5, corridor=(-0.25, 0.25
                                   Circle(8.480579390302147, -0.09817156702774277, 0.012818346625399303),
                                   Circle(2.405244964820472, 0.28043137879909263, 0.1802433721803537)])
 J_PLANNER = 3.51882139589243  # exact indirect (solve_indirect)
+# Bryson-Denham on the corridor edge: a boundary arc x2 = 0.6 on [3 ell, T - 3 ell],
+# ell = 0.225; J = min_T [w T + (1 - w) 12 (10 - T)^2 / T^3] + (1 - w) 8 / (9 ell).
+ARC = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(0.125, 0.6))
+ARC_ONE_SIDED = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(None, 0.6))
+T_ARC, J_ARC = 5.877484899694811, 5.416279407362271
 
 
 def median_time(problem, repeat, **kwargs):
@@ -115,6 +122,22 @@ def planner_slice(repeat):
                       f"{str(r.success)[0]:>3s} {str(cc.agree):>11s} {cc.max_state_diff:9.2e}")
 
 
+def boundary_arc_slice():
+    print(f"\nboundary-arc slice (closed form J = {J_ARC:.15f}, entry {3 * 0.225:.4f}, "
+          f"exit {T_ARC - 3 * 0.225:.4f})")
+    print(f"{'corridor':>12s} {'N':>4s} {'segments':>9s} {'s':>7s} {'rel err J':>10s} {'ok':>3s} "
+          f"{'K':>2s}  breaks")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for prob in (ARC, ARC_ONE_SIDED):
+            for n in (20, 40, 80):
+                for seg in ("auto", 1, 4):
+                    r = solve_direct(prob, n_nodes=n, segments=seg)
+                    print(f"{str(prob.corridor):>12s} {n:4d} {seg!s:>9s} {r.solve_time:7.3f} "
+                          f"{abs(r.cost - J_ARC) / J_ARC:10.2e} {str(r.success)[0]:>3s} "
+                          f"{r.segments:2d}  {np.round(r.breaks, 6) if seg == 'auto' else ''}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
@@ -139,6 +162,7 @@ def main(argv=None):
             print(f"{name:10s} {40:4d} {tag:>6s} {med:9.3f} {res.niter:5d} {res.cost:16.12f} {res.tf:12.8f}")
 
     planner_slice(args.repeat)
+    boundary_arc_slice()
     if args.warm_start:
         warm_start_study(args.warm_start, "auto")
         warm_start_study(args.warm_start, 1)

@@ -9,7 +9,10 @@ By default (``segments='auto'``) the time interval is split into LGL
 segments: a coarse single-interval solve finds the contacts, and one segment
 runs between consecutive contacts, with free break times, the state shared at
 each junction, the controls free to jump, and ``g = 0``, ``dg/dt = 0`` at a
-contact junction. Every arc of the exact extremal is a cubic, which a segment
+contact junction. A boundary arc of a half-plane (a corridor edge, an ``x1``
+bound) is two contact junctions, its entry and exit, with one segment on the
+edge between them (``x2`` constant, ``u2 = 0``, as in the exact structure of
+`pontryagin_cov.indirect`). Every arc of the exact extremal is a cubic, which a segment
 represents exactly, so the solution converges to the exact one at any node
 count; on one interval (``segments=1``, the source report's transcription,
 described below) the touch point lies between nodes and ``J`` converges only
@@ -733,7 +736,9 @@ def _next_contacts(tr, res, dips):
     that is not at a junction is a new contact: a touch at its row (the row of
     least ``g`` of a group), or, for a half-plane active over more than
     ``ARC_MIN tf``, a boundary arc with contacts at its first and last rows (a
-    segment with all its nodes on the boundary is a resolved arc). Dips of the
+    segment with all its nodes within ``ARC_G`` of the boundary is a resolved
+    arc; a junction contact between two such segments of its half-plane is
+    dropped, merging them). Dips of the
     interpolant between rows (``dips``, from `_dipping_points`) are new
     contacts too.
     """
@@ -865,7 +870,12 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
         final solve has one LGL segment between consecutive contacts, with
         free segment durations, the interior point conditions ``g = 0`` and
         ``dg/dt = 0`` (touch and tangency) at each contact junction, and
-        state continuity across junctions (the controls may jump). The exact
+        state continuity across junctions (the controls may jump). A
+        half-plane within ``1e-3`` of the coarse path over more than
+        ``0.05 tf`` is a boundary arc: junctions at its entry and exit, a
+        segment on the edge between them (junctions that fall inside an arc
+        are dropped). The coarse solve gets rows at its dips first, so that a
+        disc smaller than its row spacing is not passed through. The exact
         extremal is then a cubic on every segment, which the transcription
         represents exactly. Contacts that move off their junctions are
         re-placed (up to ``max_refine`` rounds); if this fails, the solve
