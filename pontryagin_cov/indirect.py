@@ -32,7 +32,8 @@ from scipy.integrate import solve_bvp
 from .arcs import detect_contacts
 from .conditions import necessary_conditions
 from .guess import free_extremal
-from .results import Arc, Trajectory
+from .problem import SliceProblem
+from .results import INFEASIBLE, Arc, Trajectory
 from .verify import Tolerances, build_result, dense_violation
 
 __all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation"]
@@ -42,6 +43,7 @@ logger = logging.getLogger(__name__)
 _METHODS = ("auto", "exact", "penalty")
 EXACT_MAX_NODES = 1000  # an exact (piecewise-cubic) solve needing more is diverging
 SEED_VIOLATION = 5e-3
+NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance  # penalty continuation stops here when it only seeds the exact solve
 
 
@@ -63,6 +65,11 @@ def _initial_mesh(problem, guess, n=11):
     if y.shape != (8, tau.size) or not np.all(np.isfinite(y)):
         raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
     return tau, y, np.array([tf])
+
+
+def _closed_form_trajectory(problem):
+    ext = free_extremal(problem)
+    return Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf])
 
 
 def _guess_trajectory(guess):
@@ -419,7 +426,7 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
             return None, f"multi-arc solve_bvp failed: {res.message} (durations {T})"
         traj = bvp.trajectory(res)
         # Wrong-sign multiplier: that contact is not active; drop the worst one.
-        if np.any(nus < -tolerances.constraint):
+        if np.any(nus < -NU_TOL * max(1.0, float(np.max(np.abs(nus))))):
             k = int(np.argmin(nus))
             current.pop(k)
             guess_seed, guess_tf = traj, traj.tf
@@ -641,19 +648,35 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
     >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
     7.745967
     """
+    if not isinstance(problem, SliceProblem):
+        raise TypeError(f"`problem` must be a SliceProblem, got {type(problem).__name__}.")
     if method not in _METHODS:
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
     for name, v in (("tol", tol), ("constraint_tol", constraint_tol),
                     ("hamiltonian_tol", hamiltonian_tol), ("penalty_tol", penalty_tol)):
+        if not isinstance(v, (int, float, np.floating, np.integer)) or isinstance(v, bool):
+            raise TypeError(f"`{name}` must be a number, got {v!r}.")
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"`{name}` must be positive and finite, got {v!r}.")
-    if int(max_nodes) < 10:
-        raise ValueError(f"`max_nodes` must be at least 10, got {max_nodes!r}.")
+    if not isinstance(max_nodes, (int, np.integer)) or isinstance(max_nodes, bool):
+        raise TypeError(f"`max_nodes` must be an integer, got {max_nodes!r}.")
+    if max_nodes < 41:
+        raise ValueError(f"`max_nodes` must be at least 41 (the initial mesh), got {max_nodes}.")
     nc = necessary_conditions()  # derived once per process, not part of the solve time
     started = time.perf_counter()
     num0 = nc.numeric(problem, mu=0.0)
     tols = Tolerances(hamiltonian=hamiltonian_tol, constraint=constraint_tol)
     common = dict(raise_on_failure=raise_on_failure)
+
+    blocking = problem.blocking_obstacles()
+    if blocking:
+        names = ", ".join(f"obstacle {i}" for i in blocking)
+        return build_result(problem, _closed_form_trajectory(problem), method="indirect",
+                            converged=False, status=INFEASIBLE,
+                            message=f"no passage: {names} wall off the corridor "
+                            f"{problem.corridor} between x0 and xf", tolerances=tols,
+                            niter=0, n_nodes=0, continuation_steps=0, arcs=[], seed="none",
+                            solve_time=time.perf_counter() - started, **common)
 
     # The free extremal always starts from its closed form: the free problem's
     # H = 0 condition has several roots (tf < 0 among them), and the closed

@@ -61,7 +61,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: ``status`` of a slice found infeasible before solving (SliceResult uses 0-5).
-INFEASIBLE = 6
+from .results import INFEASIBLE  # noqa: E402  (re-exported)
 
 _PRESETS = (None, "report")
 _METHODS = ("indirect", "direct")

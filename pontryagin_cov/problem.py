@@ -29,7 +29,10 @@ __all__ = ["Circle", "SliceProblem", "Constraint"]
 
 
 def _finite(name, value):
-    value = float(value)
+    try:
+        value = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"`{name}` must be a number, got {value!r}.") from exc
     if not math.isfinite(value):
         raise ValueError(f"`{name}` must be finite, got {value!r}.")
     return value
@@ -126,7 +129,8 @@ def _interval(name, value, one_sided=False):
         raise ValueError(f"`{name}` must be a pair (lo, hi).") from exc
     ends = []
     for k, (v, open_value) in enumerate(((lo, -math.inf), (hi, math.inf))):
-        if one_sided and (v is None or (isinstance(v, (int, float)) and v == open_value)):
+        if one_sided and (v is None or (np.isscalar(v) and np.isreal(v) and np.isinf(v)
+                                        and np.sign(v) == np.sign(open_value))):
             ends.append(None)
             continue
         if v is None:
@@ -180,6 +184,10 @@ class SliceProblem:
         self.w = w
         self.corridor = None if corridor is None else _interval("corridor", corridor, True)
         self.x1_bounds = None if x1_bounds is None else _interval("x1_bounds", x1_bounds, True)
+        if isinstance(obstacles, Circle) or not isinstance(obstacles, (list, tuple)):
+            raise TypeError(
+                f"`obstacles` must be a list or tuple of Circle, got {type(obstacles).__name__}."
+            )
         obstacles = tuple(obstacles)
         for i, ob in enumerate(obstacles):
             if not isinstance(ob, Circle):
@@ -188,12 +196,22 @@ class SliceProblem:
                 )
         self.obstacles = obstacles
         self.constraints = self._build_constraints()
-        for name, x in (("x0", self.x0), ("xf", self.xf)):
+        for name, x, sign in (("x0", self.x0, 1.0), ("xf", self.xf, -1.0)):
             for c in self.constraints:
-                if c.distance(x[0], x[1]) < -1e-12:
+                d = c.distance(x[0], x[1])
+                if d < -1e-12:
                     where = "inside" if c.kind == "circle" else "outside"
                     raise ValueError(
                         f"`{name}` position ({x[0]}, {x[1]}) lies {where} {c.name}."
+                    )
+                # On the boundary, the velocity must not point out of the
+                # feasible set (leaving it at the start, arriving from outside).
+                rate = float(c.grad(x[0], x[1]) @ x[2:4])
+                if abs(d) <= 1e-12 and sign * rate < -1e-12:
+                    motion = ("moves out of" if sign > 0 else "arrives from outside")
+                    raise ValueError(
+                        f"`{name}` lies on the boundary of {c.name} and its velocity "
+                        f"({x[2]}, {x[3]}) {motion} the feasible set: no feasible path."
                     )
         if np.allclose(self.x0[:2], self.xf[:2], rtol=0, atol=1e-12) and not (
             np.any(self.x0[2:]) or np.any(self.xf[2:])
@@ -216,6 +234,44 @@ class SliceProblem:
         for i, ob in enumerate(self.obstacles):
             cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
         return tuple(cons)
+
+    def blocking_obstacles(self):
+        """Obstacles that together wall off ``xf`` from ``x0`` inside the corridor.
+
+        A chain of overlapping (or touching) discs that reaches both corridor
+        edges blocks every path whose ends lie on either side of the chain's
+        x1 extent. Returns the indices (into ``obstacles``) of the first such
+        chain, or an empty tuple. Without a two-sided corridor nothing blocks.
+        """
+        if self.corridor is None or None in self.corridor or not self.obstacles:
+            return ()
+        lo, hi = self.corridor
+        obs = self.obstacles
+        n = len(obs)
+        parent = list(range(n))
+
+        def find(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for i in range(n):
+            for j in range(i + 1, n):
+                if np.hypot(obs[i].x - obs[j].x, obs[i].y - obs[j].y) <= obs[i].r + obs[j].r:
+                    parent[find(i)] = find(j)
+        chains = {}
+        for i in range(n):
+            chains.setdefault(find(i), []).append(i)
+        left, right = sorted((self.x0[0], self.xf[0]))
+        for members in chains.values():
+            reaches_lo = any(obs[i].y - obs[i].r <= lo for i in members)
+            reaches_hi = any(obs[i].y + obs[i].r >= hi for i in members)
+            cmin = min(obs[i].x - obs[i].r for i in members)
+            cmax = max(obs[i].x + obs[i].r for i in members)
+            if reaches_lo and reaches_hi and left < cmin and cmax < right:
+                return tuple(sorted(members))
+        return ()
 
     @property
     def has_constraints(self):

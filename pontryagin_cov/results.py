@@ -9,7 +9,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "SliceFailure"]
+__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "SliceFailure", "INFEASIBLE"]
+
+#: Status of a slice that has no feasible path (found geometrically, before solving).
+INFEASIBLE = 6
 
 
 class SliceFailure(RuntimeError):
@@ -142,8 +145,9 @@ class SliceResult(OptimizeResult):
     success : bool
     status : int
         0 success; 1 solver did not converge; 2 constraint violated beyond
-        tolerance; 3 ``tf <= 0`` (time-reversed extremal); 4 H condition failed;
-        5 accuracy check failed (penalty-only solution beyond tolerance).
+        tolerance (a penalty-only solution above its accuracy floor, too);
+        3 ``tf <= 0`` (time-reversed extremal); 4 H condition failed;
+        6 infeasible (`INFEASIBLE`: no passage, found geometrically).
     message : str
     method : str
         ``'indirect'`` (exact, possibly multi-arc), ``'penalty'``, or ``'direct'``.

@@ -19,7 +19,7 @@ import warnings
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .results import SliceFailure, SliceResult
+from .results import INFEASIBLE, SliceFailure, SliceResult
 
 __all__ = ["measure", "build_result", "dense_violation", "dense_times", "Tolerances"]
 
@@ -207,6 +207,7 @@ def build_result(
     raise_on_failure=False,
     warn=True,
     violation=None,
+    status=None,
     **extra,
 ):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
@@ -235,6 +236,9 @@ def build_result(
         Warn (``RuntimeWarning``) on failure.
     violation : tuple, optional
         A `dense_violation` result the caller has already computed.
+    status : int, optional
+        The status of a solution that did not converge, if not 1 (e.g.
+        `~pontryagin_cov.results.INFEASIBLE`).
     **extra
         Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
 
@@ -244,18 +248,23 @@ def build_result(
     """
     tol = tolerances or Tolerances()
     tf = float(trajectory.tf)
-    if not np.isfinite(tf) or tf <= 0:
+    if not np.isfinite(tf) or tf <= 0 or status == INFEASIBLE:
         data = {
             "t": np.array([0.0]), "x": np.full((4, 1), np.nan), "u": np.full((2, 1), np.nan),
             "lam": np.full((4, 1), np.nan), "tf": tf, "cost": np.nan, "energy": np.nan,
             "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan,
             "max_violation": np.nan, "constraint_distance": {},
         }
-        status, msg = 3, f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
+        if status == INFEASIBLE:
+            data["tf"] = np.nan
+            msg = message
+        else:
+            status = 3
+            msg = f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
     else:
         data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation)
         if not converged:
-            status, msg = 1, message
+            status, msg = (1 if status is None else status), message
         elif data["max_violation"] > tol.constraint:
             status = 2
             msg = (

@@ -246,6 +246,7 @@ def test_guess_cannot_lead_the_free_extremal_astray():
         (dict(tol=0.0), "tol"),
         (dict(tol=float("nan")), "tol"),
         (dict(max_nodes=3), "max_nodes"),
+        (dict(max_nodes=40), "max_nodes"),
         (dict(constraint_tol=-1.0), "constraint_tol"),
     ],
 )
@@ -253,3 +254,26 @@ def test_bad_solver_arguments(kwargs, name):
     p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], 0.5)
     with pytest.raises(ValueError, match=f"`{name}`"):
         solve_indirect(p, **kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [(dict(tol=None), "tol"), (dict(max_nodes=float("nan")), "max_nodes"),
+     (dict(max_nodes="100"), "max_nodes")],
+)
+def test_bad_solver_argument_types(kwargs, name):
+    p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], 0.5)
+    with pytest.raises(TypeError, match=f"`{name}`"):
+        solve_indirect(p, **kwargs)
+    with pytest.raises(TypeError, match="`problem`"):
+        solve_indirect(None)
+
+
+def test_walled_off_corridor_fails_at_once():
+    p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, corridor=(-0.25, 0.25),
+                     obstacles=[Circle(5, 0.1, 0.2), Circle(5.1, -0.15, 0.15)])
+    with pytest.warns(RuntimeWarning, match="no passage"):
+        res = solve_indirect(p)
+    assert not res.success and res.status == 6
+    assert "obstacle 0, obstacle 1" in res.message
+    assert res.niter == 0 and res.continuation_steps == 0  # nothing was attempted

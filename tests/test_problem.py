@@ -31,6 +31,10 @@ X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
         (dict(x1_bounds=(1.0, 10.0)), "x0"),
         (dict(x1_bounds=(5.0, 1.0)), "x1_bounds"),
         (dict(x0=[1, 1, 0, 0], xf=[1, 1, 0, 0]), "x0"),  # tf* = 0
+        # on a boundary, moving out of the feasible set / arriving from outside
+        (dict(x0=[0, 0.625, 1, 0.3], corridor=(0.125, 0.625)), "x0"),
+        (dict(xf=[10, 0.125, 1, 0.2], corridor=(0.125, 0.625)), "xf"),
+        (dict(x0=[0, 0.375, 1, 0], obstacles=[Circle(0.3, 0.375, 0.3)]), "x0"),
     ],
 )
 def test_bad_problem_inputs(kwargs, name):
@@ -76,3 +80,41 @@ def test_one_sided_corridor_is_one_constraint_not_none():
     p = SliceProblem(X0, XF, 0.5, corridor=(0.1, np.inf), x1_bounds=(-np.inf, 10))
     assert [c.name for c in p.constraints] == ["corridor lo", "x1 hi"]
     assert p.violation(np.array([3.0]), np.array([0.05])) == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(corridor=("a", 1)), r"corridor\[0\]"),
+        (dict(obstacles=None), "obstacles"),
+        (dict(obstacles=Circle(5, 0.3, 0.1)), "obstacles"),
+        (dict(w=None), "w"),
+    ],
+)
+def test_bad_types_name_the_argument(kwargs, name):
+    args = dict(x0=X0, xf=XF, w=0.5)
+    args.update(kwargs)
+    with pytest.raises(TypeError, match=f"`{name}`"):
+        SliceProblem(**args)
+
+
+def test_boundary_end_state_moving_along_the_edge_is_fine():
+    p = SliceProblem([0, 0.625, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625))
+    assert p.x0[1] == 0.625
+
+
+def test_blocking_obstacles():
+    corridor = (-0.25, 0.25)
+    x0, xf = [0, 0, 1, 0], [10, 0, 1, 0]
+    # one disc across the corridor; a chain of two overlapping discs; a gap
+    assert SliceProblem(x0, xf, 0.5, corridor=corridor,
+                        obstacles=[Circle(5, 0, 0.3)]).blocking_obstacles() == (0,)
+    chain = [Circle(5, 0.1, 0.2), Circle(5.1, -0.15, 0.15), Circle(2, 0.1, 0.05)]
+    assert SliceProblem(x0, xf, 0.5, corridor=corridor,
+                        obstacles=chain).blocking_obstacles() == (0, 1)
+    gap = [Circle(5, 0.15, 0.15), Circle(5, -0.16, 0.15)]  # 0.01 apart: a passage
+    assert SliceProblem(x0, xf, 0.5, corridor=corridor,
+                        obstacles=gap).blocking_obstacles() == ()
+    # a one-sided corridor can always be left around the chain
+    assert SliceProblem(x0, xf, 0.5, corridor=(None, 0.25),
+                        obstacles=[Circle(5, 0, 0.3)]).blocking_obstacles() == ()
