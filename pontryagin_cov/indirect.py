@@ -568,6 +568,7 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
     nc = necessary_conditions()
     tau, y, p = start
     mu = mu0
+    factor0 = factor
     out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
            "history": [], "reached": False}
     while mu <= mu_max:
@@ -590,6 +591,7 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         traj = _single_trajectory(res)
         viol, _ = dense_violation(problem, traj, traj.tf)
         out.update(res=res, num=num, violation=viol, mu=mu, steps=out["steps"] + 1)
+        factor = min(factor**2, factor0)  # a success lets a cut step grow back
         out["history"].append((mu, viol, res.x.size))
         logger.debug("penalty mu=%.3g violation=%.3g nodes=%d", mu, viol, res.x.size)
         if viol <= target:
@@ -622,7 +624,8 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
         ``'exact'`` then reports failure. ``'penalty'`` returns the penalty
         solution (for comparison and teaching).
     tol : float
-        `solve_bvp` residual tolerance of the final solve.
+        `solve_bvp` residual tolerance of the free and the exact solves
+        (penalty continuation steps use ``1e-6``, ``1e-4`` while only seeding).
     max_nodes : int
         `solve_bvp` mesh limit.
     constraint_tol : float

@@ -227,7 +227,11 @@ def _passage_exists(length, corridor, discs, quad_segs=64):
 
     lo, hi = corridor
     band = box(0.0, lo, length, hi)
-    holes = shapely.union_all([Point(x, y).buffer(r, quad_segs=quad_segs) for x, y, r in discs])
+    # Circumscribed polygons: an inscribed one (shapely's buffer) opens gaps of
+    # up to r (1 - cos(pi / (4 quad_segs))) where two discs barely overlap.
+    grow = 1.0 / math.cos(math.pi / (4 * quad_segs))
+    holes = shapely.union_all([Point(x, y).buffer(r * grow, quad_segs=quad_segs)
+                               for x, y, r in discs])
     free = band.difference(holes)
     if free.is_empty:
         return False

@@ -268,3 +268,17 @@ def test_turns_argument_is_validated():
 
     with pytest.raises(ValueError, match="`turns`"):
         plan_coverage(Field.rectangle(4, 4), 1.0, turns="smooth")
+
+
+def test_barely_overlapping_discs_block_the_corridor():
+    """Two discs that overlap by 1e-5 wall off the corridor: an inscribed
+    polygon of each would leave a false gap between them."""
+    from pontryagin_cov.planner import _passage_exists
+
+    th = math.radians(-90 + 0.703125 + 20 * 1.40625)
+    a, r_b = (5, 0.06, 0.2), 0.12
+    d = 0.2 + r_b - 1e-5
+    b = (5 + d * math.cos(th), 0.06 + d * math.sin(th), r_b)
+    assert math.hypot(a[0] - b[0], a[1] - b[1]) < a[2] + b[2]
+    assert a[1] + a[2] >= 0.25 and b[1] - b[2] <= -0.25  # each reaches one edge
+    assert not _passage_exists(10, (-0.25, 0.25), [a, b])
