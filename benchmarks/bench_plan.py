@@ -114,7 +114,7 @@ def main(argv=None):
     necessary_conditions()
     print(f"SymPy derivation (once per process): {time.perf_counter() - t0:.3f} s")
 
-    wall, plan = time_plan(args.repeat, cross_check=False, warm_start="auto")
+    wall, plan = time_plan(args.repeat, cross_check=False)
     per = [r.solve_time for r in plan.slices if r.status != 6]
     m = plan.metrics
     print(f"default plan, no cross-check: {wall:.3f} s wall (best of {args.repeat}), "

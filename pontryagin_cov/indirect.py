@@ -41,7 +41,7 @@ __all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation"]
 logger = logging.getLogger(__name__)
 
 _METHODS = ("auto", "exact", "penalty")
-EXACT_MAX_NODES = 1000  # an exact (piecewise-cubic) solve needing more is diverging
+EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
 SEED_VIOLATION = 5e-3
 NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance  # penalty continuation stops here when it only seeds the exact solve
@@ -489,18 +489,24 @@ def _structures(contacts, tf, long_fraction=0.05):
     return out
 
 
-def _solve_structures(problem, seed, tf, contacts, **kw):
+def _solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     """Solve the candidate structures of `_structures`; the cheapest verified one wins.
 
     Each structure is solved as seeded and with each group of overlapping
     discs passed on its other side (`_lift_seed` with ``flips``): the nearer
     side is not always the cheaper one, for instance when a second obstacle
     squeezes the path on that side. The cheapest verified extremal of the
-    first structure that has one is returned.
+    first structure that has one is returned. ``quick``: only the first
+    structure, with at most two active-set updates per side choice (for a
+    guess, which either fits or is not worth more).
     """
     whys = []
     groups = _circle_groups(problem)
-    for structure in _structures(contacts, tf):
+    structures = _structures(contacts, tf)
+    if quick:
+        structures = structures[:1]
+        kw = dict(kw, max_updates=2)
+    for structure in structures:
         flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
                                                if c.index in groups})]
         best, best_cost, tried = None, np.inf, 0
@@ -715,7 +721,8 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
             failures.append(f"{name} seed: it touches no constraint")
             return None
         found, why = _solve_structures(problem, seed, seed.tf, contacts, tol=tol,
-                                       max_nodes=max_nodes, tolerances=tols)
+                                       max_nodes=max_nodes, tolerances=tols,
+                                       quick=name == "guess")
         if found is None:
             failures.append(f"{name} seed: {why}")
             return None
