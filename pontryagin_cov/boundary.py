@@ -37,13 +37,14 @@ solution.
 
 import functools
 import time
+import warnings
 
 import numpy as np
 import sympy as sp
 from scipy.integrate import solve_bvp
 
 from .conditions import necessary_conditions
-from .results import Arc, Trajectory
+from .results import Arc, SliceFailure, Trajectory
 from .verify import Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "solve_boundary_arc", "arc_structure"]
@@ -477,7 +478,7 @@ class BoundaryArcBVP:
 
 
 def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
-                       tolerances=None, raise_on_failure=False, warn=True):
+                       tolerances=None, raise_on_failure=False, warn=True, seed_name="penalty"):
     """The exact extremal with boundary arcs on circles (and touch points).
 
     Parameters
@@ -497,6 +498,8 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         Accepted violation and ``max |H|`` (default ``1e-6`` each).
     raise_on_failure, warn : bool
         As in `pontryagin_cov.verify.build_result`.
+    seed_name : str
+        Kept as the result's ``seed``.
 
     Returns
     -------
@@ -546,12 +549,14 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
             jumps.append(float(Hr - Hl))
     violation = dense_violation(problem, traj, traj.tf) if np.all(T > 0) else None
     converged = not why
-    message = ("exact extremal with boundary arcs" if converged else "; ".join(why))
+    kinds = [j[0] for j in bvp.junctions]
+    message = (f"exact extremal: {kinds.count('entry')} boundary arc(s), "
+               f"{kinds.count('touch')} touch point(s)" if converged else "; ".join(why))
     result = build_result(problem, traj, method="indirect", converged=converged,
                           message=message, tolerances=tols, violation=violation,
                           raise_on_failure=False, warn=False, niter=res.niter,
                           n_nodes=res.x.size, continuation_steps=0, arcs=arcs,
-                          seed="boundary", H_jumps=jumps, bvp=bvp, bvp_result=res)
+                          seed=seed_name, H_jumps=jumps)
     if result.status not in (3,) and np.all(T > 0):
         result["hamiltonian"] = bvp.hamiltonian(traj, result.t)
         dense = np.linspace(0.0, traj.tf, 4001)
@@ -563,10 +568,8 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     result["solve_time"] = time.perf_counter() - started
     if not result.success:
         if raise_on_failure:
-            from .results import SliceFailure
             raise SliceFailure(result)
         if warn:
-            import warnings
             warnings.warn(f"boundary-arc solve failed: {result.message}", RuntimeWarning,
                           stacklevel=2)
     return result

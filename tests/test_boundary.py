@@ -1,0 +1,249 @@
+"""Exact extremals with a curved boundary arc (the path following a circle)."""
+
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_bvp
+
+from pontryagin_cov import Circle, SliceProblem, necessary_conditions
+from pontryagin_cov.arcs import detect_contacts
+from pontryagin_cov.boundary import (BoundaryArcBVP, arc_structure, boundary_arc_equations,
+                                     solve_boundary_arc)
+from pontryagin_cov.direct import solve_direct
+from pontryagin_cov.indirect import _initial_mesh, _single_trajectory, penalty_continuation
+from pontryagin_cov.verify import build_result
+
+W = 0.5
+DISC = Circle(0.3, 1.0, 0.9)
+# A U-turn around a disc: the free extremal cuts through it, the optimum
+# follows the circle from t = 1.394 to t = 2.779.
+UTURN = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], W, obstacles=[DISC])
+# The same with a small disc under the approach: a touch point, then the arc.
+MIXED = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], W,
+                     obstacles=[DISC, Circle(0.75, 0.12, 0.08)])
+
+
+def free_start(problem):
+    num = necessary_conditions().numeric(problem, mu=0.0)
+    tau, y, p = _initial_mesh(problem, None)
+    res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
+                    tol=1e-8)
+    assert res.success
+    return res.x, res.y, res.p
+
+
+def penalty_seed(problem, target=5e-3, tol=1e-4):
+    """The seed solve_indirect uses: penalty continuation to a 5e-3 violation."""
+    cont = penalty_continuation(problem, free_start(problem), target=target, tol=tol,
+                                max_nodes=20000)
+    assert cont["reached"]
+    return cont, _single_trajectory(cont["res"])
+
+
+def cost_of(problem, traj):
+    return build_result(problem, traj, method="penalty", converged=True, message="",
+                        warn=False).cost
+
+
+@pytest.fixture(scope="module")
+def uturn():
+    _, seed = penalty_seed(UTURN)
+    contacts = detect_contacts(UTURN, seed, seed.tf, band=1e-3)
+    return seed, contacts, solve_boundary_arc(UTURN, seed, contacts)
+
+
+# ---------------------------------------------------------------- derivation
+def random_arc_state(rng, a, b, rho, speed):
+    """A state on the circle, moving along it, with random costates."""
+    th = rng.uniform(0, 2 * np.pi)
+    n = np.array([np.cos(th), np.sin(th)])
+    v = speed * np.array([-n[1], n[0]]) * rng.choice([-1, 1])
+    return np.concatenate([[a, b] + rho * n, v, rng.normal(size=4)]), n
+
+
+def test_arc_equations_closed_forms():
+    eq = boundary_arc_equations("circle")
+    rng = np.random.default_rng(7)
+    a, b, rho, w = 0.3, -1.2, 0.7, 0.35
+    for _ in range(20):
+        speed = rng.uniform(0.2, 3.0)
+        y, n = random_arc_state(rng, a, b, rho, speed)
+        call = lambda name, yy=y: eq[name](list(yy), (a, b, rho), w)  # noqa: E731
+        p, v, lp, lv = y[:2], y[2:4], y[4:6], y[6:8]
+        eta = rho * ((p - [a, b]) @ lv - 2 * (1 - w) * v @ v) / ((p - [a, b]) @ (p - [a, b]))
+        assert call("eta")[0] == pytest.approx(eta, rel=1e-12, abs=1e-12)
+        u = call("u")
+        # g'' = 0: the normal acceleration is the centripetal v^2 / rho, inward,
+        # whatever the costates; u = (eta n - lam_v) / (2 (1 - w)).
+        assert u @ n == pytest.approx(-speed**2 / rho, rel=1e-12)
+        np.testing.assert_allclose(u, (eta * n - lv) / (2 * (1 - w)), atol=1e-12)
+        # lam_p' = eta u / rho, lam_v' = -lam_p + 2 eta v / rho.
+        F = call("F")
+        np.testing.assert_allclose(F[:4], np.concatenate([v, u]), atol=1e-12)
+        np.testing.assert_allclose(F[4:6], eta * u / rho, atol=1e-12)
+        np.testing.assert_allclose(F[6:8], -lp + 2 * eta * v / rho, atol=1e-12)
+        # On the circle H_b = H_free + eta^2 / (4 (1 - w)).
+        H_free = w + lp @ v - lv @ lv / (4 * (1 - w))
+        assert call("H_b")[0] == pytest.approx(H_free + eta**2 / (4 * (1 - w)), abs=1e-12)
+        # Entry jump with any pi0, pi1: H(t1+) - H(t1-) = (1 - w) g''(t1-)^2,
+        # a double root, which is why g''(t1-) = 0 is imposed instead.
+        pi0, pi1 = rng.normal(size=2)
+        y_plus = y.copy()
+        y_plus[4:] += pi0 * call("grad_g") + pi1 * call("grad_g1")
+        g2 = call("g2_free")[0]
+        assert g2 == pytest.approx((v @ v + (p - [a, b]) @ (-lv / (2 * (1 - w)))) / rho)
+        jump = eq["H_b"](list(y_plus), (a, b, rho), w)[0] - H_free
+        assert jump == pytest.approx((1 - w) * g2**2, abs=1e-11)
+        # the analytic Jacobian of the arc equations
+        h = 1e-6
+        dF = call("dF").reshape(8, 8)
+        for j in range(8):
+            e = np.zeros(8)
+            e[j] = h
+            fd = (call("F", y + e) - call("F", y - e)) / (2 * h)
+            np.testing.assert_allclose(dF[:, j], fd, rtol=1e-6, atol=1e-7)
+
+
+def test_bvp_is_square_and_its_jacobians_are_exact():
+    _, seed = penalty_seed(MIXED)
+    contacts = detect_contacts(MIXED, seed, seed.tf, band=1e-3)
+    structure = arc_structure(MIXED, contacts)
+    assert [s[0] for s in structure] == ["touch", "boundary"]
+    bvp = BoundaryArcBVP(MIXED, structure)
+    assert bvp.check_square()
+    # 4 arcs (free, free, boundary, free): 32 states, 4 durations, nu, pi0, pi1
+    assert (bvp.n_states, bvp.n_params, bvp.n_conditions) == (32, 7, 39)
+    tau, Y, p = bvp.initial_guess(seed, seed.tf, structure)
+    ya, yb = Y[:, 0] + 0.01, Y[:, -1] - 0.02
+    dya, dyb, dp = bvp.bc_jac(ya, yb, p)
+    h = 1e-7
+    for M, which in ((dya, 0), (dyb, 1), (dp, 2)):
+        args = [ya, yb, p]
+        for j in range(args[which].size):
+            plus = [x.copy() for x in args]
+            minus = [x.copy() for x in args]
+            plus[which][j] += h
+            minus[which][j] -= h
+            fd = (bvp.bc(*plus) - bvp.bc(*minus)) / (2 * h)
+            np.testing.assert_allclose(M[:, j], fd, rtol=1e-6, atol=1e-6)
+    dfdy, dfdp = bvp.fun_jac(tau, Y, p)
+    for j in (0, 9, 17, 21, 30):
+        e = np.zeros_like(Y)
+        e[j] = h
+        fd = (bvp.fun(tau, Y + e, p) - bvp.fun(tau, Y - e, p)) / (2 * h)
+        np.testing.assert_allclose(dfdy[:, j], fd, rtol=1e-6, atol=1e-6)
+    for j in range(p.size):
+        e = np.zeros_like(p)
+        e[j] = h
+        fd = (bvp.fun(tau, Y, p + e) - bvp.fun(tau, Y, p - e)) / (2 * h)
+        np.testing.assert_allclose(dfdp[:, j], fd, rtol=1e-6, atol=1e-6)
+
+
+# ---------------------------------------------------------------- the U-turn
+def test_seed_rides_on_the_circle(uturn):
+    seed, contacts, _ = uturn
+    (c,) = contacts
+    assert c.kind == "boundary" and c.t_end - c.t_start > 0.4 * seed.tf
+    t = np.linspace(1.5, 2.7, 200)
+    y = seed(t)
+    assert np.max(np.abs(UTURN.constraints[0].distance(y[0], y[1]))) < 5e-3
+
+
+def test_uturn_exact_extremal(uturn):
+    _, _, res = uturn
+    assert res.success and res.method == "indirect", res.message
+    assert res.max_violation <= 1e-9
+    assert res.max_hamiltonian <= 1e-9
+    assert [a.kind for a in res.arcs] == ["free", "boundary", "free"]
+    free0, arc, free1 = res.arcs
+    assert arc.constraint == "obstacle 0"
+    T = np.array([free0.t_end, arc.t_end - arc.t_start, res.tf - free1.t_start])
+    assert np.all(T > 0.3)
+    np.testing.assert_allclose(T, [1.394324, 1.385068, 1.394324], atol=2e-6)
+    assert T[0] == pytest.approx(T[2], abs=1e-9)  # symmetric about x2 = 1
+    # along the arc: on the circle, tangent to it, centripetal normal control
+    t = np.linspace(arc.t_start, arc.t_end, 2001)[1:-1]
+    y = res.sol(t)
+    c = UTURN.constraints[0]
+    assert np.max(np.abs(c.distance(y[0], y[1]))) <= 1e-9
+    n = (y[:2] - np.array([[0.3], [1.0]])) / 0.9
+    assert np.max(np.abs(np.sum(n * y[2:4], axis=0))) <= 1e-8
+    u = res.sol.control(t)
+    speed2 = np.sum(y[2:4] ** 2, axis=0)
+    np.testing.assert_allclose(np.sum(n * u, axis=0), -speed2 / 0.9, atol=1e-7)
+    # eta >= 0 on a dense grid of the arc, positive at the entry (= pi1), 0 at the exit
+    eta = boundary_arc_equations("circle")["eta"](list(y), (0.3, 1.0, 0.9), W)[0]
+    assert np.min(eta) >= 0 and np.max(eta) > 0.4
+    m = arc.multiplier
+    assert m["eta_min"] >= -1e-12 and abs(m["eta_exit"]) <= 1e-12
+    assert m["eta_entry"] == pytest.approx(m["pi1"], abs=1e-9)
+    assert m["pi0"] > 0
+    # H and the control are continuous at both junctions
+    assert len(res.H_jumps) == 2 and max(abs(j) for j in res.H_jumps) <= 1e-10
+    for k, tj in enumerate(res.sol.junctions):
+        left, right = res.sol.limits(k)
+        np.testing.assert_allclose(right[:4], left[:4], atol=1e-12)
+        ul = res.sol.control(np.array([tj - 1e-12]))[:, 0]
+        ur = res.sol.control(np.array([tj]))[:, 0]
+        np.testing.assert_allclose(ul, ur, atol=1e-7)
+    # the exit is costate-continuous, the entry jumps by pi0 grad g + pi1 grad g'
+    left, right = res.sol.limits(1)
+    np.testing.assert_allclose(right[4:], left[4:], atol=1e-12)
+    left, right = res.sol.limits(0)
+    nl = (left[:2] - [0.3, 1.0]) / 0.9
+    jump = np.concatenate([m["pi0"] * nl + m["pi1"] * left[2:4] / 0.9, m["pi1"] * nl])
+    np.testing.assert_allclose(right[4:] - left[4:], jump, atol=1e-10)
+
+
+def test_uturn_cost_above_penalty_costs(uturn):
+    """The penalty J approaches the exact J from below, its gap proportional to its dent."""
+    _, _, res = uturn
+    gaps = []
+    for target, tol in ((5e-3, 1e-4), (1e-3, 1e-6)):
+        cont, pen = penalty_seed(UTURN, target=target, tol=tol)
+        gap = res.cost - cost_of(UTURN, pen)
+        assert gap > 0
+        gaps.append((gap, cont["violation"]))
+    (g4, v4), (g6, v6) = gaps  # mu = 1e4 and mu = 1e6
+    assert g6 < g4 / 5 and g6 < 4e-4
+    # J_exact - J_mu = C * violation(mu), C = 0.56 for both
+    assert g6 / v6 == pytest.approx(g4 / v4, rel=0.03)
+    assert res.cost == pytest.approx(2.9327242, abs=1e-7)
+
+
+def test_uturn_cost_matches_direct(uturn):
+    _, _, res = uturn
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = solve_direct(UTURN, n_nodes=30, constraint_tol=1e-4)
+    assert direct.success
+    assert abs(direct.cost - res.cost) <= 1e-5
+    assert abs(direct.tf - res.tf) <= 1e-4
+
+
+def test_touch_point_then_boundary_arc():
+    _, seed = penalty_seed(MIXED)
+    contacts = detect_contacts(MIXED, seed, seed.tf, band=1e-3)
+    res = solve_boundary_arc(MIXED, seed, contacts)
+    assert res.success, res.message
+    assert [a.kind for a in res.arcs] == ["free", "touch", "free", "boundary", "free"]
+    touch, arc = res.arcs[1], res.arcs[3]
+    assert touch.constraint == "obstacle 1" and touch.multiplier > 0.1
+    assert arc.multiplier["eta_min"] >= -1e-12
+    assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-9
+    assert max(abs(j) for j in res.H_jumps) <= 1e-10
+    # the small disc pushes the path inward: the arc starts earlier, J rises
+    assert arc.t_start < 1.3
+    assert 2.9327242 < res.cost < 2.9331
+
+
+def test_wrong_structure_is_not_accepted(uturn):
+    """Read as one touch point, the U-turn cuts the disc: reported, not hidden."""
+    seed, contacts, _ = uturn
+    touch = [replace(c, kind="touch") for c in contacts]
+    with pytest.warns(RuntimeWarning, match="boundary-arc solve failed"):
+        res = solve_boundary_arc(UTURN, seed, touch)
+    assert not res.success and res.status == 2
+    assert res.max_violation > 1e-3
