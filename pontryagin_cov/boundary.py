@@ -164,6 +164,11 @@ def arc_structure(problem, contacts):
     (entry and exit: the free arc between them is the boundary arc, as in
     `pontryagin_cov.indirect`); a ``'touch'`` contact a touch point.
 
+    Parameters
+    ----------
+    problem : SliceProblem
+    contacts : list of Contact
+
     Returns
     -------
     list of tuple

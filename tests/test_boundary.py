@@ -237,6 +237,14 @@ def test_touch_point_then_boundary_arc():
     # the small disc pushes the path inward: the arc starts earlier, J rises
     assert arc.t_start < 1.3
     assert 2.9327242 < res.cost < 2.9331
+    # the optimum, as the direct solver finds it (the touch-point route of
+    # solve_indirect verifies a local extremal passing the small disc on its
+    # far side instead, J = 3.0910)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = solve_direct(MIXED, n_nodes=40, constraint_tol=1e-4)
+    assert direct.success
+    assert abs(direct.cost - res.cost) <= 1e-5
 
 
 def test_wrong_structure_is_not_accepted(uturn):
