@@ -16,7 +16,8 @@ The route, for a slice with constraints:
    constraint violated anywhere (dense check), ``H = 0`` on every arc;
 3. if that fails, the penalty formulation (`NumericConditions` with ``mu > 0``)
    is solved by continuation on ``mu``; its solution seeds the multi-arc
-   problem again;
+   problem again, and where it rides on a circle over an interval, the
+   boundary-arc problem of `pontryagin_cov.boundary`;
 4. if that fails too, the penalty solution itself is returned, marked
    ``method='penalty'``, with its measured violation.
 """
@@ -720,6 +721,19 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
         if not contacts:
             failures.append(f"{name} seed: it touches no constraint")
             return None
+        if any(c.kind == "boundary" and problem.constraints[c.index].kind == "circle"
+               for c in contacts):
+            # A curved boundary arc: its own stacked BVP (pontryagin_cov.boundary).
+            from .boundary import solve_boundary_arc
+
+            res_b = solve_boundary_arc(problem, seed, contacts, tol=tol, max_nodes=max_nodes,
+                                       tolerances=tols, warn=False, seed_name=name)
+            if res_b.success:
+                res_b["niter"] = res_b.get("niter", 0) + niter
+                res_b["continuation_steps"] = steps
+                res_b["solve_time"] = time.perf_counter() - started
+                return res_b
+            failures.append(f"{name} seed, boundary arc: {res_b.message}")
         found, why = _solve_structures(problem, seed, seed.tf, contacts, tol=tol,
                                        max_nodes=max_nodes, tolerances=tols,
                                        quick=name == "guess")

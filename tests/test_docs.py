@@ -5,7 +5,7 @@ import inspect
 
 import pytest
 
-MODULES = ["problem", "conditions", "guess", "arcs", "indirect", "lgl", "direct", "verify",
+MODULES = ["problem", "conditions", "guess", "arcs", "indirect", "boundary", "lgl", "direct", "verify",
            "slice", "field", "planner", "metrics", "plotting", "results", "teaching"]
 
 

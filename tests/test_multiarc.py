@@ -239,3 +239,21 @@ def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
     res = solve_indirect(p, guess=guess)
     assert res.seed == "guess"
     verify_exact(res, p)
+
+
+def test_curved_boundary_arc_through_solve_indirect():
+    """A U-turn around a disc rides on it over an interval: solve_indirect's
+    route (penalty seed -> boundary-arc BVP) returns the exact extremal, not the
+    penalty one; tests/test_boundary.py checks it against the direct solver."""
+    p = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
+    res = solve_indirect(p)
+    assert res.success and res.method == "indirect" and res.seed == "penalty"
+    kinds = [a.kind for a in res.arcs]
+    assert kinds == ["free", "boundary", "free"]
+    assert res.max_violation <= 1e-9
+    a = res.arcs[1]
+    t = np.linspace(a.t_start, a.t_end, 101)
+    y = res.sol(t)
+    np.testing.assert_allclose(p.constraints[0].distance(y[0], y[1]), 0.0, atol=1e-8)
+    assert a.multiplier["eta_min"] >= -1e-12  # eta falls to 0 at the exit
+    assert res.cost == pytest.approx(2.932724235, rel=1e-8)  # direct N = 60: 2.932724222
