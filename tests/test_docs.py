@@ -14,16 +14,16 @@ def public_callables():
         mod = importlib.import_module(f"pontryagin_cov.{m}")
         for name in mod.__all__:
             obj = getattr(mod, name)
-            if callable(obj):
-                yield f"{m}.{name}", obj
+            try:
+                inspect.signature(obj)
+            except (TypeError, ValueError):
+                continue  # not callable, or a result type (an OptimizeResult dict)
+            yield f"{m}.{name}", obj
 
 
 @pytest.mark.parametrize("name, obj", list(public_callables()))
 def test_every_argument_is_documented(name, obj):
-    try:
-        sig = inspect.signature(obj)
-    except (TypeError, ValueError):
-        pytest.skip("no signature")
+    sig = inspect.signature(obj)
     doc = inspect.getdoc(obj) or ""
     assert doc, f"{name} has no docstring"
     missing = [p for p in sig.parameters
