@@ -26,3 +26,27 @@ def test_plan_report_field(tmp_path, monkeypatch):
     assert free.metrics.time == pytest.approx(50 * T_SWEEP, rel=1e-9)
     assert free.metrics.coverage_fraction == pytest.approx(1.0, abs=1e-9)
     assert os.path.exists("plan-example-output/plan.json")
+
+
+def test_weight_study_is_monotone(tmp_path, monkeypatch):
+    """Every slice trades time for energy along its Pareto front, so as w grows
+    the total time falls and the total energy rises (strictly: the free sweeps
+    alone are strict)."""
+    import sys
+
+    import numpy as np
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["weight_study.py", "3"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ns = runpy.run_path(str(EXAMPLES / "weight_study.py"), run_name="__main__")
+    rows = ns["rows"]
+    assert list(rows[:, 0]) == [0.1, 0.5, 0.9]
+    assert np.all(rows[:, 4] == rows[:, 5])  # every slice solved
+    assert np.all(np.diff(rows[:, 1]) < 0) and np.all(np.diff(rows[:, 2]) > 0)
+    # at w = 0.5 the plan costs at least 40 free sweeps (a constrained optimum
+    # never costs less than the free one)
+    cost = 0.5 * rows[1, 1] + 0.5 * rows[1, 2]
+    assert cost >= 40 * J_SWEEP * (1 - 1e-12)
+    assert (tmp_path / "weight_study.png").exists()
