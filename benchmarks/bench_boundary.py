@@ -6,8 +6,8 @@ Prints the route a boundary-arc solve would take inside `solve_indirect`
 (free extremal, penalty seed to a 5e-3 violation, `detect_contacts`,
 `solve_boundary_arc`) with its times, the touch-point structures' failure on
 the same seed (`_solve_structures`), J of penalty solutions at growing mu, and
-J of direct solutions; with ``--auto`` also today's `solve_indirect` (which
-returns the penalty solution).
+J of direct solutions; with ``--auto`` also `solve_indirect`'s whole route
+(which reaches this module through its penalty seed).
 """
 
 import argparse
@@ -102,7 +102,7 @@ def main():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             r = solve_indirect(UTURN)
-        print(f"\nsolve_indirect today: {r!r} in {time.perf_counter() - t:.2f} s\n  {r.message}")
+        print(f"\nsolve_indirect: {r!r} in {time.perf_counter() - t:.2f} s\n  {r.message}")
 
 
 if __name__ == "__main__":

@@ -4,6 +4,8 @@ Subcommands:
 
 * ``slice``: solve one slice and print tf, cost, energy, max |H|, max violation
   and the solve time (``--json`` for JSON);
+* ``compare``: the same slice by the indirect and the direct solver, side by
+  side, with one figure;
 * ``derive``: print the necessary conditions (plain text, LaTeX or Markdown);
 * ``plan``: plan the coverage of a field and write plan.json, metrics.csv and
   the figures (default: the report's Case 2).
@@ -157,7 +159,8 @@ def _add_plan_parser(sub):
         "slice per sweep (Algorithm 1), metrics and figures. Default: the report's Case 2 "
         "(10 x 10 field, r = 0.125, w = 0.5, 10 random obstacles with seed 0). Writes "
         "plan.json, metrics.csv and the figures into --out. Exit status: 0 all slices "
-        "solved, 1 some slice failed, 3 some slice infeasible (none failed).",
+        "solved, 1 some slice failed, 2 bad input or a refused overwrite, 3 some slice "
+        "infeasible (none failed).",
     )
     p.add_argument("--field", metavar="FILE",
                    help='JSON field {"vertices": [[x, y], ...]} (default: the 10 x 10 square)')

@@ -24,8 +24,9 @@ Pipeline
    obstacles spanning the corridor, or an end inside an obstacle) are found
    geometrically, reported with the obstacles responsible, and marked
    ``status = 6``; the plan goes on.
-6. Turns are recorded as straight connectors and counted; they are not
-   optimised (as in the report).
+6. Turns are recorded as straight connectors and counted, as in the report,
+   or (``turns='optimal'``, alternating sweeps only) each solved as its own
+   minimum time/energy problem between the two sweeps' end states.
 """
 
 import csv
@@ -429,8 +430,11 @@ def _optimal_turns(geometry, w, connectors, n_samples=101):
         xb = b.frame.state_to_field(b.problem.x0)[:, 0]
         res = solve_indirect(SliceProblem(xa, xb, w))
         turns.append(res)
-        t = np.linspace(0.0, res.tf, n_samples)
-        paths.append(res.sol(t)[:2])
+        if res.success:
+            t = np.linspace(0.0, res.tf, n_samples)
+            paths.append(res.sol(t)[:2])
+        else:  # reported in the result; the straight connector is drawn
+            paths.append(connectors[k])
     return turns, paths
 
 
@@ -751,6 +755,12 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
     if turns not in ("straight", "optimal"):
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {turns!r}.")
+    if turns == "optimal" and (alternate is False or (alternate is None and preset == "report")):
+        raise ValueError(
+            "`turns`='optimal' needs alternating sweeps: with every sweep in the same "
+            "direction (preset 'report') the move from one sweep's end to the next one's "
+            "start crosses the field, which is no turn."
+        )
     if warm_start not in ("auto", True, False):
         raise ValueError(f"`warm_start` must be 'auto', True or False, got {warm_start!r}.")
     obstacles = as_obstacles(obstacles)
