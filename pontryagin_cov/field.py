@@ -59,6 +59,7 @@ __all__ = [
     "save_obstacles",
     "random_obstacles",
     "check_obstacles",
+    "field_and_radius",
 ]
 
 logger = logging.getLogger(__name__)
@@ -371,6 +372,22 @@ def as_obstacles(obstacles, name="obstacles"):
     if isinstance(obstacles, (str, bytes, os.PathLike)):
         raise ValueError(f"`{name}` must be a sequence of circles; use load_obstacles(path) for a file.")
     return tuple(_circle(f"{name}[{i}]", ob) for i, ob in enumerate(obstacles))
+
+
+def field_and_radius(field, radius):
+    """Validate a planner's ``field`` (a `Field`) and coverage ``radius`` (> 0).
+
+    Returns the radius as a float; raises TypeError/ValueError naming the argument.
+    """
+    if not isinstance(field, Field):
+        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
+    try:
+        r = float(radius)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`radius` must be a positive number, got {radius!r}.") from exc
+    if not math.isfinite(r) or r <= 0:
+        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
+    return r
 
 
 def load_obstacles(path):

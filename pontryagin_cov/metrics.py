@@ -33,7 +33,7 @@ import logging
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .field import Field, as_obstacles
+from .field import as_obstacles, field_and_radius
 
 __all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration"]
 
@@ -181,14 +181,7 @@ def coverage_metrics(
     """
     import shapely
 
-    if not isinstance(field, Field):
-        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
-    try:
-        radius = float(radius)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"`radius` must be a positive number, got {radius!r}.") from exc
-    if not np.isfinite(radius) or radius <= 0:
-        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
+    radius = field_and_radius(field, radius)
     obstacles = as_obstacles(obstacles)
     paths = [None if p is None else _path(f"paths[{i}]", p) for i, p in enumerate(paths)]
     connectors = [_path(f"connectors[{i}]", c) for i, c in enumerate(connectors)]

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .field import Field, as_obstacles, check_obstacles, msa_direction
+from .field import Field, as_obstacles, check_obstacles, field_and_radius, msa_direction
 from .metrics import coverage_metrics, path_length as path_length_of
 from .problem import Circle, SliceProblem
 from .results import SliceResult
@@ -312,14 +312,7 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
     msa : MSAResult or None
         None when `theta` was given.
     """
-    if not isinstance(field, Field):
-        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
-    try:
-        r = float(radius)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"`radius` must be a positive number, got {radius!r}.") from exc
-    if not math.isfinite(r) or r <= 0:
-        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
+    r = field_and_radius(field, radius)
     if preset not in _PRESETS:
         raise ValueError(f"`preset` must be one of {_PRESETS}, got {preset!r}.")
     v = float(boundary_speed)
