@@ -396,7 +396,8 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
                  flips=(), _current=None):
     """Active-set loop on the touch points.
 
-    Returns ``((res, bvp, trajectory, niter), message)``, or ``(None, why)``.
+    Returns ``((res, bvp, trajectory, niter, dense_violation), message)``, or
+    ``(None, why)``.
     """
     nc = necessary_conditions()
     pruned = _current
@@ -449,7 +450,7 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
                                         max_updates=1, _current=pruned)
                 if found is not None:
                     return found, "exact multi-arc extremal"
-            return (res, bvp, traj, niter), "exact multi-arc extremal"
+            return (res, bvp, traj, niter, (worst, per)), "exact multi-arc extremal"
         # An unlisted violation: add it as a contact and solve again.
         name, (dmin, tmin) = min(per.items(), key=lambda kv: kv[1][0])
         index = next(i for i, c in enumerate(problem.constraints) if c.name == name)
@@ -740,9 +741,10 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
         if found is None:
             failures.append(f"{name} seed: {why}")
             return None
-        r, bvp, traj, n_exact = found
+        r, bvp, traj, n_exact, checked_exact = found
         return build_result(problem, traj, method="indirect", converged=True,
                             message=why, tolerances=tols, H_of_y=num0.H,
+                            violation=checked_exact,
                             niter=niter + n_exact, n_nodes=r.x.size,
                             continuation_steps=steps, arcs=bvp.arcs(r), seed=name,
                             solve_time=time.perf_counter() - started, **common)
