@@ -258,9 +258,11 @@ def _cmd_plan(args):
     print(f"slices             {len(plan.slices)} (solved {plan.n_solved}, failed "
           f"{plan.n_failed}, infeasible {plan.n_infeasible}); turns {t['n_turns']}")
     if plan.cross_check:
-        bad = plan.cross_check_disagree
-        print(f"cross-check        on: {plan.n_solved - len(bad)} of {plan.n_solved} agree"
-              + (f"; disagree on slices {bad}" if bad else ""))
+        bad, failed = plan.cross_check_disagree, plan.get("cross_check_failed", [])
+        checked = plan.n_solved - len(failed)
+        print(f"cross-check        on: {checked - len(bad)} of {checked} agree"
+              + (f"; disagree on slices {bad}" if bad else "")
+              + (f"; the other method failed on slices {failed}" if failed else ""))
     else:
         print("cross-check        off")
     for key in ("time", "energy", "cost", "area_covered", "coverage_fraction", "overlap",

@@ -553,6 +553,8 @@ class CoveragePlan(OptimizeResult):
         Whether the slices were cross-checked (False when requested but unavailable).
     cross_check_disagree : list of int
         Slices whose two solutions disagree beyond the cross-check tolerances.
+    cross_check_failed : list of int
+        Slices where the cross-checking method itself failed (no verdict).
     field_exit : float
         Farthest any solved path leaves the field (a distance, >= 0).
     solve_time : float
@@ -619,6 +621,7 @@ class CoveragePlan(OptimizeResult):
             "success": bool(self.success),
             "message": self.message,
             "cross_check_disagree": list(self.cross_check_disagree),
+            "cross_check_failed": list(self.get("cross_check_failed", [])),
             "field_exit": self.field_exit,
             "solve_time": self.solve_time,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
@@ -819,8 +822,11 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         connectors=connectors, include_connectors=include_connectors,
         reference_path_length=sum(sl.length for sl, s in zip(geometry, ok) if s),
     )
-    disagree = [r["index"] for r in results
-                if r.get("cross_check") is not None and not r["cross_check"].agree]
+    checks = [(r["index"], r["cross_check"]) for r in results if r.get("cross_check") is not None]
+    disagree = [k for k, cc in checks if all(cc.success) and not cc.agree]
+    other_failed = [k for k, cc in checks if not all(cc.success)]
+    if other_failed:
+        logger.warning("cross-check: the other method failed on slices %s", other_failed)
     if disagree:
         logger.warning("cross-check disagrees on slices %s", disagree)
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
@@ -849,6 +855,6 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         n_solved=n_ok, n_failed=n_fail, n_infeasible=n_inf, success=n_fail == 0,
         status=status, message=message, cross_check=checked, warm_start=warm_start,
         alternate=bool(alternate), solve_time=solve_time, field_exit=field_exit,
-        cross_check_disagree=disagree, turns=turn_results, turn_totals=turn_totals,
+        cross_check_disagree=disagree, cross_check_failed=other_failed, turns=turn_results, turn_totals=turn_totals,
         wall_time=time.perf_counter() - wall0,
     )

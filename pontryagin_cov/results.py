@@ -219,8 +219,12 @@ class CrossCheck:
     max_hamiltonian : (float, float)
         ``max |H|`` of each solution.
     agree : bool
-        Whether every difference is within its tolerance.
+        Whether both solutions succeeded and every difference is within its
+        tolerance.
     tolerances : dict
+    success : (bool, bool)
+        Whether each solution succeeded: a failed counterpart is reported as
+        such, not as a disagreement of two solutions.
     """
 
     cost_rel_diff: float
@@ -230,3 +234,4 @@ class CrossCheck:
     max_hamiltonian: tuple
     agree: bool
     tolerances: dict = field(default_factory=dict)
+    success: tuple = (True, True)

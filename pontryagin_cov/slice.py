@@ -84,8 +84,9 @@ def cross_check(a, b, *, n=1001, tolerances=None):
     dx = float(np.max(np.abs(ya[:4] - yb[:4])))
     dlam = float(np.max(np.abs(ya[4:] - yb[4:])))
     diffs = {"cost_rtol": cost_rel, "tf_atol": tf_diff, "state_atol": dx, "costate_atol": dlam}
-    # NaN (a failed measurement) never agrees.
-    agree = all(diffs[k] <= tol[k] for k in diffs)
+    # NaN (a failed measurement) never agrees, nor does a failed solution.
+    success = (bool(a.get("success", True)), bool(b.get("success", True)))
+    agree = all(diffs[k] <= tol[k] for k in diffs) and all(success)
     return CrossCheck(
         cost_rel_diff=cost_rel,
         tf_diff=tf_diff,
@@ -94,6 +95,7 @@ def cross_check(a, b, *, n=1001, tolerances=None):
         max_hamiltonian=(float(a.max_hamiltonian), float(b.max_hamiltonian)),
         agree=bool(agree),
         tolerances=tol,
+        success=success,
     )
 
 
@@ -184,7 +186,15 @@ def solve_slice(problem, method="indirect", *, warm_start="direct", cross_check=
     if cross_check:
         cc = _compare(main, other, tolerances=cross_check_tolerances)
         main["cross_check"] = cc
-        if not cc.agree:
+        if not all(cc.success):
+            failed = [r for r in (main, other) if not r.success]
+            warnings.warn(
+                "no cross-check verdict: the " + " and the ".join(
+                    f"{r.method} solve failed ({r.message})" for r in failed),
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        elif not cc.agree:
             warnings.warn(
                 f"{main.method} and {other.method} solutions disagree: "
                 f"rel. dJ = {cc.cost_rel_diff:.3g}, dtf = {cc.tf_diff:.3g}, "

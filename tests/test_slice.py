@@ -115,3 +115,21 @@ def test_cross_check_bad_tolerance_key():
     r = solve_direct(p, n_nodes=12)
     with pytest.raises(ValueError, match="`tolerances`"):
         cross_check(r, r, tolerances={"J": 1.0})
+
+
+def test_failed_counterpart_is_no_disagreement():
+    """A direct solve stopped after two iterations fails: the cross-check says
+    so (success flags) instead of reporting two solutions that disagree."""
+    import warnings as _w
+
+    from pontryagin_cov import Circle, SliceProblem, cross_check, solve_direct, solve_indirect
+
+    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
+                     obstacles=[Circle(5, 0.30, 0.15)])
+    exact = solve_indirect(p)
+    with _w.catch_warnings():
+        _w.simplefilter("ignore", RuntimeWarning)
+        stopped = solve_direct(p, n_nodes=40, max_iter=2)
+    assert not stopped.success
+    cc = cross_check(exact, stopped)
+    assert cc.success == (True, False) and not cc.agree
