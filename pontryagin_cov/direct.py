@@ -624,6 +624,14 @@ def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, 
     return stages
 
 
+def _solve_from(tr, y_of_t, u_of_t, h, tol, max_iter, scaled):
+    """One NLP solve of transcription ``tr`` from a guess: ``(res, X, U, h, trajectory)``."""
+    z0 = tr.guess_from(y_of_t, u_of_t, h)
+    res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+    X, U, h = tr.unpack(res.x)
+    return res, X, U, h, _trajectory(tr, X, U, h)
+
+
 def _solve_nlp(tr, z0, tol, max_iter, scale=None):
     """SLSQP on the scaled variables ``z = scale * zs`` (multipliers are unaffected)."""
     sc = np.ones(tr.n_free) if scale is None else np.asarray(scale, dtype=float)
@@ -990,11 +998,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
                                          fractions=h / h.sum(), free_breaks=free_breaks,
                                          touches=[(j + 1, c) for j, (_, c) in enumerate(contacts)],
                                          windows=win)
-                z0 = tr.guess_from(y_of_t, u_of_t, h)
-                res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+                res, X, U, h, traj = _solve_from(tr, y_of_t, u_of_t, h, tol, max_iter, scaled)
                 nit += int(res.nit)
-                X, U, h = tr.unpack(res.x)
-                traj = _trajectory(tr, X, U, h)
                 y_of_t, u_of_t = traj, traj.control
                 t_dip, c_dip = _dipping_points(tr, traj, 0.1 * constraint_tol)
                 if not res.success:
@@ -1041,11 +1046,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
             extra = np.zeros(0)
             for _ in range(int(max_refine) + 1):
                 tr = DirectTranscription(problem, n_coarse, check_points, extra)
-                z0 = tr.guess_from(y_of_t, u_of_t, h)
-                res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+                res, X, U, h, traj = _solve_from(tr, y_of_t, u_of_t, h, tol, max_iter, scaled)
                 niter += int(res.nit)
-                X, U, h = tr.unpack(res.x)
-                traj = _trajectory(tr, X, U, h)
                 y_of_t, u_of_t = traj, traj.control
                 t_dip, _ = _dipping_points(tr, traj, CONTACT_EPS)
                 if not res.success or t_dip.size == 0:

@@ -39,6 +39,15 @@ def _figure(**kw):
     return Figure(**kw)
 
 
+def _save(fig, path, fmt, dpi=150):
+    """Render ``fig`` in format ``fmt`` and write it to ``path`` atomically; returns the path."""
+    from .planner import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi)
+    return atomic_write_bytes(str(path), buf.getvalue())
+
+
 def _solved(plan):
     return [(sl, res) for sl, res in zip(plan.geometry, plan.slices) if res.success]
 
@@ -234,7 +243,6 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
         The written files: ``coverage``, ``cumulative``, ``states_controls``
         and ``costates_hamiltonian``, one per format.
     """
-    from .planner import atomic_write_bytes
 
     formats = (formats,) if isinstance(formats, str) else tuple(formats)
     for f in formats:
@@ -250,10 +258,7 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
     written = []
     for name, fig in figures.items():
         for f in formats:
-            buf = io.BytesIO()
-            fig.savefig(buf, format=f, dpi=dpi)
-            written.append(atomic_write_bytes(os.path.join(out_dir, f"{name}.{f}"),
-                                              buf.getvalue()))
+            written.append(_save(fig, os.path.join(out_dir, f"{name}.{f}"), f, dpi))
     logger.info("wrote %d figures into %s", len(written), out_dir)
     return written
 
@@ -291,11 +296,7 @@ def plot_comparison(indirect, direct, path=None):
     fig.suptitle("indirect (lines) vs direct LGL (markers at the nodes)")
     fig.tight_layout()
     if path is not None:
-        from .planner import atomic_write_bytes
-
-        buf = io.BytesIO()
-        fig.savefig(buf, format=os.path.splitext(str(path))[1].lstrip(".") or "png", dpi=150)
-        atomic_write_bytes(str(path), buf.getvalue())
+        _save(fig, path, os.path.splitext(str(path))[1].lstrip(".") or "png")
     return fig
 
 
@@ -351,9 +352,5 @@ def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
     ax_l.legend(fontsize=8)
     fig.tight_layout()
     if path is not None:
-        from .planner import atomic_write_bytes
-
-        buf = io.BytesIO()
-        fig.savefig(buf, format=os.path.splitext(str(path))[1].lstrip(".") or "png", dpi=150)
-        atomic_write_bytes(str(path), buf.getvalue())
+        _save(fig, path, os.path.splitext(str(path))[1].lstrip(".") or "png")
     return fig
