@@ -243,7 +243,6 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
         The written files: ``coverage``, ``cumulative``, ``states_controls``
         and ``costates_hamiltonian``, one per format.
     """
-
     formats = (formats,) if isinstance(formats, str) else tuple(formats)
     for f in formats:
         if f not in FORMATS:
