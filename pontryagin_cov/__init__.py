@@ -3,32 +3,46 @@
 A field is swept back and forth; each sweep (a slice) is a minimum time/energy
 optimal-control problem solved from Pontryagin's necessary conditions, which
 SymPy derives and `scipy.integrate.solve_bvp` solves.
+
+The public names are imported on first use (PEP 562), so ``import
+pontryagin_cov`` and ``pontryagin-cov --help`` load neither SymPy nor the
+solvers.
 """
 
-from .problem import Circle, SliceProblem
-from .conditions import NecessaryConditions, necessary_conditions
-from .guess import FreeExtremal, free_extremal
-from .indirect import solve_indirect
-from .direct import solve_direct
-from .slice import cross_check, solve_slice
-from .results import Arc, CrossCheck, SliceFailure, SliceResult, Trajectory
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "Arc",
-    "Circle",
-    "CrossCheck",
-    "FreeExtremal",
-    "NecessaryConditions",
-    "SliceFailure",
-    "SliceProblem",
-    "SliceResult",
-    "Trajectory",
-    "free_extremal",
-    "necessary_conditions",
-    "solve_indirect",
-    "solve_direct",
-    "solve_slice",
-    "cross_check",
-]
+# public name -> submodule that defines it
+_EXPORTS = {
+    "Circle": "problem",
+    "SliceProblem": "problem",
+    "NecessaryConditions": "conditions",
+    "necessary_conditions": "conditions",
+    "FreeExtremal": "guess",
+    "free_extremal": "guess",
+    "solve_indirect": "indirect",
+    "solve_direct": "direct",
+    "cross_check": "slice",
+    "solve_slice": "slice",
+    "Arc": "results",
+    "CrossCheck": "results",
+    "SliceFailure": "results",
+    "SliceResult": "results",
+    "Trajectory": "results",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'pontryagin_cov' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -177,9 +177,13 @@ def _add_plan_parser(sub):
                    "(default 1)")
     p.add_argument("--method", choices=("indirect", "direct"), default="indirect",
                    help="slice solver (default indirect)")
-    p.add_argument("--no-cross-check", dest="cross_check", action="store_false",
-                   help="skip the cross-check against the other method (it is done by "
-                   "default where the direct solver exists)")
+    p.add_argument("--cross-check", dest="cross_check", choices=("warm", "cold"),
+                   default="warm",
+                   help="cross-check every slice by the other method: 'warm' (default), the "
+                   "direct solve starts from the indirect solution with its breaks at the "
+                   "touch times; 'cold', an independent direct solve from the closed form")
+    p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
+                   help="skip the cross-check")
     p.add_argument("--preset", choices=("report",),
                    help="'report': the original code's corridors and every sweep in the "
                    "same direction")
@@ -260,7 +264,7 @@ def _cmd_plan(args):
     if plan.cross_check:
         bad, failed = plan.cross_check_disagree, plan.get("cross_check_failed", [])
         checked = plan.n_solved - len(failed)
-        print(f"cross-check        on: {checked - len(bad)} of {checked} agree"
+        print(f"cross-check        {plan.cross_check}: {checked - len(bad)} of {checked} agree"
               + (f"; disagree on slices {bad}" if bad else "")
               + (f"; the other method failed on slices {failed}" if failed else ""))
     else:

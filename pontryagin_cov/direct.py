@@ -61,10 +61,9 @@ of the ``mu_c`` of the rows around the touch: ``constraint_multipliers``.
 BLAS threads. SLSQP works with dense matrices of a few hundred rows through
 BLAS/LAPACK calls; on such small problems a multi-threaded BLAS spends more
 time synchronising threads than computing. `solve_direct` therefore limits
-BLAS to one thread for the duration of the solve when `threadpoolctl` is
-importable (``blas_threads=1``, the default; ``None`` leaves BLAS alone).
-Without `threadpoolctl`, set ``OPENBLAS_NUM_THREADS=1`` (or
-``OMP_NUM_THREADS=1``, ``MKL_NUM_THREADS=1``) before starting Python.
+BLAS to one thread for the duration of the solve (``blas_threads=1``, the
+default; ``None`` leaves BLAS alone), through `threadpoolctl`, a core
+dependency: no environment variable is needed.
 
 References
 ----------
@@ -73,13 +72,13 @@ References
 .. [2] A. E. Bryson, Y.-C. Ho, "Applied Optimal Control", 1975, sec. 3.11.
 """
 
-import contextlib
 import logging
 import time
 
 import numpy as np
 from scipy.optimize import minimize
 
+from ._threads import blas_threads as _blas_threads
 from .conditions import necessary_conditions
 from .guess import free_extremal
 from .lgl import LGL
@@ -89,22 +88,6 @@ from .verify import Tolerances, build_result
 __all__ = ["solve_direct", "DirectTranscription"]
 
 logger = logging.getLogger(__name__)
-
-
-@contextlib.contextmanager
-def _blas_threads(limit):
-    """Limit BLAS threads within the block if `threadpoolctl` is importable."""
-    if limit is None:
-        yield None
-        return
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        logger.debug("threadpoolctl not importable: BLAS threads left unchanged")
-        yield None
-        return
-    with threadpool_limits(limits=int(limit), user_api="blas") as ctl:
-        yield ctl
 
 
 class DirectTranscription:
@@ -718,6 +701,40 @@ def _contacts(problem, traj, eps, arc_min, t_nodes=None):
     return sorted(found, key=lambda tc: tc[0])
 
 
+class _Timed:
+    """A guess ``y_of_t`` with its final time, in the shape `_contacts` takes."""
+
+    def __init__(self, y_of_t, tf):
+        self.y_of_t, self.tf = y_of_t, float(tf)
+
+    def __call__(self, t):
+        return np.asarray(self.y_of_t(t), dtype=float)
+
+
+def _guess_contacts(problem, guess, y_of_t, tf):
+    """Contacts ``[(t, constraint), ...]`` of a guess, for ``contacts='guess'``.
+
+    An exact solution lists its junctions (``guess.arcs``): every touch point
+    is a contact, a boundary arc its entry and exit. A guess without arcs is
+    scanned like a coarse path, at a depth of ``1e-7``: an exact path touches
+    its boundary tangentially and stays within ``CONTACT_EPS`` of it over a
+    long stretch (a touch of a corridor edge with curvature 0.012 is within
+    1e-3 over 0.8 s), which would read as a boundary arc.
+    """
+    arcs = getattr(guess, "arcs", None)
+    if not arcs:
+        return _contacts(problem, _Timed(y_of_t, tf), 1e-7, ARC_MIN * tf)
+    by_name = {c.name: c for c in problem.constraints}
+    found = []
+    for arc in arcs:
+        if arc.kind == "touch":
+            found.append((float(arc.t_start), by_name[arc.constraint]))
+        elif arc.kind == "boundary":
+            c = by_name[arc.constraint]
+            found.extend([(float(arc.t_start), c), (float(arc.t_end), c)])
+    return sorted(found, key=lambda tc: tc[0])
+
+
 def _merge_contacts(contacts, tf, gap):
     """Contacts sorted, none closer than ``gap`` to another or to 0 and ``tf`` (first kept)."""
     out = []
@@ -859,9 +876,9 @@ def _costates(tr, res):
     return lam, out
 
 
-def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10, max_iter=500,
-                 check_points=1, max_refine=6, constraint_tol=1e-6, scaled=True,
-                 hamiltonian_tol=None, blas_threads=1, raise_on_failure=False):
+def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="coarse",
+                 tol=1e-10, max_iter=500, check_points=1, max_refine=6, constraint_tol=1e-6,
+                 scaled=True, hamiltonian_tol=None, blas_threads=1, raise_on_failure=False):
     """Solve one slice by the direct LGL pseudospectral method (SLSQP).
 
     Parameters
@@ -889,6 +906,15 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
         re-placed (up to ``max_refine`` rounds); if this fails, the solve
         falls back to one interval. Without constraints: one interval. An
         int ``K``: ``K`` segments of fixed equal duration.
+    contacts : {'coarse', 'guess'}
+        Where ``segments='auto'`` finds the contacts: ``'coarse'`` (default)
+        by the coarse single-interval solve from ``guess``, an independent
+        cold solve; ``'guess'`` on ``guess`` itself (it must be given), with
+        no coarse solve: the segment breaks start at the guess's contacts,
+        e.g. the touch times of an exact indirect solution (the warm
+        cross-check of `~pontryagin_cov.slice.solve_slice`). The breaks stay
+        free and contacts that move off their junctions are re-placed as
+        with ``'coarse'``.
     guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
         Initial guess: ``sol(t)`` returns ``y = (x, lam)`` with shape (8, m);
         the control is ``sol.control(t)`` when it exists, else
@@ -918,8 +944,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
         of a solution with a touch point is a polynomial through a jump, so its
         ``H`` is not small near the touch even when the primal is accurate.
     blas_threads : int or None
-        BLAS threads during the solve (needs `threadpoolctl`, imported lazily;
-        see the module notes). ``None`` leaves BLAS alone.
+        BLAS threads during the solve (see the module notes). ``None``
+        leaves BLAS alone.
     raise_on_failure : bool
         Raise `~pontryagin_cov.results.SliceFailure` instead of returning
         ``success=False``.
@@ -963,6 +989,10 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
     7.745967
     """
     stages = _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments)
+    if contacts not in ("coarse", "guess"):
+        raise ValueError(f"`contacts` must be 'coarse' or 'guess', got {contacts!r}.")
+    if contacts == "guess" and guess is None:
+        raise ValueError("`contacts='guess'` needs a `guess` to take the contacts from.")
     if hamiltonian_tol is not None and not (np.isfinite(hamiltonian_tol) and hamiltonian_tol > 0):
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
@@ -1030,7 +1060,14 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", tol=1e-10,
         return tr, res, t_dip, nit, refinements, contacts
 
     with _blas_threads(blas_threads):
-        if auto:
+        if auto and contacts == "guess":
+            # The guess's own contacts place the breaks: no coarse solve.
+            contacts = _merge_contacts(_guess_contacts(problem, guess, y_of_t, tf0), tf0,
+                                       BREAK_GAP * tf0)
+            h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf0]]))
+            if len(stages) > 1:
+                stages = stages[1:]
+        elif auto:
             # A coarse single-interval solve locates the contacts; the segment
             # breaks go there (free), where the exact control has its kinks.
             if len(stages) > 1:

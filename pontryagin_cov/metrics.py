@@ -73,6 +73,10 @@ class CoverageMetrics(OptimizeResult):
         ``'coverage_fraction'``, ``'time'``, ``'energy'``, ``'cost'`` and
         ``'path_length'``: the report's Figs. 11 and 13.
     include_connectors : bool
+    free_region, covered_region : shapely geometry
+        The free area (field minus discs) and the union of the swaths within
+        it, from which the areas above are measured (the coverage figure
+        draws them).
     """
 
     def totals(self):
@@ -264,4 +268,6 @@ def coverage_metrics(
         },
         include_connectors=bool(include_connectors),
         radius=radius,
+        free_region=free,
+        covered_region=union,
     )

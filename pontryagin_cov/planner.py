@@ -480,35 +480,28 @@ def _infeasible_result(sl):
 
 
 def _solver(method, cross_check):
-    """The slice solver for `method`, and whether a cross-check is actually done."""
-    if cross_check:
-        try:
-            from .slice import solve_slice
-        except ImportError:
-            logger.warning("cross-check requested but pontryagin_cov.slice is not available: "
-                           "cross-check off")
-        else:
-            def run(problem, guess, options):
-                # solve_slice seeds the indirect solve with its own direct solution.
-                key = "indirect_options" if method == "indirect" else "direct_options"
-                return solve_slice(problem, method=method, cross_check=True,
-                                   **{key: options})
-            return run, True
+    """The slice solver ``run(problem, guess, options)`` for `method`, and the cross-check mode."""
+    from .slice import _cross_check_mode, solve_slice
+
+    mode = _cross_check_mode(cross_check)
+    if mode is not None:
+        key = "indirect_options" if method == "indirect" else "direct_options"
+
+        def run(problem, guess, options):
+            return solve_slice(problem, method=method, cross_check=mode,
+                               guess=guess if method == "indirect" else None, **{key: options})
+        return run, mode
     if method == "indirect":
         from .indirect import solve_indirect
 
         def run(problem, guess, options):
             return solve_indirect(problem, guess=guess, **options)
     else:
-        try:
-            from .direct import solve_direct
-        except ImportError as exc:
-            raise ValueError("`method` 'direct' needs pontryagin_cov.direct, which is not "
-                             "available in this installation.") from exc
+        from .direct import solve_direct
 
         def run(problem, guess, options):
             return solve_direct(problem, **options)
-    return run, False
+    return run, None
 
 
 def _sample(sl, res, n):
@@ -549,8 +542,8 @@ class CoveragePlan(OptimizeResult):
     status : int
         0 all solved; 1 some slice failed; 2 some slice infeasible (and none failed).
     message : str
-    cross_check : bool
-        Whether the slices were cross-checked (False when requested but unavailable).
+    cross_check : {'warm', 'cold'} or None
+        How the slices were cross-checked (`plan_coverage`), ``None`` when not.
     cross_check_disagree : list of int
         Slices whose two solutions disagree beyond the cross-check tolerances.
     cross_check_failed : list of int
@@ -683,7 +676,7 @@ def _jsonable(v):
 
 
 def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset=None,
-                  method="indirect", cross_check=False, *, theta=None, alternate=None,
+                  method="indirect", cross_check=None, *, theta=None, alternate=None,
                   warm_start=False, include_connectors=False, solver_options=None,
                   progress=None, x1_bounds=True, turns="straight"):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
@@ -704,10 +697,13 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         and every sweep solved in the same direction.
     method : {'indirect', 'direct'}
         Slice solver: `~pontryagin_cov.indirect.solve_indirect` or the direct solver.
-    cross_check : bool
+    cross_check : {'warm', 'cold'} or None
         Cross-check each slice against the other method through
-        ``pontryagin_cov.slice.solve_slice``; turned off, with a logged warning,
-        where that module is not available.
+        `~pontryagin_cov.slice.solve_slice` (``True`` is ``'warm'``, ``False``
+        is ``None``): ``'warm'``, the direct solve starts from the indirect
+        solution with its breaks at the touch times; ``'cold'``, an
+        independent direct solve from the closed form (what each proves:
+        `~pontryagin_cov.slice.solve_slice`, Notes).
     theta : float, optional
         Sweep-line direction (radians); default MSA.
     alternate : bool, optional

@@ -32,6 +32,10 @@ logger = logging.getLogger(__name__)
 
 FORMATS = ("png", "pdf", "svg")
 
+#: Samples per slice in the time-trace figures (a 3.5-inch panel at 150 dpi
+#: is about 500 pixels wide; a slice's output grid can hold thousands).
+TRACE_POINTS = 400
+
 
 def _figure(**kw):
     from matplotlib.figure import Figure
@@ -87,25 +91,20 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     -------
     matplotlib.figure.Figure
     """
-    import shapely
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
-    from .metrics import _swath
-
     if ax is None:
-        fig = _figure(figsize=(7, 7.6), layout="constrained")
+        fig = _figure(figsize=(7, 7.6))
+        fig.subplots_adjust(left=0.09, right=0.97, bottom=0.14, top=0.95)
         ax = fig.add_subplot()
     else:
         fig = ax.figure
     field = plan.field
     paths = plan.paths()
-    if shade and any(p is not None for p in paths):
-        free = field.polygon()
-        for o in plan.obstacles:
-            free = free.difference(shapely.Point(o.x, o.y).buffer(o.r, quad_segs=32))
-        cover = shapely.union_all([_swath(p, plan.radius, 16) for p in paths if p is not None])
-        _add_polygon(ax, cover.intersection(free), facecolor="0.85", edgecolor="none",
-                     label="covered", zorder=1)
+    covered = plan.metrics.get("covered_region")
+    if shade and covered is not None and not covered.is_empty:
+        # the union the metrics measured, not a second overlay
+        _add_polygon(ax, covered, facecolor="0.85", edgecolor="none", label="covered", zorder=1)
     ax.add_patch(PolygonPatch(field.vertices, closed=True, fill=False, edgecolor="k", lw=1.5,
                               zorder=3))
     for o in plan.obstacles:
@@ -152,7 +151,8 @@ def plot_cumulative(plan):
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(figsize=(11, 3.5), layout="constrained")
+    fig = _figure(figsize=(11, 3.5))
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.15, top=0.96, wspace=0.3)
     cum = plan.metrics.cumulative
     k = np.arange(1, len(plan.slices) + 1)
     for ax, key, label in zip(fig.subplots(1, 3), ("area", "time", "energy"),
@@ -192,11 +192,23 @@ def plot_states_controls(plan, slices=None):
 
 def _traces(plan, slices, labels, rows_of):
     """A 2 x 3 grid of time traces, one line per slice, one panel per label."""
-    fig = _figure(figsize=(11, 6), layout="constrained")
+    fig = _figure(figsize=(11, 6))
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.09, top=0.97, wspace=0.3, hspace=0.28)
     axes = fig.subplots(2, 3).ravel()
+    from matplotlib.collections import LineCollection
+
+    lines = [[] for _ in labels]
     for sl, res in _each_slice(plan, slices):
-        for ax, row in zip(axes, rows_of(res)):
-            ax.plot(res.t, row, lw=0.7)
+        # at most TRACE_POINTS per line: the figure shows no more
+        keep = np.unique(np.linspace(0, res.t.size - 1, min(res.t.size, TRACE_POINTS)).astype(int))
+        for panel, row in zip(lines, rows_of(res)):
+            panel.append(np.column_stack([res.t[keep], np.asarray(row, dtype=float)[keep]]))
+    colors = [f"C{i % 10}" for i in range(len(lines[0]))]
+    for ax, panel in zip(axes, lines):
+        if panel:
+            # one artist per panel, one colour per slice as ax.plot would cycle
+            ax.add_collection(LineCollection(panel, colors=colors, linewidths=0.7))
+            ax.autoscale_view()
     for ax, lab in zip(axes, labels):
         ax.set_xlabel("t")
         ax.set_ylabel(lab)

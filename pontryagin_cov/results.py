@@ -225,6 +225,12 @@ class CrossCheck:
     success : (bool, bool)
         Whether each solution succeeded: a failed counterpart is reported as
         such, not as a disagreement of two solutions.
+    mode : {'warm', 'cold'} or None
+        How the counterpart was solved (`~pontryagin_cov.slice.solve_slice`):
+        ``'cold'``, independently from the closed form with its own search
+        for the contacts; ``'warm'``, from the other solution with its
+        segment breaks at that solution's contacts. ``None`` when the two
+        solutions were compared as given (`~pontryagin_cov.slice.cross_check`).
     """
 
     cost_rel_diff: float
@@ -235,3 +241,4 @@ class CrossCheck:
     agree: bool
     tolerances: dict = field(default_factory=dict)
     success: tuple = (True, True)
+    mode: object = None

@@ -31,8 +31,12 @@ CROSS_CHECK_TOLERANCES = {
     "costate_atol": np.inf,
 }
 
+#: LGL nodes of a warm cross-check (see `solve_slice`, ``n_nodes``).
+WARM_NODES = 16
+
 _METHODS = ("indirect", "direct")
-_WARM_STARTS = ("direct", "analytic")
+_WARM_STARTS = ("analytic", "direct")
+_CROSS_CHECKS = ("warm", "cold", None)
 
 
 def cross_check(a, b, *, n=1001, tolerances=None):
@@ -103,8 +107,8 @@ def cross_check(a, b, *, n=1001, tolerances=None):
 _compare = cross_check
 
 
-def solve_slice(problem, method="indirect", *, warm_start="direct", cross_check=True,
-                n_nodes=40, direct_options=None, indirect_options=None,
+def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_check="warm",
+                guess=None, n_nodes=None, direct_options=None, indirect_options=None,
                 cross_check_tolerances=None, raise_on_failure=False):
     """Solve one slice and cross-check it with the other method.
 
@@ -113,16 +117,33 @@ def solve_slice(problem, method="indirect", *, warm_start="direct", cross_check=
     problem : SliceProblem
     method : {'indirect', 'direct'}
         The solution returned.
-    warm_start : {'direct', 'analytic'}
-        Guess of the indirect solve: the direct LGL solution (when it
-        succeeded) or the closed-form free extremal. Ignored when
-        ``method='direct'`` (the indirect check then starts from the direct
-        solution).
-    cross_check : bool
-        Solve by the other method too (reusing the warm start when there is
-        one) and attach the comparison as ``result.cross_check``.
-    n_nodes : int or sequence of int
-        LGL nodes of the direct solve.
+    warm_start : {'analytic', 'direct'}
+        Guess of the indirect solve: ``'analytic'`` (default), the indirect
+        solver's own start (the closed-form free extremal, or ``guess``);
+        ``'direct'``, a cold direct LGL solution solved first (when it
+        succeeded), which is then also the counterpart of a cold cross-check.
+        Ignored when ``method='direct'``.
+    cross_check : {'warm', 'cold'} or None
+        Solve by the other method too and attach the comparison as
+        ``result.cross_check``. ``'warm'`` (default): the direct solve starts
+        from the indirect solution, with its segment breaks at the indirect
+        touch times (``solve_direct(..., contacts='guess')``); ``'cold'``:
+        the direct solve starts from the closed form and finds the contacts by
+        its own coarse solve, independently of the indirect one. ``None`` (or
+        ``False``): no cross-check; ``True`` is ``'warm'``. With ``warm_start='direct'`` or
+        ``method='direct'`` the direct solve is cold whatever the mode, and
+        the indirect check of a direct solution starts from it. See Notes.
+    guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
+        Initial guess of the indirect solve with ``warm_start='analytic'``
+        (e.g. the previous sweep's solution mapped into this slice's frame).
+    n_nodes : int or sequence of int, optional
+        LGL nodes of the direct solve. Default: 40 for a cold solve, 16 for
+        a warm one. Every arc of the exact extremal is a cubic, which an LGL
+        segment holds exactly, and a warm solve has its segments at the
+        contacts from the start: its nodes only carry the keep-out rows
+        (measured on the 40 slices of the report's Case 2: 16 nodes agree
+        with the indirect solutions to the same 8e-12 in J as 40, in a
+        quarter of the time; `benchmarks/bench_plan.py`).
     direct_options, indirect_options : dict, optional
         Further keyword arguments of `solve_direct` and `solve_indirect`.
     cross_check_tolerances : dict, optional
@@ -134,73 +155,123 @@ def solve_slice(problem, method="indirect", *, warm_start="direct", cross_check=
     Returns
     -------
     SliceResult
-        The solution by ``method``, with ``cross_check`` (a `CrossCheck`, or
-        ``None``) and ``counterpart`` (the other method's `SliceResult`, or
-        ``None``).
+        The solution by ``method``, with ``warm_start`` (``'direct'``,
+        ``'guess'`` or ``'analytic'``: what the indirect solve started from),
+        ``cross_check`` (a `CrossCheck` whose ``mode`` says how the
+        counterpart was solved, or ``None``) and ``counterpart`` (the other
+        method's `SliceResult`, or ``None``).
 
     Warns
     -----
     RuntimeWarning
-        When the two solutions disagree beyond the tolerances.
+        When the two solutions disagree beyond the tolerances, or one failed.
+
+    Notes
+    -----
+    What the two modes prove. A **warm** check solves the LGL transcription,
+    an independent discretisation with its own KKT multipliers, from the
+    indirect solution: it agrees only if that solution is feasible at every
+    node and check point and no feasible descent direction of the NLP exists
+    there, i.e. the indirect extremal is a local optimum of the direct problem
+    with the same contact structure (breaks free, contacts that move off
+    their junctions re-placed). A **cold** check also proves that an
+    independent search, which knows nothing of the indirect solution, finds
+    the same contacts on the same sides of the discs, the same local
+    optimum. A warm check cannot detect an indirect extremal that is a local
+    optimum of another contact structure, e.g. a costlier side of a disc.
 
     Examples
     --------
     >>> from pontryagin_cov import SliceProblem
     >>> from pontryagin_cov.slice import solve_slice
     >>> res = solve_slice(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5), n_nodes=20)
-    >>> res.method, res.cross_check.agree
-    ('indirect', True)
+    >>> res.method, res.cross_check.mode, res.cross_check.agree
+    ('indirect', 'warm', True)
     """
     if method not in _METHODS:
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
     if warm_start not in _WARM_STARTS:
         raise ValueError(f"`warm_start` must be one of {_WARM_STARTS}, got {warm_start!r}.")
+    cross_check = _cross_check_mode(cross_check)
+    if guess is not None and (warm_start == "direct" or method == "direct"):
+        raise ValueError("`guess` seeds the indirect solve of method='indirect' with "
+                         "warm_start='analytic'; the direct warm start makes its own.")
     for name, opts in (("direct_options", direct_options), ("indirect_options", indirect_options)):
         if opts is not None and not isinstance(opts, dict):
             raise ValueError(f"`{name}` must be a dict of keyword arguments, got {opts!r}.")
-        if opts and ("raise_on_failure" in opts or "guess" in opts):
-            raise ValueError(f"`{name}` must not set `raise_on_failure` or `guess`.")
+        if opts and ({"raise_on_failure", "guess", "contacts"} & set(opts)):
+            raise ValueError(f"`{name}` must not set `raise_on_failure`, `guess` or `contacts`.")
     dopts = dict(direct_options or {})
     iopts = dict(indirect_options or {})
 
-    direct = indirect = None
+    mode = cross_check
+    cold_nodes = 40 if n_nodes is None else n_nodes
     if method == "direct":
-        direct = solve_direct(problem, n_nodes, raise_on_failure=raise_on_failure, **dopts)
-        main = direct
+        main = solve_direct(problem, cold_nodes, raise_on_failure=raise_on_failure, **dopts)
+        other = None
         if cross_check:
-            indirect = solve_indirect(problem, guess=direct if direct.success else None, **iopts)
+            mode = "cold"
+            other = solve_indirect(problem, guess=main if main.success else None, **iopts)
     else:
-        if warm_start == "direct" or cross_check:
-            direct = solve_direct(problem, n_nodes, **dopts)
-        guess = direct if (warm_start == "direct" and direct.success) else None
-        if warm_start == "direct" and guess is None:
-            logger.info("direct warm start failed (%s); indirect from the closed form",
-                        direct.message)
-        indirect = solve_indirect(problem, guess=guess, raise_on_failure=raise_on_failure, **iopts)
-        indirect["warm_start"] = "direct" if guess is not None else "analytic"
-        main = indirect
+        direct = None
+        if warm_start == "direct":
+            direct = solve_direct(problem, cold_nodes, **dopts)
+            if direct.success:
+                guess = direct
+            else:
+                logger.info("direct warm start failed (%s); indirect from the closed form",
+                            direct.message)
+        main = solve_indirect(problem, guess=guess, raise_on_failure=raise_on_failure, **iopts)
+        main["warm_start"] = ("direct" if direct is not None and guess is direct
+                              else "guess" if guess is not None else "analytic")
+        other = direct
+        if cross_check and direct is not None:
+            mode = "cold"
+        elif cross_check == "warm" and main.success:
+            other = solve_direct(problem, WARM_NODES if n_nodes is None else n_nodes,
+                                 guess=main, contacts="guess", **dopts)
+        elif cross_check:
+            # a failed indirect solution knows nothing worth starting from
+            mode = "cold"
+            other = solve_direct(problem, cold_nodes, **dopts)
 
-    other = indirect if main is direct else direct
     main["counterpart"] = other if cross_check else None
     main["cross_check"] = None
     if cross_check:
         cc = _compare(main, other, tolerances=cross_check_tolerances)
+        cc.mode = mode
         main["cross_check"] = cc
-        if not all(cc.success):
-            failed = [r for r in (main, other) if not r.success]
-            warnings.warn(
-                "no cross-check verdict: the " + " and the ".join(
-                    f"{r.method} solve failed ({r.message})" for r in failed),
-                RuntimeWarning,
-                stacklevel=2,
-            )
-        elif not cc.agree:
-            warnings.warn(
-                f"{main.method} and {other.method} solutions disagree: "
-                f"rel. dJ = {cc.cost_rel_diff:.3g}, dtf = {cc.tf_diff:.3g}, "
-                f"max dx = {cc.max_state_diff:.3g}, max dlam = {cc.max_costate_diff:.3g} "
-                f"(tolerances {cc.tolerances})",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+        _warn_if_disagree(main, other, cc)
     return main
+
+
+def _cross_check_mode(value):
+    """``'warm'``, ``'cold'`` or ``None`` from a `cross_check` argument (``True`` is ``'warm'``)."""
+    if value is True:
+        return "warm"
+    if value is False or value is None:
+        return None
+    if value not in _CROSS_CHECKS:
+        raise ValueError(f"`cross_check` must be 'warm', 'cold', None, True or False, got {value!r}.")
+    return value
+
+
+def _warn_if_disagree(main, other, cc):
+    """A `RuntimeWarning` when a cross-check has no verdict or disagrees."""
+    if not all(cc.success):
+        failed = [r for r in (main, other) if not r.success]
+        warnings.warn(
+            "no cross-check verdict: the " + " and the ".join(
+                f"{r.method} solve failed ({r.message})" for r in failed),
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    elif not cc.agree:
+        warnings.warn(
+            f"{main.method} and {other.method} solutions disagree ({cc.mode} check): "
+            f"rel. dJ = {cc.cost_rel_diff:.3g}, dtf = {cc.tf_diff:.3g}, "
+            f"max dx = {cc.max_state_diff:.3g}, max dlam = {cc.max_costate_diff:.3g} "
+            f"(tolerances {cc.tolerances})",
+            RuntimeWarning,
+            stacklevel=3,
+        )

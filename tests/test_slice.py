@@ -18,7 +18,7 @@ def obstacle_slice():
 
 @pytest.fixture(scope="module")
 def obstacle_result():
-    return solve_slice(obstacle_slice())
+    return solve_slice(obstacle_slice(), warm_start="direct")
 
 
 def test_obstacle_slice_warm_started_and_checked(obstacle_result):
@@ -26,7 +26,8 @@ def test_obstacle_slice_warm_started_and_checked(obstacle_result):
     assert res.success and res.method == "indirect" and res.warm_start == "direct"
     assert res.counterpart.method == "direct" and res.counterpart.success
     cc = res.cross_check
-    assert isinstance(cc, CrossCheck) and cc.agree
+    # the direct warm start is an independent solve: the check is cold
+    assert isinstance(cc, CrossCheck) and cc.agree and cc.mode == "cold"
     # The record holds the measured differences, recomputed here by hand.
     d = res.counterpart
     assert cc.cost_rel_diff == pytest.approx(abs(res.cost - d.cost) / res.cost, rel=1e-12)
@@ -77,7 +78,7 @@ def test_disagreement_warns(obstacle_result):
     measured = obstacle_result.cross_check.cost_rel_diff
     assert measured > 0
     with pytest.warns(RuntimeWarning, match="disagree"):
-        res = solve_slice(obstacle_slice(), warm_start="analytic",
+        res = solve_slice(obstacle_slice(), warm_start="analytic", cross_check="cold",
                           cross_check_tolerances={"cost_rtol": measured / 10})
     assert not res.cross_check.agree
     assert res.cross_check.tolerances["cost_rtol"] == measured / 10
@@ -101,6 +102,9 @@ def test_cross_check_of_different_slices_disagrees():
     [
         ({"method": "shooting"}, "method"),
         ({"warm_start": "random"}, "warm_start"),
+        ({"cross_check": "hot"}, "cross_check"),
+        ({"warm_start": "direct", "guess": object()}, "guess"),
+        ({"direct_options": {"contacts": "guess"}}, "direct_options"),
         ({"direct_options": [1]}, "direct_options"),
         ({"indirect_options": {"guess": None}}, "indirect_options"),
     ],
@@ -133,3 +137,43 @@ def test_failed_counterpart_is_no_disagreement():
     assert not stopped.success
     cc = cross_check(exact, stopped)
     assert cc.success == (True, False) and not cc.agree
+
+
+def test_warm_cross_check_starts_at_the_touch_and_agrees_with_cold():
+    """The warm check's segments break at the exact touch time; its verdict
+    and J agree with the cold, independent check."""
+    p = obstacle_slice()
+    warm = solve_slice(p)
+    cold = solve_slice(p, cross_check="cold")
+    assert warm.warm_start == "analytic" and warm.cross_check.mode == "warm"
+    assert cold.cross_check.mode == "cold"
+    touch = [a.t_start for a in warm.arcs if a.kind == "touch"]
+    assert len(touch) == 1 and touch[0] == pytest.approx(warm.tf / 2, abs=1e-9)
+    d = warm.counterpart
+    assert d.segments == 2 and d.breaks == pytest.approx(touch, abs=1e-6)
+    assert d.n_nodes < cold.counterpart.n_nodes
+    for res in (warm, cold):
+        assert res.cross_check.agree
+        assert res.counterpart.cost == pytest.approx(3.44362847, abs=1e-7)
+
+
+def test_warm_cross_check_is_no_echo():
+    """Started from a wrong extremal (the exact solution for w = 0.6, passed as
+    the guess of the w = 0.5 slice), the warm direct solve leaves it for the
+    true optimum, and the cross-check of the wrong one disagrees."""
+    p = obstacle_slice()
+    wrong = solve_indirect(SliceProblem(p.x0, p.xf, 0.6, corridor=p.corridor,
+                                        obstacles=p.obstacles))
+    right = solve_indirect(p)
+    assert wrong.cost != pytest.approx(right.cost, rel=1e-3)
+    d = solve_direct(p, 16, guess=wrong, contacts="guess")
+    assert d.success and d.cost == pytest.approx(right.cost, rel=1e-8)
+    cc = cross_check(wrong, d)
+    assert not cc.agree and cc.tf_diff > 0.1
+
+
+def test_contacts_from_the_guess_need_a_guess():
+    with pytest.raises(ValueError, match="`contacts='guess'` needs a `guess`"):
+        solve_direct(obstacle_slice(), contacts="guess")
+    with pytest.raises(ValueError, match="`contacts`"):
+        solve_direct(obstacle_slice(), contacts="nearby")
