@@ -238,38 +238,35 @@ class SliceProblem:
     def blocking_obstacles(self):
         """Obstacles that together wall off ``xf`` from ``x0`` inside the corridor.
 
-        A chain of overlapping (or touching) discs that reaches both corridor
-        edges blocks every path whose ends lie on either side of the chain's
-        x1 extent. Returns the indices (into ``obstacles``) of the first such
-        chain, or an empty tuple. Without a two-sided corridor nothing blocks.
+        Discs that overlap (or touch) form chains. A chain that meets both
+        corridor edges holds a curve from the lower edge to the upper one
+        inside its discs: from the edge straight to the centre of a disc that
+        meets it, from centre to centre of overlapping discs, and from the
+        centre of a disc that meets the upper edge straight up to it. No path
+        that avoids the discs crosses that curve, so ``x0`` and ``xf`` are
+        walled off exactly when they lie on different sides of it: when a
+        horizontal ray from each crosses it a different number of times
+        (parity). The test is exact for any chain, also one that reaches past
+        the slice's ends or bends back. Returns the indices (into
+        ``obstacles``) of the first such chain, sorted, or an empty tuple.
+        Without a two-sided corridor nothing blocks.
         """
         if self.corridor is None or None in self.corridor or not self.obstacles:
             return ()
         lo, hi = self.corridor
         obs = self.obstacles
-        n = len(obs)
-        parent = list(range(n))
-
-        def find(i):
-            while parent[i] != i:
-                parent[i] = parent[parent[i]]
-                i = parent[i]
-            return i
-
-        for i in range(n):
-            for j in range(i + 1, n):
-                if np.hypot(obs[i].x - obs[j].x, obs[i].y - obs[j].y) <= obs[i].r + obs[j].r:
-                    parent[find(i)] = find(j)
-        chains = {}
-        for i in range(n):
-            chains.setdefault(find(i), []).append(i)
-        left, right = sorted((self.x0[0], self.xf[0]))
-        for members in chains.values():
-            reaches_lo = any(obs[i].y - obs[i].r <= lo for i in members)
-            reaches_hi = any(obs[i].y + obs[i].r >= hi for i in members)
-            cmin = min(obs[i].x - obs[i].r for i in members)
-            cmax = max(obs[i].x + obs[i].r for i in members)
-            if reaches_lo and reaches_hi and left < cmin and cmax < right:
+        # discs that reach into the corridor's open strip
+        inside = [i for i, o in enumerate(obs) if o.y - o.r < hi and o.y + o.r > lo]
+        for members in disc_chains([obs[i] for i in inside]):
+            members = [inside[k] for k in members]
+            bottom = [i for i in members if obs[i].y - obs[i].r <= lo]
+            top = {i for i in members if obs[i].y + obs[i].r >= hi}
+            if not bottom or not top:
+                continue
+            route = _chain_route(obs, members, bottom, top)
+            xy = ([(obs[route[0]].x, lo)] + [(obs[i].x, obs[i].y) for i in route]
+                  + [(obs[route[-1]].x, hi)])
+            if _ray_parity(xy, self.x0[:2]) != _ray_parity(xy, self.xf[:2]):
                 return tuple(sorted(members))
         return ()
 
@@ -290,3 +287,60 @@ class SliceProblem:
             f"corridor={self.corridor}, obstacles={list(self.obstacles)}, "
             f"x1_bounds={self.x1_bounds})"
         )
+
+
+def disc_chains(discs):
+    """Groups of discs that overlap or touch, transitively: lists of indices.
+
+    Two discs belong to one chain when the distance of their centres is at
+    most the sum of their radii (exact arithmetic on the given numbers, no
+    polygon). Chains are listed by their smallest index, members sorted.
+    """
+    n = len(discs)
+    parent = list(range(n))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i in range(n):
+        for j in range(i + 1, n):
+            a, b = discs[i], discs[j]
+            if math.hypot(a.x - b.x, a.y - b.y) <= a.r + b.r:
+                parent[find(i)] = find(j)
+    chains = {}
+    for i in range(n):
+        chains.setdefault(find(i), []).append(i)
+    return sorted(chains.values())
+
+
+def _chain_route(discs, members, starts, goals):
+    """Indices of overlapping discs leading from one of ``starts`` to one of ``goals`` (BFS)."""
+    prev = {i: None for i in starts}
+    queue = list(starts)
+    for i in queue:
+        if i in goals:
+            route = [i]
+            while prev[route[-1]] is not None:
+                route.append(prev[route[-1]])
+            return route[::-1]
+        for j in members:
+            if j not in prev and math.hypot(discs[i].x - discs[j].x,
+                                            discs[i].y - discs[j].y) <= discs[i].r + discs[j].r:
+                prev[j] = i
+                queue.append(j)
+    raise AssertionError("a chain is connected")  # pragma: no cover
+
+
+def _ray_parity(polyline, point):
+    """Parity of the crossings of the polyline by the ray from ``point`` towards +x1."""
+    px, py = float(point[0]), float(point[1])
+    crossings = 0
+    for (xa, ya), (xb, yb) in zip(polyline[:-1], polyline[1:]):
+        if (ya > py) != (yb > py):
+            x = xa + (py - ya) * (xb - xa) / (yb - ya)
+            if x > px:
+                crossings += 1
+    return crossings % 2

@@ -118,3 +118,43 @@ def test_blocking_obstacles():
     # a one-sided corridor can always be left around the chain
     assert SliceProblem(x0, xf, 0.5, corridor=(None, 0.25),
                         obstacles=[Circle(5, 0, 0.3)]).blocking_obstacles() == ()
+
+
+def test_chain_reaching_past_the_end_still_blocks():
+    """Issue reproducer: one disc spans the corridor and overlaps a second one
+    that reaches past the slice's end; the chain's x1 extent is not between
+    the ends, yet the first disc walls the end off."""
+    p = SliceProblem([7.477733040151792, 7.806973843379723, -0.6364340121644018, -0.11391243335988649],
+                     [9.260727592182631, 7.759089840225723, 1.1218496630376338, -0.07685383015544218],
+                     0.26217189585683237, corridor=(7.73248205973519, 7.878463783039116),
+                     obstacles=[Circle(8.44356256557226, 7.594255418934012, 0.6419522608752929),
+                                Circle(9.465413117824056, 7.281512546374786, 0.49915713498101655)])
+    assert p.blocking_obstacles() == (0, 1)
+
+
+def test_chain_bending_back_blocks_by_side_not_by_extent():
+    corridor = (-0.25, 0.25)
+    # a hook: up from the lower edge at x1 = 6, over to x1 = 3.6 and up to
+    # the upper edge; x1 = 4 lies under the hook, walled off from both ends
+    hook = [Circle(6, -0.1, 0.2), Circle(5.4, 0.05, 0.45), Circle(4.3, 0.05, 0.7),
+            Circle(3.6, 0.2, 0.1)]
+    base = dict(corridor=corridor, obstacles=hook)
+    assert SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, **base).blocking_obstacles() == (0, 1, 2, 3)
+    # both ends on the same side of every wall: nothing blocks
+    assert SliceProblem([0, 0, 1, 0], [1, 0, 1, 0], 0.5, **base).blocking_obstacles() == ()
+    assert SliceProblem([8, 0, 1, 0], [10, 0, 1, 0], 0.5, **base).blocking_obstacles() == ()
+
+
+def test_walled_off_reproducer_fails_before_solving_with_status_6():
+    from pontryagin_cov import solve_indirect
+
+    p = SliceProblem([7.477733040151792, 7.806973843379723, -0.6364340121644018, -0.11391243335988649],
+                     [9.260727592182631, 7.759089840225723, 1.1218496630376338, -0.07685383015544218],
+                     0.26217189585683237, corridor=(7.73248205973519, 7.878463783039116),
+                     obstacles=[Circle(8.44356256557226, 7.594255418934012, 0.6419522608752929),
+                                Circle(9.465413117824056, 7.281512546374786, 0.49915713498101655)])
+    with pytest.warns(RuntimeWarning):
+        res = solve_indirect(p)
+    # refused before any BVP is solved
+    assert res.niter == 0 and res.n_nodes == 0
+    assert res.status == 6 and not res.success and "obstacle 0, obstacle 1" in res.message
