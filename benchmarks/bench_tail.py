@@ -1,0 +1,127 @@
+"""The tail of the slice solver: 300 random slices, each with a time cap.
+
+Cases come from `random_slices.random_slices` (its docstring states the
+distribution). Each is solved by `solve_indirect` in a worker process; a case
+that has not answered within ``--cap`` seconds is stopped and counted as
+"no answer". Every success is checked independently of the solver's own
+verdict: the end states, a dense grid of 20001 points against every
+constraint (violation at most 1e-6), and ``max |H|`` at most 1e-4.
+
+Reported: the counts (verified successes, walled off with status 6, other
+failures, wrong successes, no answer), the time distribution (median, 90 %,
+98 %, max), the share answered within 2 s, and the slowest cases.
+
+Run::
+
+    python benchmarks/bench_tail.py [--n 300] [--seed 0] [--cap 10]
+"""
+
+import argparse
+import multiprocessing as mp
+import os
+import time
+import warnings
+
+import numpy as np
+
+
+def _worker(conn):
+    from random_slices import random_slices  # noqa: F401  (same sys.path as the parent)
+
+    from pontryagin_cov import solve_indirect
+
+    warnings.simplefilter("ignore")
+    while True:
+        item = conn.recv()
+        if item is None:
+            return
+        k, p = item
+        t0 = time.perf_counter()
+        try:
+            res = solve_indirect(p)
+            out = _verdict(p, res)
+        except Exception as exc:  # a raised exception is a finding, not a crash
+            out = {"kind": "exception", "message": f"{type(exc).__name__}: {exc}"}
+        out["time"] = time.perf_counter() - t0
+        conn.send((k, out))
+
+
+def _verdict(p, res):
+    if not res.success:
+        kind = "walled off" if res.status == 6 else "failed"
+        return {"kind": kind, "status": int(res.status), "message": str(res.message)[:200]}
+    t = np.linspace(0.0, res.tf, 20001)
+    y = np.asarray(res.sol(t))
+    ends = max(np.max(np.abs(y[:4, 0] - p.x0)), np.max(np.abs(y[:4, -1] - p.xf)))
+    viol = p.violation(y[0], y[1])
+    ok = res.tf > 0 and ends < 1e-6 and viol <= 1e-6 and res.max_hamiltonian <= 1e-4
+    return {"kind": "success" if ok else "wrong success", "cost": float(res.cost),
+            "violation": float(viol), "ends": float(ends), "method": res.method}
+
+
+def run(cases, cap):
+    ctx = mp.get_context("spawn")
+    results = {}
+    parent = worker = None
+    for k, (label, p) in enumerate(cases):
+        if worker is None:
+            parent, child = ctx.Pipe()
+            worker = ctx.Process(target=_worker, args=(child,), daemon=True)
+            worker.start()
+            parent.send((-1, cases[0][1]))  # warm-up: the derivation is not a case's time
+            parent.recv()
+        parent.send((k, p))
+        if parent.poll(cap):
+            _, out = parent.recv()
+        else:
+            worker.kill()
+            worker.join()
+            worker = None
+            out = {"kind": "no answer", "time": float(cap)}
+        out["label"] = label
+        results[k] = out
+    if worker is not None:
+        parent.send(None)
+        worker.join()
+    return results
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=300)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--cap", type=float, default=10.0, help="seconds per case (default 10)")
+    ap.add_argument("--slowest", type=int, default=10)
+    args = ap.parse_args()
+    from random_slices import random_slices
+
+    cases = random_slices(args.n, args.seed)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
+          f"{len(cases)} cases, seed {args.seed}, cap {args.cap:g} s")
+    t0 = time.perf_counter()
+    results = run(cases, args.cap)
+    wall = time.perf_counter() - t0
+    kinds = {}
+    for out in results.values():
+        kinds[out["kind"]] = kinds.get(out["kind"], 0) + 1
+    times = np.array([out["time"] for out in results.values()])
+    answered = [o for o in results.values() if o["kind"] in ("success", "walled off")]
+    fast = sum(o["time"] <= 2.0 for o in answered)
+    print("counts: " + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())))
+    print(f"answered (verified success or status 6) within 2 s: {fast} of {len(cases)} "
+          f"({100.0 * fast / len(cases):.1f} %)")
+    print(f"time per case: median {1e3 * np.median(times):.1f} ms, 90 % {np.percentile(times, 90):.3f} s, "
+          f"98 % {np.percentile(times, 98):.3f} s, max {times.max():.3f} s; over 10 s: "
+          f"{int(np.sum(times >= 10.0))}; wall {wall:.1f} s")
+    print("slowest:")
+    for k in np.argsort(-times)[:args.slowest]:
+        o = results[int(k)]
+        print(f"  {o['time']:7.3f} s  {o['kind']:<13} {o['label']}"
+              + (f"  [{o.get('message', '')[:90]}]" if o["kind"] != "success" else ""))
+    bad = [o for o in results.values() if o["kind"] in ("wrong success", "exception")]
+    for o in bad:
+        print(f"  !! {o['kind']}: {o['label']}: {o}")
+
+
+if __name__ == "__main__":
+    main()
