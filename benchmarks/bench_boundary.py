@@ -17,12 +17,12 @@ import warnings
 from scipy.integrate import solve_bvp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
-from pontryagin_cov.arcs import detect_contacts
-from pontryagin_cov.boundary import boundary_arc_equations, solve_boundary_arc
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.indirect import (_initial_mesh, _single_trajectory, _solve_structures,
+from pontryagin_cov.ocp.contacts import detect_contacts
+from pontryagin_cov.ocp.boundary import boundary_arc_equations, solve_boundary_arc
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.indirect import (_initial_mesh, _single_trajectory, _solve_structures,
                                      penalty_continuation)
-from pontryagin_cov.verify import Tolerances, build_result
+from pontryagin_cov.ocp.verify import Tolerances, build_result
 
 UTURN = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
 MIXED = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5,

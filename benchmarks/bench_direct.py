@@ -27,8 +27,8 @@ import warnings
 
 import numpy as np
 
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.problem import Circle, SliceProblem
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.problem import Circle, SliceProblem
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -76,7 +76,7 @@ def random_obstacle_slices(count, seed=20170809):
 
 
 def warm_start_study(count, segments):
-    from pontryagin_cov.indirect import solve_indirect
+    from pontryagin_cov.ocp.indirect import solve_indirect
 
     rows = []
     with warnings.catch_warnings():
@@ -107,7 +107,7 @@ def warm_start_study(count, segments):
 
 
 def planner_slice(repeat):
-    from pontryagin_cov.slice import solve_slice
+    from pontryagin_cov.ocp.crosscheck import solve_slice
 
     print(f"\nplanner slice (exact J = {J_PLANNER:.14f})")
     print(f"{'N':>4s} {'segments':>9s} {'median s':>9s} {'rel err J':>10s} {'ok':>3s} "

@@ -55,7 +55,7 @@ def main():
     args = ap.parse_args()
     cold = subprocess.run(
         [sys.executable, "-c",
-         "import time; from pontryagin_cov.conditions import NecessaryConditions as N; "
+         "import time; from pontryagin_cov.ocp.conditions import NecessaryConditions as N; "
          "t = time.perf_counter(); N(); print(time.perf_counter() - t)"],
         capture_output=True, text=True, check=True)
     necessary_conditions()

@@ -24,9 +24,9 @@ import warnings
 
 import numpy as np
 
-from pontryagin_cov.conditions import necessary_conditions
-from pontryagin_cov.field import Field, random_obstacles
-from pontryagin_cov.planner import make_slices, plan_coverage
+from pontryagin_cov.ocp.conditions import necessary_conditions
+from pontryagin_cov.coverage.field import Field, random_obstacles
+from pontryagin_cov.coverage.planner import make_slices, plan_coverage
 
 
 def default_case(seed=0):
@@ -134,9 +134,9 @@ def main(argv=None):
 
     if not args.no_cross_check:
         try:
-            import pontryagin_cov.slice  # noqa: F401
+            import pontryagin_cov.ocp.crosscheck  # noqa: F401
         except ImportError:
-            print("cross-check: pontryagin_cov.slice not available, skipped")
+            print("cross-check: pontryagin_cov.ocp.crosscheck not available, skipped")
         else:
             c_wall, c_plan = time_plan(1, cross_check=True)
             print(f"default plan, cross-check on: {c_wall:.3f} s wall; "

@@ -42,8 +42,8 @@ def fresh(args, repeat=3):
 
 
 def plan(cross_check, **kw):
-    from pontryagin_cov.field import Field, random_obstacles
-    from pontryagin_cov.planner import plan_coverage
+    from pontryagin_cov.coverage.field import Field, random_obstacles
+    from pontryagin_cov.coverage.planner import plan_coverage
 
     field = Field.rectangle(10.0, 10.0)
     obstacles = random_obstacles(10, seed=0, field=field)
@@ -70,7 +70,7 @@ def main():
     print(f"pontryagin-cov --help (fresh interpreter): "
           f"{fresh([exe, '-m', 'pontryagin_cov.cli', '--help']):.3f} s")
 
-    from pontryagin_cov.conditions import necessary_conditions
+    from pontryagin_cov.ocp.conditions import necessary_conditions
 
     t0 = time.perf_counter()
     necessary_conditions()
@@ -96,9 +96,9 @@ def main():
     base = rows[None][0]
     print(f"  ratios to no cross-check: warm {rows['warm'][0] / base:.2f}, cold {rows['cold'][0] / base:.2f}")
     if not args.no_threads_study:
-        from pontryagin_cov.field import Field, random_obstacles
-        from pontryagin_cov.planner import make_slices
-        from pontryagin_cov.slice import solve_slice
+        from pontryagin_cov.coverage.field import Field, random_obstacles
+        from pontryagin_cov.coverage.planner import make_slices
+        from pontryagin_cov.ocp.crosscheck import solve_slice
 
         field = Field.rectangle(10.0, 10.0)
         slices, _ = make_slices(field, 0.125, random_obstacles(10, seed=0, field=field), w=0.5)
@@ -113,7 +113,7 @@ def main():
                   f"{time.perf_counter() - t0:.3f} s")
 
     p = rows["warm"][1]
-    from pontryagin_cov.metrics import coverage_metrics
+    from pontryagin_cov.coverage.metrics import coverage_metrics
 
     t0 = time.perf_counter()
     coverage_metrics(p.field, p.radius, p.paths(), p.obstacles)

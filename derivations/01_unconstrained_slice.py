@@ -8,7 +8,7 @@
 # that problem, solves them in closed form and checks the closed form against
 # the package's numerical solver. Every displayed equation below is printed by
 # SymPy from the expressions the package itself solves
-# (`pontryagin_cov.conditions`), or from expressions the script derives from
+# (`pontryagin_cov.ocp.conditions`), or from expressions the script derives from
 # them and checks, and every number is computed when the document is
 # generated: those cannot drift from the code. The prose between them (which
 # names symbols and quotes a few of the printed results) is written by hand.
@@ -18,7 +18,7 @@ import numpy as np
 import sympy as sp
 
 from pontryagin_cov import SliceProblem, necessary_conditions, solve_indirect
-from pontryagin_cov.guess import FreeExtremal
+from pontryagin_cov.ocp.guess import FreeExtremal
 from pontryagin_cov.teaching import ONE_MINUS_W, document, fmt, one_minus_w
 
 doc = document()

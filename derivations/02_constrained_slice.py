@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
-from pontryagin_cov.conditions import penalty, penalty_d1, penalty_d2
+from pontryagin_cov.ocp.conditions import penalty, penalty_d1, penalty_d2
 from pontryagin_cov.teaching import (Indicator, augmented_state, document, fmt,
                                      junction_display, one_minus_w, penalty_path, report_eq5,
                                      transcription)

@@ -16,9 +16,9 @@ import numpy as np
 import sympy as sp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.lgl import LGL
-from pontryagin_cov.slice import CROSS_CHECK_TOLERANCES, cross_check
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.lgl import LGL
+from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, cross_check
 from pontryagin_cov.teaching import document, fmt, one_minus_w, transcription
 
 doc = document()

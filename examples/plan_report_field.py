@@ -14,8 +14,8 @@
 # %%
 import logging
 
-from pontryagin_cov.field import Field, msa_direction, random_obstacles
-from pontryagin_cov.planner import plan_coverage
+from pontryagin_cov.coverage.field import Field, msa_direction, random_obstacles
+from pontryagin_cov.coverage.planner import plan_coverage
 
 logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
 

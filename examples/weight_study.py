@@ -24,8 +24,8 @@ import sys
 
 import numpy as np
 
-from pontryagin_cov.field import Field, random_obstacles
-from pontryagin_cov.planner import plan_coverage
+from pontryagin_cov.coverage.field import Field, random_obstacles
+from pontryagin_cov.coverage.planner import plan_coverage
 
 logging.basicConfig(level=logging.WARNING)
 

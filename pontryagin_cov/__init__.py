@@ -15,21 +15,21 @@ __version__ = "0.1.0"
 
 # public name -> submodule that defines it
 _EXPORTS = {
-    "Circle": "problem",
-    "SliceProblem": "problem",
-    "NecessaryConditions": "conditions",
-    "necessary_conditions": "conditions",
-    "FreeExtremal": "guess",
-    "free_extremal": "guess",
-    "solve_indirect": "indirect",
-    "solve_direct": "direct",
-    "cross_check": "slice",
-    "solve_slice": "slice",
-    "Arc": "results",
-    "CrossCheck": "results",
-    "SliceFailure": "results",
-    "SliceResult": "results",
-    "Trajectory": "results",
+    "Circle": "ocp.problem",
+    "SliceProblem": "ocp.problem",
+    "NecessaryConditions": "ocp.conditions",
+    "necessary_conditions": "ocp.conditions",
+    "FreeExtremal": "ocp.guess",
+    "free_extremal": "ocp.guess",
+    "solve_indirect": "ocp.indirect",
+    "solve_direct": "ocp.direct",
+    "cross_check": "ocp.crosscheck",
+    "solve_slice": "ocp.crosscheck",
+    "Arc": "ocp.results",
+    "CrossCheck": "ocp.results",
+    "SliceFailure": "ocp.results",
+    "SliceResult": "ocp.results",
+    "Trajectory": "ocp.results",
 }
 
 __all__ = sorted(_EXPORTS)

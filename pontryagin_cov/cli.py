@@ -37,7 +37,7 @@ def _add_slice_options(p):
 
 
 def _problem_from(args):
-    from .problem import Circle, SliceProblem
+    from .ocp.problem import Circle, SliceProblem
 
     return SliceProblem(args.x0, args.xf, args.w, corridor=args.corridor,
                         obstacles=[Circle(*o) for o in args.obstacle])
@@ -61,7 +61,7 @@ def _print_summary(summary, keys):
 
 
 def _cmd_slice(args):
-    from .indirect import solve_indirect
+    from .ocp.indirect import solve_indirect
 
     problem = _problem_from(args)
     with warnings.catch_warnings():
@@ -98,9 +98,9 @@ def _add_compare_parser(sub):
 
 
 def _cmd_compare(args):
-    from .direct import solve_direct
-    from .indirect import solve_indirect
-    from .slice import cross_check
+    from .ocp.direct import solve_direct
+    from .ocp.indirect import solve_indirect
+    from .ocp.crosscheck import cross_check
 
     problem = _problem_from(args)
     with warnings.catch_warnings():
@@ -213,8 +213,8 @@ def _progress_bar(k, n, res, started, stream=None):
 def _cmd_plan(args):
     import os
 
-    from .field import Field, load_obstacles, random_obstacles
-    from .planner import plan_coverage
+    from .coverage.field import Field, load_obstacles, random_obstacles
+    from .coverage.planner import plan_coverage
 
     out = args.out
     targets = ["plan.json", "metrics.csv"]

@@ -45,7 +45,7 @@ def _figure(**kw):
 
 def _save(fig, path, fmt, dpi=150):
     """Render ``fig`` in format ``fmt`` and write it to ``path`` atomically; returns the path."""
-    from .planner import atomic_write_bytes
+    from .coverage.planner import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from .conditions import necessary_conditions
+from .ocp.conditions import necessary_conditions
 
 __all__ = [
     "Document",
@@ -282,7 +282,7 @@ def conditions_with_constraints(n=None):
     """The package's necessary conditions, the penalty term summed over ``n`` constraints.
 
     With ``n=None`` the generic single term ``mu P(g(x1, x2))`` of
-    `~pontryagin_cov.conditions.NecessaryConditions` is kept. Otherwise the
+    `~pontryagin_cov.ocp.conditions.NecessaryConditions` is kept. Otherwise the
     term becomes ``mu sum_i P(g_i(x1, x2))`` and the Hamiltonian, costate
     equations and free-time condition are derived again from it (the same
     lines as the package: ``lam' = -dH/dx`` at ``u = u*``).
@@ -352,7 +352,7 @@ def transcription():
     """The LGL transcription of a slice, in SymPy, from the package's cost and dynamics.
 
     Nodes ``tau_k``, ``k = 0..N``, on ``[-1, 1]`` with ``t = t_f (tau + 1) / 2``;
-    quadrature weights ``omega_k`` (``w_k`` in `pontryagin_cov.direct`, renamed
+    quadrature weights ``omega_k`` (``w_k`` in `pontryagin_cov.ocp.direct`, renamed
     here so as not to clash with the cost weight ``w``); differentiation matrix
     ``D``; nodal states ``X_{s,k}`` and controls ``U_{i,k}``.
 
@@ -434,9 +434,9 @@ def penalty_path(problem, mus, *, tol=1e-6, max_nodes=20000):
         ``mu``, ``violation`` (a distance), ``tf``, ``cost`` (the running cost
         ``J`` without the penalty term) and ``trajectory`` of each step.
     """
-    from .indirect import _initial_mesh, penalty_continuation
-    from .results import Trajectory
-    from .verify import measure
+    from .ocp.indirect import _initial_mesh, penalty_continuation
+    from .ocp.results import Trajectory
+    from .ocp.verify import measure
 
     start = _initial_mesh(problem, None, n=41)
     rows = []

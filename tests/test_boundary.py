@@ -8,12 +8,12 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions
-from pontryagin_cov.arcs import detect_contacts
-from pontryagin_cov.boundary import (BoundaryArcBVP, arc_structure, boundary_arc_equations,
+from pontryagin_cov.ocp.contacts import detect_contacts
+from pontryagin_cov.ocp.boundary import (BoundaryArcBVP, arc_structure, boundary_arc_equations,
                                      solve_boundary_arc)
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.indirect import _initial_mesh, _single_trajectory, penalty_continuation
-from pontryagin_cov.verify import build_result
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.indirect import _initial_mesh, _single_trajectory, penalty_continuation
+from pontryagin_cov.ocp.verify import build_result
 
 W = 0.5
 DISC = Circle(0.3, 1.0, 0.9)

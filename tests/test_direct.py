@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.guess import free_extremal
-from pontryagin_cov.problem import Circle, SliceProblem
-from pontryagin_cov.results import SliceFailure
-from pontryagin_cov.verify import dense_violation
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.guess import free_extremal
+from pontryagin_cov.ocp.problem import Circle, SliceProblem
+from pontryagin_cov.ocp.results import SliceFailure
+from pontryagin_cov.ocp.verify import dense_violation
 
 L = 10.0
 
@@ -25,7 +25,7 @@ def obstacle_direct():
 
 @pytest.fixture(scope="module")
 def obstacle_indirect():
-    from pontryagin_cov.indirect import solve_indirect
+    from pontryagin_cov.ocp.indirect import solve_indirect
 
     res = solve_indirect(obstacle_slice())
     assert res.success and res.method == "indirect"
@@ -176,7 +176,7 @@ def planner_slice():
 
 
 def test_planner_slice_segments_at_the_touches_match_the_exact_extremal():
-    from pontryagin_cov.slice import CROSS_CHECK_TOLERANCES, solve_slice
+    from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, solve_slice
 
     p = planner_slice()
     res = solve_slice(p)
@@ -282,7 +282,7 @@ def test_corridor_rows_include_the_fixed_end_nodes():
     # cost. (A measured bug: the linear check-point rows dropped the terms of
     # the eliminated end nodes x(0), x(tf), making rows next to the ends up to
     # 0.011 wrong, so the exact path looked infeasible.)
-    from pontryagin_cov.direct import DirectTranscription
+    from pontryagin_cov.ocp.direct import DirectTranscription
 
     T, J = boundary_arc_closed_form()
     p = boundary_arc_slice((0.125, 0.6))

@@ -5,8 +5,10 @@ import inspect
 
 import pytest
 
-MODULES = ["problem", "conditions", "guess", "arcs", "indirect", "boundary", "lgl", "direct", "verify",
-           "slice", "field", "planner", "metrics", "plotting", "results", "teaching"]
+MODULES = ["ocp.problem", "ocp.conditions", "ocp.guess", "ocp.contacts", "ocp.indirect",
+           "ocp.boundary", "ocp.lgl", "ocp.direct", "ocp.verify", "ocp.crosscheck",
+           "coverage.field", "coverage.planner", "coverage.metrics", "plotting", "ocp.results",
+           "teaching"]
 
 
 def public_callables():

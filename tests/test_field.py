@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from pontryagin_cov.field import (
+from pontryagin_cov.coverage.field import (
     Field,
     as_obstacles,
     check_obstacles,
@@ -16,7 +16,7 @@ from pontryagin_cov.field import (
     random_obstacles,
     width,
 )
-from pontryagin_cov.problem import Circle
+from pontryagin_cov.ocp.problem import Circle
 
 
 def random_convex_polygon(rng, n):

@@ -8,9 +8,9 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
 from pontryagin_cov import Circle, SliceFailure, SliceProblem, Trajectory, solve_indirect
-from pontryagin_cov.conditions import necessary_conditions
-from pontryagin_cov.guess import FreeExtremal
-from pontryagin_cov.verify import build_result
+from pontryagin_cov.ocp.conditions import necessary_conditions
+from pontryagin_cov.ocp.guess import FreeExtremal
+from pontryagin_cov.ocp.verify import build_result
 
 REL = 1e-8
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import legendre as leg
 
-from pontryagin_cov.lgl import (
+from pontryagin_cov.ocp.lgl import (
     LGL,
     barycentric_interpolate,
     differentiation_matrix,

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from pontryagin_cov.field import Field
-from pontryagin_cov.metrics import coverage_metrics, max_penetration, path_length
-from pontryagin_cov.problem import Circle
+from pontryagin_cov.coverage.field import Field
+from pontryagin_cov.coverage.metrics import coverage_metrics, max_penetration, path_length
+from pontryagin_cov.ocp.problem import Circle
 
 
 def line(x0, y0, x1, y1, m=50):

@@ -5,8 +5,8 @@ import pytest
 from scipy.optimize import brentq
 
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
-from pontryagin_cov.arcs import detect_contacts
-from pontryagin_cov.direct import solve_direct
+from pontryagin_cov.ocp.contacts import detect_contacts
+from pontryagin_cov.ocp.direct import solve_direct
 
 C = (0.125, 0.625)
 X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from pontryagin_cov.field import Field, random_obstacles
-from pontryagin_cov.planner import INFEASIBLE, _MappedGuess, make_slices, plan_coverage
-from pontryagin_cov.problem import Circle
+from pontryagin_cov.coverage.field import Field, random_obstacles
+from pontryagin_cov.coverage.planner import INFEASIBLE, _MappedGuess, make_slices, plan_coverage
+from pontryagin_cov.ocp.problem import Circle
 
 
 def free_sweep_time(L, v, w):
@@ -239,8 +239,8 @@ def test_optimal_turns_closed_form():
     dJ/dT = 0 is T^4 - 4 T^2 - 2.25 = 0 at w = 1/2: T = 3 / sqrt(2)."""
     import warnings
 
-    from pontryagin_cov.field import Field
-    from pontryagin_cov.planner import plan_coverage
+    from pontryagin_cov.coverage.field import Field
+    from pontryagin_cov.coverage.planner import plan_coverage
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -263,8 +263,8 @@ def test_optimal_turns_closed_form():
 
 
 def test_turns_argument_is_validated():
-    from pontryagin_cov.field import Field
-    from pontryagin_cov.planner import plan_coverage
+    from pontryagin_cov.coverage.field import Field
+    from pontryagin_cov.coverage.planner import plan_coverage
 
     with pytest.raises(ValueError, match="`turns`"):
         plan_coverage(Field.rectangle(4, 4), 1.0, turns="smooth")
@@ -275,7 +275,7 @@ def test_turns_argument_is_validated():
 def test_barely_overlapping_discs_block_the_corridor():
     """Two discs that overlap by 1e-5 wall off the corridor: an inscribed
     polygon of each would leave a false gap between them."""
-    from pontryagin_cov.planner import _passage_exists
+    from pontryagin_cov.coverage.planner import _passage_exists
 
     th = math.radians(-90 + 0.703125 + 20 * 1.40625)
     a, r_b = (5, 0.06, 0.2), 0.12

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from pontryagin_cov.direct import solve_direct
-from pontryagin_cov.guess import free_extremal
-from pontryagin_cov.indirect import solve_indirect
-from pontryagin_cov.problem import Circle, SliceProblem
-from pontryagin_cov.results import CrossCheck
-from pontryagin_cov.slice import CROSS_CHECK_TOLERANCES, cross_check, solve_slice
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.guess import free_extremal
+from pontryagin_cov.ocp.indirect import solve_indirect
+from pontryagin_cov.ocp.problem import Circle, SliceProblem
+from pontryagin_cov.ocp.results import CrossCheck
+from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, cross_check, solve_slice
 
 
 def obstacle_slice():

@@ -11,7 +11,8 @@ THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"
 PROBE = r"""
 import json
 import threadpoolctl
-from pontryagin_cov import Circle, SliceProblem, direct
+from pontryagin_cov import Circle, SliceProblem
+from pontryagin_cov.ocp import direct
 
 def blas():
     return sorted(i["num_threads"] for i in threadpoolctl.threadpool_info()

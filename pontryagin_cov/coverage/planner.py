@@ -2,12 +2,12 @@
 
 Pipeline
 --------
-1. Sweep direction ``theta*`` by MSA (`~pontryagin_cov.field.msa_direction`);
+1. Sweep direction ``theta*`` by MSA (`~pontryagin_cov.coverage.field.msa_direction`);
    ``theta`` is the direction of the sweep lines, the robot travels along them.
 2. Sweep lines in the frame rotated by ``theta*``: at ``b_k = b_min + r + 2 r k``
    across the field while ``b_k <= b_max - r`` (50 sweeps for ``r = 0.1`` and 40
    for ``r = 0.125`` on the 10 x 10 square), each clipped to the polygon.
-3. Each sweep becomes a `~pontryagin_cov.problem.SliceProblem` in its own frame
+3. Each sweep becomes a `~pontryagin_cov.ocp.problem.SliceProblem` in its own frame
    (`SliceFrame`): origin at the sweep's start, ``x1`` along the direction of
    travel, ``x2 = 0`` on the sweep line. Its corridor is the band ``+-2r``
    around the line clipped to the field (the ``'report'`` preset raises the
@@ -45,8 +45,8 @@ from scipy.optimize import OptimizeResult
 
 from .field import Field, as_obstacles, check_obstacles, field_and_radius, msa_direction
 from .metrics import coverage_metrics, path_length as path_length_of
-from .problem import Circle, SliceProblem
-from .results import SliceResult
+from ..ocp.problem import Circle, SliceProblem
+from ..ocp.results import SliceResult
 
 __all__ = [
     "SliceFrame",
@@ -62,7 +62,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: ``status`` of a slice found infeasible before solving (SliceResult uses 0-5).
-from .results import INFEASIBLE  # noqa: E402  (re-exported)
+from ..ocp.results import INFEASIBLE  # noqa: E402  (re-exported)
 
 _PRESETS = (None, "report")
 _METHODS = ("indirect", "direct")
@@ -410,7 +410,7 @@ def _optimal_turns(geometry, w, connectors, n_samples=101):
     paths : list of ndarray, shape (2, m)
         The turn paths, or the straight connector where no turn was solved.
     """
-    from .indirect import solve_indirect
+    from ..ocp.indirect import solve_indirect
 
     turns, paths = [], []
     for k in range(len(geometry) - 1):
@@ -481,7 +481,7 @@ def _infeasible_result(sl):
 
 def _solver(method, cross_check):
     """The slice solver ``run(problem, guess, options)`` for `method`, and the cross-check mode."""
-    from .slice import _cross_check_mode, solve_slice
+    from ..ocp.crosscheck import _cross_check_mode, solve_slice
 
     mode = _cross_check_mode(cross_check)
     if mode is not None:
@@ -492,12 +492,12 @@ def _solver(method, cross_check):
                                guess=guess if method == "indirect" else None, **{key: options})
         return run, mode
     if method == "indirect":
-        from .indirect import solve_indirect
+        from ..ocp.indirect import solve_indirect
 
         def run(problem, guess, options):
             return solve_indirect(problem, guess=guess, **options)
     else:
-        from .direct import solve_direct
+        from ..ocp.direct import solve_direct
 
         def run(problem, guess, options):
             return solve_direct(problem, **options)
@@ -650,7 +650,7 @@ class CoveragePlan(OptimizeResult):
 
     def plot(self, out_dir, formats=("png",), **kwargs):
         """Write every figure into `out_dir`; returns the written paths (see `plotting.save_figures`)."""
-        from .plotting import save_figures
+        from ..plotting import save_figures
 
         return save_figures(self, out_dir, formats=formats, **kwargs)
 
@@ -696,14 +696,14 @@ def plan_coverage(field, radius, w=0.5, obstacles=(), boundary_speed=1.0, preset
         ``'report'``: the original code's corridor (lower edge ``y_k - 2r + 0.01``)
         and every sweep solved in the same direction.
     method : {'indirect', 'direct'}
-        Slice solver: `~pontryagin_cov.indirect.solve_indirect` or the direct solver.
+        Slice solver: `~pontryagin_cov.ocp.indirect.solve_indirect` or the direct solver.
     cross_check : {'warm', 'cold'} or None
         Cross-check each slice against the other method through
-        `~pontryagin_cov.slice.solve_slice` (``True`` is ``'warm'``, ``False``
+        `~pontryagin_cov.ocp.crosscheck.solve_slice` (``True`` is ``'warm'``, ``False``
         is ``None``): ``'warm'``, the direct solve starts from the indirect
         solution with its breaks at the touch times; ``'cold'``, an
         independent direct solve from the closed form (what each proves:
-        `~pontryagin_cov.slice.solve_slice`, Notes).
+        `~pontryagin_cov.ocp.crosscheck.solve_slice`, Notes).
     theta : float, optional
         Sweep-line direction (radians); default MSA.
     alternate : bool, optional

@@ -1,6 +1,6 @@
 """The field to cover, its circular obstacles, and the MSA sweep direction.
 
-A `Field` is a convex polygon. Obstacles are `~pontryagin_cov.problem.Circle`
+A `Field` is a convex polygon. Obstacles are `~pontryagin_cov.ocp.problem.Circle`
 keep-out discs lying inside it; they come from a list, a JSON file
 (``[{"x": .., "y": .., "r": ..}, ...]``) or a seeded random draw with the
 distribution of the original experiment.
@@ -46,7 +46,7 @@ import os
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .problem import Circle
+from ..ocp.problem import Circle
 
 __all__ = [
     "Field",

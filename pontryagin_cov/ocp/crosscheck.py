@@ -2,8 +2,8 @@
 
 `solve_slice` solves a slice by one method and, by default, by the other too,
 and records how well the two agree (`cross_check`): the direct LGL solution
-(`~pontryagin_cov.direct.solve_direct`) is an independent check of the exact
-indirect one (`~pontryagin_cov.indirect.solve_indirect`), and a warm start for
+(`~pontryagin_cov.ocp.direct.solve_direct`) is an independent check of the exact
+indirect one (`~pontryagin_cov.ocp.indirect.solve_indirect`), and a warm start for
 it.
 """
 
@@ -149,7 +149,7 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     cross_check_tolerances : dict, optional
         Overrides of `CROSS_CHECK_TOLERANCES`.
     raise_on_failure : bool
-        Raise `~pontryagin_cov.results.SliceFailure` if the returned solution
+        Raise `~pontryagin_cov.ocp.results.SliceFailure` if the returned solution
         failed (the auxiliary one only reports).
 
     Returns
@@ -183,7 +183,7 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     Examples
     --------
     >>> from pontryagin_cov import SliceProblem
-    >>> from pontryagin_cov.slice import solve_slice
+    >>> from pontryagin_cov.ocp.crosscheck import solve_slice
     >>> res = solve_slice(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5), n_nodes=20)
     >>> res.method, res.cross_check.mode, res.cross_check.agree
     ('indirect', 'warm', True)

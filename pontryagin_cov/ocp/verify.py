@@ -1,8 +1,8 @@
 """The one place that measures a slice solution and decides whether it succeeded.
 
 Every solver (indirect, penalty, direct) hands its solution here as a
-`~pontryagin_cov.results.Trajectory`; this module measures it on a dense grid
-and returns the `~pontryagin_cov.results.SliceResult`:
+`~pontryagin_cov.ocp.results.Trajectory`; this module measures it on a dense grid
+and returns the `~pontryagin_cov.ocp.results.SliceResult`:
 
 * cost and energy by Gauss-Legendre quadrature on the solution's own mesh
   intervals (exact for the piecewise-cubic collocation solution);
@@ -238,7 +238,7 @@ def build_result(
         A `dense_violation` result the caller has already computed.
     status : int, optional
         The status of a solution that did not converge, if not 1 (e.g.
-        `~pontryagin_cov.results.INFEASIBLE`).
+        `~pontryagin_cov.ocp.results.INFEASIBLE`).
     **extra
         Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
 

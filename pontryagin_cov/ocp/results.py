@@ -226,11 +226,11 @@ class CrossCheck:
         Whether each solution succeeded: a failed counterpart is reported as
         such, not as a disagreement of two solutions.
     mode : {'warm', 'cold'} or None
-        How the counterpart was solved (`~pontryagin_cov.slice.solve_slice`):
+        How the counterpart was solved (`~pontryagin_cov.ocp.crosscheck.solve_slice`):
         ``'cold'``, independently from the closed form with its own search
         for the contacts; ``'warm'``, from the other solution with its
         segment breaks at that solution's contacts. ``None`` when the two
-        solutions were compared as given (`~pontryagin_cov.slice.cross_check`).
+        solutions were compared as given (`~pontryagin_cov.ocp.crosscheck.cross_check`).
     """
 
     cost_rel_diff: float

@@ -17,7 +17,7 @@ The route, for a slice with constraints:
 3. if that fails, the penalty formulation (`NumericConditions` with ``mu > 0``)
    is solved by continuation on ``mu``; its solution seeds the multi-arc
    problem again, and where it rides on a circle over an interval, the
-   boundary-arc problem of `pontryagin_cov.boundary`;
+   boundary-arc problem of `pontryagin_cov.ocp.boundary`;
 4. if that fails too, the penalty solution itself is returned, marked
    ``method='penalty'``, with its measured violation.
 """
@@ -30,7 +30,7 @@ import numpy as np
 import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that out of solve times)
 from scipy.integrate import solve_bvp
 
-from .arcs import detect_contacts
+from .contacts import detect_contacts
 from .conditions import necessary_conditions
 from .guess import free_extremal
 from .problem import SliceProblem
@@ -724,7 +724,7 @@ def solve_indirect(problem, guess=None, *, method="auto", tol=1e-8, max_nodes=20
             return None
         if any(c.kind == "boundary" and problem.constraints[c.index].kind == "circle"
                for c in contacts):
-            # A curved boundary arc: its own stacked BVP (pontryagin_cov.boundary).
+            # A curved boundary arc: its own stacked BVP (pontryagin_cov.ocp.boundary).
             from .boundary import solve_boundary_arc
 
             res_b = solve_boundary_arc(problem, seed, contacts, tol=tol, max_nodes=max_nodes,

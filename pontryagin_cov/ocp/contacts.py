@@ -72,7 +72,7 @@ def detect_contacts(
         else is a touch point at the deepest time of the run.
     n : int
         Least number of grid points (more for small obstacles, as in
-        `~pontryagin_cov.verify.dense_times`).
+        `~pontryagin_cov.ocp.verify.dense_times`).
 
     Returns
     -------

@@ -109,7 +109,7 @@ class LGL:
 
     Examples
     --------
-    >>> from pontryagin_cov.lgl import LGL
+    >>> from pontryagin_cov.ocp.lgl import LGL
     >>> q = LGL(5)
     >>> round(float(q.w @ q.x**4), 12)  # int_{-1}^{1} x^4 dx = 2/5
     0.4

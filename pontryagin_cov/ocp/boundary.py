@@ -162,7 +162,7 @@ def arc_structure(problem, contacts):
     A circle contact classified ``'boundary'`` becomes a boundary arc from its
     entry to its exit; a half-plane boundary contact becomes two touch points
     (entry and exit: the free arc between them is the boundary arc, as in
-    `pontryagin_cov.indirect`); a ``'touch'`` contact a touch point.
+    `pontryagin_cov.ocp.indirect`); a ``'touch'`` contact a touch point.
 
     Parameters
     ----------
@@ -494,7 +494,7 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         ``seed(t)`` or ``seed.sol(t)`` returns ``y`` (8, m), ``seed.tf`` its
         final time.
     contacts : list of Contact
-        From `pontryagin_cov.arcs.detect_contacts` on the seed; circle
+        From `pontryagin_cov.ocp.contacts.detect_contacts` on the seed; circle
         contacts of kind ``'boundary'`` become boundary arcs from
         ``t_start`` to ``t_end`` (see `arc_structure`).
     tol, max_nodes : float, int
@@ -502,7 +502,7 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     tolerances : Tolerances, optional
         Accepted violation and ``max |H|`` (default ``1e-6`` each).
     raise_on_failure, warn : bool
-        As in `pontryagin_cov.verify.build_result`.
+        As in `pontryagin_cov.ocp.verify.build_result`.
     seed_name : str
         Kept as the result's ``seed``.
 

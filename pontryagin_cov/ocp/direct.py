@@ -12,7 +12,7 @@ each junction, the controls free to jump, and ``g = 0``, ``dg/dt = 0`` at a
 contact junction. A boundary arc of a half-plane (a corridor edge, an ``x1``
 bound) is two contact junctions, its entry and exit, with one segment on the
 edge between them (``x2`` constant, ``u2 = 0``, as in the exact structure of
-`pontryagin_cov.indirect`). Every arc of the exact extremal is a cubic, which a segment
+`pontryagin_cov.ocp.indirect`). Every arc of the exact extremal is a cubic, which a segment
 represents exactly, so the solution converges to the exact one at any node
 count; on one interval (``segments=1``, the source report's transcription,
 described below) the touch point lies between nodes and ``J`` converges only
@@ -55,7 +55,7 @@ and the stationarity in ``U_k`` into ``lam_v = -2 (1 - w) U_k``: the second,
 control-based estimate, returned as ``lam_control``. A keep-out row adds
 ``mu_c grad g`` to the discrete costate equation, so the jump of ``lam`` at a
 touch point, ``lam(t1+) = lam(t1-) + nu grad g`` (``nu >= 0``, ``g`` in length
-units as in `~pontryagin_cov.problem.Constraint`), is approximated by the sum
+units as in `~pontryagin_cov.ocp.problem.Constraint`), is approximated by the sum
 of the ``mu_c`` of the rows around the touch: ``constraint_multipliers``.
 
 BLAS threads. SLSQP works with dense matrices of a few hundred rows through
@@ -78,7 +78,7 @@ import time
 import numpy as np
 from scipy.optimize import minimize
 
-from ._threads import blas_threads as _blas_threads
+from .._threads import blas_threads as _blas_threads
 from .conditions import necessary_conditions
 from .guess import free_extremal
 from .lgl import LGL
@@ -912,14 +912,14 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         cold solve; ``'guess'`` on ``guess`` itself (it must be given), with
         no coarse solve: the segment breaks start at the guess's contacts,
         e.g. the touch times of an exact indirect solution (the warm
-        cross-check of `~pontryagin_cov.slice.solve_slice`). The breaks stay
+        cross-check of `~pontryagin_cov.ocp.crosscheck.solve_slice`). The breaks stay
         free and contacts that move off their junctions are re-placed as
         with ``'coarse'``.
     guess : SliceResult or object with ``sol(t)`` and ``tf``, optional
         Initial guess: ``sol(t)`` returns ``y = (x, lam)`` with shape (8, m);
         the control is ``sol.control(t)`` when it exists, else
         ``-lam_v / (2 (1 - w))``. A callable with a ``tf`` attribute (such as
-        `~pontryagin_cov.guess.FreeExtremal`) is accepted too. Default: the
+        `~pontryagin_cov.ocp.guess.FreeExtremal`) is accepted too. Default: the
         closed-form free extremal (constraints ignored).
     tol : float
         SLSQP accuracy goal (``ftol``).
@@ -947,14 +947,14 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         BLAS threads during the solve (see the module notes). ``None``
         leaves BLAS alone.
     raise_on_failure : bool
-        Raise `~pontryagin_cov.results.SliceFailure` instead of returning
+        Raise `~pontryagin_cov.ocp.results.SliceFailure` instead of returning
         ``success=False``.
 
     Returns
     -------
     SliceResult
         With ``method='direct'``, measured and judged by
-        `~pontryagin_cov.verify.build_result`; ``sol(t)`` returns the state
+        `~pontryagin_cov.ocp.verify.build_result`; ``sol(t)`` returns the state
         interpolant and the KKT costate estimates, ``sol.control(t)`` the
         control interpolant. Extra attributes:
 
@@ -983,7 +983,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     Examples
     --------
     >>> from pontryagin_cov import SliceProblem
-    >>> from pontryagin_cov.direct import solve_direct
+    >>> from pontryagin_cov.ocp.direct import solve_direct
     >>> res = solve_direct(SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5), n_nodes=20)
     >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
     7.745967

@@ -1,0 +1,1 @@
+"""Coverage planning of a field: sweeps, the planner, the plan and its metrics (imports `ocp`)."""

@@ -1,0 +1,1 @@
+"""One slice: its problem, necessary conditions and solvers (never imports `coverage`)."""
