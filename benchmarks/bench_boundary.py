@@ -20,8 +20,10 @@ from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_ind
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.boundary import boundary_arc_equations, solve_boundary_arc
 from pontryagin_cov.ocp.direct import solve_direct
-from pontryagin_cov.ocp.indirect import (_initial_mesh, _single_trajectory, _solve_structures,
-                                     penalty_continuation)
+from pontryagin_cov.ocp.guess import initial_mesh
+from pontryagin_cov.ocp.multiarc import solve_structures
+from pontryagin_cov.ocp.penalty import penalty_continuation
+from pontryagin_cov.ocp.results import bvp_trajectory
 from pontryagin_cov.ocp.verify import Tolerances, build_result
 
 UTURN = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
@@ -33,12 +35,12 @@ def route(problem, name):
     nc = necessary_conditions()
     t0 = time.perf_counter()
     num = nc.numeric(problem, mu=0.0)
-    tau, y, p = _initial_mesh(problem, None)
+    tau, y, p = initial_mesh(problem, None)
     res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
                     tol=1e-8)
     cont = penalty_continuation(problem, (res.x, res.y, res.p), target=5e-3, tol=1e-4,
                                 max_nodes=5000, mu_max=1e6)
-    seed = _single_trajectory(cont["res"])
+    seed = bvp_trajectory(cont["res"])
     contacts = detect_contacts(problem, seed, seed.tf, band=1e-3)
     t1 = time.perf_counter()
     exact = solve_boundary_arc(problem, seed, contacts)
@@ -53,7 +55,7 @@ def route(problem, name):
     t3 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        found, why = _solve_structures(problem, seed, seed.tf, contacts, tol=1e-8,
+        found, why = solve_structures(problem, seed, seed.tf, contacts, tol=1e-8,
                                        max_nodes=20000, tolerances=Tolerances())
     print(f"  touch-point structures on the same seed: "
           f"{'verified' if found else 'failed'} in {time.perf_counter() - t3:.3f} s ({why})")
@@ -74,14 +76,14 @@ def main():
 
     nc = necessary_conditions()
     num = nc.numeric(UTURN, mu=0.0)
-    tau, y, p = _initial_mesh(UTURN, None)
+    tau, y, p = initial_mesh(UTURN, None)
     res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac, tol=1e-8)
     print("\npenalty J (below the exact J; gap / violation)")
     for target in (5e-3, 1e-3, 2e-4):
         t = time.perf_counter()
         cont = penalty_continuation(UTURN, (res.x, res.y, res.p), target=target, tol=1e-6,
                                     max_nodes=50000)
-        pen = build_result(UTURN, _single_trajectory(cont["res"]), method="penalty",
+        pen = build_result(UTURN, bvp_trajectory(cont["res"]), method="penalty",
                            converged=True, message="", warn=False)
         gap = exact.cost - pen.cost
         print(f"  mu = {cont['mu']:9.3g}: J = {pen.cost:.9f}, violation {cont['violation']:.3g}, "

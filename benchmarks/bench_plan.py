@@ -26,11 +26,12 @@ import numpy as np
 
 from pontryagin_cov.ocp.conditions import necessary_conditions
 from pontryagin_cov.coverage.field import Field, random_obstacles
-from pontryagin_cov.coverage.planner import make_slices, plan_coverage
+from pontryagin_cov.exceptions import PontryaginCovWarning
+from pontryagin_cov import make_slices, plan_coverage
 
 
 def default_case(seed=0):
-    return Field.rectangle(10.0, 10.0), 0.125, random_obstacles(10, seed=seed)
+    return Field.rectangle(10.0, 10.0), 0.125, random_obstacles(Field.rectangle(10.0, 10.0), 10, seed=seed)
 
 
 def time_plan(repeat, **kw):
@@ -39,8 +40,8 @@ def time_plan(repeat, **kw):
     for _ in range(repeat):
         t0 = time.perf_counter()
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            p = plan_coverage(field, r, 0.5, obstacles=obs, **kw)
+            warnings.simplefilter("ignore", PontryaginCovWarning)
+            p = plan_coverage(field, r, obs, w=0.5, **kw)
         dt = time.perf_counter() - t0
         if dt < best:
             best, plan = dt, p
@@ -125,7 +126,7 @@ def main(argv=None):
     print(f"  totals: time {m.time:.6f}, energy {m.energy:.6f}, cost {m.cost:.6f}, "
           f"coverage {m.coverage_fraction:.6f}, overlap {m.overlap:.6f}")
 
-    for ws in (False, "auto", True):
+    for ws in (None, "auto", "previous"):
         w_wall, w_plan = time_plan(args.repeat, cross_check=False, warm_start=ws)
         n_ws = sum(bool(r.get("warm_started")) for r in w_plan.slices)
         print(f"  warm_start={ws!s:<5}: {w_wall:.3f} s wall, {n_ws} slices warm-started, "

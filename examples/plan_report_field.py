@@ -14,19 +14,18 @@
 # %%
 import logging
 
-from pontryagin_cov.coverage.field import Field, msa_direction, random_obstacles
-from pontryagin_cov.coverage.planner import plan_coverage
+from pontryagin_cov import Field, msa_direction, plan_coverage, random_obstacles
 
 logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
 
 field = Field.rectangle(10.0, 10.0)
-obstacles = random_obstacles(10, seed=0)
+obstacles = random_obstacles(field, 10, seed=0)
 msa = msa_direction(field, obstacles)
 print("MSA sweep directions (deg), tied:", [round(float(t) * 180 / 3.141592653589793, 6)
                                             for t in msa.ties])
 
 # %% The plan: one optimal slice per sweep (Algorithm 1)
-plan = plan_coverage(field, 0.125, w=0.5, obstacles=obstacles, boundary_speed=1.0)
+plan = plan_coverage(field, 0.125, obstacles, w=0.5, boundary_speed=1.0)
 m = plan.metrics
 print(plan.message)
 print(f"time {m.time:.4f}, energy {m.energy:.4f}, cost {m.cost:.4f}")

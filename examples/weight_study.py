@@ -24,8 +24,7 @@ import sys
 
 import numpy as np
 
-from pontryagin_cov.coverage.field import Field, random_obstacles
-from pontryagin_cov.coverage.planner import plan_coverage
+from pontryagin_cov import Field, plan_coverage, random_obstacles
 
 logging.basicConfig(level=logging.WARNING)
 
@@ -33,11 +32,11 @@ weights = np.round(np.arange(0.10, 0.901, 0.05), 2)
 if len(sys.argv) > 1:  # e.g. `python weight_study.py 5`: fewer weights
     weights = np.round(np.linspace(0.1, 0.9, int(sys.argv[1])), 2)
 field = Field.rectangle(10.0, 10.0)
-obstacles = random_obstacles(7, seed=0)
+obstacles = random_obstacles(field, 7, seed=0)
 
 rows = []
 for w in weights:
-    plan = plan_coverage(field, 0.125, w=float(w), obstacles=obstacles)
+    plan = plan_coverage(field, 0.125, obstacles, w=float(w))
     m = plan.metrics
     rows.append((float(w), m.time, m.energy, m.area_covered, plan.n_solved, len(plan.slices)))
     print(f"w = {w:.2f}: time {m.time:9.4f}  energy {m.energy:9.4f}  area {m.area_covered:8.4f}"

@@ -4,17 +4,19 @@ A field is swept back and forth; each sweep (a slice) is a minimum time/energy
 optimal-control problem solved from Pontryagin's necessary conditions, which
 SymPy derives and `scipy.integrate.solve_bvp` solves.
 
-The public names are imported on first use (PEP 562), so ``import
-pontryagin_cov`` and ``pontryagin-cov --help`` load neither SymPy nor the
-solvers.
+The package has two halves: `pontryagin_cov.ocp` solves one slice (and never
+imports the other half), `pontryagin_cov.coverage` plans the coverage of a
+field from slices. Every public name of both is available here, imported on
+first use, so ``import pontryagin_cov`` itself imports neither SymPy nor SciPy.
 """
 
 import importlib
 
 __version__ = "0.1.0"
 
-# public name -> submodule that defines it
+# Public name -> the module that defines it (imported on first access).
 _EXPORTS = {
+    # one slice
     "Circle": "ocp.problem",
     "SliceProblem": "ocp.problem",
     "NecessaryConditions": "ocp.conditions",
@@ -23,13 +25,28 @@ _EXPORTS = {
     "free_extremal": "ocp.guess",
     "solve_indirect": "ocp.indirect",
     "solve_direct": "ocp.direct",
-    "cross_check": "ocp.crosscheck",
     "solve_slice": "ocp.crosscheck",
+    "compare_solutions": "ocp.crosscheck",
     "Arc": "ocp.results",
     "CrossCheck": "ocp.results",
-    "SliceFailure": "ocp.results",
     "SliceResult": "ocp.results",
     "Trajectory": "ocp.results",
+    # coverage of a field
+    "Field": "coverage.field",
+    "random_obstacles": "coverage.field",
+    "load_obstacles": "coverage.field",
+    "msa_direction": "coverage.field",
+    "make_slices": "coverage.sweeps",
+    "plan_coverage": "coverage.planner",
+    "CoveragePlan": "coverage.plan",
+    "CoverageMetrics": "coverage.metrics",
+    "coverage_metrics": "coverage.metrics",
+    # the exception and the warnings (the status tables: pontryagin_cov.exceptions)
+    "SliceFailure": "exceptions",
+    "PontryaginCovWarning": "exceptions",
+    "ConvergenceWarning": "exceptions",
+    "CrossCheckWarning": "exceptions",
+    "PlanWarning": "exceptions",
 }
 
 __all__ = sorted(_EXPORTS)
@@ -38,9 +55,9 @@ __all__ = sorted(_EXPORTS)
 def __getattr__(name):
     module = _EXPORTS.get(name)
     if module is None:
-        raise AttributeError(f"module 'pontryagin_cov' has no attribute {name!r}")
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
+    globals()[name] = value  # later lookups skip __getattr__
     return value
 
 

@@ -20,6 +20,8 @@ import sys
 import time
 import warnings
 
+from .exceptions import PontryaginCovWarning
+
 __all__ = ["main"]
 
 
@@ -46,7 +48,7 @@ def _problem_from(args):
 def _add_slice_parser(sub):
     p = sub.add_parser("slice", help="solve one slice by the indirect method")
     _add_slice_options(p)
-    p.add_argument("--method", choices=("auto", "exact", "penalty"), default="auto",
+    p.add_argument("--formulation", choices=("auto", "exact", "penalty"), default="auto",
                    help="exact multi-arc extremal (auto/exact) or penalty only")
     p.add_argument("--figure", help="save the path and the costates with their jumps here")
     p.add_argument("--with-penalty", action="store_true",
@@ -65,8 +67,8 @@ def _cmd_slice(args):
 
     problem = _problem_from(args)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        res = solve_indirect(problem, method=args.method)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        res = solve_indirect(problem, formulation=args.formulation)
     s = res.summary()
     if args.figure:
         from .plotting import plot_costate_jumps
@@ -74,8 +76,8 @@ def _cmd_slice(args):
         penalty = None
         if args.with_penalty and problem.has_constraints:
             with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                penalty = solve_indirect(problem, method="penalty", penalty_tol=2e-3)
+                warnings.simplefilter("ignore", PontryaginCovWarning)
+                penalty = solve_indirect(problem, formulation="penalty", penalty_tol=2e-3)
         plot_costate_jumps(res, penalty, problem, args.figure)
     if args.json:
         print(json.dumps(s, indent=2))
@@ -100,14 +102,14 @@ def _add_compare_parser(sub):
 def _cmd_compare(args):
     from .ocp.direct import solve_direct
     from .ocp.indirect import solve_indirect
-    from .ocp.crosscheck import cross_check
+    from .ocp.crosscheck import compare_solutions
 
     problem = _problem_from(args)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
         ind = solve_indirect(problem)
         dct = solve_direct(problem, n_nodes=args.n_nodes)
-        check = cross_check(ind, dct)
+        check = compare_solutions(ind, dct)
     rows = ["success", "tf", "cost", "energy", "max_hamiltonian", "max_violation", "solve_time"]
     a, b = ind.summary(), dct.summary()
     if args.json:
@@ -232,12 +234,12 @@ def _cmd_plan(args):
     if args.obstacles:
         obstacles = load_obstacles(args.obstacles)
     else:
-        obstacles = random_obstacles(args.n_obstacles, seed=args.seed, field=field)
+        obstacles = random_obstacles(field, args.n_obstacles, seed=args.seed)
     started = time.perf_counter()
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
         plan = plan_coverage(
-            field, args.radius, w=args.w, obstacles=obstacles,
+            field, args.radius, obstacles, w=args.w,
             boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
             cross_check=args.cross_check, turns=args.turns,
             progress=lambda k, n, res: _progress_bar(k, n, res, started),

@@ -17,6 +17,8 @@ import os
 
 import numpy as np
 
+from ._io import atomic_write_bytes
+
 __all__ = [
     "plot_coverage",
     "plot_cumulative",
@@ -45,8 +47,6 @@ def _figure(**kw):
 
 def _save(fig, path, fmt, dpi=150):
     """Render ``fig`` in format ``fmt`` and write it to ``path`` atomically; returns the path."""
-    from .coverage.planner import atomic_write_bytes
-
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)
     return atomic_write_bytes(str(path), buf.getvalue())

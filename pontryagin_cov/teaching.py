@@ -434,11 +434,12 @@ def penalty_path(problem, mus, *, tol=1e-6, max_nodes=20000):
         ``mu``, ``violation`` (a distance), ``tf``, ``cost`` (the running cost
         ``J`` without the penalty term) and ``trajectory`` of each step.
     """
-    from .ocp.indirect import _initial_mesh, penalty_continuation
+    from .ocp.guess import initial_mesh
+    from .ocp.penalty import penalty_continuation
     from .ocp.results import Trajectory
     from .ocp.verify import measure
 
-    start = _initial_mesh(problem, None, n=41)
+    start = initial_mesh(problem, None, n=41)
     rows = []
     for mu in mus:
         out = penalty_continuation(problem, start, target=0.0, mu0=float(mu), mu_max=float(mu),

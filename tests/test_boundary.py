@@ -1,6 +1,5 @@
 """Exact extremals with a curved boundary arc (the path following a circle)."""
 
-import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -12,8 +11,11 @@ from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.boundary import (BoundaryArcBVP, arc_structure, boundary_arc_equations,
                                      solve_boundary_arc)
 from pontryagin_cov.ocp.direct import solve_direct
-from pontryagin_cov.ocp.indirect import _initial_mesh, _single_trajectory, penalty_continuation
+from pontryagin_cov.ocp.guess import initial_mesh
+from pontryagin_cov.ocp.penalty import penalty_continuation
+from pontryagin_cov.ocp.results import bvp_trajectory
 from pontryagin_cov.ocp.verify import build_result
+from conftest import no_package_warning
 
 W = 0.5
 DISC = Circle(0.3, 1.0, 0.9)
@@ -27,7 +29,7 @@ MIXED = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], W,
 
 def free_start(problem):
     num = necessary_conditions().numeric(problem, mu=0.0)
-    tau, y, p = _initial_mesh(problem, None)
+    tau, y, p = initial_mesh(problem, None)
     res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
                     tol=1e-8)
     assert res.success
@@ -39,7 +41,7 @@ def penalty_seed(problem, target=5e-3, tol=1e-4):
     cont = penalty_continuation(problem, free_start(problem), target=target, tol=tol,
                                 max_nodes=20000)
     assert cont["reached"]
-    return cont, _single_trajectory(cont["res"])
+    return cont, bvp_trajectory(cont["res"])
 
 
 def cost_of(problem, traj):
@@ -215,8 +217,7 @@ def test_uturn_cost_above_penalty_costs(uturn):
 
 def test_uturn_cost_matches_direct(uturn):
     _, _, res = uturn
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with no_package_warning():
         direct = solve_direct(UTURN, n_nodes=30, constraint_tol=1e-4)
     assert direct.success
     assert abs(direct.cost - res.cost) <= 1e-5
@@ -240,8 +241,7 @@ def test_touch_point_then_boundary_arc():
     # the optimum, as the direct solver finds it (the touch-point route of
     # solve_indirect verifies a local extremal passing the small disc on its
     # far side instead, J = 3.0910)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with no_package_warning():
         direct = solve_direct(MIXED, n_nodes=40, constraint_tol=1e-4)
     assert direct.success
     assert abs(direct.cost - res.cost) <= 1e-5

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from pontryagin_cov.cli import main
+from conftest import make_obstacle_slice, no_package_warning
 
 OBSTACLE_SLICE = ["--x0", "0", "0.375", "1", "0", "--xf", "10", "0.375", "1", "0",
                   "--corridor", "0.125", "0.625", "--obstacle", "5", "0.30", "0.15"]
@@ -50,17 +51,13 @@ def test_slice_figure_marks_the_jump(tmp_path, capsys):
 
 
 def test_costate_jump_figure_with_penalty():
-    import warnings
-
-    from pontryagin_cov import Circle, SliceProblem, solve_indirect
+    from pontryagin_cov import solve_indirect
     from pontryagin_cov.plotting import plot_costate_jumps
 
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     exact = solve_indirect(p)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        pen = solve_indirect(p, method="penalty", penalty_tol=5e-3)
+    with no_package_warning():
+        pen = solve_indirect(p, formulation="penalty", penalty_tol=5e-3)
     fig = plot_costate_jumps(exact, pen, p)
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert any(t.startswith("nu = 0.07082") for t in texts)

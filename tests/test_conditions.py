@@ -5,6 +5,7 @@ import pytest
 import sympy as sp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions
+from conftest import OBSTACLE, make_obstacle_slice
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +54,7 @@ def test_printable(nc):
 
 @pytest.mark.parametrize("mu", [0.0, 50.0])
 def test_lambdified_jacobians_match_finite_differences(nc, mu):
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.3, 0.15), Circle(2, 0.5, 0.1)])
+    p = make_obstacle_slice(obstacles=[OBSTACLE, Circle(2, 0.5, 0.1)])
     num = nc.numeric(p, mu=mu)
     rng = np.random.default_rng(1)
     y = rng.normal(size=(8, 7))

@@ -7,15 +7,14 @@ from scipy.optimize import minimize_scalar
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.guess import free_extremal
 from pontryagin_cov.ocp.problem import Circle, SliceProblem
-from pontryagin_cov.ocp.results import SliceFailure
+from pontryagin_cov.exceptions import SliceFailure
 from pontryagin_cov.ocp.verify import dense_violation
+from conftest import make_obstacle_slice
 
 L = 10.0
 
 
-def obstacle_slice():
-    return SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5,
-                        corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
+obstacle_slice = make_obstacle_slice
 
 
 @pytest.fixture(scope="module")

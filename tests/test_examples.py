@@ -2,10 +2,11 @@
 
 import os
 import runpy
-import warnings
 from pathlib import Path
 
 import pytest
+
+from conftest import no_package_warning
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 T_SWEEP = 5.877484899694811  # argmin_T 0.5 T + 0.5 * 12 (10 - T)^2 / T^3 (tests/test_indirect.py)
@@ -14,8 +15,7 @@ J_SWEEP = 0.5 * T_SWEEP + 0.5 * 12 * (10 - T_SWEEP) ** 2 / T_SWEEP**3
 
 def test_plan_report_field(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+    with no_package_warning():
         ns = runpy.run_path(str(EXAMPLES / "plan_report_field.py"), run_name="__main__")
     plan, free = ns["plan"], ns["free"]
     assert len(plan.slices) == 40 and all(r.success for r in plan.slices)
@@ -38,8 +38,7 @@ def test_weight_study_is_monotone(tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["weight_study.py", "3"])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+    with no_package_warning():
         ns = runpy.run_path(str(EXAMPLES / "weight_study.py"), run_name="__main__")
     rows = ns["rows"]
     assert list(rows[:, 0]) == [0.1, 0.5, 0.9]

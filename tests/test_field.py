@@ -163,7 +163,7 @@ def test_obstacles_outside_field_refused():
 
 
 def test_random_obstacles_follow_the_report_distribution():
-    obs = random_obstacles(2000, seed=1)
+    obs = random_obstacles(Field.rectangle(10, 10), 2000, seed=1)
     xy = np.array([(o.x, o.y) for o in obs])
     r = np.array([o.r for o in obs])
     assert xy.min() >= 1.0 and xy.max() <= 9.0
@@ -173,7 +173,8 @@ def test_random_obstacles_follow_the_report_distribution():
     assert abs(u.mean() - 0.5) < 4 * math.sqrt(1 / 12 / 2000)
     assert abs(xy.mean() - 5.0) < 4 * math.sqrt(64 / 12 / 4000)
     # Reproducible from the seed.
-    assert random_obstacles(5, seed=7) == random_obstacles(5, seed=7)
-    assert random_obstacles(5, seed=7) != random_obstacles(5, seed=8)
+    square = Field.rectangle(10, 10)
+    assert random_obstacles(square, 5, seed=7) == random_obstacles(square, 5, seed=7)
+    assert random_obstacles(square, 5, seed=7) != random_obstacles(square, 5, seed=8)
     with pytest.raises(ValueError, match="`n`"):
-        random_obstacles(-1)
+        random_obstacles(square, -1)

@@ -1,7 +1,5 @@
 """solve_indirect against closed forms: free slices, the obstacle slice, failures."""
 
-import warnings
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_bvp
@@ -11,6 +9,7 @@ from pontryagin_cov import Circle, SliceFailure, SliceProblem, Trajectory, solve
 from pontryagin_cov.ocp.conditions import necessary_conditions
 from pontryagin_cov.ocp.guess import FreeExtremal
 from pontryagin_cov.ocp.verify import build_result
+from conftest import make_obstacle_slice, no_package_warning
 
 REL = 1e-8
 
@@ -101,8 +100,7 @@ def test_obstacle_slice_exact_touch_point():
     J(T) = w T + (1 - w) [12 (10 - T)^2 + 2 * 12 * 0.075^2 * 8] / T^3.
     """
     w = 0.5
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice(w)
     res = solve_indirect(p)
     h = 0.45 - 0.375
     e2 = 2 * 12 * h**2 * 8
@@ -128,12 +126,10 @@ def test_obstacle_slice_exact_touch_point():
 
 def test_obstacle_slice_penalty_approaches_exact_from_below():
     """The exterior penalty relaxes the constraint: its J is below the exact J."""
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     exact = solve_indirect(p)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        pen = solve_indirect(p, method="penalty", penalty_tol=2e-3)
+    with no_package_warning():
+        pen = solve_indirect(p, formulation="penalty", penalty_tol=2e-3)
     assert pen.method == "penalty" and pen.success
     assert pen.continuation_steps >= 2
     assert 0 < pen.max_violation <= 2e-3
@@ -201,21 +197,19 @@ def test_time_reversed_extremal_is_a_failure():
 
 
 def test_failure_is_reported_and_can_raise():
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     with pytest.warns(RuntimeWarning, match="not solved"):
-        res = solve_indirect(p, method="penalty", penalty_tol=1e-9, max_nodes=1500)
+        res = solve_indirect(p, formulation="penalty", penalty_tol=1e-9, max_nodes=1500)
     assert not res.success and res.status in (1, 2)
     assert res.max_violation > 1e-9
     with pytest.raises(SliceFailure) as info:
-        solve_indirect(p, method="penalty", penalty_tol=1e-9, max_nodes=1500,
+        solve_indirect(p, formulation="penalty", penalty_tol=1e-9, max_nodes=1500,
                        raise_on_failure=True)
     assert not info.value.result.success
 
 
 def test_warm_start_from_previous_solution():
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     first = solve_indirect(p)
     again = solve_indirect(p, guess=first)
     assert again.success and again.cost == pytest.approx(first.cost, rel=1e-10)

@@ -7,6 +7,7 @@ from scipy.optimize import brentq
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.direct import solve_direct
+from conftest import make_obstacle_slice
 
 C = (0.125, 0.625)
 X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
@@ -36,7 +37,7 @@ def verify_exact(res, problem):
 
 
 def test_obstacle_slice_jump_matches_direct_multiplier():
-    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     exact = solve_indirect(p)
     (touch,) = verify_exact(exact, p)
     direct = solve_direct(p, n_nodes=40)
@@ -181,7 +182,7 @@ def test_flat_boundary_arc_meets_the_boundary_arc_conditions():
     """The touch-pair representation of the corridor boundary arc satisfies the
     textbook boundary-arc conditions (derived by SymPy): between entry and exit
     the arc control law gives the solution's control, with multiplier eta = 0."""
-    from pontryagin_cov import necessary_conditions
+    from pontryagin_cov.ocp.boundary import boundary_arc_functions
 
     p = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(0.125, 0.6))
     res = solve_indirect(p)
@@ -189,7 +190,7 @@ def test_flat_boundary_arc_meets_the_boundary_arc_conditions():
     t = np.linspace(entry, exit_, 60)[1:-1]
     y = res.sol(t)
     edge = next(c for c in p.constraints if c.name == "corridor hi")
-    eta, u_arc = necessary_conditions().boundary_arc_functions(edge)
+    eta, u_arc = boundary_arc_functions(edge)
     np.testing.assert_allclose(eta(y, p.w), 0.0, atol=1e-10)
     np.testing.assert_allclose(u_arc(y, p.w), -y[6:8] / (2 * (1 - p.w)), atol=1e-10)
 
@@ -233,8 +234,7 @@ def test_overlapping_discs_passed_as_one(corridor, above):
 
 def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
     """Contacts of x1 >= 0 and x1 <= 10 at the end states are no interior contacts."""
-    p = SliceProblem(X0, XF, 0.5, corridor=C, obstacles=[Circle(5, 0.30, 0.15)],
-                     x1_bounds=(0.0, 10.0))
+    p = make_obstacle_slice(x1_bounds=(0.0, 10.0))
     guess = solve_direct(p, n_nodes=40, constraint_tol=1e-4)
     res = solve_indirect(p, guess=guess)
     assert res.seed == "guess"

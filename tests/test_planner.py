@@ -2,15 +2,17 @@
 
 import json
 import math
-import warnings
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 from pontryagin_cov.coverage.field import Field, random_obstacles
-from pontryagin_cov.coverage.planner import INFEASIBLE, _MappedGuess, make_slices, plan_coverage
+from pontryagin_cov.coverage.planner import _MappedGuess, plan_coverage
+from pontryagin_cov.coverage.sweeps import make_slices
+from pontryagin_cov.exceptions import INFEASIBLE, PLAN_SLICE_INFEASIBLE
 from pontryagin_cov.ocp.problem import Circle
+from conftest import no_package_warning
 
 
 def free_sweep_time(L, v, w):
@@ -103,20 +105,19 @@ def test_blocking_obstacles_are_reported_and_the_plan_goes_on():
     assert "slice 1" in slices[1].infeasible and "obstacle 0" in slices[1].infeasible
     assert slices[2].blocking == (1, 2)
     assert slices[0].infeasible is None and slices[3].infeasible is None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        plan = plan_coverage(field, 0.125, obstacles=obs)
+    with no_package_warning():
+        plan = plan_coverage(field, 0.125, obs)
     assert len(plan.slices) == 4
     assert [r.status == INFEASIBLE for r in plan.slices] == [False, True, True, False]
     assert plan.n_infeasible == 2 and plan.n_solved == 2
-    assert plan.status == 2 and plan.success
+    assert plan.status == PLAN_SLICE_INFEASIBLE == 2 and plan.success
     assert plan.slices[1].blocking == (0,)
 
 
 def test_mapped_warm_start_reproduces_the_mirrored_free_solution():
     # Consecutive free sweeps are mirror images: the previous solution mapped into
     # the next frame (shift by 2r, reversal of time) is exactly the next solution.
-    plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, warm_start=False)
+    plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, warm_start="analytic")
     a, b = plan.slices[0], plan.slices[1]
     g = _MappedGuess(a, plan.geometry[0], plan.geometry[1])
     t = np.linspace(0, b.tf, 31)
@@ -146,8 +147,8 @@ def test_report_obstacle_free_run_total_time():
 
 
 def test_ten_obstacle_plan_every_slice_solved_or_infeasible(tmp_path):
-    obs = random_obstacles(10, seed=0)
-    plan = plan_coverage(Field.rectangle(10, 10), 0.125, w=0.5, obstacles=obs)
+    obs = random_obstacles(Field.rectangle(10, 10), 10, seed=0)
+    plan = plan_coverage(Field.rectangle(10, 10), 0.125, obs, w=0.5)
     T = free_sweep_time(10.0, 1.0, 0.5)
     J = 0.5 * T + 0.5 * 12 * (10 - T) ** 2 / T**3
     assert len(plan.slices) == 40
@@ -237,13 +238,10 @@ def test_optimal_turns_closed_form():
     """A back-and-forth turn from speed +1 to -1 along x1 with a lateral step
     2r = 0.25: per axis E = 4 / T (x1) and 12 * 0.25^2 / T^3 (x2), so
     dJ/dT = 0 is T^4 - 4 T^2 - 2.25 = 0 at w = 1/2: T = 3 / sqrt(2)."""
-    import warnings
-
     from pontryagin_cov.coverage.field import Field
     from pontryagin_cov.coverage.planner import plan_coverage
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+    with no_package_warning():
         plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, w=0.5, turns="optimal",
                              cross_check=False)
     assert len(plan.turns) == len(plan.slices) - 1 == 3
@@ -275,7 +273,7 @@ def test_turns_argument_is_validated():
 def test_barely_overlapping_discs_block_the_corridor():
     """Two discs that overlap by 1e-5 wall off the corridor: an inscribed
     polygon of each would leave a false gap between them."""
-    from pontryagin_cov.coverage.planner import _passage_exists
+    from pontryagin_cov.coverage.sweeps import _passage_exists
 
     th = math.radians(-90 + 0.703125 + 20 * 1.40625)
     a, r_b = (5, 0.06, 0.2), 0.12

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from pontryagin_cov import Circle, SliceProblem
+from conftest import make_obstacle_slice
 
 X0, XF = [0, 0.375, 1, 0], [10, 0.375, 1, 0]
 
@@ -61,7 +62,7 @@ def test_w_must_be_a_number():
 
 
 def test_constraint_values_in_length_units():
-    p = SliceProblem(X0, XF, 0.5, corridor=(0.125, 0.625), obstacles=[Circle(5, 0.3, 0.15)])
+    p = make_obstacle_slice()
     names = [c.name for c in p.constraints]
     assert names == ["corridor lo", "corridor hi", "obstacle 0"]
     lo, hi, ob = p.constraints

@@ -6,14 +6,14 @@ import pytest
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.guess import free_extremal
 from pontryagin_cov.ocp.indirect import solve_indirect
-from pontryagin_cov.ocp.problem import Circle, SliceProblem
+from pontryagin_cov.ocp.problem import SliceProblem
 from pontryagin_cov.ocp.results import CrossCheck
-from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, cross_check, solve_slice
+from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, compare_solutions, solve_slice
+from pontryagin_cov.exceptions import ConvergenceWarning, CrossCheckWarning
+from conftest import make_obstacle_slice
 
 
-def obstacle_slice():
-    return SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5,
-                        corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
+obstacle_slice = make_obstacle_slice
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +77,7 @@ def test_disagreement_warns(obstacle_result):
     # A tolerance below the measured difference must trigger the warning.
     measured = obstacle_result.cross_check.cost_rel_diff
     assert measured > 0
-    with pytest.warns(RuntimeWarning, match="disagree"):
+    with pytest.warns(CrossCheckWarning, match="disagree"):
         res = solve_slice(obstacle_slice(), warm_start="analytic", cross_check="cold",
                           cross_check_tolerances={"cost_rtol": measured / 10})
     assert not res.cross_check.agree
@@ -89,7 +89,7 @@ def test_cross_check_of_different_slices_disagrees():
     p = obstacle_slice()
     free = solve_direct(SliceProblem(p.x0, p.xf, p.w), n_nodes=20)
     around = solve_direct(p, n_nodes=40)
-    cc = cross_check(around, free)
+    cc = compare_solutions(around, free)
     assert not cc.agree
     assert cc.cost_rel_diff == pytest.approx(abs(around.cost - free.cost) / around.cost, rel=1e-12)
     assert cc.cost_rel_diff > CROSS_CHECK_TOLERANCES["cost_rtol"]
@@ -118,24 +118,20 @@ def test_cross_check_bad_tolerance_key():
     p = SliceProblem([0, 0, 0, 0], [10, 0, 0, 0], w=0.5)
     r = solve_direct(p, n_nodes=12)
     with pytest.raises(ValueError, match="`tolerances`"):
-        cross_check(r, r, tolerances={"J": 1.0})
+        compare_solutions(r, r, tolerances={"J": 1.0})
 
 
 def test_failed_counterpart_is_no_disagreement():
     """A direct solve stopped after two iterations fails: the cross-check says
     so (success flags) instead of reporting two solutions that disagree."""
-    import warnings as _w
+    from pontryagin_cov import compare_solutions, solve_direct, solve_indirect
 
-    from pontryagin_cov import Circle, SliceProblem, cross_check, solve_direct, solve_indirect
-
-    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15)])
+    p = make_obstacle_slice()
     exact = solve_indirect(p)
-    with _w.catch_warnings():
-        _w.simplefilter("ignore", RuntimeWarning)
+    with pytest.warns(ConvergenceWarning, match="not solved"):
         stopped = solve_direct(p, n_nodes=40, max_iter=2)
     assert not stopped.success
-    cc = cross_check(exact, stopped)
+    cc = compare_solutions(exact, stopped)
     assert cc.success == (True, False) and not cc.agree
 
 
@@ -168,7 +164,7 @@ def test_warm_cross_check_is_no_echo():
     assert wrong.cost != pytest.approx(right.cost, rel=1e-3)
     d = solve_direct(p, 16, guess=wrong, contacts="guess")
     assert d.success and d.cost == pytest.approx(right.cost, rel=1e-8)
-    cc = cross_check(wrong, d)
+    cc = compare_solutions(wrong, d)
     assert not cc.agree and cc.tf_diff > 0.1
 
 

@@ -56,7 +56,6 @@ __all__ = [
     "msa_direction",
     "as_obstacles",
     "load_obstacles",
-    "save_obstacles",
     "random_obstacles",
     "check_obstacles",
     "field_and_radius",
@@ -212,10 +211,6 @@ class Field:
         nx, ny = -e[:, 1] / L, e[:, 0] / L
         d = (x[..., None] - v[:, 0]) * nx + (y[..., None] - v[:, 1]) * ny
         return d.min(axis=-1)
-
-    def contains(self, x, y, tol=0.0):
-        """Whether the points lie in the closed field (up to `tol`)."""
-        return self.signed_distance(x, y) >= -tol
 
     def __repr__(self):
         return f"Field(vertices={self.vertices.tolist()})"
@@ -412,31 +407,17 @@ def load_obstacles(path):
     return as_obstacles(data)
 
 
-def save_obstacles(path, obstacles):
-    """Write obstacles as JSON ``[{"x", "y", "r"}, ...]``, atomically.
-
-    Parameters
-    ----------
-    path : str or path-like
-    obstacles : sequence of Circle or of (x, y, r)
-    """
-    from .planner import atomic_write_text
-
-    data = [{"x": ob.x, "y": ob.y, "r": ob.r} for ob in as_obstacles(obstacles)]
-    atomic_write_text(path, json.dumps(data, indent=2))
-
-
-def random_obstacles(n, seed=None, field=None, *, margin=0.1, rad_scale=0.06, radius=None,
+def random_obstacles(field, n, seed=None, *, margin=0.1, rad_scale=0.06, radius=None,
                      max_tries=1000):
-    """Circular obstacles drawn at random, by default as in the original experiment.
+    """Circular obstacles drawn at random inside a field, by default as in the original experiment.
 
     Parameters
     ----------
+    field : Field
+        The field (the original experiment's is ``Field.rectangle(10, 10)``).
     n : int
         Number of obstacles, ``>= 0``.
     seed : int or numpy.random.Generator, optional
-    field : Field, optional
-        Default: the 10 x 10 square.
     margin : float, optional
         Centres are uniform in the field's bounding box shrunk by this fraction
         of its extent on each side: ``[1, 9]^2`` for the 10 x 10 square. Draws
@@ -461,7 +442,8 @@ def random_obstacles(n, seed=None, field=None, *, margin=0.1, rad_scale=0.06, ra
         raise ValueError(f"`rad_scale` must be positive, got {rad_scale!r}.")
     if radius is not None and not radius > 0:
         raise ValueError(f"`radius` must be positive, got {radius!r}.")
-    field = Field.rectangle(10.0, 10.0) if field is None else field
+    if not isinstance(field, Field):
+        raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
     rng = np.random.default_rng(seed)
     xmin, ymin, xmax, ymax = field.bounds
     dx, dy = xmax - xmin, ymax - ymin

@@ -35,7 +35,7 @@ from scipy.optimize import OptimizeResult
 
 from .field import as_obstacles, field_and_radius
 
-__all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration"]
+__all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration", "swath"]
 
 logger = logging.getLogger(__name__)
 
@@ -124,7 +124,16 @@ def max_penetration(xy, obstacles):
     return worst
 
 
-def _swath(xy, radius, quad_segs):
+def swath(xy, radius, quad_segs=64):
+    """The ground a path covers: the polyline ``xy`` (2, m) buffered by ``radius`` (shapely).
+
+    Parameters
+    ----------
+    xy : ndarray, shape (2, m)
+    radius : float
+    quad_segs : int
+        Polygon resolution of the round caps (shapely's ``quad_segs``).
+    """
     from shapely.geometry import LineString, Point
 
     if xy.shape[1] == 1 or path_length(xy) == 0.0:
@@ -211,14 +220,14 @@ def coverage_metrics(
     union = None
     for i, p in enumerate(paths):
         if p is not None:
-            s = _swath(p, radius, quad_segs).intersection(free)
+            s = swath(p, radius, quad_segs).intersection(free)
             slice_area[i] = s.area
             swaths.append(s)
             union = s if union is None else union.union(s)
         cum_area[i] = 0.0 if union is None else union.area
     if include_connectors:
         for c in connectors:
-            s = _swath(c, radius, quad_segs).intersection(free)
+            s = swath(c, radius, quad_segs).intersection(free)
             swaths.append(s)
             union = s if union is None else union.union(s)
     area_covered = 0.0 if union is None else float(union.area)

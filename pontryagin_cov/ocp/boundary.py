@@ -37,17 +37,17 @@ solution.
 
 import functools
 import time
-import warnings
 
 import numpy as np
 import sympy as sp
 from scipy.integrate import solve_bvp
 
 from .conditions import necessary_conditions
-from .results import Arc, SliceFailure, Trajectory
+from .results import Arc, Trajectory
 from .verify import Tolerances, build_result, dense_violation
 
-__all__ = ["BoundaryArcBVP", "boundary_arc_equations", "solve_boundary_arc", "arc_structure"]
+__all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
+           "solve_boundary_arc", "arc_structure"]
 
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
 NU_TOL = 1e-9
@@ -141,6 +141,29 @@ def boundary_arc_equations(kind):
                 "y": y, "params": params, "w": nc.w},
     }
     return out
+
+
+def boundary_arc_functions(constraint):
+    """``(eta(y, w), u(y, w))`` on a boundary arc of ``constraint``.
+
+    ``y`` has shape (8, m); ``eta`` returns shape (m,), ``u`` shape (2, m): the
+    multiplier of ``g'' = 0`` and the control of the boundary arc, from
+    `boundary_arc_equations`.
+
+    Parameters
+    ----------
+    constraint : Constraint
+    """
+    eq = boundary_arc_equations(constraint.kind)
+    params = tuple(float(v) for v in constraint.params)
+
+    def eta(y, w):
+        return eq["eta"](list(np.asarray(y, dtype=float)), params, w)[0]
+
+    def u(y, w):
+        return eq["u"](list(np.asarray(y, dtype=float)), params, w)
+
+    return eta, u
 
 
 class _ConstraintEq:
@@ -557,26 +580,16 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     kinds = [j[0] for j in bvp.junctions]
     message = (f"exact extremal: {kinds.count('entry')} boundary arc(s), "
                f"{kinds.count('touch')} touch point(s)" if converged else "; ".join(why))
+    # H is arc-wise (H_b on a boundary arc): judged as a function of time.
+    H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
     result = build_result(problem, traj, method="indirect", converged=converged,
-                          message=message, tolerances=tols, violation=violation,
-                          raise_on_failure=False, warn=False, niter=res.niter,
+                          message=message, tolerances=tols, violation=violation, H_of_t=H_of_t,
+                          raise_on_failure=raise_on_failure, warn=warn,
+                          warning="boundary-arc solve failed", niter=res.niter,
                           n_nodes=res.x.size, continuation_steps=0, arcs=arcs,
-                          seed=seed_name, H_jumps=jumps)
-    if result.status not in (3,) and np.all(T > 0):
-        result["hamiltonian"] = bvp.hamiltonian(traj, result.t)
-        dense = np.linspace(0.0, traj.tf, 4001)
-        result["max_hamiltonian"] = float(np.max(np.abs(bvp.hamiltonian(traj, dense))))
-        if result.status == 0 and not result.max_hamiltonian <= tols.hamiltonian:
-            result["status"], result["success"] = 4, False
-            result["message"] = (f"max |H| = {result.max_hamiltonian:.3g} "
-                                 f"(> {tols.hamiltonian:.3g}); {message}")
+                          seed=seed_name, H_jumps=jumps,
+                          solve_time=time.perf_counter() - started)
     result["solve_time"] = time.perf_counter() - started
-    if not result.success:
-        if raise_on_failure:
-            raise SliceFailure(result)
-        if warn:
-            warnings.warn(f"boundary-arc solve failed: {result.message}", RuntimeWarning,
-                          stacklevel=2)
     return result
 
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .sampling import N_DENSE, dense_times, runs
+
 __all__ = ["Contact", "detect_contacts"]
 
 
@@ -44,15 +46,8 @@ class Contact:
     depth: float
 
 
-def _runs(mask):
-    """Start and end indices (inclusive) of the True runs of a boolean array."""
-    m = np.concatenate([[False], mask, [False]]).astype(int)
-    d = np.diff(m)
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
-
-
 def detect_contacts(
-    problem, sol, tf, *, band=1e-6, boundary_fraction=0.02, shallow=5e-3, n=4001
+    problem, sol, tf, *, band=1e-6, boundary_fraction=0.02, shallow=5e-3, n=N_DENSE
 ):
     """Contacts of a seed solution with the problem's constraints.
 
@@ -72,7 +67,7 @@ def detect_contacts(
         else is a touch point at the deepest time of the run.
     n : int
         Least number of grid points (more for small obstacles, as in
-        `~pontryagin_cov.ocp.verify.dense_times`).
+        `~pontryagin_cov.ocp.sampling.dense_times`).
 
     Returns
     -------
@@ -88,13 +83,11 @@ def detect_contacts(
     """
     if band < 0:
         raise ValueError(f"`band` must be non-negative, got {band!r}.")
-    from .verify import dense_times
-
     t, pos, _ = dense_times(problem, sol, tf, n)
     contacts = []
     for i, c in enumerate(problem.constraints):
         d = c.distance(pos[0], pos[1])
-        for a, b in _runs(d < band):
+        for a, b in runs(d < band):
             if (a == 0 or b == t.size - 1) and d[a if a == 0 else b] >= -band:
                 # A run that only grazes a (feasible) end state on its boundary,
                 # such as x1 >= 0 at the start, is no interior contact.

@@ -1,10 +1,38 @@
-"""One call per slice: the indirect solution, its warm start and its cross-check.
+"""One call per slice: the solution, its warm start and its cross-check.
 
 `solve_slice` solves a slice by one method and, by default, by the other too,
-and records how well the two agree (`cross_check`): the direct LGL solution
-(`~pontryagin_cov.ocp.direct.solve_direct`) is an independent check of the exact
-indirect one (`~pontryagin_cov.ocp.indirect.solve_indirect`), and a warm start for
-it.
+and records how well the two agree (`compare_solutions`): the direct LGL
+solution (`~pontryagin_cov.ocp.direct.solve_direct`) is an independent check of
+the exact indirect one (`~pontryagin_cov.ocp.indirect.solve_indirect`), and a
+warm start for it.
+
+Vocabulary
+----------
+The same words mean the same thing across the package (`solve_slice`,
+`~pontryagin_cov.coverage.planner.plan_coverage`, the CLI):
+
+``method``
+    The solver of a slice: ``'indirect'`` (Pontryagin's conditions,
+    `solve_indirect`) or ``'direct'`` (LGL transcription, `solve_direct`). A
+    result's ``method`` names what produced it: ``'indirect'``, ``'direct'``,
+    or ``'penalty'`` (the indirect solver's penalty fallback). Which problem
+    the indirect solver poses where a constraint is active (exact or penalty)
+    is its ``formulation``, not a method.
+``warm_start``
+    The seed of the indirect solve: ``'analytic'`` (the closed-form free
+    extremal, or a ``guess`` given by the caller), ``'direct'`` (the slice's
+    own cold direct solution), ``'previous'`` (the previous slice's solution,
+    planner only) or ``'auto'`` (planner: ``'previous'`` where two slices
+    share an obstacle). A result's ``warm_start`` says which seed it actually
+    got (``'analytic'``, ``'direct'``, ``'guess'``; ``'previous'`` in a plan).
+``cross_check``
+    As an argument: how to solve the slice by the other method too and
+    compare, ``'warm'`` (the direct solve starts from the indirect solution,
+    its breaks at the touch times), ``'cold'`` (an independent direct solve)
+    or None (no check; ``True`` is ``'warm'``, ``False`` None). As a result
+    field: that comparison, a `~pontryagin_cov.ocp.results.CrossCheck` whose
+    ``mode`` says how it was made (or None). The comparison itself is
+    `compare_solutions`; a plan's ``cross_check`` is the mode it used.
 """
 
 import logging
@@ -12,15 +40,16 @@ import warnings
 
 import numpy as np
 
+from ..exceptions import CrossCheckWarning
 from .direct import solve_direct
 from .indirect import solve_indirect
 from .results import CrossCheck
 
-__all__ = ["solve_slice", "cross_check", "CROSS_CHECK_TOLERANCES"]
+__all__ = ["solve_slice", "compare_solutions", "CROSS_CHECK_TOLERANCES", "METHODS", "WARM_STARTS"]
 
 logger = logging.getLogger(__name__)
 
-#: Default agreement thresholds of `cross_check`. The costate difference is
+#: Default agreement thresholds of `compare_solutions`. The costate difference is
 #: reported but not judged by default (``inf``): the direct costate estimate of
 #: a slice with a touch point is one polynomial through the jump of ``lam``,
 #: which oscillates (Gibbs) by a fraction of the jump.
@@ -34,12 +63,15 @@ CROSS_CHECK_TOLERANCES = {
 #: LGL nodes of a warm cross-check (see `solve_slice`, ``n_nodes``).
 WARM_NODES = 16
 
-_METHODS = ("indirect", "direct")
-_WARM_STARTS = ("analytic", "direct")
-_CROSS_CHECKS = ("warm", "cold", None)
+#: Values of ``method``: the slice solvers.
+METHODS = ("indirect", "direct")
+#: Values of `solve_slice`'s ``warm_start``.
+WARM_STARTS = ("analytic", "direct")
+#: Values of ``cross_check`` (``True`` is ``'warm'``, ``False`` is None).
+CROSS_CHECKS = ("warm", "cold", None)
 
 
-def cross_check(a, b, *, n=1001, tolerances=None):
+def compare_solutions(a, b, *, n=1001, tolerances=None):
     """Agreement of two solutions of the same slice.
 
     Parameters
@@ -103,10 +135,6 @@ def cross_check(a, b, *, n=1001, tolerances=None):
     )
 
 
-# `solve_slice` has a boolean argument of the same name.
-_compare = cross_check
-
-
 def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_check="warm",
                 guess=None, n_nodes=None, direct_options=None, indirect_options=None,
                 cross_check_tolerances=None, raise_on_failure=False):
@@ -149,7 +177,7 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     cross_check_tolerances : dict, optional
         Overrides of `CROSS_CHECK_TOLERANCES`.
     raise_on_failure : bool
-        Raise `~pontryagin_cov.ocp.results.SliceFailure` if the returned solution
+        Raise `~pontryagin_cov.exceptions.SliceFailure` if the returned solution
         failed (the auxiliary one only reports).
 
     Returns
@@ -163,7 +191,7 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
 
     Warns
     -----
-    RuntimeWarning
+    CrossCheckWarning
         When the two solutions disagree beyond the tolerances, or one failed.
 
     Notes
@@ -183,15 +211,15 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     Examples
     --------
     >>> from pontryagin_cov import SliceProblem
-    >>> from pontryagin_cov.ocp.crosscheck import solve_slice
+    >>> from pontryagin_cov import solve_slice
     >>> res = solve_slice(SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], w=0.5), n_nodes=20)
     >>> res.method, res.cross_check.mode, res.cross_check.agree
     ('indirect', 'warm', True)
     """
-    if method not in _METHODS:
-        raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
-    if warm_start not in _WARM_STARTS:
-        raise ValueError(f"`warm_start` must be one of {_WARM_STARTS}, got {warm_start!r}.")
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
+    if warm_start not in WARM_STARTS:
+        raise ValueError(f"`warm_start` must be one of {WARM_STARTS}, got {warm_start!r}.")
     cross_check = _cross_check_mode(cross_check)
     if guess is not None and (warm_start == "direct" or method == "direct"):
         raise ValueError("`guess` seeds the indirect solve of method='indirect' with "
@@ -238,7 +266,7 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     main["counterpart"] = other if cross_check else None
     main["cross_check"] = None
     if cross_check:
-        cc = _compare(main, other, tolerances=cross_check_tolerances)
+        cc = compare_solutions(main, other, tolerances=cross_check_tolerances)
         cc.mode = mode
         main["cross_check"] = cc
         _warn_if_disagree(main, other, cc)
@@ -251,19 +279,19 @@ def _cross_check_mode(value):
         return "warm"
     if value is False or value is None:
         return None
-    if value not in _CROSS_CHECKS:
+    if value not in CROSS_CHECKS:
         raise ValueError(f"`cross_check` must be 'warm', 'cold', None, True or False, got {value!r}.")
     return value
 
 
 def _warn_if_disagree(main, other, cc):
-    """A `RuntimeWarning` when a cross-check has no verdict or disagrees."""
+    """A `CrossCheckWarning` when a cross-check has no verdict or disagrees."""
     if not all(cc.success):
         failed = [r for r in (main, other) if not r.success]
         warnings.warn(
             "no cross-check verdict: the " + " and the ".join(
                 f"{r.method} solve failed ({r.message})" for r in failed),
-            RuntimeWarning,
+            CrossCheckWarning,
             stacklevel=3,
         )
     elif not cc.agree:
@@ -272,6 +300,6 @@ def _warn_if_disagree(main, other, cc):
             f"rel. dJ = {cc.cost_rel_diff:.3g}, dtf = {cc.tf_diff:.3g}, "
             f"max dx = {cc.max_state_diff:.3g}, max dlam = {cc.max_costate_diff:.3g} "
             f"(tolerances {cc.tolerances})",
-            RuntimeWarning,
+            CrossCheckWarning,
             stacklevel=3,
         )

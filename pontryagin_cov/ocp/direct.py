@@ -947,7 +947,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         BLAS threads during the solve (see the module notes). ``None``
         leaves BLAS alone.
     raise_on_failure : bool
-        Raise `~pontryagin_cov.ocp.results.SliceFailure` instead of returning
+        Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning
         ``success=False``.
 
     Returns

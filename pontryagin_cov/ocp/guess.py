@@ -22,7 +22,7 @@ point is exactly the free-final-time condition ``H = 0``.
 
 import numpy as np
 
-__all__ = ["FreeExtremal", "free_extremal"]
+__all__ = ["FreeExtremal", "free_extremal", "initial_mesh", "guess_trajectory"]
 
 
 class FreeExtremal:
@@ -106,3 +106,51 @@ def free_extremal(problem, tf=None):
     FreeExtremal
     """
     return FreeExtremal(problem.x0, problem.xf, problem.w, tf=tf)
+
+
+def initial_mesh(problem, guess, n=11):
+    """``(tau, y, p)`` for `solve_bvp` from a guess, or from the closed form.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    guess : object with ``sol(t)`` and ``tf``, or None
+        A solution of the slice (validated here); None: the closed form.
+    n : int
+        Mesh points on ``[0, 1]`` (at least 41 from a guess).
+    """
+    if guess is None:
+        ext = free_extremal(problem)
+        tau = np.linspace(0.0, 1.0, n)
+        return tau, ext(tau * ext.tf), np.array([ext.tf])
+    sol = getattr(guess, "sol", None)
+    tf = getattr(guess, "tf", None)
+    if not callable(sol) or tf is None:
+        raise TypeError("`guess` must have a callable `sol(t)` and a final time `tf`.")
+    tf = float(tf)
+    if not np.isfinite(tf) or tf <= 0:
+        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
+    tau = np.linspace(0.0, 1.0, max(n, 41))
+    y = np.asarray(sol(tau * tf), dtype=float)
+    if y.shape != (8, tau.size) or not np.all(np.isfinite(y)):
+        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    return tau, y, np.array([tf])
+
+
+def guess_trajectory(guess):
+    """A user's guess as a `Trajectory`-like callable with ``tf`` (validated).
+
+    Parameters
+    ----------
+    guess : object with ``sol(t)`` and ``tf``
+    """
+    tau, y, p = initial_mesh(None, guess)  # validates sol and tf
+    sol, tf = guess.sol, float(p[0])
+
+    class _Guess:
+        def __call__(self, t):
+            return np.asarray(sol(np.asarray(t, dtype=float)), dtype=float)
+
+    g = _Guess()
+    g.tf = tf
+    return g

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Circle", "SliceProblem", "Constraint"]
+__all__ = ["Circle", "SliceProblem", "Constraint", "disc_chains"]
 
 
 def _finite(name, value):
@@ -289,12 +289,20 @@ class SliceProblem:
         )
 
 
-def disc_chains(discs):
+def disc_chains(discs, touching=True):
     """Groups of discs that overlap or touch, transitively: lists of indices.
 
     Two discs belong to one chain when the distance of their centres is at
     most the sum of their radii (exact arithmetic on the given numbers, no
     polygon). Chains are listed by their smallest index, members sorted.
+
+    Parameters
+    ----------
+    discs : sequence of Circle
+        Anything with ``x``, ``y`` and ``r``.
+    touching : bool
+        Whether discs that only touch (distance equal to the sum of the
+        radii) belong to one chain; False: overlapping discs only.
     """
     n = len(discs)
     parent = list(range(n))
@@ -308,7 +316,8 @@ def disc_chains(discs):
     for i in range(n):
         for j in range(i + 1, n):
             a, b = discs[i], discs[j]
-            if math.hypot(a.x - b.x, a.y - b.y) <= a.r + b.r:
+            d = math.hypot(a.x - b.x, a.y - b.y)
+            if d < a.r + b.r or (touching and d == a.r + b.r):
                 parent[find(i)] = find(j)
     chains = {}
     for i in range(n):

@@ -9,24 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "SliceFailure", "INFEASIBLE"]
-
-#: Status of a slice that has no feasible path (found geometrically, before solving).
-INFEASIBLE = 6
-
-
-class SliceFailure(RuntimeError):
-    """Raised by a solver asked to raise (``raise_on_failure=True``) when it fails.
-
-    Parameters
-    ----------
-    result : SliceResult
-        The failed result, kept as ``.result``.
-    """
-
-    def __init__(self, result):
-        super().__init__(result.message)
-        self.result = result
+__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "bvp_trajectory"]
 
 
 class Trajectory:
@@ -92,6 +75,16 @@ class Trajectory:
         return left, right
 
 
+def bvp_trajectory(res):
+    """The `Trajectory` of a one-arc `solve_bvp` solution with ``p = [tf]``.
+
+    Parameters
+    ----------
+    res : scipy.integrate._bvp.BVPResult
+    """
+    return Trajectory([res.sol], [float(res.p[0])], knots=[res.x])
+
+
 @dataclass
 class Arc:
     """One arc or junction of a constrained extremal.
@@ -144,10 +137,10 @@ class SliceResult(OptimizeResult):
         2000 points, refined near each minimum.
     success : bool
     status : int
-        0 success; 1 solver did not converge; 2 constraint violated beyond
-        tolerance (a penalty-only solution above its accuracy floor, too);
-        3 ``tf <= 0`` (time-reversed extremal); 4 H condition failed;
-        6 infeasible (`INFEASIBLE`: no passage, found geometrically).
+        A code of `~pontryagin_cov.exceptions.SLICE_MESSAGES`: ``SUCCESS`` (0),
+        ``NOT_CONVERGED`` (1), ``CONSTRAINT_VIOLATED`` (2), ``TIME_REVERSED``
+        (3), ``HAMILTONIAN_FAILED`` (4), ``INFEASIBLE`` (6: no passage, found
+        geometrically).
     message : str
     method : str
         ``'indirect'`` (exact, possibly multi-arc), ``'penalty'``, or ``'direct'``.
@@ -230,7 +223,7 @@ class CrossCheck:
         ``'cold'``, independently from the closed form with its own search
         for the contacts; ``'warm'``, from the other solution with its
         segment breaks at that solution's contacts. ``None`` when the two
-        solutions were compared as given (`~pontryagin_cov.ocp.crosscheck.cross_check`).
+        solutions were compared as given (`~pontryagin_cov.ocp.crosscheck.compare_solutions`).
     """
 
     cost_rel_diff: float

@@ -19,14 +19,17 @@ import warnings
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .results import INFEASIBLE, SliceFailure, SliceResult
+from ..exceptions import (CONSTRAINT_VIOLATED, HAMILTONIAN_FAILED, INFEASIBLE, NOT_CONVERGED,
+                          SUCCESS, TIME_REVERSED, ConvergenceWarning, SliceFailure)
+from .numeric import optimal_control
+from .results import SliceResult
+from .sampling import N_DENSE, dense_times, local_minima
 
-__all__ = ["measure", "build_result", "dense_violation", "dense_times", "Tolerances"]
+__all__ = ["measure", "build_result", "infeasible_result", "dense_violation", "cost_and_energy",
+           "Tolerances"]
 
 logger = logging.getLogger(__name__)
 
-N_DENSE = 4001
-MAX_DENSE = 400_001  # the finest dense grid
 REFINE_BELOW = 1e-3  # refine a local minimum of a constraint at least this close
 MAX_REFINED = 16  # local minima refined per constraint
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
@@ -62,35 +65,6 @@ def _quadrature_nodes(breaks, min_intervals=256):
     return t.ravel(), wq.ravel()
 
 
-def dense_times(problem, x_of_t, tf, n=N_DENSE):
-    """A sampling of ``[0, tf]`` fine enough for the problem's smallest obstacle.
-
-    At least ``n`` points, and more where the path is fast or an obstacle
-    small: the spacing keeps ``speed * h`` below a quarter of the smallest
-    circle radius, so that no disc fits between two samples (up to
-    `MAX_DENSE` points).
-
-    Returns
-    -------
-    t : ndarray, shape (m,)
-    pos : ndarray, shape (>= 2, m)
-        ``x_of_t(t)``.
-    h_speed : float
-        The largest distance travelled between two samples.
-    """
-    t = np.linspace(0.0, tf, max(int(n), 2000))
-    pos = x_of_t(t)
-    step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1])))) if t.size > 1 else 0.0
-    radii = [c.params[2] for c in problem.constraints if c.kind == "circle"]
-    if radii and step > 0:
-        needed = int(np.ceil(t.size * step / (0.25 * min(radii))))
-        if needed > t.size:
-            t = np.linspace(0.0, tf, min(needed, MAX_DENSE))
-            pos = x_of_t(t)
-            step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
-    return t, pos, step
-
-
 def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     """Largest violation (a distance, >= 0) of the problem's constraints.
 
@@ -124,7 +98,7 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
         dmin, tmin = float(d[k0]), float(t[k0])
         # Interior local minima near the boundary; a minimum at a (validated,
         # feasible) end point has nothing to refine.
-        inner = np.flatnonzero((d[1:-1] <= d[:-2]) & (d[1:-1] <= d[2:]) & (d[1:-1] < reach)) + 1
+        inner = local_minima(d, reach)
         for k in inner[np.argsort(d[inner])][:MAX_REFINED]:
             res = minimize_scalar(
                 lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
@@ -139,7 +113,38 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     return worst, per
 
 
-def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None):
+def cost_and_energy(trajectory, w, min_intervals=256):
+    """``(J, E)``: cost and energy of a solution by Gauss-Legendre quadrature on its mesh.
+
+    Exact for the piecewise-cubic collocation solution: 4 Gauss nodes on each
+    interval of ``trajectory.breaks`` (subdivided to at least ``min_intervals``).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        ``trajectory(t)`` returns ``y`` (8, m); ``trajectory.control``, if set,
+        returns ``u`` (2, m), else the optimal control law of the costates.
+    w : float
+        Time weight: ``J = w tf + (1 - w) E`` with ``E = int |u|^2 dt``.
+    min_intervals : int
+        Least number of quadrature intervals.
+    """
+    tq, wq = _quadrature_nodes(trajectory.breaks, min_intervals=min_intervals)
+    yq = trajectory(tq)
+    uq = _control_of(trajectory, w)(tq, yq)
+    energy = float(np.sum(wq * np.sum(uq**2, axis=0)))
+    return w * trajectory.tf + (1.0 - w) * energy, energy
+
+
+def _control_of(trajectory, w):
+    """``u(t, y)`` of a solution: its own control (direct ones), else ``u*`` of its costates."""
+    control = getattr(trajectory, "control", None)
+    if control is not None:
+        return lambda t, y: control(t)
+    return lambda t, y: optimal_control(y, w)
+
+
+def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None, H_of_t=None):
     """Dense measurements of a solution.
 
     Parameters
@@ -154,23 +159,18 @@ def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None):
         Number of output times (default: the solution's mesh, at least 201 points).
     violation : tuple, optional
         ``dense_violation(problem, trajectory, tf)`` if the caller has it already.
+    H_of_t : callable, optional
+        The Hamiltonian as a function of time, ``H_of_t(t)`` -> (m,), for a
+        solution whose H is not one function of ``y`` (a boundary arc's
+        ``H_b``); used instead of ``H_of_y``.
 
     Returns
     -------
     dict
     """
-    w = problem.w
     tf = trajectory.tf
-    control = getattr(trajectory, "control", None)
-
-    def u_of(t, y):
-        return control(t) if control is not None else -y[6:8] / (2.0 * (1.0 - w))
-
-    tq, wq = _quadrature_nodes(trajectory.breaks)
-    yq = trajectory(tq)
-    uq = u_of(tq, yq)
-    energy = float(np.sum(wq * np.sum(uq**2, axis=0)))
-    cost = w * tf + (1.0 - w) * energy
+    u_of = _control_of(trajectory, problem.w)
+    cost, energy = cost_and_energy(trajectory, problem.w)
 
     if n_out is None:
         t = trajectory.breaks
@@ -183,7 +183,10 @@ def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None):
     out = {"t": t, "x": y[:4], "lam": y[4:], "u": u, "tf": tf, "cost": cost, "energy": energy}
 
     t_dense = np.linspace(0.0, tf, N_DENSE)
-    if H_of_y is not None:
+    if H_of_t is not None:
+        out["hamiltonian"] = H_of_t(t)
+        out["max_hamiltonian"] = float(np.max(np.abs(H_of_t(t_dense))))
+    elif H_of_y is not None:
         out["hamiltonian"] = H_of_y(y)
         out["max_hamiltonian"] = float(np.max(np.abs(H_of_y(trajectory(t_dense)))))
     else:
@@ -195,26 +198,55 @@ def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None):
     return out
 
 
-def build_result(
-    problem,
-    trajectory,
-    *,
-    method,
-    converged,
-    message,
-    tolerances=None,
-    H_of_y=None,
-    raise_on_failure=False,
-    warn=True,
-    violation=None,
-    status=None,
-    **extra,
-):
+def _unmeasured(tf):
+    """The measurements of a result that has no solution to measure (all NaN)."""
+    return {
+        "t": np.array([0.0]), "x": np.full((4, 1), np.nan), "u": np.full((2, 1), np.nan),
+        "lam": np.full((4, 1), np.nan), "tf": tf, "cost": np.nan, "energy": np.nan,
+        "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan,
+        "max_violation": np.nan, "constraint_distance": {},
+    }
+
+
+def infeasible_result(message, *, method, **extra):
+    """The `SliceResult` of a slice without a feasible path (`INFEASIBLE`), found before solving.
+
+    Parameters
+    ----------
+    message : str
+        Why no path exists (the obstacles responsible).
+    method : str
+        The solver that would have solved it (``'none'`` when none was asked).
+    **extra
+        Further result fields.
+    """
+    return SliceResult(success=False, status=INFEASIBLE, message=message, method=method,
+                       **{**_unmeasured(np.nan), **extra})
+
+
+def _verdict(data, converged, status, message, tol, judge_H):
+    """``(status, message)`` of a measured solution, in the order of `build_result`."""
+    if not converged:
+        return (NOT_CONVERGED if status is None else status), message
+    if data["max_violation"] > tol.constraint:
+        return CONSTRAINT_VIOLATED, (f"constraint violated by {data['max_violation']:.3g} "
+                                     f"(> {tol.constraint:.3g}); {message}")
+    if judge_H and not data["max_hamiltonian"] <= tol.hamiltonian:
+        return HAMILTONIAN_FAILED, (f"max |H| = {data['max_hamiltonian']:.3g} "
+                                    f"(> {tol.hamiltonian:.3g}); {message}")
+    return SUCCESS, message
+
+
+def build_result(problem, trajectory, *, method, converged, message, tolerances=None,
+                 H_of_y=None, H_of_t=None, raise_on_failure=False, warn=True, violation=None,
+                 status=None, warning=None, **extra):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
 
-    The verdict, in order: a positive final time (status 3: a time-reversed
-    extremal is never a solution), the solver's own convergence (status 1),
-    the constraint violation (status 2), and ``max |H|`` (status 4).
+    The verdict, in order: a positive final time (``TIME_REVERSED``: a
+    time-reversed extremal is never a solution), the solver's own convergence
+    (``NOT_CONVERGED``), the constraint violation (``CONSTRAINT_VIOLATED``),
+    and ``max |H|`` (``HAMILTONIAN_FAILED``); the codes and their meanings are
+    the table `~pontryagin_cov.exceptions.SLICE_MESSAGES`.
 
     Parameters
     ----------
@@ -229,16 +261,23 @@ def build_result(
         The solver's account, kept in the result's message.
     tolerances : Tolerances, optional
     H_of_y : callable, optional
-        Hamiltonian of the solved formulation; without it ``max |H|`` is not judged.
+        Hamiltonian of the solved formulation; without it (and ``H_of_t``)
+        ``max |H|`` is not judged.
+    H_of_t : callable, optional
+        The Hamiltonian as a function of time instead (see `measure`).
     raise_on_failure : bool
-        Raise `SliceFailure` instead of returning a failed result.
+        Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning a
+        failed result.
     warn : bool
-        Warn (``RuntimeWarning``) on failure.
+        Warn (`~pontryagin_cov.exceptions.ConvergenceWarning`) on failure.
     violation : tuple, optional
         A `dense_violation` result the caller has already computed.
     status : int, optional
-        The status of a solution that did not converge, if not 1 (e.g.
-        `~pontryagin_cov.ocp.results.INFEASIBLE`).
+        The status of a solution that did not converge, if not ``NOT_CONVERGED``
+        (e.g. `~pontryagin_cov.exceptions.INFEASIBLE`).
+    warning : str, optional
+        The warning's text before the message (default ``'slice not solved
+        (method)'``).
     **extra
         Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
 
@@ -248,47 +287,22 @@ def build_result(
     """
     tol = tolerances or Tolerances()
     tf = float(trajectory.tf)
-    if not np.isfinite(tf) or tf <= 0 or status == INFEASIBLE:
-        data = {
-            "t": np.array([0.0]), "x": np.full((4, 1), np.nan), "u": np.full((2, 1), np.nan),
-            "lam": np.full((4, 1), np.nan), "tf": tf, "cost": np.nan, "energy": np.nan,
-            "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan,
-            "max_violation": np.nan, "constraint_distance": {},
-        }
-        if status == INFEASIBLE:
-            data["tf"] = np.nan
-            msg = message
-        else:
-            status = 3
-            msg = f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
+    if status == INFEASIBLE:
+        data, msg = _unmeasured(np.nan), message
+    elif not np.isfinite(tf) or tf <= 0:
+        data, status = _unmeasured(tf), TIME_REVERSED
+        msg = f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
     else:
-        data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation)
-        if not converged:
-            status, msg = (1 if status is None else status), message
-        elif data["max_violation"] > tol.constraint:
-            status = 2
-            msg = (
-                f"constraint violated by {data['max_violation']:.3g} "
-                f"(> {tol.constraint:.3g}); {message}"
-            )
-        elif H_of_y is not None and not data["max_hamiltonian"] <= tol.hamiltonian:
-            status = 4
-            msg = f"max |H| = {data['max_hamiltonian']:.3g} (> {tol.hamiltonian:.3g}); {message}"
-        else:
-            status, msg = 0, message
-    result = SliceResult(
-        success=status == 0,
-        status=status,
-        message=msg,
-        method=method,
-        sol=trajectory,
-        **data,
-        **extra,
-    )
-    if status != 0:
+        data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation, H_of_t=H_of_t)
+        status, msg = _verdict(data, converged, status, message, tol,
+                               H_of_y is not None or H_of_t is not None)
+    result = SliceResult(success=status == SUCCESS, status=status, message=msg, method=method,
+                         sol=trajectory, **data, **extra)
+    if status != SUCCESS:
         if raise_on_failure:
             raise SliceFailure(result)
         if warn:
-            warnings.warn(f"slice not solved ({method}): {msg}", RuntimeWarning, stacklevel=3)
+            warnings.warn(f"{warning or f'slice not solved ({method})'}: {msg}",
+                          ConvergenceWarning, stacklevel=3)
         logger.info("slice failed: %s", msg)
     return result

@@ -1,0 +1,461 @@
+"""The exact extremal with touch points: one stacked multi-arc BVP and its active set.
+
+`MultiArcBVP` is the stacked system of the arcs between touch points (where a
+junction is built: `MultiArcBVP.bc`); `solve_structures` solves it from a seed
+solution's contacts: each contact is lifted onto its constraint
+(`_lift_seed`), the active set is updated until the solution is verified
+(`_solve_exact`: every ``nu >= 0``, no violation on the dense grid), and each
+group of overlapping discs is tried on both sides; the cheapest verified
+extremal wins.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that out of solve times)
+from scipy.integrate import solve_bvp
+
+from .conditions import necessary_conditions
+from .problem import Circle, disc_chains
+from .results import Arc, Trajectory
+from .verify import cost_and_energy, dense_violation
+
+__all__ = ["MultiArcBVP", "solve_structures"]
+
+EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
+NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
+
+
+class MultiArcBVP:
+    """The exact extremal with interior touch points, as one stacked BVP.
+
+    With contacts at ``t_1 < ... < t_K`` the trajectory has ``K + 1`` arcs. Arc
+    ``i`` lasts ``T_i`` and is mapped onto ``tau in [0, 1]``; its state and
+    costate ``y_i`` (8 rows) obey ``dy_i/dtau = T_i A y_i`` (the free
+    equations: no constraint is active inside an arc). The stacked system has
+    ``8 (K + 1)`` states and the parameters ``p = (T_0, ..., T_K, nu_1, ..., nu_K)``.
+
+    Boundary conditions, ``9 + 10 K`` of them::
+
+        x_0(0) = x0,   x_K(1) = xf,   H(y_K(1)) = 0,
+        at junction j (left = y_{j-1}(1), right = y_j(0), constraint g_j):
+          x_right = x_left,  lam_right = lam_left + nu_j dg_j/dx,
+          g_j(x_left) = 0,   dg_j/dt(x_left) = 0.
+
+    The last condition stands in for the continuity of H: with the jump above,
+    ``H(right) - H(left) = nu_j dg_j/dt``, so for ``nu_j != 0`` the two are the
+    same, but H continuity is also met by ``nu_j = 0`` at any point where the
+    path merely crosses the boundary, a spurious root that Newton's method
+    finds from a seed that cuts through an obstacle. Tangency excludes it; the
+    continuity of H is then verified on the solution.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    constraint_indices : sequence of int
+        Index into ``problem.constraints`` of the constraint touched at each
+        junction, in time order.
+    """
+
+    def __init__(self, problem, constraint_indices):
+        self.problem = problem
+        self.nc = necessary_conditions()
+        self.num = self.nc.numeric(problem, mu=0.0)
+        self.A = self.num.A
+        self.indices = list(constraint_indices)
+        self.K = len(self.indices)
+        self.n_arcs = self.K + 1
+        self.funcs = [self.nc.constraint_functions(problem.constraints[i]) for i in self.indices]
+
+    # --- right-hand side -------------------------------------------------
+    def fun(self, tau, Y, p):
+        out = np.empty_like(Y)
+        for i in range(self.n_arcs):
+            s = slice(8 * i, 8 * i + 8)
+            out[s] = p[i] * (self.A @ Y[s])
+        return out
+
+    def fun_jac(self, tau, Y, p):
+        N, m = Y.shape
+        dfdy = np.zeros((N, N, m))
+        dfdp = np.zeros((N, p.size, m))
+        for i in range(self.n_arcs):
+            s = slice(8 * i, 8 * i + 8)
+            dfdy[s, s] = p[i] * self.A[:, :, None]
+            dfdp[s, i] = self.A @ Y[s]
+        return dfdy, dfdp
+
+    # --- boundary conditions ---------------------------------------------
+    def bc(self, ya, yb, p):
+        K = self.K
+        H = lambda y: self.num.H(y[:, None])[0]  # noqa: E731
+        r = [ya[:4] - self.problem.x0, yb[8 * K : 8 * K + 4] - self.problem.xf,
+             [H(yb[8 * K : 8 * K + 8])]]
+        for j in range(1, K + 1):
+            left = yb[8 * (j - 1) : 8 * j]
+            right = ya[8 * j : 8 * j + 8]
+            g, grad_g, _ = self.funcs[j - 1]
+            nu = p[self.n_arcs + j - 1]
+            jump = np.zeros(4)
+            jump[:2] = nu * grad_g(left[0], left[1])
+            r += [right[:4] - left[:4], right[4:] - left[4:] - jump,
+                  [g(left[0], left[1])], [grad_g(left[0], left[1]) @ left[2:4]]]
+        return np.concatenate(r)
+
+    def bc_jac(self, ya, yb, p):
+        K, N = self.K, 8 * self.n_arcs
+        M = N + p.size
+        dya, dyb, dp = np.zeros((M, N)), np.zeros((M, N)), np.zeros((M, p.size))
+        dya[0:4, 0:4] = np.eye(4)
+        dyb[4:8, 8 * K : 8 * K + 4] = np.eye(4)
+        dyb[8, 8 * K : 8 * K + 8] = self.num.grad_H(yb[8 * K : 8 * K + 8])
+        row = 9
+        for j in range(1, K + 1):
+            L, R = slice(8 * (j - 1), 8 * j), slice(8 * j, 8 * j + 8)
+            left, right = yb[L], ya[R]
+            _, grad_g, hess_g = self.funcs[j - 1]
+            nu = p[self.n_arcs + j - 1]
+            gg = grad_g(left[0], left[1])
+            # state continuity
+            dya[row : row + 4, R][:, :4] = np.eye(4)
+            dyb[row : row + 4, L][:, :4] = -np.eye(4)
+            # costate jump
+            blk = dya[row + 4 : row + 8, R]
+            blk[:, 4:] = np.eye(4)
+            dya[row + 4 : row + 8, R] = blk
+            blk = dyb[row + 4 : row + 8, L]
+            blk[:, 4:] = -np.eye(4)
+            blk[:2, :2] = -nu * hess_g(left[0], left[1])
+            dyb[row + 4 : row + 8, L] = blk
+            dp[row + 4 : row + 6, self.n_arcs + j - 1] = -gg
+            # g(x_left) = 0
+            blk = dyb[row + 8, L]
+            blk[:2] = gg
+            dyb[row + 8, L] = blk
+            # tangency dg/dt = grad g . v = 0
+            blk = dyb[row + 9, L]
+            blk[:2] = hess_g(left[0], left[1]) @ left[2:4]
+            blk[2:4] = gg
+            dyb[row + 9, L] = blk
+            row += 10
+        return dya, dyb, dp
+
+    # --- guess and solution ------------------------------------------------
+    def initial_guess(self, seed, tf, times, nus, n=11):
+        """Stacked ``(tau, Y, p)`` from a seed trajectory and contact times."""
+        edges = np.concatenate([[0.0], times, [tf]])
+        T = np.diff(edges)
+        tau = np.linspace(0.0, 1.0, n)
+        Y = np.vstack([seed(edges[i] + tau * T[i]) for i in range(self.n_arcs)])
+        return tau, Y, np.concatenate([T, np.maximum(nus, 0.0)])
+
+    def trajectory(self, res):
+        """The stacked solution as a `Trajectory` in physical time."""
+        pieces = [
+            (lambda s: (lambda tau: res.sol(tau)[s]))(slice(8 * i, 8 * i + 8))
+            for i in range(self.n_arcs)
+        ]
+        return Trajectory(pieces, res.p[: self.n_arcs], knots=[res.x] * self.n_arcs)
+
+    def arcs(self, res):
+        """The arc structure of a solution, as a list of `Arc`."""
+        T = res.p[: self.n_arcs]
+        nus = res.p[self.n_arcs :]
+        edges = np.concatenate([[0.0], np.cumsum(T)])
+        out = []
+        for i in range(self.n_arcs):
+            out.append(Arc("free", float(edges[i]), float(edges[i + 1])))
+            if i < self.K:
+                name = self.problem.constraints[self.indices[i]].name
+                out.append(Arc("touch", float(edges[i + 1]), float(edges[i + 1]),
+                               name, float(nus[i])))
+        return out
+
+
+def _circle_sides(problem, index, x):
+    """Where a point inside a circle may leave it across the sweep: up or down.
+
+    The point is moved along x2 out of the circle, and out of every circle
+    whose chord at the same x1 overlaps (transitively) the first one's.
+    Returns ``{'up': (i, q), 'down': (i, q)}`` with the boundary point ``q``
+    and the index ``i`` of the circle it lies on, for the sides that the
+    half-plane constraints (the corridor) allow.
+    """
+    chords = {}
+    for i, c in enumerate(problem.constraints):
+        if c.kind == "circle":
+            a, b, rho = c.params
+            if abs(x[0] - a) < rho:
+                h = np.sqrt(rho**2 - (x[0] - a) ** 2)
+                chords[i] = (b - h, b + h)
+    lo, hi = chords.get(index, (x[1], x[1]))
+    lo_i = hi_i = index
+    grown = True
+    while grown:
+        grown = False
+        for i, (clo, chi) in chords.items():
+            if clo < hi and chi > lo and (clo < lo or chi > hi):
+                if clo < lo:
+                    lo, lo_i = clo, i
+                if chi > hi:
+                    hi, hi_i = chi, i
+                grown = True
+    halfplanes = [c for c in problem.constraints if c.kind == "halfplane"]
+    sides = {"up": (hi_i, np.array([x[0], hi])), "down": (lo_i, np.array([x[0], lo]))}
+    return {k: (i, q) for k, (i, q) in sides.items()
+            if all(c.g(q[0], q[1]) >= 0 for c in halfplanes)}
+
+
+def _circle_groups(problem):
+    """Group label of each circle constraint: overlapping discs share a label (their first)."""
+    idx = [i for i, c in enumerate(problem.constraints) if c.kind == "circle"]
+    groups = disc_chains([Circle(*problem.constraints[i].params) for i in idx], touching=False)
+    return {idx[k]: idx[g[0]] for g in groups for k in g}
+
+
+def _lift_seed(problem, seed, tf, contacts, flips=()):
+    """Move a seed onto its contacts: each contact point is pushed to the constraint.
+
+    A seed that cuts through an obstacle (the free extremal) is shifted, at each
+    contact time ``t_c``, by the offset ``d_c`` from its position to a boundary
+    point across the sweep (`_circle_sides`), blended in and out by cubic
+    Hermite ramps that reach neighbouring contacts (or the ends) with zero
+    offset and zero slope. Positions get ``d_c phi(t)`` and velocities
+    ``d_c phi'(t)``; costates are kept. The contacts of a group of overlapping
+    discs all pass on one side: the nearer side of its deepest contact, or the
+    other one for the groups listed in ``flips``.
+
+    Returns
+    -------
+    lifted : callable or None
+        None when a side asked for is not allowed (a corridor edge is in the way).
+    contacts : list of Contact
+        With the index of the circle each contact was moved onto.
+    """
+    groups = _circle_groups(problem)
+    times = np.array([c.t for c in contacts])
+    points = [seed(np.array([c.t]))[:2, 0] for c in contacts]
+    direction = {}
+    for c, x in sorted(zip(contacts, points), key=lambda cx: cx[0].depth):
+        con = problem.constraints[c.index]
+        if con.kind == "circle" and groups[c.index] not in direction:
+            sides = _circle_sides(problem, c.index, x)
+            if sides:
+                near = min(sides, key=lambda k: abs(sides[k][1][1] - x[1]))
+                direction[groups[c.index]] = near
+    for g in flips:
+        if g in direction:
+            direction[g] = "down" if direction[g] == "up" else "up"
+    offsets, placed, envelope = [], [], {}
+    for c, x in zip(contacts, points):
+        con = problem.constraints[c.index]
+        d = float(con.distance(x[0], x[1]))
+        if con.kind == "circle" and groups[c.index] in direction:
+            sides = _circle_sides(problem, c.index, x)
+            side = direction[groups[c.index]]
+            if side not in sides:
+                return None, contacts
+            index, q = sides[side]
+            # A group passed on one side touches it where its envelope is
+            # highest (passing above) or lowest (below): keep that contact only.
+            height = q[1] if side == "up" else -q[1]
+            g = groups[c.index]
+            if g in envelope and envelope[g][0] >= height:
+                continue
+            if g in envelope:
+                k = envelope[g][1]
+                offsets.pop(k)
+                placed.pop(k)
+                envelope = {h: (v, i - (i > k)) for h, (v, i) in envelope.items()}
+            envelope[g] = (height, len(placed))
+            offsets.append(q - x if d < 0 else np.zeros(2))
+            placed.append(replace(c, index=index, name=problem.constraints[index].name))
+        elif d < 0 and con.kind == "halfplane":
+            offsets.append(-d * np.array(con.params[:2]))
+            placed.append(c)
+        elif d < 0:
+            r = x - np.array(con.params[:2])
+            offsets.append((con.params[2] - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12))
+            placed.append(c)
+        else:
+            offsets.append(np.zeros(2))
+            placed.append(c)
+    times = np.array([c.t for c in placed])
+    edges = np.concatenate([[0.0], times, [tf]])
+
+    def lifted(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        y = np.array(seed(t), dtype=float)
+        for k, off in enumerate(offsets):
+            lo, tc, hi = edges[k], edges[k + 1], edges[k + 2]
+            phi = np.zeros_like(t)
+            dphi = np.zeros_like(t)
+            for a, b in ((lo, tc), (hi, tc)):
+                sel = (t >= min(a, b)) & (t <= max(a, b))
+                s_ = (t[sel] - a) / (b - a)
+                phi[sel] = s_**2 * (3 - 2 * s_)
+                dphi[sel] = 6 * s_ * (1 - s_) / (b - a)
+            y[:2] += off[:, None] * phi
+            y[2:4] += off[:, None] * dphi
+        return y
+
+    return lifted, placed
+
+
+def _nu_estimate(problem, seed, contact, nc):
+    """Jump multiplier suggested by a seed: the costate change across the contact."""
+    c = problem.constraints[contact.index]
+    _, grad_g, _ = nc.constraint_functions(c)
+    a, b = contact.t_start, contact.t_end
+    width = max(b - a, 1e-9)
+    ya, yb = seed(np.array([max(a - width, 0.0), b + width])).T
+    ym = seed(np.array([contact.t]))[:, 0]
+    gg = grad_g(ym[0], ym[1])
+    return max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
+
+
+def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
+                 flips=(), _current=None):
+    """Active-set loop on the touch points.
+
+    Returns ``((res, bvp, trajectory, niter, dense_violation), message)``, or
+    ``(None, why)``.
+    """
+    nc = necessary_conditions()
+    pruned = _current
+    if _current is not None:
+        current, guess_seed = list(_current), seed
+    else:
+        guess_seed, contacts = _lift_seed(problem, seed, tf, contacts, flips)
+        if guess_seed is None:
+            return None, "no other side to pass on"
+        current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
+    niter = 0
+    guess_tf = tf
+    for _ in range(max_updates):
+        current.sort(key=lambda c: c[1])
+        times = np.array([c[1] for c in current])
+        if np.any(np.diff(np.concatenate([[0.0], times, [guess_tf]])) <= 0):
+            return None, "contact times are not strictly inside (0, tf)"
+        bvp = MultiArcBVP(problem, [c[0] for c in current])
+        tau, Y, p = bvp.initial_guess(guess_seed, guess_tf, times, [c[2] for c in current])
+        # Every arc of an exact extremal is a cubic, which the collocation
+        # solves exactly on a coarse mesh: a solve that needs many nodes is
+        # diverging, so it is cut short.
+        res = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
+                        tol=tol, max_nodes=min(max_nodes, EXACT_MAX_NODES))
+        niter += res.niter
+        T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
+        if not res.success or np.any(T <= 0):
+            return None, f"multi-arc solve_bvp failed: {res.message} (durations {T})"
+        traj = bvp.trajectory(res)
+        # Wrong-sign multiplier: that contact is not active; drop the worst one.
+        if np.any(nus < -NU_TOL * max(1.0, float(np.max(np.abs(nus))))):
+            k = int(np.argmin(nus))
+            current.pop(k)
+            guess_seed, guess_tf = traj, traj.tf
+            current = [(i, t_, max(nu, 0.0)) for (i, _, _), t_, nu in
+                       zip(current, _junction_times(T, k), np.delete(nus, k))]
+            if not current:
+                return None, "every multiplier had the wrong sign"
+            continue
+        worst, per = dense_violation(problem, traj, traj.tf)
+        if worst <= tolerances.constraint:
+            if pruned is None and len(current) > 1 and np.any(nus <= tolerances.constraint):
+                # Junctions with nu = 0 are inactive: solve once more without them.
+                keep = nus > tolerances.constraint
+                edges = np.cumsum(T)[:-1]
+                pruned = [(i, float(t_), float(nu)) for (i, _, _), t_, nu, k in
+                          zip(current, edges, nus, keep) if k]
+                found, _ = _solve_exact(problem, traj, traj.tf, [], tol=tol,
+                                        max_nodes=max_nodes, tolerances=tolerances,
+                                        max_updates=1, _current=pruned)
+                if found is not None:
+                    return found, "exact multi-arc extremal"
+            return (res, bvp, traj, niter, (worst, per)), "exact multi-arc extremal"
+        # An unlisted violation: add it as a contact and solve again.
+        name, (dmin, tmin) = min(per.items(), key=lambda kv: kv[1][0])
+        index = next(i for i, c in enumerate(problem.constraints) if c.name == name)
+        edges = np.cumsum(T)[:-1]
+        current = [(i, float(t_), float(nu)) for (i, _, _), t_, nu in zip(current, edges, nus)]
+        if any(i == index and abs(t_ - tmin) < 1e-6 * traj.tf for i, t_, _ in current):
+            return None, f"{name} violated by {-dmin:.3g} at a listed contact"
+        current.append((index, tmin, 0.0))
+        guess_seed, guess_tf = traj, traj.tf
+    return None, "active-set updates did not settle"
+
+
+def _structures(contacts, tf, long_fraction=0.05):
+    """Candidate junction structures of a seed's contacts, most likely first.
+
+    1. One touch point per contact at its deepest time, except that a contact
+       classified as a boundary arc gets two junctions, at its entry and exit.
+    2. If some contact spans more than ``long_fraction * tf``: entry and exit
+       junctions for each long contact. For a flat constraint (a corridor
+       edge) this is exact: between two touch points at the same height with
+       zero normal velocity, the free arc is the boundary arc itself (x2
+       constant, u2 = 0), so a boundary arc of a half-plane needs no extra
+       conditions beyond its entry and exit junctions.
+    """
+    def split(c):
+        return [replace(c, t=c.t_start, kind="touch"), replace(c, t=c.t_end, kind="touch")]
+
+    first = []
+    for c in contacts:
+        first += split(c) if c.kind == "boundary" else [c]
+    out = [first]
+    if any(c.t_end - c.t_start > long_fraction * tf for c in contacts):
+        second = []
+        for c in contacts:
+            second += split(c) if c.t_end - c.t_start > long_fraction * tf else [c]
+        if second != first:
+            out.append(second)
+    return out
+
+
+def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
+    """Solve the candidate structures of `_structures`; the cheapest verified one wins.
+
+    Each structure is solved as seeded and with each group of overlapping
+    discs passed on its other side (`_lift_seed` with ``flips``): the nearer
+    side is not always the cheaper one, for instance when a second obstacle
+    squeezes the path on that side. The cheapest verified extremal of the
+    first structure that has one is returned. ``quick``: only the first
+    structure, with at most two active-set updates per side choice (for a
+    guess, which either fits or is not worth more).
+    """
+    whys = []
+    groups = _circle_groups(problem)
+    structures = _structures(contacts, tf)
+    if quick:
+        structures = structures[:1]
+        kw = dict(kw, max_updates=2)
+    for structure in structures:
+        flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
+                                               if c.index in groups})]
+        best, best_cost, tried = None, np.inf, 0
+        for flip in flips:
+            found, why = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
+            if found is None:
+                whys.append(why)
+                continue
+            tried += 1
+            cost = _extremal_cost(problem, found)
+            if cost < best_cost:
+                best, best_cost = found, cost
+        if best is not None:
+            note = "exact multi-arc extremal"
+            if tried > 1:
+                note += f" (the cheapest of {tried} verified side choices)"
+            return best, note
+    return None, " / ".join(whys) if whys else "no contact found"
+
+
+def _extremal_cost(problem, found):
+    """J of a solved multi-arc extremal (exact piecewise quadrature)."""
+    return cost_and_energy(found[2], problem.w, min_intervals=1)[0]
+
+
+def _junction_times(T, dropped):
+    times = np.cumsum(T)[:-1]
+    return np.delete(times, dropped)

@@ -1,0 +1,113 @@
+"""The necessary conditions of one slice as numbers: the functions `solve_bvp` calls.
+
+`NumericConditions` holds the lambdified conditions of
+`~pontryagin_cov.ocp.conditions.NecessaryConditions` for one problem and
+penalty weight, in the shapes `scipy.integrate.solve_bvp` takes; `optimal_control`
+is the control law ``u* = -lam[2:4] / (2 (1 - w))`` that every solver and view
+of a solution uses (the one place it is written).
+"""
+
+import numpy as np
+
+__all__ = ["NumericConditions", "optimal_control"]
+
+
+def optimal_control(y, w):
+    """The optimal control ``u* = -lam[2:4] / (2 (1 - w))`` (from ``dH/du = 0``).
+
+    Parameters
+    ----------
+    y : ndarray, shape (8, m)
+        Stacked state and costate ``(x, lam)``.
+    w : float
+        Time weight of the running cost.
+
+    Returns
+    -------
+    ndarray, shape (2, m)
+    """
+    return -np.asarray(y)[6:8] / (2.0 * (1.0 - w))
+
+
+class NumericConditions:
+    """The lambdified conditions of one problem, in the shapes `solve_bvp` takes.
+
+    ``y`` is the stacked state-costate, shape (8, m); ``p = [tf]``.
+    """
+
+    def __init__(self, nc, problem, mu):
+        self.problem = problem
+        self.w = problem.w
+        self.mu = float(mu)
+        self.A = np.array(nc._A(problem.w), dtype=float)
+        self._nc = nc
+        self._groups = []
+        for kind in ("circle", "halfplane"):
+            cons = [c for c in problem.constraints if c.kind == kind]
+            if cons:
+                params = np.array([c.params for c in cons], dtype=float).T[:, :, None]
+                self._groups.append((nc._terms[kind], tuple(params)))
+
+    def _sum(self, name, x1, x2, shape):
+        out = np.zeros(shape)
+        if self.mu == 0.0:
+            return out
+        for fns, params in self._groups:
+            val = np.asarray(fns[name](x1[None, :], x2[None, :], params, self.mu))
+            # val has shape shape[:-1] + (k, m) after broadcasting: sum over k.
+            out += np.broadcast_to(val, shape[:-1] + (params[0].shape[0], x1.size)).sum(axis=-2)
+        return out
+
+    def F(self, y):
+        """Physical-time right-hand side ``(x', lam')``, shape (8, m)."""
+        out = self.A @ y
+        if self.mu:
+            out[4:6] += self._sum("rhs", y[0], y[1], (2, 1, y.shape[1]))[:, 0, :]
+        return out
+
+    def dF(self, y):
+        """Jacobian ``dF/dy``, shape (8, 8, m)."""
+        m = y.shape[1]
+        out = np.repeat(self.A[:, :, None], m, axis=2)
+        if self.mu:
+            out[4:6, 0:2] += self._sum("jac", y[0], y[1], (2, 2, m))
+        return out
+
+    def fun(self, tau, y, p):
+        return p[0] * self.F(y)
+
+    def fun_jac(self, tau, y, p):
+        return p[0] * self.dF(y), self.F(y)[:, None, :]
+
+    def H(self, y):
+        """Hamiltonian with ``u = u*``, shape (m,)."""
+        y = np.atleast_2d(y)
+        out = np.asarray(self._nc._H0(y, self.w), dtype=float) * np.ones(y.shape[1])
+        if self.mu:
+            out = out + self._sum("H", y[0], y[1], (y.shape[1],))
+        return out
+
+    def grad_H(self, y):
+        """``dH/dy`` at one point ``y`` (shape (8,)), shape (8,)."""
+        y = np.asarray(y, dtype=float)
+        out = np.asarray(self._nc._grad_H0(y, self.w), dtype=float).ravel()
+        if self.mu:
+            x1, x2 = np.array([y[0]]), np.array([y[1]])
+            out[:2] += self._sum("grad_H", x1, x2, (1, 2, 1))[0, :, 0]
+        return out
+
+    def control(self, y):
+        """Optimal control ``u* = -lam[2:4] / (2 (1 - w))``, shape (2, m)."""
+        return optimal_control(y, self.w)
+
+    def bc(self, ya, yb, p):
+        x0, xf = self.problem.x0, self.problem.xf
+        return np.concatenate([ya[:4] - x0, yb[:4] - xf, self.H(yb[:, None])])
+
+    def bc_jac(self, ya, yb, p):
+        dya = np.zeros((9, 8))
+        dyb = np.zeros((9, 8))
+        dya[:4, :4] = np.eye(4)
+        dyb[4:8, :4] = np.eye(4)
+        dyb[8] = self.grad_H(yb)
+        return dya, dyb, np.zeros((9, 1))

@@ -1,0 +1,86 @@
+"""Penalty continuation: the exterior-penalty problem solved for a growing weight ``mu``.
+
+The penalty solution only approaches the constrained optimum (its violation
+falls as ``mu^(-2/5)``); the indirect route uses it as a seed of the exact
+problem (`~pontryagin_cov.ocp.multiarc`), and returns it, marked
+``method='penalty'``, only where no exact structure verifies.
+"""
+
+import logging
+
+import numpy as np
+from scipy.integrate import solve_bvp
+
+from .conditions import necessary_conditions
+from .results import bvp_trajectory
+from .verify import dense_violation
+
+__all__ = ["penalty_continuation"]
+
+logger = logging.getLogger(__name__)
+
+
+def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor=10.0,
+                         min_factor=1.2, tol=1e-6, max_nodes=50000):
+    """Solve the penalty problem for growing ``mu`` until the violation is below ``target``.
+
+    Each step is warm-started from the last accepted one. A failed step is
+    retried with the square root of the growth factor; the continuation gives
+    up when the factor falls below ``min_factor`` or ``mu`` exceeds ``mu_max``.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    start : tuple
+        ``(tau, y, p)`` to start from (e.g. the free extremal's mesh).
+    target : float
+        Violation (a distance) at which to stop.
+    mu0, mu_max : float
+        First and largest penalty weight.
+    factor, min_factor : float
+        Growth factor of ``mu`` per step, and the smallest one tried after failures.
+    tol, max_nodes : float, int
+        `solve_bvp` tolerance and mesh limit of each step.
+
+    Returns
+    -------
+    dict
+        ``res`` (last accepted `solve_bvp` result), ``num`` (its
+        `NumericConditions`), ``violation``, ``steps``, ``niter``,
+        ``history`` (list of ``(mu, violation, n_nodes)``), ``reached``.
+    """
+    nc = necessary_conditions()
+    tau, y, p = start
+    mu = mu0
+    factor0 = factor
+    out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
+           "history": [], "reached": False}
+    while mu <= mu_max:
+        num = nc.numeric(problem, mu=mu)
+        res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
+                        tol=tol, max_nodes=max_nodes)
+        out["niter"] += res.niter
+        ok = res.success and res.p[0] > 0
+        if not ok:
+            if out["res"] is None and mu == mu0:
+                mu0 = mu = mu / 10.0  # too stiff a first step: start softer
+                if mu < 1e-2:
+                    break
+                continue
+            factor = np.sqrt(factor)
+            if factor < min_factor:
+                break
+            mu = out["mu"] * factor
+            continue
+        traj = bvp_trajectory(res)
+        viol, _ = dense_violation(problem, traj, traj.tf)
+        out.update(res=res, num=num, violation=viol, mu=mu, steps=out["steps"] + 1)
+        factor = min(factor**2, factor0)  # a success lets a cut step grow back
+        out["history"].append((mu, viol, res.x.size))
+        logger.debug("penalty mu=%.3g violation=%.3g nodes=%d", mu, viol, res.x.size)
+        if viol <= target:
+            out["reached"] = True
+            break
+        tau, y, p = res.x, res.y, res.p
+        mu *= factor
+    return out
