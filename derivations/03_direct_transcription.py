@@ -18,7 +18,7 @@ import sympy as sp
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.lgl import LGL
-from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, cross_check
+from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, compare_solutions
 from pontryagin_cov.teaching import document, fmt, one_minus_w, transcription
 
 doc = document()
@@ -263,7 +263,7 @@ doc.md("which, with $\\eta_{s,k} = \\omega_k \\lambda_{s,k}$, is "
 #
 # ## What the cross-check compares
 #
-# `cross_check(a, b)` puts two solutions of the same slice (the indirect and
+# `compare_solutions(a, b)` puts two solutions of the same slice (the indirect and
 # the direct one) on a common normalised time grid $s = t/t_f \in [0, 1]$ and
 # reports the relative cost difference, $|t_{f,a} - t_{f,b}|$, the largest
 # state difference and the largest costate difference. The default
@@ -295,7 +295,7 @@ doc.check("lambda_1 = nu_1k / omega_k, largest deviation from its closed form",
           np.max(np.abs(direct.lam_nodes[0] - lam1_exact)), 0.0, atol=1e-8, digits=2)
 doc.check("lambda_3: covector estimate vs control estimate, largest difference",
           np.max(np.abs(direct.lam_nodes[2] - direct.lam_control[0])), 0.0, atol=1e-8, digits=2)
-cc = cross_check(indirect, direct)
+cc = compare_solutions(indirect, direct)
 doc.check("cross-check: relative cost difference", cc.cost_rel_diff, 0.0, atol=1e-10, digits=2)
 doc.check("cross-check: largest state difference", cc.max_state_diff, 0.0, atol=1e-8, digits=2)
 doc.check("cross-check: largest costate difference", cc.max_costate_diff, 0.0, atol=1e-7, digits=2)
@@ -329,7 +329,7 @@ obstacle = SliceProblem(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5,
                         corridor=(0.125, 0.625), obstacles=[Circle(5, 0.30, 0.15)])
 direct_o = solve_direct(obstacle, n_nodes=20, segments=1)
 indirect_o = solve_indirect(obstacle)
-cc_o = cross_check(indirect_o, direct_o)
+cc_o = compare_solutions(indirect_o, direct_o)
 doc.check("J (direct, 20 nodes)", direct_o.cost, J_of(tf_touch), rtol=1e-5, digits=6)
 doc.check("t_f (direct, 20 nodes)", direct_o.tf, tf_touch, rtol=1e-5, digits=6)
 doc.check("sum of the obstacle multipliers kappa_c (estimate of nu)",
@@ -367,7 +367,7 @@ assert cc_o.agree
 
 # %%
 direct_s = solve_direct(obstacle, n_nodes=20)
-cc_s = cross_check(indirect_o, direct_s)
+cc_s = compare_solutions(indirect_o, direct_s)
 doc.check("J (direct, segments at the touch)", direct_s.cost, J_of(tf_touch), rtol=1e-9, digits=9)
 doc.check("segment break at the touch time t_f / 2", direct_s.breaks[0], tf_touch / 2,
           rtol=1e-6, digits=7)

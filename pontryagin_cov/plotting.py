@@ -282,6 +282,13 @@ def plot_comparison(indirect, direct, path=None):
 
     Four panels: states, controls, costates, and H(t) of both. Returns the
     figure; saves it atomically to ``path`` when given.
+
+    Parameters
+    ----------
+    indirect, direct : SliceResult
+        The two solutions of one slice.
+    path : str, optional
+        Output file; its suffix picks the format.
     """
     fig = _figure(figsize=(11, 7))
     (ax_x, ax_u), (ax_l, ax_h) = fig.subplots(2, 2)
@@ -319,6 +326,17 @@ def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
     jump by ``nu * dg/dx`` at a touch point (marked, with ``nu``). With a
     ``penalty`` solution of the same slice, its costates are drawn dashed: the
     exterior penalty smooths each jump into a steep ramp.
+
+    Parameters
+    ----------
+    exact : SliceResult
+        The exact constrained extremal (with ``arcs``).
+    penalty : SliceResult, optional
+        A penalty solution of the same slice.
+    problem : SliceProblem, optional
+        The slice, for its constraints.
+    path : str, optional
+        Output file; its suffix picks the format.
     """
     fig = _figure(figsize=(11, 4.2))
     ax_p, ax_l = fig.subplots(1, 2)

@@ -52,6 +52,12 @@ def one_minus_w(expr, w=None):
     which hides the sign of the energy weight. Each such sum is replaced by a
     multiple of the display symbol `ONE_MINUS_W`; the result is checked to
     equal ``expr`` once the symbol is replaced by ``1 - w`` again.
+
+    Parameters
+    ----------
+    expr : Expr, Matrix or Equality
+    w : Symbol, optional
+        The time weight (default: the package's ``w``).
     """
     w = necessary_conditions().w if w is None else w
     if isinstance(expr, sp.MatrixBase):
@@ -70,8 +76,16 @@ def one_minus_w(expr, w=None):
 
 # --------------------------------------------------------------------- numbers
 def fmt(value, digits=10, floor=1e-12):
-    """The number ``value`` as text, deterministic: ``digits`` significant
-    digits, and ``< floor`` for magnitudes below ``floor`` (rounding noise)."""
+    """The number ``value`` as text, deterministic.
+
+    Parameters
+    ----------
+    value : float
+    digits : int
+        Significant digits.
+    floor : float
+        Magnitudes below it print as ``< floor`` (rounding noise).
+    """
     value = float(value)
     if math.isnan(value):
         return "nan"
@@ -183,6 +197,10 @@ class Indicator(sp.Function):
     """The indicator ``1(z)``: 1 for ``z > 0``, 0 otherwise (the report's eq. (5)).
 
     Its derivative is a Dirac delta: zero wherever it exists.
+
+    Parameters
+    ----------
+    z : Expr
     """
 
     @classmethod
@@ -286,6 +304,11 @@ def conditions_with_constraints(n=None):
     term becomes ``mu sum_i P(g_i(x1, x2))`` and the Hamiltonian, costate
     equations and free-time condition are derived again from it (the same
     lines as the package: ``lam' = -dH/dx`` at ``u = u*``).
+
+    Parameters
+    ----------
+    n : int, optional
+        Number of constraints.
 
     Returns
     -------

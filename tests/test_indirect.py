@@ -236,7 +236,7 @@ def test_guess_cannot_lead_the_free_extremal_astray():
 @pytest.mark.parametrize(
     "kwargs, name",
     [
-        (dict(method="newton"), "method"),
+        (dict(formulation="newton"), "formulation"),
         (dict(tol=0.0), "tol"),
         (dict(tol=float("nan")), "tol"),
         (dict(max_nodes=3), "max_nodes"),

@@ -282,3 +282,33 @@ def test_barely_overlapping_discs_block_the_corridor():
     assert math.hypot(a[0] - b[0], a[1] - b[1]) < a[2] + b[2]
     assert a[1] + a[2] >= 0.25 and b[1] - b[2] <= -0.25  # each reaches one edge
     assert not _passage_exists(10, (-0.25, 0.25), [a, b])
+
+
+def test_cross_checked_plan_passes_the_previous_guess(monkeypatch):
+    """With the cross-check on, a 'previous' warm start reaches the indirect solve,
+    and each slice records the seed it really got (the planner once dropped the
+    guess and still said warm_started=True)."""
+    import pontryagin_cov.ocp.crosscheck as crosscheck
+
+    seen = []
+    real = crosscheck.solve_indirect
+
+    def spy(problem, guess=None, **kw):
+        seen.append(guess)
+        return real(problem, guess=guess, **kw)
+
+    monkeypatch.setattr(crosscheck, "solve_indirect", spy)
+    plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, cross_check=True,
+                         warm_start="previous", solver_options={})
+    assert len(plan.slices) == 4 and plan.success
+    assert [r.warm_start for r in plan.slices] == ["direct"] + ["previous"] * 3
+    assert [r.warm_started for r in plan.slices] == [False, True, True, True]
+    assert seen[0].method == "direct"  # slice 0: seeded by its own direct solution
+    assert all(isinstance(g, _MappedGuess) for g in seen[1:])
+    assert all(r.cross_check.agree for r in plan.slices)
+
+
+def test_default_plan_records_the_closed_form_seed():
+    plan = plan_coverage(Field.rectangle(10, 1.0), 0.125)
+    assert [r.warm_start for r in plan.slices] == ["analytic"] * 4
+    assert not any(r.warm_started for r in plan.slices)

@@ -373,6 +373,12 @@ def field_and_radius(field, radius):
     """Validate a planner's ``field`` (a `Field`) and coverage ``radius`` (> 0).
 
     Returns the radius as a float; raises TypeError/ValueError naming the argument.
+
+    Parameters
+    ----------
+    field : Field
+    radius : float
+        Coverage radius, positive and finite.
     """
     if not isinstance(field, Field):
         raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")

@@ -107,7 +107,12 @@ def _path(name, p):
 
 
 def path_length(xy):
-    """Length of the polyline through the points ``xy``, shape (2, m)."""
+    """Length of the polyline through the points ``xy``.
+
+    Parameters
+    ----------
+    xy : ndarray, shape (2, m)
+    """
     xy = np.asarray(xy, dtype=float)
     if xy.shape[1] < 2:
         return 0.0
@@ -115,8 +120,14 @@ def path_length(xy):
 
 
 def max_penetration(xy, obstacles):
-    """Deepest point of the polyline vertices ``xy`` (2, m) inside any of the
-    ``obstacles`` (a sequence of Circle); 0 when none is entered."""
+    """Deepest point of the polyline vertices inside any obstacle; 0 when none is entered.
+
+    Parameters
+    ----------
+    xy : ndarray, shape (2, m)
+        Polyline vertices.
+    obstacles : sequence of Circle
+    """
     worst = 0.0
     xy = np.asarray(xy, dtype=float)
     for ob in obstacles:
@@ -148,6 +159,50 @@ def _per_slice(name, values, k):
     if arr.shape != (k,):
         raise ValueError(f"`{name}` must have one entry per path ({k}), got {arr.size}.")
     return arr
+
+
+def _free_area(fpoly, obstacles, quad_segs):
+    """The field polygon minus the union of the obstacle discs (prepared for overlays)."""
+    import shapely
+
+    if obstacles:
+        holes = shapely.union_all(
+            [shapely.Point(o.x, o.y).buffer(o.r, quad_segs=quad_segs) for o in obstacles]
+        )
+        free = fpoly.difference(holes)
+    else:
+        free = fpoly
+    shapely.prepare(free)
+    return free
+
+
+def _covered(free, paths, connectors, radius, quad_segs):
+    """Covered area of each slice, the running union, the union's area, the overlap, the union.
+
+    ``connectors`` are the turn paths counted as covering ground (none by default).
+    """
+    k = len(paths)
+    swaths = []
+    slice_area = np.zeros(k)
+    cum_area = np.zeros(k)
+    union = None
+    for i, p in enumerate(paths):
+        if p is not None:
+            s = swath(p, radius, quad_segs).intersection(free)
+            slice_area[i] = s.area
+            swaths.append(s)
+            union = s if union is None else union.union(s)
+        cum_area[i] = 0.0 if union is None else union.area
+    for c in connectors:
+        s = swath(c, radius, quad_segs).intersection(free)
+        swaths.append(s)
+        union = s if union is None else union.union(s)
+    area_covered = 0.0 if union is None else float(union.area)
+    overlap = float(sum(s.area for s in swaths)) - area_covered
+    # Rounding of the polygon overlay can leave a negative residue of order 1e-12.
+    if abs(overlap) < 1e-9 * max(area_covered, 1.0):
+        overlap = max(overlap, 0.0)
+    return slice_area, cum_area, area_covered, overlap, union
 
 
 def coverage_metrics(
@@ -192,8 +247,6 @@ def coverage_metrics(
     -------
     CoverageMetrics
     """
-    import shapely
-
     radius = field_and_radius(field, radius)
     obstacles = as_obstacles(obstacles)
     paths = [None if p is None else _path(f"paths[{i}]", p) for i, p in enumerate(paths)]
@@ -204,37 +257,10 @@ def coverage_metrics(
     cost_k = _per_slice("cost", cost, k)
 
     fpoly = field.polygon()
-    if obstacles:
-        holes = shapely.union_all(
-            [shapely.Point(o.x, o.y).buffer(o.r, quad_segs=quad_segs) for o in obstacles]
-        )
-        free = fpoly.difference(holes)
-    else:
-        free = fpoly
+    free = _free_area(fpoly, obstacles, quad_segs)
     free_area = float(free.area)
-    shapely.prepare(free)
-
-    swaths = []
-    slice_area = np.zeros(k)
-    cum_area = np.zeros(k)
-    union = None
-    for i, p in enumerate(paths):
-        if p is not None:
-            s = swath(p, radius, quad_segs).intersection(free)
-            slice_area[i] = s.area
-            swaths.append(s)
-            union = s if union is None else union.union(s)
-        cum_area[i] = 0.0 if union is None else union.area
-    if include_connectors:
-        for c in connectors:
-            s = swath(c, radius, quad_segs).intersection(free)
-            swaths.append(s)
-            union = s if union is None else union.union(s)
-    area_covered = 0.0 if union is None else float(union.area)
-    overlap = float(sum(s.area for s in swaths)) - area_covered
-    # Rounding of the polygon overlay can leave a negative residue of order 1e-12.
-    if abs(overlap) < 1e-9 * max(area_covered, 1.0):
-        overlap = max(overlap, 0.0)
+    slice_area, cum_area, area_covered, overlap, union = _covered(
+        free, paths, connectors if include_connectors else [], radius, quad_segs)
 
     lengths = np.array([0.0 if p is None else path_length(p) for p in paths])
     has = np.array([p is not None for p in paths], dtype=bool)

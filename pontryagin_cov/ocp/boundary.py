@@ -79,6 +79,11 @@ def boundary_arc_equations(kind):
     ``(y, params, w)``: ``y`` a sequence of 8 arrays (or floats), ``params``
     the constraint's parameters.
 
+    Parameters
+    ----------
+    kind : {'circle', 'halfplane'}
+        The constraint kind.
+
     Returns
     -------
     dict

@@ -40,17 +40,35 @@ __all__ = ["NecessaryConditions", "necessary_conditions", "penalty", "penalty_d1
 # twice continuously differentiable (C2), as Newton's method on the costate
 # equations needs P' and P'' to be continuous.
 def penalty(g):
-    """``P(g) = max(0, -g)^3``."""
+    """``P(g) = max(0, -g)^3``.
+
+    Parameters
+    ----------
+    g : ndarray
+        Constraint values (``g >= 0`` feasible).
+    """
     return np.maximum(-g, 0.0) ** 3
 
 
 def penalty_d1(g):
-    """``P'(g) = -3 max(0, -g)^2``."""
+    """``P'(g) = -3 max(0, -g)^2``.
+
+    Parameters
+    ----------
+    g : ndarray
+        Constraint values (``g >= 0`` feasible).
+    """
     return -3.0 * np.maximum(-g, 0.0) ** 2
 
 
 def penalty_d2(g):
-    """``P''(g) = 6 max(0, -g)``."""
+    """``P''(g) = 6 max(0, -g)``.
+
+    Parameters
+    ----------
+    g : ndarray
+        Constraint values (``g >= 0`` feasible).
+    """
     return 6.0 * np.maximum(-g, 0.0)
 
 

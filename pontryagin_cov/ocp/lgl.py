@@ -28,7 +28,6 @@ import numpy as np
 
 __all__ = [
     "LGL",
-    "lgl",
     "lgl_nodes",
     "differentiation_matrix",
     "interpolation_matrix",
@@ -131,11 +130,6 @@ class LGL:
         return f"LGL(n={self.n})"
 
 
-def lgl(n):
-    """The `LGL` rule with ``n`` nodes (cached)."""
-    return LGL(n)
-
-
 def lgl_nodes(n):
     """LGL nodes and quadrature weights.
 
@@ -153,7 +147,13 @@ def lgl_nodes(n):
 
 
 def differentiation_matrix(n):
-    """LGL differentiation matrix ``D``, shape (n, n)."""
+    """LGL differentiation matrix ``D``, shape (n, n).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes (``>= 2``).
+    """
     return LGL(n).D
 
 

@@ -233,19 +233,8 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
         With the index of the circle each contact was moved onto.
     """
     groups = _circle_groups(problem)
-    times = np.array([c.t for c in contacts])
     points = [seed(np.array([c.t]))[:2, 0] for c in contacts]
-    direction = {}
-    for c, x in sorted(zip(contacts, points), key=lambda cx: cx[0].depth):
-        con = problem.constraints[c.index]
-        if con.kind == "circle" and groups[c.index] not in direction:
-            sides = _circle_sides(problem, c.index, x)
-            if sides:
-                near = min(sides, key=lambda k: abs(sides[k][1][1] - x[1]))
-                direction[groups[c.index]] = near
-    for g in flips:
-        if g in direction:
-            direction[g] = "down" if direction[g] == "up" else "up"
+    direction = _group_sides(problem, contacts, points, groups, flips)
     offsets, placed, envelope = [], [], {}
     for c, x in zip(contacts, points):
         con = problem.constraints[c.index]
@@ -300,6 +289,26 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
         return y
 
     return lifted, placed
+
+
+def _group_sides(problem, contacts, points, groups, flips):
+    """The side (``'up'`` or ``'down'``) each group of discs is passed on.
+
+    The nearer side of the group's deepest contact, or the other one for the
+    groups in ``flips``.
+    """
+    direction = {}
+    for c, x in sorted(zip(contacts, points), key=lambda cx: cx[0].depth):
+        con = problem.constraints[c.index]
+        if con.kind == "circle" and groups[c.index] not in direction:
+            sides = _circle_sides(problem, c.index, x)
+            if sides:
+                near = min(sides, key=lambda k: abs(sides[k][1][1] - x[1]))
+                direction[groups[c.index]] = near
+    for g in flips:
+        if g in direction:
+            direction[g] = "down" if direction[g] == "up" else "up"
+    return direction
 
 
 def _nu_estimate(problem, seed, contact, nc):
@@ -423,6 +432,27 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     first structure that has one is returned. ``quick``: only the first
     structure, with at most two active-set updates per side choice (for a
     guess, which either fits or is not worth more).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    seed : callable
+        ``seed(t)`` returns ``y`` (8, m): the solution whose contacts seed the solve.
+    tf : float
+        Final time of the seed.
+    contacts : list of Contact
+        From `~pontryagin_cov.ocp.contacts.detect_contacts` on the seed.
+    quick : bool
+        Only the first structure, with at most two active-set updates.
+    **kw
+        ``tol``, ``max_nodes``, ``tolerances`` of `_solve_exact`.
+
+    Returns
+    -------
+    found : tuple or None
+        ``(res, bvp, trajectory, niter, dense_violation)`` of the winner.
+    message : str
+        What was found, or why nothing verified.
     """
     whys = []
     groups = _circle_groups(problem)

@@ -32,7 +32,16 @@ def optimal_control(y, w):
 class NumericConditions:
     """The lambdified conditions of one problem, in the shapes `solve_bvp` takes.
 
-    ``y`` is the stacked state-costate, shape (8, m); ``p = [tf]``.
+    ``y`` is the stacked state-costate, shape (8, m); ``p = [tf]``. Built by
+    `NecessaryConditions.numeric`.
+
+    Parameters
+    ----------
+    nc : NecessaryConditions
+        The derivation whose lambdified functions are used.
+    problem : SliceProblem
+    mu : float
+        Penalty weight (0: the exact, unpenalised conditions).
     """
 
     def __init__(self, nc, problem, mu):

@@ -18,6 +18,21 @@ units so that penalties and multipliers of different constraints compare:
   x1 bounds);
 * a circle ``g = ((x1 - a)^2 + (x2 - b)^2 - rho^2) / (2 rho)``, which equals the
   signed distance to the circle to first order at its boundary.
+
+Adding an obstacle shape
+------------------------
+A new kind of constraint is a new ``Constraint.kind``: its ``g``, ``grad``
+and ``distance`` here (and an obstacle class beside `Circle`, turned into
+constraints in `SliceProblem._build_constraints`); its symbolic ``g`` in
+`~pontryagin_cov.ocp.conditions.NecessaryConditions` (``constraint_kinds``
+and ``constraint_params``), from which the penalty terms, the junction
+conditions and the boundary-arc functions are derived. The places that treat
+circles specially say so by ``kind == "circle"``: the side a path passes a
+disc on (`~pontryagin_cov.ocp.multiarc`), the keep-out rows of the direct
+transcription (`~pontryagin_cov.ocp.transcription`), the dense grid's
+spacing (`~pontryagin_cov.ocp.sampling.dense_times`), the boundary arcs
+(`~pontryagin_cov.ocp.boundary`), and the geometric feasibility of a sweep
+(`~pontryagin_cov.coverage.sweeps.check_feasible`, `blocking_obstacles`).
 """
 
 from dataclasses import dataclass
@@ -40,7 +55,15 @@ def _finite(name, value):
 
 @dataclass(frozen=True)
 class Circle:
-    """A circular obstacle (keep-out disc) with centre ``(x, y)`` and radius ``r``."""
+    """A circular obstacle (keep-out disc) with centre ``(x, y)`` and radius ``r``.
+
+    Attributes
+    ----------
+    x, y : float
+        Centre.
+    r : float
+        Radius, ``> 0``.
+    """
 
     x: float
     y: float
