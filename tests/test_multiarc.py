@@ -243,11 +243,11 @@ def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
 
 def test_curved_boundary_arc_through_solve_indirect():
     """A U-turn around a disc rides on it over an interval: solve_indirect's
-    route (penalty seed -> boundary-arc BVP) returns the exact extremal, not the
+    route (direct seed -> boundary-arc BVP) returns the exact extremal, not the
     penalty one; tests/test_boundary.py checks it against the direct solver."""
     p = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
     res = solve_indirect(p)
-    assert res.success and res.method == "indirect" and res.seed == "penalty"
+    assert res.success and res.method == "indirect" and res.seed == "direct"
     kinds = [a.kind for a in res.arcs]
     assert kinds == ["free", "boundary", "free"]
     assert res.max_violation <= 1e-9
@@ -257,3 +257,27 @@ def test_curved_boundary_arc_through_solve_indirect():
     np.testing.assert_allclose(p.constraints[0].distance(y[0], y[1]), 0.0, atol=1e-8)
     assert a.multiplier["eta_min"] >= -1e-12  # eta falls to 0 at the exit
     assert res.cost == pytest.approx(2.932724235, rel=1e-8)  # direct N = 60: 2.932724222
+
+
+def test_wide_disc_across_the_free_extremal_is_no_boundary_arc():
+    """Issue reproducer: a disc of radius 2.7 lies across the free extremal, which
+    crosses it over an interval. That is no curved boundary arc (the free path
+    ignores the discs); the touch-point structure solves it, J = 2.09893026 as
+    the direct-seeded solve found, each side of every disc group verified."""
+    p = SliceProblem(
+        [5.284911451702028, 7.63650239801926, 0.9350783010288213, 0.03068656560217109],
+        [7.7933967239778745, 7.961133044600447, 0.284265013022603, -0.2742658593121683],
+        0.6541487958243178, corridor=(5.954738510110243, 9.412218386740856),
+        obstacles=[Circle(7.706270143157416, 5.182411419730465, 2.671885517825972),
+                   Circle(5.365845360299845, 7.712389556317682, 0.07580140408000668),
+                   Circle(6.890746267025431, 7.8439951549667795, 0.001),
+                   Circle(6.4613369387627175, 6.598013588171939, 0.1962288780742938),
+                   Circle(6.389932863216707, 6.321879887689972, 0.18093198449022607)])
+    res = solve_indirect(p)
+    assert res.success and res.method == "indirect" and res.seed == "free"
+    assert res.cost == pytest.approx(2.09893026, abs=1e-8)
+    assert res.max_violation <= 1e-9
+    # the boundary-arc BVP was not entered: no mesh beyond the multi-arc cut
+    assert res.n_nodes <= 300 * len(res.arcs)
+    d = solve_direct(p)
+    assert d.success and d.cost == pytest.approx(res.cost, rel=1e-6)

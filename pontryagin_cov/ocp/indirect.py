@@ -46,6 +46,7 @@ logger = logging.getLogger(__name__)
 FORMULATIONS = ("auto", "exact", "penalty")
 SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the exact solve
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance
+DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.exact_from_direct`)
 
 
 def _closed_form_trajectory(problem):
@@ -133,6 +134,9 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
             found = route.exact_from(name, seed, band)
             if found is not None:
                 return found
+        found = route.exact_from_direct()
+        if found is not None:
+            return found
     return _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol)
 
 
@@ -202,8 +206,14 @@ class _Route:
         if not contacts:
             self.failures.append(f"{name} seed: it touches no constraint")
             return None
-        if any(c.kind == "boundary" and problem.constraints[c.index].kind == "circle"
-               for c in contacts):
+        # The free extremal ignores the constraints: an interval of it near a
+        # circle crosses the disc and never rides on it, so a curved boundary
+        # arc is sought from a constrained seed only (measured: a disc of
+        # radius 2.7 across a free extremal sent the boundary-arc BVP to
+        # 20000 nodes for 17 s before the touch-point structure, 0.2 s, was tried).
+        if name != "free" and any(c.kind == "boundary"
+                                  and problem.constraints[c.index].kind == "circle"
+                                  for c in contacts):
             found = self._boundary_arc(name, seed, contacts, steps)
             if found is not None:
                 return found
@@ -217,6 +227,29 @@ class _Route:
         return self.result(traj, message=why, violation=checked_exact,
                            niter=self.niter + n_exact, n_nodes=r.x.size,
                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
+
+    def exact_from_direct(self, steps=0):
+        """Stage 4: the exact extremal seeded by a cold direct solve, or None.
+
+        Where neither the free extremal nor the penalty continuation leads to
+        the contacts (narrow corridors, overlapping discs that hold a penalty
+        path between them), the direct LGL solution, found by its own coarse
+        search, does: measured on the three slowest of the tail benchmark's
+        first 60 cases, a direct seed then solved the exact problem in 20-60 ms
+        where the penalty route ran past 10 s. Its contacts are read within
+        ``GUESS_BAND``, as a caller's guess's would be.
+        """
+        from .direct import solve_direct
+
+        # a seed needs the contact structure, not the last digit: two rounds of
+        # contact refinement, not six (measured: a curved boundary arc, which
+        # the segments only approach by ever more touch points, took 11 s)
+        seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE)
+        self.niter += int(seed.get("niter", 0))
+        if seed.sol is None or not np.isfinite(seed.tf):
+            self.failures.append(f"direct seed: {seed.message}")
+            return None
+        return self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps)
 
     def _boundary_arc(self, name, seed, contacts, steps):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`)."""

@@ -20,13 +20,33 @@ __all__ = ["penalty_continuation"]
 logger = logging.getLogger(__name__)
 
 
+#: Smallest fall of the violation over a hundredfold growth of ``mu`` that
+#: does not count as a stall (see `penalty_continuation`).
+STALL = 2.0
+
+
+def _stalled(history, ratio):
+    """Whether the violation fell by less than ``ratio`` while ``mu`` grew 100-fold."""
+    mu, viol, _ = history[-1]
+    for mu_k, viol_k, _ in reversed(history[:-1]):
+        if mu / mu_k >= 100.0:
+            return viol > viol_k / ratio
+    return False
+
+
 def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor=10.0,
-                         min_factor=1.2, tol=1e-6, max_nodes=50000):
+                         min_factor=1.2, tol=1e-6, max_nodes=50000, stall=STALL):
     """Solve the penalty problem for growing ``mu`` until the violation is below ``target``.
 
     Each step is warm-started from the last accepted one. A failed step is
     retried with the square root of the growth factor; the continuation gives
-    up when the factor falls below ``min_factor`` or ``mu`` exceeds ``mu_max``.
+    up when the factor falls below ``min_factor``, when ``mu`` exceeds
+    ``mu_max``, or when it stalls: the violation fell by less than a factor
+    ``stall`` while ``mu`` grew a hundredfold. A converging continuation
+    falls like ``mu^(-2/5)`` (derivation 2), by a factor 6.3 per hundredfold;
+    one that falls by less is held inside a group of discs, between penalty
+    forces that balance (measured: 0.0475 at ``mu = 1e2``, 0.0314 at
+    ``7.5e7``, after 40 s and 18477 mesh nodes), and will not get out.
 
     Parameters
     ----------
@@ -41,20 +61,26 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         Growth factor of ``mu`` per step, and the smallest one tried after failures.
     tol, max_nodes : float, int
         `solve_bvp` tolerance and mesh limit of each step.
+    stall : float
+        Smallest fall of the violation over a hundredfold growth of ``mu``
+        that does not stop the continuation (default `STALL`).
 
     Returns
     -------
     dict
         ``res`` (last accepted `solve_bvp` result), ``num`` (its
         `NumericConditions`), ``violation``, ``steps``, ``niter``,
-        ``history`` (list of ``(mu, violation, n_nodes)``), ``reached``.
+        ``history`` (list of ``(mu, violation, n_nodes)``), ``reached``, and
+        ``stop``, why it ended: ``'target'``, ``'stalled'``, ``'mu_max'``,
+        ``'step failed'`` (the growth factor fell below ``min_factor``) or
+        ``'first step failed'``.
     """
     nc = necessary_conditions()
     tau, y, p = start
     mu = mu0
     factor0 = factor
     out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
-           "history": [], "reached": False}
+           "history": [], "reached": False, "stop": "mu_max"}
     while mu <= mu_max:
         num = nc.numeric(problem, mu=mu)
         res = solve_bvp(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac, bc_jac=num.bc_jac,
@@ -65,10 +91,12 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
             if out["res"] is None and mu == mu0:
                 mu0 = mu = mu / 10.0  # too stiff a first step: start softer
                 if mu < 1e-2:
+                    out["stop"] = "first step failed"
                     break
                 continue
             factor = np.sqrt(factor)
             if factor < min_factor:
+                out["stop"] = "step failed"
                 break
             mu = out["mu"] * factor
             continue
@@ -80,6 +108,10 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         logger.debug("penalty mu=%.3g violation=%.3g nodes=%d", mu, viol, res.x.size)
         if viol <= target:
             out["reached"] = True
+            out["stop"] = "target"
+            break
+        if _stalled(out["history"], stall):
+            out["stop"] = "stalled"
             break
         tau, y, p = res.x, res.y, res.p
         mu *= factor
