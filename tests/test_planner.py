@@ -301,11 +301,12 @@ def test_cross_checked_plan_passes_the_previous_guess(monkeypatch):
     plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, cross_check=True,
                          warm_start="previous", solver_options={})
     assert len(plan.slices) == 4 and plan.success
-    assert [r.warm_start for r in plan.slices] == ["direct"] + ["previous"] * 3
+    assert [r.warm_start for r in plan.slices] == ["analytic"] + ["previous"] * 3
     assert [r.warm_started for r in plan.slices] == [False, True, True, True]
-    assert seen[0].method == "direct"  # slice 0: seeded by its own direct solution
+    assert seen[0] is None  # slice 0: the closed form
     assert all(isinstance(g, _MappedGuess) for g in seen[1:])
-    assert all(r.cross_check.agree for r in plan.slices)
+    assert all(r.cross_check.agree and r.cross_check.mode == "warm" for r in plan.slices)
+    assert plan.cross_check == "warm"
 
 
 def test_default_plan_records_the_closed_form_seed():
