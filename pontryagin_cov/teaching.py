@@ -18,7 +18,6 @@ Three jobs, each small:
 
 import math
 
-import numpy as np
 import sympy as sp
 
 from .ocp.conditions import necessary_conditions

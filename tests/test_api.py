@@ -120,3 +120,21 @@ def test_the_graph_sees_lazy_imports():
     """The checker itself: an import inside a function is an edge too."""
     graph = import_graph()
     assert "pontryagin_cov.plotting" in graph["pontryagin_cov.coverage.plan"]
+
+
+def test_no_function_is_too_long_to_hold_in_ones_head():
+    """Orchestrators are split into named stages: at most 80 lines of code per
+    function (its docstring not counted)."""
+    too_long = []
+    for name, path in _modules().items():
+        with open(path, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read(), path)
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                first = node.body[0]
+                has_doc = (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                           and isinstance(first.value.value, str))
+                start = first.end_lineno + 1 if has_doc else node.lineno
+                if node.end_lineno - start + 1 > 80:
+                    too_long.append(f"{name}.{node.name}")
+    assert not too_long, too_long

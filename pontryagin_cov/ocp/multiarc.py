@@ -112,7 +112,7 @@ class MultiArcBVP:
         row = 9
         for j in range(1, K + 1):
             L, R = slice(8 * (j - 1), 8 * j), slice(8 * j, 8 * j + 8)
-            left, right = yb[L], ya[R]
+            left = yb[L]
             _, grad_g, hess_g = self.funcs[j - 1]
             nu = p[self.n_arcs + j - 1]
             gg = grad_g(left[0], left[1])
