@@ -313,3 +313,25 @@ def test_default_plan_records_the_closed_form_seed():
     plan = plan_coverage(Field.rectangle(10, 1.0), 0.125)
     assert [r.warm_start for r in plan.slices] == ["analytic"] * 4
     assert not any(r.warm_started for r in plan.slices)
+
+
+def test_failed_slice_makes_a_plan_warning_and_its_own_status():
+    """A slice that fails (a penalty-only solve asked for an accuracy it cannot
+    reach) is reported once, by the plan: a PlanWarning (the slice's own
+    ConvergenceWarning is the planner's to silence) and the plan status
+    PLAN_SLICE_FAILED, from the plan's own table."""
+    import warnings
+
+    from pontryagin_cov.exceptions import (PLAN_MESSAGES, PLAN_SLICE_FAILED, ConvergenceWarning,
+                                           PlanWarning)
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, [Circle(5, 0.375, 0.2)],
+                             solver_options={"formulation": "penalty", "penalty_tol": 1e-9,
+                                             "max_nodes": 1500})
+    kinds = [type(w.message) for w in caught]
+    assert PlanWarning in kinds and ConvergenceWarning not in kinds
+    assert issubclass(PlanWarning, RuntimeWarning)
+    assert plan.status == PLAN_SLICE_FAILED and not plan.success and plan.n_failed >= 1
+    assert PLAN_MESSAGES[plan.status] == "some slice failed"
