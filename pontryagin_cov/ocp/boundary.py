@@ -190,7 +190,7 @@ def arc_structure(problem, contacts):
     A circle contact classified ``'boundary'`` becomes a boundary arc from its
     entry to its exit; a half-plane boundary contact becomes two touch points
     (entry and exit: the free arc between them is the boundary arc, as in
-    `pontryagin_cov.ocp.indirect`); a ``'touch'`` contact a touch point.
+    `pontryagin_cov.ocp.multiarc`); a ``'touch'`` contact a touch point.
 
     Parameters
     ----------

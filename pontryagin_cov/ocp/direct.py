@@ -12,7 +12,7 @@ each junction, the controls free to jump, and ``g = 0``, ``dg/dt = 0`` at a
 contact junction. A boundary arc of a half-plane (a corridor edge, an ``x1``
 bound) is two contact junctions, its entry and exit, with one segment on the
 edge between them (``x2`` constant, ``u2 = 0``, as in the exact structure of
-`pontryagin_cov.ocp.indirect`). Every arc of the exact extremal is a cubic, which a segment
+`pontryagin_cov.ocp.multiarc`). Every arc of the exact extremal is a cubic, which a segment
 represents exactly, so the solution converges to the exact one at any node
 count; on one interval (``segments=1``, the source report's transcription,
 described below) the touch point lies between nodes and ``J`` converges only

@@ -10,16 +10,23 @@ The route, for a slice with constraints:
 2. otherwise the exact constrained extremal: the trajectory is split at the
    touch points into arcs, each mapped onto ``[0, 1]`` and stacked into one
    `solve_bvp` system with the arc durations and the jump multipliers as
-   unknown parameters (`MultiArcBVP`). Its contacts are seeded from the free
-   extremal (where it cuts into a constraint most deeply), and the active set
-   is updated until the solution is verified: every multiplier ``nu >= 0``, no
-   constraint violated anywhere (dense check), ``H = 0`` on every arc;
+   unknown parameters (`~pontryagin_cov.ocp.multiarc.MultiArcBVP`). Its
+   contacts are seeded from the free extremal (where it cuts into a
+   constraint most deeply, `~pontryagin_cov.ocp.contacts.detect_contacts`),
+   and the active set is updated until the solution is verified: every
+   multiplier ``nu >= 0``, no constraint violated anywhere (dense check),
+   ``H = 0`` on every arc;
 3. if that fails, the penalty formulation (`NumericConditions` with ``mu > 0``)
-   is solved by continuation on ``mu``; its solution seeds the multi-arc
+   is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`); its
+   solution seeds the multi-arc
    problem again, and where it rides on a circle over an interval, the
    boundary-arc problem of `pontryagin_cov.ocp.boundary`;
 4. if that fails too, the penalty solution itself is returned, marked
    ``method='penalty'``, with its measured violation.
+
+The stages are `_Route.free_extremal`, `_Route.exact_from` and
+`_penalty_route`; every result of the route is judged by
+`~pontryagin_cov.ocp.verify.build_result` (`_Route.result`).
 """
 
 import logging
