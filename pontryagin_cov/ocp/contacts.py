@@ -148,12 +148,11 @@ def path_contacts(problem, traj, eps, arc_min, t_nodes=None):
                 near |= (t >= t_nodes[k]) & (t <= t_nodes[k + 1])
         if not np.any(near):
             continue
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], near.astype(int), [0]])))
-        for a, b in zip(edges[::2], edges[1::2]):
-            if c.kind == "halfplane" and t[b - 1] - t[a] > arc_min:
-                found.extend([(float(t[a]), c), (float(t[b - 1]), c)])
+        for a, last in runs(near):
+            if c.kind == "halfplane" and t[last] - t[a] > arc_min:
+                found.extend([(float(t[a]), c), (float(t[last]), c)])
             else:
-                i = a + int(np.argmin(d[a:b]))
+                i = a + int(np.argmin(d[a:last + 1]))
                 tm = parabolic_minima(t[i - 1:i + 2], d[i - 1:i + 2], np.inf) if 0 < i < t.size - 1 else []
                 found.append((float(tm[0]) if len(tm) else float(t[i]), c))
     return sorted(found, key=lambda tc: tc[0])
