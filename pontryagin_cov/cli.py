@@ -20,7 +20,11 @@ import sys
 import time
 import warnings
 
-from .exceptions import PontryaginCovWarning
+from .exceptions import (PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
+                         PontryaginCovWarning)
+
+#: Exit status of ``pontryagin-cov plan`` for each plan status (2 is bad input).
+PLAN_EXIT_CODES = {PLAN_SOLVED: 0, PLAN_SLICE_FAILED: 1, PLAN_SLICE_INFEASIBLE: 3}
 
 __all__ = ["main"]
 
@@ -281,9 +285,7 @@ def _cmd_plan(args):
     print(f"solve time         {plan.solve_time:.3f} s")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')} and {len(files)} figures")
-    if plan.n_failed:
-        return 1
-    return 3 if plan.n_infeasible else 0
+    return PLAN_EXIT_CODES[plan.status]
 
 
 COMMANDS = {
