@@ -81,8 +81,7 @@ from scipy.optimize import minimize
 from .._threads import blas_threads as _blas_threads
 from .conditions import necessary_conditions
 from .contacts import guess_contacts, merge_contacts, path_contacts
-from .guess import free_extremal
-from .numeric import optimal_control
+from .guess import guess_functions
 from .sampling import N_DENSE, parabolic_minima
 from .transcription import DirectTranscription, trajectory_of
 from .verify import Tolerances, build_result
@@ -108,35 +107,6 @@ ACTIVE_G = 1e-7
 ARC_G = 1e-5
 
 
-def _guess_functions(problem, guess):
-    """``(y_of_t, u_of_t, tf)`` of an initial guess."""
-    w = problem.w
-    if guess is None:
-        ext = free_extremal(problem)
-        return ext, (lambda t: optimal_control(ext(t), w)), ext.tf
-    sol = getattr(guess, "sol", None)
-    if sol is None and callable(guess):
-        sol = guess
-    tf = getattr(guess, "tf", None)
-    if not callable(sol) or tf is None:
-        raise ValueError(
-            "`guess` must be a SliceResult or an object with a callable `sol(t)` "
-            "(or itself callable) returning y with shape (8, m), and a final time `tf`."
-        )
-    tf = float(tf)
-    if not np.isfinite(tf) or tf <= 0:
-        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
-    t = np.linspace(0.0, tf, 11)
-    y = np.asarray(sol(t), dtype=float)
-    if y.shape != (8, t.size) or not np.all(np.isfinite(y)):
-        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
-    control = getattr(sol, "control", None)
-    if callable(control):
-        u_of_t = control
-    else:
-        def u_of_t(t):
-            return optimal_control(np.asarray(sol(t), dtype=float), w)
-    return sol, u_of_t, tf
 
 
 def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments):
@@ -448,7 +418,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
     started = time.perf_counter()
-    y_of_t, u_of_t, tf0 = _guess_functions(problem, guess)
+    y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
     opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled)
     auto = segments == "auto" and problem.has_constraints
     if segments == "auto":

@@ -1,4 +1,4 @@
-"""Closed-form unconstrained optimum of a slice, and guesses built from solutions.
+"""Closed-form unconstrained optimum of a slice, and the solvers' initial guesses.
 
 Without state constraints the slice separates into two axes. For a fixed final
 time ``T`` each axis is a minimum-energy double integrator whose optimum is a
@@ -22,7 +22,9 @@ point is exactly the free-final-time condition ``H = 0``.
 
 import numpy as np
 
-__all__ = ["FreeExtremal", "free_extremal", "initial_mesh", "guess_trajectory"]
+from .numeric import optimal_control
+
+__all__ = ["FreeExtremal", "free_extremal", "initial_mesh", "guess_trajectory", "guess_functions"]
 
 
 class FreeExtremal:
@@ -154,3 +156,42 @@ def guess_trajectory(guess):
     g = _Guess()
     g.tf = tf
     return g
+
+
+def guess_functions(problem, guess):
+    """``(y_of_t, u_of_t, tf)`` of an initial guess of the direct solver (validated).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    guess : SliceResult, object with ``sol(t)`` and ``tf``, callable with ``tf``, or None
+        None: the closed-form free extremal. The control is ``sol.control(t)``
+        when it exists, else the optimal control law of the costates.
+    """
+    w = problem.w
+    if guess is None:
+        ext = free_extremal(problem)
+        return ext, (lambda t: optimal_control(ext(t), w)), ext.tf
+    sol = getattr(guess, "sol", None)
+    if sol is None and callable(guess):
+        sol = guess
+    tf = getattr(guess, "tf", None)
+    if not callable(sol) or tf is None:
+        raise ValueError(
+            "`guess` must be a SliceResult or an object with a callable `sol(t)` "
+            "(or itself callable) returning y with shape (8, m), and a final time `tf`."
+        )
+    tf = float(tf)
+    if not np.isfinite(tf) or tf <= 0:
+        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
+    t = np.linspace(0.0, tf, 11)
+    y = np.asarray(sol(t), dtype=float)
+    if y.shape != (8, t.size) or not np.all(np.isfinite(y)):
+        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    control = getattr(sol, "control", None)
+    if callable(control):
+        u_of_t = control
+    else:
+        def u_of_t(t):
+            return optimal_control(np.asarray(sol(t), dtype=float), w)
+    return sol, u_of_t, tf
