@@ -18,7 +18,7 @@ import pontryagin_cov
 MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sampling",
            "ocp.contacts", "ocp.multiarc", "ocp.boundary", "ocp.penalty", "ocp.indirect",
            "ocp.lgl", "ocp.transcription", "ocp.direct", "ocp.verify", "ocp.results",
-           "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner",
+           "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
            "coverage.plan", "coverage.metrics", "plotting", "teaching", "exceptions", "_io"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",

@@ -7,7 +7,7 @@
 3. the turns between sweeps: straight connectors, as in the report, or
    (``turns='optimal'``, alternating sweeps only) each solved as its own
    minimum time/energy problem between the two sweeps' end states
-   (`_optimal_turns`);
+   (`~pontryagin_cov.coverage.turns.optimal_turns`);
 4. the metrics (`~pontryagin_cov.coverage.metrics.coverage_metrics`) and the
    plan's own status (`_plan_status`), into a
    `~pontryagin_cov.coverage.plan.CoveragePlan`.
@@ -34,12 +34,12 @@ import numpy as np
 
 from ..exceptions import (INFEASIBLE, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                           PlanWarning, PontryaginCovWarning)
-from ..ocp.problem import SliceProblem
 from ..ocp.verify import infeasible_result
 from .field import as_obstacles
-from .metrics import coverage_metrics, path_length as path_length_of
+from .metrics import coverage_metrics
 from .plan import CoveragePlan
 from .sweeps import SliceFrame, connectors as straight_connectors, make_slices
+from .turns import optimal_turns, totals_of_turns
 
 __all__ = ["plan_coverage"]
 
@@ -108,7 +108,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         ``'straight'``: turns are straight connectors at the field edge, counted
         but not optimised (the report). ``'optimal'``: each turn is solved as
         its own minimum time/energy problem between the two sweeps' end states
-        (`_optimal_turns`); ``plan.turns`` holds the results, the connectors
+        (`~pontryagin_cov.coverage.turns.optimal_turns`); ``plan.turns`` holds the results, the connectors
         become the turn paths, and ``plan.turn_totals`` their time, energy and
         cost (kept apart from the sweeps' totals).
 
@@ -142,8 +142,8 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     connectors = straight_connectors(geometry, alternate)
     turn_results, turn_totals = [], None
     if turns == "optimal":
-        turn_results, connectors = _optimal_turns(geometry, w, connectors)
-        turn_totals = _turn_totals(turn_results, connectors)
+        turn_results, connectors = optimal_turns(geometry, w, connectors)
+        turn_totals = totals_of_turns(turn_results, connectors)
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -226,17 +226,6 @@ def _previous_guess(prev, sl, warm_start):
     return None
 
 
-def _turn_totals(turn_results, connectors):
-    solved = [r for r in turn_results if r is not None and r.success]
-    return {
-        "n_solved": len(solved),
-        "time": float(sum(r.tf for r in solved)),
-        "energy": float(sum(r.energy for r in solved)),
-        "cost": float(sum(r.cost for r in solved)),
-        "path_length": float(sum(path_length_of(p) for p in connectors)),
-    }
-
-
 def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors):
     """Stage 4: the coverage metrics of the solved slices."""
     ok = [res.success for res in results]
@@ -277,44 +266,6 @@ def _plan_status(results):
         message = f"all feasible slices solved; {len(infeasible)} infeasible: {infeasible}"
         return counts, PLAN_SLICE_INFEASIBLE, message
     return counts, PLAN_SOLVED, f"all {n} slices solved"
-
-
-def _optimal_turns(geometry, w, connectors, n_samples=101):
-    """Each turn solved as its own small optimal-control problem.
-
-    A turn runs from the end state of one sweep to the start state of the
-    next (both in the field frame): the same double integrator and running
-    cost, free final time, and no constraint: a robot that reaches the field
-    edge at speed ``v`` turns in the headland beyond it. Without constraints
-    the optimum is the closed-form free extremal (`solve_indirect` confirms it
-    in one Newton step). Where a sweep is infeasible, the straight connector
-    is kept and that turn is not solved.
-
-    Returns
-    -------
-    turns : list of SliceResult or None
-    paths : list of ndarray, shape (2, m)
-        The turn paths, or the straight connector where no turn was solved.
-    """
-    from ..ocp.indirect import solve_indirect
-
-    turns, paths = [], []
-    for k in range(len(geometry) - 1):
-        a, b = geometry[k], geometry[k + 1]
-        if a.problem is None or b.problem is None:
-            turns.append(None)
-            paths.append(connectors[k])
-            continue
-        xa = a.frame.state_to_field(a.problem.xf)[:, 0]
-        xb = b.frame.state_to_field(b.problem.x0)[:, 0]
-        res = solve_indirect(SliceProblem(xa, xb, w))
-        turns.append(res)
-        if res.success:
-            t = np.linspace(0.0, res.tf, n_samples)
-            paths.append(res.sol(t)[:2])
-        else:  # reported in the result; the straight connector is drawn
-            paths.append(connectors[k])
-    return turns, paths
 
 
 class _MappedGuess:
