@@ -14,11 +14,10 @@
 
 The vocabulary (the same as `~pontryagin_cov.ocp.crosscheck.solve_slice`'s):
 ``method`` is the slice solver (``'indirect'`` or ``'direct'``);
-``cross_check`` says whether each slice is solved by the other method too and
-compared; ``warm_start`` names the seed of the indirect solve: ``None`` (the
-solver's default: the closed form, or with a cross-check the slice's own
-direct solution), ``'analytic'`` (the closed-form free extremal),
-``'direct'`` (the slice's own direct solution), ``'previous'`` (the previous
+``cross_check`` says how each slice is also solved by the other method and
+compared (``'warm'``, ``'cold'`` or None); ``warm_start`` names the seed of the
+indirect solve: ``None`` or ``'analytic'`` (the closed-form free extremal, the
+default), ``'direct'`` (the slice's own cold direct solution), ``'previous'`` (the previous
 slice's solution, mapped into this slice's frame) or ``'auto'`` (``'previous'``
 where the two slices share an obstacle). Each slice result records the seed it
 actually got as ``warm_start``, and ``warm_started`` (whether the previous
