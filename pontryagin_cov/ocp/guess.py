@@ -125,17 +125,10 @@ def initial_mesh(problem, guess, n=11):
         ext = free_extremal(problem)
         tau = np.linspace(0.0, 1.0, n)
         return tau, ext(tau * ext.tf), np.array([ext.tf])
-    sol = getattr(guess, "sol", None)
-    tf = getattr(guess, "tf", None)
-    if not callable(sol) or tf is None:
-        raise TypeError("`guess` must have a callable `sol(t)` and a final time `tf`.")
-    tf = float(tf)
-    if not np.isfinite(tf) or tf <= 0:
-        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
+    sol, tf = _solution(guess, TypeError(
+        "`guess` must have a callable `sol(t)` and a final time `tf`."))
     tau = np.linspace(0.0, 1.0, max(n, 41))
-    y = np.asarray(sol(tau * tf), dtype=float)
-    if y.shape != (8, tau.size) or not np.all(np.isfinite(y)):
-        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    y = _samples(sol, tau * tf)
     return tau, y, np.array([tf])
 
 
@@ -172,22 +165,11 @@ def guess_functions(problem, guess):
     if guess is None:
         ext = free_extremal(problem)
         return ext, (lambda t: optimal_control(ext(t), w)), ext.tf
-    sol = getattr(guess, "sol", None)
-    if sol is None and callable(guess):
-        sol = guess
-    tf = getattr(guess, "tf", None)
-    if not callable(sol) or tf is None:
-        raise ValueError(
-            "`guess` must be a SliceResult or an object with a callable `sol(t)` "
-            "(or itself callable) returning y with shape (8, m), and a final time `tf`."
-        )
-    tf = float(tf)
-    if not np.isfinite(tf) or tf <= 0:
-        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
-    t = np.linspace(0.0, tf, 11)
-    y = np.asarray(sol(t), dtype=float)
-    if y.shape != (8, t.size) or not np.all(np.isfinite(y)):
-        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    sol, tf = _solution(guess, ValueError(
+        "`guess` must be a SliceResult or an object with a callable `sol(t)` "
+        "(or itself callable) returning y with shape (8, m), and a final time `tf`."),
+        accept_callable=True)
+    _samples(sol, np.linspace(0.0, tf, 11))
     control = getattr(sol, "control", None)
     if callable(control):
         u_of_t = control
@@ -195,3 +177,25 @@ def guess_functions(problem, guess):
         def u_of_t(t):
             return optimal_control(np.asarray(sol(t), dtype=float), w)
     return sol, u_of_t, tf
+
+
+def _solution(guess, missing, accept_callable=False):
+    """``(sol, tf)`` of a guess, or ``missing`` raised; ``tf`` must be positive and finite."""
+    sol = getattr(guess, "sol", None)
+    if sol is None and accept_callable and callable(guess):
+        sol = guess
+    tf = getattr(guess, "tf", None)
+    if not callable(sol) or tf is None:
+        raise missing
+    tf = float(tf)
+    if not np.isfinite(tf) or tf <= 0:
+        raise ValueError(f"`guess.tf` must be positive and finite, got {tf!r}.")
+    return sol, tf
+
+
+def _samples(sol, t):
+    """``sol(t)`` checked: finite, shape (8, len(t))."""
+    y = np.asarray(sol(t), dtype=float)
+    if y.shape != (8, t.size) or not np.all(np.isfinite(y)):
+        raise ValueError("`guess.sol(t)` must return finite values with shape (8, len(t)).")
+    return y
