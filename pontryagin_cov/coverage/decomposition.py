@@ -1,0 +1,1458 @@
+"""Free space, boustrophedon cells, their order and sweep directions.
+
+Geometry only (shapely and numpy): no slice is solved here.
+
+Sweep frame
+-----------
+As everywhere in the package, ``theta`` is the direction of the sweep lines.
+Rotating the field by ``-theta`` makes them horizontal: the sweep frame has
+``a = d . p`` along the sweeps and ``b = n . p`` across them, with
+``d = (cos theta, sin theta)`` and ``n = (-sin theta, cos theta)``. Sweeps lie
+``2 r`` apart and each slice's corridor is ``b_k +- 2 r`` (`sweeps.make_slices`).
+
+Blocking and small discs
+------------------------
+A disc, or a group of discs that overlap or touch, spans ``[b_lo, b_hi]``
+across the sweeps, of width ``W = b_hi - b_lo`` (``2 rho`` for one disc). A
+sweep at ``b_k`` can pass it above if ``b_hi < b_k + 2 r`` and below if
+``b_lo > b_k - 2 r``; it can do neither iff ``b_k - 2 r >= b_lo`` and
+``b_k + 2 r <= b_hi``, which needs ``W >= 4 r``. So a group narrower than the
+corridor (``W < 4 r``, one disc: ``rho < 2 r``) leaves every sweep a passage
+whatever the sweeps' offset, of width at least ``2 r - W / 2`` on its better
+side. A group that is not is *blocking*: from ``W >= 6 r`` on some sweep of
+every lattice is walled off, and between ``4 r`` and ``6 r`` it depends on the
+offset, which a cell boundary changes; so the criterion is the offset-free one.
+A group touching the field boundary or a hole is blocking too: its passage on
+the wall's side is closed, and at a corner of the wall no passage is left. With
+``min_gap > 0`` a passage must be wider than ``min_gap``: groups closer than
+``min_gap`` merge, and the width test reads ``2 r - W / 2 <= min_gap``.
+
+Circles as polygons
+-------------------
+Each disc is the regular ``4 q``-gon *circumscribed* about its circle
+(``q = quad_segs``), with a flat edge tangent at its top and bottom in the
+sweep frame: the polygonal free space lies inside the true one (no cell holds
+a point of a disc), and the critical lines at a disc's top and bottom are its
+true tangents. The free area given up is ``4 q tan(pi / (4 q)) / pi - 1`` of
+each disc's area (`circle_area_loss`). Measured at the default ``q = 64``
+(256-gons): the circumscribed polygon adds 5.020e-5 of the circle's area
+(6.31e-4 area units for a disc of radius 2), where shapely's inscribed buffer
+would miss 1.004e-4 of it; no point of the polygon lies farther than 7.53e-5
+``rho`` from the circle. On the report's size study (10 x 10 field, 10 discs,
+seeds 0 and 1) the polygonal free area is below the true one, measured against
+16384-gons, by 1.6e-7 of it at ``rho = 0.1``, 1.7e-5 at ``rho = 1`` and 5.5e-5
+at ``rho = 2``.
+
+Boustrophedon cells (Choset and Pignon)
+---------------------------------------
+A line along ``theta`` swept across the free space changes the number of its
+intervals only at *critical points*: vertices (or flat runs of vertices)
+where the boundary has a local extremum across the sweeps and the free space's
+interior angle is reflex (tops and bottoms of holes and blocking discs, reflex
+extrema of a non-convex field). Each critical point's cut is the interval of
+its line through the free space that contains it. Splitting the free space by
+every cut leaves cells that every sweep line meets in one interval.
+
+Pipeline
+--------
+>>> r = 0.25
+>>> fs = free_space([(0, 0), (10, 0), (10, 10), (0, 10)], holes=[[(3, 3), (6, 3), (6, 6), (3, 6)]],
+...                 discs=[(8, 8, 1.0), (1.5, 1.5, 0.2)], radius=r)
+>>> dec = decompose(fs, min_height=2 * r)        # cells, adjacency, cuts, small discs per cell
+>>> route = order_cells(dec, start=(0.0, 0.0))   # visiting order, walk, cost
+>>> dirs = [cell_direction(c, r, dec.theta) for c in dec.cells]
+>>> cov = coverable_area(fs, r, (0.0, 0.0))       # coverable region, pockets
+>>> fs.blocking, fs.small, len(dec.cells), route.method, round(cov.fraction, 4)
+((0,), (1,), 7, 'exact', 0.9994)
+"""
+
+from dataclasses import dataclass, field as dc_field
+import itertools
+import json
+import logging
+import math
+import os
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import LineString, MultiLineString, Point, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import linemerge, polygonize
+
+from ..ocp.problem import Circle
+
+__all__ = [
+    "FreeSpace",
+    "free_space",
+    "classify_discs",
+    "circle_polygon",
+    "circle_area_loss",
+    "Decomposition",
+    "decompose",
+    "critical_points",
+    "sweep_intervals",
+    "is_monotone",
+    "CellOrder",
+    "order_cells",
+    "CellDirection",
+    "sweep_cost",
+    "sweep_direction",
+    "cell_direction",
+    "polygon_width",
+    "parse_polygon",
+    "load_polygon",
+    "to_geojson",
+    "ring_crossings",
+    "Coverable",
+    "coverable_area",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Default ``quad_segs``: a 256-gon per disc.
+QUAD_SEGS = 64
+_TOL = 1e-12
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def _ring_array(name, ring):
+    """A ring as an open (n, 2) float array without consecutive duplicates."""
+    try:
+        v = np.array(ring, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`{name}` must be a sequence of (x, y) pairs.") from exc
+    if v.ndim != 2 or v.shape[1] < 2:
+        raise ValueError(f"`{name}` must have shape (n, 2): (x, y) pairs, got shape {v.shape}.")
+    v = v[:, :2]
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"`{name}` must be finite.")
+    keep = np.ones(len(v), dtype=bool)
+    keep[1:] = np.any(v[1:] != v[:-1], axis=1)
+    v = v[keep]
+    if len(v) > 1 and np.all(v[0] == v[-1]):
+        v = v[:-1]
+    if len(v) < 3:
+        raise ValueError(f"`{name}` needs at least 3 distinct vertices, got {len(v)}.")
+    return v
+
+
+def _as_discs(discs):
+    out = []
+    for i, d in enumerate(discs):
+        if isinstance(d, Circle):
+            out.append(d)
+            continue
+        try:
+            out.append(Circle(*d))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"`discs[{i}]` must be a Circle or an (x, y, r) triple: {exc}") from None
+    return tuple(out)
+
+
+def _exterior_array(exterior):
+    if hasattr(exterior, "vertices"):  # a Field
+        return _ring_array("exterior", exterior.vertices)
+    if isinstance(exterior, Polygon):
+        return _ring_array("exterior", exterior.exterior.coords)
+    return _ring_array("exterior", exterior)
+
+
+# --------------------------------------------------------------------------- circles
+
+
+def circle_polygon(x, y, rho, quad_segs=QUAD_SEGS, theta=0.0, circumscribed=True):
+    """A regular ``4 quad_segs``-gon for the circle of centre ``(x, y)``, radius `rho`.
+
+    Parameters
+    ----------
+    x, y, rho : float
+    quad_segs : int
+        Edges per quarter circle.
+    theta : float
+        Sweep direction: an edge is tangent to the circle at its top and bottom
+        across sweeps of this direction.
+    circumscribed : bool
+        Circumscribed (edges tangent to the circle, the default) or inscribed
+        (vertices on the circle).
+
+    Returns
+    -------
+    shapely.geometry.Polygon
+    """
+    n = 4 * int(quad_segs)
+    if n < 4:
+        raise ValueError(f"`quad_segs` must be a positive integer, got {quad_segs!r}.")
+    R = rho / math.cos(math.pi / n) if circumscribed else rho
+    ang = theta + math.pi / 2 + math.pi / n + 2 * math.pi * np.arange(n) / n
+    return Polygon(np.column_stack([x + R * np.cos(ang), y + R * np.sin(ang)]))
+
+
+def circle_area_loss(quad_segs=QUAD_SEGS, rho=1.0):
+    """Area of the polygonal circles against ``pi rho^2``, measured by shapely.
+
+    Parameters
+    ----------
+    quad_segs : int
+    rho : float
+
+    Returns
+    -------
+    dict
+        ``n_vertices``; ``inscribed_loss``: relative area an inscribed polygon
+        misses (shapely's ``Point.buffer`` at this `quad_segs`);
+        ``circumscribed_excess``: relative area the circumscribed polygon (the
+        one `free_space` uses) adds, i.e. the free area given up per disc;
+        ``radial_gap``: the largest distance between either polygon and the
+        circle over `rho`.
+    """
+    true = math.pi * rho**2
+    ins = Point(0.0, 0.0).buffer(rho, quad_segs=quad_segs).area
+    out = circle_polygon(0.0, 0.0, rho, quad_segs).area
+    n = 4 * quad_segs
+    return {
+        "n_vertices": n,
+        "inscribed_loss": 1.0 - ins / true,
+        "circumscribed_excess": out / true - 1.0,
+        "radial_gap": max(1.0 / math.cos(math.pi / n) - 1.0, 1.0 - math.cos(math.pi / n)),
+    }
+
+
+# --------------------------------------------------------------------------- free space
+
+
+def _disc_groups(discs, min_gap):
+    """Groups (lists of indices) of discs closer than `min_gap` to each other (union-find)."""
+    parent = list(range(len(discs)))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in itertools.combinations(range(len(discs)), 2):
+        a, b = discs[i], discs[j]
+        if math.hypot(a.x - b.x, a.y - b.y) <= a.r + b.r + min_gap:
+            parent[find(i)] = find(j)
+    groups = {}
+    for i in range(len(discs)):
+        groups.setdefault(find(i), []).append(i)
+    return sorted(groups.values())
+
+
+def classify_discs(discs, radius, theta=0.0, walls=None, min_gap=0.0):
+    """Which discs a sweep cannot bend around (module notes, *Blocking and small discs*).
+
+    Parameters
+    ----------
+    discs : sequence of Circle or (x, y, r)
+    radius : float
+        Coverage radius ``r``: sweeps ``2 r`` apart, corridors ``+- 2 r``.
+    theta : float
+        Sweep direction (radians).
+    walls : shapely geometry, optional
+        Field boundary and holes (e.g. ``field_polygon.boundary``).
+    min_gap : float
+        Narrowest passage that counts, ``>= 0``.
+
+    Returns
+    -------
+    blocking, small : tuple of int
+        Indices into `discs`.
+    widths : ndarray, shape (len(discs),)
+        Width ``W`` across the sweeps of each disc's group.
+    """
+    r = float(radius)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
+    if not min_gap >= 0:
+        raise ValueError(f"`min_gap` must be >= 0, got {min_gap!r}.")
+    discs = _as_discs(discs)
+    s, c = math.sin(theta), math.cos(theta)
+    widths = np.zeros(len(discs))
+    blocking = set()
+    for group in _disc_groups(discs, min_gap):
+        b = np.array([-discs[i].x * s + discs[i].y * c for i in group])
+        rho = np.array([discs[i].r for i in group])
+        W = float(np.max(b + rho) - np.min(b - rho))
+        widths[group] = W
+        walled = walls is not None and any(
+            walls.distance(Point(discs[i].x, discs[i].y)) - discs[i].r <= min_gap + _TOL * r
+            for i in group)
+        if 2 * r - W / 2 <= min_gap or walled:
+            blocking.update(group)
+    small = tuple(i for i in range(len(discs)) if i not in blocking)
+    return tuple(sorted(blocking)), small, widths
+
+
+@dataclass
+class FreeSpace:
+    """Result of `free_space`.
+
+    Attributes
+    ----------
+    polygon : shapely Polygon or MultiPolygon
+        Field minus holes minus every disc (polygonal, inside the true free space).
+    region : shapely Polygon or MultiPolygon
+        Field minus holes minus the blocking discs: the space `decompose` splits;
+        small discs stay inside its cells.
+    field : shapely Polygon
+        Field minus holes.
+    discs : tuple of Circle
+    disc_polygons : list of shapely Polygon
+        Circumscribed ``4 quad_segs``-gons, one per disc.
+    blocking, small : tuple of int
+        Indices into `discs` (all blocking when no radius was given).
+    theta : float
+    quad_segs : int
+    disc_area_excess : float
+        Area of the disc polygons beyond ``sum pi rho^2`` (free area given up).
+    """
+
+    polygon: object
+    region: object
+    field: object
+    discs: tuple
+    disc_polygons: list
+    blocking: tuple
+    small: tuple
+    theta: float
+    quad_segs: int
+    disc_area_excess: float
+
+
+def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None, theta=0.0,
+               min_gap=0.0):
+    """The free space of a field with polygonal holes and circular discs.
+
+    Parameters
+    ----------
+    exterior : Field, shapely Polygon or array_like, shape (n, 2)
+        A simple polygon, convex or not.
+    holes : sequence of array_like, shape (m, 2)
+    discs : sequence of Circle or (x, y, r)
+    quad_segs : int
+        Disc polygons have ``4 quad_segs`` edges (module notes).
+    radius : float, optional
+        Coverage radius, to tell blocking from small discs (`classify_discs`);
+        without it every disc is blocking.
+    theta : float
+        Sweep direction: blocking is judged across it, and each disc polygon
+        has an edge tangent to its circle at the top and bottom across it.
+    min_gap : float
+        Narrowest passage that counts (`classify_discs`).
+
+    Returns
+    -------
+    FreeSpace
+
+    Raises
+    ------
+    ValueError
+        Naming `exterior` or ``holes[i]`` (`ring_crossings`) for a bad polygon.
+
+    Examples
+    --------
+    >>> fs = free_space([(0, 0), (10, 0), (10, 10), (0, 10)], discs=[(5, 5, 1.0), (2, 2, 0.1)],
+    ...                 radius=0.25)
+    >>> fs.blocking, fs.small
+    ((0,), (1,))
+    """
+    ext = _exterior_array(exterior)
+    hole_arrays = [_ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]
+    _check_polygon(ext, hole_arrays, "exterior", [f"holes[{i}]" for i in range(len(hole_arrays))])
+    fld = orient(Polygon(ext, hole_arrays), 1.0)
+    discs = _as_discs(discs)
+    polys = [circle_polygon(d.x, d.y, d.r, quad_segs, theta) for d in discs]
+    if radius is None:
+        blocking, small = tuple(range(len(discs))), ()
+    else:
+        blocking, small, _ = classify_discs(discs, radius, theta, fld.boundary, min_gap)
+    union = shapely.union_all(polys) if polys else Polygon()
+    block = shapely.union_all([polys[i] for i in blocking]) if blocking else Polygon()
+    excess = sum(p.area - math.pi * d.r**2 for p, d in zip(polys, discs))
+    return FreeSpace(
+        polygon=_orient_all(fld.difference(union)), region=_orient_all(fld.difference(block)),
+        field=fld, discs=discs, disc_polygons=polys, blocking=blocking, small=small,
+        theta=float(theta), quad_segs=int(quad_segs), disc_area_excess=float(excess))
+
+
+def _orient_all(geom):
+    """`shapely.geometry.polygon.orient` (exterior counter-clockwise) of every polygon in `geom`."""
+    return shapely.MultiPolygon([orient(p, 1.0) for p in _polygons(geom)]) \
+        if geom.geom_type == "MultiPolygon" else orient(geom, 1.0)
+
+
+def _polygons(geom):
+    if geom.is_empty:
+        return []
+    if geom.geom_type == "Polygon":
+        return [geom]
+    return [g for g in getattr(geom, "geoms", []) if g.geom_type == "Polygon" and not g.is_empty]
+
+
+# --------------------------------------------------------------------------- simple polygons
+
+
+def ring_crossings(ring):
+    """Pairs of non-adjacent edges of a closed ring that cross or touch.
+
+    Parameters
+    ----------
+    ring : array_like, shape (n, 2)
+        Open or closed; edge ``i`` runs from vertex ``i`` to vertex ``i + 1 (mod n)``.
+
+    Returns
+    -------
+    list of (int, int, (float, float))
+        ``(i, j, point)`` with ``i < j``: edges ``i`` and ``j`` meet at ``point``
+        (for overlapping collinear edges, a point they share). Adjacent edges
+        that fold back onto each other are reported too.
+    """
+    v = _ring_array("ring", ring)
+    n = len(v)
+    p, q = v, np.roll(v, -1, axis=0)
+    d = q - p
+    scale = max(float(np.ptp(v, axis=0).max()), 1.0)
+    eps = 1e-12 * scale**2
+
+    def orient3(a, b, c):
+        return _cross(b - a, c - a)
+
+    i, j = np.triu_indices(n, k=1)
+    out = []
+    adjacent = (j == i + 1) | ((i == 0) & (j == n - 1))
+    # Adjacent edges meet at their shared vertex only, unless they fold back.
+    for a, b in zip(i[adjacent], j[adjacent]):
+        e0, e1 = (a, b) if b == a + 1 else (b, a)
+        if abs(_cross(d[e0], d[e1])) <= eps and np.dot(d[e0], d[e1]) < 0:
+            out.append((int(a), int(b), tuple(map(float, v[e1]))))
+    i, j = i[~adjacent], j[~adjacent]
+    o1, o2 = orient3(p[i], q[i], p[j]), orient3(p[i], q[i], q[j])
+    o3, o4 = orient3(p[j], q[j], p[i]), orient3(p[j], q[j], q[i])
+    proper = (o1 * o2 < -eps**2) & (o3 * o4 < -eps**2)
+    for a, b in zip(i[proper], j[proper]):
+        t = _cross(p[b] - p[a], d[b]) / _cross(d[a], d[b])
+        out.append((int(a), int(b), tuple(map(float, p[a] + t * d[a]))))
+    maybe = ~proper & (np.minimum(np.minimum(abs(o1), abs(o2)), np.minimum(abs(o3), abs(o4))) <= eps)
+    for a, b in zip(i[maybe], j[maybe]):
+        hit = LineString([p[a], q[a]]).intersection(LineString([p[b], q[b]]))
+        if not hit.is_empty:
+            pt = hit.representative_point() if hit.geom_type != "Point" else hit
+            out.append((int(a), int(b), (float(pt.x), float(pt.y))))
+    return sorted(out)
+
+
+def _cross(u, w):
+    return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+
+
+def _check_ring(name, v):
+    hits = ring_crossings(v)
+    if hits:
+        n = len(v)
+        desc = "; ".join(
+            f"edge {a} ({_fmt(v[a])} -> {_fmt(v[(a + 1) % n])}) and edge {b} "
+            f"({_fmt(v[b])} -> {_fmt(v[(b + 1) % n])}) meet at {_fmt(pt)}"
+            for a, b, pt in hits[:5])
+        more = f" (and {len(hits) - 5} more)" if len(hits) > 5 else ""
+        raise ValueError(f"`{name}` is not a simple polygon: {desc}{more}.")
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    if abs(area2) <= 1e-12 * max(float(np.ptp(v, axis=0).max()), 1.0) ** 2:
+        raise ValueError(f"`{name}` spans no area.")
+
+
+def _fmt(p):
+    return f"({float(p[0]):.12g}, {float(p[1]):.12g})"
+
+
+def _check_polygon(ext, holes, ext_name, hole_names):
+    """Refuse a non-simple exterior or hole, a hole outside the exterior, overlapping holes."""
+    _check_ring(ext_name, ext)
+    outer = Polygon(ext)
+    hp = []
+    for name, h in zip(hole_names, holes):
+        _check_ring(name, h)
+        ph = Polygon(h)
+        if not outer.contains(ph):
+            raise ValueError(f"`{name}` must lie inside `{ext_name}`: part of it is outside.")
+        for other, pk in hp:
+            if ph.intersection(pk).area > 0:
+                raise ValueError(f"`{name}` overlaps `{other}`.")
+        hp.append((name, ph))
+    poly = Polygon(ext, holes)
+    if not poly.is_valid:
+        raise ValueError(f"`{ext_name}` with its holes is not a valid polygon: "
+                         f"{shapely.validation.explain_validity(poly)}.")
+
+
+# --------------------------------------------------------------------------- field input
+
+
+def parse_polygon(data):
+    """A field polygon from JSON or GeoJSON: ``(exterior, holes)``.
+
+    Parameters
+    ----------
+    data : str, dict or list
+        JSON text or its parsed value, one of: a list of ``[x, y]`` vertices;
+        ``{"vertices": [...], "holes": [[...], ...]}`` (the package's field
+        JSON, holes optional); a GeoJSON Polygon ``{"type": "Polygon",
+        "coordinates": [exterior, hole, ...]}``; a Feature holding one; a
+        FeatureCollection holding exactly one Polygon feature (a MultiPolygon
+        of one part passes too). Rings may be closed or open, in either
+        orientation; positions may carry a third coordinate, which is dropped.
+
+    Returns
+    -------
+    exterior : ndarray, shape (n, 2)
+        Counter-clockwise, open (first vertex not repeated).
+    holes : list of ndarray, shape (m_i, 2)
+        Clockwise, open.
+
+    Raises
+    ------
+    ValueError
+        Naming `data` and the part at fault: malformed JSON, another geometry
+        type, a ring with too few vertices, a self-intersecting ring (the
+        crossing edges' indices and coordinates), a hole outside the exterior.
+
+    Examples
+    --------
+    >>> bow_tie = {"type": "Polygon", "coordinates": [[[0, 0], [1, 1], [1, 0], [0, 1], [0, 0]]]}
+    >>> parse_polygon(bow_tie)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: `data['coordinates'][0]` is not a simple polygon: edge 0 ((0, 0) -> (1, 1)) and ...
+    """
+    if isinstance(data, (str, bytes)):
+        try:
+            data = json.loads(data)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"`data` is not valid JSON: {exc}") from None
+    rings, names = _rings_of(data)
+    arrays = [_ring_array(nm, rg) for nm, rg in zip(names, rings)]
+    _check_polygon(arrays[0], arrays[1:], names[0], names[1:])
+    poly = orient(Polygon(arrays[0], arrays[1:]), 1.0)
+    ext = np.array(poly.exterior.coords)[:-1]
+    holes = [np.array(h.coords)[:-1] for h in poly.interiors]
+    return ext, holes
+
+
+def _ring_list(rings, where):
+    if not isinstance(rings, list) or not rings:
+        raise ValueError(f"`{where}` must be a non-empty list of rings.")
+    return rings, [f"{where}[{k}]" for k in range(len(rings))]
+
+
+def _rings_of(data, where="data"):
+    """The rings (exterior first) held by a parsed JSON value, and their names in messages."""
+    if isinstance(data, list):
+        if data and isinstance(data[0], (list, tuple)) and data[0] and \
+                isinstance(data[0][0], (int, float)):
+            return [data], [where]
+        raise ValueError(f"`{where}` as a list must hold [x, y] vertices.")
+    if not isinstance(data, dict):
+        raise ValueError(f"`{where}` must be a JSON object or list, got {type(data).__name__}.")
+    kind = data.get("type")
+    if kind is None:
+        if "vertices" not in data:
+            raise ValueError(f"`{where}` needs a 'vertices' key or a GeoJSON 'type'.")
+        holes = data.get("holes", [])
+        if not isinstance(holes, list):
+            raise ValueError(f"`{where}['holes']` must be a list of rings.")
+        return [data["vertices"], *holes], [f"{where}['vertices']"] + [
+            f"{where}['holes'][{k}]" for k in range(len(holes))]
+    if kind == "Polygon":
+        return _ring_list(data.get("coordinates"), f"{where}['coordinates']")
+    if kind == "MultiPolygon":
+        parts = data.get("coordinates")
+        if not isinstance(parts, list) or len(parts) != 1:
+            n = len(parts) if isinstance(parts, list) else "no"
+            raise ValueError(f"`{where}` is a MultiPolygon of {n} parts; a field is one polygon "
+                             "(plan each part as its own field).")
+        return _ring_list(parts[0], f"{where}['coordinates'][0]")
+    if kind == "Feature":
+        if not isinstance(data.get("geometry"), dict):
+            raise ValueError(f"`{where}['geometry']` must be a GeoJSON geometry object.")
+        return _rings_of(data["geometry"], f"{where}['geometry']")
+    if kind == "FeatureCollection":
+        feats = data.get("features")
+        if not isinstance(feats, list) or len(feats) != 1:
+            n = len(feats) if isinstance(feats, list) else "no"
+            raise ValueError(f"`{where}['features']` must hold exactly one Polygon feature, "
+                             f"got {n}.")
+        return _rings_of(feats[0], f"{where}['features'][0]")
+    raise ValueError(f"`{where}` has GeoJSON type {kind!r}; only Polygon (or a Feature or "
+                     "FeatureCollection of one Polygon) is a field.")
+
+
+def load_polygon(path):
+    """`parse_polygon` of a JSON or GeoJSON file.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    exterior : ndarray, shape (n, 2)
+    holes : list of ndarray, shape (m_i, 2)
+    """
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    try:
+        return parse_polygon(text)
+    except ValueError as exc:
+        raise ValueError(f"`path` {os.fspath(path)!r}: {exc}") from None
+
+
+def to_geojson(exterior, holes=(), feature=False, properties=None):
+    """A GeoJSON Polygon (RFC 7946: closed rings, exterior counter-clockwise, holes clockwise).
+
+    Parameters
+    ----------
+    exterior : array_like, shape (n, 2)
+    holes : sequence of array_like, shape (m, 2)
+    feature : bool
+        Wrap the geometry in a Feature.
+    properties : dict, optional
+        The Feature's properties.
+
+    Returns
+    -------
+    dict
+    """
+    poly = orient(Polygon(_ring_array("exterior", exterior),
+                          [_ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]), 1.0)
+    coords = [[list(map(float, c)) for c in poly.exterior.coords]]
+    coords += [[list(map(float, c)) for c in h.coords] for h in poly.interiors]
+    geom = {"type": "Polygon", "coordinates": coords}
+    if not feature:
+        return geom
+    return {"type": "Feature", "geometry": geom, "properties": dict(properties or {})}
+
+
+# --------------------------------------------------------------------------- critical points
+
+
+def _to_sweep(geom, theta):
+    return affinity.rotate(geom, -theta, origin=(0.0, 0.0), use_radians=True)
+
+
+def _from_sweep(geom, theta):
+    return affinity.rotate(geom, theta, origin=(0.0, 0.0), use_radians=True)
+
+
+def _runs(coords, tol):
+    """Cyclic runs of consecutive vertices at one height (within `tol`), as index lists."""
+    y = coords[:, 1]
+    n = len(coords)
+    flat = np.abs(y - np.roll(y, -1)) <= tol  # vertex i and i + 1 at one height
+    if flat.all():
+        return [list(range(n))]
+    first = int(np.argmax(~np.roll(flat, 1)))  # a vertex that starts a run
+    runs, cur = [], [first]
+    for k in range(1, n):
+        i, prev = (first + k) % n, (first + k - 1) % n
+        if flat[prev]:
+            cur.append(i)
+        else:
+            runs.append(cur)
+            cur = [i]
+    runs.append(cur)
+    return runs
+
+
+def _snap(poly, tol):
+    """`poly` with each flat run of vertices put at exactly its first vertex's height.
+
+    Rotation leaves an edge that is parallel to the sweeps ``1e-16`` off; the
+    cut through it must run along it, not beside it.
+    """
+    rings = []
+    for ring in _rings(orient(poly, 1.0)):
+        ring = ring.copy()
+        for run in _runs(ring, _TOL * _scale(poly)):
+            ring[run, 1] = ring[run[0], 1]
+        rings.append(ring)
+    return Polygon(rings[0], rings[1:])
+
+
+def _extremal_runs(coords, tol):
+    """Local extrema across the sweeps of one ring, interior on its left.
+
+    Parameters
+    ----------
+    coords : ndarray, shape (n, 2)
+        Open ring in the sweep frame.
+    tol : float
+        Heights closer than this are one flat run.
+
+    Returns
+    -------
+    list of (str, float, float, float, bool)
+        ``(kind, b, a_first, a_last, reflex)``, kind ``'min'`` or ``'max'``.
+    """
+    y = coords[:, 1]
+    runs = _runs(coords, tol)
+    if len(runs) == 1:
+        return []
+    out = []
+    for m, run in enumerate(runs):
+        before, after = runs[m - 1][-1], runs[(m + 1) % len(runs)][0]
+        y0 = y[run[0]]
+        if y[before] > y0 and y[after] > y0:
+            kind = "min"
+        elif y[before] < y0 and y[after] < y0:
+            kind = "max"
+        else:
+            continue
+        a, b = coords[run[0]], coords[run[-1]]
+        if abs(b[0] - a[0]) > tol:
+            # Along a flat run the interior lies on the left: below for a run
+            # going -a at a minimum (a hole's bottom), above going +a at a maximum.
+            reflex = (b[0] < a[0]) if kind == "min" else (b[0] > a[0])
+        else:
+            reflex = _cross(a - coords[before], coords[after] - a) < 0
+        out.append((kind, float(y0), float(a[0]), float(b[0]), bool(reflex)))
+    return out
+
+
+def _rings(poly):
+    return [np.asarray(poly.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in poly.interiors]
+
+
+def _scale(geom):
+    x0, y0, x1, y1 = geom.bounds
+    return max(x1 - x0, y1 - y0, 1e-300)
+
+
+def critical_points(geom, theta=0.0):
+    """The critical points of a free space for sweep lines of direction `theta`.
+
+    Parameters
+    ----------
+    geom : shapely Polygon or MultiPolygon
+        In the field frame.
+    theta : float
+
+    Returns
+    -------
+    list of dict
+        One per critical point (a vertex, or a flat run of vertices), in the
+        sweep frame: ``kind`` (``'split'``: the free space below a bottom
+        splits into two as the line rises; ``'merge'``: two intervals join
+        above a top), ``b`` (height across the sweeps), ``a`` (the run's ends
+        along the sweeps), ``polygon`` and ``ring`` (0 the exterior, ``k`` hole
+        ``k - 1``) it lies on. Sorted by ``b``.
+    """
+    sw = _to_sweep(geom, theta)
+    tol = _TOL * _scale(sw)
+    out = []
+    for p, poly in enumerate(_polygons(sw)):
+        for k, ring in enumerate(_rings(_snap(poly, tol))):
+            for kind, b, a0, a1, reflex in _extremal_runs(ring, tol):
+                if reflex:
+                    out.append({"kind": "split" if kind == "min" else "merge", "b": b,
+                                "a": (min(a0, a1), max(a0, a1)), "polygon": p, "ring": k})
+    return sorted(out, key=lambda c: (c["b"], c["a"]))
+
+
+def _cut(poly, point, tol):
+    """The interval of the horizontal line through `point` in `poly` that holds it, overshot by `tol`."""
+    a, b = point
+    x0, _, x1, _ = poly.bounds
+    hit = poly.intersection(LineString([(x0 - 1.0, b), (x1 + 1.0, b)]))
+    parts = [g for g in getattr(hit, "geoms", [hit]) if g.geom_type == "LineString" and g.length > 0]
+    if hit.geom_type == "MultiLineString":
+        parts = list(hit.geoms)
+    if not parts:
+        return None
+    merged = linemerge(MultiLineString(parts)) if len(parts) > 1 else parts[0]
+    pt = Point(a, b)
+    for seg in getattr(merged, "geoms", [merged]):
+        if seg.distance(pt) <= 10 * tol:
+            xs = [c[0] for c in seg.coords]
+            return LineString([(min(xs) - tol, b), (max(xs) + tol, b)])
+    return None
+
+
+# --------------------------------------------------------------------------- cells
+
+
+@dataclass
+class Decomposition:
+    """Result of `decompose`: boustrophedon cells and their adjacency.
+
+    Attributes
+    ----------
+    cells : list of shapely Polygon
+        In the field frame, sorted by their lowest point across the sweeps.
+    adjacency : list of (int, int)
+        Pairs ``i < j`` of cells sharing a segment of a cut.
+    shared : dict
+        ``(i, j) -> LineString``: the shared segment (field frame).
+    critical : list of dict
+        `critical_points` of the region.
+    cuts : list of shapely LineString
+        The cut segments (field frame).
+    small_discs : list of tuple of int
+        For each cell, the small discs (indices into ``FreeSpace.discs``) reaching into it.
+    theta : float
+    area : float
+        Area of the region decomposed.
+    heights : ndarray, shape (len(cells),)
+        Each cell's extent across the sweeps. Cells lower than one swath
+        ``2 r`` occur (slivers between a disc and a wall or another disc
+        meeting at a critical height); the slice planner decides what to do
+        with them.
+    """
+
+    cells: list
+    adjacency: list
+    shared: dict
+    critical: list
+    cuts: list
+    small_discs: list
+    theta: float
+    area: float
+    heights: np.ndarray = dc_field(default_factory=lambda: np.zeros(0))
+
+    def neighbours(self, i):
+        """Indices of the cells adjacent to cell `i`."""
+        return sorted({b for a, b in self.adjacency if a == i} | {a for a, b in self.adjacency if b == i})
+
+
+def decompose(free, theta=None, min_height=0.0):
+    """Boustrophedon cellular decomposition (Choset and Pignon) for sweeps along `theta`.
+
+    Parameters
+    ----------
+    free : FreeSpace or shapely Polygon or MultiPolygon
+        For a `FreeSpace` its ``region`` (blocking discs removed, small ones
+        kept inside the cells) is decomposed.
+    theta : float, optional
+        Sweep direction; default ``free.theta`` (0 for a bare polygon). Another
+        direction decomposes the same region, whose blocking discs were chosen
+        for ``free.theta``.
+    min_height : float
+        Cells lower than this across the sweeps (e.g. ``2 r``, one swath) are
+        merged into a neighbour wherever the union still meets every sweep
+        line in one interval, thinnest first, across the longest shared
+        segment; 0 (the default) keeps the plain boustrophedon cells.
+
+    Returns
+    -------
+    Decomposition
+        Every line along `theta` meets each cell in one interval (module notes).
+
+    Examples
+    --------
+    A 10 x 10 field with a 3 x 3 square hole: below, left, right and above it.
+
+    >>> dec = decompose(free_space([(0, 0), (10, 0), (10, 10), (0, 10)],
+    ...                            holes=[[(3, 3), (6, 3), (6, 6), (3, 6)]]), theta=0.0)
+    >>> [round(c.area, 9) for c in dec.cells], dec.adjacency
+    ([30.0, 9.0, 12.0, 40.0], [(0, 1), (0, 2), (1, 3), (2, 3)])
+    """
+    region = free.region if isinstance(free, FreeSpace) else free
+    if theta is None:
+        theta = free.theta if isinstance(free, FreeSpace) else 0.0
+    theta = float(theta)
+    sw = _to_sweep(region, theta)
+    tol = 1e-9 * _scale(sw)
+    crit = critical_points(region, theta)
+    polys = [_snap(p, _TOL * _scale(sw)) for p in _polygons(sw)]
+    if not polys:
+        return Decomposition([], [], {}, [], [], [], theta, 0.0)
+    sw = shapely.union_all(polys) if len(polys) > 1 else polys[0]
+    cuts = []
+    for c in crit:
+        cut = _cut(polys[c["polygon"]], (0.5 * (c["a"][0] + c["a"][1]), c["b"]), tol)
+        if cut is None:
+            logger.warning("no cut through the critical point at b = %.12g, a = %s", c["b"], c["a"])
+        else:
+            cuts.append(cut)
+    lines = [p.boundary for p in polys] + cuts
+    faces = [orient(f, 1.0) for f in polygonize(shapely.union_all(lines))]
+    tiny = 1e-15 * sw.area  # rounding slivers of the noding, not cells
+    faces = [f for f in faces if f.area > tiny and sw.contains(f.representative_point())]
+    faces.sort(key=lambda f: (round(f.bounds[1] / tol), f.bounds[0]))
+    if min_height > 0:
+        faces = _merge_thin(faces, float(min_height), tol)
+    adjacency, shared = _adjacency(faces, tol)
+    cells = [_from_sweep(f, theta) for f in faces]
+    small = _small_per_cell(free, cells)
+    return Decomposition(
+        cells=cells, adjacency=adjacency,
+        shared={k: _from_sweep(v, theta) for k, v in shared.items()}, critical=crit,
+        cuts=[_from_sweep(c, theta) for c in cuts], small_discs=small, theta=theta,
+        area=float(region.area), heights=np.array([f.bounds[3] - f.bounds[1] for f in faces]))
+
+
+def _height(f):
+    return f.bounds[3] - f.bounds[1]
+
+
+def _merge_thin(faces, min_height, tol):
+    """Merge cells lower than `min_height` into neighbours while the union stays monotone (sweep frame)."""
+    faces = list(faces)
+    while True:
+        _, shared = _adjacency(faces, tol)
+        for i in sorted(range(len(faces)), key=lambda k: _height(faces[k])):
+            if _height(faces[i]) >= min_height:
+                return faces
+            nbrs = sorted(((seg.length, b if a == i else a) for (a, b), seg in shared.items() if i in (a, b)),
+                          reverse=True)
+            union = None
+            for _, j in nbrs:
+                u = shapely.union_all([faces[i], faces[j]])
+                if u.geom_type == "Polygon" and not u.interiors and \
+                        len(_extremal_runs(np.asarray(orient(u, 1.0).exterior.coords)[:-1], tol)) == 2:
+                    union = orient(u, 1.0)
+                    break
+            if union is not None:
+                faces = [f for k, f in enumerate(faces) if k not in (i, j)] + [union]
+                faces.sort(key=lambda f: (round(f.bounds[1] / tol), f.bounds[0]))
+                break
+        else:
+            return faces
+
+
+def _adjacency(faces, tol):
+    tree = shapely.STRtree(faces)
+    adjacency, shared = [], {}
+    for i, f in enumerate(faces):
+        for j in tree.query(f):
+            j = int(j)
+            if j <= i:
+                continue
+            common = f.intersection(faces[j])
+            segs = [g for g in getattr(common, "geoms", [common]) if g.geom_type in
+                    ("LineString", "MultiLineString")]
+            length = sum(g.length for g in segs)
+            if length > tol:
+                adjacency.append((i, j))
+                shared[(i, j)] = linemerge(segs) if len(segs) > 1 else segs[0]
+    return sorted(adjacency), dict(sorted(shared.items()))
+
+
+def _small_per_cell(free, cells):
+    if not isinstance(free, FreeSpace) or not free.small:
+        return [() for _ in cells]
+    return [tuple(i for i in free.small if free.disc_polygons[i].intersection(c).area > 0)
+            for c in cells]
+
+
+def sweep_intervals(geom, theta, offsets):
+    """How many intervals each sweep line meets in `geom`.
+
+    Parameters
+    ----------
+    geom : shapely geometry
+        In the field frame.
+    theta : float
+    offsets : array_like, shape (k,)
+        Heights ``b`` of the lines across the sweeps (``b = n(theta) . p``).
+
+    Returns
+    -------
+    ndarray of int, shape (k,)
+        Connected pieces of positive length of each line inside `geom`.
+    """
+    sw = _to_sweep(geom, theta)
+    x0, _, x1, _ = sw.bounds
+    counts = []
+    for b in np.asarray(offsets, dtype=float):
+        hit = sw.intersection(LineString([(x0 - 1.0, b), (x1 + 1.0, b)]))
+        parts = [g for g in getattr(hit, "geoms", [hit]) if g.geom_type == "LineString" and g.length > 0]
+        if len(parts) > 1:  # pieces meeting at a vertex are one interval
+            merged = linemerge(MultiLineString(parts))
+            parts = list(getattr(merged, "geoms", [merged]))
+        counts.append(len(parts))
+    return np.array(counts, dtype=int)
+
+
+def is_monotone(polygon, theta):
+    """Whether every line along `theta` meets `polygon` in at most one interval.
+
+    Parameters
+    ----------
+    polygon : shapely Polygon
+        In the field frame; one with holes (or a MultiPolygon) is not monotone.
+    theta : float
+        Sweep direction.
+
+    Returns
+    -------
+    bool
+
+    Notes
+    -----
+    Exact: a simple polygon without holes is monotone across the sweeps iff its
+    boundary has one local minimum and one local maximum (flat runs counted once).
+    """
+    if polygon.geom_type != "Polygon" or len(polygon.interiors):
+        return False
+    sw = orient(_to_sweep(polygon, theta), 1.0)
+    ring = np.asarray(sw.exterior.coords)[:-1]
+    return len(_extremal_runs(ring, _TOL * _scale(sw))) == 2
+
+
+# --------------------------------------------------------------------------- cell order
+
+
+@dataclass
+class CellOrder:
+    """Result of `order_cells`.
+
+    Attributes
+    ----------
+    order : list of int
+        The cells in the order they are covered, ``order[0]`` the start.
+    walk : list of int
+        The walk through the adjacency graph: `order` with the cells passed
+        through (already covered) between consecutive ones.
+    cost : float
+        Sum of the graph distances between consecutive cells of `order`.
+    method : str
+        ``'exact'`` (dynamic programming over subsets) or ``'heuristic'``
+        (2-opt and or-opt from nearest-neighbour and depth-first seeds).
+    unreachable : list of int
+        Cells not connected to the start in the adjacency graph (left out).
+    distances : ndarray, shape (n, n)
+        Shortest-path distances between cells (``inf`` between components).
+    """
+
+    order: list
+    walk: list
+    cost: float
+    method: str
+    unreachable: list
+    distances: np.ndarray = dc_field(repr=False)
+
+
+def _edge_weights(cells, adjacency, shared, metric):
+    """Length of each adjacency edge: centroid to centroid, or through the shared segment's midpoint."""
+    w = {}
+    for i, j in adjacency:
+        ci, cj = np.array(cells[i].centroid.coords[0]), np.array(cells[j].centroid.coords[0])
+        if metric == "centroid" or shared is None or (i, j) not in shared:
+            w[(i, j)] = float(np.hypot(*(ci - cj)))
+        else:
+            m = np.array(shared[(i, j)].interpolate(0.5, normalized=True).coords[0])
+            w[(i, j)] = float(np.hypot(*(ci - m)) + np.hypot(*(m - cj)))
+    return w
+
+
+def _shortest_paths(n, weights):
+    """Floyd-Warshall: distances (n, n) and next hops (n, n), -1 where unreachable."""
+    D = np.full((n, n), np.inf)
+    nxt = -np.ones((n, n), dtype=int)
+    np.fill_diagonal(D, 0.0)
+    nxt[np.arange(n), np.arange(n)] = np.arange(n)
+    for (i, j), w in weights.items():
+        for a, b in ((i, j), (j, i)):
+            if w < D[a, b]:
+                D[a, b], nxt[a, b] = w, b
+    for k in range(n):
+        via = D[:, k:k + 1] + D[k:k + 1, :]
+        better = via < D
+        D = np.where(better, via, D)
+        nxt = np.where(better, nxt[:, k:k + 1], nxt)
+    return D, nxt
+
+
+def _path_cost(D, order):
+    return float(sum(D[a, b] for a, b in zip(order[:-1], order[1:])))
+
+
+def _exact_order(D, nodes, start):
+    """Cheapest open path from `start` through `nodes` (Held-Karp over subsets)."""
+    rest = [v for v in nodes if v != start]
+    m = len(rest)
+    best = {(1 << k, k): (D[start, rest[k]], -1) for k in range(m)}
+    for size in range(2, m + 1):
+        for combo in itertools.combinations(range(m), size):
+            mask = sum(1 << k for k in combo)
+            for k in combo:
+                prev = mask & ~(1 << k)
+                best[(mask, k)] = min((best[(prev, q)][0] + D[rest[q], rest[k]], q)
+                                      for q in combo if q != k)
+    if m == 0:
+        return [start]
+    full = (1 << m) - 1
+    k = min(range(m), key=lambda q: best[(full, q)][0])
+    seq, mask = [], full
+    while k != -1:
+        seq.append(rest[k])
+        k, mask = best[(mask, k)][1], mask & ~(1 << k)
+    return [start] + seq[::-1]
+
+
+def _heuristic_order(D, nodes, start):
+    """Local search (2-opt, or-opt) from two seeds: nearest neighbour, and depth-first
+    order along the shortest graph hops; the cheaper result, start kept first."""
+    nearest, left = [start], set(nodes) - {start}
+    while left:
+        nxt = min(left, key=lambda v: (D[nearest[-1], v], v))
+        nearest.append(nxt)
+        left.remove(nxt)
+    depth, stack = [], [start]
+    while stack:
+        v = stack.pop()
+        if v not in depth:
+            depth.append(v)
+            stack.extend(sorted((u for u in nodes if u not in depth), key=lambda u: -D[v, u]))
+    return min((_local_search(D, seed) for seed in (nearest, depth)), key=lambda o: _path_cost(D, o))
+
+
+def _local_search(D, order):
+    cost = _path_cost(D, order)
+    improved = True
+    while improved:
+        improved = False
+        for cand in _neighbour_orders(order):
+            c = _path_cost(D, cand)
+            if c < cost - 1e-12 * max(cost, 1.0):
+                order, cost, improved = cand, c, True
+                break
+    return order
+
+
+def _neighbour_orders(order):
+    """2-opt reversals, then or-opt moves of runs of 1-3 cells, of an open path with a fixed start."""
+    n = len(order)
+    for i in range(1, n - 1):
+        for j in range(i + 1, n):
+            yield order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+    for length in (1, 2, 3):
+        for i in range(1, n - length + 1):
+            run, rest = order[i:i + length], order[:i] + order[i + length:]
+            for k in range(1, len(rest) + 1):
+                if k != i:
+                    yield rest[:k] + run + rest[k:]
+
+
+def order_cells(decomposition, start=0, exact_limit=12, metric="boundary"):
+    """A walk of the cell adjacency graph that visits every cell.
+
+    Parameters
+    ----------
+    decomposition : Decomposition
+    start : int or (float, float)
+        The first cell, or a point (field frame) whose cell (or nearest cell) starts.
+    exact_limit : int
+        Up to this many cells (12: 0.055 s measured for 12) the order is exact (dynamic programming over
+        subsets, ``O(2^n n^2)``); beyond, 2-opt and or-opt moves to a local
+        optimum from a nearest-neighbour and a depth-first order, the cheaper.
+    metric : {'boundary', 'centroid'}
+        Length of an adjacency edge: centroid to the shared segment's midpoint
+        to centroid, or centroid to centroid.
+
+    Returns
+    -------
+    CellOrder
+        The order is an open path (no return) through the metric closure of
+        the graph; its cost is the sum of graph distances.
+    """
+    if metric not in ("boundary", "centroid"):
+        raise ValueError(f"`metric` must be 'boundary' or 'centroid', got {metric!r}.")
+    cells = decomposition.cells
+    n = len(cells)
+    if n == 0:
+        return CellOrder([], [], 0.0, "exact", [], np.zeros((0, 0)))
+    s = _start_cell(cells, start)
+    weights = _edge_weights(cells, decomposition.adjacency, decomposition.shared, metric)
+    D, nxt = _shortest_paths(n, weights)
+    nodes = [v for v in range(n) if np.isfinite(D[s, v])]
+    exact = len(nodes) <= exact_limit
+    order = (_exact_order if exact else _heuristic_order)(D, nodes, s)
+    walk = [order[0]]
+    for a, b in zip(order[:-1], order[1:]):
+        while a != b:
+            a = int(nxt[a, b])
+            walk.append(a)
+    return CellOrder(order=order, walk=walk, cost=_path_cost(D, order),
+                     method="exact" if exact else "heuristic",
+                     unreachable=[v for v in range(n) if v not in nodes], distances=D)
+
+
+def _start_cell(cells, start):
+    if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
+        if not 0 <= start < len(cells):
+            raise ValueError(f"`start` must be a cell index in [0, {len(cells)}), got {start}.")
+        return int(start)
+    try:
+        pt = Point(float(start[0]), float(start[1]))
+    except (TypeError, ValueError, IndexError):
+        raise ValueError(f"`start` must be a cell index or an (x, y) point, got {start!r}.") from None
+    return int(min(range(len(cells)), key=lambda i: cells[i].distance(pt)))
+
+
+# --------------------------------------------------------------------------- directions
+
+
+def polygon_width(geom, theta):
+    """Width of `geom` across sweep lines of direction `theta`.
+
+    Parameters
+    ----------
+    geom : shapely geometry
+    theta : float or array_like, shape (k,)
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+        ``max n . p - min n . p`` over the vertices, ``n = (-sin theta, cos theta)``.
+    """
+    v = np.asarray(geom.convex_hull.exterior.coords)
+    th = np.asarray(theta, dtype=float)
+    proj = -np.sin(th)[..., None] * v[:, 0] + np.cos(th)[..., None] * v[:, 1]
+    out = proj.max(axis=-1) - proj.min(axis=-1)
+    return float(out) if out.ndim == 0 else out
+
+
+def _msa_candidates(geom):
+    """Directions of the convex hull's edges in [0, pi), sorted by the width across them."""
+    v = np.asarray(geom.convex_hull.exterior.coords)
+    e = np.diff(v, axis=0)
+    cand = np.unique(np.round(np.mod(np.arctan2(e[:, 1], e[:, 0]), np.pi), 14) % np.pi)
+    widths = polygon_width(geom, cand)
+    idx = np.lexsort((cand, np.round(widths / max(widths.max(), 1e-300), 12)))
+    return cand[idx], widths[idx]
+
+
+def sweep_cost(cell, radius, theta, turn_length=None):
+    """Sweeps of one cell along `theta`: count, total length and cost.
+
+    Parameters
+    ----------
+    cell : shapely Polygon
+    radius : float
+        Sweeps at ``b_min + r + 2 r k`` while ``<= b_max - r`` (`sweeps.make_slices`);
+        one sweep at mid-height in a cell narrower than ``2 r``.
+    theta : float
+    turn_length : float, optional
+        Length charged per turn; default ``pi r`` (a half circle between
+        sweeps ``2 r`` apart).
+
+    Returns
+    -------
+    dict
+        ``n_sweeps``, ``length`` (sum of the sweep lines inside the cell),
+        ``turns`` (``n_sweeps - 1``), ``cost`` (``length + turns * turn_length``).
+    """
+    r = float(radius)
+    turn = math.pi * r if turn_length is None else float(turn_length)
+    sw = _to_sweep(cell, theta)
+    x0, b_min, x1, b_max = sw.bounds
+    if b_max - b_min < 2 * r:
+        offsets = np.array([0.5 * (b_min + b_max)])
+    else:
+        n = int(math.floor((b_max - b_min - 2 * r) / (2 * r) + 1e-9)) + 1
+        offsets = b_min + r + 2 * r * np.arange(n)
+    length = sum(sw.intersection(LineString([(x0 - 1, b), (x1 + 1, b)])).length for b in offsets)
+    n = len(offsets)
+    return {"n_sweeps": n, "length": float(length), "turns": n - 1,
+            "cost": float(length + (n - 1) * turn)}
+
+
+@dataclass
+class CellDirection:
+    """Result of `cell_direction`.
+
+    Attributes
+    ----------
+    theta : float
+        The chosen sweep direction.
+    source : str
+        ``'msa'`` or ``'global'``.
+    theta_msa, theta_global : float
+    msa, global_ : dict
+        `sweep_cost` of each direction.
+    msa_monotone : bool
+        Whether the cell is monotone across the MSA direction (if not, the
+        best monotone hull-edge direction stands in for it, or the global one).
+    """
+
+    theta: float
+    source: str
+    theta_msa: float
+    theta_global: float
+    msa: dict
+    global_: dict
+    msa_monotone: bool
+
+
+def cell_direction(cell, radius, theta_global, turn_length=None):
+    """The cell's MSA direction or the global one, whichever costs less to sweep.
+
+    Parameters
+    ----------
+    cell : shapely Polygon
+    radius : float
+    theta_global : float
+        The decomposition's direction (the cell is monotone across it).
+    turn_length : float, optional
+        See `sweep_cost`.
+
+    Returns
+    -------
+    CellDirection
+        The MSA direction minimises the cell's width (small discs add a
+        constant ``2 rho`` each and do not move it); only directions across
+        which the cell is monotone are admissible. Ties go to the global direction.
+    """
+    cand, _ = _msa_candidates(cell)
+    first = next((t for t in cand if is_monotone(cell, t)), None)  # narrowest admissible
+    theta_msa = float(theta_global) if first is None else float(first)
+    cost_g = sweep_cost(cell, radius, theta_global, turn_length)
+    cost_m = sweep_cost(cell, radius, theta_msa, turn_length)
+    use_msa = cost_m["cost"] < cost_g["cost"] * (1 - 1e-12)
+    return CellDirection(theta=theta_msa if use_msa else float(theta_global),
+                         source="msa" if use_msa else "global", theta_msa=theta_msa,
+                         theta_global=float(theta_global), msa=cost_m, global_=cost_g,
+                         msa_monotone=first is not None and bool(np.isclose(first, cand[0])))
+
+
+def sweep_direction(free, candidates=None, rtol=1e-9):
+    """The global sweep direction by Huang's criterion over the cells (MSA).
+
+    Parameters
+    ----------
+    free : FreeSpace or shapely Polygon or MultiPolygon
+    candidates : array_like, shape (k,), optional
+        Directions to try; default the directions of the field's edges (exterior
+        and holes; circles have a constant width and add none).
+    rtol : float
+        Costs within this relative tolerance of the minimum tie; the smallest
+        angle among ties wins.
+
+    Returns
+    -------
+    theta : float
+    table : ndarray, shape (k, 3)
+        Rows ``(theta, S, n_cells)``, ``S`` the sum over the cells of their
+        altitudes across the sweeps (Huang's sum of altitudes: the turns of a
+        boustrophedon path grow with it), ascending in ``theta``.
+
+    Notes
+    -----
+    Each candidate needs one decomposition. For a convex field without
+    blocking discs this is `field.msa_direction` (one cell, its width).
+    """
+    if candidates is None:
+        field = free.field if isinstance(free, FreeSpace) else free
+        angles = []
+        for poly in _polygons(field):
+            for ring in _rings(poly):
+                e = np.roll(ring, -1, axis=0) - ring
+                angles.extend(np.mod(np.arctan2(e[:, 1], e[:, 0]), np.pi))
+        angles = np.sort(np.where(np.isclose(angles, np.pi, rtol=0, atol=1e-12), 0.0, angles))
+        candidates = angles[np.concatenate([[True], np.diff(angles) > 1e-12])]
+    rows = []
+    for th in np.sort(np.asarray(candidates, dtype=float)):
+        dec = decompose(free, float(th))
+        rows.append((float(th), float(sum(polygon_width(c, th) for c in dec.cells)), len(dec.cells)))
+    table = np.array(rows)
+    best = table[:, 1].min()
+    tie = table[:, 1] <= best + rtol * max(abs(best), 1.0)
+    return float(table[tie, 0][0]), table
+
+
+# --------------------------------------------------------------------------- coverable area
+
+
+@dataclass
+class Coverable:
+    """Result of `coverable_area`.
+
+    Attributes
+    ----------
+    region : shapely geometry
+        The part of the free space the footprint covers from the start.
+    area, free_area : float
+    fraction : float
+        ``area / free_area``.
+    pockets : list of (shapely Polygon, float)
+        Walled-off pockets: the other components of the eroded free space,
+        each dilated back by ``r`` (within the free space), with its area.
+    pocket_area : float
+    unreachable : shapely geometry
+        Free space no footprint position covers at all (corners, slits).
+    unreachable_area : float
+    start_distance : float
+        Distance from the start to the footprint positions it was snapped to
+        (0 when the start itself is one).
+    """
+
+    region: object
+    area: float
+    free_area: float
+    fraction: float
+    pockets: list
+    pocket_area: float
+    unreachable: object
+    unreachable_area: float
+    start_distance: float
+
+
+def coverable_area(free, radius, start, clearance=None, quad_segs=QUAD_SEGS, min_area=1e-12):
+    """The free space the footprint reaches from the start, and the pockets it cannot.
+
+    Parameters
+    ----------
+    free : FreeSpace or shapely geometry
+        For a `FreeSpace`, its ``polygon`` (every disc removed).
+    radius : float
+        Footprint radius ``r``.
+    start : (float, float) or None
+        Where the robot starts; snapped to the nearest footprint position.
+        None: in the largest region of footprint positions.
+    clearance : float, optional
+        How far the footprint's centre must stay from obstacles and the field
+        boundary: the free space is eroded by it. Default `radius` (the footprint
+        fits); ``0`` is the slice planner's model (the centre keeps out of the
+        discs, the footprint may overhang them).
+    quad_segs : int
+        Resolution of the buffers.
+    min_area : float
+        Pieces smaller than ``min_area * free_area`` are dropped.
+
+    Returns
+    -------
+    Coverable
+    """
+    poly = free.polygon if isinstance(free, FreeSpace) else free
+    r = float(radius)
+    c = r if clearance is None else float(clearance)
+    if not (math.isfinite(r) and r > 0) or not (math.isfinite(c) and c >= 0):
+        raise ValueError(f"`radius` must be positive and `clearance` >= 0, got {radius!r}, {clearance!r}.")
+    eroded = _polygons(poly.buffer(-c, quad_segs=quad_segs)) if c > 0 else _polygons(poly)
+    if not eroded:
+        raise ValueError(f"`radius`: no footprint position exists (the free space is narrower than 2 x {c}).")
+    if start is None:
+        k = max(range(len(eroded)), key=lambda i: eroded[i].area)
+        pt = eroded[k].representative_point()
+    else:
+        pt = Point(float(start[0]), float(start[1]))
+        k = min(range(len(eroded)), key=lambda i: eroded[i].distance(pt))
+    tiny = min_area * poly.area
+
+    def grow(g):
+        return g.buffer(r, quad_segs=quad_segs).intersection(poly)
+
+    region = grow(eroded[k])
+    pockets = [(p, p.area) for p in (grow(g) for i, g in enumerate(eroded) if i != k) if p.area > tiny]
+    reached = shapely.union_all([region] + [p for p, _ in pockets])
+    rest = poly.difference(reached)
+    rest = shapely.MultiPolygon([g for g in _polygons(rest) if g.area > tiny]) if not rest.is_empty else rest
+    return Coverable(region=region, area=float(region.area), free_area=float(poly.area),
+                     fraction=float(region.area / poly.area), pockets=pockets,
+                     pocket_area=float(sum(a for _, a in pockets)), unreachable=rest,
+                     unreachable_area=float(rest.area), start_distance=float(eroded[k].distance(pt)))
