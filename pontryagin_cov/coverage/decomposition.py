@@ -26,6 +26,12 @@ A group touching the field boundary or a hole is blocking too: its passage on
 the wall's side is closed, and at a corner of the wall no passage is left. With
 ``min_gap > 0`` a passage must be wider than ``min_gap``: groups closer than
 ``min_gap`` merge, and the width test reads ``2 r - W / 2 <= min_gap``.
+Checked against the planner's own slices (`sweeps.make_slices`, r = 0.25, 25 disc
+positions each): no slice is walled off for ``rho`` = 0.3 or 0.499, zero or
+one for 0.6, one at every position for 0.75 (``W = 6 r``) and two for 1.0.
+The argument assumes the corridor's full band; near a wall slanted to the
+sweeps a small group may still leave some slice no passage, which the
+planner's own passage check reports (status 6).
 
 Circles as polygons
 -------------------
