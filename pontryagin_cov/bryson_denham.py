@@ -126,7 +126,19 @@ def derive():
 
 
 def regime(a_value):
-    """``'free'`` for ``a >= 1/4``, ``'touch'`` for ``1/6 <= a < 1/4``, ``'arc'`` below."""
+    """The structure of the solution for the bound ``a``.
+
+    Parameters
+    ----------
+    a_value : float
+        The bound ``a > 0``.
+
+    Returns
+    -------
+    str
+        ``'free'`` for ``a >= 1/4``, ``'touch'`` for ``1/6 <= a < 1/4``,
+        ``'arc'`` below.
+    """
     a_value = float(a_value)
     if not np.isfinite(a_value) or a_value <= 0:
         raise ValueError(f"`a` must be positive and finite, got {a_value!r}.")
@@ -177,14 +189,37 @@ def solution(a_value, times):
 
 
 def slice_cost(a_value, w):
-    """The slice cost ``w tf + 2 (1 - w) J`` of the embedded problem (``tf = 1``)."""
+    """The slice cost ``w tf + 2 (1 - w) J`` of the embedded problem (``tf = 1``).
+
+    Parameters
+    ----------
+    a_value : float
+        The bound ``a > 0``.
+    w : float
+        The slice's time weight, ``0 < w < 1``.
+
+    Returns
+    -------
+    float
+    """
     return float(w) + 2.0 * (1.0 - float(w)) * solution(a_value, [0.0])["J"]
 
 
 def slice_problem_data(a_value, x1=0.0):
     """``(x0, xf, corridor)`` of the slice that embeds the problem with bound ``a``.
 
-    ``x2`` is the Bryson-Denham ``x`` and the corridor is one-sided,
-    ``x2 <= a``; ``x1`` rests at ``x1``.
+    Parameters
+    ----------
+    a_value : float
+        The bound ``a > 0``.
+    x1 : float
+        Where ``x1`` rests.
+
+    Returns
+    -------
+    x0, xf : list of float
+        End states: ``x2`` is the Bryson-Denham ``x``, ``x4`` its rate.
+    corridor : tuple
+        ``(None, a)``: the one-sided corridor ``x2 <= a``.
     """
     return [x1, 0.0, 0.0, 1.0], [x1, 0.0, 0.0, -1.0], (None, float(a_value))
