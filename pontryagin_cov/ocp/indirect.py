@@ -53,6 +53,7 @@ logger = logging.getLogger(__name__)
 FORMULATIONS = ("auto", "exact", "penalty")
 SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the exact solve
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance
+PENALTY_MAX_NODES = 5000  # mesh limit of the penalty fallback (`_continue_penalty`)
 DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.exact_from_direct`)
 
 
@@ -315,10 +316,15 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
 
 
 def _continue_penalty(route, cont, pen, penalty_tol):
-    """The seeding continuation carried on to the penalty solution's own accuracy."""
+    """The seeding continuation carried on to the penalty solution's own accuracy.
+
+    Its mesh is held to `PENALTY_MAX_NODES`: the fallback of a slice whose
+    exact solves all failed is worth a bounded effort, not 18477 nodes and
+    40 s (measured on a tail-benchmark slice held between two discs).
+    """
     more = penalty_continuation(route.problem, (cont["res"].x, cont["res"].y, cont["res"].p),
                                 target=penalty_tol, mu0=cont["mu"] * 10,
-                                max_nodes=route.max_nodes)
+                                max_nodes=min(route.max_nodes, PENALTY_MAX_NODES))
     route.niter += more["niter"]
     if more["res"] is None:
         return cont, pen
