@@ -479,7 +479,13 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
         h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf]]))
         y_of_t, u_of_t = traj, traj.control
     coarse = (h, y_of_t, u_of_t)
-    if auto and len(contacts) <= MAX_CONTACTS:
+    if auto and len(contacts) > MAX_CONTACTS:
+        # more contacts than segments are placed for: one interval of n_nodes,
+        # never the coarse solve itself as the result
+        logger.info("direct: %d contacts (more than %d); one interval instead",
+                    len(contacts), MAX_CONTACTS)
+        auto = False
+    if auto:
         tr, res, t_dip, nit, nref, contacts = _mesh_loop(opts, stages, h, contacts, True,
                                                          y_of_t, u_of_t)
         niter, refinements = niter + nit, refinements + nref
