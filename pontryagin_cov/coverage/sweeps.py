@@ -7,7 +7,7 @@
    for ``r = 0.125`` on the 10 x 10 square), each clipped to the polygon.
 3. Each sweep becomes a `~pontryagin_cov.ocp.problem.SliceProblem` in its own frame
    (`SliceFrame`): origin at the sweep's start, ``x1`` along the direction of
-   travel, ``x2 = 0`` on the sweep line. Its corridor is set in `_corridor`:
+   travel, ``x2 = 0`` on the sweep line. Its corridor is set in `_SweepLines.corridor`:
    the band ``+-2r`` around the line clipped to the field (the ``'report'``
    preset raises the lower edge by 0.01, as the original code did); ``x1`` is
    bounded by the sweep's ends on the boundary; it gets the obstacles reaching

@@ -18,11 +18,16 @@ Time is scaled to ``tau = t / tf`` on ``[0, 1]``: ``dy/dtau = tf * F(y)``, with
 ``tf`` the unknown parameter of `scipy.integrate.solve_bvp`.
 
 The junction conditions of an exact constrained extremal (a touch point of the
-constraint ``g >= 0`` at a free time ``t1``) are derived here too::
+constraint ``g >= 0`` at a free time ``t1``) are stated here too, for display
+(`equations`, the derivation documents)::
 
     x(t1+)   = x(t1-),      g(x(t1)) = 0,
     lam(t1+) = lam(t1-) + nu * dg/dx,   nu >= 0,
     H(t1+)   = H(t1-),   which with the jump is  nu * dg/dt(t1) = 0.
+
+The boundary conditions that `solve_bvp` solves at a junction are written
+numerically in `~pontryagin_cov.ocp.multiarc.MultiArcBVP.bc` (with ``g``,
+``grad g`` and ``hess g`` lambdified from here by `constraint_functions`).
 """
 
 import functools

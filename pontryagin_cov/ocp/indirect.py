@@ -16,17 +16,20 @@ The route, for a slice with constraints:
    and the active set is updated until the solution is verified: every
    multiplier ``nu >= 0``, no constraint violated anywhere (dense check),
    ``H = 0`` on every arc;
-3. if that fails, the penalty formulation (`NumericConditions` with ``mu > 0``)
-   is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`); its
-   solution seeds the multi-arc
-   problem again, and where it rides on a circle over an interval, the
-   boundary-arc problem of `pontryagin_cov.ocp.boundary`;
-4. if that fails too, the penalty solution itself is returned, marked
+3. if that fails, a cold direct LGL solve (`~pontryagin_cov.ocp.direct`,
+   two contact refinement rounds) seeds the multi-arc problem, and where it
+   rides on a circle over an interval, the boundary-arc problem of
+   `pontryagin_cov.ocp.boundary` (`_Route.exact_from_direct`);
+4. if that fails, the penalty formulation (`NumericConditions` with
+   ``mu > 0``) is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`,
+   stopped when it stalls); its solution seeds the exact problem again;
+5. if that fails too, the penalty solution itself is returned (carried on to
+   ``penalty_tol`` on at most `PENALTY_MAX_NODES` nodes), marked
    ``method='penalty'``, with its measured violation.
 
-The stages are `_Route.free_extremal`, `_Route.exact_from` and
-`_penalty_route`; every result of the route is judged by
-`~pontryagin_cov.ocp.verify.build_result` (`_Route.result`).
+The stages are `_Route.free_extremal`, `_Route.exact_from`,
+`_Route.exact_from_direct` and `_penalty_route`; every result of the route
+is judged by `~pontryagin_cov.ocp.verify.build_result` (`_Route.result`).
 """
 
 import logging
@@ -237,7 +240,7 @@ class _Route:
                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
 
     def exact_from_direct(self, steps=0):
-        """Stage 4: the exact extremal seeded by a cold direct solve, or None.
+        """Stage 3: the exact extremal seeded by a cold direct solve, or None.
 
         Where neither the free extremal nor the penalty continuation leads to
         the contacts (narrow corridors, overlapping discs that hold a penalty
@@ -276,7 +279,7 @@ class _Route:
 
 
 def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
-    """Stage 3: penalty continuation, the exact solve from its solution, or the penalty result."""
+    """Stages 4 and 5: penalty continuation, the exact solve from it, or the penalty result."""
     problem, max_nodes = route.problem, route.max_nodes
     failures = route.failures
     # As a seed the penalty solution needs the contact structure only, not accuracy.

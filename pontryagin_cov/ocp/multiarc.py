@@ -262,10 +262,12 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
         elif d < 0 and con.kind == "halfplane":
             offsets.append(-d * np.array(con.params[:2]))
             placed.append(c)
-        elif d < 0:
+        elif d < 0 and con.kind == "circle":  # a disc of no group (not passed by side)
             r = x - np.array(con.params[:2])
             offsets.append((con.params[2] - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12))
             placed.append(c)
+        elif d < 0:
+            raise NotImplementedError(f"no lifting onto a constraint of kind {con.kind!r}")
         else:
             offsets.append(np.zeros(2))
             placed.append(c)

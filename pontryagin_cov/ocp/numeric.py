@@ -51,7 +51,7 @@ class NumericConditions:
         self.A = np.array(nc._A(problem.w), dtype=float)
         self._nc = nc
         self._groups = []
-        for kind in ("circle", "halfplane"):
+        for kind in nc.constraint_kinds:
             cons = [c for c in problem.constraints if c.kind == kind]
             if cons:
                 params = np.array([c.params for c in cons], dtype=float).T[:, :, None]

@@ -26,13 +26,24 @@ and ``distance`` here (and an obstacle class beside `Circle`, turned into
 constraints in `SliceProblem._build_constraints`); its symbolic ``g`` in
 `~pontryagin_cov.ocp.conditions.NecessaryConditions` (``constraint_kinds``
 and ``constraint_params``), from which the penalty terms, the junction
-conditions and the boundary-arc functions are derived. The places that treat
+conditions and the boundary-arc functions are derived, and the penalty
+terms are summed numerically for every kind in ``constraint_kinds``
+(`~pontryagin_cov.ocp.numeric.NumericConditions`). The places that treat
 circles specially say so by ``kind == "circle"``: the side a path passes a
-disc on (`~pontryagin_cov.ocp.multiarc`), the keep-out rows of the direct
-transcription (`~pontryagin_cov.ocp.transcription`), the dense grid's
+disc on and the lifting of a seed onto it (`~pontryagin_cov.ocp.multiarc`:
+`_circle_sides`, `_circle_groups`, `_lift_seed`, `_group_sides`), the
+keep-out rows of the direct transcription and the curvature term of its
+tangency rows (`~pontryagin_cov.ocp.transcription`), the dense grid's
 spacing (`~pontryagin_cov.ocp.sampling.dense_times`), the boundary arcs
-(`~pontryagin_cov.ocp.boundary`), and the geometric feasibility of a sweep
-(`~pontryagin_cov.coverage.sweeps.check_feasible`, `blocking_obstacles`).
+(`~pontryagin_cov.ocp.boundary`), and the disc chains of
+`SliceProblem.blocking_obstacles` and `disc_chains`. The coverage half takes
+discs only: `~pontryagin_cov.coverage.field` (`as_obstacles`,
+`check_obstacles`, the obstacle widths of MSA), `~pontryagin_cov.coverage.sweeps`
+(the slices' obstacles, `check_feasible`), `~pontryagin_cov.coverage.metrics`
+(`max_penetration`, the free area), `~pontryagin_cov.coverage.plan` (JSON),
+`~pontryagin_cov.plotting` and the CLI's ``--obstacle x y r``. A shape that
+is not a disc also needs an orientation there: slice frames are rotated by
+the sweep direction.
 """
 
 from dataclasses import dataclass
@@ -104,6 +115,7 @@ class Constraint:
         if self.kind == "circle":
             a, b, rho = self.params
             return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
+        self._halfplane_only()
         n1, n2, c = self.params
         return n1 * x1 + n2 * x2 - c
 
@@ -114,6 +126,7 @@ class Constraint:
         if self.kind == "circle":
             a, b, rho = self.params
             return np.array([(x1 - a) / rho, (x2 - b) / rho])
+        self._halfplane_only()
         n1, n2, _ = self.params
         return np.array([np.full_like(x1, n1), np.full_like(x2, n2)])
 
@@ -123,6 +136,12 @@ class Constraint:
             a, b, rho = self.params
             return np.hypot(np.asarray(x1) - a, np.asarray(x2) - b) - rho
         return self.g(x1, x2)
+
+    def _halfplane_only(self):
+        """An unknown kind is an error here, never the half-plane formula by default."""
+        if self.kind != "halfplane":
+            raise NotImplementedError(f"constraint kind {self.kind!r} has no g here; "
+                                      "see 'Adding an obstacle shape' in this module")
 
 
 def _state(name, value):
