@@ -34,6 +34,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .field import as_obstacles, field_and_radius
+from .residue import residue_metrics
 
 __all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration", "swath"]
 
@@ -77,6 +78,10 @@ class CoverageMetrics(OptimizeResult):
         The free area (field minus discs) and the union of the swaths within
         it, from which the areas above are measured (the coverage figure
         draws them).
+    residue_area, residue_pieces, residue_largest : float, int, float
+        The uncovered free area, its number of pieces and its largest piece
+        (`~pontryagin_cov.coverage.residue.residue_metrics`); ``residue`` is
+        its geometry.
     """
 
     def totals(self):
@@ -94,6 +99,9 @@ class CoverageMetrics(OptimizeResult):
             "path_ratio": float(self.path_ratio),
             "free_area": float(self.free_area),
             "max_penetration": float(self.max_penetration),
+            "residue_area": float(self.get("residue_area", float("nan"))),
+            "residue_pieces": int(self.get("residue_pieces", 0)),
+            "residue_largest": float(self.get("residue_largest", float("nan"))),
         }
 
 
@@ -305,4 +313,5 @@ def coverage_metrics(
         radius=radius,
         free_region=free,
         covered_region=union,
+        **residue_metrics(free, union),
     )

@@ -117,6 +117,7 @@ class CoveragePlan(OptimizeResult):
                 "warm_start": self.warm_start,
                 "obstacles": [{"x": o.x, "y": o.y, "r": o.r} for o in self.obstacles],
                 "theta": self.theta,
+                "mode": self.get("mode"),
             },
             "sweep_direction_deg": math.degrees(self.theta),
             "msa_ties_deg": None if self.msa is None else np.degrees(self.msa.ties).tolist(),
@@ -133,6 +134,7 @@ class CoveragePlan(OptimizeResult):
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
             "turn_totals": self.get("turn_totals"),
+            "price_of_completeness": self.get("price_of_completeness"),
             "slices": slices,
         }
 

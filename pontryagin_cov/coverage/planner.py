@@ -54,7 +54,8 @@ TURNS = ("straight", "optimal")
 def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, preset=None,
                   method="indirect", cross_check=None, warm_start=None, theta=None,
                   alternate=None, include_connectors=False, solver_options=None,
-                  progress=None, x1_bounds=True, turns="straight"):
+                  progress=None, x1_bounds=True, turns="straight", mode=None,
+                  compare=False):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -110,6 +111,16 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         (`~pontryagin_cov.coverage.turns.optimal_turns`); ``plan.turns`` holds the results, the connectors
         become the turn paths, and ``plan.turn_totals`` their time, energy and
         cost (kept apart from the sweeps' totals).
+    mode : {'complete', 'report'}, optional
+        ``'complete'`` (the default): each detour around a disc is kept inside
+        a window around the disc, so no band opens between sweeps
+        (`~pontryagin_cov.coverage.complete`); ``'report'``: each sweep is
+        the report's slice, optimised alone. ``preset='report'`` implies
+        ``'report'``.
+    compare : bool
+        Also plan the same field in ``mode='report'`` and attach the price of
+        completeness (`~pontryagin_cov.coverage.complete.price_of_completeness`)
+        as ``plan.price_of_completeness`` and that plan as ``plan.report_plan``.
 
     Returns
     -------
@@ -129,13 +140,18 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     """
     wall0 = time.perf_counter()
     _check_options(method, warm_start, turns, alternate, preset)
+    mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
     geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
                                 boundary_speed=boundary_speed, preset=preset,
                                 alternate=alternate, x1_bounds=x1_bounds)
     if alternate is None:
         alternate = preset != "report"
-    run, mode = _solver(method, cross_check, warm_start)
+    run, cc_mode = _solver(method, cross_check, warm_start)
+    if mode == "complete":
+        from .complete import complete_runner
+
+        run = complete_runner(run, radius, method)
     results, solve_time = _solve_slices(geometry, run, warm_start, dict(solver_options or {}),
                                         progress)
     connectors = straight_connectors(geometry, alternate)
@@ -152,16 +168,40 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     counts, status, message = _plan_status(results)
     logger.info("coverage plan: %s; coverage %.6g, time %.6g", message,
                 metrics.coverage_fraction, metrics.time)
-    return CoveragePlan(
+    plan = CoveragePlan(
         field=field, radius=float(radius), w=float(w), obstacles=obstacles,
         boundary_speed=float(boundary_speed), preset=preset, method=method,
         theta=msa.theta if msa is not None else float(theta),
         msa=msa, geometry=geometry, slices=results, connectors=connectors, metrics=metrics,
         **counts, success=counts["n_failed"] == 0, status=status, message=message,
-        cross_check=mode, warm_start=warm_start, alternate=bool(alternate),
+        cross_check=cc_mode, warm_start=warm_start, alternate=bool(alternate),
         solve_time=solve_time, field_exit=max(max(exits, default=0.0), 0.0), **checks,
         turns=turn_results, turn_totals=turn_totals, wall_time=time.perf_counter() - wall0,
+        mode=mode,
     )
+    if compare and mode == "complete":
+        from .complete import price_of_completeness
+
+        report = plan_coverage(field, radius, obstacles, w=w, boundary_speed=boundary_speed,
+                               preset=preset, method=method, cross_check=cross_check,
+                               warm_start=warm_start, theta=theta, alternate=alternate,
+                               include_connectors=include_connectors,
+                               solver_options=solver_options, x1_bounds=x1_bounds,
+                               turns=turns, mode="report")
+        plan["report_plan"] = report
+        plan["price_of_completeness"] = price_of_completeness(plan, report)
+    return plan
+
+
+def _resolve_mode(mode, preset):
+    """``mode`` given, or the default: ``'report'`` under ``preset='report'``, else ``'complete'``."""
+    from .complete import MODES
+
+    if mode is None:
+        return "report" if preset == "report" else "complete"
+    if mode not in MODES:
+        raise ValueError(f"`mode` must be one of {MODES}, got {mode!r}.")
+    return mode
 
 
 def _check_options(method, warm_start, turns, alternate, preset):

@@ -1,0 +1,328 @@
+"""Complete coverage (``mode='complete'``): every detour around a disc kept local.
+
+Why
+---
+Solved alone, a sweep's exact optimum spreads its detour around a disc over the
+whole sweep and drifts up to ``2r`` off its line, while its neighbours stay
+straight: on the report's Case 2 that leaves 7.6 % of the free area uncovered
+(``mode='report'``). Measured alternatives (benchmarks/bench_complete.py, the
+README): narrower straight corridors block slices and cover less; windows of
+half-width ``a`` beyond each disc cover 98.96 % (a = 8r), 99.29 % (6r),
+99.64 % (4r) at +0.66 % time; at 3.2r and 2r some windows have no verified
+exact extremal (a wrap-around that the multi-arc solver does not find).
+
+The stated problem of one sweep
+-------------------------------
+Sweep ``k`` is the problem of the report's mode (same dynamics, running cost
+``w + (1 - w)|u|^2``, free final time, corridor, discs, fixed end states) with
+**interior-point constraints**: at each window edge ``s_i`` the state must be
+the state of the sweep's disc-free optimum ``x*`` (the closed-form straight
+extremal) where it passes ``x1 = s_i``:
+
+    x(t_i) = x*(s_i) = (s_i, 0, v*(s_i), 0),   t_i free.
+
+A window is ``[x_c - rho - a, x_c + rho + a]`` around every disc that the sweep
+line crosses (``|x2_c| < rho``), overlapping windows merged, clipped to the
+sweep. Because each interior point fixes the whole state, the problem
+separates into independent segments between consecutive waypoints, each a
+`~pontryagin_cov.ocp.problem.SliceProblem` with fixed end states and free
+final time, solved by the package's slice solver (exact multi-arc where a
+constraint is active; cross-checked by the direct solver when asked). The
+necessary conditions at a waypoint: the state is given, the costate jumps by
+a free vector ``pi`` (four unknowns for four conditions), and ``H(t_i-) =
+H(t_i+) = 0`` (free ``t_i``). Outside the windows the optimum *is* ``x*``
+(principle of optimality: an arc of an optimum between two of its own states
+is optimal for them), so a sweep without discs on its line is exactly the
+report's sweep, and an obstacle-free field gives the closed-form plan.
+
+Where a window's exact solve does not verify, its half-width is doubled (up to
+`MAX_WIDENINGS` times) and the sweep re-stated; the result records the
+windows actually used.
+"""
+
+import math
+
+import numpy as np
+
+from ..ocp.guess import FreeExtremal
+from ..ocp.problem import SliceProblem
+from ..ocp.results import SliceResult
+
+__all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "reference_state", "sweep_windows",
+           "sweep_segments", "solve_complete_sweep", "complete_runner",
+           "price_of_completeness"]
+
+#: Half-width of a window beyond a disc, in coverage radii (a = 4r).
+WINDOW = 4.0
+#: How often a window whose exact solve fails is doubled before the sweep fails.
+MAX_WIDENINGS = 2
+MODES = ("complete", "report")
+
+
+def reference_state(problem, s):
+    """The state of the sweep's disc-free optimum ``x*`` where it passes ``x1 = s``.
+
+    ``x*`` is the closed-form free extremal between the sweep's end states (a
+    straight line, ``x2 = x4 = 0``); ``x1(t)`` is increasing on it, and the time
+    is found by Newton's method on the cubic ``x1(t) = s``.
+    """
+    ext = FreeExtremal(problem.x0, problem.xf, problem.w)
+    t = np.linspace(0.0, ext.tf, 2001)
+    y = ext(t)
+    tt = float(np.interp(s, y[0], t))
+    for _ in range(8):
+        yy = ext(tt)[:, 0]
+        step = (yy[0] - s) / yy[2]
+        tt -= step
+        if abs(step) < 1e-15 * max(ext.tf, 1.0):
+            break
+    x = ext(tt)[:4, 0].copy()
+    x[0] = s  # exact to rounding; x2 = x4 = 0 on the straight optimum
+    x[1] = x[3] = 0.0
+    return x
+
+
+def _crossing(problem):
+    """Indices of the slice's discs that the sweep line ``x2 = 0`` crosses."""
+    return [i for i, ob in enumerate(problem.obstacles) if abs(ob.y) < ob.r]
+
+
+def sweep_windows(problem, half_widths):
+    """Merged windows ``[lo, hi]`` (x1) around the crossing discs, with their disc indices.
+
+    ``half_widths`` maps a disc index to its window's half-width beyond the disc.
+    """
+    length = float(problem.xf[0] - problem.x0[0])
+    raw = sorted((max(ob.x - ob.r - half_widths[i], 0.0),
+                  min(ob.x + ob.r + half_widths[i], length), i)
+                 for i, ob in enumerate(problem.obstacles) if i in half_widths)
+    merged = []
+    for lo, hi, i in raw:
+        if merged and lo <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], hi)
+            merged[-1][2].append(i)
+        else:
+            merged.append([lo, hi, [i]])
+    return merged
+
+
+def sweep_segments(problem, half_widths):
+    """The segments of a windowed sweep: ``[(SliceProblem, discs of its window or ())]``.
+
+    The sweep's frame has ``x0 = (0, 0, v, 0)`` and ``xf = (L, 0, v, 0)`` (as
+    `make_slices` builds it). Each segment keeps the corridor, the x1 bounds
+    and the discs that reach into its x1 range.
+    """
+    if problem.x0[1] != 0.0 or problem.xf[1] != 0.0 or problem.x0[0] != 0.0:
+        raise ValueError("a windowed sweep needs a slice in its sweep frame "
+                         "(x0 = (0, 0, v, 0), xf = (L, 0, v, 0)).")
+    length = float(problem.xf[0])
+    cuts = [(0.0, None)]
+    for lo, hi, ids in sweep_windows(problem, half_widths):
+        if lo > cuts[-1][0] + 1e-9:
+            cuts.append((lo, tuple(ids)))
+        else:
+            cuts[-1] = (cuts[-1][0], tuple(ids))
+        cuts.append((hi, None))
+    if cuts[-1][0] < length - 1e-9:
+        cuts.append((length, None))
+    xs = [c for c, _ in cuts]
+    xs[-1] = length
+    states = ([problem.x0] + [reference_state(problem, s) for s in xs[1:-1]] + [problem.xf])
+    segments = []
+    for (x_a, window), s0, s1 in zip(cuts[:-1], states[:-1], states[1:]):
+        obs = [ob for ob in problem.obstacles
+               if ob.x + ob.r > s0[0] and ob.x - ob.r < s1[0]]
+        x1_bounds = None
+        if problem.x1_bounds is not None:
+            x1_bounds = problem.x1_bounds
+        sp = SliceProblem(s0, s1, problem.w, corridor=problem.corridor, obstacles=obs,
+                          x1_bounds=x1_bounds)
+        segments.append((sp, window or ()))
+    return segments
+
+
+class _Chain:
+    """``sol(t)`` of a sweep made of segments solved one after another."""
+
+    def __init__(self, results, w):
+        self.results = results
+        self.w = w
+        self.durations = np.array([float(r.tf) for r in results])
+        self.starts = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        self.tf = float(self.durations.sum())
+
+    def _index(self, t):
+        return np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0,
+                       len(self.results) - 1)
+
+    def __call__(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        idx = self._index(t)
+        out = np.empty((8, t.size))
+        for k in np.unique(idx):
+            sel = idx == k
+            tk = np.clip(t[sel] - self.starts[k], 0.0, self.durations[k])
+            out[:, sel] = self.results[k].sol(tk)
+        return out
+
+    def control(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        idx = self._index(t)
+        out = np.empty((2, t.size))
+        for k in np.unique(idx):
+            sel = idx == k
+            tk = np.clip(t[sel] - self.starts[k], 0.0, self.durations[k])
+            sol = self.results[k].sol
+            ctrl = getattr(sol, "control", None)
+            out[:, sel] = ctrl(tk) if ctrl is not None else \
+                -np.asarray(sol(tk))[6:8] / (2.0 * (1.0 - self.w))
+        return out
+
+
+def _accepted(res):
+    return bool(res.success) and res.get("method") in ("indirect", "direct")
+
+
+def _combine(problem, results, windows, n_widened):
+    """One `SliceResult` of the whole sweep from its segments' results."""
+    from dataclasses import replace
+
+    chain = _Chain(results, problem.w)
+    t, x, u, lam, H, arcs = [], [], [], [], [], []
+    for start, res in zip(chain.starts, results):
+        t.append(np.asarray(res.t) + start)
+        x.append(res.x)
+        u.append(res.u)
+        lam.append(res.lam)
+        H.append(np.atleast_1d(res.hamiltonian))
+        arcs += [replace(a, t_start=a.t_start + start, t_end=a.t_end + start)
+                 for a in res.get("arcs", [])]
+    bad = [k for k, r in enumerate(results) if not _accepted(r)]
+    checks = [r.get("cross_check") for r in results if r.get("cross_check") is not None]
+    failed_cc = [c for c in checks if not all(c.success)]
+    disagree = [c for c in checks if all(c.success) and not c.agree]
+    n_det = sum(1 for w in windows if w)
+    message = (f"windowed sweep: {len(results)} segments, {n_det} detour windows"
+               + (f" ({n_widened} widened)" if n_widened else ""))
+    if bad:
+        first = results[bad[0]]
+        message += f"; segment {bad[0]} failed: {first.message}"
+    methods = {r.get("method") for r in results}
+    out = SliceResult(
+        success=not bad, status=0 if not bad else (int(results[bad[0]].status) or 1),
+        message=message, method=methods.pop() if len(methods) == 1 else "mixed",
+        t=np.concatenate(t), x=np.hstack(x), u=np.hstack(u), lam=np.hstack(lam),
+        tf=chain.tf, cost=float(sum(r.cost for r in results)),
+        energy=float(sum(r.energy for r in results)),
+        hamiltonian=np.concatenate(H),
+        max_hamiltonian=float(max(r.max_hamiltonian for r in results)),
+        max_violation=float(max(r.max_violation for r in results)),
+        niter=int(sum(r.get("niter", 0) for r in results)),
+        n_nodes=int(sum(r.get("n_nodes", 0) for r in results)),
+        continuation_steps=int(sum(r.get("continuation_steps", 0) for r in results)),
+        arcs=arcs, sol=chain,
+        solve_time=float(sum(r.get("solve_time", 0.0) for r in results)),
+        segments=results, waypoint_times=chain.starts[1:].copy(),
+        windows=[w for w in windows if w], n_widened=n_widened,
+    )
+    seeds = {r.get("warm_start") for r in results}
+    if len(seeds) == 1:
+        out["warm_start"] = seeds.pop()
+    if checks:
+        out["cross_check"] = (failed_cc or disagree or checks)[0]
+        out["segment_cross_checks"] = checks
+    return out
+
+
+def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
+                         max_widenings=MAX_WIDENINGS):
+    """Solve one sweep of the complete mode (see the module notes).
+
+    Parameters
+    ----------
+    problem : SliceProblem
+        The sweep's slice in its own frame, as `make_slices` builds it.
+    run : callable
+        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
+    options : dict, optional
+    half_width : float
+        Window half-width ``a`` beyond each disc (default mode: ``WINDOW * r``).
+
+    Returns
+    -------
+    SliceResult
+        The whole sweep (``sol`` chains the segments); ``segments`` their own
+        results, ``windows`` the discs of each detour window, ``waypoint_times``
+        the times of the interior points, ``n_widened`` how often a window was
+        widened.
+    """
+    options = dict(options or {})
+    half = {i: float(half_width) for i in _crossing(problem)}
+    cache = {}
+    n_widened = 0
+    while True:
+        segments = sweep_segments(problem, half)
+        results = []
+        for sp, window in segments:
+            key = (tuple(sp.x0), tuple(sp.xf), tuple(sp.obstacles))
+            if key not in cache:
+                cache[key] = run(sp, None, options)
+            results.append(cache[key])
+        bad = [j for j, r in enumerate(results) if not _accepted(r) and segments[j][1]]
+        if not bad or n_widened >= max_widenings:
+            return _combine(problem, results, [w for _, w in segments], n_widened)
+        for j in bad:
+            for i in segments[j][1]:
+                half[i] *= 2.0
+        n_widened += 1
+
+
+def complete_runner(run, radius, method):
+    """The planner's slice solver ``run`` turned into the complete mode's sweep solver.
+
+    The indirect solver is asked for the exact extremal only
+    (``formulation='exact'``): a window without a verified exact extremal fails
+    fast and is widened, never replaced by a penalty solution.
+    """
+    half_width = WINDOW * float(radius)
+
+    def run_complete(problem, guess, options):
+        if not _crossing(problem):
+            # No disc on the sweep line: the straight optimum is feasible, the
+            # sweep is one segment, the report's slice itself (guess and all).
+            res = run(problem, guess, options)
+            res["windows"], res["n_widened"] = [], 0
+            return res
+        opts = dict(options or {})
+        if method == "indirect":
+            opts.setdefault("formulation", "exact")
+        return solve_complete_sweep(problem, run, opts, half_width)
+
+    return run_complete
+
+
+def price_of_completeness(complete, report):
+    """Totals of the complete plan against the report's on the same field.
+
+    Parameters
+    ----------
+    complete, report : CoveragePlan
+
+    Returns
+    -------
+    dict
+        For each of time, energy, cost, path length, overlap, coverage
+        fraction and residue area: ``{'complete', 'report', 'ratio'}``
+        (``ratio = complete / report``), plus both plans' solve times.
+    """
+    out = {}
+    a, b = complete.metrics.totals(), report.metrics.totals()
+    for key in ("time", "energy", "cost", "path_length", "overlap", "coverage_fraction",
+                "residue_area"):
+        ratio = a[key] / b[key] if b[key] else float("nan")
+        out[key] = {"complete": a[key], "report": b[key],
+                    "ratio": ratio if math.isfinite(ratio) else None}
+    out["solve_time"] = {"complete": float(complete.solve_time),
+                         "report": float(report.solve_time)}
+    return out
