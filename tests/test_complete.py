@@ -1,0 +1,148 @@
+"""Complete mode (`pontryagin_cov.coverage.complete`) and the residue metrics."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+from scipy.spatial import cKDTree
+from shapely.geometry import box
+
+from pontryagin_cov import Circle, Field, plan_coverage
+from pontryagin_cov.coverage.complete import reference_state, sweep_segments
+from pontryagin_cov.coverage.metrics import coverage_metrics
+from pontryagin_cov.coverage.residue import residue_metrics
+from pontryagin_cov.ocp.guess import FreeExtremal
+from pontryagin_cov.ocp.problem import SliceProblem
+
+R = 0.125
+ONE_DISC = Circle(2.0, 0.375, 0.05)  # on the line of sweep 1 of the 4 x 1 field
+
+
+def closed_form_T(L, w, v=1.0):
+    """argmin_T  w T + (1 - w) 12 (L - v T)^2 / T^3 (one straight sweep at speed v)."""
+    res = minimize_scalar(lambda T: w * T + (1 - w) * 12 * (L - v * T) ** 2 / T**3,
+                          bracket=(1.0, 5.0, 20.0), tol=1e-12)
+    return res.x
+
+
+def raster_residue(plan, h=0.0025):
+    """The uncovered free area counted on a grid of cell h, from the plan's paths
+    sampled densely in time (independent of shapely and of the metrics)."""
+    pts = []
+    for sl, res in zip(plan.geometry, plan.slices):
+        t = np.linspace(0.0, res.tf, 20001)
+        pts.append(sl.frame.to_field(res.sol(t)[:2]).T)
+    tree = cKDTree(np.vstack(pts))
+    xmin, ymin = plan.field.vertices.min(axis=0)
+    xmax, ymax = plan.field.vertices.max(axis=0)
+    gx, gy = np.meshgrid(np.arange(xmin + h / 2, xmax, h), np.arange(ymin + h / 2, ymax, h))
+    q = np.column_stack([gx.ravel(), gy.ravel()])
+    free = np.ones(len(q), dtype=bool)
+    for o in plan.obstacles:
+        free &= np.hypot(q[:, 0] - o.x, q[:, 1] - o.y) > o.r
+    d, _ = tree.query(q[free])
+    return float(np.sum(d > R)) * h * h
+
+
+def test_closed_form_T():
+    assert closed_form_T(10.0, 0.5) == pytest.approx(5.8774849, abs=5e-8)
+
+
+@pytest.mark.parametrize("mode", ["complete", "report"])
+def test_obstacle_free_field_gives_the_closed_form_plan_in_both_modes(mode):
+    plan = plan_coverage(Field.rectangle(10, 1.0), R, mode=mode)
+    T = closed_form_T(10.0, 0.5)
+    assert plan.mode == mode and plan.success and len(plan.slices) == 4
+    for res in plan.slices:
+        assert res.tf == pytest.approx(T, abs=1e-7)
+        assert np.max(np.abs(res.x[1])) < 1e-12  # on its line
+    assert plan.metrics.time == pytest.approx(4 * T, abs=4e-7)
+    assert plan.metrics.residue_pieces == 0
+    assert plan.metrics.residue_area < 1e-9
+
+
+def test_one_disc_report_gap_and_complete_residue():
+    field = Field.rectangle(4.0, 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        report = plan_coverage(field, R, [ONE_DISC], mode="report")
+        complete = plan_coverage(field, R, [ONE_DISC])
+    assert complete.mode == "complete" and report.success and complete.success
+    # The gap of the report's sweep that drifts over its whole length, counted
+    # independently on a raster, is the metrics' residue.
+    gap = raster_residue(report)
+    assert gap == pytest.approx(0.10640, abs=1e-3)
+    assert report.metrics.residue_area == pytest.approx(gap, abs=1e-3)
+    assert report.metrics.residue_pieces == 1
+    # The complete mode keeps the detour in its window: a quarter of the gap
+    # remains (the strip beside the detour, which the straight neighbour does not reach).
+    left = raster_residue(complete)
+    assert left == pytest.approx(0.02653, abs=1e-3)
+    assert complete.metrics.residue_area == pytest.approx(left, abs=1e-3)
+    assert complete.metrics.residue_area < 0.3 * report.metrics.residue_area
+    # Sweep 1 is exact on every segment, with the window's waypoints on the straight optimum.
+    sweep = complete.slices[1]
+    assert [s.method for s in sweep.segments] == ["indirect"] * 3
+    assert len(sweep.windows) == 1 and sweep.n_widened == 0
+    assert any(a.kind == "touch" for a in sweep.arcs)
+    t = np.linspace(0.0, sweep.tf, 200001)
+    xy = complete.geometry[1].frame.to_field(sweep.sol(t)[:2])
+    assert np.min(np.hypot(xy[0] - ONE_DISC.x, xy[1] - ONE_DISC.y) - ONE_DISC.r) > -1e-6
+    # Outside the window [2 - 0.05 - 0.5, 2 + 0.05 + 0.5] the sweep is straight.
+    out = np.abs(xy[0] - 2.0) > 0.55 + 1e-9
+    assert np.max(np.abs(xy[1, out] - 0.375)) < 1e-9
+    assert complete.metrics.time < 1.01 * report.metrics.time
+
+
+def test_price_of_completeness_against_the_report_plan():
+    plan = plan_coverage(Field.rectangle(4.0, 1.0), R, [ONE_DISC], compare=True)
+    price = plan.price_of_completeness
+    assert plan.report_plan.mode == "report"
+    assert price["time"]["complete"] == pytest.approx(plan.metrics.time, rel=1e-12)
+    assert price["time"]["report"] == pytest.approx(plan.report_plan.metrics.time, rel=1e-12)
+    assert price["time"]["ratio"] == pytest.approx(
+        plan.metrics.time / plan.report_plan.metrics.time, rel=1e-12)
+    assert set(price) >= {"time", "energy", "path_length", "overlap", "residue_area"}
+    assert plan.to_dict()["price_of_completeness"] is price
+
+
+def test_reference_state_and_segments():
+    p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, corridor=(-0.25, 0.25),
+                     obstacles=[Circle(5.0, 0.05, 0.1)], x1_bounds=(0, 10))
+    ext = FreeExtremal(p.x0, p.xf, 0.5)
+    x = reference_state(p, 3.0)
+    t = np.linspace(0, ext.tf, 100001)
+    y = ext(t)
+    k = np.argmin(np.abs(y[0] - 3.0))
+    assert x[0] == 3.0 and x[1] == 0.0 and x[3] == 0.0
+    assert x[2] == pytest.approx(y[2, k], abs=1e-4)
+    segs = sweep_segments(p, {0: 0.5})
+    assert [s.x0[0] for s, _ in segs] == [0.0, 4.4, 5.6]
+    assert [w for _, w in segs] == [(), (0,), ()]
+    assert segs[1][0].xf[0] == pytest.approx(5.6)
+
+
+def test_mode_argument():
+    with pytest.raises(ValueError, match="`mode`"):
+        plan_coverage(Field.rectangle(4, 1.0), R, mode="full")
+    assert plan_coverage(Field.rectangle(4, 1.0), R, preset="report").mode == "report"
+
+
+def test_residue_metrics_of_hand_computed_shapes():
+    m = residue_metrics(box(0, 0, 4, 1), box(0, 0, 1, 1).union(box(2, 0, 3, 1.5)))
+    assert m["residue_area"] == pytest.approx(2.0, abs=1e-12)
+    assert m["residue_pieces"] == 2 and m["residue_largest"] == pytest.approx(1.0, abs=1e-12)
+    full = residue_metrics(box(0, 0, 1, 1), box(-1, -1, 2, 2))
+    assert full["residue_area"] == 0.0 and full["residue_pieces"] == 0
+    # Through coverage_metrics: a line at y = 0.25 over the whole 4 x 1 field covers
+    # [0, 4] x [0, 0.5]; a line at y = 0.75 from x = -1 to x = 2 covers [0, 2] x [0.5, 1]
+    # and the half disc of radius 0.25 beyond x = 2: the residue is one piece of
+    # area 2 * 0.5 - pi 0.25^2 / 2 (the polygon half disc: 1.6e-4 relative).
+    paths = [np.array([[-1.0, 5.0], [0.25, 0.25]]), np.array([[-1.0, 2.0], [0.75, 0.75]])]
+    cm = coverage_metrics(Field.rectangle(4, 1), 0.25, paths)
+    expect = 1.0 - math.pi * 0.25**2 / 2
+    assert cm.residue_area == pytest.approx(expect, abs=2e-5)
+    assert cm.residue_pieces == 1 and cm.residue_largest == pytest.approx(expect, abs=2e-5)
+    assert cm.totals()["residue_area"] == cm.residue_area
