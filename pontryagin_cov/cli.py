@@ -193,6 +193,11 @@ def _add_plan_parser(sub):
     p.add_argument("--preset", choices=("report",),
                    help="'report': the original code's corridors and every sweep in the "
                    "same direction")
+    p.add_argument("--mode", choices=("complete", "report"), default=None,
+                   help="'complete' (default): detours kept in windows around the discs, "
+                   "so no band opens between sweeps, with the price against 'report' in "
+                   "the summary; 'report': each sweep optimised alone (implied by "
+                   "--preset report)")
     p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
                    help="turns as straight connectors (the report, default) or each solved "
                    "as its own minimum time/energy problem")
@@ -245,7 +250,8 @@ def _cmd_plan(args):
         plan = plan_coverage(
             field, args.radius, obstacles, w=args.w,
             boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
-            cross_check=args.cross_check, turns=args.turns,
+            cross_check=args.cross_check, turns=args.turns, mode=args.mode,
+            compare=args.mode != "report" and args.preset != "report",
             progress=lambda k, n, res: _progress_bar(k, n, res, started),
         )
     os.makedirs(out, exist_ok=True)
@@ -278,6 +284,7 @@ def _cmd_plan(args):
     for key in ("time", "energy", "cost", "area_covered", "coverage_fraction", "overlap",
                 "path_length", "path_ratio", "max_penetration"):
         print(f"{key:<18} {t[key]:.10g}")
+    _print_residue_and_price(plan, t)
     if plan.get("turn_totals"):
         tt = plan.turn_totals
         print(f"turns (optimal)    {tt['n_solved']} solved: time {tt['time']:.10g}, "
@@ -286,6 +293,24 @@ def _cmd_plan(args):
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')} and {len(files)} figures")
     return PLAN_EXIT_CODES[plan.status]
+
+
+def _print_residue_and_price(plan, t):
+    """The residue (named, never hidden) and, in complete mode, the price against 'report'."""
+    print(f"mode               {plan.get('mode')}")
+    if t["residue_pieces"]:
+        print(f"residue            {t['residue_area']:.6g} uncovered in {t['residue_pieces']} "
+              f"pieces (largest {t['residue_largest']:.6g})")
+    else:
+        print(f"residue            none ({t['residue_area']:.3g})")
+    price = plan.get("price_of_completeness")
+    if price:
+        print("price of completeness (complete / report):")
+        for key in ("time", "energy", "cost", "path_length", "overlap", "coverage_fraction",
+                    "residue_area"):
+            e = price[key]
+            ratio = "-" if e["ratio"] is None else f"{e['ratio']:.6f}"
+            print(f"  {key:<17} {e['complete']:.10g} / {e['report']:.10g} = {ratio}")
 
 
 COMMANDS = {
