@@ -6,7 +6,7 @@ pieces (connected polygons) and the area of the largest one. Pieces below
 one of zero width) and are not counted; their area is still in ``area``.
 """
 
-__all__ = ["residue_metrics", "residue_region"]
+__all__ = ["residue_metrics", "residue_region", "residue_pieces"]
 
 #: Pieces smaller than this (area units) are overlay slivers, not residue.
 MIN_PIECE_AREA = 1e-9
@@ -19,7 +19,8 @@ def residue_region(free_region, covered_region):
     return free_region.difference(covered_region)
 
 
-def _pieces(geom, min_area):
+def residue_pieces(geom, min_area=MIN_PIECE_AREA):
+    """The pieces (polygons) of a residue geometry larger than ``min_area``."""
     parts = list(getattr(geom, "geoms", [geom]))
     return [g for g in parts if g.geom_type in ("Polygon", "MultiPolygon") and g.area > min_area]
 
@@ -50,7 +51,7 @@ def residue_metrics(free_region, covered_region, min_area=MIN_PIECE_AREA):
     (2.0, 2, 1.0)
     """
     res = residue_region(free_region, covered_region)
-    pieces = _pieces(res, min_area)
+    pieces = residue_pieces(res, min_area)
     return {
         "residue_area": float(res.area),
         "residue_pieces": len(pieces),
