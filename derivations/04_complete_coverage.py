@@ -1,0 +1,170 @@
+# %% [markdown]
+# # 4. Complete coverage: a sweep with interior-point constraints
+#
+# In `mode='complete'` (the default plan) each sweep that crosses a disc is
+# the report's slice plus **interior-point constraints**: at the edges
+# $s_i = x_c \mp (\rho + a)$ of a window around each disc (half-width
+# $a = 4r$ beyond it) the state must be the state of the sweep's disc-free
+# optimum $x^*$ there, at a free time $t_i$. This document derives what
+# the constraints add to the necessary conditions of documents 1 and 2,
+# shows that they split the sweep into independent slices, and checks the
+# consequences numerically. Every equation is printed by SymPy.
+
+# %%
+import numpy as np
+import sympy as sp
+
+from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
+from pontryagin_cov.coverage.complete import (reference_state, solve_complete_sweep,
+                                              sweep_segments)
+from pontryagin_cov.ocp.guess import FreeExtremal
+from pontryagin_cov.teaching import document, fmt, one_minus_w
+
+doc = document()
+nc = necessary_conditions()
+x, lam, u, w = nc.x, nc.lam, nc.u, nc.w
+H = nc.hamiltonian
+
+# %% [markdown]
+# ## The stated problem
+#
+# With one interior point at $t_1$ (free), the problem of a sweep is
+# $\min J = \int_0^{t_f} w + (1 - w)|u|^2\,dt$ with the double integrator,
+# fixed $x(0)$, $x(t_f)$, free $t_f$, the corridor and the discs of
+# document 2, and the interior-point constraint
+
+# %%
+t1, s1 = sp.symbols("t_1 s_1", positive=True)
+v1 = sp.Symbol("v^*_1", positive=True)
+xstar = sp.Matrix([s1, 0, v1, 0])
+X1 = sp.Matrix(sp.symbols("x_1(t_1) x_2(t_1) x_3(t_1) x_4(t_1)", real=True))
+N = X1 - xstar
+doc.eq_named(r"N(x(t_1)) = x(t_1) - x^*(s_1)", N)
+doc.md("$N = 0$ at a free time $t_1$,")
+doc.md("where $v^*_1 = \\dot x_1^*$ is the speed of the disc-free optimum $x^*$ "
+       "(the closed form of document 1: a straight line, $x_2 = x_4 = 0$) where "
+       "it passes $x_1 = s_1$.")
+
+# %% [markdown]
+# ## The conditions at the interior point
+#
+# Adjoin $\pi^T N$ with a multiplier $\pi \in \mathbb{R}^4$. The first
+# variation with respect to $x(t_1)$ and $t_1$ (Bryson and Ho, sec. 3.5)
+# gives the costate jump and the continuity of $H$ ($N$ does not depend
+# on $t_1$ explicitly):
+
+# %%
+pi = sp.Matrix(sp.symbols("pi1:5", real=True))
+lam_minus = sp.Matrix([sp.Symbol(f"lambda_{i + 1}(t_1^-)") for i in range(4)])
+lam_plus = sp.Matrix([sp.Symbol(f"lambda_{i + 1}(t_1^+)") for i in range(4)])
+Phi = (pi.T * N)[0, 0]
+jump = lam_minus - (lam_plus + sp.Matrix([Phi.diff(v) for v in X1]))
+doc.eq(*[sp.Eq(lam_minus[i], lam_plus[i] + Phi.diff(X1[i])) for i in range(4)])
+assert jump == lam_minus - lam_plus - pi
+Hm, Hp = sp.symbols("H(t_1^-) H(t_1^+)")
+doc.eq(sp.Eq(Hm, Hp - Phi.diff(t1)))
+assert Phi.diff(t1) == 0
+
+# %% [markdown]
+# $N$ fixes all four states, so $\pi$ has one free component per state:
+# the jump conditions only *define* $\pi$ and impose nothing on either
+# side. What remains at $t_1$ is $x(t_1^-) = x(t_1^+) = x^*(s_1)$ and the
+# continuity of $H$. On each side $H$ is constant (autonomous, document
+# 1) and the free final time makes it zero after $t_1$, hence also before:
+#
+# **the sweep separates into independent slices** $[0, t_1]$ and
+# $[t_1, t_f]$, each with fixed end states, free duration and $H = 0$:
+# the problem `SliceProblem` states and `solve_indirect` solves (exact
+# multi-arc where a disc or the corridor is active). The number of
+# unknowns matches: four conditions of $N$, four free components of $\pi$,
+# one condition $H(t_1^-) = H(t_1^+)$ for the free $t_1$.
+#
+# Between the costate equations of document 1 and these junctions, the
+# control is continuous at $t_1$ only if $\pi_3 = \pi_4 = 0$: in general it
+# jumps, the price of fixing the velocity at the waypoint.
+
+# %%
+lawp = {k: v.subs({lam[2]: lam_plus[2], lam[3]: lam_plus[3]})
+        for k, v in nc.control_law.items()}
+lawm = {k: v.subs({lam[2]: lam_minus[2], lam[3]: lam_minus[3]})
+        for k, v in nc.control_law.items()}
+du = sp.Matrix([sp.simplify(lawm[k] - lawp[k]).subs(
+    {lam_minus[i]: lam_plus[i] + pi[i] for i in range(4)}) for k in nc.control_law])
+doc.eq_named(r"u(t_1^-) - u(t_1^+)", one_minus_w(sp.simplify(du)))
+
+# %% [markdown]
+# ## Outside the windows the sweep is the report's
+#
+# Between two states of the disc-free optimum $x^*$ the optimum is the arc of
+# $x^*$ itself (an arc of an optimum between two of its own states is
+# optimal for them, with free duration). Checked on a 10-unit sweep at speed
+# 1, $w = 0.5$: the segment from $x^*(3)$ to $x^*(7)$, solved by
+# `solve_indirect`, takes the time $x^*$ takes between them and costs what it
+# costs there.
+
+# %%
+full = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5)
+ext = FreeExtremal(full.x0, full.xf, 0.5)
+a_state, b_state = reference_state(full, 3.0), reference_state(full, 7.0)
+
+
+def time_at(s):
+    t = np.linspace(0.0, ext.tf, 200001)
+    k = np.argmin(np.abs(ext(t)[0] - s))
+    tt = t[k]
+    for _ in range(20):
+        y = ext(tt)[:, 0]
+        tt -= (y[0] - s) / y[2]
+    return float(tt)
+
+
+ta, tb = time_at(3.0), time_at(7.0)
+seg = solve_indirect(SliceProblem(a_state, b_state, 0.5))
+tt = np.linspace(ta, tb, 20001)
+uu = ext(tt)[6:8] / (-2 * (1 - 0.5))
+cost_ref = 0.5 * (tb - ta) + 0.5 * float(np.trapezoid(np.sum(uu**2, axis=0), tt))
+doc.check("waypoint speed v*(3)", a_state[2], ext(ta)[2, 0], rtol=1e-12)
+doc.check("segment duration", seg.tf, tb - ta, rtol=1e-9)
+doc.check("segment cost (quadrature of the closed form)", seg.cost, cost_ref, rtol=1e-8,
+          kind="expected value")
+
+# %% [markdown]
+# ## A windowed sweep
+#
+# The 10-unit sweep with a disc of radius 0.2 at $(5, 0.05)$, corridor
+# $\pm 0.25$ ($r = 0.125$), window half-width $a = 4r = 0.5$: three
+# segments, the middle one exact with a touch point. $H$ is zero on each
+# side of both waypoints; the control jumps there.
+
+# %%
+p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, corridor=(-0.25, 0.25),
+                 obstacles=[Circle(5.0, 0.05, 0.2)], x1_bounds=(0, 10))
+
+
+def run(problem, guess, options):
+    return solve_indirect(problem, guess=guess, **options)
+
+
+sweep = solve_complete_sweep(p, run, {"formulation": "exact"}, half_width=0.5)
+report = solve_indirect(p)
+segs = sweep_segments(p, {0: 0.5})
+doc.table(["segment", "x1 from", "x1 to", "t_f", "J", "arcs"],
+          [[k, fmt(sp_.x0[0], 6), fmt(sp_.xf[0], 6), fmt(r.tf, 8), fmt(r.cost, 8),
+            ", ".join(f"{a.kind} {a.constraint}" for a in r.arcs) or "free"]
+           for k, ((sp_, _), r) in enumerate(zip(segs, sweep.segments))])
+for k, tk in enumerate(sweep.waypoint_times):
+    yl, yr = sweep.sol(np.array([tk - 1e-12]))[:, 0], sweep.sol(np.array([tk]))[:, 0]
+    ul = -yl[6:8] / (2 * 0.5)
+    ur = -yr[6:8] / (2 * 0.5)
+    doc.md(f"Waypoint {k + 1} at $x_1 = {fmt(yr[0], 6)}$, $t = {fmt(tk, 8)}$: "
+           f"$u(t^-) = ({fmt(ul[0], 6)}, {fmt(ul[1], 6)})$, "
+           f"$u(t^+) = ({fmt(ur[0], 6)}, {fmt(ur[1], 6)})$.")
+doc.check("max |H| over the segments", round(sweep.max_hamiltonian, 7), 0.0, atol=1e-7)
+doc.check("windowed sweep: J = sum of the segments' J", sweep.cost,
+          sum(r.cost for r in sweep.segments), rtol=1e-14)
+doc.md(f"The report's sweep (no interior points) costs {fmt(report.cost, 8)} in "
+       f"$t_f = {fmt(report.tf, 8)}$, the windowed one {fmt(sweep.cost, 8)} in "
+       f"$t_f = {fmt(sweep.tf, 8)}$: the interior points can only add cost "
+       f"(+{fmt(100 * (sweep.cost / report.cost - 1), 3)} %), the price of keeping the "
+       f"detour inside its window.")
+assert sweep.cost >= report.cost
