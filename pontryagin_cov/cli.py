@@ -258,6 +258,10 @@ def _cmd_plan(args):
     plan.to_json(os.path.join(out, "plan.json"))
     plan.metrics_csv(os.path.join(out, "metrics.csv"))
     files = plan.plot(out, formats=args.formats)
+    if plan.get("report_plan") is not None:
+        from .plot_complete import save_modes_figure
+
+        files += save_modes_figure(plan, out, formats=args.formats)
 
     print(f"{'slice':>5}  {'status':<10} {'tf':>10} {'cost':>10} {'energy':>10} "
           f"{'violation':>10} {'time/s':>8}")

@@ -9,9 +9,7 @@ lazily, as in `pontryagin_cov.plotting`.
 
 import numpy as np
 
-__all__ = ["plot_modes", "RESIDUE_STYLE"]
-
-RESIDUE_STYLE = dict(facecolor="tab:red", edgecolor="none", zorder=2)
+__all__ = ["plot_modes", "save_modes_figure"]
 
 
 def _title(name, plan):
@@ -56,3 +54,13 @@ def plot_modes(complete, report=None):
     ax.grid(alpha=0.3)
     ax.legend()
     return fig
+
+
+def save_modes_figure(plan, out_dir, formats=("png",), dpi=150):
+    """Write `plot_modes` of ``plan`` (with its ``report_plan``) as ``modes.<fmt>``; the paths."""
+    import os
+
+    from .plotting import _save
+
+    fig = plot_modes(plan)
+    return [_save(fig, os.path.join(out_dir, f"modes.{f}"), f, dpi) for f in formats]

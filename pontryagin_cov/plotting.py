@@ -107,8 +107,7 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
         _add_polygon(ax, covered, facecolor="0.85", edgecolor="none", label="covered", zorder=1)
     residue = plan.metrics.get("residue")
     if shade and residue is not None and not residue.is_empty:
-        from .coverage.residue import residue_pieces
-        from .plot_complete import RESIDUE_STYLE
+        from .coverage.residue import RESIDUE_STYLE, residue_pieces
 
         for i, piece in enumerate(residue_pieces(residue)):  # slivers are not drawn
             _add_polygon(ax, piece, label=None if i else "uncovered (residue)",
@@ -274,10 +273,6 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
         "states_controls": plot_states_controls(plan, slices),
         "costates_hamiltonian": plot_costates_hamiltonian(plan, slices),
     }
-    if plan.get("report_plan") is not None:
-        from .plot_complete import plot_modes
-
-        figures["modes"] = plot_modes(plan)
     written = []
     for name, fig in figures.items():
         for f in formats:

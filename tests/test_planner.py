@@ -106,12 +106,23 @@ def test_blocking_obstacles_are_reported_and_the_plan_goes_on():
     assert slices[2].blocking == (1, 2)
     assert slices[0].infeasible is None and slices[3].infeasible is None
     with no_package_warning():
-        plan = plan_coverage(field, 0.125, obs)
+        plan = plan_coverage(field, 0.125, obs, mode="report")
     assert len(plan.slices) == 4
     assert [r.status == INFEASIBLE for r in plan.slices] == [False, True, True, False]
     assert plan.n_infeasible == 2 and plan.n_solved == 2
     assert plan.status == PLAN_SLICE_INFEASIBLE == 2 and plan.success
     assert plan.slices[1].blocking == (0,)
+    # The complete mode re-states both walled-off sweeps with a +-4r corridor
+    # clipped to the field (complete.reopen_blocked): the discs leave a passage there.
+    # (Not solved here: those wide detours take the exact solver ~30 s each.)
+    from pontryagin_cov.coverage.complete import reopen_blocked
+
+    reopened = reopen_blocked(slices, field, 0.125, obs, 0.5)
+    assert [sl.problem is not None for sl in reopened] == [True] * 4
+    assert "obstacle 0" in reopened[1].reopened and "obstacle 1" in reopened[2].reopened
+    assert reopened[1].corridor == pytest.approx((-0.5, 0.375), abs=1e-12)
+    assert reopened[2].corridor == pytest.approx((-0.5, 0.375), abs=1e-12)
+    assert reopened[0] is slices[0] and reopened[3] is slices[3]
 
 
 def test_mapped_warm_start_reproduces_the_mirrored_free_solution():

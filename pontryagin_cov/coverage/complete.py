@@ -48,15 +48,18 @@ from ..ocp.guess import FreeExtremal
 from ..ocp.problem import SliceProblem
 from ..ocp.results import SliceResult
 
-__all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "reference_state", "sweep_windows",
-           "sweep_segments", "solve_complete_sweep", "complete_runner",
-           "price_of_completeness"]
+__all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
+           "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
+           "reopen_blocked", "price_of_completeness"]
 
 #: Half-width of a window beyond a disc, in coverage radii (a = 4r).
 WINDOW = 4.0
 #: How often a window whose exact solve fails is doubled before the sweep fails.
 MAX_WIDENINGS = 2
 MODES = ("complete", "report")
+#: Half-width of the corridor (in coverage radii) of a sweep whose +-2r corridor
+#: a chain of discs walls off (the report's mode leaves it unswept).
+BLOCKED_CORRIDOR = 4.0
 
 
 def reference_state(problem, s):
@@ -83,8 +86,20 @@ def reference_state(problem, s):
 
 
 def _crossing(problem):
-    """Indices of the slice's discs that the sweep line ``x2 = 0`` crosses."""
-    return [i for i, ob in enumerate(problem.obstacles) if abs(ob.y) < ob.r]
+    """Indices of the slice's discs that the sweep line ``x2 = 0`` crosses, with every
+    disc overlapping them (a chain of discs is passed as one, so no waypoint lies
+    inside a disc of the chain)."""
+    obs = problem.obstacles
+    out = {i for i, ob in enumerate(obs) if abs(ob.y) < ob.r}
+    grew = True
+    while grew:
+        grew = False
+        for j, ob in enumerate(obs):
+            if j not in out and any(math.hypot(ob.x - obs[i].x, ob.y - obs[i].y)
+                                    <= ob.r + obs[i].r for i in out):
+                out.add(j)
+                grew = True
+    return sorted(out)
 
 
 def sweep_windows(problem, half_widths):
@@ -300,6 +315,53 @@ def complete_runner(run, radius, method):
         return solve_complete_sweep(problem, run, opts, half_width)
 
     return run_complete
+
+
+def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1_bounds=True):
+    """Sweeps walled off by discs in their +-2r corridor, re-stated with a +-4r corridor.
+
+    A chain of discs across a sweep's corridor leaves no passage, and the
+    report's mode skips that sweep (status 6): its whole band stays
+    uncovered. The complete mode widens that sweep's corridor to
+    ``+-BLOCKED_CORRIDOR r`` (clipped to the field) and, when the discs leave
+    a passage there, solves it like any other (windows around its discs).
+    A sweep whose end lies inside a disc stays infeasible. Returns the
+    geometry with those sweeps replaced (``reopened`` holds the old reason).
+    """
+    from dataclasses import replace
+
+    from ..ocp.problem import Circle
+    from .sweeps import check_feasible
+
+    out = []
+    r = float(radius)
+    for sl in geometry:
+        if sl.problem is not None or "lies inside" in str(sl.infeasible):
+            out.append(sl)
+            continue
+        across = sl.frame.to_local(np.asarray(field.vertices, dtype=float).T)[1]
+        h = BLOCKED_CORRIDOR * r
+        corridor = (max(-h, float(across.min())), min(h, float(across.max())))
+        ids, local = [], []
+        for j, ob in enumerate(obstacles):
+            c = sl.frame.to_local([[ob.x], [ob.y]])[:, 0]
+            if (c[1] + ob.r > corridor[0] and c[1] - ob.r < corridor[1]
+                    and c[0] + ob.r > 0 and c[0] - ob.r < sl.length):
+                ids.append(j)
+                local.append((float(c[0]), float(c[1]), ob.r))
+        new = replace(sl, corridor=corridor, obstacle_ids=tuple(ids), infeasible=None,
+                      blocking=())
+        check_feasible(new, local, obstacles)
+        if new.infeasible is not None:
+            out.append(sl)
+            continue
+        v = float(boundary_speed)
+        new.problem = SliceProblem([0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], w,
+                                   corridor=corridor, obstacles=[Circle(*c) for c in local],
+                                   x1_bounds=(0.0, sl.length) if x1_bounds else None)
+        new.reopened = sl.infeasible
+        out.append(new)
+    return out
 
 
 def price_of_completeness(complete, report):

@@ -147,6 +147,11 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
                                 alternate=alternate, x1_bounds=x1_bounds)
     if alternate is None:
         alternate = preset != "report"
+    if mode == "complete":
+        from .complete import reopen_blocked
+
+        geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed,
+                                  x1_bounds)
     run, cc_mode = _solver(method, cross_check, warm_start)
     if mode == "complete":
         from .complete import complete_runner

@@ -6,8 +6,10 @@ pieces (connected polygons) and the area of the largest one. Pieces below
 one of zero width) and are not counted; their area is still in ``area``.
 """
 
-__all__ = ["residue_metrics", "residue_region", "residue_pieces"]
+__all__ = ["residue_metrics", "residue_region", "residue_pieces", "RESIDUE_STYLE"]
 
+#: How the figures fill the residue (matplotlib patch keywords).
+RESIDUE_STYLE = dict(facecolor="tab:red", edgecolor="none", zorder=2)
 #: Pieces smaller than this (area units) are overlay slivers, not residue.
 MIN_PIECE_AREA = 1e-9
 
