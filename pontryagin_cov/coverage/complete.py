@@ -8,8 +8,8 @@ straight: on the report's Case 2 that leaves 7.6 % of the free area uncovered
 (``mode='report'``). Measured alternatives (benchmarks/bench_complete.py, the
 README): narrower straight corridors block slices and cover less; windows of
 half-width ``a`` beyond each disc cover 98.96 % (a = 8r), 99.29 % (6r),
-99.64 % (4r) at +0.66 % time; at 3.2r and 2r some windows have no verified
-exact extremal (a wrap-around that the multi-arc solver does not find).
+99.64 % (4r) at +0.66 % time; at 2r (and 3.2r on two other seeds) some
+windows have no verified exact extremal (discs nearly centred on the line).
 
 The stated problem of one sweep
 -------------------------------
@@ -148,11 +148,8 @@ def sweep_segments(problem, half_widths):
     for (x_a, window), s0, s1 in zip(cuts[:-1], states[:-1], states[1:]):
         obs = [ob for ob in problem.obstacles
                if ob.x + ob.r > s0[0] and ob.x - ob.r < s1[0]]
-        x1_bounds = None
-        if problem.x1_bounds is not None:
-            x1_bounds = problem.x1_bounds
         sp = SliceProblem(s0, s1, problem.w, corridor=problem.corridor, obstacles=obs,
-                          x1_bounds=x1_bounds)
+                          x1_bounds=problem.x1_bounds)
         segments.append((sp, window or ()))
     return segments
 
