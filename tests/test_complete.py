@@ -146,3 +146,30 @@ def test_residue_metrics_of_hand_computed_shapes():
     assert cm.residue_area == pytest.approx(expect, abs=2e-5)
     assert cm.residue_pieces == 1 and cm.residue_largest == pytest.approx(expect, abs=2e-5)
     assert cm.totals()["residue_area"] == cm.residue_area
+
+
+def test_cli_modes(tmp_path, capsys):
+    import json
+
+    from pontryagin_cov.cli import main
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([{"x": ONE_DISC.x, "y": ONE_DISC.y, "r": ONE_DISC.r}]))
+    field = tmp_path / "field.json"
+    field.write_text(json.dumps(Field.rectangle(4.0, 1.0).to_dict()))
+    base = ["plan", "--field", str(field), "--obstacles", str(obs), "--no-cross-check"]
+    assert main(base + ["--out", str(tmp_path / "c")]) == 0
+    text = capsys.readouterr().out
+    assert "mode               complete" in text and "price of completeness" in text
+    data = json.loads((tmp_path / "c" / "plan.json").read_text())
+    assert data["inputs"]["mode"] == "complete"
+    price = data["price_of_completeness"]
+    assert price["residue_area"]["complete"] == pytest.approx(0.02653, abs=1e-3)
+    assert price["residue_area"]["report"] == pytest.approx(0.10640, abs=1e-3)
+    assert data["totals"]["residue_pieces"] == 1
+    assert (tmp_path / "c" / "modes.png").read_bytes()[:4] == b"\x89PNG"
+    assert main(base + ["--mode", "report", "--out", str(tmp_path / "r")]) == 0
+    text = capsys.readouterr().out
+    assert "mode               report" in text and "price of completeness" not in text
+    assert "residue            0.10" in text
+    data = json.loads((tmp_path / "r" / "plan.json").read_text())
+    assert data["inputs"]["mode"] == "report" and data["price_of_completeness"] is None
