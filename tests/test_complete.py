@@ -173,3 +173,22 @@ def test_cli_modes(tmp_path, capsys):
     assert "residue            0.10" in text
     data = json.loads((tmp_path / "r" / "plan.json").read_text())
     assert data["inputs"]["mode"] == "report" and data["price_of_completeness"] is None
+
+
+def test_far_side_sweep_closes_the_strip_the_2r_sweeps_leave():
+    # 10 x 1.1 with r = 0.125: sweeps at 0.125, ..., 0.875 leave [1.0, 1.1]
+    # unswept in the report's mode (area 10 x 0.1 = 1, less the round caps'
+    # reach beyond the sweep ends: none, the caps stay within y <= 1.0). The
+    # complete mode adds a sweep at 1.1 - r = 0.975, the closed form again.
+    field = Field.rectangle(10.0, 1.1)
+    report = plan_coverage(field, R, mode="report")
+    complete = plan_coverage(field, R)
+    assert len(report.slices) == 4 and len(complete.slices) == 5
+    assert report.metrics.residue_area == pytest.approx(1.0, abs=1e-9)
+    assert report.metrics.residue_pieces == 1
+    assert complete.metrics.residue_pieces == 0 and complete.metrics.residue_area < 1e-9
+    assert complete.geometry[4].offset == pytest.approx(0.975, abs=1e-12)
+    assert "far-side sweep" in complete.geometry[4].added
+    assert complete.geometry[4].forward and not complete.geometry[3].forward  # back and forth
+    T = closed_form_T(10.0, 0.5)
+    assert complete.metrics.time == pytest.approx(5 * T, abs=5e-7)

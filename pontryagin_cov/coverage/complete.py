@@ -50,7 +50,7 @@ from ..ocp.results import SliceResult
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
-           "reopen_blocked", "price_of_completeness"]
+           "reopen_blocked", "close_far_side", "complete_geometry", "price_of_completeness"]
 
 #: Half-width of a window beyond a disc, in coverage radii (a = 4r).
 WINDOW = 4.0
@@ -359,6 +359,56 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
         new.reopened = sl.infeasible
         out.append(new)
     return out
+
+
+def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
+                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9):
+    """One more sweep at ``b_max - r`` where the sweeps ``2r`` apart stop short of the field.
+
+    Sweeps run at ``b_k = b_min + r + 2 r k`` while ``b_k <= b_max - r``: where
+    the field's width across the sweeps is not a multiple of ``2r``, a strip
+    of width up to ``2r`` along the far side is never swept (a random convex
+    field: 0.60 of its 1.17 residue). The complete mode adds the sweep at
+    ``b_max - r``, closer than ``2r`` to the last one, built and checked as
+    `make_slices` builds the others. Returns the geometry, extended or not.
+    """
+    from dataclasses import replace
+
+    from ..ocp.problem import Circle
+    from .sweeps import _SweepLines, check_feasible
+
+    r = float(radius)
+    lines = _SweepLines(field, r, float(theta), obstacles)
+    if not geometry:
+        return geometry
+    last = geometry[-1].offset
+    gap = (lines.b_max - r) - last
+    if gap <= tol * max(1.0, lines.b_max - lines.b_min):
+        return geometry
+    n = len(geometry)
+    k = (lines.b_max - lines.b_min - 2 * r) / (2 * r)  # b_k = b_max - r
+    forward = (n % 2 == 0) or not alternate
+    sl, local = lines.sweep(k, forward=forward, lift=lift)
+    sl = replace(sl, index=n)
+    check_feasible(sl, local, obstacles)
+    if sl.infeasible is None:
+        v = float(boundary_speed)
+        sl.problem = SliceProblem([0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], w,
+                                  corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
+                                  x1_bounds=(0.0, sl.length) if x1_bounds else None)
+    sl.added = f"far-side sweep at b_max - r, {gap:.6g} beyond the last one"
+    return list(geometry) + [sl]
+
+
+def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_speed=1.0,
+                      x1_bounds=True, alternate=True, preset=None):
+    """The sweeps of the complete mode: `reopen_blocked`, then `close_far_side`."""
+    from .sweeps import _REPORT_LOWER_LIFT
+
+    geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)
+    lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
+    return close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed,
+                          x1_bounds, alternate, lift)
 
 
 def price_of_completeness(complete, report):

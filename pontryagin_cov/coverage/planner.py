@@ -148,10 +148,12 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     if alternate is None:
         alternate = preset != "report"
     if mode == "complete":
-        from .complete import reopen_blocked
+        from .complete import complete_geometry
 
-        geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed,
-                                  x1_bounds)
+        geometry = complete_geometry(geometry, field, radius, obstacles, w=w,
+                                     theta=msa.theta if msa is not None else theta,
+                                     boundary_speed=boundary_speed, x1_bounds=x1_bounds,
+                                     alternate=alternate, preset=preset)
     run, cc_mode = _solver(method, cross_check, warm_start)
     if mode == "complete":
         from .complete import complete_runner
