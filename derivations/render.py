@@ -116,7 +116,7 @@ def necessary_conditions_figure(path, n_constraints=None):
         ("", sp.Eq(lam_dot[1], eqs["costate equations"].rhs[1])),
         ("", sp.Eq(lam_dot[2], eqs["costate equations"].rhs[2])),
         ("", sp.Eq(lam_dot[3], eqs["costate equations"].rhs[3])),
-        ("free final time", teaching.one_minus_w(eqs["free final time"])),
+        ("free final time", teaching.one_minus_w(eqs["free final time"][0])),
         ("B. Exact junction conditions (mu = 0; otherwise as A)", None),
         ("touch point $t_1$", j["constraint"]),
         ("", sp.Eq(j["costate"].lhs[0], j["costate"].rhs[0])),

@@ -39,6 +39,8 @@ def _add_slice_options(p):
                    help="corridor bounds on x2")
     p.add_argument("--obstacle", nargs=3, type=float, action="append", default=[],
                    metavar=("X", "Y", "R"), help="circular obstacle (repeatable)")
+    p.add_argument("--tf", type=float, default=None,
+                   help="fix the final time (default: free, H(tf) = 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
@@ -46,7 +48,7 @@ def _problem_from(args):
     from .ocp.problem import Circle, SliceProblem
 
     return SliceProblem(args.x0, args.xf, args.w, corridor=args.corridor,
-                        obstacles=[Circle(*o) for o in args.obstacle])
+                        obstacles=[Circle(*o) for o in args.obstacle], tf=args.tf)
 
 
 def _add_slice_parser(sub):
@@ -146,6 +148,9 @@ def _add_derive_parser(sub):
     p.add_argument("--obstacles", type=int, metavar="N",
                    help="sum the penalty term over N constraints g_1..g_N "
                         "(default: one generic constraint g)")
+    p.add_argument("--fixed-tf", action="store_true",
+                   help="the conditions of a fixed final time (H constant) instead of a "
+                        "free one (H(tf) = 0)")
 
 
 def _cmd_derive(args):
@@ -153,7 +158,8 @@ def _cmd_derive(args):
 
     if args.obstacles is not None and args.obstacles < 0:
         raise ValueError(f"`--obstacles` must be a non-negative integer, got {args.obstacles}.")
-    print(format_conditions("latex" if args.latex else args.format, args.obstacles))
+    print(format_conditions("latex" if args.latex else args.format, args.obstacles,
+                            fixed_tf=args.fixed_tf))
     return 0
 
 

@@ -295,7 +295,7 @@ def augmented_state(eq5=None):
 
 
 # ------------------------------------------------ conditions with N constraints
-def conditions_with_constraints(n=None):
+def conditions_with_constraints(n=None, fixed_tf=False):
     """The package's necessary conditions, the penalty term summed over ``n`` constraints.
 
     With ``n=None`` the generic single term ``mu P(g(x1, x2))`` of
@@ -308,6 +308,10 @@ def conditions_with_constraints(n=None):
     ----------
     n : int, optional
         Number of constraints.
+    fixed_tf : bool
+        A fixed final time: ``'fixed final time'`` (H constant, no condition
+        on its value) instead of ``'free final time'`` (``H(tf) = 0``), each
+        the equation and its reason.
 
     Returns
     -------
@@ -316,7 +320,7 @@ def conditions_with_constraints(n=None):
         `NecessaryConditions.equations`.
     """
     nc = necessary_conditions()
-    eqs = nc.equations()
+    eqs = nc.equations(fixed_tf)
     if n is None:
         return eqs
     n = int(n)
@@ -331,11 +335,12 @@ def conditions_with_constraints(n=None):
     eqs = dict(eqs)
     eqs["Hamiltonian"] = sp.Eq(sp.Symbol("H"), H)
     eqs["costate equations"] = sp.Eq(eqs["costate equations"].lhs, costate)
-    eqs["free final time"] = sp.Eq(H_star, 0)
+    if not fixed_tf:
+        eqs["free final time"] = [sp.Eq(H_star, 0), eqs["free final time"][1]]
     return eqs
 
 
-def format_conditions(fmt_="pretty", n=None):
+def format_conditions(fmt_="pretty", n=None, fixed_tf=False):
     """The necessary conditions as text.
 
     Parameters
@@ -345,18 +350,24 @@ def format_conditions(fmt_="pretty", n=None):
     n : int, optional
         Number of constraints the penalty term is summed over (default: one
         generic ``g``).
+    fixed_tf : bool
+        The conditions of a fixed final time (the CLI's ``--fixed-tf``): which
+        condition on H holds, and why, is printed either way.
     """
     if fmt_ not in ("pretty", "latex", "markdown"):
         raise ValueError(f"`format` must be 'pretty', 'latex' or 'markdown', got {fmt_!r}.")
-    eqs = dict(conditions_with_constraints(n))
+    eqs = dict(conditions_with_constraints(n, fixed_tf))
     eqs["touch-point junction"] = list(junction_display().values())
     lines = []
     if fmt_ == "markdown":
         what = ("a generic constraint g" if n is None
                 else f"{n} constraint{'s' if n != 1 else ''} g_i")
-        lines.append(f"# Necessary conditions of a slice ({what})")
+        when = "fixed" if fixed_tf else "free"
+        lines.append(f"# Necessary conditions of a slice ({what}, {when} final time)")
     for name, eq in eqs.items():
         items = eq if isinstance(eq, list) else [eq]
+        reasons = [e for e in items if isinstance(e, str)]
+        items = [e for e in items if not isinstance(e, str)]
         if fmt_ == "pretty":
             lines.append(f"{name}:")
             lines += ["  " + sp.pretty(e, use_unicode=False).replace("\n", "\n  ") for e in items]
@@ -366,6 +377,8 @@ def format_conditions(fmt_="pretty", n=None):
             title = name[0].upper() + name[1:] if name[:2].isalpha() else name
             lines.append(f"\n## {title}\n")
             lines += [f"$${sp.latex(e)}$$" for e in items]
+        lines += [("  because: " if fmt_ == "pretty" else f"{name}: because " if fmt_ == "latex"
+                   else "Because ") + r for r in reasons]
     return "\n".join(lines)
 
 

@@ -19,7 +19,8 @@ boundary arc the boundary-arc equations. Junctions::
                                  g = 0, g' = 0, g''(t1-) = 0            (11)
     exit (boundary | free):      x continuous, lam continuous, eta(t2-) = 0   (9)
 
-plus ``x(0) = x0``, ``x(tf) = xf``, ``H(tf) = 0`` (9). With ``n`` arcs, ``K_t``
+plus ``x(0) = x0``, ``x(tf) = xf``, ``H(tf) = 0`` (9; with a fixed ``tf``
+the arc durations sum to ``tf`` instead). With ``n`` arcs, ``K_t``
 touch points and ``K_b`` boundary arcs (``n = 1 + K_t + 2 K_b``) that is
 ``9 + 10 K_t + 20 K_b`` conditions for ``8 n`` states and ``n + K_t + 2 K_b``
 parameters: the same number (`BoundaryArcBVP.check_square`).
@@ -316,7 +317,7 @@ class BoundaryArcBVP:
         n = self.n_arcs
         last = yb[8 * (n - 1): 8 * n]
         r = [ya[:4] - self.problem.x0, last[:4] - self.problem.xf,
-             [self.num.H(last[:, None])[0]]]
+             [self.num.final_time_condition(last, np.sum(p[:n]))]]
         for j, (kind, index, k) in enumerate(self.junctions):
             left = yb[8 * j: 8 * j + 8]
             right = ya[8 * (j + 1): 8 * (j + 2)]
@@ -340,7 +341,7 @@ class BoundaryArcBVP:
         L_last = slice(8 * (n - 1), 8 * n)
         dya[0:4, 0:4] = np.eye(4)
         dyb[4:8, 8 * (n - 1): 8 * (n - 1) + 4] = np.eye(4)
-        dyb[8, L_last] = self.num.grad_H(yb[L_last])
+        dyb[8, L_last], dp[8, :n] = self.num.final_time_jac(yb[L_last])
         row = 9
         for j, (kind, index, k) in enumerate(self.junctions):
             L, R = slice(8 * j, 8 * j + 8), slice(8 * (j + 1), 8 * (j + 2))

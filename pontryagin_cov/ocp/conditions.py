@@ -7,7 +7,13 @@ textbook would write it::
     u*        = solve(dH/du = 0, u)          (d2H/du2 = 2 (1 - w) I > 0)
     x'        =  dH/dlam
     lam'      = -dH/dx
-    H(tf)     = 0                             (free tf, autonomous H)
+    H(tf)     = 0                             (free tf: transversality)
+    dH/dt     = dH/dt|explicit = 0            (H autonomous: H constant)
+
+With a fixed final time (``SliceProblem(..., tf=T)``) there is no
+transversality condition on ``H``: the condition ``H(tf) = 0`` is replaced by
+``tf = T``, and ``H`` is constant at a value the solution fixes
+(`NecessaryConditions.final_time_condition`).
 
 with ``L = w + (1 - w)(u1^2 + u2^2)`` and an exterior penalty ``P(g)`` of each
 state constraint ``g_i >= 0``. The constraint term is derived once for a
@@ -139,6 +145,10 @@ class NecessaryConditions:
         ``x' = dH/dlam`` and ``lam' = -dH/dx`` with ``u = u*``.
     free_time_condition : Equality
         ``H(tf) = 0``.
+    hamiltonian_rate : Expr
+        ``dH/dt`` along an extremal (``x' = dH/dlam``, ``lam' = -dH/dx``),
+        derived: identically 0, as ``H`` has no explicit ``t``. Hence H is
+        constant for a fixed and a free final time alike.
     scaled_equations : Matrix
         ``dy/dtau = tf * (x', lam')`` on ``tau in [0, 1]``.
     constraint_kinds : dict
@@ -193,6 +203,7 @@ class NecessaryConditions:
             raise RuntimeError("optimal Hamiltonian does not match H(u*)")
         self.optimal_hamiltonian = H_star
         self.free_time_condition = sp.Eq(self.optimal_hamiltonian, 0)
+        self.hamiltonian_rate = self._hamiltonian_rate(H)
         self.scaled_equations = self.tf * sp.Matrix.vstack(
             self.state_equations, self.costate_equations
         )
@@ -222,6 +233,51 @@ class NecessaryConditions:
 
         self._lambdify()
         self.derivation_time = time.perf_counter() - start
+
+    def _hamiltonian_rate(self, H):
+        """``dH/dt = H_t + H_x . x' + H_lam . lam' + H_u . u'`` on an extremal, derived.
+
+        ``H_t = 0`` (no explicit time), ``H_u = 0`` at ``u*``, and with
+        ``x' = H_lam``, ``lam' = -H_x`` the other terms cancel.
+        """
+        t = sp.Symbol("t", real=True)
+        H_star = H.subs(self.control_law)
+        rate = sp.diff(H_star, t) + sum(
+            H_star.diff(xi) * H_star.diff(li) + H_star.diff(li) * (-H_star.diff(xi))
+            for xi, li in zip(self.x, self.lam))
+        rate = sp.simplify(rate)
+        if rate != 0:
+            raise RuntimeError("dH/dt must vanish along an extremal of an autonomous problem")
+        return rate
+
+    def final_time_condition(self, fixed=False):
+        """The condition on H at the final time, with its reason.
+
+        Parameters
+        ----------
+        fixed : bool
+            Whether the final time is fixed (``SliceProblem(..., tf=T)``).
+
+        Returns
+        -------
+        equation : Equality
+            Free: ``H(tf) = 0``. Fixed: ``dH/dt = 0`` (H constant; no
+            condition on its value).
+        reason : str
+            Why it holds.
+        """
+        H_t = sp.Symbol("H", real=True)
+        constant = ("H does not depend on t explicitly, so dH/dt = dH/dt|explicit = 0 "
+                    "along an extremal (derived: hamiltonian_rate = "
+                    f"{self.hamiltonian_rate}): H is constant")
+        if not fixed:
+            return self.free_time_condition, (
+                "free tf: transversality, dJ/dtf = H(tf) = 0 (the optimal cost does not "
+                f"change to first order with tf); {constant}, so H = 0 all along")
+        return sp.Eq(sp.Derivative(sp.Function("H")(sp.Symbol("t")), sp.Symbol("t")), 0), (
+            f"fixed tf: tf = T is given, so there is no transversality condition and "
+            f"H(tf) = 0 is dropped (the BVP closes with tf = T instead); {constant}, "
+            "at a value the solution fixes")
 
     @functools.cached_property
     def boundary_arc_conditions(self):
@@ -350,8 +406,17 @@ class NecessaryConditions:
         return NumericConditions(self, problem, mu)
 
     # ------------------------------------------------------------ printing
-    def equations(self):
-        """The conditions as an ordered dict of name -> SymPy object."""
+    def equations(self, fixed_tf=False):
+        """The conditions as an ordered dict of name -> SymPy object.
+
+        Parameters
+        ----------
+        fixed_tf : bool
+            The conditions of a fixed final time: ``'fixed final time'``
+            (H constant) in place of ``'free final time'`` (``H(tf) = 0``).
+            Each holds the equation and its reason (a str).
+        """
+        tf_name = "fixed final time" if fixed_tf else "free final time"
         return {
             "Hamiltonian": sp.Eq(sp.Symbol("H"), self.hamiltonian),
             "control law": [sp.Eq(k, v) for k, v in self.control_law.items()],
@@ -364,27 +429,41 @@ class NecessaryConditions:
                 sp.Matrix([sp.Symbol(f"\\dot{{\\lambda}}_{i + 1}") for i in range(4)]),
                 self.costate_equations,
             ),
-            "free final time": self.free_time_condition,
+            tf_name: list(self.final_time_condition(fixed_tf)),
             "touch-point junction": list(self.junction_conditions.values()),
             "boundary arc": [v for k, v in self.boundary_arc_conditions.items()
                              if not k.startswith("_")],
         }
 
-    def pretty(self):
-        """The conditions as plain text."""
+    def pretty(self, fixed_tf=False):
+        """The conditions as plain text (a reason as a ``because:`` line).
+
+        Parameters
+        ----------
+        fixed_tf : bool
+            Print the fixed-final-time condition (see `equations`).
+        """
         lines = []
-        for name, eq in self.equations().items():
+        for name, eq in self.equations(fixed_tf).items():
             lines.append(f"{name}:")
             for e in eq if isinstance(eq, list) else [eq]:
-                lines.append("  " + sp.pretty(e, use_unicode=False).replace("\n", "\n  "))
+                lines.append(f"  because: {e}" if isinstance(e, str) else
+                             "  " + sp.pretty(e, use_unicode=False).replace("\n", "\n  "))
         return "\n".join(lines)
 
-    def latex(self):
-        """The conditions as LaTeX, one ``name: $...$`` line each."""
+    def latex(self, fixed_tf=False):
+        """The conditions as LaTeX, one ``name: $...$`` line each.
+
+        Parameters
+        ----------
+        fixed_tf : bool
+            Print the fixed-final-time condition (see `equations`).
+        """
         lines = []
-        for name, eq in self.equations().items():
+        for name, eq in self.equations(fixed_tf).items():
             for e in eq if isinstance(eq, list) else [eq]:
-                lines.append(f"{name}: $${sp.latex(e)}$$")
+                lines.append(f"{name}: because {e}" if isinstance(e, str)
+                             else f"{name}: $${sp.latex(e)}$$")
         return "\n".join(lines)
 
 

@@ -34,6 +34,8 @@ nodes, and ``tf``. The NLP is
     g_i\\big(X(\\tau_c)\\big) \\ge 0 \\text{ at the nodes and check points } \\tau_c,
 
 with the weights of eq. (1) of the source report (its eq. (11) swaps them).
+A fixed final time (``SliceProblem(..., tf=T)``) adds the equality
+``sum_k h_k = T`` (one interval: ``t_f = T``).
 Corridor and ``x1`` bounds are variable bounds at the nodes and linear rows at
 the check points; a keep-out disc is a row ``g = (|p - c|^2 - rho^2) / (2 rho)``
 at every node and at ``check_points`` points between consecutive nodes,
@@ -201,7 +203,7 @@ def _next_contacts(tr, res, dips):
     tf = float(np.sum(h))
     breaks = np.cumsum(h)[:-1]
     mult = np.asarray(getattr(res, "multipliers", np.zeros(tr.n_equalities)), dtype=float)
-    eta = mult[tr.n_defects:tr.n_equalities:2]
+    eta = mult[tr.touch_rows][::2]
     t_rows = tr.row_times(h)
     p1, p2 = tr.P_keepout @ X[0], tr.P_keepout @ X[1]
     # Segments with every node on a half-plane: resolved boundary arcs (the
@@ -279,7 +281,7 @@ def _costates(tr, res):
         lam.append(nu / q.w[None, :])
     _, _, h = tr.unpack(res.x)
     t_rows = tr.row_times(h)
-    eta = mult[tr.n_defects:tr.n_equalities:2]
+    eta = mult[tr.touch_rows][::2]
     mu = mult[tr.n_equalities:tr.n_equalities + tr.n_keepout]
     out, start = {}, 0
     for i, c in enumerate(tr.circles):
@@ -486,10 +488,8 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
                     len(contacts), MAX_CONTACTS)
         auto = False
     if auto:
-        tr, res, t_dip, nit, nref, contacts = _mesh_loop(opts, stages, h, contacts, True,
-                                                         y_of_t, u_of_t)
+        tr, res, auto, nit, nref = _segment_trials(opts, stages, coarse, contacts)
         niter, refinements = niter + nit, refinements + nref
-        auto = res.success and t_dip.size == 0 and len(contacts) <= MAX_CONTACTS
         if not auto:
             logger.info("direct: segments at the contacts failed (%s); one interval instead",
                         res.message)
@@ -501,6 +501,49 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
                                                          y_of_t, u_of_t)
         niter, refinements = niter + nit, refinements + nref
     return tr, res, niter, refinements
+
+
+def _segment_trials(opts, stages, coarse, contacts):
+    """Segments at the contacts; if that fails, once more with arcs made touches.
+
+    Returns ``(transcription, result, solved, niter, refinements)``; ``solved``
+    is whether a segmented solve converged without dips and few contacts.
+    """
+    _, y_of_t, u_of_t = coarse
+    tf = float(np.sum(coarse[0]))
+    niter = refinements = 0
+    for trial in (contacts, _touches_for_arcs(contacts)):
+        if trial is None:
+            continue
+        h = np.diff(np.concatenate([[0.0], [t for t, _ in trial], [tf]]))
+        tr, res, t_dip, nit, nref, found = _mesh_loop(opts, stages, h, trial, True,
+                                                      y_of_t, u_of_t)
+        niter, refinements = niter + nit, refinements + nref
+        if res.success and t_dip.size == 0 and len(found) <= MAX_CONTACTS:
+            return tr, res, True, niter, refinements
+    return tr, res, False, niter, refinements
+
+
+def _touches_for_arcs(contacts):
+    """The contacts with each half-plane boundary arc (entry and exit) made one touch point.
+
+    A coarse solve rides along a corridor edge between its nodes where the
+    exact path only touches it (measured: Bryson-Denham at ``a = 0.2``, a
+    touch at ``t = 1/2`` seen as an arc on ``[0.454, 0.546]``); a segment
+    pinned to the edge at both ends then shrinks towards zero length and
+    SLSQP stops at its iteration limit. Returns None if there is no such pair.
+    """
+    out, merged, k = [], False, 0
+    while k < len(contacts):
+        t, c = contacts[k]
+        if (k + 1 < len(contacts) and c.kind == "halfplane"
+                and contacts[k + 1][1] is c):
+            out.append((0.5 * (t + contacts[k + 1][0]), c))
+            merged, k = True, k + 2
+            continue
+        out.append((t, c))
+        k += 1
+    return out if merged else None
 
 
 def _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t):

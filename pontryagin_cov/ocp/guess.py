@@ -17,7 +17,10 @@ minimised over ``T``: ``dJ/dT = 0`` is the quartic
     w T^4 - (1 - w)(c T^2 + 2 b T + 3 a) = 0
 
 with ``E(T) = a / T^3 + b / T^2 + c / T`` summed over the axes. Its stationary
-point is exactly the free-final-time condition ``H = 0``.
+point is exactly the free-final-time condition ``H = 0``. For a fixed final
+time (``SliceProblem(..., tf=T)``) the cubic at that ``T`` is the extremal
+itself: its Hamiltonian is constant, ``H = w + (1 - w) dE/dT = dJ/dT``, zero
+only at the optimal ``T``.
 """
 
 import numpy as np
@@ -101,12 +104,15 @@ def free_extremal(problem, tf=None):
     ----------
     problem : SliceProblem
     tf : float, optional
-        Fixed final time; default the optimal one (``H = 0``).
+        Final time; default the problem's fixed ``tf`` if it has one, else
+        the optimal one (``H = 0``).
 
     Returns
     -------
     FreeExtremal
     """
+    if tf is None:
+        tf = problem.tf
     return FreeExtremal(problem.x0, problem.xf, problem.w, tf=tf)
 
 

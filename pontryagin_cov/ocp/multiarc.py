@@ -37,7 +37,7 @@ class MultiArcBVP:
 
     Boundary conditions, ``9 + 10 K`` of them::
 
-        x_0(0) = x0,   x_K(1) = xf,   H(y_K(1)) = 0,
+        x_0(0) = x0,   x_K(1) = xf,   H(y_K(1)) = 0  (fixed tf: T_0 + ... + T_K = tf),
         at junction j (left = y_{j-1}(1), right = y_j(0), constraint g_j):
           x_right = x_left,  lam_right = lam_left + nu_j dg_j/dx,
           g_j(x_left) = 0,   dg_j/dt(x_left) = 0.
@@ -88,9 +88,8 @@ class MultiArcBVP:
     # --- boundary conditions ---------------------------------------------
     def bc(self, ya, yb, p):
         K = self.K
-        H = lambda y: self.num.H(y[:, None])[0]  # noqa: E731
         r = [ya[:4] - self.problem.x0, yb[8 * K : 8 * K + 4] - self.problem.xf,
-             [H(yb[8 * K : 8 * K + 8])]]
+             [self.num.final_time_condition(yb[8 * K : 8 * K + 8], np.sum(p[: self.n_arcs]))]]
         for j in range(1, K + 1):
             left = yb[8 * (j - 1) : 8 * j]
             right = ya[8 * j : 8 * j + 8]
@@ -108,7 +107,8 @@ class MultiArcBVP:
         dya, dyb, dp = np.zeros((M, N)), np.zeros((M, N)), np.zeros((M, p.size))
         dya[0:4, 0:4] = np.eye(4)
         dyb[4:8, 8 * K : 8 * K + 4] = np.eye(4)
-        dyb[8, 8 * K : 8 * K + 8] = self.num.grad_H(yb[8 * K : 8 * K + 8])
+        dyb[8, 8 * K : 8 * K + 8], dp[8, : self.n_arcs] = self.num.final_time_jac(
+            yb[8 * K : 8 * K + 8])
         row = 9
         for j in range(1, K + 1):
             L, R = slice(8 * (j - 1), 8 * j), slice(8 * j, 8 * j + 8)

@@ -33,7 +33,9 @@ class NumericConditions:
     """The lambdified conditions of one problem, in the shapes `solve_bvp` takes.
 
     ``y`` is the stacked state-costate, shape (8, m); ``p = [tf]``. Built by
-    `NecessaryConditions.numeric`.
+    `NecessaryConditions.numeric`. The last boundary condition is the
+    free-final-time condition ``H(tf) = 0``, or ``p[0] = tf`` where the
+    problem fixes ``tf`` (`final_time_condition`).
 
     Parameters
     ----------
@@ -109,14 +111,50 @@ class NumericConditions:
         """Optimal control ``u* = -lam[2:4] / (2 (1 - w))``, shape (2, m)."""
         return optimal_control(y, self.w)
 
+    def final_time_condition(self, y_end, duration):
+        """The last boundary condition: ``H(tf) = 0`` (free tf) or ``duration - tf`` (fixed).
+
+        Parameters
+        ----------
+        y_end : ndarray, shape (8,)
+            ``y`` at the final time.
+        duration : float
+            The total duration of the trajectory (``p[0]``, or the sum of the
+            arc durations of a stacked problem).
+
+        Returns
+        -------
+        float
+        """
+        if self.problem.tf is None:
+            return float(self.H(y_end[:, None])[0])
+        return float(duration) - self.problem.tf
+
+    def final_time_jac(self, y_end):
+        """``(d/dy_end, d/dduration)`` of `final_time_condition`: ``(grad H, 0)`` or ``(0, 1)``.
+
+        Parameters
+        ----------
+        y_end : ndarray, shape (8,)
+            ``y`` at the final time.
+
+        Returns
+        -------
+        (ndarray, shape (8,), float)
+        """
+        if self.problem.tf is None:
+            return self.grad_H(y_end), 0.0
+        return np.zeros(8), 1.0
+
     def bc(self, ya, yb, p):
         x0, xf = self.problem.x0, self.problem.xf
-        return np.concatenate([ya[:4] - x0, yb[:4] - xf, self.H(yb[:, None])])
+        return np.concatenate([ya[:4] - x0, yb[:4] - xf, [self.final_time_condition(yb, p[0])]])
 
     def bc_jac(self, ya, yb, p):
         dya = np.zeros((9, 8))
         dyb = np.zeros((9, 8))
+        dp = np.zeros((9, 1))
         dya[:4, :4] = np.eye(4)
         dyb[4:8, :4] = np.eye(4)
-        dyb[8] = self.grad_H(yb)
-        return dya, dyb, np.zeros((9, 1))
+        dyb[8], dp[8, 0] = self.final_time_jac(yb)
+        return dya, dyb, dp

@@ -7,7 +7,8 @@ A slice is the optimal-control problem
     \\min J = \\int_0^{t_f} w + (1 - w)(u_1^2 + u_2^2)\\,dt
 
 subject to the double integrator ``x1' = x3, x2' = x4, x3' = u1, x4' = u2``,
-fixed end states ``x(0) = x0``, ``x(tf) = xf``, free ``tf``, and the state
+fixed end states ``x(0) = x0``, ``x(tf) = xf``, a free ``tf`` (or a fixed
+one, ``SliceProblem(..., tf=T)``), and the state
 constraints ``g_i(x1, x2) >= 0``: a corridor ``lo <= x2 <= hi``, optional
 bounds ``x1_lo <= x1 <= x1_hi`` and circular keep-out regions.
 
@@ -159,6 +160,17 @@ def _state(name, value):
     return arr
 
 
+def _final_time(value):
+    """A fixed final time: a real number, positive and finite (errors name `tf`)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                      np.floating)):
+        raise TypeError(f"`tf` must be a number (a fixed final time) or None, got {value!r}.")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"`tf` must be positive and finite, got {value!r}.")
+    return value
+
+
 def _interval(name, value, one_sided=False):
     """A pair (lo, hi) with lo < hi; with ``one_sided``, either end may be open.
 
@@ -202,6 +214,11 @@ class SliceProblem:
         Keep-out discs.
     x1_bounds : (float, float), optional
         Bounds ``(lo, hi)`` on ``x1``; one side may be open, as for ``corridor``.
+    tf : float, optional
+        A fixed final time, ``> 0`` and finite. Default None: ``tf`` is free
+        and optimised (the condition ``H(tf) = 0``); a fixed ``tf`` replaces
+        that condition (``H`` is then constant, at a value of its own). With a
+        fixed ``tf`` the end states may be the same state at rest.
 
     Raises
     ------
@@ -210,8 +227,9 @@ class SliceProblem:
         define a well-posed slice.
     """
 
-    def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None):
+    def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None, tf=None):
         self.x0 = _state("x0", x0)
+        self.tf = None if tf is None else _final_time(tf)
         self.xf = _state("xf", xf)
         try:
             w = float(w)
@@ -255,7 +273,7 @@ class SliceProblem:
                         f"`{name}` lies on the boundary of {c.name} and its velocity "
                         f"({x[2]}, {x[3]}) {motion} the feasible set: no feasible path."
                     )
-        if np.allclose(self.x0[:2], self.xf[:2], rtol=0, atol=1e-12) and not (
+        if self.tf is None and np.allclose(self.x0[:2], self.xf[:2], rtol=0, atol=1e-12) and not (
             np.any(self.x0[2:]) or np.any(self.xf[2:])
         ):
             raise ValueError(
@@ -327,8 +345,13 @@ class SliceProblem:
         return (
             f"SliceProblem(x0={self.x0.tolist()}, xf={self.xf.tolist()}, w={self.w}, "
             f"corridor={self.corridor}, obstacles={list(self.obstacles)}, "
-            f"x1_bounds={self.x1_bounds})"
+            f"x1_bounds={self.x1_bounds}, tf={self.tf})"
         )
+
+    @property
+    def fixed_time(self):
+        """Whether the final time is fixed (``tf`` given) rather than free."""
+        return self.tf is not None
 
 
 def disc_chains(discs, touching=True):

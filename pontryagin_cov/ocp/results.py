@@ -131,7 +131,11 @@ class SliceResult(OptimizeResult):
     hamiltonian : ndarray, shape (m,)
         H along ``t`` for the formulation that was solved.
     max_hamiltonian : float
-        ``max |H|`` on a dense grid.
+        ``max |H|`` on a dense grid (free ``tf``: ``H = 0`` along the
+        optimum), or ``max |H(t) - H(tf)|`` for a fixed ``tf`` (H constant).
+    hamiltonian_level : float
+        ``H(tf)``: 0 at a free-final-time optimum, the constant value of H
+        for a fixed ``tf``.
     max_violation : float
         Largest constraint violation (a distance) on a dense grid of at least
         2000 points, refined near each minimum.

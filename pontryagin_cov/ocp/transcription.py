@@ -379,11 +379,29 @@ class DirectTranscription:
                 J[2 * r + 1, n], J[2 * r + 1, M + n] = X[2, n] / rho, X[3, n] / rho
         return J[:, self.free]
 
+    # --- a fixed final time ----------------------------------------------------
+    @property
+    def n_time_rows(self):
+        """1 if the problem fixes ``tf`` (the row ``sum h - tf = 0``), else 0."""
+        return 0 if self.problem.tf is None else 1
+
+    def time_values(self, z):
+        """``sum h - tf`` for a fixed final time (after the touch rows), else empty."""
+        if self.problem.tf is None:
+            return np.zeros(0)
+        return np.array([float(np.sum(self._durations(self.full(z)))) - self.problem.tf])
+
+    def time_jac(self, z):
+        J = np.zeros((self.n_time_rows, self.n_full))
+        # free breaks: sum of the h_k; one interval: the tf variable itself
+        J[:, self.iT:self.iT + self.n_time] = 1.0
+        return J[:, self.free]
+
     def equalities(self, z):
-        return np.concatenate([self.defects(z), self.touch_values(z)])
+        return np.concatenate([self.defects(z), self.touch_values(z), self.time_values(z)])
 
     def equalities_jac(self, z):
-        return np.vstack([self.defects_jac(z), self.touch_jac(z)])
+        return np.vstack([self.defects_jac(z), self.touch_jac(z), self.time_jac(z)])
 
     def inequalities(self, z):
         return np.concatenate([self.keepout(z), self._A_lin @ z - self._b_lin])
@@ -397,7 +415,12 @@ class DirectTranscription:
 
     @property
     def n_equalities(self):
-        return self.n_defects + 2 * len(self.touches)
+        return self.n_defects + 2 * len(self.touches) + self.n_time_rows
+
+    @property
+    def touch_rows(self):
+        """The slice of the interior point rows (``g``, ``dg/dt`` per contact) in the equalities."""
+        return slice(self.n_defects, self.n_defects + 2 * len(self.touches))
 
     @property
     def n_inequalities(self):

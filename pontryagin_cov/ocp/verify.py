@@ -41,7 +41,8 @@ class Tolerances:
     Parameters
     ----------
     hamiltonian : float
-        Largest accepted ``max |H|`` (free final time condition along the path).
+        Largest accepted ``max |H|`` (free final time condition along the
+        path), or, for a fixed final time, ``max |H(t) - H(tf)|`` (H constant).
     constraint : float
         Largest accepted constraint violation, a distance.
     """
@@ -182,20 +183,35 @@ def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None, H_of_t
     u = u_of(t, y)
     out = {"t": t, "x": y[:4], "lam": y[4:], "u": u, "tf": tf, "cost": cost, "energy": energy}
 
-    t_dense = np.linspace(0.0, tf, N_DENSE)
-    if H_of_t is not None:
-        out["hamiltonian"] = H_of_t(t)
-        out["max_hamiltonian"] = float(np.max(np.abs(H_of_t(t_dense))))
-    elif H_of_y is not None:
-        out["hamiltonian"] = H_of_y(y)
-        out["max_hamiltonian"] = float(np.max(np.abs(H_of_y(trajectory(t_dense)))))
-    else:
-        out["hamiltonian"] = np.full(t.shape, np.nan)
-        out["max_hamiltonian"] = float("nan")
+    out.update(_hamiltonian_measures(problem, trajectory, t, y, H_of_y, H_of_t))
     worst, per = violation if violation is not None else dense_violation(problem, trajectory, tf)
     out["max_violation"] = worst
     out["constraint_distance"] = per
     return out
+
+
+def _hamiltonian_measures(problem, trajectory, t, y, H_of_y, H_of_t):
+    """``hamiltonian`` (at ``t``), ``hamiltonian_level`` and ``max_hamiltonian``.
+
+    Free ``tf``: ``max_hamiltonian = max |H|``, as ``H = 0`` along the optimum
+    (``H(tf) = 0`` by transversality, constant as ``H`` does not depend on t).
+    Fixed ``tf``: no condition holds on the value of ``H``, only its
+    constancy, so ``max_hamiltonian = max |H(t) - H(tf)|``; ``hamiltonian_level``
+    is ``H(tf)`` in both cases.
+    """
+    tf = trajectory.tf
+    if H_of_t is None and H_of_y is None:
+        return {"hamiltonian": np.full(t.shape, np.nan), "max_hamiltonian": float("nan"),
+                "hamiltonian_level": float("nan")}
+    t_dense = np.linspace(0.0, tf, N_DENSE)
+    if H_of_t is not None:
+        H_t, H_dense = H_of_t(t), H_of_t(t_dense)
+    else:
+        H_t, H_dense = H_of_y(y), H_of_y(trajectory(t_dense))
+    level = float(np.asarray(H_dense)[-1])
+    ref = level if problem.tf is not None else 0.0
+    return {"hamiltonian": H_t, "hamiltonian_level": level,
+            "max_hamiltonian": float(np.max(np.abs(np.asarray(H_dense) - ref)))}
 
 
 def _unmeasured(tf):
@@ -203,7 +219,7 @@ def _unmeasured(tf):
     return {
         "t": np.array([0.0]), "x": np.full((4, 1), np.nan), "u": np.full((2, 1), np.nan),
         "lam": np.full((4, 1), np.nan), "tf": tf, "cost": np.nan, "energy": np.nan,
-        "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan,
+        "hamiltonian": np.array([np.nan]), "max_hamiltonian": np.nan, "hamiltonian_level": np.nan,
         "max_violation": np.nan, "constraint_distance": {},
     }
 
