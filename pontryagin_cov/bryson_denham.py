@@ -80,7 +80,7 @@ def derive():
         ``'free'``, ``'touch'`` and ``'arc'``, each a dict of SymPy
         expressions in ``t`` and ``a``: ``x``, ``u``, ``lam_x``, ``lam_v`` on
         the first arc (``[0, t1]``; the path is symmetric about ``t = 1/2``,
-        ``x`` and ``u`` even, ``lam_x`` odd), the junction time ``t1`` (``None``
+        ``x``, ``u`` and ``lam_v = -u`` even, ``lam_x`` odd), the junction time ``t1`` (``None``
         for the free path), the cost ``J``, the jump ``nu`` of ``lam_x`` at each
         junction, and ``conditions``, the equations that were solved.
     """
@@ -174,7 +174,7 @@ def solution(a_value, times):
     t1 = 0.5 if r["t1"] is None else float(r["t1"].subs(sub))
     fns = {k: sp.lambdify(t, r[k].subs(sub), "numpy") for k in ("x", "u", "lam_x", "lam_v")}
     fns["v"] = sp.lambdify(t, sp.diff(r["x"], t).subs(sub), "numpy")
-    parity = {"x": 1, "v": -1, "u": 1, "lam_x": -1, "lam_v": -1}
+    parity = {"x": 1, "v": -1, "u": 1, "lam_x": -1, "lam_v": 1}  # lam_v = -u is even
     out = {k: np.zeros_like(s) for k in parity}
     first, last = s <= t1, s > 1 - t1
     for k, f in fns.items():
