@@ -180,10 +180,11 @@ def test_bryson_denham_boundary_arc_is_on_the_edge_with_zero_costates():
 
 
 # --------------------------------------------------- Bryson-Denham, direct solver
-#: Measured accuracy of the direct junction times on a boundary arc (see the
-#: report in derivations/04_bryson_denham.md): SLSQP stops (ftol) where the
-#: cost is flat, to second order, in the entry time.
-DIRECT_ARC_TIME = {0.1: 3e-4, 0.05: 1e-4}
+#: The direct junction times of a boundary arc, as measured (not 1e-6): the
+#: NLP's cost is flat in the entry time to SLSQP's accuracy (the polynomial on
+#: the arc may bulge by ~1e-11 between its check rows), so even after
+#: `_polish_breaks` the entry and exit of a = 0.1 sit 4.5e-6 and 1.5e-5 off.
+DIRECT_ARC_TIME = {0.1: 3e-5}
 
 
 @pytest.mark.parametrize("a, kind", [(0.3, "free"), (0.2, "touch"), (0.1, "arc")])
@@ -199,9 +200,8 @@ def test_bryson_denham_direct_against_the_closed_forms(a, kind):
     t, s = arc_samples(a)
     y = res.sol(t)
     assert np.max(np.abs(y[1] - s["x"])) < 1e-7
-    lam_tol = 1e-6 if kind != "arc" else 1e-2
-    assert np.max(np.abs(y[5] - 2 * (1 - w) * s["lam_x"])) < lam_tol
-    assert np.max(np.abs(y[7] - 2 * (1 - w) * s["lam_v"])) < lam_tol
+    assert np.max(np.abs(y[5] - 2 * (1 - w) * s["lam_x"])) < 1e-6
+    assert np.max(np.abs(y[7] - 2 * (1 - w) * s["lam_v"])) < 1e-6
 
 
 def test_cli_slice_and_compare_take_tf(capsys):

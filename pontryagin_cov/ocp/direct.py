@@ -100,6 +100,7 @@ BREAK_GAP = 0.01  # contacts (and breaks) at least BREAK_GAP * tf apart and from
 WINDOW = 2e-3  # a refined break time stays within WINDOW * tf of its contact
 MAX_CONTACTS = 6  # more contacts than this: one interval instead
 MIN_SEGMENT_NODES = 6
+POLISH_TOL = 1e-12  # SLSQP ftol of the fixed-break solves of `_polish_breaks`
 # Active rows of an SLSQP solution.
 ACTIVE_G = 1e-7
 # A segment with every node within ARC_G of a half-plane lies on a boundary
@@ -490,6 +491,9 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
     if auto:
         tr, res, auto, nit, nref = _segment_trials(opts, stages, coarse, contacts)
         niter, refinements = niter + nit, refinements + nref
+        if auto and opts.problem.tf is not None and tr.K > 1:
+            tr, res, nit = _polish_breaks(opts, tr, res)
+            niter += nit
         if not auto:
             logger.info("direct: segments at the contacts failed (%s); one interval instead",
                         res.message)
@@ -522,6 +526,69 @@ def _segment_trials(opts, stages, coarse, contacts):
         if res.success and t_dip.size == 0 and len(found) <= MAX_CONTACTS:
             return tr, res, True, niter, refinements
     return tr, res, False, niter, refinements
+
+
+def _break_gradient(tr, res):
+    """``dV/db``: the optimal cost's derivative in the interior break times (envelope theorem).
+
+    With the breaks fixed, ``V(b)`` is the NLP's optimum; only the dynamics
+    rows ``D X - (h_k / 2) f`` and the cost depend on the durations ``h``, so
+    ``dV/dh_k = dJ/dh_k + sum_r nu_r f_r / 2`` over the rows of segment ``k``
+    (SLSQP's multipliers ``nu``, ``L = J - nu . c``), and ``h = diff(0, b, tf)``.
+    """
+    X, U, h = tr.unpack(res.x)
+    f = tr.full(res.x)
+    nu = np.asarray(res.multipliers, dtype=float)[:tr.n_defects]
+    per = 0.5 * np.bincount(tr._cseg, weights=tr._wq * tr._running(U), minlength=tr.K)
+    per += 0.5 * np.bincount(tr._fseg, weights=nu[tr._frow] * f[tr._fcol], minlength=tr.K)
+    return per[:-1] - per[1:]
+
+
+def _polish_breaks(opts, tr, res, max_steps=6, eps=1e-5):
+    """Newton's method on ``dV/db = 0`` over the interior break times of a fixed-tf solve.
+
+    SLSQP stops (``ftol``) where the cost is flat to second order in the
+    breaks: measured on Bryson-Denham at ``a = 0.1``, the entry of the
+    boundary arc at 0.29983 instead of 0.3 with the cost only 1e-9 high.
+    Each step solves the NLP with the breaks fixed (`_break_gradient` at
+    ``b`` and at ``b + eps e_j`` for the Hessian). Returns ``(tr, res, niter)``,
+    the input if no step lowers the cost or keeps the breaks ordered.
+    """
+    problem, niter = opts.problem, 0
+    b = np.cumsum(tr.unpack(res.x)[2])[:-1]
+    traj = trajectory_of(tr, *tr.unpack(res.x))
+
+    def solve_at(breaks):
+        h = np.diff(np.concatenate([[0.0], breaks, [problem.tf]]))
+        fixed = DirectTranscription(problem, tr.nodes, opts.check_points, tr.extra_tau,
+                                    fractions=h / h.sum(), touches=tr.touches)
+        out = _solve_from(fixed, traj, traj.control, h, POLISH_TOL, opts.max_iter, opts.scaled)
+        return fixed, out[0]
+
+    best = solve_at(b)
+    niter += int(best[1].nit)
+    for _ in range(max_steps):
+        g = _break_gradient(*best)
+        H = np.empty((b.size, b.size))
+        for j in range(b.size):
+            trial = solve_at(b + eps * np.eye(b.size)[j])
+            niter += int(trial[1].nit)
+            H[:, j] = (_break_gradient(*trial) - g) / eps
+        step = -np.linalg.solve(H, g)
+        edges = np.concatenate([[0.0], b + step, [problem.tf]])
+        if not np.all(np.isfinite(step)) or np.any(np.diff(edges) <= 0):
+            break
+        nxt = solve_at(b + step)
+        niter += int(nxt[1].nit)
+        # the cost is flat to SLSQP's accuracy here: a step is judged by |dV/db|
+        if not nxt[1].success or np.max(np.abs(_break_gradient(*nxt))) >= np.max(np.abs(g)):
+            break
+        b, best = b + step, nxt
+        if np.max(np.abs(step)) < 1e-10 * problem.tf:
+            break
+    if best[1].success and best[1].fun <= res.fun + 1e-12 * abs(res.fun):
+        return best[0], best[1], niter
+    return tr, res, niter
 
 
 def _touches_for_arcs(contacts):
