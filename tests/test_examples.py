@@ -49,3 +49,30 @@ def test_weight_study_is_monotone(tmp_path, monkeypatch):
     cost = 0.5 * rows[1, 1] + 0.5 * rows[1, 2]
     assert cost >= 40 * J_SWEEP * (1 - 1e-12)
     assert (tmp_path / "weight_study.png").exists()
+
+
+def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
+    """Three bounds, one in each regime: J = 2, the touch branch, 4 / (9 a)."""
+    import sys
+
+    import numpy as np
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["bryson_denham.py", "3"])
+    with no_package_warning():
+        ns = runpy.run_path(str(EXAMPLES / "bryson_denham.py"), run_name="__main__")
+    results = ns["results"]
+    assert list(results) == [0.3, 0.175, 0.05]
+    J = {a: (r.cost - 0.5) / (2 * 0.5) for a, r in results.items()}
+    assert J[0.3] == pytest.approx(2.0, abs=1e-8)  # free: x = t - t^2
+    from pontryagin_cov.bryson_denham import solution  # the touch branch, by SymPy
+
+    assert J[0.175] == pytest.approx(solution(0.175, [0.0])["J"], abs=1e-8)
+    assert J[0.05] == pytest.approx(4 / (9 * 0.05), abs=1e-8)  # boundary arc
+    touches = {a: [arc.t_start for arc in r.arcs if arc.kind == "touch"]
+               for a, r in results.items()}
+    assert touches[0.3] == [] and touches[0.175] == pytest.approx([0.5], abs=1e-6)
+    assert touches[0.05] == pytest.approx([0.15, 0.85], abs=1e-6)
+    for a, r in results.items():
+        assert np.max(r.x[1]) <= a + 1e-9
+    assert os.path.exists("bryson_denham.png")
