@@ -214,3 +214,52 @@ def test_cli_slice_and_compare_take_tf(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["direct"]["tf"] == pytest.approx(1.0, abs=1e-12)
     assert out["direct"]["cost"] == pytest.approx(bd.slice_cost(0.2, 0.5), abs=1e-8)
+
+
+# ------------------------------------------------ dJ/dtf = H and curved boundary arcs
+def test_the_cost_sensitivity_to_tf_is_the_hamiltonian_level():
+    """dJ*/dtf = H(tf): by central differences of fixed-tf solves (touch regime)."""
+    x0, xf, corridor = bd.slice_problem_data(0.2)
+
+    def solve(tf):
+        res = solve_indirect(SliceProblem(x0, xf, 0.5, corridor=corridor, tf=tf))
+        assert res.success and [arc.kind for arc in res.arcs].count("touch") == 1
+        return res
+
+    h = 1e-4
+    mid = solve(1.0)
+    slope = (solve(1.0 + h).cost - solve(1.0 - h).cost) / (2 * h)
+    assert slope == pytest.approx(mid.hamiltonian_level, abs=1e-6)
+    assert mid.hamiltonian_level == pytest.approx(hamiltonian_level(0.2, 0.5), abs=1e-9)
+
+
+def test_curved_boundary_arc_with_a_fixed_tf():
+    """The U-turn round a disc (tests/test_boundary.py): its boundary-arc BVP
+    closes with the arc durations summing to tf; at the free optimum's tf it
+    is the free solution, a longer tf costs more and has H = dJ/dtf > 0."""
+    from pontryagin_cov.ocp.boundary import solve_boundary_arc
+    from pontryagin_cov.ocp.contacts import detect_contacts
+    from test_boundary import DISC, UTURN, W, penalty_seed
+
+    _, seed = penalty_seed(UTURN)
+    contacts = detect_contacts(UTURN, seed, seed.tf, band=1e-3)
+    free = solve_boundary_arc(UTURN, seed, contacts)
+    assert free.success
+
+    def solve(tf):
+        p = SliceProblem(UTURN.x0, UTURN.xf, W, obstacles=[DISC], tf=tf)
+        res = solve_boundary_arc(p, seed, contacts)
+        assert res.success and [a.kind for a in res.arcs] == ["free", "boundary", "free"]
+        assert res.tf == pytest.approx(tf, rel=1e-14) and res.max_violation <= 1e-9
+        assert res.max_hamiltonian <= 1e-9  # H (H_b on the arc) constant
+        return res
+
+    same = solve(free.tf)
+    assert same.cost == pytest.approx(free.cost, abs=1e-10)
+    np.testing.assert_allclose([a.t_end for a in same.arcs], [a.t_end for a in free.arcs],
+                               atol=1e-8)
+    longer = solve(1.1 * free.tf)
+    assert longer.cost > free.cost + 1e-3 and longer.hamiltonian_level > 0.1
+    h = 1e-4 * free.tf
+    slope = (solve(1.1 * free.tf + h).cost - solve(1.1 * free.tf - h).cost) / (2 * h)
+    assert slope == pytest.approx(longer.hamiltonian_level, abs=1e-6)
