@@ -136,8 +136,13 @@ for av in A_SHOWN:
 
 # %% [markdown]
 # The direct solver's junction times of the boundary arc ($a = 0.1$) are
-# accurate to about $10^{-5}$ only: its cost is flat in the entry time to
-# SLSQP's accuracy. Its costs agree to $10^{-8}$.
+# accurate to about $10^{-5}$ only, its costs to $10^{-8}$. The reason is the
+# order of the constraint: with the junctions fixed at $b$, the NLP's optimum
+# is the exact piecewise cubic (measured: to $10^{-13}$), whose cost falls
+# on through $b_1 = 3a$, while the arc before an entry later than $3a$
+# overshoots $x = a$ by only about $15\,(b_1 - 3a)^3$ ($1.2 \cdot 10^{-10}$
+# at $b_1 = 0.3002$), below SLSQP's feasibility tolerance. The entry time is
+# thus fixed only to the cube root of that tolerance.
 #
 # ## The costate jump and the boundary-arc multiplier
 

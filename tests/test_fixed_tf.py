@@ -84,6 +84,9 @@ def test_walled_off_corridor_with_a_fixed_tf_is_infeasible_not_solved():
         res = solve_indirect(p)
     assert not res.success and res.status == INFEASIBLE
     assert "obstacle 0" in res.message and "no passage" in res.message
+    with pytest.warns(ConvergenceWarning, match="no passage"):
+        res = solve_direct(p)
+    assert not res.success and res.status == INFEASIBLE and "obstacle 0" in res.message
 
 
 # ------------------------------------------------------------- the condition on H
@@ -136,6 +139,19 @@ def test_fixed_tf_at_the_free_optimum_reproduces_the_free_solution(obstacles):
     assert [a.kind for a in fixed.arcs] == [a.kind for a in free.arcs]
 
 
+def test_direct_with_the_indirect_tf_reproduces_the_exact_solution():
+    # free tf, the direct tf is 3.5e-7 off the exact one; fixed at it, the
+    # direct cost and touch time are the exact ones
+    exact = solve_indirect(make_obstacle_slice())
+    res = solve_direct(make_obstacle_slice(tf=exact.tf))
+    assert res.success and res.tf == pytest.approx(exact.tf, rel=1e-14)
+    assert res.cost == pytest.approx(exact.cost, abs=1e-10)
+    touch = [arc.t_start for arc in exact.arcs if arc.kind == "touch"]
+    np.testing.assert_allclose(res.breaks, touch, atol=1e-7)
+    t = np.linspace(0.0, exact.tf, 401)
+    assert np.max(np.abs(res.sol(t)[:4] - exact.sol(t)[:4])) < 1e-6  # measured 2.5e-7
+
+
 def test_a_shorter_tf_costs_more_energy_and_less_time():
     free = solve_indirect(make_obstacle_slice())
     short = solve_indirect(make_obstacle_slice(tf=0.8 * free.tf))
@@ -180,10 +196,12 @@ def test_bryson_denham_boundary_arc_is_on_the_edge_with_zero_costates():
 
 
 # --------------------------------------------------- Bryson-Denham, direct solver
-#: The direct junction times of a boundary arc, as measured (not 1e-6): the
-#: NLP's cost is flat in the entry time to SLSQP's accuracy (the polynomial on
-#: the arc may bulge by ~1e-11 between its check rows), so even after
-#: `_polish_breaks` the entry and exit of a = 0.1 sit 4.5e-6 and 1.5e-5 off.
+#: The direct junction times of a boundary arc, as measured (not 1e-6): with
+#: the breaks fixed the NLP gives the exact piecewise cubic (to 1e-13), whose
+#: cost still falls past the entry 3a while the arc before a late entry
+#: overshoots x = a by only ~15 (b1 - 3a)^3 (1.2e-10 at b1 = 0.3002), below
+#: SLSQP's feasibility tolerance: even after `_polish_breaks` the entry and
+#: exit of a = 0.1 sit 4.5e-6 and 1.5e-5 off.
 DIRECT_ARC_TIME = {0.1: 3e-5}
 
 

@@ -81,10 +81,12 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .._threads import blas_threads as _blas_threads
+from ..exceptions import INFEASIBLE
 from .conditions import necessary_conditions
 from .contacts import guess_contacts, merge_contacts, path_contacts
-from .guess import guess_functions
+from .guess import free_extremal, guess_functions
 from .sampling import N_DENSE, parabolic_minima
+from .results import Trajectory
 from .transcription import DirectTranscription, trajectory_of
 from .verify import Tolerances, build_result
 
@@ -421,6 +423,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
     started = time.perf_counter()
+    if problem.blocking_obstacles():
+        return _walled_off(problem, raise_on_failure)
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
     opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled)
     auto = segments == "auto" and problem.has_constraints
@@ -434,6 +438,20 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     return _direct_result(problem, tr, res, niter=niter, refinements=refinements,
                           started=started, hamiltonian_tol=hamiltonian_tol,
                           constraint_tol=constraint_tol, raise_on_failure=raise_on_failure)
+
+
+def _walled_off(problem, raise_on_failure):
+    """The `INFEASIBLE` result of a corridor walled off by discs, as `solve_indirect` gives it.
+
+    No path joins the end states for any final time, free or fixed, so no
+    NLP is solved (it could only report a violated or unconverged path).
+    """
+    names = ", ".join(f"obstacle {i}" for i in problem.blocking_obstacles())
+    ext = free_extremal(problem)
+    return build_result(problem, Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]),
+                        method="direct", converged=False, status=INFEASIBLE,
+                        message=f"no passage: {names} wall off the corridor {problem.corridor} "
+                        "between x0 and xf", raise_on_failure=raise_on_failure)
 
 
 class _Settings:
