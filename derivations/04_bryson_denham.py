@@ -98,7 +98,7 @@ doc.eq(sp.Eq(sp.Symbol("J_{touch}(1/4)"), d["touch"]["J"].subs(a, bd.TOUCH_LIMIT
 # extremal: the boundary arc of the corridor edge is two touch points
 # enclosing a free arc on the edge) and by `solve_direct` (LGL segments
 # broken at the contacts, SLSQP; for a fixed $t_f$ the break times are
-# polished by Newton's method on the envelope gradient of the cost). The
+# polished by Newton's method, see below). The
 # slice cost is $w + 2(1 - w) J$.
 
 # %%
@@ -115,7 +115,7 @@ for av in A_SHOWN:
     rows.append([fmt(av, 3), ref["regime"], fmt(bd.slice_cost(av, W), 10), fmt(ind.cost, 10),
                  fmt(dct.cost, 8), ", ".join(fmt(x, 6) for x in ref["t1"]) or "-",
                  ", ".join(fmt(x, 10) for x in t_ind) or "-",
-                 ", ".join(fmt(x, 5) for x in dct.breaks) or "-"])
+                 ", ".join(fmt(x, 7) for x in dct.breaks) or "-"])
 doc.table(["a", "regime", "J closed form", "J indirect", "J direct", "t1 closed form",
            "t1 indirect", "t1 direct"], rows)
 
@@ -132,17 +132,19 @@ for av in A_SHOWN:
         doc.check(f"a = {av}: jump of lambda_2 at junction {k + 1} (2 (1 - w) nu)", nu,
                   2 * (1 - W) * ref["nu"], rtol=1e-8)
     for k, t1 in enumerate(ref["t1"]):
-        doc.check(f"a = {av}: direct junction {k + 1}", dct.breaks[k], t1, atol=3e-5, digits=5)
+        doc.check(f"a = {av}: direct junction {k + 1}", dct.breaks[k], t1, atol=1e-6, digits=7)
 
 # %% [markdown]
-# The direct solver's junction times of the boundary arc ($a = 0.1$) are
-# accurate to about $10^{-5}$ only, its costs to $10^{-8}$. The reason is the
-# order of the constraint: with the junctions fixed at $b$, the NLP's optimum
-# is the exact piecewise cubic (measured: to $10^{-13}$), whose cost falls
-# on through $b_1 = 3a$, while the arc before an entry later than $3a$
-# overshoots $x = a$ by only about $15\,(b_1 - 3a)^3$ ($1.2 \cdot 10^{-10}$
-# at $b_1 = 0.3002$), below SLSQP's feasibility tolerance. The entry time is
-# thus fixed only to the cube root of that tolerance.
+# The direct solver's break times are polished for a fixed $t_f$: with the
+# breaks fixed, the NLP's optimum is the exact piecewise cubic, and Newton's
+# method finds the breaks where it is stationary: $dV/db = 0$ at a touch
+# point (the envelope gradient from the KKT multipliers), and the
+# continuity of the control, $u(t_1^-) = 0$, at the entry and exit of a
+# boundary arc. There $dV/db = (1 - w)\,u(t_1^-)^2$ has a double root, and an
+# entry later than $3a$ lowers the cost (by about $10^{-10}$) while the arc
+# before it overshoots $x = a$ only below SLSQP's feasibility tolerance
+# (measured: $1.2 \cdot 10^{-10}$ at $b_1 = 0.3002$): without the polish the
+# entry at $a = 0.1$ was $1.7 \cdot 10^{-4}$ early.
 #
 # ## The costate jump and the boundary-arc multiplier
 

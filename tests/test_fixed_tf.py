@@ -196,25 +196,17 @@ def test_bryson_denham_boundary_arc_is_on_the_edge_with_zero_costates():
 
 
 # --------------------------------------------------- Bryson-Denham, direct solver
-#: The direct junction times of a boundary arc, as measured (not 1e-6): with
-#: the breaks fixed the NLP gives the exact piecewise cubic (to 1e-13), whose
-#: cost still falls past the entry 3a while the arc before a late entry
-#: overshoots x = a by only ~15 (b1 - 3a)^3 (1.2e-10 at b1 = 0.3002), below
-#: SLSQP's feasibility tolerance: even after `_polish_breaks` the entry and
-#: exit of a = 0.1 sit 4.5e-6 and 1.5e-5 off.
-DIRECT_ARC_TIME = {0.1: 3e-5}
-
-
-@pytest.mark.parametrize("a, kind", [(0.3, "free"), (0.2, "touch"), (0.1, "arc")])
-def test_bryson_denham_direct_against_the_closed_forms(a, kind):
-    w = 0.5
+@pytest.mark.parametrize("a, kind, w", [(0.3, "free", 0.5), (0.2, "touch", 0.5),
+                                        (0.1, "arc", 0.5), (0.05, "arc", 0.5), (0.1, "arc", 0.25)])
+def test_bryson_denham_direct_against_the_closed_forms(a, kind, w):
     res = solve_direct(bryson_denham_slice(a, w))
     assert res.success and res.tf == pytest.approx(1.0, abs=1e-12)
     assert res.cost == pytest.approx(bd.slice_cost(a, w), abs=1e-8)
     ref = bd.solution(a, [0.0])
     assert len(res.breaks) == len(ref["t1"])
-    err = np.abs(np.asarray(res.breaks) - ref["t1"]).max(initial=0)
-    assert err < DIRECT_ARC_TIME.get(a, 1e-6)
+    # the breaks polished (`_polish_breaks`): without it the entry of a = 0.1
+    # was 1.7e-4 early, as SLSQP stops where the cost is flat in it
+    assert np.abs(np.asarray(res.breaks) - ref["t1"]).max(initial=0) < 1e-6
     t, s = arc_samples(a)
     y = res.sol(t)
     assert np.max(np.abs(y[1] - s["x"])) < 1e-7

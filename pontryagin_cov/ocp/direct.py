@@ -103,6 +103,7 @@ WINDOW = 2e-3  # a refined break time stays within WINDOW * tf of its contact
 MAX_CONTACTS = 6  # more contacts than this: one interval instead
 MIN_SEGMENT_NODES = 6
 POLISH_TOL = 1e-12  # SLSQP ftol of the fixed-break solves of `_polish_breaks`
+POLISH_COST = 1e-9  # largest relative cost increase `_polish_breaks` accepts
 # Active rows of an SLSQP solution.
 ACTIVE_G = 1e-7
 # A segment with every node within ARC_G of a half-plane lies on a boundary
@@ -562,15 +563,53 @@ def _break_gradient(tr, res):
     return per[:-1] - per[1:]
 
 
-def _polish_breaks(opts, tr, res, max_steps=6, eps=1e-5):
-    """Newton's method on ``dV/db = 0`` over the interior break times of a fixed-tf solve.
+def _arc_junctions(tr):
+    """``{break index: (control column, normal)}`` of the entries and exits of
+    half-plane boundary arcs (a segment between two junctions of one half-plane):
+    the control node on the free side of the junction, and the edge's normal."""
+    pairs = [(j, id(c)) for j, c in tr.touches]
+    out = {}
+    for j, c in tr.touches:
+        if c.kind != "halfplane":
+            continue
+        n = np.asarray(c.params[:2], dtype=float)
+        if (j + 1, id(c)) in pairs:  # entry: segment j lies on the edge
+            out[j - 1] = (tr.coff[j - 1] + tr.nodes[j - 1] - 1, n)
+        elif (j - 1, id(c)) in pairs:  # exit: segment j - 1 lies on the edge
+            out[j - 1] = (tr.coff[j], n)
+    return out
 
-    SLSQP stops (``ftol``) where the cost is flat to second order in the
-    breaks: measured on Bryson-Denham at ``a = 0.1``, the entry of the
-    boundary arc at 0.29983 instead of 0.3 with the cost only 1e-9 high.
-    Each step solves the NLP with the breaks fixed (`_break_gradient` at
-    ``b`` and at ``b + eps e_j`` for the Hessian). Returns ``(tr, res, niter)``,
-    the input if no step lowers the cost or keeps the breaks ordered.
+
+def _break_residual(tr, res):
+    """The stationarity condition of each interior break: zero at the optimal breaks.
+
+    At a touch junction ``dV/db`` (`_break_gradient`). At the entry or exit
+    of a half-plane boundary arc (`_arc_junctions`) ``dV/db = (1 - w) (n . u)^2``
+    has a double root, which SLSQP's multipliers resolve only to ~3e-6 in
+    ``b`` (measured); its simple root, the continuity of the control
+    ``n . u = 0`` on the free side (the entry condition of a second-order
+    constraint), is used instead.
+    """
+    g = _break_gradient(tr, res)
+    _, U, _ = tr.unpack(res.x)
+    for k, (col, n) in _arc_junctions(tr).items():
+        g[k] = n @ U[:, col]
+    return g
+
+
+def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
+    """Newton's method on `_break_residual` over the interior break times of a fixed-tf solve.
+
+    SLSQP stops (``ftol``) where the cost is flat in the breaks: measured on
+    Bryson-Denham at ``a = 0.1``, the entry of the boundary arc at 0.29983
+    instead of 0.3 with the cost only 1e-9 high. Each step solves the NLP
+    with the breaks fixed, at ``b`` and at ``b + eps e_j`` (the Jacobian).
+    Returns ``(tr, res, niter)``: the polished solve (its breaks fixed, at
+    ``POLISH_TOL``) if its residual is no larger than at SLSQP's breaks and it
+    does not cost more (with a boundary arc: at most
+    `POLISH_COST` relative more, as a late entry overshoots the edge below
+    SLSQP's feasibility tolerance, which lowers the cost by ~1e-10), else
+    the input.
     """
     problem, niter = opts.problem, 0
     b = np.cumsum(tr.unpack(res.x)[2])[:-1]
@@ -581,32 +620,32 @@ def _polish_breaks(opts, tr, res, max_steps=6, eps=1e-5):
         fixed = DirectTranscription(problem, tr.nodes, opts.check_points, tr.extra_tau,
                                     fractions=h / h.sum(), touches=tr.touches)
         out = _solve_from(fixed, traj, traj.control, h, POLISH_TOL, opts.max_iter, opts.scaled)
-        return fixed, out[0]
+        return (fixed, out[0]), int(out[0].nit)
 
-    best = solve_at(b)
-    niter += int(best[1].nit)
+    best, niter = solve_at(b)
+    first = np.linalg.norm(_break_residual(*best))  # the breaks as SLSQP left them
     for _ in range(max_steps):
-        g = _break_gradient(*best)
-        H = np.empty((b.size, b.size))
+        r = _break_residual(*best)
+        J = np.empty((b.size, b.size))
         for j in range(b.size):
-            trial = solve_at(b + eps * np.eye(b.size)[j])
-            niter += int(trial[1].nit)
-            H[:, j] = (_break_gradient(*trial) - g) / eps
-        step = -np.linalg.solve(H, g)
-        edges = np.concatenate([[0.0], b + step, [problem.tf]])
-        if not np.all(np.isfinite(step)) or np.any(np.diff(edges) <= 0):
+            trial, nit = solve_at(b + eps * np.eye(b.size)[j])
+            niter += nit
+            J[:, j] = (_break_residual(*trial) - r) / eps
+        step = -np.linalg.solve(J, r)
+        if not np.all(np.isfinite(step)) or np.any(np.diff(np.concatenate(
+                [[0.0], b + step, [problem.tf]])) <= 0):
             break
-        nxt = solve_at(b + step)
-        niter += int(nxt[1].nit)
-        # the cost is flat to SLSQP's accuracy here: a step is judged by |dV/db|
-        if not nxt[1].success or np.max(np.abs(_break_gradient(*nxt))) >= np.max(np.abs(g)):
+        nxt, nit = solve_at(b + step)
+        niter += nit
+        if not nxt[1].success or np.linalg.norm(_break_residual(*nxt)) >= np.linalg.norm(r):
             break
         b, best = b + step, nxt
-        if np.max(np.abs(step)) < 1e-10 * problem.tf:
+        if np.max(np.abs(step)) < 1e-12 * problem.tf:
             break
-    if best[1].success and best[1].fun <= res.fun + 1e-12 * abs(res.fun):
-        return best[0], best[1], niter
-    return tr, res, niter
+    slack = POLISH_COST if _arc_junctions(tr) else 1e-12
+    ok = (best[1].success and best[1].fun <= res.fun + slack * abs(res.fun)
+          and np.linalg.norm(_break_residual(*best)) <= first)
+    return (best[0], best[1], niter) if ok else (tr, res, niter)
 
 
 def _touches_for_arcs(contacts):
