@@ -535,7 +535,10 @@ def _segment_trials(opts, stages, coarse, contacts):
     _, y_of_t, u_of_t = coarse
     tf = float(np.sum(coarse[0]))
     niter = refinements = 0
-    for trial in (contacts, _touches_for_arcs(contacts)):
+    trials = [contacts, _touches_for_arcs(contacts)]
+    if trials[1] is not None and _pushes_on_edges(opts.problem, contacts, u_of_t, tf):
+        trials.reverse()
+    for trial in trials:
         if trial is None:
             continue
         h = np.diff(np.concatenate([[0.0], [t for t, _ in trial], [tf]]))
@@ -646,6 +649,24 @@ def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
     ok = (best[1].success and best[1].fun <= res.fun + slack * abs(res.fun)
           and np.linalg.norm(_break_residual(*best)) <= first)
     return (best[0], best[1], niter) if ok else (tr, res, niter)
+
+
+def _pushes_on_edges(problem, contacts, u_of_t, tf, share=0.25):
+    """Whether the coarse control pushes against the edge inside every half-plane arc.
+
+    On a boundary arc of a corridor edge the normal control vanishes; a
+    coarse path that rides on the edge where the exact one only touches it
+    accelerates away from the edge there (Bryson-Denham at ``a = 0.2``:
+    the touch point's ``|u|`` is 2/3 of its largest). True when ``|n . u|``
+    at the middle of each arc pair exceeds ``share`` of ``max |u|``: the
+    touches are then tried first (measured: 8.5 s -> 0.18 s at ``a = 0.2``).
+    """
+    u_max = float(np.max(np.abs(u_of_t(np.linspace(0.0, tf, 201)))))
+    pairs = [(t0, t1, c) for (t0, c), (t1, c1) in zip(contacts[:-1], contacts[1:])
+             if c.kind == "halfplane" and c1 is c]
+    mids = [abs(float(np.asarray(c.params[:2]) @ u_of_t(np.array([(t0 + t1) / 2]))[:, 0]))
+            for t0, t1, c in pairs]
+    return bool(mids) and min(mids) > share * u_max
 
 
 def _touches_for_arcs(contacts):
