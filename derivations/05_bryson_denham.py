@@ -1,5 +1,5 @@
 # %% [markdown]
-# # 4. A fixed final time: the Bryson-Denham problem
+# # 5. A fixed final time: the Bryson-Denham problem
 #
 # The textbook test of an indirect method with a state constraint
 # (Bryson & Ho, sec. 3.11):
