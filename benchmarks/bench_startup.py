@@ -5,8 +5,9 @@ r = 0.125, 40 sweeps, 10 discs, seed 0). Measured, each in one process:
 
 * ``import pontryagin_cov`` and ``pontryagin-cov --help`` (fresh interpreters);
 * the SymPy derivation, cold (SymPy + lambdify) and warm (cached);
-* the plan without cross-check, with the warm cross-check (the default) and
-  with the cold one, and the cross-check's cost per slice in each mode;
+* the report's plan (``mode='report'``) without cross-check, with the warm
+  cross-check (the default) and with the cold one, and the cross-check's cost
+  per slice in each mode; the default complete-mode plan with the warm check;
 * the cold cross-check with BLAS left multi-threaded (``blas_threads=None``:
   what a machine without thread limiting ran before threadpoolctl became a
   core dependency);
@@ -41,16 +42,17 @@ def fresh(args, repeat=3):
     return best
 
 
-def plan(cross_check, **kw):
+def plan(cross_check, mode="report", **kw):
     from pontryagin_cov.coverage.field import Field, random_obstacles
     from pontryagin_cov.coverage.planner import plan_coverage
 
     field = Field.rectangle(10.0, 10.0)
-    obstacles = random_obstacles(10, seed=0, field=field)
+    obstacles = random_obstacles(field, 10, seed=0)
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        p = plan_coverage(field, 0.125, w=0.5, obstacles=obstacles, cross_check=cross_check, **kw)
+        p = plan_coverage(field, 0.125, obstacles, w=0.5, cross_check=cross_check, mode=mode,
+                          **kw)
     return time.perf_counter() - t0, p
 
 
@@ -93,6 +95,11 @@ def main():
                      f"max {1e3 * max(ct):.1f} ms, total {sum(ct):.3f} s; "
                      f"{len(p.cross_check_disagree)} disagree")
         print(line)
+    for mode in ("complete",):
+        wall, p = plan("warm", mode=mode)
+        tot = p.metrics.totals()
+        print(f"plan, mode {mode}, cross-check warm: {wall:6.3f} s wall; {p.n_solved}/40 solved; "
+              f"time {tot['time']:.6f}, coverage {tot['coverage_fraction']:.6f}")
     base = rows[None][0]
     print(f"  ratios to no cross-check: warm {rows['warm'][0] / base:.2f}, cold {rows['cold'][0] / base:.2f}")
     if not args.no_threads_study:
@@ -101,7 +108,7 @@ def main():
         from pontryagin_cov.ocp.crosscheck import solve_slice
 
         field = Field.rectangle(10.0, 10.0)
-        slices, _ = make_slices(field, 0.125, random_obstacles(10, seed=0, field=field), w=0.5)
+        slices, _ = make_slices(field, 0.125, random_obstacles(field, 10, seed=0), w=0.5)
         for threads in (1, None):
             t0 = time.perf_counter()
             with warnings.catch_warnings():
