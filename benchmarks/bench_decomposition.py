@@ -18,8 +18,9 @@ import time
 
 import numpy as np
 
+from pontryagin_cov.coverage.cell_order import order_cells
 from pontryagin_cov.coverage.decomposition import (
-    cell_direction, coverable_area, decompose, free_space, order_cells)
+    cell_direction, coverable_area, decompose, free_space)
 
 SQUARE = [(0, 0), (10, 0), (10, 10), (0, 10)]
 R = 0.25

@@ -17,15 +17,12 @@ from pontryagin_cov.coverage.decomposition import (
     decompose,
     free_space,
     is_monotone,
-    load_polygon,
-    order_cells,
-    parse_polygon,
-    ring_crossings,
     sweep_cost,
     sweep_direction,
     sweep_intervals,
-    to_geojson,
 )
+from pontryagin_cov.coverage.cell_order import order_cells
+from pontryagin_cov.coverage.polygons import load_polygon, parse_polygon, ring_crossings, to_geojson
 from pontryagin_cov.coverage.field import Field
 from pontryagin_cov.ocp.problem import Circle
 
@@ -255,9 +252,12 @@ def test_everything_blocked_leaves_no_cells():
 def test_doctests():
     import doctest
 
+    import pontryagin_cov.coverage.cell_order as order
     import pontryagin_cov.coverage.decomposition as mod
+    import pontryagin_cov.coverage.polygons as polygons
 
-    assert doctest.testmod(mod).failed == 0
+    for m in (mod, order, polygons):
+        assert doctest.testmod(m).failed == 0
 
 
 @pytest.mark.parametrize("holes, discs, theta, expected", [
@@ -517,10 +517,12 @@ def test_every_argument_is_an_entry_of_its_parameters_section():
     import dataclasses
     import inspect
 
+    import pontryagin_cov.coverage.cell_order as order
     import pontryagin_cov.coverage.decomposition as mod
+    import pontryagin_cov.coverage.polygons as polygons
 
-    for name in mod.__all__:
-        obj = getattr(mod, name)
+    for mod_, name in [(m, n) for m in (mod, order, polygons) for n in m.__all__]:
+        obj = getattr(mod_, name)
         doc = inspect.getdoc(obj) or ""
         assert doc, f"{name} has no docstring"
         if not callable(obj):

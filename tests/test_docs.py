@@ -19,7 +19,8 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "ocp.contacts", "ocp.multiarc", "ocp.boundary", "ocp.penalty", "ocp.indirect",
            "ocp.lgl", "ocp.transcription", "ocp.direct", "ocp.verify", "ocp.results",
            "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
-           "coverage.plan", "coverage.metrics", "coverage.decomposition", "plotting", "teaching",
+           "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
+           "coverage.cell_order", "plotting", "teaching",
            "exceptions", "_io", "bryson_denham"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",

@@ -1,4 +1,7 @@
-"""Free space, boustrophedon cells, their order and sweep directions.
+"""Free space, boustrophedon cells and their sweep directions.
+
+The cells' order is `~pontryagin_cov.coverage.cell_order`; field polygons
+(JSON, GeoJSON, simple-polygon checks) are `~pontryagin_cov.coverage.polygons`.
 
 Geometry only (shapely and numpy): no slice is solved here.
 
@@ -65,6 +68,7 @@ Pipeline
 >>> fs = free_space([(0, 0), (10, 0), (10, 10), (0, 10)], holes=[[(3, 3), (6, 3), (6, 6), (3, 6)]],
 ...                 discs=[(8, 8, 1.0), (1.5, 1.5, 0.2)], radius=r)
 >>> dec = decompose(fs, min_height=2 * r)        # cells, adjacency, cuts, small discs per cell
+>>> from pontryagin_cov.coverage.cell_order import order_cells
 >>> route = order_cells(dec, start=(0.0, 0.0))   # visiting order, walk, cost
 >>> dirs = [cell_direction(c, r, dec.theta) for c in dec.cells]
 >>> cov = coverable_area(fs, r, (0.0, 0.0))       # coverable region, pockets
@@ -74,10 +78,8 @@ Pipeline
 
 from dataclasses import dataclass, field as dc_field
 import itertools
-import json
 import logging
 import math
-import os
 
 import numpy as np
 import shapely
@@ -87,6 +89,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import linemerge, polygonize
 
 from ..ocp.problem import Circle
+from .polygons import check_polygon, cross, exterior_array, ring_array
 
 __all__ = [
     "FreeSpace",
@@ -99,17 +102,11 @@ __all__ = [
     "critical_points",
     "sweep_intervals",
     "is_monotone",
-    "CellOrder",
-    "order_cells",
     "CellDirection",
     "sweep_cost",
     "sweep_direction",
     "cell_direction",
     "polygon_width",
-    "parse_polygon",
-    "load_polygon",
-    "to_geojson",
-    "ring_crossings",
     "Coverable",
     "coverable_area",
 ]
@@ -123,28 +120,6 @@ _TOL = 1e-12
 
 # --------------------------------------------------------------------------- inputs
 
-
-def _ring_array(name, ring):
-    """A ring as an open (n, 2) float array without consecutive duplicates."""
-    try:
-        v = np.array(ring, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"`{name}` must be a sequence of (x, y) pairs.") from exc
-    if v.ndim != 2 or v.shape[1] < 2:
-        raise ValueError(f"`{name}` must have shape (n, 2): (x, y) pairs, got shape {v.shape}.")
-    v = v[:, :2]
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"`{name}` must be finite.")
-    keep = np.ones(len(v), dtype=bool)
-    keep[1:] = np.any(v[1:] != v[:-1], axis=1)
-    v = v[keep]
-    if len(v) > 1 and np.all(v[0] == v[-1]):
-        v = v[:-1]
-    if len(v) < 3:
-        raise ValueError(f"`{name}` needs at least 3 distinct vertices, got {len(v)}.")
-    return v
-
-
 def _as_discs(discs):
     out = []
     for i, d in enumerate(discs):
@@ -156,14 +131,6 @@ def _as_discs(discs):
         except (TypeError, ValueError) as exc:
             raise ValueError(f"`discs[{i}]` must be a Circle or an (x, y, r) triple: {exc}") from None
     return tuple(out)
-
-
-def _exterior_array(exterior):
-    if hasattr(exterior, "vertices"):  # a Field
-        return _ring_array("exterior", exterior.vertices)
-    if isinstance(exterior, Polygon):
-        return _ring_array("exterior", exterior.exterior.coords)
-    return _ring_array("exterior", exterior)
 
 
 # --------------------------------------------------------------------------- circles
@@ -367,9 +334,9 @@ def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None
     >>> fs.blocking, fs.small
     ((0,), (1,))
     """
-    ext = _exterior_array(exterior)
-    hole_arrays = [_ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]
-    _check_polygon(ext, hole_arrays, "exterior", [f"holes[{i}]" for i in range(len(hole_arrays))])
+    ext = exterior_array(exterior)
+    hole_arrays = [ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]
+    check_polygon(ext, hole_arrays, "exterior", [f"holes[{i}]" for i in range(len(hole_arrays))])
     fld = orient(Polygon(ext, hole_arrays), 1.0)
     discs = _as_discs(discs)
     polys = [circle_polygon(d.x, d.y, d.r, quad_segs, theta) for d in discs]
@@ -398,248 +365,6 @@ def _polygons(geom):
     if geom.geom_type == "Polygon":
         return [geom]
     return [g for g in getattr(geom, "geoms", []) if g.geom_type == "Polygon" and not g.is_empty]
-
-
-# --------------------------------------------------------------------------- simple polygons
-
-
-def ring_crossings(ring):
-    """Pairs of non-adjacent edges of a closed ring that cross or touch.
-
-    Parameters
-    ----------
-    ring : array_like, shape (n, 2)
-        Open or closed; edge ``i`` runs from vertex ``i`` to vertex ``i + 1 (mod n)``.
-
-    Returns
-    -------
-    list of (int, int, (float, float))
-        ``(i, j, point)`` with ``i < j``: edges ``i`` and ``j`` meet at ``point``
-        (for overlapping collinear edges, a point they share). Adjacent edges
-        that fold back onto each other are reported too.
-    """
-    v = _ring_array("ring", ring)
-    n = len(v)
-    p, q = v, np.roll(v, -1, axis=0)
-    d = q - p
-    scale = max(float(np.ptp(v, axis=0).max()), 1.0)
-    eps = 1e-12 * scale**2
-
-    def orient3(a, b, c):
-        return _cross(b - a, c - a)
-
-    i, j = np.triu_indices(n, k=1)
-    out = []
-    adjacent = (j == i + 1) | ((i == 0) & (j == n - 1))
-    # Adjacent edges meet at their shared vertex only, unless they fold back.
-    for a, b in zip(i[adjacent], j[adjacent]):
-        e0, e1 = (a, b) if b == a + 1 else (b, a)
-        if abs(_cross(d[e0], d[e1])) <= eps and np.dot(d[e0], d[e1]) < 0:
-            out.append((int(a), int(b), tuple(map(float, v[e1]))))
-    i, j = i[~adjacent], j[~adjacent]
-    o1, o2 = orient3(p[i], q[i], p[j]), orient3(p[i], q[i], q[j])
-    o3, o4 = orient3(p[j], q[j], p[i]), orient3(p[j], q[j], q[i])
-    proper = (o1 * o2 < -eps**2) & (o3 * o4 < -eps**2)
-    for a, b in zip(i[proper], j[proper]):
-        t = _cross(p[b] - p[a], d[b]) / _cross(d[a], d[b])
-        out.append((int(a), int(b), tuple(map(float, p[a] + t * d[a]))))
-    maybe = ~proper & (np.minimum(np.minimum(abs(o1), abs(o2)), np.minimum(abs(o3), abs(o4))) <= eps)
-    for a, b in zip(i[maybe], j[maybe]):
-        hit = LineString([p[a], q[a]]).intersection(LineString([p[b], q[b]]))
-        if not hit.is_empty:
-            pt = hit.representative_point() if hit.geom_type != "Point" else hit
-            out.append((int(a), int(b), (float(pt.x), float(pt.y))))
-    return sorted(out)
-
-
-def _cross(u, w):
-    return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
-
-
-def _check_ring(name, v):
-    hits = ring_crossings(v)
-    if hits:
-        n = len(v)
-        desc = "; ".join(
-            f"edge {a} ({_fmt(v[a])} -> {_fmt(v[(a + 1) % n])}) and edge {b} "
-            f"({_fmt(v[b])} -> {_fmt(v[(b + 1) % n])}) meet at {_fmt(pt)}"
-            for a, b, pt in hits[:5])
-        more = f" (and {len(hits) - 5} more)" if len(hits) > 5 else ""
-        raise ValueError(f"`{name}` is not a simple polygon: {desc}{more}.")
-    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
-    if abs(area2) <= 1e-12 * max(float(np.ptp(v, axis=0).max()), 1.0) ** 2:
-        raise ValueError(f"`{name}` spans no area.")
-
-
-def _fmt(p):
-    return f"({float(p[0]):.12g}, {float(p[1]):.12g})"
-
-
-def _check_polygon(ext, holes, ext_name, hole_names):
-    """Refuse a non-simple exterior or hole, a hole outside the exterior, overlapping holes."""
-    _check_ring(ext_name, ext)
-    outer = Polygon(ext)
-    hp = []
-    for name, h in zip(hole_names, holes):
-        _check_ring(name, h)
-        ph = Polygon(h)
-        if not outer.contains(ph):
-            raise ValueError(f"`{name}` must lie inside `{ext_name}`: part of it is outside.")
-        for other, pk in hp:
-            if ph.intersection(pk).area > 0:
-                raise ValueError(f"`{name}` overlaps `{other}`.")
-        hp.append((name, ph))
-    poly = Polygon(ext, holes)
-    if not poly.is_valid:
-        raise ValueError(f"`{ext_name}` with its holes is not a valid polygon: "
-                         f"{shapely.validation.explain_validity(poly)}.")
-
-
-# --------------------------------------------------------------------------- field input
-
-
-def parse_polygon(data):
-    """A field polygon from JSON or GeoJSON: ``(exterior, holes)``.
-
-    Parameters
-    ----------
-    data : str, dict or list
-        JSON text or its parsed value, one of: a list of ``[x, y]`` vertices;
-        ``{"vertices": [...], "holes": [[...], ...]}`` (the package's field
-        JSON, holes optional); a GeoJSON Polygon ``{"type": "Polygon",
-        "coordinates": [exterior, hole, ...]}``; a Feature holding one; a
-        FeatureCollection holding exactly one Polygon feature (a MultiPolygon
-        of one part passes too). Rings may be closed or open, in either
-        orientation; positions may carry a third coordinate, which is dropped.
-
-    Returns
-    -------
-    exterior : ndarray, shape (n, 2)
-        Counter-clockwise, open (first vertex not repeated).
-    holes : list of ndarray, shape (m_i, 2)
-        Clockwise, open.
-
-    Raises
-    ------
-    ValueError
-        Naming `data` and the part at fault: malformed JSON, another geometry
-        type, a ring with too few vertices, a self-intersecting ring (the
-        crossing edges' indices and coordinates), a hole outside the exterior.
-
-    Examples
-    --------
-    >>> bow_tie = {"type": "Polygon", "coordinates": [[[0, 0], [1, 1], [1, 0], [0, 1], [0, 0]]]}
-    >>> parse_polygon(bow_tie)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    ValueError: `data['coordinates'][0]` is not a simple polygon: edge 0 ((0, 0) -> (1, 1)) and ...
-    """
-    if isinstance(data, (str, bytes)):
-        try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"`data` is not valid JSON: {exc}") from None
-    rings, names = _rings_of(data)
-    arrays = [_ring_array(nm, rg) for nm, rg in zip(names, rings)]
-    _check_polygon(arrays[0], arrays[1:], names[0], names[1:])
-    poly = orient(Polygon(arrays[0], arrays[1:]), 1.0)
-    ext = np.array(poly.exterior.coords)[:-1]
-    holes = [np.array(h.coords)[:-1] for h in poly.interiors]
-    return ext, holes
-
-
-def _ring_list(rings, where):
-    if not isinstance(rings, list) or not rings:
-        raise ValueError(f"`{where}` must be a non-empty list of rings.")
-    return rings, [f"{where}[{k}]" for k in range(len(rings))]
-
-
-def _rings_of(data, where="data"):
-    """The rings (exterior first) held by a parsed JSON value, and their names in messages."""
-    if isinstance(data, list):
-        if data and isinstance(data[0], (list, tuple)) and data[0] and \
-                isinstance(data[0][0], (int, float)):
-            return [data], [where]
-        raise ValueError(f"`{where}` as a list must hold [x, y] vertices.")
-    if not isinstance(data, dict):
-        raise ValueError(f"`{where}` must be a JSON object or list, got {type(data).__name__}.")
-    kind = data.get("type")
-    if kind is None:
-        if "vertices" not in data:
-            raise ValueError(f"`{where}` needs a 'vertices' key or a GeoJSON 'type'.")
-        holes = data.get("holes", [])
-        if not isinstance(holes, list):
-            raise ValueError(f"`{where}['holes']` must be a list of rings.")
-        return [data["vertices"], *holes], [f"{where}['vertices']"] + [
-            f"{where}['holes'][{k}]" for k in range(len(holes))]
-    if kind == "Polygon":
-        return _ring_list(data.get("coordinates"), f"{where}['coordinates']")
-    if kind == "MultiPolygon":
-        parts = data.get("coordinates")
-        if not isinstance(parts, list) or len(parts) != 1:
-            n = len(parts) if isinstance(parts, list) else "no"
-            raise ValueError(f"`{where}` is a MultiPolygon of {n} parts; a field is one polygon "
-                             "(plan each part as its own field).")
-        return _ring_list(parts[0], f"{where}['coordinates'][0]")
-    if kind == "Feature":
-        if not isinstance(data.get("geometry"), dict):
-            raise ValueError(f"`{where}['geometry']` must be a GeoJSON geometry object.")
-        return _rings_of(data["geometry"], f"{where}['geometry']")
-    if kind == "FeatureCollection":
-        feats = data.get("features")
-        if not isinstance(feats, list) or len(feats) != 1:
-            n = len(feats) if isinstance(feats, list) else "no"
-            raise ValueError(f"`{where}['features']` must hold exactly one Polygon feature, "
-                             f"got {n}.")
-        return _rings_of(feats[0], f"{where}['features'][0]")
-    raise ValueError(f"`{where}` has GeoJSON type {kind!r}; only Polygon (or a Feature or "
-                     "FeatureCollection of one Polygon) is a field.")
-
-
-def load_polygon(path):
-    """`parse_polygon` of a JSON or GeoJSON file.
-
-    Parameters
-    ----------
-    path : str or path-like
-
-    Returns
-    -------
-    exterior : ndarray, shape (n, 2)
-    holes : list of ndarray, shape (m_i, 2)
-    """
-    with open(path, encoding="utf-8") as fh:
-        text = fh.read()
-    try:
-        return parse_polygon(text)
-    except ValueError as exc:
-        raise ValueError(f"`path` {os.fspath(path)!r}: {exc}") from None
-
-
-def to_geojson(exterior, holes=(), feature=False, properties=None):
-    """A GeoJSON Polygon (RFC 7946: closed rings, exterior counter-clockwise, holes clockwise).
-
-    Parameters
-    ----------
-    exterior : array_like, shape (n, 2)
-    holes : sequence of array_like, shape (m, 2)
-    feature : bool
-        Wrap the geometry in a Feature.
-    properties : dict, optional
-        The Feature's properties.
-
-    Returns
-    -------
-    dict
-    """
-    poly = orient(Polygon(_ring_array("exterior", exterior),
-                          [_ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]), 1.0)
-    coords = [[list(map(float, c)) for c in poly.exterior.coords]]
-    coords += [[list(map(float, c)) for c in h.coords] for h in poly.interiors]
-    geom = {"type": "Polygon", "coordinates": coords}
-    if not feature:
-        return geom
-    return {"type": "Feature", "geometry": geom, "properties": dict(properties or {})}
 
 
 # --------------------------------------------------------------------------- critical points
@@ -723,7 +448,7 @@ def _extremal_runs(coords, tol):
             # going -a at a minimum (a hole's bottom), above going +a at a maximum.
             reflex = (b[0] < a[0]) if kind == "min" else (b[0] > a[0])
         else:
-            reflex = _cross(a - coords[before], coords[after] - a) < 0
+            reflex = cross(a - coords[before], coords[after] - a) < 0
         out.append((kind, float(y0), float(a[0]), float(b[0]), bool(reflex)))
     return out
 
@@ -1007,197 +732,6 @@ def is_monotone(polygon, theta):
     sw = orient(_to_sweep(polygon, theta), 1.0)
     ring = np.asarray(sw.exterior.coords)[:-1]
     return len(_extremal_runs(ring, _TOL * _scale(sw))) == 2
-
-
-# --------------------------------------------------------------------------- cell order
-
-
-@dataclass
-class CellOrder:
-    """Result of `order_cells`.
-
-    Attributes
-    ----------
-    order : list of int
-        The cells in the order they are covered, ``order[0]`` the start.
-    walk : list of int
-        The walk through the adjacency graph: `order` with the cells passed
-        through (already covered) between consecutive ones.
-    cost : float
-        Sum of the graph distances between consecutive cells of `order`.
-    method : str
-        ``'exact'`` (dynamic programming over subsets) or ``'heuristic'``
-        (2-opt and or-opt from nearest-neighbour and depth-first seeds).
-    unreachable : list of int
-        Cells not connected to the start in the adjacency graph (left out).
-    distances : ndarray, shape (n, n)
-        Shortest-path distances between cells (``inf`` between components).
-    """
-
-    order: list
-    walk: list
-    cost: float
-    method: str
-    unreachable: list
-    distances: np.ndarray = dc_field(repr=False)
-
-
-def _edge_weights(cells, adjacency, shared, metric):
-    """Length of each adjacency edge: centroid to centroid, or through the shared segment's midpoint."""
-    w = {}
-    for i, j in adjacency:
-        ci, cj = np.array(cells[i].centroid.coords[0]), np.array(cells[j].centroid.coords[0])
-        if metric == "centroid" or shared is None or (i, j) not in shared:
-            w[(i, j)] = float(np.hypot(*(ci - cj)))
-        else:
-            m = np.array(shared[(i, j)].interpolate(0.5, normalized=True).coords[0])
-            w[(i, j)] = float(np.hypot(*(ci - m)) + np.hypot(*(m - cj)))
-    return w
-
-
-def _shortest_paths(n, weights):
-    """Floyd-Warshall: distances (n, n) and next hops (n, n), -1 where unreachable."""
-    D = np.full((n, n), np.inf)
-    nxt = -np.ones((n, n), dtype=int)
-    np.fill_diagonal(D, 0.0)
-    nxt[np.arange(n), np.arange(n)] = np.arange(n)
-    for (i, j), w in weights.items():
-        for a, b in ((i, j), (j, i)):
-            if w < D[a, b]:
-                D[a, b], nxt[a, b] = w, b
-    for k in range(n):
-        via = D[:, k:k + 1] + D[k:k + 1, :]
-        better = via < D
-        D = np.where(better, via, D)
-        nxt = np.where(better, nxt[:, k:k + 1], nxt)
-    return D, nxt
-
-
-def _path_cost(D, order):
-    return float(sum(D[a, b] for a, b in zip(order[:-1], order[1:])))
-
-
-def _exact_order(D, nodes, start):
-    """Cheapest open path from `start` through `nodes` (Held-Karp over subsets)."""
-    rest = [v for v in nodes if v != start]
-    m = len(rest)
-    best = {(1 << k, k): (D[start, rest[k]], -1) for k in range(m)}
-    for size in range(2, m + 1):
-        for combo in itertools.combinations(range(m), size):
-            mask = sum(1 << k for k in combo)
-            for k in combo:
-                prev = mask & ~(1 << k)
-                best[(mask, k)] = min((best[(prev, q)][0] + D[rest[q], rest[k]], q)
-                                      for q in combo if q != k)
-    if m == 0:
-        return [start]
-    full = (1 << m) - 1
-    k = min(range(m), key=lambda q: best[(full, q)][0])
-    seq, mask = [], full
-    while k != -1:
-        seq.append(rest[k])
-        k, mask = best[(mask, k)][1], mask & ~(1 << k)
-    return [start] + seq[::-1]
-
-
-def _heuristic_order(D, nodes, start):
-    """Local search (2-opt, or-opt) from two seeds: nearest neighbour, and depth-first
-    order along the shortest graph hops; the cheaper result, start kept first."""
-    nearest, left = [start], set(nodes) - {start}
-    while left:
-        nxt = min(left, key=lambda v: (D[nearest[-1], v], v))
-        nearest.append(nxt)
-        left.remove(nxt)
-    depth, stack = [], [start]
-    while stack:
-        v = stack.pop()
-        if v not in depth:
-            depth.append(v)
-            stack.extend(sorted((u for u in nodes if u not in depth), key=lambda u: -D[v, u]))
-    return min((_local_search(D, seed) for seed in (nearest, depth)), key=lambda o: _path_cost(D, o))
-
-
-def _local_search(D, order):
-    cost = _path_cost(D, order)
-    improved = True
-    while improved:
-        improved = False
-        for cand in _neighbour_orders(order):
-            c = _path_cost(D, cand)
-            if c < cost - 1e-12 * max(cost, 1.0):
-                order, cost, improved = cand, c, True
-                break
-    return order
-
-
-def _neighbour_orders(order):
-    """2-opt reversals, then or-opt moves of runs of 1-3 cells, of an open path with a fixed start."""
-    n = len(order)
-    for i in range(1, n - 1):
-        for j in range(i + 1, n):
-            yield order[:i] + order[i:j + 1][::-1] + order[j + 1:]
-    for length in (1, 2, 3):
-        for i in range(1, n - length + 1):
-            run, rest = order[i:i + length], order[:i] + order[i + length:]
-            for k in range(1, len(rest) + 1):
-                if k != i:
-                    yield rest[:k] + run + rest[k:]
-
-
-def order_cells(decomposition, start=0, exact_limit=12, metric="boundary"):
-    """A walk of the cell adjacency graph that visits every cell.
-
-    Parameters
-    ----------
-    decomposition : Decomposition
-    start : int or (float, float)
-        The first cell, or a point (field frame) whose cell (or nearest cell) starts.
-    exact_limit : int
-        Up to this many cells (12: 0.055 s measured for 12) the order is exact (dynamic programming over
-        subsets, ``O(2^n n^2)``); beyond, 2-opt and or-opt moves to a local
-        optimum from a nearest-neighbour and a depth-first order, the cheaper.
-    metric : {'boundary', 'centroid'}
-        Length of an adjacency edge: centroid to the shared segment's midpoint
-        to centroid, or centroid to centroid.
-
-    Returns
-    -------
-    CellOrder
-        The order is an open path (no return) through the metric closure of
-        the graph; its cost is the sum of graph distances.
-    """
-    if metric not in ("boundary", "centroid"):
-        raise ValueError(f"`metric` must be 'boundary' or 'centroid', got {metric!r}.")
-    cells = decomposition.cells
-    n = len(cells)
-    if n == 0:
-        return CellOrder([], [], 0.0, "exact", [], np.zeros((0, 0)))
-    s = _start_cell(cells, start)
-    weights = _edge_weights(cells, decomposition.adjacency, decomposition.shared, metric)
-    D, nxt = _shortest_paths(n, weights)
-    nodes = [v for v in range(n) if np.isfinite(D[s, v])]
-    exact = len(nodes) <= exact_limit
-    order = (_exact_order if exact else _heuristic_order)(D, nodes, s)
-    walk = [order[0]]
-    for a, b in zip(order[:-1], order[1:]):
-        while a != b:
-            a = int(nxt[a, b])
-            walk.append(a)
-    return CellOrder(order=order, walk=walk, cost=_path_cost(D, order),
-                     method="exact" if exact else "heuristic",
-                     unreachable=[v for v in range(n) if v not in nodes], distances=D)
-
-
-def _start_cell(cells, start):
-    if isinstance(start, (int, np.integer)) and not isinstance(start, bool):
-        if not 0 <= start < len(cells):
-            raise ValueError(f"`start` must be a cell index in [0, {len(cells)}), got {start}.")
-        return int(start)
-    try:
-        pt = Point(float(start[0]), float(start[1]))
-    except (TypeError, ValueError, IndexError):
-        raise ValueError(f"`start` must be a cell index or an (x, y) point, got {start!r}.") from None
-    return int(min(range(len(cells)), key=lambda i: cells[i].distance(pt)))
 
 
 # --------------------------------------------------------------------------- directions
