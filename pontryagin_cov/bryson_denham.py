@@ -65,11 +65,6 @@ def _costates(x):
     return sp.simplify(u), sp.simplify(lam_x), sp.simplify(lam_v)
 
 
-def _mirror(expr, parity):
-    """The arc on ``[1 - t1, 1]`` from the one on ``[0, t1]``: ``parity * expr(1 - t)``."""
-    return parity * expr.subs(t, 1 - t)
-
-
 @functools.lru_cache(maxsize=None)
 def derive():
     """The three regimes, derived by SymPy.

@@ -271,3 +271,14 @@ def test_walled_off_corridor_fails_at_once():
     assert not res.success and res.status == 6
     assert "obstacle 0, obstacle 1" in res.message
     assert res.niter == 0 and res.continuation_steps == 0  # nothing was attempted
+
+
+def test_an_unmeasured_violation_is_no_success():
+    """A violation that could not be measured (nan) fails the verdict, as an
+    unmeasured H does: nan compares False with every tolerance."""
+    from pontryagin_cov.exceptions import CONSTRAINT_VIOLATED
+    from pontryagin_cov.ocp.verify import Tolerances, _verdict
+
+    status, message = _verdict({"max_violation": float("nan"), "max_hamiltonian": 0.0},
+                               True, None, "converged", Tolerances(), True)
+    assert status == CONSTRAINT_VIOLATED and "nan" in message

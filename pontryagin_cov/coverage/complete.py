@@ -339,7 +339,7 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
     out = []
     r = float(radius)
     for sl in geometry:
-        if sl.problem is not None or "lies inside" in str(sl.infeasible):
+        if sl.problem is not None or sl.reason == "end in disc":
             out.append(sl)
             continue
         across = sl.frame.to_local(np.asarray(field.vertices, dtype=float).T)[1]
@@ -353,7 +353,7 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
                 ids.append(j)
                 local.append((float(c[0]), float(c[1]), ob.r))
         new = replace(sl, corridor=corridor, obstacle_ids=tuple(ids), infeasible=None,
-                      blocking=())
+                      blocking=(), reason=None)
         check_feasible(new, local, obstacles)
         if new.infeasible is not None:
             out.append(sl)

@@ -244,8 +244,11 @@ def _solve_slices(geometry, run, warm_start, options, progress):
                 warnings.simplefilter("ignore", PontryaginCovWarning)
                 res = run(sl.problem, guess, options)
             solve_time += time.perf_counter() - t0
-            res["warm_started"] = guess is not None
-            if guess is not None:
+            # the seed the solver really used: a complete-mode sweep with
+            # windows solves its segments from their own closed forms
+            got = res.get("warm_start")
+            res["warm_started"] = guess is not None and got in (None, "guess", "previous")
+            if res["warm_started"]:
                 res["warm_start"] = "previous"
             if res.success:
                 prev = (sl, res)

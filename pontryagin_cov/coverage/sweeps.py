@@ -108,6 +108,9 @@ class SweepSlice:
         Why no path exists, or None.
     blocking : tuple of int
         Obstacles responsible for the infeasibility.
+    reason : {None, 'end in disc', 'walled off'}
+        Why the slice is infeasible, as a value to test (``infeasible`` is
+        the message): an end inside a disc, or discs that leave no passage.
     """
 
     index: int
@@ -122,6 +125,7 @@ class SweepSlice:
     problem: object = None
     infeasible: object = None
     blocking: tuple = dc_field(default_factory=tuple)
+    reason: object = None
 
 
 def _rotate_points(xy, theta):
@@ -191,6 +195,7 @@ def check_feasible(sl, local_discs, obstacles):
                     f"(centre ({ob.x:.6g}, {ob.y:.6g}), r = {ob.r:.6g})"
                 )
                 sl.blocking = (j,)
+                sl.reason = "end in disc"
                 return
     if not local_discs or _passage_exists(sl.length, sl.corridor, local_discs):
         return
@@ -207,9 +212,11 @@ def check_feasible(sl, local_discs, obstacles):
                 f"x2 in [{sl.corridor[0]:.6g}, {sl.corridor[1]:.6g}]: no passage"
             )
             sl.blocking = blockers
+            sl.reason = "walled off"
             return
     # Only several separate groups together block (e.g. staggered discs).
     sl.blocking = tuple(ids)
+    sl.reason = "walled off"
     sl.infeasible = (
         f"slice {k}: the obstacles {list(ids)} together leave no passage in its corridor "
         f"x2 in [{sl.corridor[0]:.6g}, {sl.corridor[1]:.6g}]"

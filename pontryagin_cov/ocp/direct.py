@@ -661,7 +661,7 @@ def _pushes_on_edges(problem, contacts, u_of_t, tf, share=0.25):
     at the middle of each arc pair exceeds ``share`` of ``max |u|``: the
     touches are then tried first (measured: 8.5 s -> 0.18 s at ``a = 0.2``).
     """
-    u_max = float(np.max(np.abs(u_of_t(np.linspace(0.0, tf, 201)))))
+    u_max = float(np.max(np.linalg.norm(u_of_t(np.linspace(0.0, tf, 201)), axis=0)))
     pairs = [(t0, t1, c) for (t0, c), (t1, c1) in zip(contacts[:-1], contacts[1:])
              if c.kind == "halfplane" and c1 is c]
     mids = [abs(float(np.asarray(c.params[:2]) @ u_of_t(np.array([(t0 + t1) / 2]))[:, 0]))

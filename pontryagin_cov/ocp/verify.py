@@ -244,7 +244,7 @@ def _verdict(data, converged, status, message, tol, judge_H):
     """``(status, message)`` of a measured solution, in the order of `build_result`."""
     if not converged:
         return (NOT_CONVERGED if status is None else status), message
-    if data["max_violation"] > tol.constraint:
+    if not data["max_violation"] <= tol.constraint:  # an unmeasured (nan) violation fails
         return CONSTRAINT_VIOLATED, (f"constraint violated by {data['max_violation']:.3g} "
                                      f"(> {tol.constraint:.3g}); {message}")
     if judge_H and not data["max_hamiltonian"] <= tol.hamiltonian:
