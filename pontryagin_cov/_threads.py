@@ -20,6 +20,16 @@ def blas_threads(limit=1):
 
     The limit applies to the BLAS libraries loaded when the block starts, so
     the solvers enter it after importing scipy's optimisers and linear algebra.
+
+    Parameters
+    ----------
+    limit : int or None
+        Maximum number of BLAS threads in the block; None leaves them alone.
+
+    Yields
+    ------
+    threadpoolctl.threadpool_limits or None
+        The active limiter, None when ``limit`` is None.
     """
     if limit is None:
         yield None

@@ -57,7 +57,25 @@ def plot_modes(complete, report=None):
 
 
 def save_modes_figure(plan, out_dir, formats=("png",), dpi=150):
-    """Write `plot_modes` of ``plan`` (with its ``report_plan``) as ``modes.<fmt>``; the paths."""
+    """Write `plot_modes` of ``plan`` (with its ``report_plan``) as ``modes.<fmt>``; the paths.
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+        A plan in ``mode='complete'`` with ``report_plan`` attached
+        (``compare=True``).
+    out_dir : str or path-like
+        Directory the files are written to.
+    formats : sequence of str
+        matplotlib output formats, one file each.
+    dpi : float
+        Resolution of raster formats.
+
+    Returns
+    -------
+    list
+        The paths written, one per format.
+    """
     import os
 
     from .plotting import _save

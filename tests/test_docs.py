@@ -20,7 +20,8 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "ocp.lgl", "ocp.transcription", "ocp.direct", "ocp.verify", "ocp.results",
            "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
            "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
-           "coverage.cell_order", "plotting", "teaching",
+           "coverage.cell_order", "coverage.complete", "coverage.residue", "plot_complete",
+           "_threads", "plotting", "teaching",
            "exceptions", "_io", "bryson_denham"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",

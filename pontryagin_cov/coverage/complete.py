@@ -74,6 +74,18 @@ def reference_state(problem, s):
     ``x*`` is the closed-form free extremal between the sweep's end states (a
     straight line, ``x2 = x4 = 0``); ``x1(t)`` is increasing on it, and the time
     is found by Newton's method on the cubic ``x1(t) = s``.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+        The sweep; its end states ``x0``, ``xf`` and weight ``w`` define ``x*``.
+    s : float
+        The position ``x1`` on the sweep at which the state is wanted.
+
+    Returns
+    -------
+    numpy.ndarray
+        The state ``(s, 0, v*(s), 0)``, shape ``(4,)``.
     """
     ext = FreeExtremal(problem.x0, problem.xf, problem.w)
     t = np.linspace(0.0, ext.tf, 2001)
@@ -111,7 +123,19 @@ def _crossing(problem):
 def sweep_windows(problem, half_widths):
     """Merged windows ``[lo, hi]`` (x1) around the crossing discs, with their disc indices.
 
-    ``half_widths`` maps a disc index to its window's half-width beyond the disc.
+    Parameters
+    ----------
+    problem : SliceProblem
+        The sweep in its own frame (``x1`` from ``x0[0]`` to ``xf[0]``).
+    half_widths : dict
+        Maps a disc index (into ``problem.obstacles``) to its window's
+        half-width beyond the disc; discs not in it get no window.
+
+    Returns
+    -------
+    list of [float, float, list of int]
+        ``[lo, hi, ids]`` per merged window, sorted by ``lo``, clipped to
+        ``[0, L]``; ``ids`` the disc indices it holds.
     """
     length = float(problem.xf[0] - problem.x0[0])
     raw = sorted((max(ob.x - ob.r - half_widths[i], 0.0),
@@ -133,6 +157,25 @@ def sweep_segments(problem, half_widths):
     The sweep's frame has ``x0 = (0, 0, v, 0)`` and ``xf = (L, 0, v, 0)`` (as
     `make_slices` builds it). Each segment keeps the corridor, the x1 bounds
     and the discs that reach into its x1 range.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+        The sweep in its own frame.
+    half_widths : dict
+        Maps a disc index to its window's half-width beyond the disc (see
+        `sweep_windows`).
+
+    Returns
+    -------
+    list of (SliceProblem, tuple of int)
+        The segments in order along the sweep, each with the disc indices of
+        its window (``()`` for a segment outside every window).
+
+    Raises
+    ------
+    ValueError
+        When the slice is not in its sweep frame.
     """
     if problem.x0[1] != 0.0 or problem.xf[1] != 0.0 or problem.x0[0] != 0.0:
         raise ValueError("a windowed sweep needs a slice in its sweep frame "
@@ -264,8 +307,12 @@ def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
     run : callable
         ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
     options : dict, optional
+        Solver options passed to ``run`` for every segment.
     half_width : float
         Window half-width ``a`` beyond each disc (default mode: ``WINDOW * r``).
+    max_widenings : int
+        How often the windows of failed segments are doubled before the sweep
+        is returned as it stands.
 
     Returns
     -------
@@ -302,6 +349,23 @@ def complete_runner(run, radius, method):
     The indirect solver is asked for the exact extremal only
     (``formulation='exact'``): a window without a verified exact extremal fails
     fast and is widened, never replaced by a penalty solution.
+
+    Parameters
+    ----------
+    run : callable
+        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
+    radius : float
+        Coverage radius ``r``; the window half-width is ``WINDOW * r``.
+    method : str
+        The planner's solver method; ``'indirect'`` sets ``formulation='exact'``
+        in the options unless given.
+
+    Returns
+    -------
+    callable
+        ``run_complete(problem, guess, options)`` -> SliceResult: the sweep
+        solved alone when no disc crosses its line, by `solve_complete_sweep`
+        otherwise.
     """
     half_width = WINDOW * float(radius)
 
@@ -330,6 +394,28 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
     a passage there, solves it like any other (windows around its discs).
     A sweep whose end lies inside a disc stays infeasible. Returns the
     geometry with those sweeps replaced (``reopened`` holds the old reason).
+
+    Parameters
+    ----------
+    geometry : list of SweepSlice
+        The sweeps, as `make_slices` builds them.
+    field : Field
+        The field; its vertices clip the widened corridor.
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The field's discs (field frame).
+    w : float
+        Time weight of the re-stated slices, ``0 < w < 1``.
+    boundary_speed : float
+        Speed along the sweep at both ends.
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends, as `make_slices` does.
+
+    Returns
+    -------
+    list of SweepSlice
+        The geometry, with the reopened sweeps in place of the blocked ones.
     """
     from dataclasses import replace
 
@@ -377,6 +463,36 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
     field: 0.60 of its 1.17 residue). The complete mode adds the sweep at
     ``b_max - r``, closer than ``2r`` to the last one, built and checked as
     `make_slices` builds the others. Returns the geometry, extended or not.
+
+    Parameters
+    ----------
+    geometry : list of SweepSlice
+        The sweeps so far (unchanged when empty).
+    field : Field
+        The field swept.
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The field's discs (field frame).
+    theta : float
+        Sweep-line direction in radians.
+    w : float
+        Time weight of the added slice, ``0 < w < 1``.
+    boundary_speed : float
+        Speed along the sweep at both ends.
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends, as `make_slices` does.
+    alternate : bool
+        Back and forth: the added sweep's direction follows the last one's.
+    lift : float
+        Raise of the corridor's lower edge (the report's preset).
+    tol : float
+        Relative gap below which no sweep is added.
+
+    Returns
+    -------
+    list of SweepSlice
+        The geometry, with the far-side sweep appended when there is a gap.
     """
     from dataclasses import replace
 
@@ -408,7 +524,37 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
 
 def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_speed=1.0,
                       x1_bounds=True, alternate=True, preset=None):
-    """The sweeps of the complete mode: `reopen_blocked`, then `close_far_side`."""
+    """The sweeps of the complete mode: `reopen_blocked`, then `close_far_side`.
+
+    Parameters
+    ----------
+    geometry : list of SweepSlice
+        The sweeps, as `make_slices` builds them.
+    field : Field
+        The field swept.
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The field's discs (field frame).
+    w : float
+        Time weight of the slices, ``0 < w < 1``.
+    theta : float
+        Sweep-line direction in radians.
+    boundary_speed : float
+        Speed along the sweep at both ends.
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends.
+    alternate : bool
+        Back and forth, or all in the same direction.
+    preset : {None, 'report'}
+        ``'report'`` lifts the lower corridor edge of the added sweep as
+        `make_slices` does.
+
+    Returns
+    -------
+    list of SweepSlice
+        The geometry with blocked sweeps reopened and the far-side sweep added.
+    """
     from .sweeps import _REPORT_LOWER_LIFT
 
     geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)

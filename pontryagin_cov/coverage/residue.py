@@ -15,14 +15,40 @@ MIN_PIECE_AREA = 1e-9
 
 
 def residue_region(free_region, covered_region):
-    """The uncovered free area, a shapely geometry (empty when all is covered)."""
+    """The uncovered free area, a shapely geometry (empty when all is covered).
+
+    Parameters
+    ----------
+    free_region : shapely geometry
+        The field minus the obstacle discs.
+    covered_region : shapely geometry or None
+        The union of the swaths (None or empty: nothing covered).
+
+    Returns
+    -------
+    shapely geometry
+        ``free_region - covered_region``.
+    """
     if covered_region is None or covered_region.is_empty:
         return free_region
     return free_region.difference(covered_region)
 
 
 def residue_pieces(geom, min_area=MIN_PIECE_AREA):
-    """The pieces (polygons) of a residue geometry larger than ``min_area``."""
+    """The pieces (polygons) of a residue geometry larger than ``min_area``.
+
+    Parameters
+    ----------
+    geom : shapely geometry
+        A residue, as `residue_region` returns it (single or multi-part).
+    min_area : float
+        Pieces of at most this area are left out (slivers).
+
+    Returns
+    -------
+    list of shapely geometry
+        The polygonal parts of ``geom`` with area above ``min_area``.
+    """
     parts = list(getattr(geom, "geoms", [geom]))
     return [g for g in parts if g.geom_type in ("Polygon", "MultiPolygon") and g.area > min_area]
 
