@@ -9,7 +9,7 @@
 #
 # Its final time is fixed. This document shows what changes in the
 # necessary conditions when $t_f$ is fixed, derives the three regimes of the
-# solution in closed form (SymPy, `pontryagin_cov.bryson_denham`), and solves
+# solution in closed form (SymPy, `pontryagin_cov.ocp.bryson_denham`), and solves
 # the problem with the package's indirect and direct solvers, posed as a
 # slice: $x_2$ is the book's $x$ under the one-sided corridor $x_2 \le a$,
 # $x_1$ at rest, `SliceProblem(..., tf=1)`.
@@ -18,7 +18,8 @@
 import numpy as np
 import sympy as sp
 
-from pontryagin_cov import SliceProblem, bryson_denham as bd, necessary_conditions, solve_indirect
+from pontryagin_cov import SliceProblem, necessary_conditions, solve_indirect
+from pontryagin_cov.ocp import bryson_denham as bd
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.teaching import document, fmt
 

@@ -20,14 +20,15 @@
 #
 # Each bound is solved by the indirect method (`solve_indirect`, the exact
 # multi-arc extremal) and compared with the closed form of
-# `pontryagin_cov.bryson_denham`.
+# `pontryagin_cov.ocp.bryson_denham`.
 
 # %%
 import sys
 
 import numpy as np
 
-from pontryagin_cov import SliceProblem, bryson_denham as bd, solve_indirect
+from pontryagin_cov import SliceProblem, solve_indirect
+from pontryagin_cov.ocp import bryson_denham as bd
 
 W = 0.5
 bounds = [0.3, 0.25, 0.2, 1 / 6, 0.125, 0.1, 0.075, 0.05]

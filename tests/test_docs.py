@@ -22,7 +22,7 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
            "coverage.cell_order", "coverage.complete", "coverage.residue", "plot_complete",
            "_threads", "plotting", "teaching",
-           "exceptions", "_io", "bryson_denham"]
+           "exceptions", "_io", "ocp.bryson_denham"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",
             "Notes", "References", "Examples", "Attributes", "Methods", "Other Parameters"}
