@@ -16,7 +16,68 @@ __all__ = ["CoveragePlan"]
 
 def _sample(sl, res, n):
     """Field-frame samples of a solved slice: ``t`` (n,), ``x`` (4, n), ``u`` (2, n)."""
-    t = np.linspace(0.0, float(res.tf), n)
+    return _sample_at(sl, res, np.linspace(0.0, float(res.tf), n))
+
+
+def _pieces(plan):
+    """``[(kind, index, duration, evaluate)]`` of a plan in order; ``evaluate(t)`` -> ``(x (4, m), u (2, m))``."""
+    solved = [(k, sl, res) for k, (sl, res) in enumerate(zip(plan.geometry, plan.slices))
+              if res.success]
+    turns = plan.get("turns") or []
+    out = []
+    for n, (k, sl, res) in enumerate(solved):
+        # a complete-mode sweep with windows is a chain of segments, and its
+        # control may jump at their waypoints: each segment is a piece
+        for part in res.get("segments") or [res]:
+            out.append(("sweep", k, float(part.tf), _sweep_states(sl, part)))
+        if n + 1 == len(solved):
+            break
+        turn = turns[k] if k < len(turns) and solved[n + 1][0] == k + 1 else None
+        if turn is not None and turn.success:
+            out.append(("turn", k, float(turn.tf), _turn_states(turn, plan.w)))
+        else:
+            nxt_sl, nxt = solved[n + 1][1:]
+            a = _sweep_states(sl, res)(np.array([float(res.tf)]))[0][:, 0]
+            b = _sweep_states(nxt_sl, nxt)(np.array([0.0]))[0][:, 0]
+            out.append(("connector", k) + _connector(a, b))
+    return out
+
+
+def _sweep_states(sl, res):
+    """A sweep's field-frame states and controls at local times ``t``."""
+    def evaluate(t):
+        _, x, u = _sample_at(sl, res, t)
+        return x, u
+    return evaluate
+
+
+def _turn_states(res, w):
+    """A turn's field-frame states and controls (the turn is solved in the field frame)."""
+    def evaluate(t):
+        y = np.asarray(res.sol(t), dtype=float)
+        control = getattr(res.sol, "control", None)
+        return y[:4], (control(t) if control is not None else optimal_control(y, w))
+    return evaluate
+
+
+def _connector(a, b):
+    """A straight move at constant speed from position ``a[:2]`` to ``b[:2]``."""
+    d = b[:2] - a[:2]
+    dist = float(np.hypot(*d))
+    speed = max(float(np.hypot(*a[2:])), float(np.hypot(*b[2:])), 1e-9)
+    duration = dist / speed if dist > 0 else 0.0
+    v = d / duration if duration > 0 else np.zeros(2)
+
+    def evaluate(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        pos = a[:2, None] + v[:, None] * t[None, :]
+        return np.vstack([pos, np.repeat(v[:, None], t.size, axis=1)]), np.zeros((2, t.size))
+    return duration, evaluate
+
+
+def _sample_at(sl, res, t):
+    """Field-frame ``(t, x (4, m), u (2, m))`` of a solved slice at the times ``t``."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
     y = np.asarray(res.sol(t), dtype=float)
     x = sl.frame.state_to_field(y[:4])
     control = getattr(res.sol, "control", None)
@@ -73,6 +134,67 @@ class CoveragePlan(OptimizeResult):
         for sl, res in zip(self.geometry, self.slices):
             out.append(sl.frame.to_field(res.x[:2]) if res.success else None)
         return out
+
+    def trajectory(self, dt=None, samples=201):
+        """The whole plan as one time series: sweeps, turns and connectors in order.
+
+        Parameters
+        ----------
+        dt : float, optional
+            Sample spacing of one uniform time grid over the whole plan. Default:
+            ``samples`` points on every piece, its ends included, so that a
+            piece boundary appears twice (its left and right limits).
+        samples : int
+            Points per piece when ``dt`` is None (at least 2).
+
+        Returns
+        -------
+        OptimizeResult
+            ``t`` (m,), ``x``, ``y``, ``vx``, ``vy``, ``ux``, ``uy`` (m,) in the
+            field frame; ``kind`` (m,), each sample's piece: ``'sweep'``,
+            ``'turn'`` (an optimal turn, `plan_coverage` with
+            ``turns='optimal'``) or ``'connector'`` (a straight connector at
+            constant speed, which no robot can follow: its velocity jumps at
+            both ends); ``index`` (m,), the sweep's index, or for a turn or
+            connector the index of the sweep it leaves; ``breaks``, the
+            times where one piece ends and the next begins (the waypoints of a
+            complete-mode sweep's windows included: its control may jump
+            there); ``jumps``, the
+            largest state difference ``|x(t+) - x(t-)|`` at each break;
+            ``executable``, whether the state is continuous to 1e-9 at every
+            break and no piece is a connector. The control may jump at a
+            break.
+        """
+        if dt is not None and not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ValueError(f"`dt` must be a positive number, got {dt!r}.")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+            raise ValueError(f"`samples` must be an integer >= 2, got {samples!r}.")
+        pieces = _pieces(self)
+        starts = np.concatenate([[0.0], np.cumsum([p[2] for p in pieces])])
+        ts, xs, us, kinds, idx = [], [], [], [], []
+        for (kind, k, duration, evaluate), t0, t1 in zip(pieces, starts[:-1], starts[1:]):
+            if dt is None:
+                local = np.linspace(0.0, duration, samples)
+            else:
+                grid = np.arange(np.ceil(t0 / dt), np.floor(t1 / dt) + 1) * dt
+                local = np.clip(grid[(grid >= t0) & ((grid < t1) | (t1 == starts[-1]))] - t0,
+                                0.0, duration)
+            x, u = evaluate(local)
+            ts.append(t0 + local)
+            xs.append(x)
+            us.append(u)
+            kinds += [kind] * local.size
+            idx += [k] * local.size
+        ends = [p[3](np.array([0.0, p[2]])) for p in pieces]
+        jumps = np.array([float(np.max(np.abs(a[0][:, 1] - b[0][:, 0])))
+                          for a, b in zip(ends[:-1], ends[1:])])
+        x = np.hstack(xs) if xs else np.zeros((4, 0))
+        u = np.hstack(us) if us else np.zeros((2, 0))
+        return OptimizeResult(
+            t=np.concatenate(ts) if ts else np.zeros(0), x=x[0], y=x[1], vx=x[2], vy=x[3],
+            ux=u[0], uy=u[1], kind=np.array(kinds), index=np.array(idx, dtype=int),
+            breaks=starts[1:-1], jumps=jumps,
+            executable=bool(np.all(jumps <= 1e-9) and all(p[0] != "connector" for p in pieces)))
 
     def to_dict(self, n_samples=101):
         """Inputs, totals and per-slice results as plain JSON-ready data."""
