@@ -46,7 +46,9 @@ import os
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .._checks import integer, real, reals
 from ..ocp.problem import Circle
+from .decomposition import ring_crossings
 
 __all__ = [
     "Field",
@@ -65,19 +67,27 @@ logger = logging.getLogger(__name__)
 
 _REL_TOL = 1e-9
 
+#: Most obstacles `random_obstacles` draws (each draw is checked against the field).
+MAX_RANDOM_OBSTACLES = 100_000
+
 
 def _as_vertices(name, vertices):
-    try:
-        v = np.array(vertices, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"`{name}` must be a sequence of (x, y) pairs.") from exc
-    if v.ndim != 2 or v.shape[1] != 2:
+    return np.array(reals(name, vertices, shape=(-1, 2)))
+
+
+def _check_simple(name, v):
+    """Refuse a ring whose edges cross (a bow tie), naming the edges (`ring_crossings`)."""
+    if len(v) < 4:
+        return
+    hits = ring_crossings(v)
+    if hits:
+        n = len(v)
+        a, b, pt = hits[0]
+        fmt = lambda p: f"({float(p[0]):.12g}, {float(p[1]):.12g})"  # noqa: E731
         raise ValueError(
-            f"`{name}` must have shape (n, 2): a sequence of (x, y) pairs, got shape {v.shape}."
-        )
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"`{name}` must be finite.")
-    return v
+            f"`{name}` is self-intersecting: edge {a} ({fmt(v[a])} -> {fmt(v[(a + 1) % n])}) "
+            f"and edge {b} ({fmt(v[b])} -> {fmt(v[(b + 1) % n])}) meet at {fmt(pt)}"
+            + (f" (and {len(hits) - 1} more crossings)." if len(hits) > 1 else "."))
 
 
 class Field:
@@ -122,6 +132,7 @@ class Field:
             v = v[:-1]
         if len(v) < 3:
             raise ValueError(f"`vertices` must have at least 3 distinct corners, got {len(v)}.")
+        _check_simple("vertices", v)
         area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
         if abs(area2) <= _REL_TOL * scale**2:
             raise ValueError("`vertices` span no area (all corners collinear).")
@@ -163,19 +174,15 @@ class Field:
         ValueError
             Naming `width` or `height` when not positive and finite.
         """
-        for name, val in (("width", width), ("height", height)):
-            val = float(val)
-            if not math.isfinite(val) or val <= 0:
-                raise ValueError(f"`{name}` must be positive and finite, got {val!r}.")
-        x0, y0 = (float(c) for c in origin)
-        w, h = float(width), float(height)
+        w = real("width", width, low=0.0, low_open=True)
+        h = real("height", height, low=0.0, low_open=True)
+        x0, y0 = reals("origin", origin, shape=(2,))
         return cls([(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)])
 
     @classmethod
     def from_json(cls, path):
         """Read a field from a JSON file: ``{"vertices": [[x, y], ...]}`` or a bare list."""
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
+        data = _read_json(path)
         if isinstance(data, dict):
             if "vertices" not in data:
                 raise ValueError(f"`path` {path!r}: a field object needs a 'vertices' key.")
@@ -382,13 +389,18 @@ def field_and_radius(field, radius):
     """
     if not isinstance(field, Field):
         raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
-    try:
-        r = float(radius)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"`radius` must be a positive number, got {radius!r}.") from exc
-    if not math.isfinite(r) or r <= 0:
-        raise ValueError(f"`radius` must be positive and finite, got {radius!r}.")
-    return r
+    return real("radius", radius, low=0.0, low_open=True)
+
+
+def _read_json(path):
+    """The parsed JSON of a file; a ValueError naming the file and the line for bad JSON."""
+    with open(path, encoding="utf-8") as fh:
+        try:
+            return json.load(fh)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{os.fspath(path)!r} is not valid JSON: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{os.fspath(path)!r} is not UTF-8 text: {exc.reason}") from None
 
 
 def load_obstacles(path):
@@ -404,8 +416,7 @@ def load_obstacles(path):
     -------
     tuple of Circle
     """
-    with open(path, encoding="utf-8") as fh:
-        data = json.load(fh)
+    data = _read_json(path)
     if isinstance(data, dict):
         data = data.get("obstacles")
     if not isinstance(data, list):
@@ -440,14 +451,15 @@ def random_obstacles(field, n, seed=None, *, margin=0.1, rad_scale=0.06, radius=
     -------
     tuple of Circle
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"`n` must be a non-negative integer, got {n!r}.")
-    if not 0 <= margin < 0.5:
-        raise ValueError(f"`margin` must lie in [0, 0.5), got {margin!r}.")
-    if radius is None and not rad_scale > 0:
-        raise ValueError(f"`rad_scale` must be positive, got {rad_scale!r}.")
-    if radius is not None and not radius > 0:
-        raise ValueError(f"`radius` must be positive, got {radius!r}.")
+    n = integer("n", n, low=0, high=MAX_RANDOM_OBSTACLES)
+    margin = real("margin", margin, low=0.0, high=0.5, high_open=True)
+    if radius is None:
+        rad_scale = real("rad_scale", rad_scale, low=0.0, low_open=True)
+    else:
+        radius = real("radius", radius, low=0.0, low_open=True)
+    max_tries = integer("max_tries", max_tries, low=1)
+    if seed is not None and not isinstance(seed, np.random.Generator):
+        seed = integer("seed", seed, low=0)
     if not isinstance(field, Field):
         raise TypeError(f"`field` must be a Field, got {type(field).__name__}.")
     rng = np.random.default_rng(seed)

@@ -31,13 +31,15 @@ import warnings
 
 import numpy as np
 
+from .._checks import options
 from ..exceptions import (INFEASIBLE, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                           PlanWarning, PontryaginCovWarning)
 from ..ocp.verify import infeasible_result
 from .field import as_obstacles
 from .metrics import coverage_metrics
 from .plan import CoveragePlan
-from .sweeps import SliceFrame, connectors as straight_connectors, make_slices
+from .sweeps import (MAX_OBSTACLES, MAX_SLICES, SliceFrame, connectors as straight_connectors,
+                     make_slices)
 from .turns import optimal_turns, totals_of_turns
 
 __all__ = ["plan_coverage"]
@@ -55,7 +57,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
                   method="indirect", cross_check=None, warm_start=None, theta=None,
                   alternate=None, include_connectors=False, solver_options=None,
                   progress=None, x1_bounds=True, turns="straight", mode=None,
-                  compare=False):
+                  compare=False, max_slices=MAX_SLICES, max_obstacles=MAX_OBSTACLES):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -121,6 +123,11 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         Also plan the same field in ``mode='report'`` and attach the price of
         completeness (`~pontryagin_cov.coverage.complete.price_of_completeness`)
         as ``plan.price_of_completeness`` and that plan as ``plan.report_plan``.
+    max_slices : int
+        Most sweeps accepted (default 1000): a plan with more is refused
+        before any solve, with a message naming the count.
+    max_obstacles : int
+        Most obstacles accepted (default 1000).
 
     Returns
     -------
@@ -139,12 +146,14 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     (2, 1.0)
     """
     wall0 = time.perf_counter()
-    _check_options(method, warm_start, turns, alternate, preset)
+    solver_options = _check_options(method, warm_start, turns, alternate, preset,
+                                    solver_options, progress)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
     geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
                                 boundary_speed=boundary_speed, preset=preset,
-                                alternate=alternate, x1_bounds=x1_bounds)
+                                alternate=alternate, x1_bounds=x1_bounds,
+                                max_slices=max_slices, max_obstacles=max_obstacles)
     if alternate is None:
         alternate = preset != "report"
     if mode == "complete":
@@ -159,8 +168,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         from .complete import complete_runner
 
         run = complete_runner(run, radius, method)
-    results, solve_time = _solve_slices(geometry, run, warm_start, dict(solver_options or {}),
-                                        progress)
+    results, solve_time = _solve_slices(geometry, run, warm_start, solver_options, progress)
     connectors = straight_connectors(geometry, alternate)
     turn_results, turn_totals = [], None
     if turns == "optimal":
@@ -194,7 +202,8 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
                                warm_start=warm_start, theta=theta, alternate=alternate,
                                include_connectors=include_connectors,
                                solver_options=solver_options, x1_bounds=x1_bounds,
-                               turns=turns, mode="report")
+                               turns=turns, mode="report", max_slices=max_slices,
+                               max_obstacles=max_obstacles)
         plan["report_plan"] = report
         plan["price_of_completeness"] = price_of_completeness(plan, report)
     return plan
@@ -211,9 +220,13 @@ def _resolve_mode(mode, preset):
     return mode
 
 
-def _check_options(method, warm_start, turns, alternate, preset):
-    """Refuse option values `plan_coverage` does not know, naming the argument."""
-    if method not in _METHODS:
+def _check_options(method, warm_start, turns, alternate, preset, solver_options, progress):
+    """Refuse option values `plan_coverage` does not know, naming the argument.
+
+    Returns the solver options as a dict, their names checked against the
+    slice solver's keywords (a typo would otherwise fail in the first solve).
+    """
+    if not isinstance(method, str) or method not in _METHODS:
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
     if turns not in TURNS:
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {turns!r}.")
@@ -225,6 +238,21 @@ def _check_options(method, warm_start, turns, alternate, preset):
         )
     if isinstance(warm_start, bool) or warm_start not in WARM_STARTS:
         raise ValueError(f"`warm_start` must be one of {WARM_STARTS}, got {warm_start!r}.")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"`progress` must be callable or None, got {type(progress).__name__}.")
+    return options("solver_options", solver_options, _solver_keywords(method))
+
+
+def _solver_keywords(method):
+    """The keyword options the slice solver of ``method`` takes (``solver_options``)."""
+    import inspect
+
+    if method == "indirect":
+        from ..ocp.indirect import solve_indirect as solver
+    else:
+        from ..ocp.direct import solve_direct as solver
+    skip = {"problem", "guess", "raise_on_failure"}
+    return {k for k in inspect.signature(solver).parameters if k not in skip}
 
 
 def _solve_slices(geometry, run, warm_start, options, progress):

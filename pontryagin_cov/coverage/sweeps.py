@@ -30,15 +30,22 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+from .._checks import integer, real
 from ..ocp.problem import Circle, SliceProblem, disc_chains
 from .field import check_obstacles, field_and_radius, msa_direction
 
-__all__ = ["SliceFrame", "SweepSlice", "make_slices", "check_feasible", "connectors", "PRESETS"]
+__all__ = ["SliceFrame", "SweepSlice", "make_slices", "check_feasible", "connectors", "PRESETS",
+           "MAX_SLICES", "MAX_OBSTACLES"]
 
 logger = logging.getLogger(__name__)
 
 #: Values of ``preset``: None, or ``'report'`` (the original code's corridor and directions).
 PRESETS = (None, "report")
+
+#: Default most sweeps of one plan (`make_slices`, `plan_coverage`, ``--max-slices``).
+MAX_SLICES = 1000
+#: Default most obstacles of one plan (``max_obstacles``, ``--max-obstacles``).
+MAX_OBSTACLES = 1000
 _REPORT_LOWER_LIFT = 0.01
 
 
@@ -224,7 +231,8 @@ def check_feasible(sl, local_discs, obstacles):
 
 
 def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_speed=1.0,
-                preset=None, alternate=None, x1_bounds=True):
+                preset=None, alternate=None, x1_bounds=True, max_slices=MAX_SLICES,
+                max_obstacles=MAX_OBSTACLES):
     """The sweep slices of a field (steps 1-5 of the module notes), not solved.
 
     Parameters
@@ -247,6 +255,11 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
         (default). They are touched at both end points (``g = 0`` at ``t = 0``
         and ``tf``) and, with ``x3 > 0`` there, inactive in between; the plan
         also measures how far any path leaves the field (``field_exit``).
+    max_slices : int
+        Most sweeps accepted (default `MAX_SLICES`, 1000): a radius tiny
+        against the field is refused before any slice is built.
+    max_obstacles : int
+        Most obstacles accepted (default `MAX_OBSTACLES`, 1000).
 
     Returns
     -------
@@ -257,20 +270,25 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
     r = field_and_radius(field, radius)
     if preset not in PRESETS:
         raise ValueError(f"`preset` must be one of {PRESETS}, got {preset!r}.")
-    v = float(boundary_speed)
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"`boundary_speed` must be finite and >= 0, got {boundary_speed!r}.")
-    obstacles = check_obstacles(field, obstacles)
+    v = real("boundary_speed", boundary_speed, low=0.0)
+    w = real("w", w, low=0.0, high=1.0, low_open=True, high_open=True)
+    if theta is not None:
+        theta = real("theta", theta)
+    if alternate is not None and not isinstance(alternate, (bool, np.bool_)):
+        raise TypeError(f"`alternate` must be a bool or None, got {alternate!r}.")
+    obstacles = _check_counts(field, obstacles, max_slices, max_obstacles)
     msa = None
     if theta is None:
         msa = msa_direction(field, obstacles)
         theta = msa.theta
-    theta = float(theta)
-    if not math.isfinite(theta):
-        raise ValueError(f"`theta` must be finite, got {theta!r}.")
     if alternate is None:
         alternate = preset != "report"
     lines = _SweepLines(field, r, theta, obstacles)
+    if lines.n_sweeps > max_slices:
+        raise ValueError(
+            f"`radius` {r:g} gives {lines.n_sweeps} sweeps across this field, more than "
+            f"`max_slices` = {max_slices} (raise `max_slices`, --max-slices on the command "
+            "line, to plan it anyway).")
     lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
     slices = []
     for k in range(lines.n_sweeps):
@@ -287,6 +305,19 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
             logger.warning("%s; the slice is marked infeasible and skipped", sl.infeasible)
         slices.append(sl)
     return slices, msa
+
+
+def _check_counts(field, obstacles, max_slices, max_obstacles):
+    """The size limits, then the obstacles against the field (refused before any solve)."""
+    max_slices = integer("max_slices", max_slices, low=1)
+    max_obstacles = integer("max_obstacles", max_obstacles, low=0)
+    if obstacles is not None and hasattr(obstacles, "__len__") and \
+            len(obstacles) > max_obstacles:
+        raise ValueError(
+            f"`obstacles` holds {len(obstacles)} discs, more than `max_obstacles` = "
+            f"{max_obstacles} (raise `max_obstacles`, --max-obstacles on the command line, "
+            "to plan them anyway).")
+    return check_obstacles(field, obstacles)
 
 
 class _SweepLines:

@@ -52,17 +52,16 @@ import math
 
 import numpy as np
 
+from .._checks import real, reals
+
 __all__ = ["Circle", "SliceProblem", "Constraint", "disc_chains"]
+
+#: Farthest a disc may reach from the origin (`~pontryagin_cov._checks.MAX_MAGNITUDE`).
+_MAX_EXTENT = 2e6
 
 
 def _finite(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"`{name}` must be a number, got {value!r}.") from exc
-    if not math.isfinite(value):
-        raise ValueError(f"`{name}` must be finite, got {value!r}.")
-    return value
+    return real(name, value)
 
 
 @dataclass(frozen=True)
@@ -86,6 +85,9 @@ class Circle:
             object.__setattr__(self, name, _finite(f"Circle.{name}", getattr(self, name)))
         if self.r <= 0:
             raise ValueError(f"`Circle.r` must be positive, got {self.r!r}.")
+        if math.hypot(self.x, self.y) + self.r > _MAX_EXTENT:
+            raise ValueError(f"`Circle` ({self.x}, {self.y}, r = {self.r}) reaches beyond the "
+                             f"supported magnitude {_MAX_EXTENT:g}.")
 
     def distance(self, x1, x2):
         """Signed distance from the points ``(x1, x2)`` to the circle (negative inside)."""
@@ -146,16 +148,7 @@ class Constraint:
 
 
 def _state(name, value):
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"`{name}` must be a sequence of 4 numbers.") from exc
-    if arr.shape != (4,):
-        raise ValueError(
-            f"`{name}` must have shape (4,) = (x1, x2, x3, x4), got shape {arr.shape}."
-        )
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"`{name}` must be finite, got {arr.tolist()}.")
+    arr = np.array(reals(name, value, shape=(4,)))
     arr.setflags(write=False)
     return arr
 
@@ -222,20 +215,21 @@ class SliceProblem:
 
     Raises
     ------
+    TypeError
+        Naming the argument: a string, bool or other non-number where a number
+        is expected (never converted), obstacles that are not `Circle`.
     ValueError
         With the name of the offending argument, for any input that does not
-        define a well-posed slice.
+        define a well-posed slice, and for coordinates or speeds beyond
+        ``MAX_MAGNITUDE`` (1e6, `pontryagin_cov._checks`).
     """
 
     def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None, tf=None):
         self.x0 = _state("x0", x0)
         self.tf = None if tf is None else _final_time(tf)
         self.xf = _state("xf", xf)
-        try:
-            w = float(w)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"`w` must be a number, got {w!r}.") from exc
-        if not math.isfinite(w) or not 0.0 < w < 1.0:
+        w = real("w", w)
+        if not 0.0 < w < 1.0:
             raise ValueError(
                 f"`w` must lie in the open interval (0, 1), got {w!r}: at w = 0 "
                 "time costs nothing and tf grows without bound; at w = 1 control "
