@@ -15,7 +15,12 @@ import numbers
 
 import numpy as np
 
-__all__ = ["MAX_MAGNITUDE", "real", "reals", "integer", "options"]
+__all__ = ["MAX_MAGNITUDE", "MAX_SLICES", "MAX_OBSTACLES", "real", "reals", "integer", "options"]
+
+#: Default most sweeps of one plan (`make_slices`, `plan_coverage`, ``--max-slices``).
+MAX_SLICES = 1000
+#: Default most obstacles of one plan (``max_obstacles``, ``--max-obstacles``).
+MAX_OBSTACLES = 1000
 
 #: Largest absolute coordinate, speed or radius accepted (length and time units).
 MAX_MAGNITUDE = 1e6

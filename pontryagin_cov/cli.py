@@ -7,15 +7,24 @@ Subcommands:
 * ``compare``: the same slice by the indirect and the direct solver, side by
   side, with one figure;
 * ``derive``: print the necessary conditions (plain text, LaTeX or Markdown);
-* ``plan``: plan the coverage of a field and write plan.json, metrics.csv and
-  the figures (default: the report's Case 2).
+* ``plan``: plan the coverage of a field and write plan.json, metrics.csv,
+  timings.json and the figures (default: the report's Case 2).
 
 Each subcommand is a pair ``_add_<name>_parser(subparsers)`` /
-``_cmd_<name>(args) -> int`` registered in `COMMANDS`.
+``_cmd_<name>(args) -> int`` registered in `COMMANDS`. Every input (numbers,
+files, the output folder or figure file) is checked before any solving; a bad
+one is one line on stderr naming it and exit status 2, never a traceback
+(`EXIT_CODES`). SIGINT and SIGTERM stop the command with one line and the
+status 130 or 143; ``plan`` then leaves its output folder either as it was or
+holding the finished part of the new result, marked ``"partial"`` in
+plan.json (`_write_plan`), and never half a file.
 """
 
 import argparse
 import json
+import os
+import re
+import signal
 import sys
 import time
 import warnings
@@ -23,10 +32,57 @@ import warnings
 from .exceptions import (PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                          PontryaginCovWarning)
 
+__all__ = ["main", "EXIT_CODES", "PLAN_EXIT_CODES"]
+
 #: Exit status of ``pontryagin-cov plan`` for each plan status (2 is bad input).
 PLAN_EXIT_CODES = {PLAN_SOLVED: 0, PLAN_SLICE_FAILED: 1, PLAN_SLICE_INFEASIBLE: 3}
 
-__all__ = ["main"]
+#: Exit status of `pontryagin-cov` -> its meaning (printed by ``--help``).
+EXIT_CODES = {
+    0: "success (every slice solved)",
+    1: "some slice failed: not converged or not verified (the output says which)",
+    2: "bad input or a refused overwrite, found before any solving",
+    3: "plan: some slice is geometrically infeasible, none failed",
+    4: "internal error (a bug: please report it with the command line)",
+    130: "interrupted by SIGINT (Ctrl-C)",
+    143: "terminated by SIGTERM",
+}
+
+_FIGURE_SUFFIXES = ("png", "pdf", "svg")
+_PLAN_FIGURES = ("coverage", "cumulative", "states_controls", "costates_hamiltonian", "modes")
+_PLAN_FILES = ("plan.json", "metrics.csv", "timings.json")
+#: Most constraints `derive --obstacles` prints (SymPy takes seconds beyond it).
+MAX_DERIVE_OBSTACLES = 20
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM, so that it unwinds like Ctrl-C."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that reads ``-1e-3`` as a number and reports errors in one line."""
+
+    # argparse's own pattern misses exponents and infinities, so `--xf -1e-3 0 0 0`
+    # would read -1e-3 as an option.
+    _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                         re.IGNORECASE)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self._NUMBER
+
+    def error(self, message):
+        """Print one line naming the input and exit with status 2.
+
+        Parameters
+        ----------
+        message : str
+        """
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _exit_codes_text():
+    return "exit status:\n" + "\n".join(f"  {k:>3}  {v}" for k, v in EXIT_CODES.items())
 
 
 def _add_slice_options(p):
@@ -47,16 +103,28 @@ def _add_slice_options(p):
 def _problem_from(args):
     from .ocp.problem import Circle, SliceProblem
 
-    return SliceProblem(args.x0, args.xf, args.w, corridor=args.corridor,
-                        obstacles=[Circle(*o) for o in args.obstacle], tf=args.tf)
+    obstacles = []
+    for i, o in enumerate(args.obstacle):
+        try:
+            obstacles.append(Circle(*o))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"`--obstacle` number {i + 1} {o}: {exc}") from None
+    return SliceProblem(args.x0, args.xf, args.w, corridor=args.corridor, obstacles=obstacles,
+                        tf=args.tf)
+
+
+def _subparser(sub, name, **kwargs):
+    return sub.add_parser(name, epilog=_exit_codes_text(),
+                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
 
 
 def _add_slice_parser(sub):
-    p = sub.add_parser("slice", help="solve one slice by the indirect method")
+    p = _subparser(sub, "slice", help="solve one slice by the indirect method")
     _add_slice_options(p)
     p.add_argument("--formulation", choices=("auto", "exact", "penalty"), default="auto",
                    help="exact multi-arc extremal (auto/exact) or penalty only")
-    p.add_argument("--figure", help="save the path and the costates with their jumps here")
+    p.add_argument("--figure", help="save the path and the costates with their jumps here "
+                   "(.png, .pdf or .svg)")
     p.add_argument("--with-penalty", action="store_true",
                    help="with --figure: overlay the penalty solution (it smooths the jumps)")
 
@@ -68,10 +136,21 @@ def _print_summary(summary, keys):
         print(f"{k:<{width}}  {v:.10g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
 
 
+def _check_figure(path):
+    from ._io import check_output_file
+
+    if path is not None and path != "":
+        check_output_file("--figure", path, _FIGURE_SUFFIXES)
+
+
 def _cmd_slice(args):
+    if args.figure == "":
+        raise ValueError("`--figure` must name a file, got ''.")
+    _check_figure(args.figure)
+    problem = _problem_from(args)
     from .ocp.indirect import solve_indirect
 
-    problem = _problem_from(args)
+    args.where = "while solving"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         res = solve_indirect(problem, formulation=args.formulation)
@@ -84,6 +163,7 @@ def _cmd_slice(args):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PontryaginCovWarning)
                 penalty = solve_indirect(problem, formulation="penalty", penalty_tol=2e-3)
+        args.where = "while writing the figure (written atomically: no half file)"
         plot_costate_jumps(res, penalty, problem, args.figure)
     if args.json:
         print(json.dumps(s, indent=2))
@@ -98,7 +178,7 @@ def _cmd_slice(args):
 
 
 def _add_compare_parser(sub):
-    p = sub.add_parser("compare", help="solve one slice indirectly and directly, side by side")
+    p = _subparser(sub, "compare", help="solve one slice indirectly and directly, side by side")
     _add_slice_options(p)
     p.add_argument("--n-nodes", type=int, default=40, help="LGL nodes of the direct solve")
     p.add_argument("--figure", default="compare.png",
@@ -106,11 +186,16 @@ def _add_compare_parser(sub):
 
 
 def _cmd_compare(args):
+    from ._checks import integer
+
+    _check_figure(args.figure)
+    integer("--n-nodes", args.n_nodes, low=3, high=400)
+    problem = _problem_from(args)
+    from .ocp.crosscheck import compare_solutions
     from .ocp.direct import solve_direct
     from .ocp.indirect import solve_indirect
-    from .ocp.crosscheck import compare_solutions
 
-    problem = _problem_from(args)
+    args.where = "while solving"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         ind = solve_indirect(problem)
@@ -134,6 +219,7 @@ def _cmd_compare(args):
     if args.figure:
         from .plotting import plot_comparison
 
+        args.where = "while writing the figure (written atomically: no half file)"
         plot_comparison(ind, dct, args.figure)
         if not args.json:
             print(f"figure  {args.figure}")
@@ -141,38 +227,40 @@ def _cmd_compare(args):
 
 
 def _add_derive_parser(sub):
-    p = sub.add_parser("derive", help="print the necessary conditions")
+    p = _subparser(sub, "derive", help="print the necessary conditions")
     p.add_argument("--format", choices=("pretty", "latex", "markdown"), default="pretty",
                    help="plain text (default), LaTeX or Markdown")
     p.add_argument("--latex", action="store_true", help="same as --format latex")
     p.add_argument("--obstacles", type=int, metavar="N",
                    help="sum the penalty term over N constraints g_1..g_N "
-                        "(default: one generic constraint g)")
+                        f"(default: one generic constraint g; at most {MAX_DERIVE_OBSTACLES})")
     p.add_argument("--fixed-tf", action="store_true",
                    help="the conditions of a fixed final time (H constant) instead of a "
                         "free one (H(tf) = 0)")
 
 
 def _cmd_derive(args):
+    from ._checks import integer
     from .teaching import format_conditions
 
-    if args.obstacles is not None and args.obstacles < 0:
-        raise ValueError(f"`--obstacles` must be a non-negative integer, got {args.obstacles}.")
+    if args.obstacles is not None:
+        integer("--obstacles", args.obstacles, low=0, high=MAX_DERIVE_OBSTACLES)
     print(format_conditions("latex" if args.latex else args.format, args.obstacles,
                             fixed_tf=args.fixed_tf))
     return 0
 
 
 def _add_plan_parser(sub):
-    p = sub.add_parser(
-        "plan",
+    from ._checks import MAX_OBSTACLES, MAX_SLICES
+
+    p = _subparser(
+        sub, "plan",
         help="plan the coverage of a field (default: the report's Case 2)",
         description="Plan the coverage of a convex field: MSA sweep direction, one optimal "
         "slice per sweep (Algorithm 1), metrics and figures. Default: the report's Case 2 "
         "(10 x 10 field, r = 0.125, w = 0.5, 10 random obstacles with seed 0). Writes "
-        "plan.json, metrics.csv and the figures into --out. Exit status: 0 all slices "
-        "solved, 1 some slice failed, 2 bad input or a refused overwrite, 3 some slice "
-        "infeasible (none failed).",
+        "plan.json and metrics.csv (byte-identical for the same inputs), timings.json "
+        "(the wall times) and the figures into --out.",
     )
     p.add_argument("--field", metavar="FILE",
                    help='JSON field {"vertices": [[x, y], ...]} (default: the 10 x 10 square)')
@@ -207,10 +295,14 @@ def _add_plan_parser(sub):
     p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
                    help="turns as straight connectors (the report, default) or each solved "
                    "as its own minimum time/energy problem")
+    p.add_argument("--max-slices", type=int, default=MAX_SLICES,
+                   help=f"refuse a plan of more sweeps than this (default {MAX_SLICES})")
+    p.add_argument("--max-obstacles", type=int, default=MAX_OBSTACLES,
+                   help=f"refuse a plan of more obstacles than this (default {MAX_OBSTACLES})")
     p.add_argument("--out", default="plan-output", metavar="DIR",
                    help="output folder (default plan-output)")
     p.add_argument("--force", action="store_true", help="overwrite earlier results in --out")
-    p.add_argument("--format", dest="formats", nargs="+", choices=("png", "pdf", "svg"),
+    p.add_argument("--format", dest="formats", nargs="+", choices=_FIGURE_SUFFIXES,
                    default=["png"], help="figure formats (default png)")
 
 
@@ -227,30 +319,60 @@ def _progress_bar(k, n, res, started, stream=None):
     stream.flush()
 
 
-def _cmd_plan(args):
-    import os
+def _is_result_file(name):
+    return name in _PLAN_FILES or name.split(".")[0] in _PLAN_FIGURES
 
+
+def _check_out(args):
+    """Refuse an output folder that is not one, cannot be written, or holds results."""
+    from ._io import check_output_folder
+
+    out = check_output_folder("--out", args.out)
+    if os.path.isdir(out) and not args.force:
+        existing = [f for f in os.listdir(out) if _is_result_file(f)]
+        if existing:
+            raise ValueError(f"`--out` {out!r} already holds results "
+                             f"({', '.join(sorted(existing))}); use --force to overwrite them")
+    return out
+
+
+def _plan_inputs(args):
+    """The field and the obstacles of ``plan``, every input checked (nothing solved)."""
+    from ._checks import integer
+    from ._io import check_input_file
     from .coverage.field import Field, load_obstacles, random_obstacles
+
+    max_obstacles = integer("--max-obstacles", args.max_obstacles, low=0)
+    integer("--max-slices", args.max_slices, low=1)
+    for opt in ("field", "obstacles"):
+        if getattr(args, opt) is not None:
+            check_input_file(f"--{opt}", getattr(args, opt))
+    try:
+        field = Field.from_json(args.field) if args.field else Field.rectangle(10.0, 10.0)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"`--field` {args.field!r}: {exc}") from None
+    if args.obstacles:
+        try:
+            obstacles = load_obstacles(args.obstacles)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"`--obstacles` {args.obstacles!r}: {exc}") from None
+    else:
+        n = integer("--n-obstacles", args.n_obstacles, low=0)
+        if n > max_obstacles:
+            raise ValueError(f"`--n-obstacles` {n} is more than `--max-obstacles` = "
+                             f"{max_obstacles} (raise --max-obstacles to plan them anyway)")
+        integer("--seed", args.seed, low=0)
+        obstacles = random_obstacles(field, n, seed=args.seed)
+    return field, obstacles
+
+
+def _cmd_plan(args):
     from .coverage.planner import plan_coverage
 
-    out = args.out
-    targets = ["plan.json", "metrics.csv"]
-    if os.path.isdir(out) and not args.force:
-        existing = [f for f in os.listdir(out)
-                    if f in targets or f.split(".")[0] in ("coverage", "cumulative",
-                                                          "states_controls",
-                                                          "costates_hamiltonian")]
-        if existing:
-            print(f"pontryagin-cov plan: error: {out!r} already holds results "
-                  f"({', '.join(sorted(existing))}); use --force to overwrite them",
-                  file=sys.stderr)
-            return 2
-    field = Field.from_json(args.field) if args.field else Field.rectangle(10.0, 10.0)
-    if args.obstacles:
-        obstacles = load_obstacles(args.obstacles)
-    else:
-        obstacles = random_obstacles(field, args.n_obstacles, seed=args.seed)
+    out = _check_out(args)
+    field, obstacles = _plan_inputs(args)
     started = time.perf_counter()
+    args.where = f"while solving; nothing written, {out!r} is as it was"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         plan = plan_coverage(
@@ -258,22 +380,78 @@ def _cmd_plan(args):
             boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
             cross_check=args.cross_check, turns=args.turns, mode=args.mode,
             compare=args.mode != "report" and args.preset != "report",
+            max_slices=args.max_slices, max_obstacles=args.max_obstacles,
             progress=lambda k, n, res: _progress_bar(k, n, res, started),
         )
-    os.makedirs(out, exist_ok=True)
-    plan.to_json(os.path.join(out, "plan.json"))
-    plan.metrics_csv(os.path.join(out, "metrics.csv"))
-    files = plan.plot(out, formats=args.formats)
-    if plan.get("report_plan") is not None:
-        from .plot_complete import save_modes_figure
+    files = _write_plan(plan, out, args)
+    _print_plan(plan, out, files)
+    return PLAN_EXIT_CODES[plan.status]
 
-        files += save_modes_figure(plan, out, formats=args.formats)
 
+class _SignalsBlocked:
+    """SIGINT and SIGTERM held back (delivered on exit) while the output folder is updated."""
+
+    _SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+    def __enter__(self):
+        signal.pthread_sigmask(signal.SIG_BLOCK, self._SIGNALS)
+
+    def __exit__(self, *exc):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, self._SIGNALS)
+
+
+def _write_plan(plan, out, args):
+    """Write the plan's files into `out` through a staging folder; returns the figure paths.
+
+    Everything is written into ``out/.staging-*`` first, then moved into `out`
+    with plan.json last, signals held back meanwhile. Interrupted while
+    writing, the finished files are moved in all the same, with a plan.json
+    whose ``"partial"`` names the missing ones; results of an earlier run that
+    were not rewritten are removed, so the folder never mixes two runs.
+    """
+    from ._io import StagedFolder
+
+    names = _PLAN_FIGURES if plan.get("report_plan") is not None else _PLAN_FIGURES[:-1]
+    expected = ["metrics.csv", "timings.json"] + [
+        f"{name}.{f}" for name in names for f in args.formats]
+    earlier = [f for f in os.listdir(out) if _is_result_file(f)] if os.path.isdir(out) else []
+    args.where = f"while writing; {out!r} is as it was"
+    stage = StagedFolder(out)
+    try:
+        args.where = f"while writing into {out!r}"
+        plan.metrics_csv(stage.path("metrics.csv"))
+        plan.timings_json(stage.path("timings.json"))
+        plan.plot(stage.stage, formats=args.formats)
+        if plan.get("report_plan") is not None:
+            from .plot_complete import save_modes_figure
+
+            save_modes_figure(plan, stage.stage, formats=args.formats)
+    except KeyboardInterrupt as exc:
+        with _SignalsBlocked():
+            done = stage.finished()
+            partial = {"interrupted_by": _signal_name(exc),
+                       "missing": [f for f in expected if f not in done]}
+            plan.to_json(stage.path("plan.json"), partial=partial)
+            stage.commit(last="plan.json", remove=earlier)
+            args.where = (f"while writing; {out!r} holds the finished part, marked partial "
+                          "in plan.json")
+        raise
+    except BaseException:
+        stage.discard()
+        raise
+    with _SignalsBlocked():
+        plan.to_json(stage.path("plan.json"))
+        moved = stage.commit(last="plan.json", remove=earlier)
+        args.where = f"after writing; {out!r} holds the complete result"
+    return [os.path.join(out, f) for f in moved if f.split(".")[0] in _PLAN_FIGURES]
+
+
+def _print_plan(plan, out, files):
     print(f"{'slice':>5}  {'status':<10} {'tf':>10} {'cost':>10} {'energy':>10} "
           f"{'violation':>10} {'time/s':>8}")
     for res in plan.slices:
         state = "ok" if res.success else ("infeasible" if res.get("infeasible") else "FAILED")
-        num = lambda v: f"{v:10.5f}" if v == v else f"{'-':>10}"
+        num = lambda v: f"{v:10.5f}" if v == v else f"{'-':>10}"  # noqa: E731
         print(f"{res['index']:>5}  {state:<10} {num(res.tf)} {num(res.cost)} "
               f"{num(res.energy)} {num(res.max_violation)} {res.get('solve_time', 0.0):8.3f}")
         if not res.success:
@@ -301,8 +479,8 @@ def _cmd_plan(args):
               f"energy {tt['energy']:.10g}, cost {tt['cost']:.10g}")
     print(f"solve time         {plan.solve_time:.3f} s")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
-          f"{os.path.join(out, 'metrics.csv')} and {len(files)} figures")
-    return PLAN_EXIT_CODES[plan.status]
+          f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')} "
+          f"and {len(files)} figures")
 
 
 def _print_residue_and_price(plan, t):
@@ -332,9 +510,10 @@ COMMANDS = {
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pontryagin-cov",
         description="Optimal coverage path planning by the indirect method of optimal control.",
+        epilog=_exit_codes_text(), formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="command", required=True)
     for add, _ in COMMANDS.values():
@@ -342,16 +521,61 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    started = time.perf_counter()
+def _signal_name(exc):
+    return "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _run(args):
+    """Run the command; every failure becomes one line on stderr and its exit status."""
+    name = f"pontryagin-cov {args.command}"
     try:
-        code = COMMANDS[args.command][1](args)
-    except (ValueError, TypeError) as exc:
-        print(f"pontryagin-cov {args.command}: error: {exc}", file=sys.stderr)
+        return COMMANDS[args.command][1](args)
+    except KeyboardInterrupt as exc:
+        print(f"{name}: interrupted by {_signal_name(exc)} {args.where}", file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
+    except (ValueError, TypeError, OSError) as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
-    if args.command != "derive" and not getattr(args, "json", False):
+    except Exception as exc:  # a bug: one line, not a traceback
+        print(f"{name}: internal error: {type(exc).__name__}: {exc} (exit 4: please report "
+              "it with the command line)", file=sys.stderr)
+        return 4
+
+
+def main(argv=None):
+    """Run `pontryagin-cov` with the arguments `argv` (default: ``sys.argv[1:]``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+
+    Returns
+    -------
+    int
+        The exit status (`EXIT_CODES`).
+    """
+    previous = None
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: SIGTERM keeps its handler
+        pass
+    try:
+        args = build_parser().parse_args(argv)
+        args.where = "before solving"
+        started = time.perf_counter()
+        code = _run(args)
+    except KeyboardInterrupt as exc:  # while parsing (the parser imports lazily)
+        print(f"pontryagin-cov: interrupted by {_signal_name(exc)} before solving",
+              file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    if args.command != "derive" and not getattr(args, "json", False) and code in (0, 1, 3):
         print(f"wall time  {time.perf_counter() - started:.3f} s", file=sys.stderr)
     return code
 

@@ -196,8 +196,20 @@ class CoveragePlan(OptimizeResult):
             breaks=starts[1:-1], jumps=jumps,
             executable=bool(np.all(jumps <= 1e-9) and all(p[0] != "connector" for p in pieces)))
 
-    def to_dict(self, n_samples=101):
-        """Inputs, totals and per-slice results as plain JSON-ready data."""
+    def to_dict(self, n_samples=101, partial=None):
+        """Inputs, totals and per-slice results as plain JSON-ready data.
+
+        The same inputs give the same data, to the byte once written: timings
+        are left out (they are in `timings`).
+
+        Parameters
+        ----------
+        n_samples : int
+            Samples of each solved trajectory.
+        partial : dict, optional
+            Set when the run was cut short (the CLI on an interrupt): what is
+            missing, kept as ``"partial"`` (None, i.e. ``null``, in a complete plan).
+        """
         m = self.metrics
         slices = []
         for sl, res in zip(self.geometry, self.slices):
@@ -213,7 +225,6 @@ class CoveragePlan(OptimizeResult):
                 "energy": json_number(res.energy),
                 "max_violation": json_number(res.max_violation),
                 "max_hamiltonian": json_number(res.max_hamiltonian),
-                "solve_time": json_number(res.get("solve_time")),
                 "start": sl.start.tolist(),
                 "end": sl.end.tolist(),
                 "length": sl.length,
@@ -252,18 +263,45 @@ class CoveragePlan(OptimizeResult):
             "cross_check_disagree": list(self.cross_check_disagree),
             "cross_check_failed": list(self.get("cross_check_failed", [])),
             "field_exit": self.field_exit,
-            "solve_time": self.solve_time,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
             "turn_totals": self.get("turn_totals"),
             "price_of_completeness": self.get("price_of_completeness"),
+            "partial": partial,
             "slices": slices,
         }
 
-    def to_json(self, path, n_samples=101):
-        """Write `to_dict` as JSON to `path`, atomically. Returns the path."""
-        return atomic_write_text(path, json.dumps(self.to_dict(n_samples), indent=1,
+    def to_json(self, path, n_samples=101, partial=None):
+        """Write `to_dict` as JSON to `path`, atomically. Returns the path.
+
+        Parameters
+        ----------
+        path : str or path-like
+        n_samples : int
+            Samples of each solved trajectory.
+        partial : dict, optional
+            The mark of a run cut short (see `to_dict`).
+        """
+        return atomic_write_text(path, json.dumps(self.to_dict(n_samples, partial), indent=1,
                                                   allow_nan=True))
+
+    def timings(self):
+        """The wall times of the run (s), which differ from run to run: kept out of
+        `to_dict` and `metrics_csv` so that those are reproducible."""
+        return {"solve_time": json_number(self.solve_time),
+                "wall_time": json_number(self.get("wall_time")),
+                "slices": [{"index": int(res["index"]),
+                            "solve_time": json_number(res.get("solve_time"))}
+                           for res in self.slices]}
+
+    def timings_json(self, path):
+        """Write `timings` as JSON to `path`, atomically. Returns the path.
+
+        Parameters
+        ----------
+        path : str or path-like
+        """
+        return atomic_write_text(path, json.dumps(self.timings(), indent=1))
 
     def metrics_csv(self, path=None):
         """Per-slice numbers and cumulative curves as CSV text (written atomically to `path`)."""
@@ -272,14 +310,13 @@ class CoveragePlan(OptimizeResult):
         wr = csv.writer(buf, lineterminator="\n")
         wr.writerow(["slice", "status", "tf", "cost", "energy", "path_length", "area",
                      "cum_area", "cum_coverage_fraction", "cum_time", "cum_energy",
-                     "cum_cost", "max_violation", "solve_time"])
+                     "cum_cost", "max_violation"])
         for k, res in enumerate(self.slices):
             plen = cum["path_length"][k] - (cum["path_length"][k - 1] if k else 0.0)
             wr.writerow([k, int(res.status), json_number(res.tf), json_number(res.cost), json_number(res.energy),
                          plen, self.metrics.slice_area[k], cum["area"][k],
                          cum["coverage_fraction"][k], cum["time"][k], cum["energy"][k],
-                         cum["cost"][k], json_number(res.max_violation),
-                         json_number(res.get("solve_time"))])
+                         cum["cost"][k], json_number(res.max_violation)])
         text = buf.getvalue()
         if path is not None:
             atomic_write_text(path, text)

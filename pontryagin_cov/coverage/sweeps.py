@@ -30,7 +30,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
-from .._checks import integer, real
+from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real
 from ..ocp.problem import Circle, SliceProblem, disc_chains
 from .field import check_obstacles, field_and_radius, msa_direction
 
@@ -41,11 +41,6 @@ logger = logging.getLogger(__name__)
 
 #: Values of ``preset``: None, or ``'report'`` (the original code's corridor and directions).
 PRESETS = (None, "report")
-
-#: Default most sweeps of one plan (`make_slices`, `plan_coverage`, ``--max-slices``).
-MAX_SLICES = 1000
-#: Default most obstacles of one plan (``max_obstacles``, ``--max-obstacles``).
-MAX_OBSTACLES = 1000
 _REPORT_LOWER_LIFT = 0.01
 
 

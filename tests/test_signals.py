@@ -1,0 +1,137 @@
+"""SIGINT and SIGTERM, sent for real to a `pontryagin-cov plan` process at several moments.
+
+Each case waits for a visible moment (a progress line on stderr while solving,
+the staging folder while writing) before it signals, so no case depends on
+a sleep. The output folder must then hold either the complete earlier result,
+untouched, or the finished part of the new one with ``"partial"`` in
+plan.json, and never half a file.
+"""
+
+import glob
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+CLI = [sys.executable, "-c", "import sys; from pontryagin_cov.cli import main; sys.exit(main())"]
+SMALL = ["plan", "--n-obstacles", "0", "--radius", "2.5", "--no-cross-check"]
+# Ten cold-checked slices with obstacles: about a second of solving per slice here.
+SLOW = ["plan", "--n-obstacles", "6", "--radius", "0.5", "--cross-check", "cold"]
+
+
+def _start(args, out):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.Popen(CLI + args + ["--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env)
+
+
+def _wait_until(proc, ready, timeout=60.0):
+    """Poll until ``ready()`` holds (then True) or the process ends (then False)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if ready():
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.005)
+    raise AssertionError("the moment to signal never came")
+
+
+def _stderr_grows(proc):
+    """A reader of the child's stderr, true once the progress bar shows a finished slice."""
+    os.set_blocking(proc.stderr.fileno(), False)
+    seen = []
+
+    def ready():
+        chunk = proc.stderr.read()
+        if chunk:
+            seen.append(chunk)
+        return b"/10 slice" in b"".join(seen)
+
+    return ready, seen
+
+
+def _snapshot(folder):
+    return {f: open(os.path.join(folder, f), "rb").read() for f in sorted(os.listdir(folder))}
+
+
+def _no_half_files(folder):
+    names = os.listdir(folder)
+    assert not [n for n in names if n.startswith(".")], names  # no staging, no temporaries
+    for n in names:
+        data = open(os.path.join(folder, n), "rb").read()
+        if n.endswith(".png"):
+            assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[-8:-4] == b"IEND"
+        if n.endswith(".json"):
+            json.loads(data)
+
+
+def _finish(proc):
+    out, err = proc.communicate(timeout=60)
+    return proc.returncode, err.decode()
+
+
+def test_interrupt_while_solving_leaves_the_earlier_result(tmp_path):
+    out = tmp_path / "out"
+    first = _start(SMALL, out)
+    assert _finish(first)[0] == 0
+    before = _snapshot(out)
+    for sig, code, name in ((signal.SIGINT, 130, "SIGINT"), (signal.SIGTERM, 143, "SIGTERM")):
+        proc = _start(SLOW + ["--force"], out)
+        ready, _ = _stderr_grows(proc)
+        assert _wait_until(proc, ready)
+        os.kill(proc.pid, sig)
+        rc, err = _finish(proc)
+        lines = [ln for ln in err.replace("\r", "\n").splitlines() if "pontryagin-cov" in ln]
+        assert rc == code
+        assert lines == [f"pontryagin-cov plan: interrupted by {name} while solving; "
+                         f"nothing written, {str(out)!r} is as it was"]
+        assert "Traceback" not in err
+        assert _snapshot(out) == before
+
+
+def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
+    out = tmp_path / "out"
+    proc = _start(SMALL + ["--format", "png", "pdf", "svg"], out)
+
+    def writing():
+        return bool(glob.glob(str(out / ".staging-*" / "timings.json")))
+
+    assert _wait_until(proc, writing)
+    os.kill(proc.pid, signal.SIGTERM)
+    rc, err = _finish(proc)
+    assert rc == 143 and "Traceback" not in err
+    assert "marked partial in plan.json" in err
+    _no_half_files(out)
+    data = json.loads((out / "plan.json").read_text())
+    assert data["partial"]["interrupted_by"] == "SIGTERM"
+    missing = set(data["partial"]["missing"])
+    written = set(os.listdir(out)) - {"plan.json"}
+    assert {"metrics.csv", "timings.json"} <= written
+    assert missing and not missing & written
+    assert missing | written == {"metrics.csv", "timings.json"} | {
+        f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",
+                             "costates_hamiltonian") for f in ("png", "pdf", "svg")}
+    assert data["counts"]["solved"] == 2  # the solved part is all there
+
+
+def test_interrupt_of_a_slice_solve_is_one_line(tmp_path):
+    proc = subprocess.Popen(CLI + ["compare", "--x0", "0", "0.375", "1", "0", "--xf", "10",
+                                   "0.375", "1", "0", "--corridor", "0.125", "0.625",
+                                   "--obstacle", "5", "0.30", "0.15", "--figure",
+                                   str(tmp_path / "c.png")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(0.3)  # inside the imports or the solves: either way one line
+    os.kill(proc.pid, signal.SIGINT)
+    rc, err = _finish(proc)
+    if rc == 0:
+        pytest.skip("the comparison finished before the signal")
+    assert rc == 130 and "Traceback" not in err
+    assert err.strip().startswith("pontryagin-cov") and "interrupted by SIGINT" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not os.path.exists(tmp_path / "c.png") or \
+        (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
