@@ -349,7 +349,9 @@ def _circle(name, item):
         if not msg.startswith(f"`{name}`"):
             msg = f"`{name}`: {msg}"
         raise ValueError(msg) from None
-    except TypeError:
+    except TypeError as exc:
+        if str(exc).startswith("`Circle."):  # a circle of strings: say which entry
+            raise TypeError(f"`{name}`: {exc}") from None
         raise ValueError(
             f"`{name}` must be a Circle, a dict with x, y, r, or an (x, y, r) triple."
         ) from None
