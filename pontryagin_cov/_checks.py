@@ -15,7 +15,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["MAX_MAGNITUDE", "MAX_SLICES", "MAX_OBSTACLES", "real", "reals", "integer", "options"]
+__all__ = ["MAX_MAGNITUDE", "MAX_SLICES", "MAX_OBSTACLES", "W_MARGIN", "weight", "real", "reals", "integer", "options"]
 
 #: Default most sweeps of one plan (`make_slices`, `plan_coverage`, ``--max-slices``).
 MAX_SLICES = 1000
@@ -60,7 +60,11 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} "
                         f"{value!r}.")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the floats
+        raise ValueError(f"`{name}` (an integer of {int(value).bit_length()} bits) is beyond "
+                         "the range of floats.") from None
     if not math.isfinite(v):
         raise ValueError(f"`{name}` must be finite, got {v!r}.")
     if low is not None and (v < low or (low_open and v == low)):
@@ -109,6 +113,39 @@ def reals(name, value, shape=None, *, limit=MAX_MAGNITUDE):
         raise ValueError(f"`{name}` has an entry {float(np.max(np.abs(arr))):g} beyond the "
                          f"supported magnitude {limit:g}.")
     return arr
+
+
+#: Closest the weight ``w`` may come to 0 or 1.
+W_MARGIN = 1e-12
+
+
+def weight(w, name="w"):
+    """The time weight ``w`` as a float in ``[W_MARGIN, 1 - W_MARGIN]``.
+
+    Parameters
+    ----------
+    w : float
+        The weight of time in the running cost ``w + (1 - w)|u|^2``.
+    name : str
+        The argument's name in the messages.
+
+    Returns
+    -------
+    float
+    """
+    w = real(name, w)
+    if not 0.0 < w < 1.0:
+        raise ValueError(
+            f"`{name}` must lie in the open interval (0, 1), got {w!r}: at w = 0 "
+            "time costs nothing and tf grows without bound; at w = 1 control "
+            "is free and the problem has no minimum."
+        )
+    if min(w, 1.0 - w) < W_MARGIN:
+        raise ValueError(
+            f"`{name}` = {w!r} lies within {W_MARGIN:g} of {0 if w < 0.5 else 1}: the "
+            "closed-form guess overflows (tf grows like w^(-1/4)) or 1 - w loses its "
+            "digits; use a weight in [1e-12, 1 - 1e-12].")
+    return w
 
 
 def integer(name, value, low=None, high=None):

@@ -186,6 +186,15 @@ LIBRARY_CASES = [
     ("alternate not a bool", _plan(alternate="yes"), TypeError, "`alternate`"),
     ("random count as a string", lambda: pc.random_obstacles(pc.Field.rectangle(4, 4), "3"),
      TypeError, "`n` must be an integer"),
+    # Found by tests/test_properties.py (each was an unclear error or an overflow):
+    ("int beyond the floats", _problem(w=10**400), ValueError, "`w` (an integer of 1329 bits)"),
+    ("huge int as a width", lambda: pc.Field.rectangle(10**400, 1), ValueError, "`width`"),
+    ("huge int in a corridor", _problem(corridor=(10**400, 2)), ValueError, "`corridor[0]`"),
+    ("obstacles as a bool", _plan(obstacles=True), TypeError,
+     "`obstacles` must be a sequence of circles, got bool"),
+    ("w denormal", _plan(w=8.439209821062342e-227), ValueError, "`w` = 8.439209821062342e-227 "
+     "lies within 1e-12 of 0"),
+    ("w within 1e-12 of one", _problem(w=1 - 1e-14), ValueError, "lies within 1e-12 of 1"),
     ("random seed as a float", lambda: pc.random_obstacles(pc.Field.rectangle(4, 4), 3, 0.5),
      TypeError, "`seed` must be an integer"),
 ]

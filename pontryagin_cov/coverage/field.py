@@ -375,6 +375,9 @@ def as_obstacles(obstacles, name="obstacles"):
         return ()
     if isinstance(obstacles, (str, bytes, os.PathLike)):
         raise ValueError(f"`{name}` must be a sequence of circles; use load_obstacles(path) for a file.")
+    if isinstance(obstacles, dict) or not hasattr(obstacles, "__iter__"):
+        raise TypeError(f"`{name}` must be a sequence of circles, got "
+                        f"{type(obstacles).__name__} {obstacles!r:.60}.")
     return tuple(_circle(f"{name}[{i}]", ob) for i, ob in enumerate(obstacles))
 
 

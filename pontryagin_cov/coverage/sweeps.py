@@ -30,7 +30,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
-from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real
+from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real, weight
 from ..ocp.problem import Circle, SliceProblem, disc_chains
 from .field import check_obstacles, field_and_radius, msa_direction
 
@@ -266,7 +266,7 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
     if preset not in PRESETS:
         raise ValueError(f"`preset` must be one of {PRESETS}, got {preset!r}.")
     v = real("boundary_speed", boundary_speed, low=0.0)
-    w = real("w", w, low=0.0, high=1.0, low_open=True, high_open=True)
+    w = weight(w)
     if theta is not None:
         theta = real("theta", theta)
     if alternate is not None and not isinstance(alternate, (bool, np.bool_)):

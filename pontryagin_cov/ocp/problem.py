@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from .._checks import real, reals
+from .._checks import real, reals, weight
 
 __all__ = ["Circle", "SliceProblem", "Constraint", "disc_chains"]
 
@@ -176,8 +176,7 @@ def _interval(name, value, one_sided=False):
         raise ValueError(f"`{name}` must be a pair (lo, hi).") from exc
     ends = []
     for k, (v, open_value) in enumerate(((lo, -math.inf), (hi, math.inf))):
-        if one_sided and (v is None or (np.isscalar(v) and np.isreal(v) and np.isinf(v)
-                                        and np.sign(v) == np.sign(open_value))):
+        if one_sided and (v is None or (isinstance(v, (float, np.floating)) and v == open_value)):
             ends.append(None)
             continue
         if v is None:
@@ -228,14 +227,7 @@ class SliceProblem:
         self.x0 = _state("x0", x0)
         self.tf = None if tf is None else _final_time(tf)
         self.xf = _state("xf", xf)
-        w = real("w", w)
-        if not 0.0 < w < 1.0:
-            raise ValueError(
-                f"`w` must lie in the open interval (0, 1), got {w!r}: at w = 0 "
-                "time costs nothing and tf grows without bound; at w = 1 control "
-                "is free and the problem has no minimum."
-            )
-        self.w = w
+        self.w = weight(w)
         self.corridor = None if corridor is None else _interval("corridor", corridor, True)
         self.x1_bounds = None if x1_bounds is None else _interval("x1_bounds", x1_bounds, True)
         if isinstance(obstacles, Circle) or not isinstance(obstacles, (list, tuple)):
