@@ -521,6 +521,19 @@ def build_parser():
     return parser
 
 
+#: Library argument -> the option that sets it, for messages that name the argument.
+_OPTIONS = {"radius": "--radius", "w": "--w", "boundary_speed": "--boundary-speed",
+            "x0": "--x0", "xf": "--xf", "corridor": "--corridor", "turns": "--turns"}
+
+
+def _as_option(message):
+    """A library message that starts by naming an argument, naming its option instead."""
+    m = re.match(r"`(\w+)(\[\d+\])?`", message)
+    if m and m.group(1) in _OPTIONS:
+        return f"`{_OPTIONS[m.group(1)]}{m.group(2) or ''}`" + message[m.end():]
+    return message
+
+
 def _signal_name(exc):
     return "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
 
@@ -538,7 +551,7 @@ def _run(args):
         print(f"{name}: interrupted by {_signal_name(exc)} {args.where}", file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
     except (ValueError, TypeError, OSError) as exc:
-        print(f"{name}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
         return 2
     except Exception as exc:  # a bug: one line, not a traceback
         print(f"{name}: internal error: {type(exc).__name__}: {exc} (exit 4: please report "

@@ -23,7 +23,7 @@ def test_slice_json(capsys):
 
 def test_slice_bad_input_exit_code(capsys):
     assert main(["slice", *OBSTACLE_SLICE, "--w", "1.0"]) == 2
-    assert "`w`" in capsys.readouterr().err
+    assert "`--w` must lie in the open interval (0, 1)" in capsys.readouterr().err
 
 
 def test_compare_json_and_figure(tmp_path, capsys):
