@@ -67,6 +67,9 @@ logger = logging.getLogger(__name__)
 
 _REL_TOL = 1e-9
 
+#: Largest refused ring searched for crossing edges (the search is quadratic).
+_MAX_CROSSING_SEARCH = 2000
+
 #: Most obstacles `random_obstacles` draws (each draw is checked against the field).
 MAX_RANDOM_OBSTACLES = 100_000
 
@@ -75,19 +78,19 @@ def _as_vertices(name, vertices):
     return np.array(reals(name, vertices, shape=(-1, 2)))
 
 
-def _check_simple(name, v):
-    """Refuse a ring whose edges cross (a bow tie), naming the edges (`ring_crossings`)."""
-    if len(v) < 4:
-        return
-    hits = ring_crossings(v)
-    if hits:
-        n = len(v)
-        a, b, pt = hits[0]
-        fmt = lambda p: f"({float(p[0]):.12g}, {float(p[1]):.12g})"  # noqa: E731
-        raise ValueError(
-            f"`{name}` is self-intersecting: edge {a} ({fmt(v[a])} -> {fmt(v[(a + 1) % n])}) "
-            f"and edge {b} ({fmt(v[b])} -> {fmt(v[(b + 1) % n])}) meet at {fmt(pt)}"
-            + (f" (and {len(hits) - 1} more crossings)." if len(hits) > 1 else "."))
+def _refuse(name, ring, message):
+    """The error for a ring that is no convex polygon: its crossing edges if it has any
+    (`ring_crossings`, a bow tie), else `message`. Only refused rings pay for the search."""
+    hits = ring_crossings(ring) if 4 <= len(ring) <= _MAX_CROSSING_SEARCH else []
+    if not hits:
+        return ValueError(message)
+    n = len(ring)
+    a, b, pt = hits[0]
+    fmt = lambda p: f"({float(p[0]):.12g}, {float(p[1]):.12g})"  # noqa: E731
+    return ValueError(
+        f"`{name}` is self-intersecting: edge {a} ({fmt(ring[a])} -> {fmt(ring[(a + 1) % n])}) "
+        f"and edge {b} ({fmt(ring[b])} -> {fmt(ring[(b + 1) % n])}) meet at {fmt(pt)}"
+        + (f" (and {len(hits) - 1} more crossings)." if len(hits) > 1 else "."))
 
 
 class Field:
@@ -132,10 +135,12 @@ class Field:
             v = v[:-1]
         if len(v) < 3:
             raise ValueError(f"`vertices` must have at least 3 distinct corners, got {len(v)}.")
-        _check_simple("vertices", v)
+        ring = v
         area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
         if abs(area2) <= _REL_TOL * scale**2:
-            raise ValueError("`vertices` span no area (all corners collinear).")
+            if np.linalg.matrix_rank(v - v[0], tol=_REL_TOL * scale) < 2:
+                raise ValueError("`vertices` span no area (all corners collinear).")
+            raise _refuse("vertices", ring, "`vertices` span no area.")
         if area2 < 0:
             v = v[::-1].copy()
         # Remove collinear corners, then require a strict left turn at every corner.
@@ -149,15 +154,16 @@ class Field:
             v = v[~flat]
         if np.any(cross < -_REL_TOL * scale**2):
             bad = int(np.argmin(cross))
-            raise ValueError(
-                f"`vertices` must describe a convex polygon: the corner {v[bad].tolist()} "
-                "turns the wrong way (general fields are not supported yet)."
-            )
+            raise _refuse("vertices", ring,
+                          f"`vertices` must describe a convex polygon: the corner "
+                          f"{v[bad].tolist()} turns the wrong way (general fields are not "
+                          "supported yet).")
         # Convex turns everywhere but a winding number above one: a star polygon.
         ang = np.arctan2(e_out[:, 1], e_out[:, 0]) - np.arctan2(e_in[:, 1], e_in[:, 0])
         turning = float(np.sum(np.mod(ang + np.pi, 2 * np.pi) - np.pi))
         if abs(turning - 2 * np.pi) > 1e-6:
-            raise ValueError("`vertices` must describe a simple convex polygon (it winds more than once).")
+            raise _refuse("vertices", ring, "`vertices` must describe a simple convex polygon "
+                          "(it winds more than once).")
         v.setflags(write=False)
         self.vertices = v
         self.area = abs(area2) / 2.0
