@@ -65,3 +65,18 @@ def test_costate_jump_figure_with_penalty():
     # exact lam2 (solid) is a step of height nu * (0.45 - 0.30) / 0.15 = nu
     lam2 = ax_l.lines[2].get_ydata()
     assert lam2.max() - lam2.min() == pytest.approx(exact.arcs[1].multiplier, rel=1e-6)
+
+
+def test_an_internal_error_is_one_line_and_exit_4(tmp_path, monkeypatch, capsys):
+    from pontryagin_cov.coverage import planner
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(planner, "plan_coverage", broken)
+    assert main(["plan", "--n-obstacles", "0", "--radius", "2.5",
+                 "--out", str(tmp_path / "out")]) == 4
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["pontryagin-cov plan: internal error: ZeroDivisionError: a bug (exit 4: "
+                   "please report it with the command line)"]
+    assert not (tmp_path / "out").exists()

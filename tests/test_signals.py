@@ -95,8 +95,11 @@ def test_interrupt_while_solving_leaves_the_earlier_result(tmp_path):
 
 
 def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
+    """An earlier complete result (pdf figures), then a run with --force writing png and
+    svg, terminated among its figures: the folder holds the new part only."""
     out = tmp_path / "out"
-    proc = _start(SMALL + ["--format", "png", "pdf", "svg"], out)
+    assert _finish(_start(SMALL + ["--format", "pdf"], out))[0] == 0
+    proc = _start(SMALL + ["--force", "--format", "png", "svg"], out)
 
     def writing():
         return bool(glob.glob(str(out / ".staging-*" / "timings.json")))
@@ -115,7 +118,8 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     assert missing and not missing & written
     assert missing | written == {"metrics.csv", "timings.json"} | {
         f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",
-                             "costates_hamiltonian") for f in ("png", "pdf", "svg")}
+                             "costates_hamiltonian") for f in ("png", "svg")}
+    assert not [f for f in written if f.endswith(".pdf")]  # no figure of the earlier run
     assert data["counts"]["solved"] == 2  # the solved part is all there
 
 
