@@ -141,6 +141,9 @@ def obstacle_slices(draw):
         r = draw(st.floats(0.05, 0.3 * half))
         discs.append(pc.Circle(draw(st.floats(1.0, length - 1.0)),
                                draw(st.floats(-0.8 * half, 0.8 * half)), r))
+    if draw(st.integers(0, 2)) == 0:  # a disc across the corridor: often no passage
+        discs.append(pc.Circle(length / 2, draw(st.floats(-0.5 * half, 0.5 * half)),
+                               min(draw(st.floats(1.0, 1.8)) * half, length / 2 - 0.5)))
     bounds = (0.0, length) if draw(st.booleans()) else None
     return pc.SliceProblem([0.0, 0.0, v, 0.0], [length, 0.0, v, 0.0], draw(weight),
                            corridor=(-half, half), obstacles=discs, x1_bounds=bounds)
@@ -149,17 +152,39 @@ def obstacle_slices(draw):
 @settings(max_examples=COUNTS["obstacle"], **COMMON)
 @given(problem=obstacle_slices())
 def test_random_obstacle_slices(problem):
-    assert _solve(problem) in ("solved", "failed", "infeasible")
+    kind = _solve(problem)
+    assert kind in ("solved", "failed", "infeasible")
+    # infeasible exactly when a chain of discs walls the corridor off (status 6)
+    assert (kind == "infeasible") == bool(problem.blocking_obstacles())
+
+
+@st.composite
+def convex_fields(draw):
+    """A rectangle, or the convex hull of 3 to 7 random points (area >= 4)."""
+    if draw(st.booleans()):
+        return pc.Field.rectangle(draw(st.floats(2.0, 6.0)), draw(st.floats(2.0, 6.0)))
+    from shapely.geometry import MultiPoint
+
+    points = draw(st.lists(st.tuples(st.floats(0.0, 6.0), st.floats(0.0, 6.0)),
+                           min_size=3, max_size=7))
+    hull = MultiPoint(points).convex_hull
+    hypothesis.assume(hull.geom_type == "Polygon" and hull.area >= 4.0
+                      and hull.minimum_rotated_rectangle.length / hull.area < 3.0)
+    return pc.Field(list(hull.exterior.coords))
 
 
 @st.composite
 def fields(draw):
-    width, height = draw(st.floats(2.0, 6.0)), draw(st.floats(2.0, 6.0))
-    field = pc.Field.rectangle(width, height)
+    field = draw(convex_fields())
     radius = draw(st.floats(0.3, 0.9))
     n = draw(st.integers(0, 3))
     seed = draw(st.integers(0, 2**16))
-    obstacles = pc.random_obstacles(field, n, seed=seed, rad_scale=0.04)
+    try:
+        obstacles = pc.random_obstacles(field, n, seed=seed,
+                                        rad_scale=draw(st.sampled_from([0.04, 0.6])))
+    except ValueError as exc:  # no room for a disc in a thin field: refused, naming `n`
+        assert str(exc).startswith("`n`: could not place")
+        hypothesis.assume(False)
     theta = draw(st.none() | st.floats(0.0, math.pi, exclude_max=True))
     return field, radius, obstacles, dict(
         w=draw(weight), boundary_speed=draw(st.sampled_from([0.0, 1.0]) | st.floats(0.2, 2.0)),
@@ -172,7 +197,12 @@ def test_random_fields_report_every_slice(case):
     field, radius, obstacles, kwargs = case
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
-        plan = pc.plan_coverage(field, radius, obstacles, **kwargs)
+        try:
+            plan = pc.plan_coverage(field, radius, obstacles, **kwargs)
+        except ValueError as exc:  # a field narrower than one swath across the sweeps
+            assert str(exc).startswith("`radius`") and "too large" in str(exc)
+            OUTCOMES["field refused: radius too large"] += 1
+            return
     n = len(plan.geometry)
     assert n >= 1 and [r["index"] for r in plan.slices] == list(range(n))
     kinds = [check_reported(r) for r in plan.slices]
