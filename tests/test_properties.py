@@ -152,6 +152,7 @@ def obstacle_slices(draw):
 @settings(max_examples=COUNTS["obstacle"], **COMMON)
 @given(problem=obstacle_slices())
 def test_random_obstacle_slices(problem):
+    hypothesis.note(repr(problem))
     kind = _solve(problem)
     assert kind in ("solved", "failed", "infeasible")
     # infeasible exactly when a chain of discs walls the corridor off (status 6)
