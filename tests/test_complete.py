@@ -105,7 +105,10 @@ def test_price_of_completeness_against_the_report_plan():
     assert price["time"]["ratio"] == pytest.approx(
         plan.metrics.time / plan.report_plan.metrics.time, rel=1e-12)
     assert set(price) >= {"time", "energy", "path_length", "overlap", "residue_area"}
-    assert plan.to_dict()["price_of_completeness"] is price
+    # plan.json carries the price without its wall times, which are in timings.json
+    assert plan.to_dict()["price_of_completeness"] == {
+        k: v for k, v in price.items() if k != "solve_time"}
+    assert plan.timings()["price_of_completeness"]["solve_time"] == price["solve_time"]
 
 
 def test_reference_state_and_segments():

@@ -118,7 +118,7 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     assert missing and not missing & written
     assert missing | written == {"metrics.csv", "timings.json"} | {
         f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",
-                             "costates_hamiltonian") for f in ("png", "svg")}
+                             "costates_hamiltonian", "modes") for f in ("png", "svg")}
     assert not [f for f in written if f.endswith(".pdf")]  # no figure of the earlier run
     assert data["counts"]["solved"] == 2  # the solved part is all there
 

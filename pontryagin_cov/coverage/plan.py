@@ -85,6 +85,17 @@ def _sample_at(sl, res, t):
     return t, x, sl.frame.vector_to_field(u_loc)
 
 
+#: Entries that are wall times, kept out of the reproducible views (`CoveragePlan.timings`).
+_TIMES = ("solve_time", "wall_time")
+
+
+def _without_times(entries):
+    """A dict without its wall-time entries (None stays None)."""
+    if entries is None:
+        return None
+    return {k: v for k, v in entries.items() if k not in _TIMES}
+
+
 class CoveragePlan(OptimizeResult):
     """A coverage plan (attribute access, like `scipy.optimize.OptimizeResult`).
 
@@ -266,7 +277,7 @@ class CoveragePlan(OptimizeResult):
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
             "turn_totals": self.get("turn_totals"),
-            "price_of_completeness": self.get("price_of_completeness"),
+            "price_of_completeness": _without_times(self.get("price_of_completeness")),
             "partial": partial,
             "slices": slices,
         }
@@ -288,8 +299,11 @@ class CoveragePlan(OptimizeResult):
     def timings(self):
         """The wall times of the run (s), which differ from run to run: kept out of
         `to_dict` and `metrics_csv` so that those are reproducible."""
+        price = self.get("price_of_completeness") or {}
         return {"solve_time": json_number(self.solve_time),
                 "wall_time": json_number(self.get("wall_time")),
+                "price_of_completeness": {k: jsonable(v) for k, v in price.items()
+                                          if k in _TIMES},
                 "slices": [{"index": int(res["index"]),
                             "solve_time": json_number(res.get("solve_time"))}
                            for res in self.slices]}
