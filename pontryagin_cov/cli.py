@@ -523,7 +523,8 @@ def build_parser():
 
 #: Library argument -> the option that sets it, for messages that name the argument.
 _OPTIONS = {"radius": "--radius", "w": "--w", "boundary_speed": "--boundary-speed",
-            "x0": "--x0", "xf": "--xf", "corridor": "--corridor", "turns": "--turns"}
+            "x0": "--x0", "xf": "--xf", "corridor": "--corridor", "turns": "--turns",
+            "tf": "--tf", "mode": "--mode"}
 
 
 def _as_option(message):

@@ -117,6 +117,8 @@ CLI_CASES = [
     ("derive too many constraints", ["derive", "--obstacles", "50"], "`--obstacles` must be <= 20"),
     ("derive negative", ["derive", "--obstacles", "-2"], "`--obstacles` must be >= 0"),
     ("unknown option", ["plan", "--radious", "1"], "unrecognized arguments: --radious"),
+    ("fixed final time negative", ["slice", *SLICE, "--tf", "-1e-3"],
+     "`--tf` must be positive and finite, got -0.001"),
 ]
 
 
