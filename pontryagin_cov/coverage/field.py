@@ -48,7 +48,7 @@ from scipy.optimize import OptimizeResult
 
 from .._checks import integer, real, reals
 from ..ocp.problem import Circle
-from .decomposition import ring_crossings
+from .polygons import ring_crossings
 
 __all__ = [
     "Field",
