@@ -52,7 +52,8 @@ import numpy as np
 
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import SliceProblem
-from ..ocp.results import SliceResult
+from ..ocp.numeric import optimal_control
+from ..ocp.results import SliceResult, Trajectory
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
@@ -203,42 +204,30 @@ def sweep_segments(problem, half_widths):
     return segments
 
 
-class _Chain:
-    """``sol(t)`` of a sweep made of segments solved one after another."""
+def _chain(results, w):
+    """The `Trajectory` of a sweep made of segments solved one after another.
 
-    def __init__(self, results, w):
-        self.results = results
-        self.w = w
-        self.durations = np.array([float(r.tf) for r in results])
-        self.starts = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
-        self.tf = float(self.durations.sum())
+    Each segment's solution is a piece (``sol`` of its own time); the control
+    is each segment's own, or the optimal control law of its costates.
+    """
+    def piece(res):
+        return lambda tau: np.asarray(res.sol(tau * float(res.tf)), dtype=float)
 
-    def _index(self, t):
-        return np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0,
-                       len(self.results) - 1)
-
-    def __call__(self, t):
+    def control(t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        idx = self._index(t)
-        out = np.empty((8, t.size))
-        for k in np.unique(idx):
-            sel = idx == k
-            tk = np.clip(t[sel] - self.starts[k], 0.0, self.durations[k])
-            out[:, sel] = self.results[k].sol(tk)
-        return out
-
-    def control(self, t):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        idx = self._index(t)
+        idx = chain.piece_index(t)
         out = np.empty((2, t.size))
         for k in np.unique(idx):
             sel = idx == k
-            tk = np.clip(t[sel] - self.starts[k], 0.0, self.durations[k])
-            sol = self.results[k].sol
+            tk = np.clip(t[sel] - chain.starts[k], 0.0, chain.durations[k])
+            sol = results[k].sol
             ctrl = getattr(sol, "control", None)
-            out[:, sel] = ctrl(tk) if ctrl is not None else \
-                -np.asarray(sol(tk))[6:8] / (2.0 * (1.0 - self.w))
+            out[:, sel] = ctrl(tk) if ctrl is not None else optimal_control(sol(tk), w)
         return out
+
+    chain = Trajectory([piece(r) for r in results], [float(r.tf) for r in results],
+                       control=control)
+    return chain
 
 
 def _accepted(res):
@@ -249,7 +238,7 @@ def _combine(problem, results, windows, n_widened):
     """One `SliceResult` of the whole sweep from its segments' results."""
     from dataclasses import replace
 
-    chain = _Chain(results, problem.w)
+    chain = _chain(results, problem.w)
     t, x, u, lam, H, arcs = [], [], [], [], [], []
     for start, res in zip(chain.starts, results):
         t.append(np.asarray(res.t) + start)
