@@ -50,7 +50,8 @@ EXIT_CODES = {
 
 _FIGURE_SUFFIXES = ("png", "pdf", "svg")
 _PLAN_FIGURES = ("coverage", "cumulative", "states_controls", "costates_hamiltonian", "modes")
-_PLAN_FILES = ("plan.json", "metrics.csv", "timings.json")
+_PLAN_FILES = ("plan.json", "metrics.csv", "timings.json", "trajectory.csv", "animation.gif",
+               "animation.mp4")
 #: Most constraints `derive --obstacles` prints (SymPy takes seconds beyond it).
 MAX_DERIVE_OBSTACLES = 20
 
@@ -272,9 +273,9 @@ def _add_plan_parser(sub):
     p.add_argument("--w", type=float, default=0.5, help="time weight, 0 < w < 1 (default 0.5)")
     p.add_argument("--radius", type=float, default=0.125,
                    help="coverage radius r of the robot (default 0.125)")
-    p.add_argument("--boundary-speed", type=float, default=1.0,
+    p.add_argument("--boundary-speed", type=float, default=None,
                    help="speed along the sweep at both ends of a slice, 0 = rest to rest "
-                   "(default 1)")
+                   "(default 1; 0 with --headland 0, where a sweep must stop at the field edge)")
     p.add_argument("--method", choices=("indirect", "direct"), default="indirect",
                    help="slice solver (default indirect)")
     p.add_argument("--cross-check", dest="cross_check", choices=("warm", "cold"),
@@ -292,9 +293,23 @@ def _add_plan_parser(sub):
                    "so no band opens between sweeps, with the price against 'report' in "
                    "the summary; 'report': each sweep optimised alone (implied by "
                    "--preset report)")
-    p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
-                   help="turns as straight connectors (the report, default) or each solved "
-                   "as its own minimum time/energy problem")
+    p.add_argument("--turns", choices=("straight", "optimal"), default=None,
+                   help="each turn solved as its own minimum time/energy problem inside the "
+                   "headland and outside the discs ('optimal', the default), or straight "
+                   "connectors, which no robot can follow ('straight', the report; the "
+                   "default with --preset report)")
+    p.add_argument("--headland", type=float, default=None, metavar="H",
+                   help="width of the headland beyond the field edges that the optimal turns "
+                   "may use (default 2 r; 0: the turns stay inside the field and the sweeps "
+                   "end at rest; inf: unbounded)")
+    p.add_argument("--dt", type=float, default=0.05,
+                   help="time step of trajectory.csv and of the trajectory in plan.json "
+                   "(default 0.05)")
+    p.add_argument("--animate", action="store_true",
+                   help="also write an animation of the robot along the trajectory "
+                   "(animation.mp4 when ffmpeg is present, else animation.gif)")
+    p.add_argument("--frames", type=int, default=240,
+                   help="frames of the --animate animation (default 240, 10 s at 24 per second)")
     p.add_argument("--max-slices", type=int, default=MAX_SLICES,
                    help=f"refuse a plan of more sweeps than this (default {MAX_SLICES})")
     p.add_argument("--max-obstacles", type=int, default=MAX_OBSTACLES,
@@ -369,7 +384,12 @@ def _plan_inputs(args):
 def _cmd_plan(args):
     from .coverage.planner import plan_coverage
 
+    from ._checks import integer, real
+
     out = _check_out(args)
+    real("--dt", args.dt, low=0.0, low_open=True)
+    if args.animate:
+        integer("--frames", args.frames, low=2)
     field, obstacles = _plan_inputs(args)
     started = time.perf_counter()
     args.where = f"while solving; nothing written, {out!r} is as it was"
@@ -378,7 +398,8 @@ def _cmd_plan(args):
         plan = plan_coverage(
             field, args.radius, obstacles, w=args.w,
             boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
-            cross_check=args.cross_check, turns=args.turns, mode=args.mode,
+            cross_check=args.cross_check, turns=args.turns, headland=args.headland,
+            mode=args.mode,
             compare=args.mode != "report" and args.preset != "report",
             max_slices=args.max_slices, max_obstacles=args.max_obstacles,
             progress=lambda k, n, res: _progress_bar(k, n, res, started),
@@ -412,8 +433,12 @@ def _write_plan(plan, out, args):
     from ._io import StagedFolder
 
     names = _PLAN_FIGURES if plan.get("report_plan") is not None else _PLAN_FIGURES[:-1]
-    expected = ["metrics.csv", "timings.json"] + [
+    expected = ["metrics.csv", "timings.json", "trajectory.csv"] + [
         f"{name}.{f}" for name in names for f in args.formats]
+    if args.animate:
+        from .animation import animation_suffix
+
+        expected.append(f"animation.{animation_suffix()}")
     earlier = [f for f in os.listdir(out) if _is_result_file(f)] if os.path.isdir(out) else []
     args.where = f"while writing; {out!r} is as it was"
     stage = StagedFolder(out)
@@ -421,17 +446,22 @@ def _write_plan(plan, out, args):
         args.where = f"while writing into {out!r}"
         plan.metrics_csv(stage.path("metrics.csv"))
         plan.timings_json(stage.path("timings.json"))
+        plan.trajectory_csv(stage.path("trajectory.csv"), dt=args.dt)
         plan.plot(stage.stage, formats=args.formats)
         if plan.get("report_plan") is not None:
             from .plot_complete import save_modes_figure
 
             save_modes_figure(plan, stage.stage, formats=args.formats)
+        if args.animate:
+            from .animation import animate
+
+            animate(plan, stage.path(expected[-1]), frames=args.frames)
     except KeyboardInterrupt as exc:
         with _SignalsBlocked():
             done = stage.finished()
             partial = {"interrupted_by": _signal_name(exc),
                        "missing": [f for f in expected if f not in done]}
-            plan.to_json(stage.path("plan.json"), partial=partial)
+            plan.to_json(stage.path("plan.json"), partial=partial, dt=args.dt)
             stage.commit(last="plan.json", remove=earlier)
             args.where = (f"while writing; {out!r} holds the finished part, marked partial "
                           "in plan.json")
@@ -440,7 +470,7 @@ def _write_plan(plan, out, args):
         stage.discard()
         raise
     with _SignalsBlocked():
-        plan.to_json(stage.path("plan.json"))
+        plan.to_json(stage.path("plan.json"), dt=args.dt)
         moved = stage.commit(last="plan.json", remove=earlier)
         args.where = f"after writing; {out!r} holds the complete result"
     return [os.path.join(out, f) for f in moved if f.split(".")[0] in _PLAN_FIGURES]
@@ -474,13 +504,20 @@ def _print_plan(plan, out, files):
         print(f"{key:<18} {t[key]:.10g}")
     _print_residue_and_price(plan, t)
     if plan.get("turn_totals"):
-        tt = plan.turn_totals
-        print(f"turns (optimal)    {tt['n_solved']} solved: time {tt['time']:.10g}, "
+        tt, whole = plan.turn_totals, plan.totals()
+        head = plan.get("headland")
+        print(f"turns (optimal)    {tt['n_solved']} solved"
+              + (f", {tt['n_failed']} FAILED (straight connectors)" if tt["n_failed"] else "")
+              + f" in a headland of {head:.6g}: time {tt['time']:.10g}, "
               f"energy {tt['energy']:.10g}, cost {tt['cost']:.10g}")
+        print(f"with the turns     time {whole['time']:.10g}, energy {whole['energy']:.10g}, "
+              f"cost {whole['cost']:.10g} (the figures above are the sweeps')")
+    else:
+        print("turns              straight connectors (not executable; not counted)")
     print(f"solve time         {plan.solve_time:.3f} s")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
-          f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')} "
-          f"and {len(files)} figures")
+          f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')}, "
+          f"{os.path.join(out, 'trajectory.csv')} and {len(files)} figures")
 
 
 def _print_residue_and_price(plan, t):
@@ -524,7 +561,7 @@ def build_parser():
 #: Library argument -> the option that sets it, for messages that name the argument.
 _OPTIONS = {"radius": "--radius", "w": "--w", "boundary_speed": "--boundary-speed",
             "x0": "--x0", "xf": "--xf", "corridor": "--corridor", "turns": "--turns",
-            "tf": "--tf", "mode": "--mode"}
+            "tf": "--tf", "mode": "--mode", "headland": "--headland", "dt": "--dt"}
 
 
 def _as_option(message):

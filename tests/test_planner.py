@@ -183,7 +183,10 @@ def test_ten_obstacle_plan_every_slice_solved_or_infeasible(tmp_path):
     data = json.loads(open(path).read())
     assert set(data["totals"]) >= {"time", "energy", "cost", "area_covered",
                                    "coverage_fraction", "overlap", "path_length"}
-    assert data["totals"]["time"] == pytest.approx(m.time, rel=1e-12)
+    # the totals include the turns, the sweep-only figures beside them
+    assert data["totals"]["sweep_time"] == pytest.approx(m.time, rel=1e-12)
+    assert data["totals"]["time"] == pytest.approx(m.time + plan.turn_totals["time"], rel=1e-12)
+    assert data["totals"]["cost"] == pytest.approx(m.cost + plan.turn_totals["cost"], rel=1e-12)
     assert data["inputs"]["radius"] == 0.125 and len(data["inputs"]["obstacles"]) == 10
     assert len(data["slices"]) == 40
     s0 = data["slices"][0]
@@ -231,7 +234,9 @@ def test_cli_plan_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
     assert main(args) == 0
     data = json.loads((out / "plan.json").read_text())
     T = free_sweep_time(10.0, 1.0, 0.5)
-    assert data["totals"]["time"] == pytest.approx(2 * T, rel=1e-9)
+    assert data["totals"]["sweep_time"] == pytest.approx(2 * T, rel=1e-9)
+    assert data["totals"]["time"] == pytest.approx(2 * T + data["turn_totals"]["time"],
+                                                   rel=1e-12)
     assert data["totals"]["coverage_fraction"] == pytest.approx(1.0, abs=1e-6)
     assert data["counts"] == {"slices": 2, "solved": 2, "failed": 0, "infeasible": 0,
                               "turns": 1}
@@ -254,7 +259,7 @@ def test_optimal_turns_closed_form():
 
     with no_package_warning():
         plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, w=0.5, turns="optimal",
-                             cross_check=False)
+                             headland=math.inf, cross_check=False)
     assert len(plan.turns) == len(plan.slices) - 1 == 3
     T = 3 / np.sqrt(2)
     J = 0.5 * T + 0.5 * (4 / T + 0.75 / T**3)

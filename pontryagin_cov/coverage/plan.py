@@ -20,27 +20,43 @@ def _sample(sl, res, n):
 
 
 def _pieces(plan):
-    """``[(kind, index, duration, evaluate)]`` of a plan in order; ``evaluate(t)`` -> ``(x (4, m), u (2, m))``."""
+    """``[(kind, index, duration, evaluate)]`` of a plan in order; ``evaluate(t)`` -> ``(x (4, m), u (2, m))``.
+
+    Any ``kind`` is carried through to `CoveragePlan.trajectory` as it is
+    (``'sweep'``, ``'turn'``, ``'connector'`` here; a new kind of piece, such
+    as a repair pass or a transfer between cells, enters the same list).
+    """
     solved = [(k, sl, res) for k, (sl, res) in enumerate(zip(plan.geometry, plan.slices))
               if res.success]
-    turns = plan.get("turns") or []
+    turns = {tuple(t["after"]): t for t in plan.get("turns") or []
+             if t is not None and t.get("after") is not None}
     out = []
     for n, (k, sl, res) in enumerate(solved):
         # a complete-mode sweep with windows is a chain of segments, and its
         # control may jump at their waypoints: each segment is a piece
         for part in res.get("segments") or [res]:
-            out.append(("sweep", k, float(part.tf), _sweep_states(sl, part)))
+            out.append(("sweep", k, float(part.tf), _sweep_states(sl, part), _knots(part)))
         if n + 1 == len(solved):
             break
-        turn = turns[k] if k < len(turns) and solved[n + 1][0] == k + 1 else None
-        if turn is not None and turn.success:
-            out.append(("turn", k, float(turn.tf), _turn_states(turn, plan.w)))
+        turn = turns.get(("sweep", k))
+        if turn is not None and turn.success and tuple(turn["before"]) == ("sweep",
+                                                                            solved[n + 1][0]):
+            out.append(("turn", k, float(turn.tf), _turn_states(turn, plan.w), _knots(turn)))
         else:
             nxt_sl, nxt = solved[n + 1][1:]
             a = _sweep_states(sl, res)(np.array([float(res.tf)]))[0][:, 0]
             b = _sweep_states(nxt_sl, nxt)(np.array([0.0]))[0][:, 0]
-            out.append(("connector", k) + _connector(a, b))
+            out.append(("connector", k) + _connector(a, b) + ((),))
     return out
+
+
+def _knots(res):
+    """The junction times inside a solved piece (touch points, ends of boundary arcs),
+    where its control's slope may change: between them the control is linear in t."""
+    tf = float(res.tf)
+    times = {float(t) for a in res.get("arcs") or [] if a.kind != "free"
+             for t in (a.t_start, a.t_end)}
+    return tuple(sorted(t for t in times if 0.0 < t < tf))
 
 
 def _sweep_states(sl, res):
@@ -52,11 +68,17 @@ def _sweep_states(sl, res):
 
 
 def _turn_states(res, w):
-    """A turn's field-frame states and controls (the turn is solved in the field frame)."""
+    """A turn's field-frame states and controls (the turn is solved in its own frame)."""
+    frame = res.get("frame")
+
     def evaluate(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         y = np.asarray(res.sol(t), dtype=float)
         control = getattr(res.sol, "control", None)
-        return y[:4], (control(t) if control is not None else optimal_control(y, w))
+        u = control(t) if control is not None else optimal_control(y, w)
+        if frame is None:
+            return y[:4], u
+        return frame.state_to_field(y[:4]), frame.vector_to_field(u)
     return evaluate
 
 
@@ -94,6 +116,19 @@ def _without_times(entries):
     if entries is None:
         return None
     return {k: v for k, v in entries.items() if k not in _TIMES}
+
+
+def _turn_entry(res):
+    """One turn's record in `CoveragePlan.to_dict`."""
+    return {"after": list(res.get("after") or ()), "before": list(res.get("before") or ()),
+            "status": int(res.status), "success": bool(res.success), "message": res.message,
+            "method": res.get("method"), "tf": json_number(res.tf),
+            "cost": json_number(res.cost), "energy": json_number(res.energy),
+            "max_violation": json_number(res.max_violation),
+            "headland_excess": json_number(res.get("headland_excess")),
+            "arcs": [{"kind": a.kind, "t_start": a.t_start, "t_end": a.t_end,
+                      "constraint": a.constraint, "multiplier": json_number(a.multiplier)}
+                     for a in res.get("arcs") or []]}
 
 
 class CoveragePlan(OptimizeResult):
@@ -152,9 +187,12 @@ class CoveragePlan(OptimizeResult):
         Parameters
         ----------
         dt : float, optional
-            Sample spacing of one uniform time grid over the whole plan. Default:
-            ``samples`` points on every piece, its ends included, so that a
-            piece boundary appears twice (its left and right limits).
+            Sample spacing of one uniform time grid over the whole plan, to
+            which the breaks (twice each: their left and right limits) and
+            the junctions inside the pieces (touch points, ends of boundary
+            arcs) are added, so that the control of an exact extremal is
+            linear between consecutive samples. Default: ``samples`` points on
+            every piece, its ends and junctions included.
         samples : int
             Points per piece when ``dt`` is None (at least 2).
 
@@ -167,29 +205,33 @@ class CoveragePlan(OptimizeResult):
             ``turns='optimal'``) or ``'connector'`` (a straight connector at
             constant speed, which no robot can follow: its velocity jumps at
             both ends); ``index`` (m,), the sweep's index, or for a turn or
-            connector the index of the sweep it leaves; ``breaks``, the
-            times where one piece ends and the next begins (the waypoints of a
-            complete-mode sweep's windows included: its control may jump
-            there); ``jumps``, the
-            largest state difference ``|x(t+) - x(t-)|`` at each break;
+            connector the index of the sweep it leaves; ``pieces``, a list of
+            ``(kind, index, t_start, t_end)``; ``breaks``, the times where one
+            piece ends and the next begins (the waypoints of a complete-mode
+            sweep's windows included), the only places where the control may
+            jump; ``jumps``, the largest state difference ``|x(t+) - x(t-)|``
+            at each break; ``control_jumps``, ``|u(t+) - u(t-)|`` there;
             ``executable``, whether the state is continuous to 1e-9 at every
-            break and no piece is a connector. The control may jump at a
-            break.
+            break and no piece is a connector; ``time``, ``energy``
+            (``int |u|^2 dt``) and ``cost`` of the executable pieces (sweeps
+            and turns).
         """
-        if dt is not None and not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        if dt is not None and not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
+                                   and math.isfinite(dt) and dt > 0):
             raise ValueError(f"`dt` must be a positive number, got {dt!r}.")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
             raise ValueError(f"`samples` must be an integer >= 2, got {samples!r}.")
         pieces = _pieces(self)
         starts = np.concatenate([[0.0], np.cumsum([p[2] for p in pieces])])
         ts, xs, us, kinds, idx = [], [], [], [], []
-        for (kind, k, duration, evaluate), t0, t1 in zip(pieces, starts[:-1], starts[1:]):
+        for (kind, k, duration, evaluate, knots), t0, t1 in zip(pieces, starts[:-1],
+                                                                 starts[1:]):
             if dt is None:
                 local = np.linspace(0.0, duration, samples)
             else:
-                grid = np.arange(np.ceil(t0 / dt), np.floor(t1 / dt) + 1) * dt
-                local = np.clip(grid[(grid >= t0) & ((grid < t1) | (t1 == starts[-1]))] - t0,
-                                0.0, duration)
+                grid = np.arange(np.ceil(t0 / dt), np.floor(t1 / dt) + 1) * dt - t0
+                local = grid[(grid > 0.0) & (grid < duration)]
+            local = np.unique(np.concatenate([[0.0, duration], local, knots]))
             x, u = evaluate(local)
             ts.append(t0 + local)
             xs.append(x)
@@ -199,15 +241,60 @@ class CoveragePlan(OptimizeResult):
         ends = [p[3](np.array([0.0, p[2]])) for p in pieces]
         jumps = np.array([float(np.max(np.abs(a[0][:, 1] - b[0][:, 0])))
                           for a, b in zip(ends[:-1], ends[1:])])
+        control_jumps = np.array([float(np.hypot(*(a[1][:, 1] - b[1][:, 0])))
+                                  for a, b in zip(ends[:-1], ends[1:])])
         x = np.hstack(xs) if xs else np.zeros((4, 0))
         u = np.hstack(us) if us else np.zeros((2, 0))
+        totals = self.totals()
         return OptimizeResult(
             t=np.concatenate(ts) if ts else np.zeros(0), x=x[0], y=x[1], vx=x[2], vy=x[3],
             ux=u[0], uy=u[1], kind=np.array(kinds), index=np.array(idx, dtype=int),
-            breaks=starts[1:-1], jumps=jumps,
-            executable=bool(np.all(jumps <= 1e-9) and all(p[0] != "connector" for p in pieces)))
+            pieces=[(p[0], int(p[1]), float(a), float(b))
+                    for p, a, b in zip(pieces, starts[:-1], starts[1:])],
+            breaks=starts[1:-1], jumps=jumps, control_jumps=control_jumps,
+            executable=bool(np.all(jumps <= 1e-9) and all(p[0] != "connector" for p in pieces)),
+            time=totals["time"], energy=totals["energy"], cost=totals["cost"])
 
-    def to_dict(self, n_samples=101, partial=None):
+    def totals(self):
+        """The metrics' totals with the turns included: ``time``, ``energy`` and
+        ``cost`` of the sweeps and the optimal turns together, the sweep-only
+        figures beside them (``sweep_time``, ``sweep_energy``, ``sweep_cost``,
+        the report's), and the turns' (``turn_time``, ...; 0 with straight
+        connectors, which are not solved and count nothing)."""
+        out = dict(self.metrics.totals())
+        tt = self.get("turn_totals") or {}
+        for key in ("time", "energy", "cost"):
+            out[f"sweep_{key}"] = out[key]
+            out[f"turn_{key}"] = float(tt.get(key, 0.0))
+            out[key] = out[key] + out[f"turn_{key}"]
+        return out
+
+    def trajectory_csv(self, path=None, dt=0.05):
+        """`trajectory` sampled at ``dt`` as CSV text (written atomically to `path`):
+        columns ``t, x, y, vx, vy, ux, uy, kind, index``, one row per sample (a
+        break appears twice, its left and right limits)."""
+        tr = self.trajectory(dt=dt)
+        buf = io.StringIO()
+        wr = csv.writer(buf, lineterminator="\n")
+        wr.writerow(["t", "x", "y", "vx", "vy", "ux", "uy", "kind", "index"])
+        cols = [tr.t, tr.x, tr.y, tr.vx, tr.vy, tr.ux, tr.uy]
+        for i in range(tr.t.size):
+            wr.writerow([repr(float(c[i])) for c in cols] + [tr.kind[i], int(tr.index[i])])
+        text = buf.getvalue()
+        if path is not None:
+            atomic_write_text(path, text)
+        return text
+
+    def _trajectory_dict(self, dt):
+        """The trajectory as plain data for `to_dict`."""
+        tr = self.trajectory(dt=dt)
+        return {"dt": dt, "executable": tr.executable,
+                "pieces": [list(p) for p in tr.pieces], "breaks": tr.breaks.tolist(),
+                "jumps": tr.jumps.tolist(), "control_jumps": tr.control_jumps.tolist(),
+                **{k: tr[k].tolist() for k in ("t", "x", "y", "vx", "vy", "ux", "uy",
+                                               "kind", "index")}}
+
+    def to_dict(self, n_samples=101, partial=None, dt=None):
         """Inputs, totals and per-slice results as plain JSON-ready data.
 
         The same inputs give the same data, to the byte once written: timings
@@ -220,6 +307,9 @@ class CoveragePlan(OptimizeResult):
         partial : dict, optional
             Set when the run was cut short (the CLI on an interrupt): what is
             missing, kept as ``"partial"`` (None, i.e. ``null``, in a complete plan).
+        dt : float, optional
+            Sample spacing of the whole trajectory (`trajectory`), kept as
+            ``"trajectory"``; None: not included.
         """
         m = self.metrics
         slices = []
@@ -265,7 +355,7 @@ class CoveragePlan(OptimizeResult):
             },
             "sweep_direction_deg": math.degrees(self.theta),
             "msa_ties_deg": None if self.msa is None else np.degrees(self.msa.ties).tolist(),
-            "totals": m.totals(),
+            "totals": self.totals(),
             "counts": {"slices": len(self.slices), "solved": self.n_solved,
                        "failed": self.n_failed, "infeasible": self.n_infeasible,
                        "turns": m.n_turns},
@@ -276,13 +366,17 @@ class CoveragePlan(OptimizeResult):
             "field_exit": self.field_exit,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
-            "turn_totals": self.get("turn_totals"),
+            "turns": self.get("turn_mode"),
+            "headland": json_number(self.get("headland")),
+            "turn_totals": _without_times(self.get("turn_totals")),
+            "turn_results": [_turn_entry(t) for t in self.get("turns") or []],
+            "trajectory": None if dt is None else self._trajectory_dict(dt),
             "price_of_completeness": _without_times(self.get("price_of_completeness")),
             "partial": partial,
             "slices": slices,
         }
 
-    def to_json(self, path, n_samples=101, partial=None):
+    def to_json(self, path, n_samples=101, partial=None, dt=None):
         """Write `to_dict` as JSON to `path`, atomically. Returns the path.
 
         Parameters
@@ -292,15 +386,19 @@ class CoveragePlan(OptimizeResult):
             Samples of each solved trajectory.
         partial : dict, optional
             The mark of a run cut short (see `to_dict`).
+        dt : float, optional
+            Sample spacing of the trajectory kept in the file (see `to_dict`).
         """
-        return atomic_write_text(path, json.dumps(self.to_dict(n_samples, partial), indent=1,
-                                                  allow_nan=True))
+        return atomic_write_text(path, json.dumps(self.to_dict(n_samples, partial, dt),
+                                                  indent=1, allow_nan=True))
 
     def timings(self):
         """The wall times of the run (s), which differ from run to run: kept out of
         `to_dict` and `metrics_csv` so that those are reproducible."""
         price = self.get("price_of_completeness") or {}
+        turns = self.get("turn_totals") or {}
         return {"solve_time": json_number(self.solve_time),
+                "turns_solve_time": json_number(turns.get("solve_time")),
                 "wall_time": json_number(self.get("wall_time")),
                 "price_of_completeness": {k: jsonable(v) for k, v in price.items()
                                           if k in _TIMES},

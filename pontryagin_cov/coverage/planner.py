@@ -4,10 +4,12 @@
    sweep lines, one `SliceProblem` per sweep, infeasible ones marked);
 2. each slice solved (`_solve_slices`), seeded as ``warm_start`` says, by the
    slice solver that ``method`` and ``cross_check`` name (`_solver`);
-3. the turns between sweeps: straight connectors, as in the report, or
-   (``turns='optimal'``, alternating sweeps only) each solved as its own
-   minimum time/energy problem between the two sweeps' end states
-   (`~pontryagin_cov.coverage.turns.optimal_turns`);
+3. the turns between consecutive pieces (``turns='optimal'``, the default
+   with alternating sweeps): each solved as its own minimum time/energy
+   problem between the two pieces' end states, constrained to a headland of
+   width ``headland`` beyond the field edges and outside the discs
+   (`~pontryagin_cov.coverage.turns`); or straight connectors, as in the
+   report (``turns='straight'``: not executable, the velocity jumps);
 4. the metrics (`~pontryagin_cov.coverage.metrics.coverage_metrics`) and the
    plan's own status (`_plan_status`), into a
    `~pontryagin_cov.coverage.plan.CoveragePlan`.
@@ -52,11 +54,18 @@ _METHODS = ("indirect", "direct")
 WARM_STARTS = (None, "analytic", "direct", "previous", "auto")
 TURNS = ("straight", "optimal")
 
+#: Default headland width, in coverage radii: one swath (``2r``) beyond the
+#: field edge. Measured on Case 2 (the README, "Turns"): the turns between
+#: the report's speed-1 sweeps touch its edge (the constraint is active) and
+#: cost 27 % more than unconstrained ones, while a width ``r`` doubles their
+#: cost and their planning time is five times as long.
+HEADLAND_RADII = 2.0
 
-def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, preset=None,
+
+def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, preset=None,
                   method="indirect", cross_check=None, warm_start=None, theta=None,
                   alternate=None, include_connectors=False, solver_options=None,
-                  progress=None, x1_bounds=True, turns="straight", mode=None,
+                  progress=None, x1_bounds=True, turns=None, headland=None, mode=None,
                   compare=False, max_slices=MAX_SLICES, max_obstacles=MAX_OBSTACLES):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
@@ -69,8 +78,15 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         Circular obstacles inside the field.
     w : float
         Time weight of the running cost ``w + (1 - w)|u|^2``, ``0 < w < 1``.
-    boundary_speed : float
+    boundary_speed : float, optional
         Speed along the sweep at both ends of every slice (0: rest to rest).
+        Default 1 (the report's), or 0 when the turns are optimal and
+        ``headland=0``: a sweep that reaches the field edge moving outwards
+        cannot turn without leaving the field, so with no headland the
+        sweeps end at rest (their normal speed at the edge must be 0, and the
+        sweep meets the edge at an angle) and each turn is a rest-to-rest move
+        inside the field; a positive ``boundary_speed`` with ``headland=0``
+        is refused.
     preset : {None, 'report'}
         ``'report'``: the original code's corridor (lower edge ``y_k - 2r + 0.01``)
         and every sweep solved in the same direction.
@@ -106,13 +122,23 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         ``progress(k, n, result)`` after each slice (the CLI's progress bar).
     x1_bounds : bool
         Bound ``x1`` by the sweep's ends (see `make_slices`).
-    turns : {'straight', 'optimal'}
-        ``'straight'``: turns are straight connectors at the field edge, counted
-        but not optimised (the report). ``'optimal'``: each turn is solved as
-        its own minimum time/energy problem between the two sweeps' end states
-        (`~pontryagin_cov.coverage.turns.optimal_turns`); ``plan.turns`` holds the results, the connectors
-        become the turn paths, and ``plan.turn_totals`` their time, energy and
-        cost (kept apart from the sweeps' totals).
+    turns : {'optimal', 'straight'}, optional
+        ``'optimal'`` (the default with alternating sweeps): each turn between
+        consecutive pieces is solved as its own minimum time/energy problem
+        between the end state of one and the start state of the next, inside
+        the headland and outside the discs
+        (`~pontryagin_cov.coverage.turns`); ``plan.turns`` holds the
+        results, the connectors become the turn paths, ``plan.turn_totals``
+        their time, energy and cost, and `CoveragePlan.totals` the whole
+        plan's with the sweep-only figures beside them. ``'straight'`` (the
+        default under ``preset='report'``): straight connectors at the field
+        edge, as in the report, counted but not optimised, and not executable
+        (the velocity jumps at both ends).
+    headland : float, optional
+        Width ``h >= 0`` of the headland beyond the field edges that the
+        optimal turns may use (``math.inf``: unbounded). Default ``2 r``
+        (`HEADLAND_RADII`). ``0`` keeps the turns inside the field (the
+        sweeps then end at rest: see ``boundary_speed``).
     mode : {'complete', 'report'}, optional
         ``'complete'`` (the default): each detour around a disc is kept inside
         a window around the disc, so no band opens between sweeps
@@ -146,8 +172,12 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     (2, 1.0)
     """
     wall0 = time.perf_counter()
+    if turns is None:
+        turns = "straight" if (alternate is False or (alternate is None and preset == "report")) \
+            else "optimal"
     solver_options = _check_options(method, warm_start, turns, alternate, preset,
                                     solver_options, progress)
+    headland, boundary_speed = _headland(headland, boundary_speed, turns, field, radius)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
     geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
@@ -172,8 +202,14 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
     connectors = straight_connectors(geometry, alternate)
     turn_results, turn_totals = [], None
     if turns == "optimal":
-        turn_results, connectors = optimal_turns(geometry, w, connectors)
+        t0 = time.perf_counter()
+        turn_results, connectors = optimal_turns(geometry, w, field, obstacles, headland)
         turn_totals = totals_of_turns(turn_results, connectors)
+        turn_totals["solve_time"] = time.perf_counter() - t0
+        for res in turn_results:
+            if not res.success:
+                logger.warning("turn after %s %d failed (status %d): %s", *res.after,
+                               res.status, res.message)
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -192,7 +228,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
         cross_check=cc_mode, warm_start=warm_start, alternate=bool(alternate),
         solve_time=solve_time, field_exit=max(max(exits, default=0.0), 0.0), **checks,
         turns=turn_results, turn_totals=turn_totals, wall_time=time.perf_counter() - wall0,
-        mode=mode,
+        mode=mode, turn_mode=turns, headland=headland,
     )
     if compare and mode == "complete":
         from .complete import price_of_completeness
@@ -202,11 +238,34 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=1.0, pre
                                warm_start=warm_start, theta=theta, alternate=alternate,
                                include_connectors=include_connectors,
                                solver_options=solver_options, x1_bounds=x1_bounds,
-                               turns=turns, mode="report", max_slices=max_slices,
+                               turns=turns, headland=headland, mode="report",
+                               max_slices=max_slices,
                                max_obstacles=max_obstacles)
         plan["report_plan"] = report
         plan["price_of_completeness"] = price_of_completeness(plan, report)
     return plan
+
+
+def _headland(headland, boundary_speed, turns, field, radius):
+    """The headland width and the sweeps' boundary speed (see `plan_coverage`), checked."""
+    from .._checks import real
+    from .field import field_and_radius
+
+    r = field_and_radius(field, radius)
+    if headland is None:
+        headland = HEADLAND_RADII * r
+    elif not (isinstance(headland, float) and headland == math.inf):
+        headland = real("headland", headland, low=0.0)
+    if boundary_speed is None:
+        boundary_speed = 0.0 if (turns == "optimal" and headland == 0.0) else 1.0
+    else:
+        boundary_speed = real("boundary_speed", boundary_speed, low=0.0)
+        if turns == "optimal" and headland == 0.0 and boundary_speed > 0.0:
+            raise ValueError(
+                f"`boundary_speed` {boundary_speed:g} with `headland` 0: a sweep that reaches "
+                "the field edge moving outwards cannot turn inside the field; leave "
+                "`boundary_speed` out (0, rest to rest) or give a positive `headland`.")
+    return headland, boundary_speed
 
 
 def _resolve_mode(mode, preset):
