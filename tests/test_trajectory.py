@@ -300,3 +300,31 @@ def test_animation_renders_a_few_frames(turned, tmp_path):
         animate(turned, tmp_path / "a.avi", frames=3)
     with pytest.raises(ValueError, match="`frames`"):
         animate(turned, tmp_path / "b.gif", frames=1)
+
+
+def test_cli_writes_trajectory_and_animation(tmp_path, capsys):
+    import json
+
+    from pontryagin_cov.cli import main
+
+    out = tmp_path / "out"
+    args = ["plan", "--n-obstacles", "0", "--radius", "2.5", "--no-cross-check",
+            "--out", str(out), "--dt", "0.1"]
+    assert main(args + ["--animate", "--frames", "3"]) == 0
+    summary = capsys.readouterr().out
+    assert "with the turns" in summary and "headland of 5" in summary
+    data = json.loads((out / "plan.json").read_text())
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert rows[0] == "t,x,y,vx,vy,ux,uy,kind,index"
+    assert len(rows) - 1 == len(data["trajectory"]["t"])
+    assert [float(r.split(",")[0]) for r in rows[1:]] == data["trajectory"]["t"]
+    assert data["trajectory"]["executable"] and data["turns"] == "optimal"
+    assert data["headland"] == 5.0 and len(data["turn_results"]) == 1
+    assert data["totals"]["time"] == pytest.approx(
+        data["totals"]["sweep_time"] + data["turn_results"][0]["tf"], rel=1e-12)
+    assert data["trajectory"]["t"][-1] == pytest.approx(data["totals"]["time"], rel=1e-12)
+    assert (out / "animation.gif").read_bytes()[:6] == b"GIF89a"
+    for bad, name in ((["--headland", "-1"], "--headland"), (["--dt", "0"], "--dt"),
+                      (["--animate", "--frames", "1"], "--frames")):
+        assert main(args + ["--force"] + bad) == 2
+        assert f"`{name}`" in capsys.readouterr().err
