@@ -282,8 +282,6 @@ def test_turns_argument_is_validated():
 
     with pytest.raises(ValueError, match="`turns`"):
         plan_coverage(Field.rectangle(4, 4), 1.0, turns="smooth")
-    with pytest.raises(ValueError, match="alternating"):
-        plan_coverage(Field.rectangle(4, 4), 1.0, turns="optimal", preset="report")
 
 
 def test_barely_overlapping_discs_block_the_corridor():

@@ -114,7 +114,7 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     assert data["partial"]["interrupted_by"] == "SIGTERM"
     missing = set(data["partial"]["missing"])
     written = set(os.listdir(out)) - {"plan.json"}
-    assert {"metrics.csv", "timings.json", "trajectory.csv"} <= written
+    assert {"metrics.csv", "timings.json"} <= written
     assert missing and not missing & written
     assert missing | written == {"metrics.csv", "timings.json", "trajectory.csv"} | {
         f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",

@@ -328,3 +328,20 @@ def test_cli_writes_trajectory_and_animation(tmp_path, capsys):
                       (["--animate", "--frames", "1"], "--frames")):
         assert main(args + ["--force"] + bad) == 2
         assert f"`{name}`" in capsys.readouterr().err
+
+
+def test_turns_between_sweeps_in_the_same_direction_cross_the_field():
+    """preset 'report': every sweep runs along +x, so each turn goes from the right
+    edge back to the left one; it turns in the headland at both ends."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plan = pc.plan_coverage(FIELD, R, preset="report", turns="optimal")
+    tr = plan.trajectory()
+    assert tr.executable and np.max(tr.jumps) <= 1e-9
+    for res in plan.turns:
+        assert res.success and res.headland_excess <= 1e-9
+        touches = [a for a in res.arcs if a.kind == "touch"]
+        assert {a.constraint for a in touches} == {"corridor hi", "corridor lo"}
+        # at its touch points the turn is on the headland's edge, 2r beyond the field
+        x = res.frame.to_field(res.sol(np.array([a.t_start for a in touches]))[:2])[0]
+        np.testing.assert_allclose(sorted(x), [-2 * R, 4 + 2 * R], atol=1e-9)

@@ -126,7 +126,9 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         ``'optimal'`` (the default with alternating sweeps): each turn between
         consecutive pieces is solved as its own minimum time/energy problem
         between the end state of one and the start state of the next, inside
-        the headland and outside the discs
+        the headland and outside the discs (with every sweep in the same
+        direction, ``preset='report'``, a turn crosses the field back, past
+        the discs, and turns in the headland at both ends)
         (`~pontryagin_cov.coverage.turns`); ``plan.turns`` holds the
         results, the connectors become the turn paths, ``plan.turn_totals``
         their time, energy and cost, and `CoveragePlan.totals` the whole
@@ -289,12 +291,6 @@ def _check_options(method, warm_start, turns, alternate, preset, solver_options,
         raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
     if turns not in TURNS:
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {turns!r}.")
-    if turns == "optimal" and (alternate is False or (alternate is None and preset == "report")):
-        raise ValueError(
-            "`turns`='optimal' needs alternating sweeps: with every sweep in the same "
-            "direction (preset 'report') the move from one sweep's end to the next one's "
-            "start crosses the field, which is no turn."
-        )
     if isinstance(warm_start, bool) or warm_start not in WARM_STARTS:
         raise ValueError(f"`warm_start` must be one of {WARM_STARTS}, got {warm_start!r}.")
     if progress is not None and not callable(progress):
