@@ -171,6 +171,8 @@ def test_default_plan_case_2_is_one_continuous_trajectory():
         plan = pc.plan_coverage(field, R, pc.random_obstacles(field, 10, seed=0))
     assert plan.success and len(plan.turns) == 39
     assert all(res.success and res.headland_excess <= 1e-9 for res in plan.turns)
+    # away from the corners the turns are one problem in their frames, solved once
+    assert [res.edges for res in plan.turns if not res.reused] == [[0, 1], [3], [1, 2]]
     tr = plan.trajectory(dt=0.05)
     assert tr.executable and np.max(tr.jumps) <= 1e-9
     # each piece's states follow from its controls (from its first sample on);

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..exceptions import CONSTRAINT_VIOLATED
 from ..ocp.problem import Circle, SliceProblem
+from ..ocp.results import SliceResult
 from .metrics import path_length
 
 __all__ = ["TurnFrame", "turn_problem", "solve_turn", "plan_turns", "optimal_turns",
@@ -133,7 +134,7 @@ def turn_frame(field, xa, xb):
     return TurnFrame(xa[:2], np.column_stack([e, n]))
 
 
-def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None):
+def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, edges=None):
     """The turn from field state ``xa`` to ``xb`` as a `SliceProblem` in its own frame.
 
     Parameters
@@ -148,14 +149,18 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None):
         Width ``h >= 0`` beyond the field edges (``inf``: no headland).
     discs : sequence of int, optional
         Which obstacles are constraints (default: all).
+    edges : sequence of int, optional
+        Which field edges' headlands are constraints (default: all that the
+        frame can state).
 
     Returns
     -------
     frame : TurnFrame
     problem : SliceProblem
     free_edges : list of int
-        Edges whose headland is not a constraint of ``problem`` (not parallel
-        or perpendicular to the frame's axes): measured after the solve.
+        Edges whose headland is not a constraint of ``problem`` (not among
+        ``edges``, or not parallel or perpendicular to the frame's axes):
+        measured after the solve.
     """
     xa = np.asarray(xa, dtype=float)
     xb = np.asarray(xb, dtype=float)
@@ -168,7 +173,7 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None):
             m = frame.R.T @ nj            # the edge's normal in the turn frame
             c = headland + float(nj @ (vj - frame.origin))   # m . q <= c
             axis = int(np.argmax(np.abs(m)))
-            if abs(abs(m[axis]) - 1.0) > 1e-12:
+            if abs(abs(m[axis]) - 1.0) > 1e-12 or (edges is not None and j not in edges):
                 free_edges.append(j)
                 continue
             lo, hi = bounds[axis]
@@ -211,7 +216,47 @@ def _near_discs(field, obstacles, xa, xb, w):
     return out
 
 
-def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, options=None):
+def _near_edges(field, headland, xa, xb, w):
+    """The field edges whose headland the free turn comes near (within the larger of
+    its chord and its reach): the edges a turn is first solved with (`solve_turn`
+    adds any other edge the solution crosses)."""
+    from ..ocp.guess import FreeExtremal
+
+    if not math.isfinite(headland):
+        return []
+    free = FreeExtremal(xa, xb, w)
+    xy = np.column_stack([free(np.linspace(0.0, free.tf, 201))[:2], xa[:2], xb[:2]])
+    chord = float(np.hypot(*(xb[:2] - xa[:2])))
+    reach = float(np.max(np.hypot(xy[0] - xa[0], xy[1] - xa[1])))
+    n, v = _outward(field)
+    d = n @ xy - np.sum(n * v, axis=1)[:, None] - headland   # <= 0 inside the headland
+    return [int(j) for j in np.flatnonzero(np.max(d, axis=1) > -max(chord, reach, 1e-3))]
+
+
+def _edge_excess(field, headland, xy):
+    """``n_j . (p - v_j) - h`` maximised over the points, per edge (n,)."""
+    n, v = _outward(field)
+    return np.max(n @ xy - np.sum(n * v, axis=1)[:, None], axis=1) - headland
+
+
+def _same_problem(a, b, tol=1e-12):
+    """Whether two turn problems have the same data (to ``tol``, absolute)."""
+    def close(u, v):
+        if u is None or v is None:
+            return u is v
+        return all((p is None and q is None) or (p is not None and q is not None
+                                                 and abs(p - q) <= tol)
+                   for p, q in zip(u, v))
+    return (a.w == b.w and np.allclose(a.x0, b.x0, rtol=0, atol=tol)
+            and np.allclose(a.xf, b.xf, rtol=0, atol=tol)
+            and close(a.corridor, b.corridor) and close(a.x1_bounds, b.x1_bounds)
+            and len(a.obstacles) == len(b.obstacles)
+            and all(close((p.x, p.y, p.r), (q.x, q.y, q.r))
+                    for p, q in zip(a.obstacles, b.obstacles)))
+
+
+def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, options=None,
+               solved=None):
     """One turn, solved exactly by `~pontryagin_cov.ocp.indirect.solve_indirect`.
 
     Parameters
@@ -223,17 +268,23 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         it seeds the constrained solve, which verifies it like any seed.
     options : dict, optional
         Keyword options of `solve_indirect`.
+    solved : list of SliceResult, optional
+        Turns solved before (`plan_turns`): a turn whose problem has the same
+        data to 1e-12 takes that solution instead of solving it again (on a
+        rectangle the turns between sweeps are one problem in their frames).
 
     Returns
     -------
     SliceResult
         In the turn's frame, with ``frame`` (`TurnFrame`), ``problem``,
         ``headland``, ``free_edges``, ``headland_excess`` (how far the path
-        goes beyond the headland, <= 0 inside) and ``discs`` (the obstacles
-        that were constraints). A turn that enters a disc not among its
-        constraints is solved again with it (at most three times); one that
-        leaves the headland at an edge that is no constraint fails with
-        status 2 (`CONSTRAINT_VIOLATED`).
+        goes beyond the headland, <= 0 inside), ``discs`` (the obstacles
+        that were constraints) and ``edges`` (the field edges whose headland
+        was). The first solve takes the discs and the edges the free turn
+        comes near; a solution that enters another disc, or crosses the
+        headland of another edge the frame can state, is solved again with it
+        (at most three times); one that leaves the headland at an edge the
+        frame cannot state fails with status 2 (`CONSTRAINT_VIOLATED`).
     """
     from ..ocp.indirect import solve_indirect  # SymPy only when a turn is solved
 
@@ -241,26 +292,39 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
     xb = np.asarray(xb, dtype=float)
     options = dict(options or {})
     discs = _near_discs(field, obstacles, xa, xb, w)
+    edges = _near_edges(field, headland, xa, xb, w)
     for _ in range(4):
-        frame, problem, free_edges = turn_problem(xa, xb, w, field, obstacles, headland, discs)
-        if guess is not None and not (np.allclose(guess.problem.x0, problem.x0, atol=1e-6)
-                                      and np.allclose(guess.problem.xf, problem.xf, atol=1e-6)):
-            guess = None
-        res = solve_indirect(problem, guess=guess, **options)
+        frame, problem, free_edges = turn_problem(xa, xb, w, field, obstacles, headland, discs,
+                                                  edges)
+        same = next((r for r in solved or () if _same_problem(r["problem"], problem)), None)
+        if same is not None:
+            res = SliceResult(same)   # the same problem's solution, its own record
+            res["reused"] = True
+        else:
+            if guess is not None and not (
+                    np.allclose(guess["problem"].x0, problem.x0, atol=1e-6)
+                    and np.allclose(guess["problem"].xf, problem.xf, atol=1e-6)):
+                guess = None
+            res = solve_indirect(problem, guess=guess, **options)
+            res["reused"] = False
+        res["problem"] = problem
         if not res.success:
             break
         xy = frame.to_field(res.sol(_dense(res))[:2])
         missing = [i for i in range(len(obstacles)) if i not in discs and float(
             np.min(np.hypot(xy[0] - obstacles[i].x, xy[1] - obstacles[i].y))) < obstacles[i].r]
-        if not missing:
+        stateable = set(free_edges) - set(_unstateable(field, frame))
+        crossed = [j for j in stateable if _edge_excess(field, headland, xy)[j] > 0.0]
+        if not missing and not crossed:
             break
         discs = sorted(discs + missing)
+        edges = sorted(edges + crossed)
         guess = None
     res["frame"] = frame
-    res["problem"] = problem
     res["headland"] = float(headland)
     res["free_edges"] = free_edges
     res["discs"] = list(discs)
+    res["edges"] = list(edges)
     excess = (headland_excess(field, headland, frame.to_field(res.sol(_dense(res))[:2]))
               if res.get("sol") is not None and np.isfinite(res.tf) and res.tf > 0
               else math.nan)
@@ -271,6 +335,13 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         res["message"] = (f"the turn leaves the headland by {excess:.3g} at a field edge "
                           f"{free_edges} that is not a constraint of its frame")
     return res
+
+
+def _unstateable(field, frame):
+    """The edges whose normal is neither axis of the frame (no constraint of its problem)."""
+    n_all, _ = _outward(field)
+    m = np.abs(n_all @ frame.R)           # rows: |normal . e1|, |normal . e2|
+    return [j for j in range(len(n_all)) if abs(float(m[j].max()) - 1.0) > 1e-12]
 
 
 def _dense(res, n=2001):
@@ -294,20 +365,25 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
     -------
     list of SliceResult
         One turn per pair (see `solve_turn`), with ``after`` and ``before``,
-        the names of the two pieces it joins. A turn whose own closed form
-        did not seed its exact solution (the solver needed a direct or a
-        penalty seed) seeds the next turn, which is used when their end states
-        coincide in their frames: the turns between the sweeps of a rectangle
-        are all the same problem up to rounding, each still solved and
-        verified on its own. (A guess is slower than the closed form where
-        the closed form's contacts already give the structure, so only a
-        costly seed is passed on.)
+        the names of the two pieces it joins, and ``reused``: whether its
+        problem had the same data (to 1e-12) as one solved before, whose
+        solution it then takes (see `solve_turn`; each turn is still checked
+        against every disc and edge in its own place). On a rectangle the
+        turns between sweeps are one problem in their frames, except near the
+        field's corners, where another edge is near. A turn whose own closed
+        form did not seed its exact solution (the solver needed a direct or a
+        penalty seed) seeds the next one, when their end states coincide in
+        their frames (a guess is slower than the closed form where the closed
+        form's contacts already give the structure, so only a costly seed is
+        passed on).
     """
-    out, seed = [], None
+    out, seed, solved = [], None, []
     for after, before, xa, xb in ends:
-        res = solve_turn(xa, xb, w, field, obstacles, headland, guess=seed, options=options)
+        res = solve_turn(xa, xb, w, field, obstacles, headland, guess=seed, options=options,
+                         solved=solved)
         res["after"], res["before"] = tuple(after), tuple(before)
-        if res.success:
+        if res.success and not res["reused"]:
+            solved.append(res)
             seed = res if res.get("seed") not in ("free", "none", None) else None
         out.append(res)
     return out
