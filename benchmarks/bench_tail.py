@@ -3,7 +3,9 @@
 Cases come from `random_slices.random_slices` (its docstring states the
 distribution). Each is solved by `solve_indirect` in a worker process; a case
 that has not answered within ``--cap`` seconds is stopped and counted as
-"no answer". Every success is checked independently of the solver's own
+"no answer". Times are the worker's CPU time by default (``--clock cpu``:
+the machine is shared, and CPU time does not count the other jobs' share of
+it); ``--clock wall`` times and caps by the wall clock. Every success is checked independently of the solver's own
 verdict: the end states, a dense grid of 20001 points against every
 constraint (violation at most 1e-6), and ``max |H|`` at most 1e-4.
 
@@ -19,30 +21,48 @@ Run::
 import argparse
 import multiprocessing as mp
 import os
+import signal
 import time
 import warnings
 
 import numpy as np
 
 
-def _worker(conn):
+class _OverCap(Exception):
+    pass
+
+
+def _over_cap(signum, frame):
+    raise _OverCap
+
+
+def _worker(conn, clock, cap):
     from random_slices import random_slices  # noqa: F401  (same sys.path as the parent)
 
     from pontryagin_cov import solve_indirect
 
     warnings.simplefilter("ignore")
+    now = time.process_time if clock == "cpu" else time.perf_counter
+    signal.signal(signal.SIGPROF, _over_cap)
     while True:
         item = conn.recv()
         if item is None:
             return
         k, p = item
-        t0 = time.perf_counter()
+        t0 = now()
+        if clock == "cpu" and k >= 0:  # the CPU-time cap: SIGPROF after `cap` CPU seconds
+            signal.setitimer(signal.ITIMER_PROF, cap)
         try:
             res = solve_indirect(p)
+            signal.setitimer(signal.ITIMER_PROF, 0)
             out = _verdict(p, res)
+        except _OverCap:
+            out = {"kind": "no answer", "time": float(cap)}
         except Exception as exc:  # a raised exception is a finding, not a crash
             out = {"kind": "exception", "message": f"{type(exc).__name__}: {exc}"}
-        out["time"] = time.perf_counter() - t0
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
+        out["time"] = min(now() - t0, cap) if out["kind"] == "no answer" else now() - t0
         conn.send((k, out))
 
 
@@ -59,19 +79,22 @@ def _verdict(p, res):
             "violation": float(viol), "ends": float(ends), "method": res.method}
 
 
-def run(cases, cap):
+def run(cases, cap, clock="cpu"):
+    """Each case in a worker: ``{k: outcome}``. With ``clock='cpu'`` the cap is on the
+    worker's CPU time (robust to a loaded machine), with a wall-clock guard of 5x."""
     ctx = mp.get_context("spawn")
     results = {}
     parent = worker = None
+    wall_cap = cap if clock == "wall" else 5.0 * cap + 5.0
     for k, (label, p) in enumerate(cases):
         if worker is None:
             parent, child = ctx.Pipe()
-            worker = ctx.Process(target=_worker, args=(child,), daemon=True)
+            worker = ctx.Process(target=_worker, args=(child, clock, cap), daemon=True)
             worker.start()
             parent.send((-1, cases[0][1]))  # warm-up: the derivation is not a case's time
             parent.recv()
         parent.send((k, p))
-        if parent.poll(cap):
+        if parent.poll(wall_cap):
             _, out = parent.recv()
         else:
             worker.kill()
@@ -92,14 +115,16 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cap", type=float, default=10.0, help="seconds per case (default 10)")
     ap.add_argument("--slowest", type=int, default=10)
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="time and cap each case by its CPU time (default) or wall time")
     args = ap.parse_args()
     from random_slices import random_slices
 
     cases = random_slices(args.n, args.seed)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
-          f"{len(cases)} cases, seed {args.seed}, cap {args.cap:g} s")
+          f"{len(cases)} cases, seed {args.seed}, cap {args.cap:g} s of {args.clock} time")
     t0 = time.perf_counter()
-    results = run(cases, args.cap)
+    results = run(cases, args.cap, args.clock)
     wall = time.perf_counter() - t0
     kinds = {}
     for out in results.values():

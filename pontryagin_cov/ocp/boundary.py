@@ -41,8 +41,8 @@ import time
 
 import numpy as np
 import sympy as sp
-from scipy.integrate import solve_bvp
 
+from .budget import solve_bvp_within
 from .conditions import necessary_conditions
 from .results import Arc, Trajectory
 from .verify import Tolerances, build_result, dense_violation
@@ -556,8 +556,8 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     bvp.check_square()
     structure = _refine_boundary_times(problem, sol, tf, structure)
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
-    res = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
-                    tol=tol, max_nodes=max_nodes)
+    res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
+                           tol=tol, max_nodes=max_nodes)
     T = res.p[: bvp.n_arcs]
     traj = bvp.trajectory(res)
     why = []
@@ -597,6 +597,17 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
                           solve_time=time.perf_counter() - started)
     result["solve_time"] = time.perf_counter() - started
     return result
+
+
+def junction_times_valid(problem, seed, contacts):
+    """Whether the junction times `solve_boundary_arc` would start from increase strictly in (0, tf)."""
+    sol = seed.sol if hasattr(seed, "sol") and callable(seed.sol) else seed
+    tf = float(seed.tf)
+    structure = _refine_boundary_times(problem, sol, tf, arc_structure(problem, contacts))
+    times = []
+    for item in structure:
+        times += [item[2]] if item[0] == "touch" else [item[2], item[3]]
+    return bool(np.all(np.diff(np.concatenate([[0.0], times, [tf]])) > 0))
 
 
 def _arc_H(bvp, i, y):

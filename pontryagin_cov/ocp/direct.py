@@ -81,6 +81,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .._threads import blas_threads as _blas_threads
+from .budget import check_budget
 from ..exceptions import INFEASIBLE
 from .conditions import necessary_conditions
 from .contacts import guess_contacts, merge_contacts, path_contacts
@@ -166,9 +167,14 @@ def _solve_nlp(tr, z0, tol, max_iter, scale=None):
     bounds = [(lo / s, hi / s) for (lo, hi), s in zip(tr.bounds(), sc)]
     res = minimize(lambda zs: tr.cost(sc * zs), z0 / sc, jac=lambda zs: tr.cost_grad(sc * zs) * sc,
                    method="SLSQP", bounds=bounds, constraints=cons,
-                   options={"maxiter": int(max_iter), "ftol": tol})
+                   options={"maxiter": int(max_iter), "ftol": tol}, callback=_check_time)
     res.x = sc * res.x
     return res
+
+
+def _check_time(xk):
+    """SLSQP's callback: stop the enclosing solve when its time budget has run out."""
+    check_budget()
 
 
 def _dipping_points(tr, traj, depth):

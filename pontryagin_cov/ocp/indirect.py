@@ -39,6 +39,7 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 from ..exceptions import INFEASIBLE
+from . import budget
 from .conditions import necessary_conditions
 from .contacts import detect_contacts
 from .guess import free_extremal, guess_trajectory, initial_mesh
@@ -58,6 +59,12 @@ SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the 
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance
 PENALTY_MAX_NODES = 5000  # mesh limit of the penalty fallback (`_continue_penalty`)
 DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.exact_from_direct`)
+#: The direct seeds of `_Route.exact_from_direct`, cheapest first.
+DIRECT_SEEDS = ({"n_nodes": 16, "segments": 1}, {"n_nodes": 40, "segments": 1},
+                {"n_nodes": 40, "segments": "auto"})
+DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
+BOUNDARY_MAX_NODES = 2000  # mesh limit of the boundary-arc BVP (a verified one needs ~200)
+TIME_BUDGET = 8.0  # default CPU seconds of one `solve_indirect` (see `pontryagin_cov.ocp.budget`)
 
 
 def _closed_form_trajectory(problem):
@@ -67,7 +74,7 @@ def _closed_form_trajectory(problem):
 
 def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nodes=20000,
                    constraint_tol=1e-6, hamiltonian_tol=1e-6, penalty_tol=1e-4,
-                   raise_on_failure=False):
+                   time_budget=TIME_BUDGET, raise_on_failure=False):
     """Solve one slice by the indirect method.
 
     Parameters
@@ -97,6 +104,13 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
         Accepted ``max |H|``.
     penalty_tol : float
         Accepted violation of a penalty solution (its accuracy floor).
+    time_budget : float or None
+        CPU seconds (of the solving thread) the solve may take, 8 by default;
+        when they run out the solve stops and returns a failure (status 1)
+        whose message names the budget and the stage it stopped in, so that
+        a slice that cannot be answered fails fast instead of running on.
+        ``None``: no budget. Each `solve_bvp` also has a deterministic work
+        budget (`pontryagin_cov.ocp.budget`), independent of this one.
     raise_on_failure : bool
         Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning
         ``success=False``.
@@ -116,10 +130,23 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
     7.745967
     """
     _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonian_tol,
-                penalty_tol)
+                penalty_tol, time_budget)
     route = _Route(problem, tol, max_nodes, Tolerances(hamiltonian=hamiltonian_tol,
                                                        constraint=constraint_tol),
                    raise_on_failure)
+    with budget.time_budget(time_budget):
+        try:
+            return _solve_route(route, problem, guess, formulation, penalty_tol,
+                                hamiltonian_tol)
+        except budget.OutOfTime:
+            pass
+    return route.result(_closed_form_trajectory(problem), converged=False, n_nodes=0,
+                        message=f"time budget of {time_budget:g} s (CPU) ran out in the "
+                        f"{route.stage}; " + "; ".join(route.failures))
+
+
+def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_tol):
+    """The stages of `solve_indirect`, in order (see the module notes)."""
     blocking = problem.blocking_obstacles()
     if blocking:
         names = ", ".join(f"obstacle {i}" for i in blocking)
@@ -136,7 +163,7 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
         return route.result(free, converged=res.success, message=f"free extremal: {res.message}",
                             n_nodes=res.x.size)
     checked = dense_violation(problem, free, free.tf)
-    if checked[0] <= constraint_tol and formulation != "penalty":
+    if checked[0] <= route.tolerances.constraint and formulation != "penalty":
         return route.result(free, message="free extremal: no constraint active",
                             violation=checked, n_nodes=res.x.size)
     if formulation != "penalty":
@@ -152,7 +179,7 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
 
 
 def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonian_tol,
-                penalty_tol):
+                penalty_tol, time_budget):
     """Refuse bad arguments of `solve_indirect`, naming them."""
     if not isinstance(problem, SliceProblem):
         raise TypeError(f"`problem` must be a SliceProblem, got {type(problem).__name__}.")
@@ -168,6 +195,12 @@ def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonia
         raise TypeError(f"`max_nodes` must be an integer, got {max_nodes!r}.")
     if max_nodes < 41:
         raise ValueError(f"`max_nodes` must be at least 41 (the initial mesh), got {max_nodes}.")
+    if time_budget is not None:
+        if not isinstance(time_budget, (int, float, np.floating, np.integer)) or isinstance(
+                time_budget, bool):
+            raise TypeError(f"`time_budget` must be a number or None, got {time_budget!r}.")
+        if not (np.isfinite(time_budget) and time_budget > 0):
+            raise ValueError(f"`time_budget` must be positive and finite, got {time_budget!r}.")
 
 
 class _Route:
@@ -187,6 +220,7 @@ class _Route:
         self.raise_on_failure = raise_on_failure
         self.niter = 0
         self.failures = []
+        self.stage = "free extremal"
 
     def result(self, traj, *, message, n_nodes, method="indirect", converged=True,
                H_of_y="free", niter=None, continuation_steps=0, arcs=(), seed="none",
@@ -213,6 +247,7 @@ class _Route:
     def exact_from(self, name, seed, band, steps=0):
         """Stage 2: the verified exact extremal seeded by ``seed``, as a result, or None."""
         problem = self.problem
+        self.stage = f"exact solve from the {name} seed"
         contacts = detect_contacts(problem, seed, seed.tf, band=band)
         if not contacts:
             self.failures.append(f"{name} seed: it touches no constraint")
@@ -249,25 +284,43 @@ class _Route:
         first 60 cases, a direct seed then solved the exact problem in 20-60 ms
         where the penalty route ran past 10 s. Its contacts are read within
         ``GUESS_BAND``, as a caller's guess's would be.
+
+        The seeds are tried cheapest first (`DIRECT_SEEDS`): a seed needs the
+        contact structure, not the last digit, and the exact solve verifies
+        whatever it is given. One interval of 16 and then 40 nodes costs
+        0.1-2 s; the segmented solve at the contacts, whose SLSQP iterations
+        cost ~13 ms each at 250 unknowns, took 7-38 s on large discs (tail
+        benchmark cases 102, 179, 189, 211, 273), so it comes last, with its
+        iterations capped at `DIRECT_SEED_ITER` per NLP.
         """
         from .direct import solve_direct
 
-        # a seed needs the contact structure, not the last digit: two rounds of
-        # contact refinement, not six (measured: a curved boundary arc, which
-        # the segments only approach by ever more touch points, took 11 s)
-        seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE)
-        self.niter += int(seed.get("niter", 0))
-        if seed.sol is None or not np.isfinite(seed.tf):
-            self.failures.append(f"direct seed: {seed.message}")
-            return None
-        return self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps)
+        for kw in DIRECT_SEEDS:
+            self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
+            seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
+                                max_iter=DIRECT_SEED_ITER, **kw)
+            self.niter += int(seed.get("niter", 0))
+            label = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
+            if seed.sol is None or not np.isfinite(seed.tf):
+                self.failures.append(f"{label}: {seed.message}")
+                continue
+            found = self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps)
+            if found is not None:
+                return found
+        return None
 
     def _boundary_arc(self, name, seed, contacts, steps):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`)."""
-        from .boundary import solve_boundary_arc
+        from .boundary import junction_times_valid, solve_boundary_arc
 
+        if not junction_times_valid(self.problem, seed, contacts):
+            # measured: a 16-node direct seed of tail case 179 gave two junctions
+            # at one time, which `initial_guess` refuses with a ValueError
+            self.failures.append(f"{name} seed, boundary arc: its junction times "
+                                 "are not increasing")
+            return None
         res_b = solve_boundary_arc(self.problem, seed, contacts, tol=self.tol,
-                                   max_nodes=self.max_nodes, tolerances=self.tolerances,
+                                   max_nodes=min(self.max_nodes, BOUNDARY_MAX_NODES), tolerances=self.tolerances,
                                    warn=False, seed_name=name)
         if res_b.success:
             res_b["niter"] = res_b.get("niter", 0) + self.niter
@@ -282,6 +335,7 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     """Stages 4 and 5: penalty continuation, the exact solve from it, or the penalty result."""
     problem, max_nodes = route.problem, route.max_nodes
     failures = route.failures
+    route.stage = "penalty continuation"
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     if formulation == "penalty":
         cont = penalty_continuation(problem, (res.x, res.y, res.p), target=penalty_tol,
@@ -325,6 +379,7 @@ def _continue_penalty(route, cont, pen, penalty_tol):
     exact solves all failed is worth a bounded effort, not 18477 nodes and
     40 s (measured on a tail-benchmark slice held between two discs).
     """
+    route.stage = "penalty fallback"
     more = penalty_continuation(route.problem, (cont["res"].x, cont["res"].y, cont["res"].p),
                                 target=penalty_tol, mu0=cont["mu"] * 10,
                                 max_nodes=min(route.max_nodes, PENALTY_MAX_NODES))

@@ -13,8 +13,8 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that out of solve times)
-from scipy.integrate import solve_bvp
 
+from .budget import solve_bvp_within
 from .conditions import necessary_conditions
 from .problem import Circle, disc_chains
 from .results import Arc, Trajectory
@@ -353,8 +353,9 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # Every arc of an exact extremal is a cubic, which the collocation
         # solves exactly on a coarse mesh: a solve that needs many nodes is
         # diverging, so it is cut short.
-        res = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
-                        tol=tol, max_nodes=min(max_nodes, EXACT_MAX_NODES))
+        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac,
+                               bc_jac=bvp.bc_jac, tol=tol,
+                               max_nodes=min(max_nodes, EXACT_MAX_NODES))
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):

@@ -1,0 +1,106 @@
+"""`solve_bvp` with a work budget: a diverging solve stops early and says so.
+
+`solve_bvp` has only a mesh limit, and a solve that diverges refines its mesh
+up to it: measured on the tail benchmark's case 273 (one disc of radius 2.4),
+a boundary-arc BVP of 6 arcs (48 states) from a poor seed took 22 s to reach
+1081 nodes and fail, where the verified one from a better seed took 0.12 s at
+81 nodes. The time of a solve is dominated by its collocation Jacobians, whose
+cost grows as ``nodes * n_states^2``; `solve_bvp_within` counts that work over
+every Jacobian evaluation and stops the solve when it exceeds its budget. The
+count is deterministic (unlike a clock), so a budgeted solve gives the same
+answer on a loaded machine as on an idle one.
+
+A whole slice solve has a time budget too (`time_budget`, the CPU time of the
+solving thread, so that other jobs on a shared machine do not spend it): the
+stages of `~pontryagin_cov.ocp.indirect.solve_indirect` check it between
+them, and `solve_bvp_within` and the direct solver's SLSQP iterations
+(`~pontryagin_cov.ocp.direct`) check it as they go. When it runs out the solve
+stops and reports a failure that names the budget, never a result it has not
+verified.
+"""
+
+import contextlib
+import contextvars
+import time
+
+import numpy as np
+import scipy.interpolate
+import scipy.optimize
+from scipy.integrate import solve_bvp
+
+__all__ = ["solve_bvp_within", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime"]
+
+#: Default budget, in Jacobian entries (``nodes * n_states^2`` summed over the
+#: evaluations of ``fun_jac``): about 1-2 s on the reference machine, where the
+#: verified multi-arc and boundary-arc solves of the tail benchmark need
+#: at most a tenth of it.
+BVP_WORK = 2.5e6
+
+BUDGET_STATUS = 3  # solve_bvp's own statuses are 0, 1, 2
+
+
+class _OutOfWork(Exception):
+    pass
+
+
+class OutOfTime(Exception):
+    """The time budget of the solve in progress (`time_budget`) ran out."""
+
+
+_BUDGET = contextvars.ContextVar("pontryagin_cov_time_budget", default=None)
+
+
+@contextlib.contextmanager
+def time_budget(seconds):
+    """Within this block, `budget_expired` is true once ``seconds`` of CPU time
+    (of this thread) have passed; ``None``: no budget. Yields the start time."""
+    start = time.thread_time()
+    token = _BUDGET.set(None if seconds is None else (start, float(seconds)))
+    try:
+        yield start
+    finally:
+        _BUDGET.reset(token)
+
+
+def budget_expired():
+    """Whether the time budget of the enclosing `time_budget` block has run out."""
+    b = _BUDGET.get()
+    return b is not None and time.thread_time() - b[0] > b[1]
+
+
+def check_budget():
+    """Raise `OutOfTime` if the time budget has run out."""
+    if budget_expired():
+        raise OutOfTime
+
+
+def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
+                     max_nodes=1000, work=BVP_WORK):
+    """`scipy.integrate.solve_bvp`, stopped once its Jacobian work exceeds ``work``.
+
+    Returns `solve_bvp`'s result, or, when the budget ran out, a failed result
+    of the same shape (``success=False``, ``status=3``, a message that names
+    the budget) holding the initial guess, with ``sol`` its linear
+    interpolant, so that callers measure and report it as any failed solve.
+    Raises `OutOfTime` when the time budget (`time_budget`) runs out.
+    """
+    n = np.asarray(y).shape[0]
+    spent = [0.0]
+
+    def counted_jac(*args):
+        spent[0] += np.asarray(args[0]).size * n * n
+        if spent[0] > work:
+            raise _OutOfWork
+        check_budget()
+        return fun_jac(*args)
+
+    try:
+        return solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
+                         max_nodes=max_nodes)
+    except _OutOfWork:
+        res = scipy.optimize.OptimizeResult(
+            sol=scipy.interpolate.interp1d(x, y, axis=1, fill_value="extrapolate"),
+            p=np.array(p, dtype=float) if p is not None else None, x=np.asarray(x), y=np.asarray(y),
+            yp=None, rms_residuals=None, niter=0, status=BUDGET_STATUS, success=False,
+            message=f"work budget ran out ({work:.3g} Jacobian entries, {n} states)")
+        return res

@@ -1,0 +1,98 @@
+"""Work and time budgets of the slice solvers (`pontryagin_cov.ocp.budget`)."""
+
+import time
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_bvp
+
+from pontryagin_cov import Circle, SliceProblem, solve_indirect
+from pontryagin_cov.ocp.boundary import solve_boundary_arc
+from pontryagin_cov.ocp.budget import BUDGET_STATUS, solve_bvp_within
+from pontryagin_cov.ocp.contacts import detect_contacts
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.guess import guess_trajectory
+
+# A slice of a random property-test field (2 x 3 rectangle, swath radius 0.3,
+# mode 'report'): the start 0.026 from a disc of radius 0.41 whose top leaves
+# a gap of 0.094 to the corridor edge. Before the budgets its boundary-arc BVP
+# grew its mesh towards 20000 nodes of 40-56 states, and the plan ran out of
+# memory (3 GB cap: "Unable to allocate" in solve_bvp's global Jacobian).
+HARD = SliceProblem([0.0, 0.0, 1.0, 0.0], [3.0, 0.0, 1.0, 0.0], 0.9192212113773486,
+                    corridor=(-0.6, 0.5),
+                    obstacles=[Circle(0.4323519055993637, -0.000641717386565599,
+                                      0.4061792963010582),
+                               Circle(1.6494375906730274, -0.7518928238009481,
+                                      0.3000622568454781)],
+                    x1_bounds=(0.0, 3.0))
+
+
+def _bvp():
+    """y'' = -y on [0, pi/2], y(0) = 0, y(pi/2) = 1: y = sin."""
+    def fun(x, y):
+        return np.vstack([y[1], -y[0]])
+
+    def jac(x, y):
+        J = np.zeros((2, 2, x.size))
+        J[0, 1] = 1.0
+        J[1, 0] = -1.0
+        return J
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[0] - 1.0])
+
+    x = np.linspace(0.0, np.pi / 2, 5)
+    return fun, jac, bc, x, np.zeros((2, x.size))
+
+
+def test_within_budget_the_solve_is_solve_bvps_own():
+    fun, jac, bc, x, y = _bvp()
+    res = solve_bvp_within(fun, bc, x, y, fun_jac=jac, tol=1e-8)
+    ref = solve_bvp(fun, bc, x, y, fun_jac=jac, tol=1e-8)
+    assert res.success and res.status == 0
+    np.testing.assert_array_equal(res.x, ref.x)
+    t = np.linspace(0.0, np.pi / 2, 7)
+    np.testing.assert_allclose(res.sol(t)[0], np.sin(t), atol=1e-8)
+
+
+def test_a_spent_budget_is_a_named_failure_holding_the_guess():
+    fun, jac, bc, x, y = _bvp()
+    res = solve_bvp_within(fun, bc, x, y, fun_jac=jac, tol=1e-8, work=10.0)
+    assert not res.success and res.status == BUDGET_STATUS
+    assert res.message.startswith("work budget ran out")
+    np.testing.assert_array_equal(res.x, x)
+    np.testing.assert_allclose(res.sol(x), y)
+
+
+def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
+    """The budget bounds every collocation Jacobian by ``BVP_WORK`` entries (20 MB),
+    whatever ``max_nodes`` allows (measured: peak 44 MB by tracemalloc; without the
+    budget the same solve passed 3 GB)."""
+    seed = guess_trajectory(solve_direct(HARD, n_nodes=16, segments=1, max_refine=2,
+                                         max_iter=150))
+    contacts = detect_contacts(HARD, seed, seed.tf, band=1e-4)
+    assert any(c.kind == "boundary" for c in contacts)
+    t0 = time.thread_time()
+    res = solve_boundary_arc(HARD, seed, contacts, max_nodes=20000, warn=False)
+    assert not res.success and "work budget ran out" in res.message
+    assert time.thread_time() - t0 < 5.0  # measured 1.2 s
+
+
+def test_time_budget_ends_a_hard_slice_fast_with_a_named_failure():
+    t0 = time.thread_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = solve_indirect(HARD, time_budget=0.5)
+    spent = time.thread_time() - t0
+    assert not res.success and res.status == 1
+    assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")
+    assert spent < 3.0  # the budget plus one step of the stage it stopped in, and the check
+
+
+@pytest.mark.parametrize("value, error", [("1", TypeError), (True, TypeError),
+                                          (0.0, ValueError), (-1.0, ValueError),
+                                          (float("inf"), ValueError)])
+def test_time_budget_is_checked(value, error):
+    with pytest.raises(error, match="`time_budget`"):
+        solve_indirect(HARD, time_budget=value)
