@@ -347,3 +347,30 @@ def test_turns_between_sweeps_in_the_same_direction_cross_the_field():
         # at its touch points the turn is on the headland's edge, 2r beyond the field
         x = res.frame.to_field(res.sol(np.array([a.t_start for a in touches]))[:2])[0]
         np.testing.assert_allclose(sorted(x), [-2 * R, 4 + 2 * R], atol=1e-9)
+
+
+def test_a_failed_turn_is_reported_and_leaves_the_trajectory_not_executable(monkeypatch):
+    """A turn whose solve fails (here: a tolerance on |H| of 1e-30, below rounding,
+    which no extremal meets) says so: its result, the plan's message and one
+    PlanWarning; a straight connector replaces it, and the trajectory is not
+    executable."""
+    from pontryagin_cov.coverage import turns
+
+    original = turns.solve_turn
+
+    def starved(*args, **kw):
+        kw["options"] = {"hamiltonian_tol": 1e-30}
+        return original(*args, **kw)
+
+    monkeypatch.setattr(turns, "solve_turn", starved)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plan = pc.plan_coverage(FIELD, R)
+    assert [type(w.message) for w in caught] == [pc.exceptions.PlanWarning]
+    assert "3 of 3 turns failed (after sweeps [0, 1, 2])" in str(caught[0].message)
+    assert plan.success  # the sweeps are solved
+    assert [res.success for res in plan.turns] == [False] * 3
+    assert all(res.message for res in plan.turns)
+    tr = plan.trajectory()
+    assert not tr.executable and set(tr.kind) == {"sweep", "connector"}
+    assert plan.totals()["turn_time"] == 0.0

@@ -205,7 +205,10 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     turn_results, turn_totals = [], None
     if turns == "optimal":
         t0 = time.perf_counter()
-        turn_results, connectors = optimal_turns(geometry, w, field, obstacles, headland)
+        with warnings.catch_warnings():
+            # the planner reports failed turns itself, once, below
+            warnings.simplefilter("ignore", PontryaginCovWarning)
+            turn_results, connectors = optimal_turns(geometry, w, field, obstacles, headland)
         turn_totals = totals_of_turns(turn_results, connectors)
         turn_totals["solve_time"] = time.perf_counter() - t0
         for res in turn_results:
@@ -219,6 +222,13 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     checks = _cross_check_summary(results)
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
     counts, status, message = _plan_status(results)
+    failed_turns = [res.after[1] for res in turn_results if not res.success]
+    if failed_turns:
+        # the slices' status stands; the trajectory is not executable (a straight
+        # connector replaces each failed turn), and the plan says so
+        message += (f"; {len(failed_turns)} of {len(turn_results)} turns failed (after "
+                    f"sweeps {failed_turns}): straight connectors, not executable")
+        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=2)
     logger.info("coverage plan: %s; coverage %.6g, time %.6g", message,
                 metrics.coverage_fraction, metrics.time)
     plan = CoveragePlan(
