@@ -204,17 +204,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     connectors = straight_connectors(geometry, alternate)
     turn_results, turn_totals = [], None
     if turns == "optimal":
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            # the planner reports failed turns itself, once, below
-            warnings.simplefilter("ignore", PontryaginCovWarning)
-            turn_results, connectors = optimal_turns(geometry, w, field, obstacles, headland)
-        turn_totals = totals_of_turns(turn_results, connectors)
-        turn_totals["solve_time"] = time.perf_counter() - t0
-        for res in turn_results:
-            if not res.success:
-                logger.warning("turn after %s %d failed (status %d): %s", *res.after,
-                               res.status, res.message)
+        turn_results, connectors, turn_totals = _turns(geometry, w, field, obstacles, headland)
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -222,13 +212,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     checks = _cross_check_summary(results)
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
     counts, status, message = _plan_status(results)
-    failed_turns = [res.after[1] for res in turn_results if not res.success]
-    if failed_turns:
-        # the slices' status stands; the trajectory is not executable (a straight
-        # connector replaces each failed turn), and the plan says so
-        message += (f"; {len(failed_turns)} of {len(turn_results)} turns failed (after "
-                    f"sweeps {failed_turns}): straight connectors, not executable")
-        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=2)
+    message = _turns_message(message, turn_results)
     logger.info("coverage plan: %s; coverage %.6g, time %.6g", message,
                 metrics.coverage_fraction, metrics.time)
     plan = CoveragePlan(
@@ -256,6 +240,36 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         plan["report_plan"] = report
         plan["price_of_completeness"] = price_of_completeness(plan, report)
     return plan
+
+
+def _turns(geometry, w, field, obstacles, headland):
+    """Stage 3: the optimal turns, their paths and their totals (solve time included)."""
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        # the planner reports failed turns itself, once (`_turns_message`)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        turn_results, paths = optimal_turns(geometry, w, field, obstacles, headland)
+    totals = totals_of_turns(turn_results, paths)
+    totals["solve_time"] = time.perf_counter() - t0
+    for res in turn_results:
+        if not res.success:
+            logger.warning("turn after %s %d failed (status %d): %s", *res.after,
+                           res.status, res.message)
+    return turn_results, paths, totals
+
+
+def _turns_message(message, turn_results):
+    """The plan's message with its failed turns named (and one `PlanWarning`).
+
+    The slices' status stands; the trajectory is not executable (a straight
+    connector replaces each failed turn), and the plan says so.
+    """
+    failed = [res.after[1] for res in turn_results if not res.success]
+    if failed:
+        message += (f"; {len(failed)} of {len(turn_results)} turns failed (after "
+                    f"sweeps {failed}): straight connectors, not executable")
+        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=4)
+    return message
 
 
 def _headland(headland, boundary_speed, turns, field, radius):
