@@ -268,7 +268,7 @@ def _turns_message(message, turn_results):
     if failed:
         message += (f"; {len(failed)} of {len(turn_results)} turns failed (after "
                     f"sweeps {failed}): straight connectors, not executable")
-        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=4)
+        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
     return message
 
 
