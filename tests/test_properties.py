@@ -10,8 +10,8 @@
 * Every failure or infeasible slice is reported, never dropped: a slice
   result for each sweep, in order, with a status from the one table.
 
-Profiles: ``ci`` (the default, 400 cases in all, a few seconds each test) and
-``large`` (10,000 cases in all, by hand:
+Profiles: ``ci`` (the default, 410 cases in all, a few seconds each test) and
+``large`` (10,250 cases in all, by hand:
 ``PONTRYAGIN_COV_HYPOTHESIS=large python -m pytest tests/test_properties.py
 --hypothesis-show-statistics``). Both are derandomised, so a run is
 reproducible; ``PONTRYAGIN_COV_HYPOTHESIS=explore`` draws fresh cases.
@@ -32,11 +32,12 @@ import pontryagin_cov as pc  # noqa: E402
 from pontryagin_cov.exceptions import (INFEASIBLE, SLICE_MESSAGES,  # noqa: E402
                                        PontryaginCovWarning)
 
-#: Cases per test in each profile: (free slices, obstacle slices, fields, junk inputs).
-PROFILES = {"ci": (120, 50, 30, 200), "large": (3500, 2500, 500, 3500),
-            "explore": (120, 50, 30, 200)}
+#: Cases per test in each profile: (free slices, obstacle slices, fields in report
+#: mode, fields in complete mode, junk inputs).
+PROFILES = {"ci": (120, 50, 30, 10, 200), "large": (3500, 2500, 500, 250, 3500),
+            "explore": (120, 50, 30, 10, 200)}
 PROFILE = os.environ.get("PONTRYAGIN_COV_HYPOTHESIS", "ci")
-COUNTS = dict(zip(("free", "obstacle", "field", "junk"), PROFILES[PROFILE]))
+COUNTS = dict(zip(("free", "obstacle", "field", "complete", "junk"), PROFILES[PROFILE]))
 COMMON = dict(deadline=None, database=None, derandomize=PROFILE != "explore",
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
@@ -54,12 +55,33 @@ def _print_outcomes():
     print(f"\nproperty cases ({PROFILE}):", dict(sorted(OUTCOMES.items())))
 
 
-def _samples(res, problem):
-    t = np.linspace(0.0, float(res.tf), N_CHECK)
-    y = np.asarray(res.sol(t), dtype=float)
+def _grids(res):
+    """Uniform grids of about `N_CHECK` points in all, one per piece of the result's
+    trajectory: the pieces meet at ``sol.junctions``, where the control may jump
+    (a complete-mode sweep's window waypoints: the whole state is fixed there and
+    the costates jump), so Simpson's rule is applied piece by piece; across a jump
+    it would be off by ~h * jump (measured: 2.4e-6 relative on a cost whose
+    piecewise quadrature agrees to 2.5e-7). A grid's last point is the left limit
+    of its piece (the trajectory returns the right one at a junction)."""
+    tf = float(res.tf)
+    junctions = np.atleast_1d(getattr(res.sol, "junctions", np.zeros(0)))
+    edges = np.concatenate([[0.0], np.sort(junctions[(junctions > 0) & (junctions < tf)]), [tf]])
+    grids = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        n = max(3, 2 * int(N_CHECK * (b - a) / tf / 2) + 1)
+        t = np.linspace(a, b, n)
+        sample = t.copy()
+        if b < tf:
+            sample[-1] = b - 1e-13 * tf
+        grids.append((t, sample))
+    return grids
+
+
+def _samples(res, problem, sample):
+    y = np.asarray(res.sol(sample), dtype=float)
     control = getattr(res.sol, "control", None)
-    u = control(t) if control is not None else -y[6:8] / (2 * (1 - problem.w))
-    return t, y[:4], u
+    u = control(sample) if control is not None else -y[6:8] / (2 * (1 - problem.w))
+    return y[:4], u
 
 
 def verify_success(res, problem):
@@ -68,24 +90,30 @@ def verify_success(res, problem):
     assert res.success and res.status == 0
     tf = float(res.tf)
     assert math.isfinite(tf) and tf > 0
-    t, x, u = _samples(res, problem)
+    pieces = [(t,) + _samples(res, problem, sample) for t, sample in _grids(res)]
+    x = np.hstack([p[1] for p in pieces])
+    u = np.hstack([p[2] for p in pieces])
     scale = 1.0 + float(np.max(np.abs(x)))
     np.testing.assert_allclose(x[:, 0], problem.x0, atol=TOL * scale)
     np.testing.assert_allclose(x[:, -1], problem.xf, atol=TOL * scale)
-    # The dynamics: positions integrate velocities, velocities integrate u
-    # (Simpson on the fine grid, exact for the cubic arcs).
+
+    def integral(f):  # Simpson on each piece (exact for the cubic arcs), summed
+        return sum(_integral(t, f(xp, up)) for t, xp, up in pieces)
+
+    # The dynamics: positions integrate velocities, velocities integrate u.
     for pos, vel in ((0, 2), (1, 3)):
-        assert _integral(t, x[vel]) == pytest.approx(x[pos, -1] - x[pos, 0], abs=1e-5 * scale)
+        assert integral(lambda xp, up: xp[vel]) == pytest.approx(x[pos, -1] - x[pos, 0],
+                                                                 abs=1e-5 * scale)
     for k in (0, 1):
-        assert _integral(t, u[k]) == pytest.approx(x[2 + k, -1] - x[2 + k, 0],
-                                                   abs=1e-5 * scale)
+        assert integral(lambda xp, up: up[k]) == pytest.approx(x[2 + k, -1] - x[2 + k, 0],
+                                                               abs=1e-5 * scale)
     worst = _violation(problem, x[0], x[1])
     # An exact extremal meets every constraint to 1e-6; the penalty fallback
     # (method 'penalty', documented) is accepted up to its floor penalty_tol.
     assert worst <= (PENALTY_TOL if res.method == "penalty" else TOL)
     assert worst <= float(res.max_violation) + 1e-9  # the result's own report is honest
-    running = problem.w + (1 - problem.w) * (u[0] ** 2 + u[1] ** 2)
-    assert _integral(t, running) == pytest.approx(float(res.cost), rel=1e-6, abs=1e-9)
+    running = integral(lambda xp, up: problem.w + (1 - problem.w) * (up[0] ** 2 + up[1] ** 2))
+    assert running == pytest.approx(float(res.cost), rel=1e-6, abs=1e-9)
 
 
 def _integral(t, f):
@@ -204,14 +232,26 @@ def fields(draw):
 @settings(max_examples=COUNTS["field"], **COMMON)
 @given(case=fields())
 def test_random_fields_report_every_slice(case):
+    _check_plan(case, "report")
+
+
+@settings(max_examples=COUNTS["complete"], **COMMON)
+@given(case=fields())
+def test_random_fields_complete_mode(case):
+    """Complete mode: a windowed sweep is checked as any slice, against the sweep's
+    own SliceProblem (its ends, corridor, discs), piece by piece (`_grids`). A window
+    whose solve fails is retried wider (up to three solves), so each solve gets a
+    time budget of 2 s rather than 8: the property holds for any budget."""
+    _check_plan(case, "complete", {"time_budget": 2.0})
+
+
+def _check_plan(case, mode, solver_options=None):
     field, radius, obstacles, kwargs = case
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         try:
-            # mode 'report': each slice is its SliceProblem as posed, which the
-            # independent check below measures ('complete' slices track a reference
-            # with a cost of their own: tests/test_complete.py)
-            plan = pc.plan_coverage(field, radius, obstacles, mode="report", **kwargs)
+            plan = pc.plan_coverage(field, radius, obstacles, mode=mode,
+                                    solver_options=solver_options, **kwargs)
         except ValueError as exc:  # a field narrower than one swath across the sweeps
             assert str(exc).startswith("`radius`") and "too large" in str(exc)
             OUTCOMES["field refused: radius too large"] += 1
@@ -219,8 +259,8 @@ def test_random_fields_report_every_slice(case):
     n = len(plan.geometry)
     assert n >= 1 and [r["index"] for r in plan.slices] == list(range(n))
     kinds = [check_reported(r) for r in plan.slices]
-    OUTCOMES["field"] += 1
-    OUTCOMES.update(f"field slice {k}" for k in kinds)
+    OUTCOMES[f"field ({mode})"] += 1
+    OUTCOMES.update(f"field ({mode}) slice {k}" for k in kinds)
     for sl, res, kind in zip(plan.geometry, plan.slices, kinds):
         if kind == "solved":
             verify_success(res, sl.problem)

@@ -34,11 +34,12 @@ is judged by `~pontryagin_cov.ocp.verify.build_result` (`_Route.result`).
 
 import logging
 import time
+import warnings
 
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from ..exceptions import INFEASIBLE
+from ..exceptions import INFEASIBLE, ConvergenceWarning
 from . import budget
 from .conditions import necessary_conditions
 from .contacts import detect_contacts
@@ -297,8 +298,10 @@ class _Route:
 
         for kw in DIRECT_SEEDS:
             self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
-            seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
-                                max_iter=DIRECT_SEED_ITER, **kw)
+            with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
+                                    max_iter=DIRECT_SEED_ITER, **kw)
             self.niter += int(seed.get("niter", 0))
             label = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
             if seed.sol is None or not np.isfinite(seed.tf):
