@@ -522,6 +522,9 @@ def _print_plan(plan, out, files):
 
 def _print_residue_and_price(plan, t):
     """The residue (named, never hidden) and, in complete mode, the price against 'report'."""
+    rep = plan.get("repairs")
+    if rep is not None and (rep.segments or rep.over_budget or rep.failed or rep.blocked):
+        print(f"repair tour        {rep.message}; time {rep.time:.6g}, energy {rep.energy:.6g}")
     print(f"mode               {plan.get('mode')}")
     if t["residue_pieces"]:
         print(f"residue            {t['residue_area']:.6g} uncovered in {t['residue_pieces']} "

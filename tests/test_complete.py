@@ -12,6 +12,7 @@ from shapely.geometry import box
 from pontryagin_cov import Circle, Field, plan_coverage
 from pontryagin_cov.coverage.complete import reference_state, sweep_segments
 from pontryagin_cov.coverage.metrics import coverage_metrics
+from pontryagin_cov.coverage.repair import MIN_REPAIR_AREA, pass_lines
 from pontryagin_cov.coverage.residue import residue_metrics
 from pontryagin_cov.ocp.guess import FreeExtremal
 from pontryagin_cov.ocp.problem import SliceProblem
@@ -29,9 +30,13 @@ def closed_form_T(L, w, v=1.0):
 
 def raster_residue(plan, h=0.0025):
     """The uncovered free area counted on a grid of cell h, from the plan's paths
-    sampled densely in time (independent of shapely and of the metrics)."""
+    (sweeps and repair tour) sampled densely in time (independent of shapely and
+    of the metrics)."""
     pts = []
-    for sl, res in zip(plan.geometry, plan.slices):
+    repairs = plan.get("repairs")
+    pieces = list(zip(plan.geometry, plan.slices)) + [
+        (seg, seg.result) for seg in (repairs.segments if repairs is not None else [])]
+    for sl, res in pieces:
         t = np.linspace(0.0, res.tf, 20001)
         pts.append(sl.frame.to_field(res.sol(t)[:2]).T)
     tree = cKDTree(np.vstack(pts))
@@ -76,12 +81,42 @@ def test_one_disc_report_gap_and_complete_residue():
     assert gap == pytest.approx(0.10640, abs=1e-3)
     assert report.metrics.residue_area == pytest.approx(gap, abs=1e-3)
     assert report.metrics.residue_pieces == 1
-    # The complete mode keeps the detour in its window: a quarter of the gap
-    # remains (the strip beside the detour, which the straight neighbour does not reach).
-    left = raster_residue(complete)
-    assert left == pytest.approx(0.02653, abs=1e-3)
-    assert complete.metrics.residue_area == pytest.approx(left, abs=1e-3)
-    assert complete.metrics.residue_area < 0.3 * report.metrics.residue_area
+    # The complete mode keeps the detour in its window; the strip it still opens
+    # beside the disc (0.02653, a quarter of the gap, coverage 99.34 % < the floor
+    # 99.5 %) is covered by one repair pass after the last sweep: nothing is left,
+    # on the raster (no cell of 0.0025 uncovered) and in the metrics (below the
+    # polygon-sliver bound MIN_REPAIR_AREA = 1e-6, and no piece).
+    assert raster_residue(complete) == 0.0
+    assert complete.metrics.residue_area < MIN_REPAIR_AREA
+    assert complete.metrics.residue_pieces == 0
+    assert complete.metrics.coverage_fraction == pytest.approx(1.0, abs=1e-9)
+    rep = complete.repairs
+    assert rep.success and rep.n_passes == 1 and rep.over_budget == 0
+    assert [s.kind for s in rep.segments] == ["transfer", "pass"]
+    assert all(s.result.method == "indirect" for s in rep.segments)
+    # the pass runs along the strip above the disc (y = 0.45 .. 0.5) at its mid-line,
+    # from x = 1.45 + sqrt(r^2 - 0.025^2) to 2.55 - sqrt(r^2 - 0.025^2) (the strip's
+    # ends from the residue, to its polygon resolution)
+    p = rep.segments[1]
+    xy = p.frame.to_field(p.result.sol(np.linspace(0.0, p.result.tf, 2001))[:2])
+    assert np.ptp(xy[1]) < 1e-9 and xy[1, 0] == pytest.approx(0.475, abs=2e-3)
+    assert sorted([xy[0, 0], xy[0, -1]]) == pytest.approx(
+        [1.45 + math.sqrt(R**2 - 0.025**2), 2.55 - math.sqrt(R**2 - 0.025**2)], abs=1e-2)
+    # every repair segment stays out of the disc (dense check) and starts where the
+    # route is: the tour's states are continuous from the last sweep on
+    for seg in rep.segments:
+        t = np.linspace(0.0, seg.result.tf, 200001)
+        q = seg.frame.to_field(seg.result.sol(t)[:2])
+        assert np.min(np.hypot(q[0] - ONE_DISC.x, q[1] - ONE_DISC.y) - ONE_DISC.r) > -1e-6
+    tr = complete.trajectory()
+    assert set(tr.kind) == {"sweep", "connector", "repair"}
+    assert np.max(tr.jumps[-2:]) < 1e-9  # last sweep -> transfer -> pass
+    # the repair is counted: its time is in the total, the sweeps alone stay within 1 %
+    assert complete.metrics.repair_time == pytest.approx(
+        sum(s.result.tf for s in rep.segments), rel=1e-12)
+    assert complete.metrics.time - complete.metrics.repair_time < 1.01 * report.metrics.time
+    assert complete.metrics.time == pytest.approx(
+        sum(r.tf for r in complete.slices) + complete.metrics.repair_time, rel=1e-12)
     # Sweep 1 is exact on every segment, with the window's waypoints on the straight optimum.
     sweep = complete.slices[1]
     assert [s.method for s in sweep.segments] == ["indirect"] * 3
@@ -93,7 +128,6 @@ def test_one_disc_report_gap_and_complete_residue():
     # Outside the window [2 - 0.05 - 0.5, 2 + 0.05 + 0.5] the sweep is straight.
     out = np.abs(xy[0] - 2.0) > 0.55 + 1e-9
     assert np.max(np.abs(xy[1, out] - 0.375)) < 1e-9
-    assert complete.metrics.time < 1.01 * report.metrics.time
 
 
 def test_price_of_completeness_against_the_report_plan():
@@ -166,9 +200,10 @@ def test_cli_modes(tmp_path, capsys):
     data = json.loads((tmp_path / "c" / "plan.json").read_text())
     assert data["inputs"]["mode"] == "complete"
     price = data["price_of_completeness"]
-    assert price["residue_area"]["complete"] == pytest.approx(0.02653, abs=1e-3)
+    assert price["residue_area"]["complete"] < MIN_REPAIR_AREA
+    assert data["repairs"]["n_passes"] == 1 and data["totals"]["repair_time"] > 0
     assert price["residue_area"]["report"] == pytest.approx(0.10640, abs=1e-3)
-    assert data["totals"]["residue_pieces"] == 1
+    assert data["totals"]["residue_pieces"] == 0
     assert (tmp_path / "c" / "modes.png").read_bytes()[:4] == b"\x89PNG"
     assert main(base + ["--mode", "report", "--out", str(tmp_path / "r")]) == 0
     text = capsys.readouterr().out
@@ -195,3 +230,30 @@ def test_far_side_sweep_closes_the_strip_the_2r_sweeps_leave():
     assert complete.geometry[4].forward and not complete.geometry[3].forward  # back and forth
     T = closed_form_T(10.0, 0.5)
     assert complete.metrics.time == pytest.approx(5 * T, abs=5e-7)
+
+
+def test_pass_lines_cover_hand_computed_pieces():
+    from shapely.geometry import LineString, box
+
+    # a strip 2 x 0.1 along the sweeps (theta = 0): one pass at its mid-line whose
+    # capsule reaches the strip's corners: a = 0 + sqrt(r^2 - 0.05^2) .. 2 - that
+    (p, q), = pass_lines(box(0, 0, 2, 0.1), R, 0.0)
+    c = math.sqrt(R**2 - 0.05**2)
+    assert p.tolist() == pytest.approx([c, 0.05], abs=1e-12)
+    assert q.tolist() == pytest.approx([2 - c, 0.05], abs=1e-12)
+    # the same strip turned by 30 degrees, with the sweeps: the same pass, turned
+    from shapely import affinity
+    th = math.radians(30)
+    (p2, q2), = pass_lines(affinity.rotate(box(0, 0, 2, 0.1), 30, origin=(0, 0)), R, th)
+    rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    assert p2.tolist() == pytest.approx((rot @ p).tolist(), abs=1e-12)
+    assert q2.tolist() == pytest.approx((rot @ q).tolist(), abs=1e-12)
+    # a piece 0.5 high (more than 1.8 r) takes three bands of 1/6 each, and the
+    # capsules of the passes cover it
+    piece = box(0, 0, 1, 0.5)
+    lines = pass_lines(piece, R, 0.0)
+    assert [round(a[1], 12) for a, _ in lines] == pytest.approx([1 / 12, 3 / 12, 5 / 12])
+    caps = LineString(lines[0]).buffer(R, quad_segs=256)
+    for a, b in lines[1:]:
+        caps = caps.union(LineString([a, b]).buffer(R, quad_segs=256))
+    assert piece.difference(caps).area < 1e-6

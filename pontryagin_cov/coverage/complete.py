@@ -57,7 +57,7 @@ from ..ocp.results import SliceResult, Trajectory
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
-           "reopen_blocked", "close_far_side", "complete_geometry", "price_of_completeness"]
+           "extend_ends", "reopen_blocked", "close_far_side", "complete_geometry", "price_of_completeness"]
 
 #: Half-width of a window beyond a disc, in coverage radii (a = 4r).
 WINDOW = 4.0
@@ -373,6 +373,75 @@ def complete_runner(run, radius, method):
     return run_complete
 
 
+def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
+                x1_bounds=True, lift=0.0):
+    """Every sweep run over its band's extent, so that its swath reaches the band's corners.
+
+    Sweep ``k`` covers the band ``|b - b_k| <= r``. Where a field edge is
+    slanted against the sweeps, the line ``b = b_k`` ends before the band
+    does, and a straight sweep between the line's ends leaves a triangle at
+    each slanted end (a random convex field: 0.2 of its residue). Here the
+    sweep runs from the least to the greatest ``a`` of the field inside the
+    band (`_SweepLines.band_extent`): its ends lie in the headland, at most
+    ``r`` from the field (the footprint always touches the field), and on a
+    rectangle nothing changes. A sweep whose extended end falls in a disc
+    keeps its old ends.
+
+    Parameters
+    ----------
+    geometry : list of SweepSlice
+        The sweeps, as `make_slices` builds them.
+    field : Field
+        The field swept.
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The field's discs (field frame).
+    theta : float
+        Sweep-line direction in radians.
+    w : float
+        Time weight of the slices, ``0 < w < 1``.
+    boundary_speed : float
+        Speed along the sweep at both ends.
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends, as `make_slices` does.
+    lift : float
+        Raise of the corridor's lower edge (the report's preset).
+
+    Returns
+    -------
+    list of SweepSlice
+        The geometry with the extended sweeps (``extended`` holds the added
+        length at the start and at the end).
+    """
+    from ..ocp.problem import Circle
+    from .sweeps import _SweepLines, check_feasible
+
+    lines = _SweepLines(field, float(radius), float(theta), obstacles)
+    out = []
+    for sl in geometry:
+        new, local = lines.sweep(sl.index, forward=sl.forward, lift=lift, extend=True)
+        grow = new.length - sl.length
+        if grow <= 1e-12 * max(1.0, sl.length):
+            out.append(sl)
+            continue
+        check_feasible(new, local, obstacles)
+        if new.infeasible is not None and sl.infeasible is None:
+            out.append(sl)
+            continue
+        if new.infeasible is None:
+            v = float(boundary_speed)
+            new.problem = SliceProblem([0.0, 0.0, v, 0.0], [new.length, 0.0, v, 0.0], w,
+                                       corridor=new.corridor,
+                                       obstacles=[Circle(*c) for c in local],
+                                       x1_bounds=(0.0, new.length) if x1_bounds else None)
+        d = sl.frame.rotation[:, 0]
+        new.extended = (float(np.dot(sl.start - new.start, d)),
+                        float(np.dot(new.end - sl.end, d)))
+        out.append(new)
+    return out
+
+
 def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1_bounds=True):
     """Sweeps walled off by discs in their +-2r corridor, re-stated with a +-4r corridor.
 
@@ -443,7 +512,7 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
 
 
 def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
-                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9):
+                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9, extend=False):
     """One more sweep at ``b_max - r`` where the sweeps ``2r`` apart stop short of the field.
 
     Sweeps run at ``b_k = b_min + r + 2 r k`` while ``b_k <= b_max - r``: where
@@ -477,6 +546,8 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
         Raise of the corridor's lower edge (the report's preset).
     tol : float
         Relative gap below which no sweep is added.
+    extend : bool
+        Run the added sweep over its band's extent (`extend_ends`).
 
     Returns
     -------
@@ -499,7 +570,7 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
     n = len(geometry)
     k = (lines.b_max - lines.b_min - 2 * r) / (2 * r)  # b_k = b_max - r
     forward = (n % 2 == 0) or not alternate
-    sl, local = lines.sweep(k, forward=forward, lift=lift)
+    sl, local = lines.sweep(k, forward=forward, lift=lift, extend=extend)
     sl = replace(sl, index=n)
     check_feasible(sl, local, obstacles)
     if sl.infeasible is None:
@@ -513,7 +584,7 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
 
 def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_speed=1.0,
                       x1_bounds=True, alternate=True, preset=None):
-    """The sweeps of the complete mode: `reopen_blocked`, then `close_far_side`.
+    """The sweeps of the complete mode: `extend_ends`, `reopen_blocked`, then `close_far_side`.
 
     Parameters
     ----------
@@ -546,10 +617,12 @@ def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_
     """
     from .sweeps import _REPORT_LOWER_LIFT
 
-    geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)
     lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
+    geometry = extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed,
+                           x1_bounds, lift)
+    geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)
     return close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed,
-                          x1_bounds, alternate, lift)
+                          x1_bounds, alternate, lift, extend=True)
 
 
 def price_of_completeness(complete, report):

@@ -16,7 +16,9 @@ overlap
     minus the area of their union. Zero for sweeps whose swaths only touch.
 totals
     Time ``sum tf``, energy ``sum int |u|^2 dt`` and cost ``sum J`` over the
-    solved slices.
+    solved slices and the repair tour of the complete mode (its transfers
+    and passes cover ground and count in every total; the turns between
+    sweeps do not, as in the report).
 path length, path ratio
     Length of the sweep paths (connectors separately); the report's path
     ratio is the path length with obstacles over the path length without
@@ -54,9 +56,13 @@ class CoverageMetrics(OptimizeResult):
     overlap : float
         Sum of the per-sweep covered areas minus ``area_covered``.
     time, energy, cost : float
-        Totals over the solved slices.
+        Totals over the solved slices and the repair tour.
     path_length : float
-        Length of the sweep paths.
+        Length of the sweep paths and the repair tour.
+    repair_time, repair_length : float
+        The repair tour's share of ``time`` and ``path_length`` (0 without one).
+    n_repairs : int
+        Segments of the repair tour (transfers and passes).
     connector_length : float
         Length of the turn connectors.
     n_turns : int
@@ -102,6 +108,8 @@ class CoverageMetrics(OptimizeResult):
             "residue_area": float(self.get("residue_area", float("nan"))),
             "residue_pieces": int(self.get("residue_pieces", 0)),
             "residue_largest": float(self.get("residue_largest", float("nan"))),
+            "repair_time": float(self.get("repair_time", 0.0)),
+            "repair_length": float(self.get("repair_length", 0.0)),
         }
 
 
@@ -187,7 +195,8 @@ def _free_area(fpoly, obstacles, quad_segs):
 def _covered(free, paths, connectors, radius, quad_segs):
     """Covered area of each slice, the running union, the union's area, the overlap, the union.
 
-    ``connectors`` are the turn paths counted as covering ground (none by default).
+    ``connectors`` are further paths counted as covering ground after the
+    sweeps (the turn paths when asked, the repair passes and transfers).
     """
     k = len(paths)
     swaths = []
@@ -226,6 +235,7 @@ def coverage_metrics(
     include_connectors=False,
     reference_path_length=None,
     quad_segs=64,
+    repairs=(),
 ):
     """Coverage metrics of a set of sweep paths.
 
@@ -250,6 +260,11 @@ def coverage_metrics(
         Path length without obstacles, for the path ratio.
     quad_segs : int, optional
         Polygon resolution of discs and round caps (shapely's ``quad_segs``).
+    repairs : sequence of (ndarray (2, m), float, float, float), optional
+        Paths after the last sweep (the complete mode's repair tour) with
+        their time, energy and cost: they cover ground and count in the
+        totals (``repair_time``, ``repair_length`` apart as well); the
+        per-slice and cumulative entries are the sweeps'.
 
     Returns
     -------
@@ -267,8 +282,13 @@ def coverage_metrics(
     fpoly = field.polygon()
     free = _free_area(fpoly, obstacles, quad_segs)
     free_area = float(free.area)
+    repairs = [(_path(f"repairs[{i}]", q), float(t), float(e), float(c))
+               for i, (q, t, e, c) in enumerate(repairs)]
     slice_area, cum_area, area_covered, overlap, union = _covered(
-        free, paths, connectors if include_connectors else [], radius, quad_segs)
+        free, paths, (connectors if include_connectors else []) + [q for q, *_ in repairs],
+        radius, quad_segs)
+    rep_time, rep_energy, rep_cost = (float(sum(x[i] for x in repairs)) for i in (1, 2, 3))
+    rep_length = float(sum(path_length(q) for q, *_ in repairs))
 
     lengths = np.array([0.0 if p is None else path_length(p) for p in paths])
     has = np.array([p is not None for p in paths], dtype=bool)
@@ -276,8 +296,9 @@ def coverage_metrics(
     def total(arr):
         return np.where(has & np.isfinite(arr), arr, 0.0)
 
-    pen = max([max_penetration(p, obstacles) for p in paths if p is not None] or [0.0])
-    plen = float(lengths.sum())
+    pen = max([max_penetration(p, obstacles) for p in paths if p is not None]
+              + [max_penetration(q, obstacles) for q, *_ in repairs] or [0.0])
+    plen = float(lengths.sum()) + rep_length
     ratio = (
         plen / float(reference_path_length)
         if reference_path_length is not None and reference_path_length > 0
@@ -290,9 +311,12 @@ def coverage_metrics(
         area_covered=area_covered,
         coverage_fraction=area_covered / free_area if free_area > 0 else float("nan"),
         overlap=overlap,
-        time=float(total(tf_k).sum()),
-        energy=float(total(en_k).sum()),
-        cost=float(total(cost_k).sum()),
+        time=float(total(tf_k).sum()) + rep_time,
+        energy=float(total(en_k).sum()) + rep_energy,
+        cost=float(total(cost_k).sum()) + rep_cost,
+        repair_time=rep_time,
+        repair_length=rep_length,
+        n_repairs=len(repairs),
         path_length=plen,
         connector_length=float(sum(path_length(c) for c in connectors)),
         n_turns=len(connectors),

@@ -47,6 +47,12 @@ def _pieces(plan):
             a = _sweep_states(sl, res)(np.array([float(res.tf)]))[0][:, 0]
             b = _sweep_states(nxt_sl, nxt)(np.array([0.0]))[0][:, 0]
             out.append(("connector", k) + _connector(a, b) + ((),))
+    # the repair tour after the last sweep (complete mode): it starts at the
+    # last sweep's end state, each segment at the previous one's end state
+    repairs = plan.get("repairs")
+    for i, seg in enumerate(repairs.segments if repairs is not None else []):
+        out.append(("repair", i, float(seg.result.tf), _sweep_states(seg, seg.result),
+                    _knots(seg.result)))
     return out
 
 
@@ -131,6 +137,25 @@ def _turn_entry(res):
                      for a in res.get("arcs") or []]}
 
 
+def _repair_summary(repairs, n_samples):
+    """The repair tour as plain data (None without one)."""
+    if repairs is None:
+        return None
+    segments = []
+    for seg in repairs.segments:
+        t = np.linspace(0.0, float(seg.result.tf), n_samples)
+        _, x, u = _sample_at(seg, seg.result, t)
+        segments.append({"kind": seg.kind, "piece": int(seg.piece), "round": int(seg.round),
+                         "method": seg.result.get("method"), "tf": float(seg.result.tf),
+                         "energy": float(seg.result.energy), "cost": float(seg.result.cost),
+                         "trajectory": {"t": t.tolist(), "x": x.tolist(), "u": u.tolist()}})
+    return {k: jsonable(repairs[k]) for k in ("time", "energy", "cost", "path_length",
+                                               "n_passes", "n_rounds", "failed",
+                                               "over_budget", "blocked", "success",
+                                               "message", "floor", "budget")} | {
+        "segments": segments}
+
+
 class CoveragePlan(OptimizeResult):
     """A coverage plan (attribute access, like `scipy.optimize.OptimizeResult`).
 
@@ -202,10 +227,13 @@ class CoveragePlan(OptimizeResult):
             ``t`` (m,), ``x``, ``y``, ``vx``, ``vy``, ``ux``, ``uy`` (m,) in the
             field frame; ``kind`` (m,), each sample's piece: ``'sweep'``,
             ``'turn'`` (an optimal turn, `plan_coverage` with
-            ``turns='optimal'``) or ``'connector'`` (a straight connector at
+            ``turns='optimal'``), ``'connector'`` (a straight connector at
             constant speed, which no robot can follow: its velocity jumps at
-            both ends); ``index`` (m,), the sweep's index, or for a turn or
-            connector the index of the sweep it leaves; ``pieces``, a list of
+            both ends) or ``'repair'`` (a transfer or pass of the complete
+            mode's repair tour, after the last sweep); ``index`` (m,), the
+            sweep's index, for a turn or connector the index of the sweep it
+            leaves, for a repair the segment's index in
+            ``plan.repairs.segments``; ``pieces``, a list of
             ``(kind, index, t_start, t_end)``; ``breaks``, the times where one
             piece ends and the next begins (the waypoints of a complete-mode
             sweep's windows included), the only places where the control may
@@ -371,6 +399,7 @@ class CoveragePlan(OptimizeResult):
             "turn_totals": _without_times(self.get("turn_totals")),
             "turn_results": [_turn_entry(t) for t in self.get("turns") or []],
             "trajectory": None if dt is None else self._trajectory_dict(dt),
+            "repairs": _repair_summary(self.get("repairs"), n_samples),
             "price_of_completeness": _without_times(self.get("price_of_completeness")),
             "partial": partial,
             "slices": slices,

@@ -66,7 +66,8 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                   method="indirect", cross_check=None, warm_start=None, theta=None,
                   alternate=None, include_connectors=False, solver_options=None,
                   progress=None, x1_bounds=True, turns=None, headland=None, mode=None,
-                  compare=False, max_slices=MAX_SLICES, max_obstacles=MAX_OBSTACLES):
+                  compare=False, max_slices=MAX_SLICES, max_obstacles=MAX_OBSTACLES,
+                  repair_floor=None, repair_budget=0.0):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -156,6 +157,15 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         before any solve, with a message naming the count.
     max_obstacles : int
         Most obstacles accepted (default 1000).
+    repair_floor : float or None
+        Complete mode: repair passes after the last sweep
+        (`~pontryagin_cov.coverage.repair`) are added while the coverage is
+        below this fraction, whatever they cost. Default
+        `~pontryagin_cov.coverage.repair.REPAIR_FLOOR` (0.995).
+    repair_budget : float or None
+        Complete mode: further repair passes beyond the floor, while the
+        tour's time stays within this fraction of the sweeps' time (default
+        0: none); None repairs every piece.
 
     Returns
     -------
@@ -196,6 +206,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                                      boundary_speed=boundary_speed, x1_bounds=x1_bounds,
                                      alternate=alternate, preset=preset)
     run, cc_mode = _solver(method, cross_check, warm_start)
+    base_run = run
     if mode == "complete":
         from .complete import complete_runner
 
@@ -209,6 +220,21 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
                        include_connectors)
+    repairs = None
+    if mode == "complete" and any(r.success for r in results):
+        from .repair import REPAIR_FLOOR, repair_tour
+
+        t0 = time.perf_counter()
+        repairs = repair_tour(
+            geometry, results, metrics, radius, obstacles, w, base_run, method,
+            solver_options, theta=msa.theta if msa is not None else theta,
+            speed=boundary_speed, floor=REPAIR_FLOOR if repair_floor is None else repair_floor,
+            budget=repair_budget)
+        solve_time += time.perf_counter() - t0
+        if repairs.segments:
+            metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
+                               include_connectors, repairs.segments)
+            paths = paths + [s.path for s in repairs.segments]
     checks = _cross_check_summary(results)
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
     counts, status, message = _plan_status(results)
@@ -224,7 +250,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         cross_check=cc_mode, warm_start=warm_start, alternate=bool(alternate),
         solve_time=solve_time, field_exit=max(max(exits, default=0.0), 0.0), **checks,
         turns=turn_results, turn_totals=turn_totals, wall_time=time.perf_counter() - wall0,
-        mode=mode, turn_mode=turns, headland=headland,
+        mode=mode, turn_mode=turns, headland=headland, repairs=repairs,
     )
     if compare and mode == "complete":
         from .complete import price_of_completeness
@@ -382,11 +408,13 @@ def _previous_guess(prev, sl, warm_start):
     return None
 
 
-def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors):
-    """Stage 4: the coverage metrics of the solved slices."""
+def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors,
+             repairs=()):
+    """Stage 4: the coverage metrics of the solved slices (and the repair tour's segments)."""
     ok = [res.success for res in results]
     return coverage_metrics(
         field, radius, paths, obstacles,
+        repairs=[(s.path, s.result.tf, s.result.energy, s.result.cost) for s in repairs],
         tf=[r.tf if r.success else None for r in results],
         energy=[r.energy if r.success else None for r in results],
         cost=[r.cost if r.success else None for r in results],

@@ -353,10 +353,29 @@ class _SweepLines:
         corridor = (lo_b - bk, hi_b - bk) if forward else (bk - hi_b, bk - lo_b)
         return (lo_b, hi_b), corridor
 
-    def sweep(self, k, forward, lift):
-        """Sweep ``k`` as a `SweepSlice` (no problem yet) and its discs in the slice frame."""
+    def band_extent(self, bk):
+        """``(a_lo, a_hi)`` of the field inside the band ``|b - bk| <= r`` (sweep frame).
+
+        The swath of a straight sweep from ``a_lo`` to ``a_hi`` covers the
+        whole band; where a field edge is slanted these ends lie beyond the
+        line's own ends, at most ``r`` from the field.
+        """
+        lo, hi = max(bk - self.r, self.b_min), min(bk + self.r, self.b_max)
+        a = [self.ab[0, j] for j in range(self.ab.shape[1]) if lo <= self.ab[1, j] <= hi]
+        for b in (lo, hi, bk):
+            hit = _clip_line(self.ab, b)
+            if hit is not None:
+                a.extend(hit)
+        return float(min(a)), float(max(a))
+
+    def sweep(self, k, forward, lift, extend=False):
+        """Sweep ``k`` as a `SweepSlice` (no problem yet) and its discs in the slice frame.
+
+        ``extend``: the sweep runs over the band's extent (`band_extent`),
+        not only the line's.
+        """
         bk = self.b_min + self.r + 2 * self.r * k
-        a_lo, a_hi = _clip_line(self.ab, bk)
+        a_lo, a_hi = self.band_extent(bk) if extend else _clip_line(self.ab, bk)
         p_lo, p_hi = a_lo * self.d + bk * self.nrm, a_hi * self.d + bk * self.nrm
         start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
         frame = SliceFrame(origin=start, angle=self.theta if forward else self.theta + math.pi)

@@ -1,0 +1,521 @@
+"""Repair passes: the residue that the sweeps leave, covered by passes of its own.
+
+Why
+---
+Sweeps ``2r`` apart tile the field with no slack, so a sweep that bends round a
+disc opens a thin strip on the far side of the disc (the residue of the
+windowed sweeps, `~pontryagin_cov.coverage.complete`): no bend of the
+neighbouring sweeps can close it without opening another. The complete mode
+covers each residue piece by a **repair pass** after the last sweep.
+
+The stated problems
+-------------------
+A piece is read in the sweep frame ``(a, b)`` (``a`` along the sweeps). It is
+cut into bands of height at most ``1.8 r`` across the sweeps; the pass of a
+band runs along its mid-line ``b = b_m`` from ``a_s`` to ``a_e``, with
+
+    a_s = min over the band's piece of  a + sqrt(r^2 - (b - b_m)^2),
+    a_e = max over the band's piece of  a - sqrt(r^2 - (b - b_m)^2)
+
+(swapped when ``a_s > a_e``). The minimum of a function increasing in ``a``
+over a polygon lies on its boundary, so the boundary's vertices give both, and
+the straight segment between them covers the band's piece exactly (the
+capsule of radius ``r`` round it contains every point).
+
+Each pass is the slice problem of the sweeps: double integrator, running cost
+``w + (1 - w)|u|^2``, free final time, fixed end states ``(a_s, b_m)`` and
+``(a_e, b_m)`` at the sweeps' end speed along the pass, the discs as keep-out
+regions, the corridor ``|x2| <= r``. A **transfer** joins the end state of
+the route so far to the start state of the next pass: the same problem in the
+field frame with the discs as keep-out and no corridor (like an optimal turn,
+it may run in the headland). Every junction fixes the whole state at a free
+time, so the tour is a chain of independent `SliceProblem` s: the necessary
+conditions at a junction are those of a waypoint (a free costate jump ``pi``,
+``H = 0`` on both sides; derivation 4). Each is solved by the planner's slice
+solver (exact multi-arc where a disc is touched, cross-checked by the direct
+solver when the plan asks).
+
+The route
+---------
+The tour starts at the last sweep's end state. It takes the passes greedily:
+next is the pass (and direction) whose start the closed-form free extremal
+reaches in the least time. After one tour the residue is measured again; a
+second tour covers what a detour of a pass left. A piece of at most
+`MIN_REPAIR_AREA` is not repaired (see its note).
+"""
+
+import math
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from ..ocp.guess import FreeExtremal
+from ..ocp.problem import Circle, SliceProblem
+from .residue import residue_pieces
+from .sweeps import SliceFrame
+
+__all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "pass_lines",
+           "RepairSegment", "plan_repairs", "repair_tour"]
+
+#: Default coverage floor of the complete mode: below it repair passes are
+#: added whatever they cost (the issue's bar for the default plan).
+REPAIR_FLOOR = 0.995
+
+#: Residue pieces of at most this area are not repaired. The discs and
+#: swaths are inscribed polygons of 256 sides: a swath's edge lies up to
+#: ``r (1 - cos(pi/256)) = 7.5e-5 r`` inside the true one, so where two swaths
+#: or a swath and a disc meet at a shallow angle the overlay leaves slivers of
+#: that width, of area ``7.5e-5 r`` per unit length (``1e-5`` for r = 0.125
+#: along 1 unit). Pieces below 1e-6 are of that kind; anything larger is
+#: ground the paths truly do not reach.
+MIN_REPAIR_AREA = 1e-6
+#: Tours at most: the second covers what a pass's detour round a disc left.
+MAX_ROUNDS = 3
+#: Largest height of a band of a piece, in coverage radii (below 2: the ends
+#: of a pass must reach the band's corners).
+BAND = 1.8
+
+
+class RepairSegment(OptimizeResult):
+    """One solved piece of the repair tour.
+
+    Attributes
+    ----------
+    kind : {'transfer', 'pass'}
+    frame : SliceFrame
+        The frame its problem is stated in (the field frame for a transfer).
+    problem : SliceProblem
+    result : SliceResult
+    piece : int
+        The residue piece the segment serves (the pass's, or the one its
+        transfer leads to).
+    round : int
+        The tour it belongs to (0 first).
+    path : ndarray, shape (2, m)
+        Its path in the field frame.
+    """
+
+
+def pass_lines(piece, radius, theta, band=BAND):
+    """The straight passes that cover one residue piece: ``[(p_start, p_end)]``.
+
+    Parameters
+    ----------
+    piece : shapely Polygon
+        A residue piece (field frame).
+    radius : float
+        Coverage radius ``r``.
+    theta : float
+        Sweep direction in radians; the passes run along it.
+    band : float
+        Largest band height across the sweeps, in radii (``< 2``).
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        Each pass's ends in the field frame, shape ``(2,)``, ordered along
+        ``+d(theta)``. Their capsules of radius ``r`` cover the piece.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> [(a.round(6).tolist(), b.round(6).tolist())
+    ...  for a, b in pass_lines(box(0, 0, 2, 0.1), 0.125, 0.0)]
+    [([0.120208, 0.05], [1.879792, 0.05])]
+    """
+    from shapely.geometry import box
+
+    r = float(radius)
+    c, s = math.cos(theta), math.sin(theta)
+    rot = np.array([[c, s], [-s, c]])  # field -> (a, b)
+    from shapely import affinity
+
+    ab = affinity.affine_transform(piece, [c, s, -s, c, 0.0, 0.0])
+    a0, b0, a1, b1 = ab.bounds
+    n = max(1, math.ceil((b1 - b0) / (band * r) - 1e-12))
+    h = (b1 - b0) / n
+    out = []
+    for i in range(n):
+        lo, hi = b0 + i * h, b0 + (i + 1) * h
+        part = ab.intersection(box(a0 - 1.0, lo, a1 + 1.0, hi))
+        pts = []
+        for g in getattr(part, "geoms", [part]):
+            if g.geom_type != "Polygon" or g.is_empty:
+                continue
+            pts.append(np.asarray(g.exterior.coords))
+            pts += [np.asarray(ring.coords) for ring in g.interiors]
+        if not pts:
+            continue
+        pts = np.vstack(pts)
+        bm = 0.5 * (lo + hi)
+        reach = np.sqrt(np.maximum(r * r - (pts[:, 1] - bm) ** 2, 0.0))
+        a_s, a_e = float(np.min(pts[:, 0] + reach)), float(np.max(pts[:, 0] - reach))
+        a_s, a_e = min(a_s, a_e), max(a_s, a_e)
+        out.append(tuple(rot.T @ np.array([a, bm]) for a in (a_s, a_e)))
+    return out
+
+
+def _near(obstacles, pts, reach):
+    """The discs within ``reach`` of the segment hull of the points ``pts`` (2, m)."""
+    lo, hi = pts.min(axis=1) - reach, pts.max(axis=1) + reach
+    return [o for o in obstacles
+            if lo[0] - o.r < o.x < hi[0] + o.r and lo[1] - o.r < o.y < hi[1] + o.r]
+
+
+def _pass_problem(p, q, c0, c1, radius, w, obstacles):
+    """A pass from ``p`` to ``q`` (field frame) at speeds ``c0``, ``c1`` along it at
+    its ends: its frame and `SliceProblem`."""
+    d = np.asarray(q, dtype=float) - np.asarray(p, dtype=float)
+    length = float(np.hypot(*d))
+    frame = SliceFrame(origin=np.asarray(p, dtype=float), angle=math.atan2(d[1], d[0]))
+    local = []
+    r = float(radius)
+    for o in obstacles:
+        c = frame.to_local([[o.x], [o.y]])[:, 0]
+        if -2 * r - o.r < c[0] < length + 2 * r + o.r and abs(c[1]) < r + o.r:
+            local.append(Circle(float(c[0]), float(c[1]), o.r))
+    problem = SliceProblem([0.0, 0.0, c0, 0.0], [length, 0.0, c1, 0.0], w,
+                           corridor=(-r, r), obstacles=local)
+    return frame, problem
+
+
+def _field_state(frame, x):
+    return frame.state_to_field(np.asarray(x, dtype=float))[:, 0]
+
+
+_FIELD = SliceFrame(origin=np.zeros(2), angle=0.0)
+
+
+def _path(frame, res):
+    """The path on the solver's mesh (as the sweeps' paths are), field frame."""
+    return frame.to_field(np.asarray(res.x, dtype=float)[:2])
+
+
+def _outside(p, q, obstacles, margin=1e-3):
+    """The pass ``p -> q`` with each end that lies in a disc moved along it out of
+    the disc (by ``margin`` beyond its edge); None when nothing is left."""
+    d = q - p
+    length = float(np.hypot(*d))
+    if length == 0.0:
+        return None if any(np.hypot(*(p - (o.x, o.y))) <= o.r + margin for o in obstacles) \
+            else (p, q)
+    u = d / length
+    lo, hi = 0.0, length
+    for o in obstacles:
+        c = np.array([o.x, o.y]) - p
+        s0 = float(np.dot(c, u))
+        h2 = (o.r + margin) ** 2 - (float(np.hypot(*c)) ** 2 - s0 * s0)
+        if h2 <= 0.0:
+            continue
+        e0, e1 = s0 - math.sqrt(h2), s0 + math.sqrt(h2)
+        if e0 <= lo < e1:
+            lo = e1
+        if e0 < hi <= e1:
+            hi = e0
+    if hi <= lo:
+        return None
+    return p + lo * u, p + hi * u
+
+
+def _passes(residue, radius, theta, min_area, obstacles=()):
+    """``[(piece index, area, p, q)]`` of every piece above ``min_area`` (area shared
+    by its passes); a pass end inside a disc is moved out of it along the pass."""
+    out = []
+    for i, piece in enumerate(residue_pieces(residue, min_area)):
+        lines = [pq for pq in (_outside(p, q, obstacles)
+                               for p, q in pass_lines(piece, radius, theta)) if pq]
+        for p, q in lines:
+            out.append((i, piece.area / len(lines), p, q))
+    return out
+
+
+def _clear(ext, obstacles, n=256):
+    """Whether the closed-form free extremal ``ext`` stays out of every disc."""
+    if not obstacles:
+        return True
+    xy = ext(np.linspace(0.0, ext.tf, n))[:2]
+    return all(float(np.min(np.hypot(xy[0] - o.x, xy[1] - o.y))) > o.r * (1 + 1e-3) + 1e-6
+               for o in obstacles)
+
+
+def _route(state, target, w, radius, obstacles, depth):
+    """``(free time, [states])``: waypoints from ``state`` to ``target`` whose free legs
+    clear every disc, or None (see `_transfer_legs`)."""
+    ext = FreeExtremal(state, target, w)
+    if _clear(ext, obstacles):
+        return ext.tf, [state, target]
+    if depth == 0:
+        return None
+    xy = ext(np.linspace(0.0, ext.tf, 256))[:2]
+    hits = [(int(np.argmin(np.hypot(xy[0] - o.x, xy[1] - o.y))), o) for o in obstacles
+            if np.min(np.hypot(xy[0] - o.x, xy[1] - o.y)) <= o.r * (1 + 1e-3) + 1e-6]
+    hit = min(hits, key=lambda h: h[0])[1]
+    d = target[:2] - state[:2]
+    d = d / max(float(np.hypot(*d)), 1e-300)
+    n = np.array([-d[1], d[0]])
+    v = 0.5 * (float(np.hypot(*state[2:])) + float(np.hypot(*target[2:])))
+    best = None
+    for k in (1.0, 2.0, 4.0):
+        for sign in (1.0, -1.0):
+            via = np.concatenate([np.array([hit.x, hit.y]) + sign * n * (hit.r + 2 * k * radius),
+                                  v * d])
+            if any(np.hypot(via[0] - o.x, via[1] - o.y) <= o.r + radius for o in obstacles):
+                continue
+            one = _route(state, via, w, radius, obstacles, depth - 1)
+            two = one and _route(via, target, w, radius, obstacles, depth - 1)
+            if two and (best is None or one[0] + two[0] < best[0]):
+                best = (one[0] + two[0], one[1] + two[1][1:])
+        if best is not None:
+            return best
+    return None
+
+
+def _transfer_legs(state, target, w, radius, obstacles, depth=3):
+    """The transfer from ``state`` to ``target``: one `SliceProblem`, or a chain through waypoints.
+
+    Where the closed-form free extremal clears every disc it is the optimum
+    and the transfer is one problem. Where it runs into a disc, the transfer
+    is stated with an interior point beside the first disc it meets
+    (position the disc's centre ``+-(rho + 2kr)`` across the transfer's
+    direction, ``k`` = 1, 2, 4, velocity along it at the mean of the two end
+    speeds), recursively up to ``depth`` times, on the side whose free legs
+    clear every disc at the least time; each leg is then its own problem,
+    solved like the others.
+
+    Returns the list of problems and whether their free extremals clear
+    every disc (else the list is the one problem with the discs as keep-out).
+    """
+    state, target = np.asarray(state, dtype=float), np.asarray(target, dtype=float)
+    found = _route(state, target, w, radius, obstacles, depth)
+    if found is None:
+        return [SliceProblem(state, target, w, obstacles=list(obstacles))], False
+    states = found[1]
+    return [SliceProblem(x0, x1, w, obstacles=_near(
+                obstacles, np.column_stack([x0[:2], x1[:2]]),
+                1.0 + max(float(np.hypot(*x0[2:])), float(np.hypot(*x1[2:])))))
+            for x0, x1 in zip(states[:-1], states[1:])], True
+
+
+def _heads_into_disc(p, d, radius, obstacles):
+    """Whether the ray from ``p`` along ``d`` meets a disc within ``4r``: a pass
+    ending there would leave the next transfer no free way out."""
+    q = p + 4.0 * radius * d
+    for o in obstacles:
+        c = np.array([o.x, o.y])
+        s = np.clip(np.dot(c - p, d), 0.0, 4.0 * radius)
+        if np.hypot(*(p + s * d - c)) < o.r + 0.5 * radius and np.dot(q - p, c - p) > 0:
+            return True
+    return False
+
+
+def _candidates(state, todo, speed, theta, w, obstacles, radius):
+    """Each pass in both directions, scored by the free transfer's time to its start.
+
+    A transfer whose closed-form free extremal clears every disc is that
+    extremal, exactly (a feasible unconstrained optimum is the constrained
+    one); one that would touch a disc needs the multi-arc solve, so it
+    counts three times its free time.
+    """
+    out = []
+    for j, (_, _, p, q) in enumerate(todo):
+        for a, b in ((p, q), (q, p)):
+            length = float(np.hypot(*(b - a)))
+            d = (b - a) / length if length > 0 else np.array([math.cos(theta), math.sin(theta)])
+            for c0, c1 in ((speed, speed), (0.0, speed), (speed, 0.0), (0.0, 0.0)):
+                target = np.concatenate([a, c0 * d])
+                ext = FreeExtremal(state, target, w)
+                score = ext.tf * (1.0 if _clear(ext, obstacles) else 3.0)
+                if c1 > 0 and _heads_into_disc(b, d, radius, obstacles):
+                    score = math.inf
+                out.append((score, j, a, b, target, c1))
+    return sorted(out, key=lambda c: (c[0], math.hypot(*(c[2] - state[:2])), -c[5]))
+
+
+def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run, *,
+                 speed=1.0, budget=None, floor=None, min_area=MIN_REPAIR_AREA,
+                 max_rounds=MAX_ROUNDS, options=None):
+    """The repair tour after the last sweep (see the module notes).
+
+    Parameters
+    ----------
+    start : array_like, shape (4,)
+        The route's state where the tour begins (the last sweep's end state,
+        field frame).
+    residue_of : callable
+        ``residue_of(paths)`` -> shapely geometry: the residue of the plan
+        with the repair paths ``paths`` (list of (2, m)) added to its sweeps.
+    free_area : float
+        The field's free area (for the coverage ``floor``).
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The discs (field frame), keep-out regions of every segment.
+    theta : float
+        Sweep direction in radians; the passes run along it.
+    w : float
+        Time weight of the running cost.
+    run : callable
+        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
+    speed : float
+        Speed along a pass at both its ends (the sweeps' ``boundary_speed``).
+    budget : float or None
+        Time the tour may take (None: no limit). A pass whose transfer and
+        pass would go beyond it is left out, unless the coverage is still
+        below ``floor``.
+    floor : float or None
+        Coverage fraction below which passes are added whatever the budget.
+    min_area : float
+        Pieces of at most this area are not repaired.
+    max_rounds : int
+        Tours at most.
+    options : dict, optional
+        Solver options passed to ``run``.
+
+    Returns
+    -------
+    OptimizeResult
+        ``segments`` (list of `RepairSegment`, in route order), ``time``,
+        ``energy``, ``cost``, ``path_length``, ``n_passes``, ``n_rounds``,
+        ``failed`` (passes left out because a segment failed),
+        ``over_budget`` (passes left out for the budget), ``blocked``
+        (passes of the last tour that no disc-free transfer reaches),
+        ``success`` (no segment failed), ``message``.
+    """
+    from .metrics import path_length
+
+    options = dict(options or {})
+    state = np.asarray(start, dtype=float)
+    segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
+    residue = residue_of([])
+    for n_round in range(max_rounds):
+        todo = _passes(residue, radius, theta, min_area, obstacles)
+        if not todo:
+            break
+        blocked = 0
+        rounds = n_round + 1
+        left = float(residue.area)
+        added = 0
+        while todo:
+            # the nearest pass whose transfer clears the discs (solved at once),
+            # else the nearest one, its transfer solved with the discs as keep-out
+            ranked = _candidates(state, todo, speed, theta, w, obstacles, radius)
+            for score, j, a, b, target, c1 in ranked:
+                problems, clear = _transfer_legs(state, target, w, radius, obstacles)
+                if clear and math.isfinite(score):
+                    break
+            else:
+                # no transfer from here clears the discs: the passes left wait
+                # for the next tour (from another state) or stay out
+                blocked += len(todo)
+                break
+            piece, area = todo.pop(j)[:2]
+            below_floor = floor is not None and 1.0 - left / free_area < floor
+            d = target[2:] / max(float(np.hypot(*target[2:])), 1e-300) if target[2:].any() \
+                else (b - a) / max(float(np.hypot(*(b - a))), 1e-300)
+            estimate = FreeExtremal(state, target, w).tf + FreeExtremal(
+                target, np.concatenate([b, c1 * d]), w).tf
+            if budget is not None and spent + estimate > budget and not below_floor:
+                over += 1
+                continue
+            frame, pp = _pass_problem(a, b, float(np.hypot(*target[2:])), c1, radius, w,
+                                      obstacles)
+            legs = [(tp, run(tp, None, options)) for tp in problems]
+            p_res = run(pp, None, options) if all(r.success for _, r in legs) else None
+            if p_res is None or not p_res.success:
+                failed += 1
+                continue
+            spent += sum(float(r.tf) for _, r in legs) + float(p_res.tf)
+            left -= area
+            for tp, t_res in legs:
+                segments.append(RepairSegment(kind="transfer", frame=_FIELD, problem=tp,
+                                              result=t_res, piece=piece, round=n_round,
+                                              path=_path(_FIELD, t_res)))
+            segments.append(RepairSegment(kind="pass", frame=frame, problem=pp, result=p_res,
+                                          piece=piece, round=n_round,
+                                          path=_path(frame, p_res)))
+            state = _field_state(frame, pp.xf)
+            added += 1
+        if not added:
+            break
+        residue = residue_of([s.path for s in segments])
+    res = [s.result for s in segments]
+    n_passes = sum(1 for s in segments if s.kind == "pass")
+    message = f"{n_passes} repair passes in {rounds} tours"
+    if over:
+        message += f"; {over} left out for the time budget"
+    if failed:
+        message += f"; {failed} left out: a segment was not solved"
+    if blocked:
+        message += f"; {blocked} left out: no transfer clears the discs"
+    return OptimizeResult(
+        segments=segments, time=float(sum(r.tf for r in res)),
+        energy=float(sum(r.energy for r in res)), cost=float(sum(r.cost for r in res)),
+        path_length=float(sum(path_length(s.path) for s in segments)),
+        n_passes=n_passes, n_rounds=rounds, failed=failed, over_budget=over, blocked=blocked,
+        success=failed == 0, message=message, budget=budget, floor=floor,
+    )
+
+
+def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options=None,
+                *, theta, speed=1.0, floor=None, budget=0.0):
+    """The complete mode's repair tour for a solved plan (`plan_coverage` stage 5).
+
+    Parameters
+    ----------
+    geometry : list of SweepSlice
+        The sweeps.
+    results : list of SliceResult
+        Their solutions; the tour starts at the last solved sweep's end state.
+    metrics : CoverageMetrics
+        The sweeps' metrics (free region, covered region, time).
+    radius : float
+        Coverage radius ``r``.
+    obstacles : sequence of Circle
+        The discs (field frame).
+    w : float
+        Time weight of the running cost.
+    run : callable
+        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
+    method : str
+        The planner's solver method; ``'indirect'`` asks for the exact
+        extremal only (``formulation='exact'``), as the windowed sweeps do.
+    options : dict, optional
+        Solver options.
+    theta : float
+        Sweep direction in radians.
+    speed : float
+        The sweeps' end speed (``boundary_speed``), the passes' speed at their ends.
+    floor : float or None
+        Coverage fraction below which passes are added whatever they cost.
+    budget : float or None
+        Further time, as a fraction of the sweeps' time (None: every piece).
+
+    Returns
+    -------
+    OptimizeResult
+        As `plan_repairs`.
+    """
+    import shapely
+
+    from .metrics import swath
+
+    free, covered = metrics.free_region, metrics.covered_region
+    r = float(radius)
+
+    def residue_of(paths):
+        union = covered
+        if paths:
+            union = shapely.union_all(
+                ([covered] if covered is not None else [])
+                + [swath(q, r).intersection(free) for q in paths])
+        return free if union is None else free.difference(union)
+
+    last = [(sl, res) for sl, res in zip(geometry, results) if res.success][-1]
+    start = last[0].frame.state_to_field(np.asarray(last[1].x)[:4, -1])[:, 0]
+    opts = dict(options or {})
+    if method == "indirect":
+        opts.setdefault("formulation", "exact")
+    return plan_repairs(start, residue_of, metrics.free_area, r, obstacles, theta, w, run,
+                        speed=speed, floor=floor,
+                        budget=None if budget is None else float(budget) * metrics.time,
+                        options=opts)
