@@ -4,16 +4,20 @@
 
 Case 2 of the report (10 x 10, r = 0.125, w = 0.5, 10 discs, seed 0) and seeds
 1-5 of the same distribution, both modes, no cross-check; then the window
-half-width a of the complete mode on Case 2 (the choice a = 4r). Every
-complete plan is checked densely (200001 samples a sweep) for entering a disc.
+half-width a of the complete mode on Case 2 (the choice a = 4r); then the
+repair policy (a coverage floor, a time budget beyond it, or every piece) on the
+one-disc test field, Case 2 and the two random convex fields of
+bench_complete_fields.py. Every complete plan is checked densely (200001
+samples a sweep and a repair segment) for entering a disc.
 """
 
 import time
 import warnings
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
-from pontryagin_cov import Field, plan_coverage, random_obstacles
+from pontryagin_cov import Circle, Field, plan_coverage, random_obstacles
 from pontryagin_cov.coverage import complete
 
 FIELD = Field.rectangle(10.0, 10.0)
@@ -22,7 +26,10 @@ R = 0.125
 
 def penetration(plan):
     worst = 0.0
-    for sl, res in zip(plan.geometry, plan.slices):
+    rep = plan.get("repairs")
+    pieces = list(zip(plan.geometry, plan.slices)) + [
+        (s, s.result) for s in (rep.segments if rep is not None else [])]
+    for sl, res in pieces:
         if not res.success:
             continue
         xy = sl.frame.to_field(res.sol(np.linspace(0.0, res.tf, 200001))[:2])
@@ -77,6 +84,28 @@ def main():
             row(f"a = {factor:g} r", plan, wall, ref)
     finally:
         complete.WINDOW = default
+    print()
+    print("Repair policy: floor 99.5 % only (default), floor + 10 % budget, every piece; "
+          "'vs rep' against mode='report' on the same field")
+    print(HEAD + "  passes")
+    rng = np.random.default_rng(7)
+    fields = [("one disc 4 x 1", Field.rectangle(4.0, 1.0), [Circle(2.0, 0.375, 0.05)]),
+              ("Case 2", FIELD, random_obstacles(FIELD, 10, seed=0))]
+    for i in range(2):
+        pts = rng.uniform(0.0, 10.0, (12, 2))
+        f = Field(pts[ConvexHull(pts).vertices])
+        fields.append((f"convex field {i}", f, random_obstacles(f, 10, seed=i)))
+    for name, f, obs in fields:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = plan_coverage(f, R, obs, mode="report").metrics.time
+            for label, budget in (("floor", 0.0), ("+10 %", 0.1), ("all", None)):
+                t0 = time.perf_counter()
+                plan = plan_coverage(f, R, obs, repair_budget=budget)
+                wall = time.perf_counter() - t0
+                print(end="")
+                row(f"{name[:14]} {label}", plan, wall, ref)
+                print(f"{'':<22} {plan.repairs.message}", flush=True)
 
 
 if __name__ == "__main__":

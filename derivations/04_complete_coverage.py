@@ -168,3 +168,80 @@ doc.md(f"The report's sweep (no interior points) costs {fmt(report.cost, 8)} in 
        f"(+{fmt(100 * (sweep.cost / report.cost - 1), 3)} %), the price of keeping the "
        f"detour inside its window.")
 assert sweep.cost >= report.cost
+
+# %% [markdown]
+# ## Repair passes
+#
+# Sweeps $2r$ apart tile the field with no slack: the strip that a windowed
+# detour opens beside its disc cannot be closed by bending a neighbour
+# without opening another. The complete mode covers what is left by
+# **repair passes** after the last sweep (`pontryagin_cov.coverage.repair`),
+# added while the coverage is below the floor of 99.5 % (a time budget can
+# add more). A residue piece is read in the sweep frame $(a, b)$ and cut into
+# bands of height at most $1.8 r$; the pass of a band runs along its
+# mid-line $b = b_m$. A point $(a, b)$ of the band left of the pass's start
+# $a_s$ is within $r$ of the pass exactly when
+
+# %%
+a_, b_, bm, r_, a_s = sp.symbols("a b b_m r a_s", real=True)
+cover = sp.Le((a_s - a_) ** 2 + (b_ - bm) ** 2, r_**2)
+doc.eq(cover)
+bound = sp.solve(sp.Eq((a_s - a_) ** 2 + (b_ - bm) ** 2, r_**2), a_s)
+doc.eq(sp.Eq(a_s, sp.Max(*bound)))
+assert sp.simplify(max(bound, key=lambda e: e.subs({a_: 0, b_: 0, bm: 0, r_: 1})) - a_
+                   - sp.sqrt(r_**2 - (b_ - bm) ** 2)) == 0
+
+# %% [markdown]
+# so the pass starts at $a_s = \min (a + \sqrt{r^2 - (b - b_m)^2})$ over the
+# band's piece and ends at $a_e = \max (a - \sqrt{r^2 - (b - b_m)^2})$ (the
+# two swapped when $a_s > a_e$). Both are monotone in $a$, so their extrema
+# over a polygon lie on its boundary: the piece's vertices give them, and the
+# capsule of radius $r$ round the segment covers the band's piece.
+#
+# Each pass is the slice problem of document 2: fixed end states
+# $(a_s, b_m)$, $(a_e, b_m)$ at the sweeps' end speed along the pass (or at
+# rest, where a transfer could not otherwise reach it clear of the discs),
+# free duration, the discs as keep-out, the corridor $|x_2| \le r$ in the
+# pass's frame. A **transfer** joins the route's state to the next pass's
+# start: the same problem in the field frame with the discs as keep-out;
+# where its free extremal would enter a disc, it is stated with interior
+# points beside that disc, whose conditions are those derived above (a free
+# jump $\pi$ and $H(t_1^-) = H(t_1^+) = 0$). So the repair tour, too, is a
+# chain of independent `SliceProblem`s. Where the free extremal of a
+# segment clears every disc and the corridor, it *is* the constrained
+# optimum (a feasible unconstrained minimum), and `solve_indirect`
+# confirms it in one Newton step. On the one-disc test field (4 x 1,
+# $r = 0.125$, a disc of radius 0.05 at $(2, 0.375)$) the windowed sweep
+# leaves a strip above the disc, $x \in [1.45, 2.55]$,
+# $y \in [0.45, 0.5]$; the tour is one transfer and one pass at
+# $y = 0.475$:
+
+# %%
+import warnings  # noqa: E402
+
+from pontryagin_cov import Field, plan_coverage  # noqa: E402
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    one = plan_coverage(Field.rectangle(4.0, 1.0), 0.125, [Circle(2.0, 0.375, 0.05)],
+                        cross_check=None)
+tour = one.repairs
+doc.table(["segment", "kind", "from", "to", "t_f", "J", "method"],
+          [[k, s.kind,
+            f"({fmt(s.frame.state_to_field(s.problem.x0)[0, 0], 5)}, "
+            f"{fmt(s.frame.state_to_field(s.problem.x0)[1, 0], 5)})",
+            f"({fmt(s.frame.state_to_field(s.problem.xf)[0, 0], 5)}, "
+            f"{fmt(s.frame.state_to_field(s.problem.xf)[1, 0], 5)})",
+            fmt(s.result.tf, 8), fmt(s.result.cost, 8), s.result.method]
+           for k, s in enumerate(tour.segments)])
+pp = tour.segments[1]
+doc.check("the pass's duration (the closed-form free extremal, document 1)",
+          pp.result.tf, FreeExtremal(pp.problem.x0, pp.problem.xf, 0.5).tf, rtol=1e-9)
+doc.check("the pass's mid-line y", pp.frame.state_to_field(pp.problem.x0)[1, 0], 0.475,
+          atol=2e-3, kind="expected value")
+doc.check("residue after the tour (shapely, area units)", one.metrics.residue_area, 0.0,
+          atol=1e-6, kind="expected value")
+doc.md(f"The tour adds {fmt(tour.time, 6)} to the sweeps' "
+       f"{fmt(one.metrics.time - tour.time, 6)} (+{fmt(100 * tour.time / (one.metrics.time - tour.time), 3)} %): "
+       "a strip parallel to the sweeps needs a pass along it and a way there, "
+       "and on a field of four 4-unit sweeps that is a third of their time.")
