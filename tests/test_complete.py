@@ -109,8 +109,9 @@ def test_one_disc_report_gap_and_complete_residue():
         q = seg.frame.to_field(seg.result.sol(t)[:2])
         assert np.min(np.hypot(q[0] - ONE_DISC.x, q[1] - ONE_DISC.y) - ONE_DISC.r) > -1e-6
     tr = complete.trajectory()
-    assert set(tr.kind) == {"sweep", "connector", "repair"}
+    assert set(tr.kind) == {"sweep", "turn", "repair"}
     assert np.max(tr.jumps[-2:]) < 1e-9  # last sweep -> transfer -> pass
+    assert tr.executable  # optimal turns, and the tour continues the route
     # the repair is counted: its time is in the total, the sweeps alone stay within 1 %
     assert complete.metrics.repair_time == pytest.approx(
         sum(s.result.tf for s in rep.segments), rel=1e-12)
