@@ -222,14 +222,10 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                        include_connectors)
     repairs = None
     if mode == "complete" and any(r.success for r in results):
-        from .repair import REPAIR_FLOOR, repair_tour
-
         t0 = time.perf_counter()
-        repairs = repair_tour(
-            geometry, results, metrics, radius, obstacles, w, base_run, method,
-            solver_options, theta=msa.theta if msa is not None else theta,
-            speed=boundary_speed, floor=REPAIR_FLOOR if repair_floor is None else repair_floor,
-            budget=repair_budget)
+        repairs = _repair_stage(geometry, results, metrics, radius, obstacles, w, base_run,
+                                method, solver_options, msa.theta if msa is not None else theta,
+                                boundary_speed, repair_floor, repair_budget)
         solve_time += time.perf_counter() - t0
         if repairs.segments:
             metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -406,6 +402,16 @@ def _previous_guess(prev, sl, warm_start):
     if warm_start == "previous" or (sl.obstacle_ids and common):
         return _MappedGuess(pres, psl, sl)
     return None
+
+
+def _repair_stage(geometry, results, metrics, radius, obstacles, w, run, method, options,
+                  theta, speed, floor, budget):
+    """Stage 5 of the complete mode: the repair tour over the sweeps' residue."""
+    from .repair import REPAIR_FLOOR, repair_tour
+
+    return repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options,
+                       theta=theta, speed=speed,
+                       floor=REPAIR_FLOOR if floor is None else floor, budget=budget)
 
 
 def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors,
