@@ -73,18 +73,18 @@ def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
                                          max_iter=150))
     contacts = detect_contacts(HARD, seed, seed.tf, band=1e-4)
     assert any(c.kind == "boundary" for c in contacts)
-    t0 = time.thread_time()
+    t0 = time.process_time()
     res = solve_boundary_arc(HARD, seed, contacts, max_nodes=20000, warn=False)
     assert not res.success and "work budget ran out" in res.message
-    assert time.thread_time() - t0 < 5.0  # measured 1.2 s
+    assert time.process_time() - t0 < 5.0  # measured 1.2 s
 
 
 def test_time_budget_ends_a_hard_slice_fast_with_a_named_failure():
-    t0 = time.thread_time()
+    t0 = time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = solve_indirect(HARD, time_budget=0.5)
-    spent = time.thread_time() - t0
+    spent = time.process_time() - t0
     assert not res.success and res.status == 1
     assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")
     assert spent < 3.0  # the budget plus one step of the stage it stopped in, and the check

@@ -11,7 +11,9 @@ count is deterministic (unlike a clock), so a budgeted solve gives the same
 answer on a loaded machine as on an idle one.
 
 A whole slice solve has a time budget too (`time_budget`, the CPU time of the
-solving thread, so that other jobs on a shared machine do not spend it): the
+process, so that other jobs on a shared machine do not spend it, while BLAS
+threads working for the solve do; measured: with the solving thread's time,
+a solve stopped at 8 s had spent 10 s of process time): the
 stages of `~pontryagin_cov.ocp.indirect.solve_indirect` check it between
 them, and `solve_bvp_within` and the direct solver's SLSQP iterations
 (`~pontryagin_cov.ocp.direct`) check it as they go. When it runs out the solve
@@ -53,8 +55,8 @@ _BUDGET = contextvars.ContextVar("pontryagin_cov_time_budget", default=None)
 @contextlib.contextmanager
 def time_budget(seconds):
     """Within this block, `budget_expired` is true once ``seconds`` of CPU time
-    (of this thread) have passed; ``None``: no budget. Yields the start time."""
-    start = time.thread_time()
+    (of the process) have passed; ``None``: no budget. Yields the start time."""
+    start = time.process_time()
     token = _BUDGET.set(None if seconds is None else (start, float(seconds)))
     try:
         yield start
@@ -65,7 +67,7 @@ def time_budget(seconds):
 def budget_expired():
     """Whether the time budget of the enclosing `time_budget` block has run out."""
     b = _BUDGET.get()
-    return b is not None and time.thread_time() - b[0] > b[1]
+    return b is not None and time.process_time() - b[0] > b[1]
 
 
 def check_budget():

@@ -106,7 +106,7 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
     penalty_tol : float
         Accepted violation of a penalty solution (its accuracy floor).
     time_budget : float or None
-        CPU seconds (of the solving thread) the solve may take, 8 by default;
+        CPU seconds (of the process) the solve may take, 8 by default;
         when they run out the solve stops and returns a failure (status 1)
         whose message names the budget and the stage it stopped in, so that
         a slice that cannot be answered fails fast instead of running on.
