@@ -49,7 +49,8 @@ EXIT_CODES = {
 }
 
 _FIGURE_SUFFIXES = ("png", "pdf", "svg")
-_PLAN_FIGURES = ("coverage", "cumulative", "states_controls", "costates_hamiltonian", "modes")
+_PLAN_FIGURES = ("coverage", "cumulative", "states_controls", "costates_hamiltonian", "cells",
+                 "modes")
 _PLAN_FILES = ("plan.json", "metrics.csv", "timings.json", "trajectory.csv", "animation.gif",
                "animation.mp4")
 #: Most constraints `derive --obstacles` prints (SymPy takes seconds beyond it).
@@ -257,14 +258,17 @@ def _add_plan_parser(sub):
     p = _subparser(
         sub, "plan",
         help="plan the coverage of a field (default: the report's Case 2)",
-        description="Plan the coverage of a convex field: MSA sweep direction, one optimal "
-        "slice per sweep (Algorithm 1), metrics and figures. Default: the report's Case 2 "
+        description="Plan the coverage of a field: MSA sweep direction, one optimal "
+        "slice per sweep (Algorithm 1), metrics and figures. A field that is not convex, has "
+        "holes, or has discs wider than the corridor is covered by cells (boustrophedon "
+        "decomposition, transfers between cells). Default: the report's Case 2 "
         "(10 x 10 field, r = 0.125, w = 0.5, 10 random obstacles with seed 0). Writes "
         "plan.json and metrics.csv (byte-identical for the same inputs), timings.json "
         "(the wall times) and the figures into --out.",
     )
     p.add_argument("--field", metavar="FILE",
-                   help='JSON field {"vertices": [[x, y], ...]} (default: the 10 x 10 square)')
+                   help='JSON field {"vertices": [[x, y], ...], "holes": [[[x, y], ...], ...]} '
+                   'or GeoJSON Polygon geometry (default: the 10 x 10 square)')
     p.add_argument("--obstacles", metavar="FILE",
                    help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random)')
     p.add_argument("--n-obstacles", type=int, default=10,
@@ -432,7 +436,8 @@ def _write_plan(plan, out, args):
     """
     from ._io import StagedFolder
 
-    names = _PLAN_FIGURES if plan.get("report_plan") is not None else _PLAN_FIGURES[:-1]
+    names = [n for n in _PLAN_FIGURES if (n != "modes" or plan.get("report_plan") is not None)
+             and (n != "cells" or plan.get("layout") is not None)]
     expected = ["metrics.csv", "timings.json", "trajectory.csv"] + [
         f"{name}.{f}" for name in names for f in args.formats]
     if args.animate:
@@ -476,6 +481,22 @@ def _write_plan(plan, out, args):
     return [os.path.join(out, f) for f in moved if f.split(".")[0] in _PLAN_FIGURES]
 
 
+def _print_cells(plan, t):
+    """The summary lines of a plan by cells."""
+    layout, pen = plan.layout, plan.penetration
+    bad = [k for k, tr in plan.transfers.items() if not tr.success]
+    print(f"cells              {len(layout.decomposition.cells)} ({len(plan.cells)} covered, "
+          f"order {layout.order.method}, cost {layout.order.cost:.6g}); blocking discs "
+          f"{list(layout.free.blocking)}")
+    print(f"transfers          {len(plan.transfers)} ({len(bad)} failed): time "
+          f"{t['transfer_time']:.10g}, energy {t['transfer_energy']:.10g}")
+    print(f"coverable          {t['coverable_area']:.10g} of the free area "
+          f"{t['free_area']:.10g}: covered {t['coverable_fraction']:.6f}; pockets "
+          f"{[round(a, 6) for a in plan.metrics.pockets]}")
+    print(f"penetration        boundary {pen['boundary']:.3g}, holes {pen['holes']:.3g}, "
+          f"discs {pen['discs']:.3g} (dense)")
+
+
 def _print_plan(plan, out, files):
     print(f"{'slice':>5}  {'status':<10} {'tf':>10} {'cost':>10} {'energy':>10} "
           f"{'violation':>10} {'time/s':>8}")
@@ -503,6 +524,8 @@ def _print_plan(plan, out, files):
                 "path_length", "path_ratio", "max_penetration"):
         print(f"{key:<18} {t[key]:.10g}")
     _print_residue_and_price(plan, t)
+    if plan.get("layout") is not None:
+        _print_cells(plan, t)
     if plan.get("turn_totals"):
         tt, whole = plan.turn_totals, plan.totals()
         head = plan.get("headland")

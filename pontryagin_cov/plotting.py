@@ -5,6 +5,9 @@
 * `plot_cumulative`: Figs. 11/13: cumulative area, time and energy per iteration;
 * `plot_states_controls`: Figs. 12/14: states and controls of each slice;
 * `plot_costates_hamiltonian`: costates and ``H(t)`` (beyond the report);
+* `plot_cells`: a field planned by cells: the cells numbered in their
+  visiting order, each one's sweep direction, the transfers and their
+  waypoints, the walled-off pockets;
 * `save_figures`: all of them as PNG (and PDF/SVG on request), written atomically.
 
 States, controls and costates are drawn in each slice's own frame (``x1``
@@ -24,6 +27,7 @@ __all__ = [
     "plot_cumulative",
     "plot_states_controls",
     "plot_costates_hamiltonian",
+    "plot_cells",
     "save_figures",
     "plot_comparison",
     "plot_costate_jumps",
@@ -114,6 +118,9 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
                          **RESIDUE_STYLE)
     ax.add_patch(PolygonPatch(field.vertices, closed=True, fill=False, edgecolor="k", lw=1.5,
                               zorder=3))
+    for i, h in enumerate(getattr(field, "holes", ())):
+        ax.add_patch(PolygonPatch(h, closed=True, facecolor="0.45", edgecolor="k", lw=1.0,
+                                  zorder=3, label=None if i else "holes"))
     for o in plan.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k", edgecolor="k", zorder=4))
     first = True
@@ -123,9 +130,18 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
                     label="sweep paths" if first else None)
             first = False
     turn_label = "optimal turns" if plan.get("turns") else "turns (not optimised)"
+    transfers = plan.get("transfers") or {}
+    first_turn = first_transfer = True
     for i, c in enumerate(plan.connectors):
+        tr = transfers.get(i)
+        if tr is not None and tr.success:
+            ax.plot(c[0], c[1], color="tab:green", lw=1.4, zorder=6,
+                    label="transfers (optimal)" if first_transfer else None)
+            first_transfer = False
+            continue
         ax.plot(c[0], c[1], color="tab:orange", lw=0.9, ls="--", zorder=5,
-                label=turn_label if i == 0 else None)
+                label=turn_label if first_turn else None)
+        first_turn = False
     first = True
     for sl, res in zip(plan.geometry, plan.slices):
         if not res.success:
@@ -243,6 +259,77 @@ def plot_costates_hamiltonian(plan, slices=None):
                    lambda res: list(res.lam) + [np.asarray(res.hamiltonian)])
 
 
+def plot_cells(plan, ax=None):
+    """The cells of a plan by cells: numbered in visiting order, with their sweep
+    directions, the transfers and their waypoints, and the walled-off pockets.
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+        A plan by cells (``plan.layout``).
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
+
+    layout = plan["layout"]
+    if ax is None:
+        fig = _figure(figsize=(7, 7.6))
+        ax = fig.add_subplot(111)
+    else:
+        fig = ax.figure
+    dec = layout.decomposition
+    cmap = __import__("matplotlib").colormaps["tab20"]
+    for pos, c in enumerate(plan.cells):
+        poly = dec.cells[c["cell"]]
+        _add_polygon(ax, poly, facecolor=cmap(pos % 20), edgecolor="k", lw=0.6, alpha=0.55,
+                     zorder=1)
+        pt = poly.representative_point()
+        d = 0.35 * plan.radius * 4 * np.array([np.cos(c["theta"]), np.sin(c["theta"])])
+        ax.annotate("", xy=(pt.x + d[0], pt.y + d[1]), xytext=(pt.x - d[0], pt.y - d[1]),
+                    arrowprops=dict(arrowstyle="<->", color="0.25", lw=0.8), zorder=7)
+        ax.text(pt.x, pt.y, str(pos + 1), ha="center", va="center", fontsize=9,
+                fontweight="bold", zorder=8,
+                bbox=dict(boxstyle="circle,pad=0.2", fc="w", ec="k", lw=0.5))
+    for i, (poly, area) in enumerate(layout.coverable.pockets):
+        _add_polygon(ax, poly, facecolor="none", edgecolor="tab:red", hatch="///", lw=0.8,
+                     zorder=2, label=None if i else "walled-off pockets")
+    field = plan.field
+    ax.add_patch(PolygonPatch(field.vertices, closed=True, fill=False, edgecolor="k", lw=1.5,
+                              zorder=3))
+    for h in field.holes:
+        ax.add_patch(PolygonPatch(h, closed=True, facecolor="0.45", edgecolor="k", zorder=3))
+    for j, o in enumerate(plan.obstacles):
+        blocking = j in layout.free.blocking
+        ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k" if blocking else "0.5",
+                                 edgecolor="k", zorder=4))
+    first = True
+    for tr in (plan.get("transfers") or {}).values():
+        if tr.path.size:
+            ax.plot(tr.path[0], tr.path[1], color="tab:green", lw=1.6, zorder=6,
+                    label="transfers" if first else None)
+        w = tr.waypoints[1:-1]
+        if len(w):
+            ax.plot(w[:, 0], w[:, 1], "o", ms=3.5, color="tab:green", mec="k", mew=0.4,
+                    zorder=7, label="waypoints" if first else None)
+        first = False
+    x0, y0, x1, y1 = field.bounds
+    pad = 0.03 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    m = plan.metrics
+    ax.set_title(f"{len(plan.cells)} cells ({layout.order.method} order), "
+                 f"{len(plan.get('transfers') or {})} transfers: coverable "
+                 f"{m.coverable_fraction:.4f}")
+    if not first or layout.coverable.pockets:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize="small")
+    return fig
+
+
 def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
     """Write every figure of `plan` into `out_dir`, atomically.
 
@@ -260,7 +347,7 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
     -------
     list of str
         The written files: ``coverage``, ``cumulative``, ``states_controls``
-        and ``costates_hamiltonian``, one per format.
+        and ``costates_hamiltonian``, and ``cells`` for a plan by cells, one per format.
     """
     formats = (formats,) if isinstance(formats, str) else tuple(formats)
     for f in formats:
@@ -273,6 +360,8 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
         "states_controls": plot_states_controls(plan, slices),
         "costates_hamiltonian": plot_costates_hamiltonian(plan, slices),
     }
+    if plan.get("layout") is not None:
+        figures["cells"] = plot_cells(plan)
     written = []
     for name, fig in figures.items():
         for f in formats:

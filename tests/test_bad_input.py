@@ -17,7 +17,8 @@ from pontryagin_cov.cli import main
 
 SLICE = ["--x0", "0", "0.375", "1", "0", "--xf", "10", "0.375", "1", "0"]
 BOW_TIE = {"vertices": [[0, 0], [4, 4], [4, 0], [0, 4]]}
-L_SHAPE = {"vertices": [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]]}
+#: A hole reaching outside its field (a non-convex field is planned by cells: no bad input).
+HOLE_OUTSIDE = {"vertices": [[0, 0], [4, 0], [4, 4], [0, 4]], "holes": [[[3, 3], [5, 3], [5, 5]]]}
 
 
 @pytest.fixture
@@ -43,7 +44,7 @@ def folders(tmp_path, monkeypatch):
     (tmp_path / "adir").mkdir()
     (tmp_path / "bad.json").write_text("{vertices: [0, 0]")
     (tmp_path / "bowtie.json").write_text(json.dumps(BOW_TIE))
-    (tmp_path / "lshape.json").write_text(json.dumps(L_SHAPE))
+    (tmp_path / "holeout.json").write_text(json.dumps(HOLE_OUTSIDE))
     (tmp_path / "outside.json").write_text(json.dumps([{"x": 12, "y": 5, "r": 0.5}]))
     (tmp_path / "notalist.json").write_text(json.dumps({"discs": []}))
     (tmp_path / "strings.json").write_text(json.dumps([{"x": "1", "y": 5, "r": 0.5}]))
@@ -76,7 +77,8 @@ CLI_CASES = [
     ("field is a folder", PLAN + ["--field", "adir"], "`--field` 'adir' is a folder"),
     ("field bad JSON", PLAN + ["--field", "bad.json"], "'bad.json' is not valid JSON"),
     ("field bow tie", PLAN + ["--field", "bowtie.json"], "self-intersecting: edge 0"),
-    ("field not convex", PLAN + ["--field", "lshape.json"], "convex polygon"),
+    ("field hole outside", PLAN + ["--field", "holeout.json"],
+     "`holes[0]` must lie inside `vertices`"),
     ("obstacles missing", PLAN + ["--obstacles", "nope.json"], "`--obstacles` 'nope.json'"),
     ("obstacles is a folder", PLAN + ["--obstacles", "adir"], "`--obstacles` 'adir' is a folder"),
     ("obstacle outside the field", PLAN + ["--obstacles", "outside.json"], "`obstacles[0]`"),

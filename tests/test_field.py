@@ -49,13 +49,12 @@ def test_collinear_and_closing_vertices_removed():
 @pytest.mark.parametrize(
     "vertices",
     [
-        [(0, 0), (2, 0), (1, 0.5), (2, 2), (0, 2)],  # reflex corner
         [(0, 0), (1, 1), (1, 0), (0, 1)],  # bow tie
         [(0, 0), (1, 0)],  # too few
         [(0, 0), (1, 1), (2, 2)],  # no area
     ],
 )
-def test_non_convex_or_degenerate_field_refused(vertices):
+def test_self_intersecting_or_degenerate_field_refused(vertices):
     with pytest.raises(ValueError, match="`vertices`"):
         Field(vertices)
 

@@ -1,6 +1,9 @@
 """The field to cover, its circular obstacles, and the MSA sweep direction.
 
-A `Field` is a convex polygon. Obstacles are `~pontryagin_cov.ocp.problem.Circle`
+A `Field` is a simple polygon, convex or not, with optional polygonal holes
+(``Field(vertices, holes=[...])``). A convex field without holes is swept
+directly (`~pontryagin_cov.coverage.sweeps.make_slices`); any other is
+decomposed into cells first (`~pontryagin_cov.coverage.cells`). Obstacles are `~pontryagin_cov.ocp.problem.Circle`
 keep-out discs lying inside it; they come from a list, a JSON file
 (``[{"x": .., "y": .., "r": ..}, ...]``) or a seeded random draw with the
 distribution of the original experiment.
@@ -48,7 +51,7 @@ from scipy.optimize import OptimizeResult
 
 from .._checks import integer, real, reals
 from ..ocp.problem import Circle
-from .polygons import ring_crossings
+from .polygons import _rings_of, check_polygon, ring_array, ring_crossings
 
 __all__ = [
     "Field",
@@ -94,35 +97,47 @@ def _refuse(name, ring, message):
 
 
 class Field:
-    """A convex polygonal field.
+    """A polygonal field: a simple polygon, convex or not, with optional polygonal holes.
 
     Parameters
     ----------
     vertices : array_like, shape (n, 2)
-        The corners as ``(x, y)`` pairs, in either orientation; ``n >= 3``.
-        Repeated closing vertices and collinear vertices are removed.
+        The corners of the exterior as ``(x, y)`` pairs, in either orientation;
+        ``n >= 3``. Repeated closing vertices and collinear vertices are removed.
+    holes : sequence of array_like, shape (m, 2), optional
+        Polygonal holes (ponds, buildings): simple rings inside the exterior,
+        not overlapping each other.
 
     Attributes
     ----------
     vertices : ndarray, shape (n, 2)
-        The corners, counter-clockwise, without collinear points.
+        The exterior's corners, counter-clockwise, without collinear points.
+    holes : tuple of ndarray, shape (m, 2)
+        The holes' corners, clockwise.
+    convex : bool
+        A convex exterior and no holes: the field is swept without a cellular
+        decomposition.
     area : float
+        The exterior's area minus the holes'.
     bounds : (float, float, float, float)
         ``(xmin, ymin, xmax, ymax)``.
 
     Raises
     ------
     ValueError
-        Naming `vertices`: fewer than three distinct corners, zero area, or a
-        polygon that is not convex (or not simple).
+        Naming `vertices` (or ``holes[i]``): fewer than three distinct corners,
+        zero area, a self-intersecting ring (the crossing edges named), a hole
+        outside the exterior or overlapping another.
 
     Examples
     --------
     >>> Field.rectangle(10, 10).area
     100.0
+    >>> Field([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]).convex   # an L
+    False
     """
 
-    def __init__(self, vertices):
+    def __init__(self, vertices, holes=()):
         v = _as_vertices("vertices", vertices)
         # Drop consecutive duplicates, including a repeated closing vertex.
         keep = np.ones(len(v), dtype=bool)
@@ -143,7 +158,7 @@ class Field:
             raise _refuse("vertices", ring, "`vertices` span no area.")
         if area2 < 0:
             v = v[::-1].copy()
-        # Remove collinear corners, then require a strict left turn at every corner.
+        # Remove collinear corners.
         while True:
             e_in = v - np.roll(v, 1, axis=0)
             e_out = np.roll(v, -1, axis=0) - v
@@ -152,21 +167,28 @@ class Field:
             if not flat.any() or len(v) <= 3:
                 break
             v = v[~flat]
-        if np.any(cross < -_REL_TOL * scale**2):
-            bad = int(np.argmin(cross))
-            raise _refuse("vertices", ring,
-                          f"`vertices` must describe a convex polygon: the corner "
-                          f"{v[bad].tolist()} turns the wrong way (general fields are not "
-                          "supported yet).")
-        # Convex turns everywhere but a winding number above one: a star polygon.
         ang = np.arctan2(e_out[:, 1], e_out[:, 0]) - np.arctan2(e_in[:, 1], e_in[:, 0])
         turning = float(np.sum(np.mod(ang + np.pi, 2 * np.pi) - np.pi))
-        if abs(turning - 2 * np.pi) > 1e-6:
-            raise _refuse("vertices", ring, "`vertices` must describe a simple convex polygon "
-                          "(it winds more than once).")
+        convex = not np.any(cross < -_REL_TOL * scale**2) and abs(turning - 2 * np.pi) <= 1e-6
+        if not isinstance(holes, (list, tuple)):
+            raise TypeError(f"`holes` must be a list of rings, got {type(holes).__name__}.")
+        hole_rings = [ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]
+        if not convex or hole_rings:
+            # A general field: a simple exterior (else the crossing edges are named),
+            # simple holes inside it, not overlapping.
+            if not convex:
+                err = _refuse("vertices", ring, "")
+                if str(err):
+                    raise err
+            check_polygon(v, hole_rings, "vertices", [f"holes[{i}]" for i in range(len(hole_rings))])
+        hole_rings = [h if _area2(h) < 0 else h[::-1].copy() for h in hole_rings]
+        for h in hole_rings:
+            h.setflags(write=False)
         v.setflags(write=False)
         self.vertices = v
-        self.area = abs(area2) / 2.0
+        self.holes = tuple(hole_rings)
+        self.convex = bool(convex and not hole_rings)
+        self.area = abs(area2) / 2.0 - sum(abs(_area2(h)) / 2.0 for h in hole_rings)
         self.bounds = (
             float(v[:, 0].min()), float(v[:, 1].min()), float(v[:, 0].max()), float(v[:, 1].max())
         )
@@ -187,16 +209,21 @@ class Field:
 
     @classmethod
     def from_json(cls, path):
-        """Read a field from a JSON file: ``{"vertices": [[x, y], ...]}`` or a bare list."""
+        """Read a field from a JSON file: ``{"vertices": [[x, y], ...], "holes": [...]}``,
+        a bare list of vertices, or GeoJSON Polygon geometry (exterior ring and
+        holes; also a Feature or a FeatureCollection of one Polygon)."""
         data = _read_json(path)
-        if isinstance(data, dict):
-            if "vertices" not in data:
-                raise ValueError(f"`path` {path!r}: a field object needs a 'vertices' key.")
-            data = data["vertices"]
-        return cls(data)
+        if isinstance(data, dict) and "vertices" not in data and "type" not in data \
+                and "coordinates" not in data:
+            raise ValueError(f"`path` {path!r}: a field object needs a 'vertices' key.")
+        rings, _ = _rings_of(data)  # validated by Field itself, its messages naming the ring
+        return cls(rings[0], holes=[list(h) for h in rings[1:]])
 
     def to_dict(self):
-        return {"vertices": self.vertices.tolist()}
+        out = {"vertices": self.vertices.tolist()}
+        if self.holes:
+            out["holes"] = [h.tolist() for h in self.holes]
+        return out
 
     @property
     def edges(self):
@@ -207,7 +234,7 @@ class Field:
         """The field as a `shapely.geometry.Polygon`."""
         from shapely.geometry import Polygon
 
-        return Polygon(self.vertices)
+        return Polygon(self.vertices, [np.asarray(h) for h in self.holes])
 
     def width(self, theta):
         """Width across sweep lines of direction `theta` (see the module notes)."""
@@ -217,6 +244,15 @@ class Field:
         """Distance from the points to the boundary: positive inside, negative outside."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
+        if not self.convex:
+            import shapely
+
+            poly = self.polygon()
+            xx, yy = np.broadcast_arrays(x, y)
+            d = shapely.distance(poly.boundary, shapely.points(xx, yy))
+            inside = shapely.contains_xy(poly, xx, yy)
+            out = np.where(inside, d, -d)
+            return float(out) if out.ndim == 0 else out
         v = self.vertices
         e = self.edges
         L = np.hypot(e[:, 0], e[:, 1])
@@ -226,7 +262,13 @@ class Field:
         return d.min(axis=-1)
 
     def __repr__(self):
-        return f"Field(vertices={self.vertices.tolist()})"
+        holes = f", holes={[h.tolist() for h in self.holes]}" if self.holes else ""
+        return f"Field(vertices={self.vertices.tolist()}{holes})"
+
+
+def _area2(v):
+    """Twice the signed area of a ring (positive counter-clockwise)."""
+    return float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
 
 
 def width(vertices, theta):

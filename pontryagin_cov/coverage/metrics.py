@@ -38,7 +38,8 @@ from scipy.optimize import OptimizeResult
 from .field import as_obstacles, field_and_radius
 from .residue import residue_metrics
 
-__all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration", "swath"]
+__all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration", "penetration",
+           "swath"]
 
 logger = logging.getLogger(__name__)
 
@@ -110,7 +111,15 @@ class CoverageMetrics(OptimizeResult):
             "residue_largest": float(self.get("residue_largest", float("nan"))),
             "repair_time": float(self.get("repair_time", 0.0)),
             "repair_length": float(self.get("repair_length", 0.0)),
+            # a plan by cells (`~pontryagin_cov.coverage.cells`) adds these
+            **{k: float(self[k]) for k in _CELL_TOTALS if k in self},
         }
+
+
+#: Totals a plan by cells adds: the coverable area (the start's region), its covered
+#: share, the walled-off pockets, and the transfers' part of time, energy and cost.
+_CELL_TOTALS = ("coverable_area", "coverable_fraction", "pocket_area", "transfer_time",
+                "transfer_energy", "transfer_cost")
 
 
 def _path(name, p):
@@ -149,6 +158,46 @@ def max_penetration(xy, obstacles):
     for ob in obstacles:
         worst = max(worst, float(np.max(ob.r - np.hypot(xy[0] - ob.x, xy[1] - ob.y))))
     return worst
+
+
+def penetration(field, obstacles, xy):
+    """How far the points `xy` leave the field, enter a hole, enter a disc.
+
+    Parameters
+    ----------
+    field : Field
+        Its exterior and holes.
+    obstacles : sequence of Circle
+    xy : ndarray, shape (2, m)
+        Points of a path (a dense sampling of it: the check is at the points).
+
+    Returns
+    -------
+    dict
+        ``'boundary'``: the largest distance of a point outside the exterior;
+        ``'holes'``: the deepest point inside a hole (distance to its edge);
+        ``'discs'``: the deepest point inside a disc (`max_penetration`). All
+        distances, 0 when nothing is entered.
+    """
+    import shapely
+    from shapely.geometry import Polygon
+
+    xy = np.asarray(xy, dtype=float).reshape(2, -1)
+    out = {"boundary": 0.0, "holes": 0.0, "discs": max_penetration(xy, obstacles) if xy.size else 0.0}
+    if not xy.size:
+        return out
+    ext = Polygon(field.vertices)
+    outside = ~shapely.contains_xy(ext, xy[0], xy[1])
+    if outside.any():
+        pts = shapely.points(xy[0, outside], xy[1, outside])
+        out["boundary"] = float(np.max(shapely.distance(ext.boundary, pts)))
+    for h in field.holes:
+        hole = Polygon(h)
+        inside = shapely.contains_xy(hole, xy[0], xy[1])
+        if inside.any():
+            pts = shapely.points(xy[0, inside], xy[1, inside])
+            out["holes"] = max(out["holes"], float(np.max(shapely.distance(hole.boundary, pts))))
+    return out
 
 
 def swath(xy, radius, quad_segs=64):

@@ -39,8 +39,14 @@ def _pieces(plan):
         if n + 1 == len(solved):
             break
         turn = turns.get(("sweep", k))
-        if turn is not None and turn.success and tuple(turn["before"]) == ("sweep",
-                                                                            solved[n + 1][0]):
+        transfer = (plan.get("transfers") or {}).get(k)
+        if transfer is not None and transfer.success and solved[n + 1][0] == k + 1:
+            for leg in transfer.legs:
+                out.append(("transfer", k, float(leg["result"].tf),
+                            _leg_states(leg["frame"], leg["result"], plan.w),
+                            _knots(leg["result"])))
+        elif turn is not None and turn.success and tuple(turn["before"]) == ("sweep",
+                                                                              solved[n + 1][0]):
             out.append(("turn", k, float(turn.tf), _turn_states(turn, plan.w), _knots(turn)))
         else:
             nxt_sl, nxt = solved[n + 1][1:]
@@ -70,6 +76,17 @@ def _sweep_states(sl, res):
     def evaluate(t):
         _, x, u = _sample_at(sl, res, t)
         return x, u
+    return evaluate
+
+
+def _leg_states(frame, res, w):
+    """A transfer leg's field-frame states and controls (the leg is solved in its own frame)."""
+    def evaluate(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        y = np.asarray(res.sol(t), dtype=float)
+        control = getattr(res.sol, "control", None)
+        u = control(t) if control is not None else optimal_control(y, w)
+        return frame.state_to_field(y[:4]), frame.vector_to_field(u)
     return evaluate
 
 
@@ -227,7 +244,8 @@ class CoveragePlan(OptimizeResult):
             ``t`` (m,), ``x``, ``y``, ``vx``, ``vy``, ``ux``, ``uy`` (m,) in the
             field frame; ``kind`` (m,), each sample's piece: ``'sweep'``,
             ``'turn'`` (an optimal turn, `plan_coverage` with
-            ``turns='optimal'``), ``'connector'`` (a straight connector at
+            ``turns='optimal'``), ``'transfer'`` (a leg of a transfer between
+            two cells of a field planned by cells), ``'connector'`` (a straight connector at
             constant speed, which no robot can follow: its velocity jumps at
             both ends) or ``'repair'`` (a transfer or pass of the complete
             mode's repair tour, after the last sweep); ``index`` (m,), the
@@ -294,7 +312,8 @@ class CoveragePlan(OptimizeResult):
         for key in ("time", "energy", "cost"):
             out[f"sweep_{key}"] = out[key]
             out[f"turn_{key}"] = float(tt.get(key, 0.0))
-            out[key] = out[key] + out[f"turn_{key}"]
+            # a plan by cells adds its transfers between cells (`metrics.transfer_time`, ...)
+            out[key] = out[key] + out[f"turn_{key}"] + out.get(f"transfer_{key}", 0.0)
         return out
 
     def trajectory_csv(self, path=None, dt=0.05):
@@ -403,7 +422,42 @@ class CoveragePlan(OptimizeResult):
             "price_of_completeness": _without_times(self.get("price_of_completeness")),
             "partial": partial,
             "slices": slices,
+            **self._cells_dict(),
         }
+
+    def _cells_dict(self):
+        """The cells, transfers, pockets and dense checks of a plan by cells ({} otherwise)."""
+        layout = self.get("layout")
+        if layout is None:
+            return {}
+        m = self.metrics
+        transfers = []
+        for k, tr in sorted(self.transfers.items()):
+            transfers.append({
+                "from_sweep": int(k), "to_sweep": int(tr.to_sweep), "walk": tr.walk,
+                "success": bool(tr.success), "message": tr.message, "route": tr.route,
+                "waypoints": tr.waypoints.tolist(), "tf": json_number(tr.tf),
+                "energy": json_number(tr.energy), "cost": json_number(tr.cost),
+                "legs": [{"status": int(leg["result"].status),
+                          "method": leg["result"].get("method"),
+                          "obstacles": list(leg["obstacle_ids"]),
+                          "max_violation": json_number(leg["result"].max_violation)}
+                         for leg in tr.legs],
+                "penetration": tr.penetration})
+        cells = [{**{k: jsonable(v) for k, v in c.items()},
+                  "polygon": np.asarray(layout.decomposition.cells[c["cell"]].exterior.coords)
+                  .round(12).tolist()} for c in self.cells]
+        return {"cells": {
+            "n_cells": len(layout.decomposition.cells), "order": list(layout.order.order),
+            "order_method": layout.order.method, "order_cost": json_number(layout.order.cost),
+            "blocking_discs": list(layout.free.blocking), "small_discs": list(layout.free.small),
+            "pocket_cells": list(layout.pocket_cells), "cells": cells,
+            "coverable_area": m.coverable_area, "coverable_fraction": m.coverable_fraction,
+            "free_area": m.free_area, "coverage_fraction": m.coverage_fraction,
+            "pockets": m.pockets, "pocket_area": m.pocket_area,
+            "transfer_time": m.transfer_time, "transfer_energy": m.transfer_energy,
+            "transfer_cost": m.transfer_cost},
+            "transfers": transfers, "penetration": self.penetration}
 
     def to_json(self, path, n_samples=101, partial=None, dt=None):
         """Write `to_dict` as JSON to `path`, atomically. Returns the path.

@@ -184,27 +184,30 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     (2, 1.0)
     """
     wall0 = time.perf_counter()
+    turns_given = turns
     if turns is None:
         turns = "straight" if (alternate is False or (alternate is None and preset == "report")) \
             else "optimal"
     solver_options = _check_options(method, warm_start, turns, alternate, preset,
                                     solver_options, progress)
     headland, boundary_speed = _headland(headland, boundary_speed, turns, field, radius)
+    cell_args = dict(w=w, boundary_speed=boundary_speed, method=method, cross_check=cross_check,
+                     warm_start=warm_start, solver_options=solver_options, progress=progress,
+                     x1_bounds=x1_bounds, include_connectors=include_connectors,
+                     compare=compare, max_slices=max_slices, max_obstacles=max_obstacles,
+                     wall0=wall0)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
-    geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
-                                boundary_speed=boundary_speed, preset=preset,
-                                alternate=alternate, x1_bounds=x1_bounds,
-                                max_slices=max_slices, max_obstacles=max_obstacles)
-    if alternate is None:
-        alternate = preset != "report"
-    if mode == "complete":
-        from .complete import complete_geometry
-
-        geometry = complete_geometry(geometry, field, radius, obstacles, w=w,
-                                     theta=msa.theta if msa is not None else theta,
-                                     boundary_speed=boundary_speed, x1_bounds=x1_bounds,
-                                     alternate=alternate, preset=preset)
+    if not field.convex:
+        by_cells = _by_cells(field, radius, obstacles, mode, theta, turns_given, preset,
+                             max_slices, max_obstacles, w, boundary_speed)
+        return _plan_by_cells(field, radius, obstacles, by_cells, **cell_args)
+    staged = _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns_given,
+                       cell_args, w=w, boundary_speed=boundary_speed, x1_bounds=x1_bounds,
+                       max_slices=max_slices, max_obstacles=max_obstacles)
+    if isinstance(staged, CoveragePlan):
+        return staged
+    geometry, msa, alternate = staged
     run, cc_mode = _solver(method, cross_check, warm_start)
     base_run = run
     if mode == "complete":
@@ -314,6 +317,224 @@ def _headland(headland, boundary_speed, turns, field, radius):
                 "the field edge moving outwards cannot turn inside the field; leave "
                 "`boundary_speed` out (0, rest to rest) or give a positive `headland`.")
     return headland, boundary_speed
+
+
+def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, cell_args, *,
+              w, boundary_speed, x1_bounds, max_slices, max_obstacles):
+    """Stage 1: the sweeps ``(geometry, msa, alternate)`` of a convex field; in the
+    complete mode, a field whose discs wall off some sweep is planned by cells instead
+    (the `CoveragePlan` of `_plan_by_cells` is returned)."""
+    with _held_logs("pontryagin_cov.coverage.sweeps") as held:
+        geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
+                                    boundary_speed=boundary_speed, preset=preset,
+                                    alternate=alternate, x1_bounds=x1_bounds,
+                                    max_slices=max_slices, max_obstacles=max_obstacles)
+    if alternate is None:
+        alternate = preset != "report"
+    if mode == "complete":
+        from .complete import complete_geometry
+
+        walled = [sl.index for sl in geometry if sl.problem is None]
+        if walled and preset is None and turns in (None, "straight"):
+            # discs the corridor cannot absorb: plan by cells
+            logger.info("sweeps %s are walled off by discs: the field is planned by cells", walled)
+            th = msa.theta if msa is not None else float(theta)
+            return _plan_by_cells(field, radius, obstacles,
+                                  (th, msa, tuple(sorted({j for sl in geometry
+                                                          for j in sl.blocking}))),
+                                  **cell_args)
+        held.release()
+        geometry = complete_geometry(geometry, field, radius, obstacles, w=w,
+                                     theta=msa.theta if msa is not None else theta,
+                                     boundary_speed=boundary_speed, x1_bounds=x1_bounds,
+                                     alternate=alternate, preset=preset)
+    else:
+        held.release()
+    return geometry, msa, alternate
+
+
+class _held_logs:
+    """Hold a logger's records back until `release` (dropped if never released): the
+    sweeps' "walled off, skipped" warnings are not true of a field then planned by cells."""
+
+    def __init__(self, name):
+        self.logger = logging.getLogger(name)
+        self.records = []
+
+    def __enter__(self):
+        self.filter = lambda record: self.records.append(record) and False
+        self.logger.addFilter(self.filter)
+        return self
+
+    def __exit__(self, *exc):
+        self.logger.removeFilter(self.filter)
+        return False
+
+    def release(self):
+        for record in self.records:
+            self.logger.handle(record)
+        self.records = []
+
+
+def _by_cells(field, radius, obstacles, mode, theta, turns, preset, max_slices, max_obstacles,
+              w, boundary_speed):
+    """``(theta, msa, blocking)`` of a field that is not convex or has holes, every input
+    checked, for `_plan_by_cells`; such a field is only planned by cells (the complete mode)."""
+    from .._checks import real, weight
+    from .cells import needs_cells
+    from .field import field_and_radius, msa_direction
+    from .sweeps import _check_counts
+
+    r = field_and_radius(field, radius)
+    obstacles = _check_counts(field, obstacles, max_slices, max_obstacles)
+    weight(w)
+    if mode != "complete" or preset is not None:
+        raise ValueError(
+            "`field` is not convex or has holes: only mode='complete' (the default, without "
+            "a preset) covers it, by cells.")
+    if turns == "optimal":
+        raise ValueError("`turns`='optimal' is not yet built for a field planned by cells "
+                         "(not convex, or with holes): inside a cell the sweeps are joined by "
+                         "straight connectors; leave `turns` out or pass 'straight'.")
+    msa = None
+    if theta is None:
+        msa = msa_direction(field, obstacles)
+        theta = msa.theta
+    theta = real("theta", theta)
+    _, blocking = needs_cells(field, r, obstacles, theta)
+    return theta, msa, blocking
+
+
+def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, method,
+                   cross_check, warm_start, solver_options, progress, x1_bounds,
+                   include_connectors, compare, max_slices, max_obstacles, wall0):
+    """`plan_coverage` by cells (`~pontryagin_cov.coverage.cells`): layout, solves, transfers."""
+    from .cells import cell_report, cell_transfers, layout_cells
+    from .complete import complete_runner
+
+    theta, msa, blocking = by_cells
+    layout = layout_cells(field, radius, obstacles, theta, w=w, boundary_speed=boundary_speed,
+                          x1_bounds=x1_bounds, max_slices=max_slices)
+    geometry = layout.geometry
+    base, cc_mode = _solver(method, cross_check, warm_start)
+    run = _reported(complete_runner(base, radius, method))
+    results, solve_time = _solve_slices(geometry, run, warm_start, solver_options, progress)
+    t0 = time.perf_counter()
+    leg_options = dict(solver_options)
+    if method == "indirect":
+        leg_options.setdefault("formulation", "exact")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        transfers = cell_transfers(layout, results, obstacles, w, base, leg_options, field,
+                                   radius)
+    solve_time += time.perf_counter() - t0
+    connectors = []
+    for k in range(len(geometry) - 1):
+        tr = transfers.get(k)
+        if tr is not None and tr.success:
+            connectors.append(tr.path)
+        else:
+            connectors.append(np.column_stack([geometry[k].end, geometry[k + 1].start]))
+    paths = [sl.frame.to_field(res.x[:2]) if res.success else None
+             for sl, res in zip(geometry, results)]
+    metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
+                       include_connectors)
+    _add_cell_metrics(metrics, layout, transfers)
+    pen = _dense_penetration(field, obstacles, geometry, results, transfers)
+    checks = _cross_check_summary(results)
+    counts, status, message = _plan_status(results)
+    bad = [k for k, tr in transfers.items() if not tr.success]
+    if bad:
+        message += f"; {len(bad)} of {len(transfers)} transfers failed (after sweeps {bad})"
+        if status == PLAN_SOLVED or status == PLAN_SLICE_INFEASIBLE:
+            status = PLAN_SLICE_FAILED
+            warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
+    if layout.pockets:
+        message += (f"; {len(layout.pockets)} walled-off pocket(s) of area "
+                    f"{sum(layout.pockets):.6g}, {metrics.pocket_area:.6g} of it out of "
+                    "reach, not covered")
+    plan = CoveragePlan(
+        field=field, radius=float(radius), w=float(w), obstacles=obstacles,
+        boundary_speed=float(boundary_speed), preset=None, method=method, theta=float(theta),
+        msa=msa, geometry=geometry, slices=results, connectors=connectors, metrics=metrics,
+        **counts, success=counts["n_failed"] == 0 and not bad, status=status, message=message,
+        cross_check=cc_mode, warm_start=warm_start, alternate=True, solve_time=solve_time,
+        field_exit=pen["boundary"], **checks, turns=[], turn_totals=None,
+        wall_time=time.perf_counter() - wall0, mode="complete",
+        cells=cell_report(layout, metrics.covered_region), layout=layout,
+        transfers=transfers, penetration=pen, blocking=tuple(blocking),
+    )
+    logger.info("coverage plan by %d cells: %s; coverable fraction %.6g", len(layout.cells),
+                message, metrics.coverable_fraction)
+    if compare and field.convex:  # the report's mode needs a convex field
+        from .complete import price_of_completeness
+
+        report = plan_coverage(field, radius, obstacles, w=w, boundary_speed=boundary_speed,
+                               method=method, cross_check=cross_check, warm_start=warm_start,
+                               theta=theta, include_connectors=include_connectors,
+                               solver_options=solver_options, x1_bounds=x1_bounds,
+                               mode="report", max_slices=max_slices,
+                               max_obstacles=max_obstacles)
+        plan["report_plan"] = report
+        plan["price_of_completeness"] = price_of_completeness(plan, report)
+    return plan
+
+
+def _reported(run):
+    """``run`` with a ValueError raised inside the slice solver (a degenerate seed of
+    an exact structure) turned into a failed result that says so."""
+    from ..ocp.verify import infeasible_result
+
+    def guarded(problem, guess, options):
+        try:
+            return run(problem, guess, options)
+        except ValueError as exc:
+            res = infeasible_result(f"the solver raised {type(exc).__name__}: {exc}",
+                                    method="none", sol=None, niter=0, n_nodes=0,
+                                    continuation_steps=0, arcs=[], solve_time=0.0)
+            res["status"] = 1
+            return res
+    return guarded
+
+
+def _add_cell_metrics(metrics, layout, transfers):
+    """Transfers into the totals; the coverable area, its covered fraction, the pockets."""
+    solved = [tr for tr in transfers.values() if tr.success]
+    for key in ("time", "energy", "cost"):
+        extra = float(sum(tr[key if key != "time" else "tf"] for tr in solved))
+        metrics["transfer_" + key] = extra
+        metrics["sweep_" + key] = float(metrics[key])
+        metrics[key] = float(metrics[key]) + extra
+    cov = layout.coverable
+    got = 0.0
+    if metrics.covered_region is not None:
+        got = float(metrics.covered_region.intersection(cov.region).area)
+    metrics["coverable_area"] = float(cov.area)
+    metrics["coverable_covered"] = got
+    metrics["coverable_fraction"] = got / cov.area if cov.area > 0 else float("nan")
+    # the free area no footprint from the start reaches, and the walled-off regions
+    metrics["pocket_area"] = max(float(cov.free_area - cov.area), 0.0)
+    metrics["pockets"] = layout.pockets
+    metrics["n_transfers"] = len(transfers)
+
+
+def _dense_penetration(field, obstacles, geometry, results, transfers):
+    """The dense check of every solved sweep and transfer against the field's boundary,
+    its holes and every disc (`~pontryagin_cov.coverage.metrics.penetration`)."""
+    from .metrics import penetration
+
+    worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
+    for sl, res in zip(geometry, results):
+        if not res.success:
+            continue
+        t = np.linspace(0.0, float(res.tf), 4001)
+        xy = sl.frame.to_field(np.asarray(res.sol(t), dtype=float)[:2])
+        for key, val in penetration(field, obstacles, xy).items():
+            worst[key] = max(worst[key], val)
+    for tr in transfers.values():
+        for key, val in tr.penetration.items():
+            worst[key] = max(worst[key], val)
+    return worst
 
 
 def _resolve_mode(mode, preset):

@@ -263,6 +263,9 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
         None when `theta` was given.
     """
     r = field_and_radius(field, radius)
+    if not field.convex:
+        raise ValueError("`field` is not convex or has holes: its sweeps come from its cells "
+                         "(plan_coverage, mode='complete').")
     if preset not in PRESETS:
         raise ValueError(f"`preset` must be one of {PRESETS}, got {preset!r}.")
     v = real("boundary_speed", boundary_speed, low=0.0)

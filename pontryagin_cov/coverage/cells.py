@@ -1,0 +1,421 @@
+"""Coverage of a field by cells: non-convex fields, holes, discs wider than the corridor.
+
+When `plan_coverage` (``mode='complete'``) meets a field that is not convex,
+has holes, or has discs the corridor cannot absorb
+(`~pontryagin_cov.coverage.decomposition.classify_discs`), it plans here:
+
+1. the free space (`~pontryagin_cov.coverage.decomposition.free_space`:
+   blocking discs are walls, small ones stay inside the cells) and its
+   boustrophedon cells (`~pontryagin_cov.coverage.decomposition.decompose`,
+   cells lower than one swath ``2 r`` merged where the union stays
+   monotone), along the global sweep direction (the field's MSA unless given);
+2. the pockets walled off from the start
+   (`~pontryagin_cov.coverage.decomposition.coverable_area`, the centre kept
+   out of the discs as the slices keep it) and the order of the cells of the
+   start's region (`~pontryagin_cov.coverage.cell_order.order_cells`);
+3. each cell's sweeps (`cell_sweeps`), in the cell's own direction (its MSA or
+   the global one, whichever costs less: `~pontryagin_cov.coverage.decomposition.cell_direction`):
+   sweeps ``2 r`` apart from ``b_min + r``, one more at ``b_max - r`` where
+   they stop short, one at mid-height in a cell lower than ``2 r``; each a
+   `~pontryagin_cov.ocp.problem.SliceProblem` with the corridor ``+-2 r``
+   clipped to the cell's extent across its sweeps and every disc reaching
+   into it (blocking discs too) as a keep-out constraint; its end states on
+   the cell's boundary. The first sweep of a cell starts at rest and its
+   last one ends at rest, so that the transfers start and end at rest (a
+   robot cannot turn in a disc or a hole); inside a cell the sweeps end at
+   ``boundary_speed`` and are joined by the straight connectors of the
+   report. Of the four ways into a cell (from its bottom or top, first sweep
+   either way) the one starting nearest to where the previous cell ended
+   is taken;
+4. the sweeps solved by the complete mode's sweep solver (windows around the
+   small discs on a sweep's line, `~pontryagin_cov.coverage.complete`);
+5. between consecutive cells a transfer (`~pontryagin_cov.coverage.transfers`),
+   routed through the shared cut segments of the walk.
+"""
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..ocp.problem import Circle, SliceProblem
+from .sweeps import SliceFrame, SweepSlice, _clip_line, _rotate_points
+
+__all__ = ["needs_cells", "cell_sweeps", "CellLayout", "layout_cells", "walk_segments",
+           "cell_transfers", "cell_report"]
+
+logger = logging.getLogger(__name__)
+
+#: Sweep ends are kept this far (relative to the cell's size) inside the cell.
+_END_INSET = 1e-9
+
+
+def needs_cells(field, radius, obstacles, theta):
+    """Whether the field is planned by cells, and the blocking discs.
+
+    Parameters
+    ----------
+    field : Field
+    radius : float
+    obstacles : sequence of Circle
+    theta : float
+        The global sweep direction.
+
+    Returns
+    -------
+    needed : bool
+        The field is not convex, has holes, or has a blocking disc.
+    blocking : tuple of int
+        Indices of the blocking discs.
+    """
+    from .decomposition import classify_discs
+
+    blocking = ()
+    if obstacles:
+        blocking, _, _ = classify_discs(obstacles, radius, theta, field.polygon().boundary)
+    return (not field.convex) or bool(blocking), tuple(blocking)
+
+
+def _offsets(b_min, b_max, r, tol=1e-9):
+    """Sweep offsets across a cell from ``b_min`` to ``b_max`` (module notes, step 3)."""
+    height = b_max - b_min
+    if height < 2 * r * (1 - 1e-12):
+        return [0.5 * (b_min + b_max)]
+    n = int(math.floor((height - 2 * r) / (2 * r) + 1e-9)) + 1
+    out = [b_min + r + 2 * r * k for k in range(n)]
+    if (b_max - r) - out[-1] > tol * max(1.0, height):
+        out.append(b_max - r)
+    return out
+
+
+def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=False,
+                first_forward=True, start_rest=True, end_rest=True, x1_bounds=True,
+                first_index=0, outer=None):
+    """The sweeps of one cell as `SweepSlice`s with their problems (infeasible ones marked).
+
+    Parameters
+    ----------
+    cell : shapely Polygon
+        Monotone across sweeps of direction `theta` (each sweep line meets it in one interval).
+    radius : float
+    theta : float
+        The cell's sweep direction.
+    obstacles : sequence of Circle
+        Every disc of the field (field frame).
+    w, boundary_speed : float
+    from_top : bool
+        Start at the cell's far side across the sweeps.
+    first_forward : bool
+        Direction of the first sweep (along ``+theta`` or against it); they alternate.
+    start_rest, end_rest : bool
+        The first sweep starts, the last one ends, at rest.
+    x1_bounds : bool
+        Bound ``x1`` by the sweep's ends.
+    first_index : int
+        Index of the first sweep in the plan.
+    outer : (float, float), optional
+        The field's extent ``(b_min, b_max)`` across sweeps of direction `theta`:
+        where discs wall off a sweep's corridor clipped to the cell, it is
+        widened to ``+-2 r`` and then ``+-4 r`` clipped to this.
+
+    Returns
+    -------
+    list of SweepSlice
+    """
+    r = float(radius)
+    ab = _rotate_points(np.asarray(cell.exterior.coords)[:-1].T, theta)
+    b_min, b_max = float(ab[1].min()), float(ab[1].max())
+    offsets = _offsets(b_min, b_max, r)
+    if from_top:
+        offsets = offsets[::-1]
+    d = np.array([math.cos(theta), math.sin(theta)])
+    nrm = np.array([-math.sin(theta), math.cos(theta)])
+    # Off the cell's boundary by more than the disc polygons lie off their circles
+    # (7.5e-5 rho): a sweep ending on a disc is not walled off by it.
+    inset = (_END_INSET * max(1.0, float(np.ptp(ab[0]))) + 1e-3 * r
+             + 2e-4 * max([ob.r for ob in obstacles], default=0.0))
+    v = float(boundary_speed)
+    out = []
+    for k, bk in enumerate(offsets):
+        hit = _clip_line(ab, bk)
+        if hit is None or hit[1] - hit[0] <= 2 * inset:
+            continue
+        a_lo, a_hi = hit[0] + inset, hit[1] - inset
+        forward = first_forward if k % 2 == 0 else not first_forward
+        p_lo, p_hi = a_lo * d + bk * nrm, a_hi * d + bk * nrm
+        start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
+        frame = SliceFrame(origin=start, angle=theta if forward else theta + math.pi)
+        length = a_hi - a_lo
+        # The corridor +-2r clipped to the cell; where discs wall that off, +-2r and
+        # then +-4r clipped to the field (the neighbouring cells are free space too).
+        bands = [(max(bk - 2 * r, b_min), min(bk + 2 * r, b_max))]
+        if outer is not None:
+            bands += [(max(bk - h * r, outer[0]), min(bk + h * r, outer[1])) for h in (2.0, 4.0)]
+        for lo_b, hi_b in bands:
+            corridor = (lo_b - bk, hi_b - bk) if forward else (bk - hi_b, bk - lo_b)
+            ids, local = [], []
+            for j, ob in enumerate(obstacles):
+                c = frame.to_local([[ob.x], [ob.y]])[:, 0]
+                if (c[1] + ob.r > corridor[0] and c[1] - ob.r < corridor[1]
+                        and c[0] + ob.r > 0 and c[0] - ob.r < length):
+                    ids.append(j)
+                    local.append((float(c[0]), float(c[1]), ob.r))
+            sl = SweepSlice(index=first_index + len(out), offset=bk, frame=frame, start=start,
+                            end=end, length=length, forward=forward, corridor=corridor,
+                            obstacle_ids=tuple(ids))
+            _check_exact(sl, local, obstacles, w)
+            if sl.reason != "walled off":
+                break
+        v0 = 0.0 if (start_rest and not out) else v
+        vf = v
+        sl.problem = None
+        if sl.infeasible is None:
+            sl.problem = (v0, vf, local, x1_bounds)
+        out.append(sl)
+    # the last sweep's end speed is known only now
+    for i, sl in enumerate(out):
+        if sl.problem is None:
+            continue
+        v0, vf, local, xb = sl.problem
+        if end_rest and i == len(out) - 1:
+            vf = 0.0
+        sl.problem = SliceProblem([0.0, 0.0, v0, 0.0], [sl.length, 0.0, vf, 0.0], w,
+                                  corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
+                                  x1_bounds=(0.0, sl.length) if xb else None)
+    return out
+
+
+@dataclass
+class CellLayout:
+    """The cells of a field and their sweeps, before any solve (`layout_cells`).
+
+    Attributes
+    ----------
+    free : FreeSpace
+    decomposition : Decomposition
+    order : CellOrder
+        Over the cells of the start's region.
+    coverable : Coverable
+        The start's region and the walled-off pockets.
+    cells : list of dict
+        One per covered cell, in visiting order: ``cell`` (index into
+        ``decomposition.cells``), ``theta``, ``source`` ('msa' or 'global'),
+        ``sweeps`` (indices into `geometry`), ``area``.
+    geometry : list of SweepSlice
+        Every sweep of the plan, cell after cell.
+    pocket_cells : list of int
+        Cells outside the start's region (not covered).
+    pockets : list of float
+        Areas of the walled-off parts of the free space (components other than
+        the start's; a footprint from the start may still reach into their edges).
+    walks : list of list of int
+        For each transfer, the cells walked through from one covered cell to the next.
+    """
+
+    free: object
+    decomposition: object
+    order: object
+    coverable: object
+    cells: list
+    geometry: list
+    pocket_cells: list
+    walks: list
+    pockets: list
+
+
+def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bounds=True,
+                 start=None, max_slices=None, min_gap=0.0):
+    """Steps 1-3 of the module notes: cells, order, sweeps (no solve).
+
+    Parameters
+    ----------
+    field : Field
+    radius : float
+    obstacles : tuple of Circle
+    theta : float
+        Global sweep direction.
+    w, boundary_speed : float
+    x1_bounds : bool
+    start : (float, float), optional
+        Where the robot starts; default the lowest cell of the largest free region.
+    max_slices : int, optional
+        Most sweeps accepted (refused before any solve).
+    min_gap : float
+        Narrowest passage beside a disc group that keeps it small
+        (`~pontryagin_cov.coverage.decomposition.classify_discs`).
+
+    Returns
+    -------
+    CellLayout
+    """
+    from .cell_order import order_cells
+    from .decomposition import cell_direction, coverable_area, decompose, free_space
+
+    r = float(radius)
+    fs = free_space(field.vertices, [np.asarray(h) for h in field.holes], obstacles,
+                    radius=r, theta=theta, min_gap=min_gap)
+    dec = decompose(fs, theta)
+    if not dec.cells:
+        raise ValueError("`field`: no free space is left once the discs are removed.")
+    cov = coverable_area(fs, r, start, clearance=0.0)
+    region = cov.region
+    inside = [i for i, c in enumerate(dec.cells)
+              if c.representative_point().within(region.buffer(1e-9))
+              or c.intersection(region).area > 0.5 * c.area]
+    first = inside[0] if start is None else start
+    route = order_cells(dec, start=first)
+    order = [i for i in route.order if i not in route.unreachable]
+    pocket_cells = [i for i in range(len(dec.cells)) if i not in order]
+    pieces = _walk_pieces(route)
+    cells, geometry, walks, last_pos = [], [], [], None
+    here = None if start is None else np.asarray(start, float)
+    for pos, ci in enumerate(order):
+        cell = dec.cells[ci]
+        cd = cell_direction(cell, r, dec.theta)
+        best = None
+        for from_top in (False, True):
+            for forward in (True, False):
+                sweeps = cell_sweeps(cell, r, cd.theta, obstacles, w=w,
+                                     boundary_speed=boundary_speed, from_top=from_top,
+                                     first_forward=forward, x1_bounds=x1_bounds,
+                                     first_index=len(geometry),
+                                     outer=_extent(field, cd.theta))
+                if not sweeps:
+                    continue
+                cost = 0.0 if here is None else float(np.hypot(*(sweeps[0].start - here)))
+                if best is None or cost < best[0] - 1e-12:
+                    best = (cost, sweeps)
+        if best is None:
+            logger.warning("cell %d holds no sweep line", ci)
+            cells.append({"cell": ci, "theta": cd.theta, "source": cd.source, "sweeps": [],
+                          "area": float(cell.area)})
+            continue
+        sweeps = best[1]
+        for sl in sweeps:
+            if sl.infeasible is not None:
+                logger.warning("%s; the slice is marked infeasible and skipped", sl.infeasible)
+        if last_pos is not None:
+            walks.append(_walk(pieces, last_pos, pos))
+        last_pos = pos
+        cells.append({"cell": ci, "theta": float(cd.theta), "source": cd.source,
+                      "sweeps": [s.index for s in sweeps], "area": float(cell.area)})
+        geometry.extend(sweeps)
+        here = sweeps[-1].end
+        if max_slices is not None and len(geometry) > max_slices:
+            raise ValueError(
+                f"`radius` {r:g} gives more than `max_slices` = {max_slices} sweeps over the "
+                "cells of this field (raise `max_slices`, --max-slices on the command line).")
+    from .decomposition import _polygons
+
+    seed = dec.cells[first].intersection(fs.polygon).representative_point()
+    pockets = sorted((float(g.area) for g in _polygons(fs.polygon)
+                      if g.distance(seed) > 1e-9 and g.area > 1e-12 * fs.polygon.area),
+                     reverse=True)
+    return CellLayout(free=fs, decomposition=dec, order=route, coverable=cov, cells=cells,
+                      geometry=geometry, pocket_cells=pocket_cells, walks=walks,
+                      pockets=pockets)
+
+
+def _check_exact(sl, local, obstacles, w):
+    """`~pontryagin_cov.coverage.sweeps.check_feasible` on the true circles.
+
+    A cell's sweep ends on its boundary, which may be a disc: the polygon test
+    of `check_feasible` (circumscribed polygons) can wall off such an end where
+    the sweep line meets the disc at a grazing angle. Here an end inside a disc
+    is tested on the circle, and the passage by the exact chain test
+    `SliceProblem.blocking_obstacles`.
+    """
+    for name, pt in (("start", sl.start), ("end", sl.end)):
+        for j in sl.obstacle_ids:
+            ob = obstacles[j]
+            if math.hypot(pt[0] - ob.x, pt[1] - ob.y) < ob.r:
+                sl.infeasible = (f"slice {sl.index}: its {name} ({pt[0]:.6g}, {pt[1]:.6g}) lies "
+                                 f"inside obstacle {j} (centre ({ob.x:.6g}, {ob.y:.6g}), "
+                                 f"r = {ob.r:.6g})")
+                sl.blocking, sl.reason = (j,), "end in disc"
+                return
+    probe = SliceProblem([0.0, 0.0, 1.0, 0.0], [sl.length, 0.0, 1.0, 0.0], w,
+                         corridor=sl.corridor, obstacles=[Circle(*c) for c in local])
+    chain = probe.blocking_obstacles()
+    if chain:
+        blockers = tuple(sl.obstacle_ids[g] for g in chain)
+        sl.infeasible = (f"slice {sl.index}: the obstacles {list(blockers)} span its corridor "
+                         f"x2 in [{sl.corridor[0]:.6g}, {sl.corridor[1]:.6g}]: no passage")
+        sl.blocking, sl.reason = blockers, "walled off"
+
+
+def _extent(field, theta):
+    """``(b_min, b_max)`` of the field across sweeps of direction `theta`."""
+    b = _rotate_points(np.asarray(field.vertices).T, theta)[1]
+    return float(b.min()), float(b.max())
+
+
+def _walk_pieces(route):
+    """The order's walk cut into pieces: piece ``m`` runs from ``order[m]`` to ``order[m + 1]``."""
+    walk, order = list(route.walk), list(route.order)
+    pieces, pos = [], 0
+    for m in range(len(order) - 1):
+        j = walk.index(order[m + 1], pos + 1)
+        pieces.append(walk[pos:j + 1])
+        pos = j
+    return pieces
+
+
+def _walk(pieces, ma, mb):
+    """The walk from order position `ma` to `mb` (pieces joined)."""
+    out = [pieces[ma][0]]
+    for m in range(ma, mb):
+        out.extend(pieces[m][1:])
+    return out
+
+
+def walk_segments(dec, walk):
+    """The shared cut segments between consecutive cells of a walk."""
+    segs = []
+    for a, b in zip(walk[:-1], walk[1:]):
+        seg = dec.shared.get((min(a, b), max(a, b)))
+        if seg is not None:
+            if seg.geom_type == "MultiLineString":
+                seg = max(seg.geoms, key=lambda g: g.length)
+            segs.append(seg)
+    return segs
+
+
+def cell_transfers(layout, results, obstacles, w, run, options, field, radius):
+    """The transfers between consecutive covered cells (`~pontryagin_cov.coverage.transfers`).
+
+    Returns a dict: the index of the last sweep of a cell -> `TransferResult`
+    to the first sweep of the next cell. A transfer whose end sweep has no
+    solution is not solved (its cell's sweeps say why).
+    """
+    from .transfers import solve_transfer
+
+    geometry = layout.geometry
+    out = {}
+    covered = [c for c in layout.cells if c["sweeps"]]
+    region = layout.free.region
+    for walk, (ca, cb) in zip(layout.walks, zip(covered[:-1], covered[1:])):
+        ka, kb = ca["sweeps"][-1], cb["sweeps"][0]
+        sa, sb = geometry[ka], geometry[kb]
+        if sa.problem is None or sb.problem is None:
+            continue
+        xa = sa.frame.state_to_field(sa.problem.xf)[:, 0]
+        xb = sb.frame.state_to_field(sb.problem.x0)[:, 0]
+        res = solve_transfer(xa, xb, w, obstacles, run, options, region=region,
+                             segments=walk_segments(layout.decomposition, walk), field=field,
+                             clearance=0.5 * float(radius))
+        res["walk"] = list(walk)
+        res["from_sweep"], res["to_sweep"] = ka, kb
+        out[ka] = res
+    return out
+
+
+def cell_report(layout, covered_region):
+    """Per-cell numbers: area, direction, sweeps, the covered share of the cell."""
+    rows = []
+    for c in layout.cells:
+        poly = layout.decomposition.cells[c["cell"]]
+        got = poly.intersection(covered_region).area if covered_region is not None else 0.0
+        rows.append(dict(c, covered=float(got), fraction=float(got / poly.area) if poly.area else 1.0))
+    return rows

@@ -1,0 +1,173 @@
+"""Fields planned by cells: non-convex fields, holes, discs wider than the corridor.
+
+Coarse settings (r = 0.5, no cross-check) keep these fast; the size study and
+the random fields are benchmarks (benchmarks/bench_cells.py).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import pontryagin_cov as pc
+from pontryagin_cov.coverage.plan import _pieces
+from pontryagin_cov.coverage.transfers import rest_to_rest_time, solve_transfer
+from pontryagin_cov.ocp.indirect import solve_indirect
+from pontryagin_cov.ocp.problem import Circle
+
+L_FIELD = [(0, 0), (6, 0), (6, 3), (3, 3), (3, 6), (0, 6)]
+U_FIELD = [(0, 0), (6, 0), (6, 6), (4, 6), (4, 2), (2, 2), (2, 6), (0, 6)]
+SQUARE = [(0, 0), (10, 0), (10, 10), (0, 10)]
+HOLE = [(3.5, 3.5), (6.5, 3.5), (6.5, 6.5), (3.5, 6.5)]
+
+
+def run(problem, guess, options):
+    return solve_indirect(problem, guess=guess, **options)
+
+
+# --------------------------------------------------------------------------- fields
+
+
+def test_non_convex_field_and_holes_accepted():
+    f = pc.Field(L_FIELD)
+    assert not f.convex and f.area == pytest.approx(27.0)
+    g = pc.Field(SQUARE, holes=[HOLE])
+    assert not g.convex and g.area == pytest.approx(91.0)
+    # holes are stored clockwise; signed distance is negative inside a hole
+    h = g.holes[0]
+    assert np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1]) < 0
+    assert g.signed_distance(5.0, 5.0) == pytest.approx(-1.5)
+    assert g.signed_distance(1.0, 5.0) == pytest.approx(1.0)
+    assert pc.Field.rectangle(2, 2).convex
+
+
+def test_geojson_field_with_hole(tmp_path):
+    path = tmp_path / "field.geojson"
+    ring = [list(p) for p in SQUARE] + [list(SQUARE[0])]
+    hole = [list(p) for p in HOLE[::-1]] + [list(HOLE[-1])]
+    path.write_text(json.dumps({"type": "Feature", "properties": {},
+                                "geometry": {"type": "Polygon", "coordinates": [ring, hole]}}))
+    f = pc.Field.from_json(path)
+    assert len(f.holes) == 1 and f.area == pytest.approx(91.0)
+    assert f.to_dict()["holes"][0]
+
+
+@pytest.mark.parametrize("holes, match", [
+    ([[(1, 1), (3, 3), (3, 1), (1, 3)]], r"`holes\[0\]` is not a simple polygon: edge 0"),
+    ([[(8, 8), (12, 8), (12, 12)]], r"`holes\[0\]` must lie inside `vertices`"),
+    ([HOLE, [(5, 5), (7, 5), (7, 7)]], r"`holes\[1\]` overlaps `holes\[0\]`"),
+])
+def test_bad_holes_named(holes, match):
+    with pytest.raises(ValueError, match=match):
+        pc.Field(SQUARE, holes=holes)
+
+
+def test_self_intersecting_non_convex_ring_names_edges():
+    with pytest.raises(ValueError, match=r"`vertices` is self-intersecting: edge 0 .* and edge 2 .* meet at \(2.4, 0\)"):
+        pc.Field([(0, 0), (4, 0), (4, 4), (2, -1), (1, 4), (0, 4)])
+
+
+def test_report_mode_refuses_a_non_convex_field():
+    with pytest.raises(ValueError, match="`field` is not convex or has holes"):
+        pc.plan_coverage(pc.Field(L_FIELD), 0.5, mode="report")
+
+
+# --------------------------------------------------------------------------- transfers
+
+
+def test_transfer_without_discs_is_the_closed_form():
+    w, L = 0.5, 3.0
+    res = solve_transfer([1, 1, 0, 0], [1 + L * 0.6, 1 + L * 0.8, 0, 0], w, (), run, {})
+    T = rest_to_rest_time(L, w)
+    assert res.success and len(res.legs) == 1
+    assert res.tf == pytest.approx(T, rel=1e-8)
+    assert res.cost == pytest.approx(w * T + (1 - w) * 12 * L**2 / T**3, rel=1e-8)
+
+
+def test_transfer_around_a_disc_is_exact_and_outside_it():
+    w = 0.5
+    disc = Circle(2.0, 0.05, 0.4)
+    res = solve_transfer([0, 0, 0, 0], [4, 0, 0, 0], w, (disc,), run, {"formulation": "exact"},
+                         field=pc.Field.rectangle(10, 10, origin=(-3, -5)))
+    assert res.success and res.legs[0]["result"].method == "indirect"
+    assert res.penetration["discs"] <= 1e-6
+    assert res.tf > rest_to_rest_time(4.0, w)
+    d = np.hypot(res.path[0] - disc.x, res.path[1] - disc.y) - disc.r
+    assert abs(d.min()) <= 1e-6  # it touches the disc
+
+
+# --------------------------------------------------------------------------- plans
+
+
+def _check_plan(plan, least=0.99):
+    m = plan.metrics
+    assert plan.success, plan.message
+    assert m.coverable_fraction >= least
+    assert max(plan.penetration.values()) <= 1e-6
+    # every cell of the start's region is visited, each by its own sweeps
+    dec = plan.layout.decomposition
+    assert sorted(c["cell"] for c in plan.cells) == sorted(
+        set(range(len(dec.cells))) - set(plan.layout.pocket_cells))
+    assert all(c["sweeps"] for c in plan.cells)
+    assert len(plan.transfers) == len(plan.cells) - 1
+    assert all(tr.success for tr in plan.transfers.values())
+    tot = m.totals()
+    assert tot["time"] == pytest.approx(m.sweep_time + tot["transfer_time"], rel=1e-12)
+    assert tot["transfer_time"] == pytest.approx(sum(t.tf for t in plan.transfers.values()))
+    tr = plan.trajectory()
+    assert (tr.kind == "transfer").any() == bool(plan.transfers)
+    # the state is continuous where a transfer begins or ends (at rest) and between its legs
+    kinds = [p[0] for p in _pieces(plan)]
+    near = [a == "transfer" or b == "transfer" for a, b in zip(kinds[:-1], kinds[1:])]
+    assert sum(near) >= 2 * len(plan.transfers)
+    assert np.all(tr.jumps[near] <= 1e-9)
+    return m
+
+
+@pytest.mark.parametrize("vertices, holes, discs, cells", [
+    (L_FIELD, (), [(1.3, 1.2, 0.2), (4.6, 1.9, 0.15), (1.6, 4.4, 0.2)], 1),
+    (U_FIELD, (), [(1.0, 3.6, 0.2), (3.1, 1.0, 0.15), (5.0, 4.2, 0.2)], 3),
+    (SQUARE, [HOLE], [(1.7, 2.2, 0.2), (8.2, 5.1, 0.2), (5.3, 8.4, 0.15)], 4),
+])
+def test_l_u_and_holed_fields_covered(vertices, holes, discs, cells):
+    field = pc.Field(vertices, holes=list(holes))
+    plan = pc.plan_coverage(field, 0.5, [Circle(*d) for d in discs])
+    m = _check_plan(plan)
+    assert len(plan.layout.decomposition.cells) == cells
+    assert m.coverable_area == pytest.approx(m.free_area, rel=1e-3)  # no pockets
+    assert m.pockets == []
+
+
+def test_disc_wider_than_the_corridor_splits_the_field():
+    field = pc.Field.rectangle(10, 10)
+    plan = pc.plan_coverage(field, 0.5, [Circle(5.0, 5.0, 1.5)])
+    m = _check_plan(plan)
+    # below, left, right and above the disc
+    assert len(plan.layout.decomposition.cells) == 4 and plan.layout.free.blocking == (0,)
+    assert m.free_area == pytest.approx(100 - math.pi * 1.5**2, rel=2e-4)
+
+
+def test_walled_off_pocket_reported_with_its_area():
+    # a disc tangent to two walls closes the corner: a pocket of rho^2 (1 - pi / 4)
+    rho = 1.0
+    field = pc.Field.rectangle(6, 4)
+    plan = pc.plan_coverage(field, 0.5, [Circle(rho, rho, rho)])
+    m = plan.metrics
+    assert len(m.pockets) == 1
+    assert m.pockets[0] == pytest.approx(rho**2 * (1 - math.pi / 4), rel=2e-3)
+    # footprints from the start reach into the pocket near the two tangent points
+    assert 0 < m.pocket_area < m.pockets[0]
+    assert m.coverable_area + m.pocket_area == pytest.approx(m.free_area, rel=1e-3)
+    assert m.coverable_fraction >= 0.99 and max(plan.penetration.values()) <= 1e-6
+    assert "walled-off pocket" in plan.message
+
+
+def test_plan_by_cells_json(tmp_path):
+    field = pc.Field(U_FIELD)
+    plan = pc.plan_coverage(field, 0.5)
+    data = json.loads(open(plan.to_json(tmp_path / "plan.json")).read())
+    assert data["cells"]["n_cells"] == 3 and len(data["transfers"]) == 2
+    assert data["inputs"]["field"]["vertices"][0] == [0.0, 0.0]
+    assert data["totals"]["coverable_fraction"] == pytest.approx(
+        plan.metrics.coverable_fraction)
