@@ -112,8 +112,9 @@ def _check_plan(plan, least=0.99):
     assert all(c["sweeps"] for c in plan.cells)
     assert len(plan.transfers) == len(plan.cells) - 1
     assert all(tr.success for tr in plan.transfers.values())
-    tot = m.totals()
-    assert tot["time"] == pytest.approx(m.sweep_time + tot["transfer_time"], rel=1e-12)
+    tot = plan.totals()
+    assert tot["time"] == pytest.approx(tot["sweep_time"] + tot["transfer_time"], rel=1e-12)
+    assert tot["sweep_time"] == pytest.approx(sum(r.tf for r in plan.slices if r.success))
     assert tot["transfer_time"] == pytest.approx(sum(t.tf for t in plan.transfers.values()))
     tr = plan.trajectory()
     assert (tr.kind == "transfer").any() == bool(plan.transfers)

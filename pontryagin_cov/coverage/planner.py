@@ -322,8 +322,10 @@ def _headland(headland, boundary_speed, turns, field, radius):
 def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, cell_args, *,
               w, boundary_speed, x1_bounds, max_slices, max_obstacles):
     """Stage 1: the sweeps ``(geometry, msa, alternate)`` of a convex field; in the
-    complete mode, a field whose discs wall off some sweep is planned by cells instead
-    (the `CoveragePlan` of `_plan_by_cells` is returned)."""
+    complete mode, a field with a disc group the corridor cannot absorb (4r or wider
+    across the sweeps, or touching the boundary: `~pontryagin_cov.coverage.cells.needs_cells`),
+    or whose discs wall off some sweep, is planned by cells instead (the
+    `CoveragePlan` of `_plan_by_cells` is returned)."""
     with _held_logs("pontryagin_cov.coverage.sweeps") as held:
         geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
                                     boundary_speed=boundary_speed, preset=preset,
@@ -334,14 +336,18 @@ def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, c
     if mode == "complete":
         from .complete import complete_geometry
 
+        from .cells import needs_cells
+
+        th = msa.theta if msa is not None else float(theta)
         walled = [sl.index for sl in geometry if sl.problem is None]
-        if walled and preset is None and turns in (None, "straight"):
+        _, blocking = needs_cells(field, radius, obstacles, th)
+        if (walled or blocking) and preset is None and turns in (None, "straight"):
             # discs the corridor cannot absorb: plan by cells
-            logger.info("sweeps %s are walled off by discs: the field is planned by cells", walled)
-            th = msa.theta if msa is not None else float(theta)
+            logger.info("discs %s are wider than the corridor (sweeps %s walled off): the "
+                        "field is planned by cells", list(blocking), walled)
             return _plan_by_cells(field, radius, obstacles,
-                                  (th, msa, tuple(sorted({j for sl in geometry
-                                                          for j in sl.blocking}))),
+                                  (th, msa, tuple(sorted(set(blocking) | {
+                                      j for sl in geometry for j in sl.blocking}))),
                                   **cell_args)
         held.release()
         geometry = complete_geometry(geometry, field, radius, obstacles, w=w,
@@ -462,7 +468,8 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         field_exit=pen["boundary"], **checks, turns=[], turn_totals=None,
         wall_time=time.perf_counter() - wall0, mode="complete",
         cells=cell_report(layout, metrics.covered_region), layout=layout,
-        transfers=transfers, penetration=pen, blocking=tuple(blocking),
+        transfers=transfers, penetration=pen, blocking=tuple(blocking), turn_mode="straight",
+        headland=None,
     )
     logger.info("coverage plan by %d cells: %s; coverable fraction %.6g", len(layout.cells),
                 message, metrics.coverable_fraction)
@@ -500,11 +507,10 @@ def _reported(run):
 def _add_cell_metrics(metrics, layout, transfers):
     """Transfers into the totals; the coverable area, its covered fraction, the pockets."""
     solved = [tr for tr in transfers.values() if tr.success]
+    # the metrics stay the sweeps' (the report's figures); `CoveragePlan.totals` adds these
     for key in ("time", "energy", "cost"):
-        extra = float(sum(tr[key if key != "time" else "tf"] for tr in solved))
-        metrics["transfer_" + key] = extra
-        metrics["sweep_" + key] = float(metrics[key])
-        metrics[key] = float(metrics[key]) + extra
+        metrics["transfer_" + key] = float(sum(tr[key if key != "time" else "tf"]
+                                               for tr in solved))
     cov = layout.coverable
     got = 0.0
     if metrics.covered_region is not None:
