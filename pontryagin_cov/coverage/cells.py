@@ -49,6 +49,8 @@ logger = logging.getLogger(__name__)
 
 #: Sweep ends are kept this far (relative to the cell's size) inside the cell.
 _END_INSET = 1e-9
+#: How far (in coverage radii) a sweep ending on a disc stops short of it.
+DISC_INSET = 0.05
 
 
 def needs_cells(field, radius, obstacles, theta):
@@ -142,6 +144,19 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
         if hit is None or hit[1] - hit[0] <= 2 * inset:
             continue
         a_lo, a_hi = hit[0] + inset, hit[1] - inset
+        # An end on a disc is kept a little off it (DISC_INSET r): the sweep then does not
+        # arrive touching the disc, where the exact solver finds its contact at t = tf.
+        for sign in (1.0, -1.0):
+            a_end = a_lo if sign > 0 else a_hi
+            p_end = a_end * d + bk * nrm
+            if any(math.hypot(p_end[0] - ob.x, p_end[1] - ob.y) - ob.r < 1e-2 * r
+                   for ob in obstacles):
+                if sign > 0:
+                    a_lo += DISC_INSET * r
+                else:
+                    a_hi -= DISC_INSET * r
+        if a_hi - a_lo <= 2 * inset:
+            continue
         forward = first_forward if k % 2 == 0 else not first_forward
         p_lo, p_hi = a_lo * d + bk * nrm, a_hi * d + bk * nrm
         start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
@@ -180,6 +195,10 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
         v0, vf, local, xb = sl.problem
         if end_rest and i == len(out) - 1:
             vf = 0.0
+        if v0 != vf and _runs_up(sl.length, v0, vf, w):
+            # too short to reach the speed inside the sweep (its optimum would take a
+            # run-up beyond the sweep's end, against its x1 bounds): rest to rest
+            v0 = vf = 0.0
         sl.problem = SliceProblem([0.0, 0.0, v0, 0.0], [sl.length, 0.0, vf, 0.0], w,
                                   corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
                                   x1_bounds=(0.0, sl.length) if xb else None)
@@ -315,6 +334,16 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     return CellLayout(free=fs, decomposition=dec, order=route, coverable=cov, cells=cells,
                       geometry=geometry, pocket_cells=pocket_cells, walks=walks,
                       pockets=pockets)
+
+
+def _runs_up(length, v0, vf, w):
+    """Whether the free extremal from speed `v0` to `vf` over `length` leaves ``[0, length]``."""
+    from ..ocp.guess import FreeExtremal
+
+    ext = FreeExtremal([0.0, 0.0, v0, 0.0], [length, 0.0, vf, 0.0], w)
+    x1 = ext(np.linspace(0.0, ext.tf, 401))[0]
+    tol = 1e-9 * max(length, 1.0)
+    return bool(x1.min() < -tol or x1.max() > length + tol)
 
 
 def _check_exact(sl, local, obstacles, w):
