@@ -26,7 +26,6 @@ Run::
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -49,6 +48,9 @@ def _plan(field, obstacles, mode):
         plan = pc.plan_coverage(field, R, obstacles, mode=mode)
     wall = time.perf_counter() - t0
     m = plan.metrics
+    tot = dict(plan.totals())
+    for key in ("time", "energy", "cost"):
+        tot.setdefault(f"transfer_{key}", 0.0)
     pen = plan.get("penetration")
     if pen is None:  # a plan without cells: its sweeps' dense check here
         from pontryagin_cov.coverage.planner import _dense_penetration
@@ -64,8 +66,13 @@ def _plan(field, obstacles, mode):
         "n_cells": len(plan.layout.decomposition.cells) if plan.get("layout") else 0,
         "transfers": len(plan.get("transfers") or {}), "failed_transfers": failed_tr,
         "slices": len(plan.slices), "infeasible": plan.n_infeasible, "failed": plan.n_failed,
-        "time": m.time, "energy": m.energy, "cost": m.cost,
-        "transfer_time": m.get("transfer_time", 0.0), "message": plan.message,
+        # sweeps and transfers; the turns apart (a plan by cells joins the sweeps
+        # inside a cell by straight connectors, which count nothing)
+        **{f"{part}_{key}": float(tot[f"{part}_{key}"]) for part in ("sweep", "turn", "transfer")
+           for key in ("time", "energy", "cost")},
+        "time": tot["sweep_time"] + tot["transfer_time"],
+        "energy": tot["sweep_energy"] + tot["transfer_energy"],
+        "cost": tot["sweep_cost"] + tot["transfer_cost"], "message": plan.message,
         "visited_all": (plan.get("layout") is None or sorted(c["cell"] for c in plan.cells) == sorted(
             set(range(len(plan.layout.decomposition.cells))) - set(plan.layout.pocket_cells))),
         "remainders": ([res.message for res in plan.slices if not res.success]
@@ -87,23 +94,31 @@ def size_study(seeds, jobs):
     import pontryagin_cov as pc
 
     free = _plan(pc.Field.rectangle(10, 10), (), "complete")
-    cases = [(rho, s) for rho in RADII for s in range(seeds)]
+    # seed-major: a run cut short has every radius for its first seeds
+    cases = [(rho, s) for s in range(seeds) for rho in RADII]
     rows = []
     with ProcessPoolExecutor(jobs) as ex, \
             open(os.path.join(HERE, "bench_cells_size.jsonl"), "w") as log:
-        for row in ex.map(_size_case, cases):  # in order; each logged as it lands
+        for row in ex.map(_size_case, cases):  # each logged as it lands
             rows.append(row)
             log.write(json.dumps(row, default=float) + "\n")
             log.flush()
     out = {"free": free, "rows": rows}
     with open(os.path.join(HERE, "bench_cells_size.json"), "w") as fh:
         json.dump(out, fh, indent=1, default=float)
+    size_report(out, f"$ python benchmarks/bench_cells.py size --seeds {seeds} --jobs {jobs}")
+
+
+def size_report(out, command):
+    """The size study's table (bench_cells_size.txt) and figure (size_study.png)."""
+    free, rows = out["free"], out["rows"]
+    radii = sorted({row["rho"] for row in rows})
     lines = [f"obstacle-free plan: time {free['time']:.6f}, energy {free['energy']:.6f}, "
              f"planning {free['wall']:.2f} s", "",
              f"{'rho':>4} {'seed':>4} | {'cells':>5} {'cover':>7} {'coverbl':>7} {'pockets':>7} "
              f"{'pen':>8} {'inf':>3} {'fail':>4} {'time':>8} {'energy':>8} {'plan s':>6} | "
              f"{'report':>7} {'inf':>3} {'time':>8} {'energy':>8} {'plan s':>6}"]
-    for row in rows:
+    for row in sorted(rows, key=lambda q: (q["rho"], q["seed"])):
         c, r = row["complete"], row["report"]
         pen = max(c["penetration"].values())
         lines.append(
@@ -112,10 +127,13 @@ def size_study(seeds, jobs):
             f"{c['failed'] + len(c['failed_transfers']):4d} {c['time']:8.3f} {c['energy']:8.3f} "
             f"{c['wall']:6.1f} | {r['coverage']:7.4f} {r['infeasible']:3d} {r['time']:8.3f} "
             f"{r['energy']:8.3f} {r['wall']:6.1f}")
-    lines += ["", "per radius over the seeds: least coverable fraction (default mode), least "
+    lines += ["", "time, energy: sweeps and transfers between cells (turns apart: the optimal "
+              "turns of a plan without cells are not counted, nor the straight connectors inside "
+              "cells)", "",
+              "per radius over the seeds: least coverable fraction (default mode), least "
               "coverage (report), worst penetration; time, energy, planning time of the default "
               "mode over the report's and over the obstacle-free plan (means)"]
-    for rho in RADII:
+    for rho in radii:
         sel = [row for row in rows if row["rho"] == rho]
         c = [row["complete"] for row in sel]
         r = [row["report"] for row in sel]
@@ -130,7 +148,7 @@ def size_study(seeds, jobs):
             f"x{np.mean([a['wall'] / b['wall'] for a, b in zip(c, r)]):.2f} report")
     text = "\n".join(lines) + "\n"
     with open(os.path.join(HERE, "bench_cells_size.txt"), "w") as fh:
-        fh.write(f"$ python benchmarks/bench_cells.py size --seeds {seeds} --jobs {jobs}\n\n" + text)
+        fh.write(command + "\n\n" + text)
     print(text)
     size_figure(out)
 
@@ -139,15 +157,16 @@ def size_figure(out, path=os.path.join(HERE, "size_study.png")):
     from matplotlib.figure import Figure
 
     rows = out["rows"]
+    radii = sorted({row["rho"] for row in rows})
     fig = Figure(figsize=(8, 4.2))
     ax = fig.add_subplot(111)
     for mode, key, label, color in (("complete", "coverable", "default mode: coverable area", "tab:blue"),
                                     ("complete", "coverage", "default mode: free area", "tab:cyan"),
                                     ("report", "coverage", "mode='report': free area", "tab:red")):
-        mean = [np.mean([row[mode][key] for row in rows if row["rho"] == rho]) for rho in RADII]
-        low = [np.min([row[mode][key] for row in rows if row["rho"] == rho]) for rho in RADII]
-        ax.plot(RADII, mean, marker="o", ms=3, color=color, label=f"{label} (mean)")
-        ax.plot(RADII, low, ls=":", color=color, lw=1, label="least over the seeds")
+        mean = [np.mean([row[mode][key] for row in rows if row["rho"] == rho]) for rho in radii]
+        low = [np.min([row[mode][key] for row in rows if row["rho"] == rho]) for rho in radii]
+        ax.plot(radii, mean, marker="o", ms=3, color=color, label=f"{label} (mean)")
+        ax.plot(radii, low, ls=":", color=color, lw=1, label="least over the seeds")
     ax.axhline(0.99, color="k", lw=0.6, ls="--")
     ax.set_xlabel("disc radius (10 discs, r = 0.25)")
     ax.set_ylabel("covered fraction")
@@ -254,9 +273,14 @@ def main():
         size_study(args.seeds, args.jobs)
     elif args.study == "random":
         random_fields(args.n, args.jobs)
-    else:
-        with open(os.path.join(HERE, "bench_cells_size.json")) as fh:
-            size_figure(json.load(fh))
+    else:  # the table and figure again, from the rows logged so far
+        import pontryagin_cov as pc
+
+        with open(os.path.join(HERE, "bench_cells_size.jsonl")) as fh:
+            rows = [json.loads(line) for line in fh if line.strip()]
+        out = {"free": _plan(pc.Field.rectangle(10, 10), (), "complete"), "rows": rows}
+        size_report(out, f"$ python benchmarks/bench_cells.py figure   # {len(rows)} rows of "
+                         "bench_cells_size.jsonl")
 
 
 if __name__ == "__main__":
