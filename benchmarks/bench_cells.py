@@ -73,8 +73,10 @@ def _plan(field, obstacles, mode):
         "time": tot["sweep_time"] + tot["transfer_time"],
         "energy": tot["sweep_energy"] + tot["transfer_energy"],
         "cost": tot["sweep_cost"] + tot["transfer_cost"], "message": plan.message,
+        # every cell of the start's region in the order, and swept by a sweep of its own
         "visited_all": (plan.get("layout") is None or sorted(c["cell"] for c in plan.cells) == sorted(
             set(range(len(plan.layout.decomposition.cells))) - set(plan.layout.pocket_cells))),
+        "unswept": [(c["cell"], c["area"]) for c in (plan.get("cells") or []) if not c["sweeps"]],
         "remainders": ([res.message for res in plan.slices if not res.success]
                        + [plan.transfers[k].message for k in failed_tr]),
     }
@@ -226,12 +228,18 @@ def _random_case(seed):
     return out
 
 
-def random_fields(n, jobs):
-    with ProcessPoolExecutor(jobs) as ex:
-        rows = list(ex.map(_random_case, range(n)))
+def random_fields(n, jobs, rows=None, command=None):
+    if rows is None:
+        rows = []
+        with ProcessPoolExecutor(jobs) as ex, \
+                open(os.path.join(HERE, "bench_cells_random.jsonl"), "w") as log:
+            for row in ex.map(_random_case, range(n)):  # each logged as it lands
+                rows.append(row)
+                log.write(json.dumps(row, default=float) + "\n")
+                log.flush()
     lines = [f"{'seed':>4} {'verts':>5} {'holes':>5} {'discs':>5} | {'cells':>5} {'trans':>5} "
              f"{'coverbl':>7} {'pockets':>7} {'boundary':>8} {'holes':>8} {'discs':>8} "
-             f"{'visited':>7} {'inf':>3} {'fail':>4} {'plan s':>6}"]
+             f"{'visited':>7} {'unswept':>7} {'inf':>3} {'fail':>4} {'plan s':>6}"]
     remainders = []
     for row in rows:
         if "error" in row:
@@ -242,13 +250,17 @@ def random_fields(n, jobs):
             f"{row['seed']:4d} {row['n_vertices']:5d} {row['holes']:5d} {row['discs']:5d} | "
             f"{row['n_cells']:5d} {row['transfers']:5d} {row['coverable']:7.4f} "
             f"{row['pocket_area']:7.4f} {p['boundary']:8.1e} {p['holes']:8.1e} {p['discs']:8.1e} "
-            f"{str(row['visited_all']):>7} {row['infeasible']:3d} "
+            f"{str(row['visited_all']):>7} "
+            f"{sum(a for _, a in row.get('unswept', [])):7.1e} {row['infeasible']:3d} "
             f"{row['failed'] + len(row['failed_transfers']):4d} {row['wall']:6.1f}")
         remainders += [f"  seed {row['seed']}: {msg}" for msg in row["remainders"]]
     ok = [r for r in rows if "error" not in r]
     pen = [max(r["penetration"].values()) for r in ok]
-    lines += ["", f"{len(ok)} of {len(rows)} fields planned; every cell visited in "
-              f"{sum(r['visited_all'] for r in ok)}; worst penetration {max(pen):.2e} "
+    unswept = [r for r in ok if r.get("unswept")]
+    lines += ["", f"{len(ok)} of {len(rows)} fields planned; every cell of the start's region in "
+              f"the order in {sum(r['visited_all'] for r in ok)}; cells with no sweep line of "
+              f"their own (slivers, 'unswept' = their area): {sum(len(r['unswept']) for r in unswept)} "
+              f"in {len(unswept)} fields, largest {max([a for r in unswept for _, a in r['unswept']], default=0):.2e}; worst penetration {max(pen):.2e} "
               f"(boundary {max(r['penetration']['boundary'] for r in ok):.2e}, holes "
               f"{max(r['penetration']['holes'] for r in ok):.2e}, discs "
               f"{max(r['penetration']['discs'] for r in ok):.2e}); fields with penetration > 1e-6: "
@@ -258,13 +270,14 @@ def random_fields(n, jobs):
               "", "infeasible sweeps and failed transfers, as reported:"] + (remainders or ["  none"])
     text = "\n".join(lines) + "\n"
     with open(os.path.join(HERE, "bench_cells_random.txt"), "w") as fh:
-        fh.write(f"$ python benchmarks/bench_cells.py random --n {n} --jobs {jobs}\n\n" + text)
+        fh.write((command or f"$ python benchmarks/bench_cells.py random --n {n} --jobs {jobs}")
+                 + "\n\n" + text)
     print(text)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study", choices=("size", "random", "figure"))
+    ap.add_argument("study", choices=("size", "random", "figure", "random-table"))
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--n", type=int, default=50)
     ap.add_argument("--jobs", type=int, default=2)
@@ -273,6 +286,11 @@ def main():
         size_study(args.seeds, args.jobs)
     elif args.study == "random":
         random_fields(args.n, args.jobs)
+    elif args.study == "random-table":  # the table again, from the rows logged so far
+        with open(os.path.join(HERE, "bench_cells_random.jsonl")) as fh:
+            rows = [json.loads(line) for line in fh if line.strip()]
+        random_fields(len(rows), None, rows, f"$ python benchmarks/bench_cells.py random-table   "
+                      f"# {len(rows)} rows of bench_cells_random.jsonl")
     else:  # the table and figure again, from the rows logged so far
         import pontryagin_cov as pc
 

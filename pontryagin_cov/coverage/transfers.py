@@ -104,7 +104,7 @@ def _on_segment(seg, n=21):
     return [np.array(seg.interpolate(float(k), normalized=True).coords[0]) for k in s]
 
 
-def _visibility_path(region, p, q, clearance):
+def _visibility_path(region, p, q, clearance, keep_out=None):
     """Shortest polygonal path from `p` to `q` inside `region` through corners of the
     region shrunk by `clearance` (simplified within it); None if there is none."""
     import shapely
@@ -117,6 +117,8 @@ def _visibility_path(region, p, q, clearance):
             continue
         for ring in [poly.exterior, *poly.interiors]:
             corners.extend(np.asarray(ring.coords)[:-1])
+    if keep_out is not None:
+        corners = [c for c in corners if not keep_out.intersects(Point(c))]
     nodes = [np.asarray(p, float), np.asarray(q, float)] + [np.asarray(c) for c in corners]
     n = len(nodes)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
@@ -148,7 +150,7 @@ def _visibility_path(region, p, q, clearance):
     return path[::-1]
 
 
-def route(region, p, q, segments=(), clearance=0.1):
+def route(region, p, q, segments=(), clearance=0.1, keep_out=None):
     """The waypoints of a transfer from `p` to `q` (module notes).
 
     Parameters
@@ -162,6 +164,8 @@ def route(region, p, q, segments=(), clearance=0.1):
         `q`, in order.
     clearance : float
         How far corner waypoints keep from the region's boundary.
+    keep_out : shapely geometry, optional
+        Where no waypoint may lie (the discs inside the region).
 
     Returns
     -------
@@ -172,6 +176,8 @@ def route(region, p, q, segments=(), clearance=0.1):
         some leg leaves the region and no corner path was found (the leg
         is kept straight and the dense check reports it).
     """
+    from shapely.geometry import Point
+
     p, q = np.asarray(p, float), np.asarray(q, float)
     region = region.buffer(1e-9)
     if _covers(region, p, q):
@@ -180,7 +186,11 @@ def route(region, p, q, segments=(), clearance=0.1):
     targets = [np.array(s.interpolate(0.5, normalized=True).coords[0]) for s in segments] + [q]
     for k, seg in enumerate(segments):
         nxt = targets[k + 1]
-        cands = _on_segment(seg)
+        # a waypoint is a fixed state: never inside a disc (`keep_out`)
+        cands = [c for c in _on_segment(seg)
+                 if keep_out is None or not keep_out.intersects(Point(c))]
+        if not cands:
+            continue
         good = [c for c in cands if _covers(region, points[-1], c)]
         pool = good or cands
         points.append(min(pool, key=lambda c: np.hypot(*(c - points[-1])) + np.hypot(*(nxt - c))))
@@ -190,7 +200,7 @@ def route(region, p, q, segments=(), clearance=0.1):
         if _covers(region, a, b):
             out.append(b)
             continue
-        detour = _visibility_path(region, a, b, clearance)
+        detour = _visibility_path(region, a, b, clearance, keep_out)
         if detour is None:
             kind = "unrouted"
             out.append(b)
@@ -266,8 +276,13 @@ def _solve_legs(states, w, obstacles, run, options, clearance, reach):
     legs, paths, ok, messages = [], [], True, []
     for k, (sa, sb) in enumerate(zip(states[:-1], states[1:])):
         length = float(np.hypot(*(sb[:2] - sa[:2])))
-        frame, problem, ids = leg_problem(sa, sb, w, obstacles,
-                                          0.5 * length + clearance if reach is None else reach)
+        try:
+            frame, problem, ids = leg_problem(sa, sb, w, obstacles,
+                                              0.5 * length + clearance if reach is None else reach)
+        except ValueError as exc:  # a waypoint in a disc: no such leg, reported
+            ok = False
+            messages.append(f"leg {k} not posed: {exc}")
+            continue
         res = _solve_leg(run, problem, options)
         legs.append({"frame": frame, "problem": problem, "result": res, "obstacle_ids": ids})
         if not res.success:
@@ -277,6 +292,9 @@ def _solve_legs(states, w, obstacles, run, options, clearance, reach):
         t = np.linspace(0.0, float(res.tf), N_CHECK)
         paths.append(frame.to_field(np.asarray(res.sol(t), dtype=float)[:2]))
     return legs, (np.hstack(paths) if paths else np.zeros((2, 0))), ok, messages
+
+
+from shapely.geometry import Point  # noqa: E402  (shapely is a core dependency)
 
 
 def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segments=(),
@@ -316,7 +334,11 @@ def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segm
     if region is None:
         points, kind = [xa[:2], xb[:2]], "straight"
     else:
-        points, kind = route(region, xa[:2], xb[:2], segments, clearance)
+        import shapely
+
+        discs = [Point(o.x, o.y).buffer(o.r * 1.001 + 1e-9) for o in obstacles]
+        points, kind = route(region, xa[:2], xb[:2], segments, clearance,
+                             keep_out=shapely.union_all(discs) if discs else None)
     # Drop repeated points (a waypoint on the end itself).
     pts = [points[0]]
     for pt in points[1:]:
