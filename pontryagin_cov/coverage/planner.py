@@ -198,10 +198,6 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                      wall0=wall0)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
-    if not field.convex:
-        by_cells = _by_cells(field, radius, obstacles, mode, theta, turns_given, preset,
-                             max_slices, max_obstacles, w, boundary_speed)
-        return _plan_by_cells(field, radius, obstacles, by_cells, **cell_args)
     staged = _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns_given,
                        cell_args, w=w, boundary_speed=boundary_speed, x1_bounds=x1_bounds,
                        max_slices=max_slices, max_obstacles=max_obstacles)
@@ -325,7 +321,11 @@ def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, c
     complete mode, a field with a disc group the corridor cannot absorb (4r or wider
     across the sweeps, or touching the boundary: `~pontryagin_cov.coverage.cells.needs_cells`),
     or whose discs wall off some sweep, is planned by cells instead (the
-    `CoveragePlan` of `_plan_by_cells` is returned)."""
+    `CoveragePlan` of `_plan_by_cells` is returned), as is a field that is not convex."""
+    if not field.convex:
+        by_cells = _by_cells(field, radius, obstacles, mode, theta, turns, preset,
+                             max_slices, max_obstacles, w, boundary_speed)
+        return _plan_by_cells(field, radius, obstacles, by_cells, **cell_args)
     with _held_logs("pontryagin_cov.coverage.sweeps") as held:
         geometry, msa = make_slices(field, radius, obstacles, w=w, theta=theta,
                                     boundary_speed=boundary_speed, preset=preset,
