@@ -118,6 +118,10 @@ def test_one_disc_report_gap_and_complete_residue():
     assert complete.metrics.time - complete.metrics.repair_time < 1.01 * report.metrics.time
     assert complete.metrics.time == pytest.approx(
         sum(r.tf for r in complete.slices) + complete.metrics.repair_time, rel=1e-12)
+    tot = complete.totals()
+    assert tot["sweep_time"] == pytest.approx(sum(r.tf for r in complete.slices), rel=1e-12)
+    assert tot["time"] == pytest.approx(
+        tot["sweep_time"] + tot["repair_time"] + tot["turn_time"], rel=1e-12)
     # Sweep 1 is exact on every segment, with the window's waypoints on the straight optimum.
     sweep = complete.slices[1]
     assert [s.method for s in sweep.segments] == ["indirect"] * 3

@@ -60,8 +60,9 @@ class CoverageMetrics(OptimizeResult):
         Totals over the solved slices and the repair tour.
     path_length : float
         Length of the sweep paths and the repair tour.
-    repair_time, repair_length : float
-        The repair tour's share of ``time`` and ``path_length`` (0 without one).
+    repair_time, repair_energy, repair_cost, repair_length : float
+        The repair tour's share of ``time``, ``energy``, ``cost`` and
+        ``path_length`` (0 without one).
     n_repairs : int
         Segments of the repair tour (transfers and passes).
     connector_length : float
@@ -110,6 +111,8 @@ class CoverageMetrics(OptimizeResult):
             "residue_pieces": int(self.get("residue_pieces", 0)),
             "residue_largest": float(self.get("residue_largest", float("nan"))),
             "repair_time": float(self.get("repair_time", 0.0)),
+            "repair_energy": float(self.get("repair_energy", 0.0)),
+            "repair_cost": float(self.get("repair_cost", 0.0)),
             "repair_length": float(self.get("repair_length", 0.0)),
             # a plan by cells (`~pontryagin_cov.coverage.cells`) adds these
             **{k: float(self[k]) for k in _CELL_TOTALS if k in self},
@@ -364,6 +367,8 @@ def coverage_metrics(
         energy=float(total(en_k).sum()) + rep_energy,
         cost=float(total(cost_k).sum()) + rep_cost,
         repair_time=rep_time,
+        repair_energy=rep_energy,
+        repair_cost=rep_cost,
         repair_length=rep_length,
         n_repairs=len(repairs),
         path_length=plen,

@@ -305,12 +305,13 @@ class CoveragePlan(OptimizeResult):
         """The metrics' totals with the turns included: ``time``, ``energy`` and
         ``cost`` of the sweeps and the optimal turns together, the sweep-only
         figures beside them (``sweep_time``, ``sweep_energy``, ``sweep_cost``,
-        the report's), and the turns' (``turn_time``, ...; 0 with straight
-        connectors, which are not solved and count nothing)."""
+        the report's), the turns' (``turn_time``, ...; 0 with straight
+        connectors, which are not solved and count nothing) and the complete
+        mode's repair tour's (``repair_time``, ...), all three in the total."""
         out = dict(self.metrics.totals())
         tt = self.get("turn_totals") or {}
         for key in ("time", "energy", "cost"):
-            out[f"sweep_{key}"] = out[key]
+            out[f"sweep_{key}"] = out[key] - out.get(f"repair_{key}", 0.0)
             out[f"turn_{key}"] = float(tt.get(key, 0.0))
             # a plan by cells adds its transfers between cells (`metrics.transfer_time`, ...)
             out[key] = out[key] + out[f"turn_{key}"] + out.get(f"transfer_{key}", 0.0)
