@@ -39,11 +39,14 @@ Where a window's exact solve does not verify, its half-width is doubled (up to
 `MAX_WIDENINGS` times) and the sweep re-stated; the result records the
 windows actually used.
 
-Two changes of the sweeps themselves (`complete_geometry`): a sweep that a
-chain of discs walls off in its ``+-2r`` corridor is re-stated with a
-``+-4r`` corridor (`reopen_blocked`), and where the sweeps ``2r`` apart stop
-short of the far side of the field one more sweep runs at ``b_max - r``
-(`close_far_side`).
+Three changes of the sweeps themselves (`complete_geometry`): every sweep
+runs over its band's extent, so that its swath reaches the band's corners at a
+slanted field edge (`extend_ends`); a sweep that a chain of discs walls off
+in its ``+-2r`` corridor is re-stated with a ``+-4r`` corridor
+(`reopen_blocked`); and where the sweeps ``2r`` apart stop short of the far
+side of the field one more sweep runs at ``b_max - r`` (`close_far_side`).
+What the windows still leave is covered by the repair tour after the last
+sweep (`~pontryagin_cov.coverage.repair`).
 """
 
 import math
