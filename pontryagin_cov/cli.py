@@ -8,7 +8,9 @@ Subcommands:
   side, with one figure;
 * ``derive``: print the necessary conditions (plain text, LaTeX or Markdown);
 * ``plan``: plan the coverage of a field and write plan.json, metrics.csv,
-  timings.json and the figures (default: the report's Case 2).
+  timings.json and the figures (default: the report's Case 2);
+* ``study``: a parameter study (the report's Figs. 15-17) over many random
+  fields, in parallel (`pontryagin_cov.studies`).
 
 Each subcommand is a pair ``_add_<name>_parser(subparsers)`` /
 ``_cmd_<name>(args) -> int`` registered in `COMMANDS`. Every input (numbers,
@@ -564,11 +566,140 @@ def _print_residue_and_price(plan, t):
             print(f"  {key:<17} {e['complete']:.10g} / {e['report']:.10g} = {ratio}")
 
 
+_STUDY_EXIT = "exit status of study: 0 every plan solved, 1 some plan had a failed sweep or " \
+    "raised, 3 some plan had an infeasible sweep (none failed)"
+
+
+def _add_study_parser(sub):
+    from .studies.spec import KINDS, MODES
+
+    p = _subparser(
+        sub, "study", help="a parameter study over many random fields (the report's Figs. 15-17)",
+        description="Run a parameter study: every point of the varied quantity plans --seeds "
+        "random fields (seeds 0, 1, ...), each a whole coverage plan, in parallel. Defaults "
+        "are the report's: 'w' 0.10..0.90 step 0.05, 7 discs, r = 0.125; 'n-obstacles' "
+        "2..20 step 2, r = 0.25; 'obstacle-radius' 10 equal discs of radius 0.1..2.0, "
+        "r = 0.25, in modes report and complete. Writes runs.csv (appended as each run "
+        "finishes), summary.csv, study.json and study.png into --out. " + _STUDY_EXIT + ".")
+    p.add_argument("kind", choices=KINDS, help="the varied quantity")
+    p.add_argument("--values", nargs="+", type=float, metavar="V",
+                   help="the points (default: the report's range)")
+    p.add_argument("--mode", dest="modes", nargs="+", choices=MODES,
+                   help="planner modes (default complete; report and complete for "
+                   "obstacle-radius)")
+    p.add_argument("--seeds", type=int, default=10, help="random fields per point (default 10)")
+    p.add_argument("--radius", type=float, help="coverage radius r (default: the study's)")
+    p.add_argument("--w", type=float, help="time weight when w is not varied (default 0.5)")
+    p.add_argument("--n-obstacles", type=int, help="discs when their number is not varied")
+    p.add_argument("--rad-scale", type=float,
+                   help="squared disc radius rad_scale * U(0, 1) when the radius is not varied")
+    p.add_argument("--field-size", nargs=2, type=float, metavar=("W", "H"),
+                   help="the rectangular field (default 10 10)")
+    p.add_argument("--cross-check", dest="cross_check", choices=("warm", "cold"),
+                   default="warm", help="cross-check every slice (default warm, as plan)")
+    p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
+                   help="skip the cross-check")
+    p.add_argument("--workers", type=int,
+                   help="local worker processes (default: one per core; 1: serial)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on this Dask scheduler (tcp://host:8786; pip install "
+                   "'pontryagin_cov[dask]')")
+    p.add_argument("--out", metavar="DIR", help="output folder (default study-KIND)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the study in --out, skipping its finished runs")
+    p.add_argument("--force", action="store_true", help="replace the study in --out")
+    p.add_argument("--format", dest="formats", nargs="+", choices=_FIGURE_SUFFIXES,
+                   default=["png"], help="figure formats (default png)")
+
+
+def _study_spec_from(args):
+    from .studies.spec import study_spec
+
+    if args.resume and args.force:
+        raise ValueError("`--resume` and `--force` exclude each other: continue the study or "
+                         "replace it.")
+    varied = {"w": ("--w", args.w), "n-obstacles": ("--n-obstacles", args.n_obstacles),
+              "obstacle-radius": ("--rad-scale", args.rad_scale)}[args.kind]
+    if varied[1] is not None:
+        raise ValueError(f"`{varied[0]}` is what study {args.kind!r} varies; give its points "
+                         "with --values.")
+    if args.workers is not None and args.scheduler is not None:
+        raise ValueError("`--workers` and `--scheduler` exclude each other: the Dask "
+                         "cluster has its own workers.")
+    values = args.values
+    if values is not None and args.kind == "n-obstacles":
+        bad = [v for v in values if v != int(v)] if all(v == v for v in values) else values
+        if bad:
+            raise ValueError(f"`--values` of study 'n-obstacles' must be whole numbers, got "
+                             f"{bad[0]!r}.")
+        values = [int(v) for v in values]
+    return study_spec(args.kind, values=values, modes=args.modes, seeds=args.seeds,
+                      radius=args.radius, w=args.w, n_obstacles=args.n_obstacles,
+                      rad_scale=args.rad_scale,
+                      field_size=tuple(args.field_size) if args.field_size else None,
+                      cross_check=args.cross_check)
+
+
+def _study_progress(state, stream=None):
+    stream = stream or sys.stderr
+    done, total, c = state["done"], state["total"], state["counts"]
+    width = 30
+    fill = int(round(width * done / total))
+    left = state["left"]
+    eta = "" if left != left else (f"about {left:.0f} s left" if left < 120
+                                   else f"about {left / 60:.1f} min left")
+    stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done:>4}/{total} runs  solved "
+                 f"{c['solved']} infeasible {c['infeasible']} failed {c['failed'] + c['error']}"
+                 f"  {state['elapsed']:6.0f} s, {eta:<22}")
+    if done == total:
+        stream.write("\n")
+    stream.flush()
+
+
+def _cmd_study(args):
+    from .studies.runner import run_study
+
+    spec = _study_spec_from(args)
+    out = args.out if args.out is not None else f"study-{args.kind}"
+    args.where = "before solving"
+    n = len(spec.runs())
+    print(f"study {spec.kind!r}: {len(spec.values)} points x {len(spec.modes)} mode(s) x "
+          f"{spec.seeds} seeds = {n} plans into {out!r}", file=sys.stderr)
+    args.where = (f"while solving; {out!r} keeps every finished run (runs.csv, summary.csv; "
+                  "study.json marked partial): --resume continues it")
+    res = run_study(spec, out, workers=args.workers, scheduler=args.scheduler,
+                    resume=args.resume, force=args.force, progress=_study_progress,
+                    formats=args.formats)
+    _print_study(res)
+    c = res.counts
+    return 1 if c["failed"] or c["error"] else (3 if c["infeasible"] else 0)
+
+
+def _print_study(res):
+    spec = res.spec
+    label = spec.varied
+    keys = ("time", "energy", "path_ratio" if spec.kind != "w" else "area_covered",
+            "coverage_fraction")
+    print(f"{'mode':<9} {label:>15} {'runs':>4} " + " ".join(f"{k + ' mean+-sd':>26}" for k in keys)
+          + f" {'infeasible':>10} {'failed':>6}")
+    for r in res.summary:
+        stats = " ".join(f"{r[k + '_mean']:>14.6g} +- {r[k + '_std']:<9.3g}" for k in keys)
+        print(f"{r['mode']:<9} {r['value']:>15g} {r['runs']:>4} {stats} {r['infeasible']:>10} "
+              f"{r['failed'] + r['error']:>6}")
+    c = res.counts
+    print(f"\nruns               {sum(c.values())} (solved {c['solved']}, infeasible "
+          f"{c['infeasible']}, failed {c['failed']}, raised {c['error']}); "
+          f"{res.skipped} found finished")
+    print(f"executor           {res.executor}")
+    print(f"wrote              {', '.join(res.files)}")
+
+
 COMMANDS = {
     "slice": (_add_slice_parser, _cmd_slice),
     "compare": (_add_compare_parser, _cmd_compare),
     "derive": (_add_derive_parser, _cmd_derive),
     "plan": (_add_plan_parser, _cmd_plan),
+    "study": (_add_study_parser, _cmd_study),
 }
 
 
@@ -587,7 +718,11 @@ def build_parser():
 #: Library argument -> the option that sets it, for messages that name the argument.
 _OPTIONS = {"radius": "--radius", "w": "--w", "boundary_speed": "--boundary-speed",
             "x0": "--x0", "xf": "--xf", "corridor": "--corridor", "turns": "--turns",
-            "tf": "--tf", "mode": "--mode", "headland": "--headland", "dt": "--dt"}
+            "tf": "--tf", "mode": "--mode", "headland": "--headland", "dt": "--dt",
+            "values": "--values", "seeds": "--seeds", "modes": "--mode",
+            "n_obstacles": "--n-obstacles", "rad_scale": "--rad-scale",
+            "field_size": "--field-size", "workers": "--workers", "scheduler": "--scheduler",
+            "out": "--out", "formats": "--format"}
 
 
 def _as_option(message):

@@ -22,7 +22,8 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
            "coverage.cell_order", "coverage.complete", "coverage.residue", "plot_complete",
            "_threads", "plotting", "teaching", "animation",
-           "exceptions", "_io", "ocp.bryson_denham"]
+           "exceptions", "_io", "ocp.bryson_denham", "studies.spec", "studies.worker",
+           "studies.executors", "studies.runner", "studies.summary", "studies.figure"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",
             "Notes", "References", "Examples", "Attributes", "Methods", "Other Parameters"}

@@ -54,15 +54,20 @@ def plot_study(spec, summary, path, formats=("png",), dpi=130):
     grid = fig.add_gridspec(2, len(panels), height_ratios=(3, 1.1), hspace=0.35, wspace=0.35,
                             left=0.06, right=0.985, top=0.88, bottom=0.11)
     x = np.asarray(spec.values, dtype=float)
+    step = float(np.min(np.diff(np.sort(x)))) if len(x) > 1 else 1.0
+    xlim = (x.min() - step / 2, x.max() + step / 2)
     for j, (key, label) in enumerate(panels):
         ax = fig.add_subplot(grid[0, j])
+        ax.set_xlim(*xlim)
         for mode in spec.modes:
             _band(ax, x, [r for r in summary if r["mode"] == mode], key, mode)
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
         if j == 0 and len(spec.modes) > 1:
             ax.legend(fontsize=8)
-    _counts(fig.add_subplot(grid[1, :]), spec, summary, x)
+    ax = fig.add_subplot(grid[1, :])
+    _counts(ax, spec, summary, x, step)
+    ax.set_xlim(*xlim)
     fig.suptitle(_title(spec), fontsize=10)
     return [_save(fig, f"{path}.{f}", f, dpi=dpi) for f in formats]
 
@@ -77,8 +82,7 @@ def _band(ax, x, rows, key, mode):
     ax.plot(x, mean, "o-", color=colour, ms=3, lw=1.2, label=f"mode '{mode}'")
 
 
-def _counts(ax, spec, summary, x):
-    step = np.min(np.diff(np.sort(x))) if len(x) > 1 else 1.0
+def _counts(ax, spec, summary, x, step):
     width = 0.8 * step / (2 * len(spec.modes))
     for m, mode in enumerate(spec.modes):
         rows = [r for r in summary if r["mode"] == mode]

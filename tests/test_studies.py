@@ -1,0 +1,231 @@
+"""Parameter studies: the same results serially, on a process pool and on a Dask cluster;
+results kept as each run finishes; resume; refusals; the statistics.
+
+Every study here is tiny (a 4 x 4 field, r = 0.5: four sweeps per plan, no
+cross-check), so each plan takes a fraction of a second.
+"""
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from pontryagin_cov.studies.runner import read_runs, run_study
+from pontryagin_cov.studies.spec import DEFAULTS, study_spec
+from pontryagin_cov.studies.summary import summarize
+from pontryagin_cov.studies.worker import TIMING_COLUMNS
+
+TINY = dict(field_size=(4.0, 4.0), radius=0.5, cross_check=None)
+
+
+def tiny(kind="n-obstacles", values=(0, 2), seeds=2, **kw):
+    return study_spec(kind, values=values, seeds=seeds, **{**TINY, **kw})
+
+
+def sweep_time(length, w):
+    """Optimal time of a free sweep of `length` at speed 1 at both ends:
+    argmin_T w T + (1 - w) 12 (L - T)^2 / T^3 (tests/test_indirect.py)."""
+    f = lambda T: w * T + (1 - w) * 12 * (length - T) ** 2 / T**3  # noqa: E731
+    return minimize_scalar(f, bounds=(0.3 * length, 3 * length), method="bounded",
+                           options={"xatol": 1e-12}).x
+
+
+def without_timing(rows):
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+
+def same(a, b):
+    """Rows equal, NaN equal to NaN."""
+    assert [r["run"] for r in a] == [r["run"] for r in b]
+    for ra, rb in zip(a, b):
+        for k in ra:
+            va, vb = ra[k], rb[k]
+            if isinstance(va, float) and math.isnan(va):
+                assert isinstance(vb, float) and math.isnan(vb), (ra["run"], k)
+            else:
+                assert va == vb, (ra["run"], k, va, vb)
+
+
+def test_serial_pool_and_dask_give_identical_results(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = tiny()
+    serial = run_study(spec, tmp_path / "serial", workers=1, figure=False)
+    pool = run_study(spec, tmp_path / "pool", workers=2, figure=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = run_study(spec, tmp_path / "dask", client=client, figure=False)
+    assert serial.executor == "serial" and pool.executor.startswith("process pool")
+    assert dask.executor.startswith("dask") and "2 workers" in dask.executor
+    same(without_timing(serial.runs), without_timing(pool.runs))
+    same(without_timing(serial.runs), without_timing(dask.runs))
+    # the files too: runs.csv identical but for the timing columns
+    files = [read_runs(tmp_path / name / "runs.csv") for name in ("serial", "pool", "dask")]
+    same(without_timing(files[0]), without_timing(files[2]))
+    for name in ("serial", "pool", "dask"):
+        assert (tmp_path / name / "summary.csv").read_bytes() == \
+            (tmp_path / "serial" / "summary.csv").read_bytes()
+    # the conditions were derived when each worker started, never inside a task
+    assert not any(r["derived"] for res in (serial, pool, dask) for r in res.runs)
+    assert len({r["worker"] for r in pool.runs}) <= 2
+    # real values: an obstacle-free plan is 4 free sweeps of length 4
+    free = [r for r in serial.runs if r["n_obstacles"] == 0]
+    assert len(free) == 2 and all(r["status"] == "solved" for r in free)
+    for r in free:
+        assert r["time"] == pytest.approx(4 * sweep_time(4.0, 0.5), rel=1e-8)
+        assert r["coverage_fraction"] == pytest.approx(1.0, abs=1e-9)
+        assert r["path_ratio"] == pytest.approx(1.0, abs=1e-12)
+    assert all(r["n_obstacles"] == 2 and r["n_slices"] >= 4 for r in serial.runs
+               if r["point"] == 1)
+
+
+def test_interrupted_study_keeps_its_runs_and_resume_finishes_it(tmp_path):
+    spec = tiny(values=(0, 1), seeds=2)
+    out = tmp_path / "study"
+
+    def stop_after_two(state):
+        if state["done"] == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(spec, out, workers=1, progress=stop_after_two)
+    info = json.loads((out / "study.json").read_text())
+    assert info["finished"] == 2 and info["partial"] == {"interrupted_by": "KeyboardInterrupt",
+                                                         "missing": 2}
+    kept = read_runs(out / "runs.csv")
+    assert [r["run"] for r in kept] == ["complete/0/0", "complete/0/1"]
+    assert not (out / "study.png").exists()
+    with pytest.raises(ValueError, match="already holds a study.*--resume"):
+        run_study(spec, out, workers=1)
+    with pytest.raises(ValueError, match=r"another study \(it differs in \['values'\]\)"):
+        run_study(tiny(values=(0, 3), seeds=2), out, workers=1, resume=True)
+    seen = []
+    res = run_study(spec, out, workers=1, resume=True, figure=False,
+                    progress=lambda s: seen.append(s["row"]["run"]))
+    assert res.skipped == 2 and seen == ["complete/1/0", "complete/1/1"]
+    assert "partial" not in json.loads((out / "study.json").read_text())
+    fresh = run_study(spec, tmp_path / "fresh", workers=1, figure=False)
+    same(without_timing(res.runs), without_timing(fresh.runs))
+    # more seeds on resume: only the new ones run
+    more = run_study(study_spec("n-obstacles", values=(0, 1), seeds=3, **TINY), out,
+                     workers=1, resume=True, figure=False)
+    assert more.skipped == 4 and len(more.runs) == 6
+    # --force replaces it
+    other = run_study(tiny(values=(0,), seeds=1), out, workers=1, force=True, figure=False)
+    assert [r["run"] for r in read_runs(out / "runs.csv")] == [r["run"] for r in other.runs]
+
+
+def test_a_row_cut_short_is_dropped_and_rerun(tmp_path):
+    spec = tiny(values=(0,), seeds=2)
+    out = tmp_path / "s"
+    run_study(spec, out, workers=1, figure=False)
+    text = (out / "runs.csv").read_text().splitlines()
+    (out / "runs.csv").write_text("\n".join(text[:2] + [text[2][:40]]) + "\n")  # killed mid-row
+    assert len(read_runs(out / "runs.csv")) == 1
+    res = run_study(spec, out, workers=1, resume=True, figure=False)
+    assert res.skipped == 1 and len(res.runs) == 2
+
+
+def test_summary_statistics_are_those_of_the_rows():
+    spec = tiny(values=(0,), seeds=4)
+    rows = []
+    times = [10.0, 11.0, 13.0, 20.0]
+    for s, (t, status) in enumerate(zip(times, ("solved", "infeasible", "solved", "failed"))):
+        rows.append({"run": f"complete/0/{s}", "point": 0, "mode": "complete", "status": status,
+                     "n_infeasible": int(status == "infeasible"),
+                     "n_failed": int(status == "failed"),
+                     **{k: t for k in ("time", "energy", "cost", "area_covered",
+                                       "coverage_fraction", "path_length", "path_ratio",
+                                       "overlap", "residue_area")}})
+    (row,) = summarize(spec, rows)
+    used = np.array(times[:3])  # the failed plan is counted, not averaged
+    assert (row["runs"], row["solved"], row["infeasible"], row["failed"]) == (4, 2, 1, 1)
+    assert row["in_statistics"] == 3 and row["slices_failed"] == 1
+    assert row["time_mean"] == pytest.approx(used.mean(), rel=1e-15)
+    assert row["time_std"] == pytest.approx(used.std(ddof=1), rel=1e-15)
+    assert (row["time_min"], row["time_max"]) == (10.0, 13.0)
+    # Student's t with 2 degrees of freedom in closed form: t_p = (2p - 1) / sqrt(2 p (1 - p))
+    t975 = 0.95 / math.sqrt(2 * 0.975 * 0.025)
+    assert row["time_ci95"] == pytest.approx(t975 * used.std(ddof=1) / 3**0.5, rel=1e-12)
+
+
+def test_the_report_settings_are_the_defaults():
+    w = study_spec("w")
+    assert w.values == tuple(round(0.10 + 0.05 * k, 2) for k in range(17))
+    assert (w.radius, w.n_obstacles, w.rad_scale, w.seeds, w.modes) == (
+        0.125, 7, 0.06, 10, ("complete",))
+    n = study_spec("n-obstacles")
+    assert n.values == (2, 4, 6, 8, 10, 12, 14, 16, 18, 20)
+    assert (n.radius, n.rad_scale, n.w) == (0.25, 0.22, 0.5)
+    r = study_spec("obstacle-radius")
+    assert r.values == tuple(round(0.1 * k, 1) for k in range(1, 21))
+    assert (r.radius, r.n_obstacles, r.modes) == (0.25, 10, ("report", "complete"))
+    assert len(r.runs()) == 20 * 2 * 10
+    assert set(DEFAULTS) == {"w", "n-obstacles", "obstacle-radius"}
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    (dict(kind="w", values=[0.5, 1.5]), ValueError, r"`values\[1\]` must lie in the open interval"),
+    (dict(kind="w", values=["0.5"]), TypeError, r"`values\[0\]` must be a real number"),
+    (dict(kind="n-obstacles", values=[2, 2.5]), TypeError, r"`values\[1\]` must be an integer"),
+    (dict(kind="obstacle-radius", values=[0.1, -1]), ValueError, r"`values\[1\]` must be > 0"),
+    (dict(kind="w", values=[]), ValueError, r"`values` must be a non-empty sequence"),
+    (dict(kind="w", values=[0.3, 0.3]), ValueError, r"`values` must be distinct"),
+    (dict(kind="w", seeds=0), ValueError, r"`seeds` must be >= 1"),
+    (dict(kind="w", modes=["fast"]), ValueError, r"`modes` must be distinct names"),
+    (dict(kind="weight"), ValueError, r"`kind` must be one of"),
+    (dict(kind="w", radius=0), ValueError, r"`radius` must be > 0"),
+    (dict(kind="w", colour="red"), TypeError, r"unknown setting\(s\) \['colour'\]"),
+])
+def test_bad_study_settings_are_refused_by_name(kwargs, error, match):
+    kind = kwargs.pop("kind")
+    with pytest.raises(error, match=match):
+        study_spec(kind, **kwargs)
+
+
+def test_discs_too_large_for_the_field_are_refused_before_solving(tmp_path):
+    spec = study_spec("obstacle-radius", values=(0.5, 3.0), seeds=1, **TINY)
+    with pytest.raises(ValueError, match=r"`values\[1\]` = 3.0, seed 0: `n`: could not place"):
+        run_study(spec, tmp_path / "s", workers=1)
+    assert not os.path.exists(tmp_path / "s" / "runs.csv")
+
+
+def test_missing_dask_names_the_extra(monkeypatch):
+    import sys
+
+    from pontryagin_cov.studies.executors import make_executor
+
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ImportError, match=r'pip install "pontryagin_cov\[dask\]"'):
+        make_executor(scheduler="tcp://127.0.0.1:1")
+
+
+def test_cli_study_writes_its_files_and_refuses_bad_input(tmp_path, capsys):
+    from pontryagin_cov.cli import main
+
+    out = tmp_path / "cli"
+    args = ["study", "w", "--values", "0.3", "0.7", "--seeds", "1", "--field-size", "4", "4",
+            "--radius", "0.5", "--n-obstacles", "0", "--no-cross-check", "--workers", "1",
+            "--out", str(out)]
+    assert main(args) == 0
+    printed = capsys.readouterr()
+    assert "2 plans" in printed.err and "2/2 runs" in printed.err
+    assert {"study.json", "runs.csv", "summary.csv", "study.png"} <= set(os.listdir(out))
+    with open(out / "summary.csv", newline="") as fh:
+        summary = list(csv.DictReader(fh))
+    for row, w in zip(summary, (0.3, 0.7)):
+        assert float(row["time_mean"]) == pytest.approx(4 * sweep_time(4.0, w), rel=1e-8)
+    assert main(args) == 2
+    assert "already holds a study" in capsys.readouterr().err
+    for bad, named in [(["--values", "1.5"], "`--values[0]` must lie"),
+                       (["--seeds", "0"], "`--seeds` must be >= 1"),
+                       (["--w", "0.5"], "`--w` is what study 'w' varies"),
+                       (["--resume", "--force"], "`--resume` and `--force` exclude"),
+                       (["--workers", "0"], "`--workers` must be >= 1")]:
+        assert main(args[:2] + bad + ["--out", str(tmp_path / "x")]) == 2, bad
+        assert named in capsys.readouterr().err, bad
+    assert not (tmp_path / "x").exists()
