@@ -4,6 +4,7 @@ import os
 import runpy
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import no_package_warning
@@ -76,3 +77,49 @@ def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
     for a, r in results.items():
         assert np.max(r.x[1]) <= a + 1e-9
     assert os.path.exists("bryson_denham.png")
+
+
+def _run_small(name, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLES", "small")
+    monkeypatch.setenv("STUDY_OUT", str(tmp_path / "study"))
+    with no_package_warning():
+        return runpy.run_path(str(EXAMPLES / name), run_name="__main__")
+
+
+def test_free_slice_meets_its_closed_form(tmp_path, monkeypatch):
+    ns = _run_small("free_slice.py", tmp_path, monkeypatch)
+    rows = ns["rows"]  # w, tf, T (closed form), J, J (closed form), max |dx1|, max |du1|, max |H|
+    assert list(rows[:, 0]) == [0.2, 0.5, 0.8]
+    assert rows[:, 1] == pytest.approx(rows[:, 2], rel=1e-10)
+    assert rows[:, 3] == pytest.approx(rows[:, 4], rel=1e-12)
+    assert rows[1, 2] == pytest.approx(T_SWEEP, rel=1e-12) and rows[1, 4] == pytest.approx(J_SWEEP)
+    assert max(rows[:, 5]) < 1e-10 and max(rows[:, 6]) < 1e-9 and max(rows[:, 7]) < 1e-10
+    assert (tmp_path / "free_slice.png").exists()
+
+
+def test_obstacle_slice_indirect_and_direct_agree(tmp_path, monkeypatch):
+    ns = _run_small("obstacle_slice.py", tmp_path, monkeypatch)
+    ind, dct, check, (touch,) = ns["ind"], ns["dct"], ns["check"], ns["touch"]
+    assert ind.cost == pytest.approx(3.44362847, abs=5e-9)  # README, tests/test_indirect.py
+    assert touch.t_start == pytest.approx(ind.tf / 2, abs=1e-9)  # the disc is centred at x1 = 5
+    assert touch.multiplier == pytest.approx(0.07082, abs=1e-5)
+    assert check.agree and dct.cost == pytest.approx(ind.cost, rel=1e-9)
+    assert ns["nu_direct"] == pytest.approx(touch.multiplier, rel=1e-4)
+    assert (tmp_path / "obstacle_slice.png").exists()
+
+
+def test_small_study_trades_time_for_energy_on_every_field(tmp_path, monkeypatch):
+    ns = _run_small("small_study.py", tmp_path, monkeypatch)
+    res = ns["res"]
+    assert res.counts == {"solved": 6, "infeasible": 0, "failed": 0, "error": 0}
+    assert np.all(np.diff(ns["time_of"], axis=1) < 0) and np.all(np.diff(ns["energy_of"], axis=1) > 0)
+    assert ns["area_change"] < 1e-3
+    # four sweeps of length 4 each: a constrained plan never costs less than the free one
+    for r in res.runs:
+        T = min(x.real for x in np.roots([r["w"], 0, -12 * (1 - r["w"]), 48 * (1 - r["w"]) * 4,
+                                         -36 * (1 - r["w"]) * 16])
+                if abs(x.imag) < 1e-9 and 0 < x.real < 4)
+        J = r["w"] * T + (1 - r["w"]) * 12 * (4 - T) ** 2 / T**3
+        assert r["cost"] >= 4 * J * (1 - 1e-12)
+    assert (tmp_path / "study" / "study.png").exists()

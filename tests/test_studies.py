@@ -9,6 +9,10 @@ import csv
 import json
 import math
 import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -229,3 +233,34 @@ def test_cli_study_writes_its_files_and_refuses_bad_input(tmp_path, capsys):
         assert main(args[:2] + bad + ["--out", str(tmp_path / "x")]) == 2, bad
         assert named in capsys.readouterr().err, bad
     assert not (tmp_path / "x").exists()
+
+
+def test_a_signalled_study_keeps_its_finished_runs_and_resumes(tmp_path):
+    """SIGTERM after the first finished run (the progress bar says so): exit 143, the
+    folder holds every finished run and says it is partial; resume finishes it."""
+    out = tmp_path / "s"
+    cli = [sys.executable, "-c", "import sys; from pontryagin_cov.cli import main; "
+           "sys.exit(main())", "study", "n-obstacles", "--values", "1", "2", "--seeds", "3",
+           "--field-size", "4", "4", "--radius", "0.5", "--mode", "report", "--workers", "2",
+           "--out", str(out)]
+    proc = subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, MPLBACKEND="Agg"))
+    os.set_blocking(proc.stderr.fileno(), False)
+    seen, end = b"", time.monotonic() + 120
+    while b"/6 runs" not in seen and proc.poll() is None and time.monotonic() < end:
+        seen += proc.stderr.read() or b""
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(60)
+    seen += proc.stderr.read() or b""
+    assert proc.returncode == 143, seen.decode()
+    assert b"interrupted by SIGTERM while solving" in seen and b"--resume continues" in seen
+    info = json.loads((out / "study.json").read_text())
+    rows = read_runs(out / "runs.csv")
+    assert 1 <= len(rows) == info["finished"] < 6
+    assert info["partial"] == {"interrupted_by": "Terminated", "missing": 6 - len(rows)}
+    assert not (out / "study.png").exists()
+    spec = study_spec("n-obstacles", values=(1, 2), seeds=3, modes=("report",),
+                      field_size=(4, 4), radius=0.5)
+    res = run_study(spec, out, workers=1, resume=True, figure=False)
+    assert res.skipped == len(rows) and len(read_runs(out / "runs.csv")) == 6

@@ -253,7 +253,9 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, executor=
         atomic_write_text(os.path.join(out, "runs.csv"), _csv_text(COLUMNS, _in_order(spec, kept)))
         _write_study_json(spec, out, desc, len(rows), total, {"missing": len(todo)}, _counts(rows))
     try:
-        for row in _finished(executor, spec, todo, 2 * slots):
+        # a few runs queued per worker keep it busy; a serial executor runs one at submit
+        window = 1 if type(executor).__name__ == "SerialExecutor" else 2 * slots
+        for row in _finished(executor, spec, todo, window):
             with _signals_held():
                 with open(os.path.join(out, "runs.csv"), "a", encoding="utf-8") as fh:
                     fh.write(_csv_text(COLUMNS, [row], header=False))
