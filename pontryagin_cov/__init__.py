@@ -41,6 +41,10 @@ _EXPORTS = {
     "CoveragePlan": "coverage.plan",
     "CoverageMetrics": "coverage.metrics",
     "coverage_metrics": "coverage.metrics",
+    # parameter studies (many plans, in parallel)
+    "StudySpec": "studies.spec",
+    "study_spec": "studies.spec",
+    "run_study": "studies.runner",
     # the exception and the warnings (the status tables: pontryagin_cov.exceptions)
     "SliceFailure": "exceptions",
     "PontryaginCovWarning": "exceptions",

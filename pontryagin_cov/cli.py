@@ -571,7 +571,7 @@ _STUDY_EXIT = "exit status of study: 0 every plan solved, 1 some plan had a fail
 
 
 def _add_study_parser(sub):
-    from .studies.spec import KINDS, MODES
+    from .studies import KINDS, MODES  # no numpy: --help stays light
 
     p = _subparser(
         sub, "study", help="a parameter study over many random fields (the report's Figs. 15-17)",

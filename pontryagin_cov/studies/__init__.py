@@ -16,3 +16,10 @@
 The study calls the planner through its public API only
 (`~pontryagin_cov.coverage.planner.plan_coverage`).
 """
+
+__all__ = ["KINDS", "MODES"]
+
+#: The study kinds, as `pontryagin-cov study` names them.
+KINDS = ("w", "n-obstacles", "obstacle-radius")
+#: Planner modes a study may run (`plan_coverage`'s ``mode``).
+MODES = ("complete", "report")

@@ -93,7 +93,14 @@ def _counts(ax, spec, summary, x, step):
         ax.bar(x + offset, infeasible, width, color=colour, alpha=0.45,
                label=f"'{mode}': plans with an infeasible sweep")
         ax.bar(x + offset + width, failed, width, color="k", alpha=0.7 if m else 0.45,
-               label=f"'{mode}': plans with a failed sweep")
+               label=f"'{mode}': plans with a failed sweep (or raised)")
+        for xi, n_inf, n_fail in zip(x + offset, infeasible, failed):
+            for dx, n in ((0.0, n_inf), (width, n_fail)):
+                if n:
+                    ax.text(xi + dx, n, str(n), ha="center", va="bottom", fontsize=6)
+    if len(x) <= 25:
+        ax.set_xticks(x)
+        ax.tick_params(axis="x", labelsize=7)
     ax.set_ylim(0, spec.seeds * 1.05)
     ax.set_ylabel(f"plans of {spec.seeds}", fontsize=8)
     ax.set_xlabel(_XLABEL[spec.kind])

@@ -21,13 +21,10 @@ same draw as the field of n + 2.
 import dataclasses
 
 from .._checks import integer, real, weight
+from . import KINDS, MODES
 
 __all__ = ["KINDS", "MODES", "StudySpec", "RunKey", "study_spec", "run_inputs"]
 
-#: The study kinds, as `pontryagin-cov study` names them.
-KINDS = ("w", "n-obstacles", "obstacle-radius")
-#: Planner modes a study may run (`plan_coverage`'s ``mode``).
-MODES = ("complete", "report")
 #: Most runs of one study (points x modes x seeds), refused beyond.
 MAX_RUNS = 100_000
 CROSS_CHECKS = ("warm", "cold", None)
