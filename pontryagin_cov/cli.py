@@ -599,6 +599,9 @@ def _add_study_parser(sub):
                    default="warm", help="cross-check every slice (default warm, as plan)")
     p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
                    help="skip the cross-check")
+    p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
+                   help="turns between sweeps: straight connectors (default, as the report's "
+                   "studies) or each solved as its own problem (totals count the sweeps)")
     p.add_argument("--workers", type=int,
                    help="local worker processes (default: one per core; 1: serial)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -637,7 +640,7 @@ def _study_spec_from(args):
                       radius=args.radius, w=args.w, n_obstacles=args.n_obstacles,
                       rad_scale=args.rad_scale,
                       field_size=tuple(args.field_size) if args.field_size else None,
-                      cross_check=args.cross_check)
+                      cross_check=args.cross_check, turns=args.turns)
 
 
 def _study_progress(state, stream=None):

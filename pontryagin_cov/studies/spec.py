@@ -104,6 +104,10 @@ class StudySpec:
         How every slice is also solved by the direct method (`plan_coverage`).
     boundary_speed : float
         Speed along the sweep at both ends of a slice.
+    turns : {'straight', 'optimal'}
+        The turns between sweeps (`plan_coverage`'s ``turns``): straight
+        connectors by default, as in the report, whose studies count the
+        sweeps alone (the totals of a plan never include its turns).
     """
 
     kind: str
@@ -117,6 +121,7 @@ class StudySpec:
     field_size: tuple = (10.0, 10.0)
     cross_check: object = "warm"
     boundary_speed: float = 1.0
+    turns: str = "straight"
 
     @property
     def varied(self):
@@ -172,7 +177,7 @@ def study_spec(kind, *, values=None, modes=None, seeds=10, **settings):
         Random fields per point and mode.
     **settings
         Any other field of `StudySpec` (``radius``, ``w``, ``n_obstacles``,
-        ``rad_scale``, ``field_size``, ``cross_check``, ``boundary_speed``).
+        ``rad_scale``, ``field_size``, ``cross_check``, ``boundary_speed``, ``turns``).
 
     Returns
     -------
@@ -215,6 +220,8 @@ def _checked(spec):
         raise ValueError(f"`values` must be distinct, got {list(values)!r}.")
     width, height = (real(f"field_size[{i}]", v, low=0.0, low_open=True)
                      for i, v in enumerate(_pair("field_size", spec.field_size)))
+    if spec.turns not in ("straight", "optimal"):
+        raise ValueError(f"`turns` must be 'straight' or 'optimal', got {spec.turns!r}.")
     if spec.cross_check not in CROSS_CHECKS:
         raise ValueError(f"`cross_check` must be one of {CROSS_CHECKS}, got {spec.cross_check!r}.")
     out = dataclasses.replace(
@@ -248,7 +255,7 @@ def run_inputs(spec, key):
     -------
     dict
         ``field``, ``radius``, ``obstacles`` and ``w``, ``mode``,
-        ``cross_check``, ``boundary_speed``.
+        ``cross_check``, ``boundary_speed``, ``turns``.
 
     Raises
     ------
@@ -273,4 +280,4 @@ def run_inputs(spec, key):
         raise ValueError(f"`values[{key.point}]` = {key.value!r}, seed {key.seed}: {exc}") from None
     return {"field": field, "radius": spec.radius, "obstacles": obstacles, "w": w,
             "mode": key.mode, "cross_check": spec.cross_check,
-            "boundary_speed": spec.boundary_speed}
+            "boundary_speed": spec.boundary_speed, "turns": spec.turns}

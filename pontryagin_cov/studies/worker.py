@@ -128,7 +128,8 @@ def run_plan(spec, key):
             plan = plan_coverage(inputs["field"], inputs["radius"], inputs["obstacles"],
                                  w=inputs["w"], mode=inputs["mode"],
                                  cross_check=inputs["cross_check"],
-                                 boundary_speed=inputs["boundary_speed"])
+                                 boundary_speed=inputs["boundary_speed"],
+                                 turns=inputs["turns"])
     except Exception as exc:  # noqa: BLE001 - recorded in the row, the study goes on
         logger.error("run %s raised %s: %s", key.id, type(exc).__name__, exc)
         row.update({k: math.nan for k in TOTALS})
