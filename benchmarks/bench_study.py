@@ -113,7 +113,7 @@ def main():
     worker._warm()
     print(f"a cold derivation (SymPy + lambdify + one warm-up slice): "
           f"{time.perf_counter() - t0:.2f} s")
-    keys = SPEC.runs()
+    keys = SPEC.runs()[:8]
     for label, fn, init in (("initializer, then cached", worker.run_plan, worker.init_worker),
                             ("no initializer, cached", worker.run_plan, None),
                             ("derived in every task", fresh_derivation, None)):

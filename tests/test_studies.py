@@ -264,3 +264,27 @@ def test_a_signalled_study_keeps_its_finished_runs_and_resumes(tmp_path):
                       field_size=(4, 4), radius=0.5)
     res = run_study(spec, out, workers=1, resume=True, figure=False)
     assert res.skipped == len(rows) and len(read_runs(out / "runs.csv")) == 6
+
+
+def _worker_that_inherited_a_handler(ready):
+    from pontryagin_cov.studies.worker import init_worker
+
+    signal.signal(signal.SIGTERM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    init_worker()
+    ready.set()
+    time.sleep(60)  # a long plan
+
+
+def test_a_pool_worker_ends_at_sigterm_whatever_its_parent_installed():
+    """The CLI's SIGTERM handler is inherited by forked workers; init_worker restores the
+    default, so the pool's terminate() ends a worker that is in a long plan."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    ready = ctx.Event()
+    proc = ctx.Process(target=_worker_that_inherited_a_handler, args=(ready,))
+    proc.start()
+    assert ready.wait(60)
+    proc.terminate()
+    proc.join(10)
+    assert proc.exitcode == -signal.SIGTERM

@@ -116,7 +116,7 @@ def _dask_executor(scheduler, client):
     elif not isinstance(client, distributed.Client):
         raise TypeError(f"`client` must be a dask.distributed.Client, got "
                         f"{type(client).__name__}.")
-    client.run(init_worker)
+    client.run(init_worker, signals=False)
     executor = client.get_executor(pure=False)
     info = client.scheduler_info().get("workers", {})
     n = len(info)

@@ -47,14 +47,17 @@ def _derivations():
     return necessary_conditions.cache_info().misses
 
 
-def init_worker(quiet=True):
-    """Set up a worker process: conditions derived, Ctrl-C left to the parent, logs quiet.
+def init_worker(quiet=True, signals=True):
+    """Set up a worker process: conditions derived, signals left to the parent, logs quiet.
 
     Parameters
     ----------
     quiet : bool
         Silence the package's log below ERROR in this process (each
         infeasible sweep logs a warning; the rows say it instead).
+    signals : bool
+        Ignore SIGINT and restore SIGTERM's default (a process-pool worker);
+        False leaves them to the process (a Dask worker has its own).
 
     Returns
     -------
@@ -62,10 +65,15 @@ def init_worker(quiet=True):
         ``worker`` (host:pid), ``derive_time`` (s, 0 if it was derived
         already) and ``derived`` (whether this call derived the conditions).
     """
-    try:  # the parent handles SIGINT (the terminal sends it to every process)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread (a Dask worker thread): nothing to do
-        pass
+    if signals:
+        # the parent handles SIGINT (the terminal sends it to every process); SIGTERM
+        # ends a worker at once (the pool's terminate), whatever handler the parent
+        # had installed before it forked this process
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        except ValueError:  # not the main thread: nothing to do
+            pass
     if quiet:
         logging.getLogger("pontryagin_cov").setLevel(logging.ERROR)
     before = _derivations()
