@@ -3,7 +3,7 @@ overhead per task; the derivation once per worker against once per task.
 
     python benchmarks/bench_study.py > benchmarks/bench_study.txt
 
-The study: `study w` at w = 0.3, 0.5, 0.7 with 4 seeds (12 plans of the
+The study: `study w` at w = 0.3 and 0.7 with 4 seeds (8 plans of the
 report's 10 x 10 field, 7 discs, r = 0.125, 40 sweeps each, default mode
 'complete', every slice cross-checked warm: the CLI's defaults), in a fresh
 output folder each time. Throughput counts plans and sweeps (slices) per
@@ -26,8 +26,14 @@ from pontryagin_cov.studies import executors, worker
 from pontryagin_cov.studies.runner import run_study
 from pontryagin_cov.studies.spec import study_spec
 
-SPEC = study_spec("w", values=(0.3, 0.5, 0.7), seeds=4)
+SPEC = study_spec("w", values=(0.3, 0.7), seeds=4)
 WORKERS = 2
+
+
+def _same(a, b):
+    """Two rows equal but for their timing columns, NaN equal to NaN."""
+    keys = [k for k in a if k not in worker.TIMING_COLUMNS]
+    return all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for k in keys)
 
 
 def nothing(i):
@@ -95,9 +101,7 @@ def main():
     plan_time = float(np.median([r["wall_time"] for r in serial.runs]))
     print(f"median plan (serial) {plan_time:.3f} s: the overhead per task is "
           f"{per_pool / plan_time:.2%} of it on the pool, {per_dask / plan_time:.2%} on Dask")
-    same = all({k: v for k, v in a.items() if k not in worker.TIMING_COLUMNS}
-               == {k: v for k, v in b.items() if k not in worker.TIMING_COLUMNS}
-               for res in (pool, dsk) for a, b in zip(serial.runs, res.runs))
+    same = all(_same(a, b) for res in (pool, dsk) for a, b in zip(serial.runs, res.runs))
     print(f"rows identical to the serial ones (timing columns aside): {same}")
     print(f"speed-up over serial: pool {t_serial / t_pool:.2f}, dask {t_serial / t_dask:.2f}")
 
@@ -113,10 +117,12 @@ def main():
     worker._warm()
     print(f"a cold derivation (SymPy + lambdify + one warm-up slice): "
           f"{time.perf_counter() - t0:.2f} s")
-    keys = SPEC.runs()[:8]
+    keys = SPEC.runs()
     for label, fn, init in (("initializer, then cached", worker.run_plan, worker.init_worker),
                             ("no initializer, cached", worker.run_plan, None),
                             ("derived in every task", fresh_derivation, None)):
+        # forked workers would inherit this process's derivation: none to inherit
+        necessary_conditions.cache_clear()
         with concurrent.futures.ProcessPoolExecutor(WORKERS, initializer=init) as ex:
             t0 = time.perf_counter()
             rows = list(ex.map(fn, [SPEC] * len(keys), keys))
