@@ -101,7 +101,7 @@ def _counts(ax, spec, summary, x, step):
     if len(x) <= 25:
         ax.set_xticks(x)
         ax.tick_params(axis="x", labelsize=7)
-    ax.set_ylim(0, spec.seeds * 1.05)
+    ax.set_ylim(0, spec.seeds * 1.6)  # room for the legend above the bars
     ax.set_ylabel(f"plans of {spec.seeds}", fontsize=8)
     ax.set_xlabel(_XLABEL[spec.kind])
     ax.legend(fontsize=7, ncol=2 * len(spec.modes), loc="upper left")
