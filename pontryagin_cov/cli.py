@@ -740,8 +740,24 @@ def _signal_name(exc):
     return "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
 
 
+_RECEIVED = []  # the signals that reached this run, in order
+
+
 def _on_sigterm(signum, frame):
+    _RECEIVED.append("SIGTERM")
     raise Terminated()
+
+
+def _on_sigint(signum, frame):
+    _RECEIVED.append("SIGINT")
+    raise KeyboardInterrupt()
+
+
+def _interrupted(name, where):
+    """One line for a signal; 143 for SIGTERM, 130 for SIGINT."""
+    sig = _RECEIVED[-1]
+    print(f"{name}: interrupted by {sig} {where}", file=sys.stderr)
+    return 143 if sig == "SIGTERM" else 130
 
 
 def _run(args):
@@ -752,10 +768,13 @@ def _run(args):
     except KeyboardInterrupt as exc:
         print(f"{name}: interrupted by {_signal_name(exc)} {args.where}", file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
-    except (ValueError, TypeError, OSError) as exc:
-        print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # a bug: one line, not a traceback
+    except Exception as exc:
+        if _RECEIVED:  # the signal hit a C extension's import, which re-raised it as ImportError
+            return _interrupted(name, args.where)
+        if isinstance(exc, (ValueError, TypeError, OSError)):
+            print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
+            return 2
+        # a bug: one line, not a traceback
         print(f"{name}: internal error: {type(exc).__name__}: {exc} (exit 4: please report "
               "it with the command line)", file=sys.stderr)
         return 4
@@ -773,10 +792,12 @@ def main(argv=None):
     int
         The exit status (`EXIT_CODES`).
     """
-    previous = None
+    previous = {}
+    del _RECEIVED[:]
     try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread: SIGTERM keeps its handler
+        for sig, handler in ((signal.SIGTERM, _on_sigterm), (signal.SIGINT, _on_sigint)):
+            previous[sig] = signal.signal(sig, handler)
+    except ValueError:  # not the main thread: the signals keep their handlers
         pass
     try:
         args = build_parser().parse_args(argv)
@@ -788,8 +809,8 @@ def main(argv=None):
               file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if args.command != "derive" and not getattr(args, "json", False) and code in (0, 1, 3):
         print(f"wall time  {time.perf_counter() - started:.3f} s", file=sys.stderr)
     return code

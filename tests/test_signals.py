@@ -139,3 +139,43 @@ def test_interrupt_of_a_slice_solve_is_one_line(tmp_path):
     assert len(err.strip().splitlines()) == 1
     assert not os.path.exists(tmp_path / "c.png") or \
         (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_signal_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):
+    # A SIGINT that lands inside a C extension's module initialisation comes
+    # out as ``ImportError: initialization failed`` (seen under load); the
+    # handler has recorded the signal, so the run ends as interrupted (130),
+    # not as an internal error (4).
+    import argparse
+
+    from pontryagin_cov import cli
+
+    signals = iter(["SIGINT", "SIGTERM"])
+
+    def command(args):
+        cli._RECEIVED.append(next(signals))
+        raise ImportError("initialization failed")
+
+    monkeypatch.setitem(cli.COMMANDS, "derive", (cli.COMMANDS["derive"][0], command))
+    monkeypatch.setattr(cli, "_RECEIVED", [])
+    code = cli._run(argparse.Namespace(command="derive", where="before solving"))
+    err = capsys.readouterr().err
+    assert code == 130
+    assert err == "pontryagin-cov derive: interrupted by SIGINT before solving\n"
+    code = cli._run(argparse.Namespace(command="derive", where="while solving"))
+    assert code == 143
+    assert capsys.readouterr().err == "pontryagin-cov derive: interrupted by SIGTERM while solving\n"
+
+
+def test_an_import_error_without_a_signal_stays_an_internal_error(monkeypatch, capsys):
+    import argparse
+
+    from pontryagin_cov import cli
+
+    def command(args):
+        raise ImportError("initialization failed")
+
+    monkeypatch.setitem(cli.COMMANDS, "derive", (cli.COMMANDS["derive"][0], command))
+    monkeypatch.setattr(cli, "_RECEIVED", [])
+    assert cli._run(argparse.Namespace(command="derive", where="before solving")) == 4
+    assert "internal error: ImportError" in capsys.readouterr().err
