@@ -729,11 +729,13 @@ _OPTIONS = {"radius": "--radius", "w": "--w", "boundary_speed": "--boundary-spee
 
 
 def _as_option(message):
-    """A library message that starts by naming an argument, naming its option instead."""
-    m = re.match(r"`(\w+)(\[\d+\])?`", message)
-    if m and m.group(1) in _OPTIONS:
-        return f"`{_OPTIONS[m.group(1)]}{m.group(2) or ''}`" + message[m.end():]
-    return message
+    """A library message that names its arguments, naming their options instead."""
+    def option(m):
+        if m.group(1) not in _OPTIONS:
+            return m.group(0)
+        return f"`{_OPTIONS[m.group(1)]}{m.group(2) or ''}`"
+
+    return re.sub(r"`(\w+)(\[\d+\])?`", option, message)
 
 
 def _signal_name(exc):

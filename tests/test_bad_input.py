@@ -98,7 +98,7 @@ CLI_CASES = [
     ("unknown figure format", PLAN + ["--format", "gif"], "argument --format: invalid choice"),
     ("negative headland", PLAN + ["--headland", "-1"], "`--headland` must be >= 0.0"),
     ("headland 0 with a boundary speed", PLAN + ["--headland", "0", "--boundary-speed", "1"],
-     "`--boundary-speed` 1 with `headland` 0"),
+     "`--boundary-speed` 1 with `--headland` 0"),
     ("trajectory time step zero", PLAN + ["--dt", "0"], "`--dt` must be > 0.0"),
     ("animation of one frame", PLAN + ["--animate", "--frames", "1"], "`--frames` must be >= 2"),
     ("state too short", ["slice", "--x0", "1", "0", "0", "0", "--xf", "-1e-3", "0", "0"],
