@@ -43,6 +43,15 @@ FORMATS = ("png", "pdf", "svg")
 TRACE_POINTS = 400
 
 
+def _frame_field(ax, field):
+    """Axis limits of the field's bounds with a small margin, equal aspect."""
+    x0, y0, x1, y1 = field.bounds
+    pad = 0.03 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+
+
 def _figure(**kw):
     from matplotlib.figure import Figure
 
@@ -149,11 +158,7 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
                     lw=1.2, ls=":", zorder=6,
                     label="infeasible / failed sweep" if first else None)
             first = False
-    x0, y0, x1, y1 = field.bounds
-    pad = 0.03 * max(x1 - x0, y1 - y0)
-    ax.set_xlim(x0 - pad, x1 + pad)
-    ax.set_ylim(y0 - pad, y1 + pad)
-    ax.set_aspect("equal")
+    _frame_field(ax, field)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     m = plan.metrics
@@ -316,11 +321,7 @@ def plot_cells(plan, ax=None):
             ax.plot(w[:, 0], w[:, 1], "o", ms=3.5, color="tab:green", mec="k", mew=0.4,
                     zorder=7, label="waypoints" if first else None)
         first = False
-    x0, y0, x1, y1 = field.bounds
-    pad = 0.03 * max(x1 - x0, y1 - y0)
-    ax.set_xlim(x0 - pad, x1 + pad)
-    ax.set_ylim(y0 - pad, y1 + pad)
-    ax.set_aspect("equal")
+    _frame_field(ax, field)
     m = plan.metrics
     ax.set_title(f"{len(plan.cells)} cells ({layout.order.method} order), "
                  f"{len(plan.get('transfers') or {})} transfers: coverable "
