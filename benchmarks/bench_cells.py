@@ -42,11 +42,11 @@ RADII = [round(0.1 * k, 1) for k in range(1, 21)]
 def _plan(field, obstacles, mode):
     import pontryagin_cov as pc
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plan = pc.plan_coverage(field, R, obstacles, mode=mode)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     m = plan.metrics
     tot = dict(plan.totals())
     for key in ("time", "energy", "cost"):
@@ -59,6 +59,7 @@ def _plan(field, obstacles, mode):
     failed_tr = [k for k, tr in (plan.get("transfers") or {}).items() if not tr.success]
     return {
         "mode": mode, "by_cells": plan.get("layout") is not None, "wall": wall,
+        "cpu": cpu,
         "coverage": m.coverage_fraction,
         "coverable": m.get("coverable_fraction", m.coverage_fraction),
         "pockets": m.get("pockets", []), "pocket_area": m.get("pocket_area", 0.0),
@@ -68,17 +69,22 @@ def _plan(field, obstacles, mode):
         "slices": len(plan.slices), "infeasible": plan.n_infeasible, "failed": plan.n_failed,
         # sweeps and transfers; the turns apart (a plan by cells joins the sweeps
         # inside a cell by straight connectors, which count nothing)
-        **{f"{part}_{key}": float(tot[f"{part}_{key}"]) for part in ("sweep", "turn", "transfer")
-           for key in ("time", "energy", "cost")},
-        "time": tot["sweep_time"] + tot["transfer_time"],
-        "energy": tot["sweep_energy"] + tot["transfer_energy"],
-        "cost": tot["sweep_cost"] + tot["transfer_cost"], "message": plan.message,
+        **{f"{part}_{key}": float(tot.get(f"{part}_{key}", 0.0))
+           for part in ("sweep", "turn", "transfer", "repair") for key in ("time", "energy", "cost")},
+        "repair_passes": int(plan.repairs.n_passes) if plan.get("repairs") is not None else 0,
+        "repair_message": plan.repairs.message if plan.get("repairs") is not None else "",
+        "time": tot["sweep_time"] + tot["transfer_time"] + tot.get("repair_time", 0.0),
+        "energy": tot["sweep_energy"] + tot["transfer_energy"] + tot.get("repair_energy", 0.0),
+        "cost": tot["sweep_cost"] + tot["transfer_cost"] + tot.get("repair_cost", 0.0),
+        "message": plan.message,
         # every cell of the start's region in the order, and swept by a sweep of its own
         "visited_all": (plan.get("layout") is None or sorted(c["cell"] for c in plan.cells) == sorted(
             set(range(len(plan.layout.decomposition.cells))) - set(plan.layout.pocket_cells))),
         "unswept": [(c["cell"], c["area"]) for c in (plan.get("cells") or []) if not c["sweeps"]],
         "remainders": ([res.message for res in plan.slices if not res.success]
-                       + [plan.transfers[k].message for k in failed_tr]),
+                       + [plan.transfers[k].message for k in failed_tr]
+                       + [f"repair tour: {note}" for note in
+                          (plan.repairs.get("notes") or [] if plan.get("repairs") else [])]),
     }
 
 
@@ -92,46 +98,53 @@ def _size_case(args):
             "report": _plan(field, obstacles, "report")}
 
 
-def size_study(seeds, jobs):
+def size_study(seeds, jobs, radii=RADII, tag=""):
     import pontryagin_cov as pc
 
     free = _plan(pc.Field.rectangle(10, 10), (), "complete")
     # seed-major: a run cut short has every radius for its first seeds
-    cases = [(rho, s) for s in range(seeds) for rho in RADII]
+    cases = [(rho, s) for s in range(seeds) for rho in radii]
     rows = []
     with ProcessPoolExecutor(jobs) as ex, \
-            open(os.path.join(HERE, "bench_cells_size.jsonl"), "w") as log:
+            open(os.path.join(HERE, f"bench_cells_size{tag}.jsonl"), "w") as log:
         for row in ex.map(_size_case, cases):  # each logged as it lands
             rows.append(row)
             log.write(json.dumps(row, default=float) + "\n")
             log.flush()
     out = {"free": free, "rows": rows}
-    with open(os.path.join(HERE, "bench_cells_size.json"), "w") as fh:
+    with open(os.path.join(HERE, f"bench_cells_size{tag}.json"), "w") as fh:
         json.dump(out, fh, indent=1, default=float)
-    size_report(out, f"$ python benchmarks/bench_cells.py size --seeds {seeds} --jobs {jobs}")
+    command = f"$ python benchmarks/bench_cells.py size --seeds {seeds} --jobs {jobs}"
+    if list(radii) != RADII:
+        command += " --radii " + " ".join(f"{rho:g}" for rho in radii)
+    size_report(out, command, tag)
 
 
-def size_report(out, command):
+def size_report(out, command, tag=""):
     """The size study's table (bench_cells_size.txt) and figure (size_study.png)."""
     free, rows = out["free"], out["rows"]
     radii = sorted({row["rho"] for row in rows})
     lines = [f"obstacle-free plan: time {free['time']:.6f}, energy {free['energy']:.6f}, "
              f"planning {free['wall']:.2f} s", "",
              f"{'rho':>4} {'seed':>4} | {'cells':>5} {'cover':>7} {'coverbl':>7} {'pockets':>7} "
-             f"{'pen':>8} {'inf':>3} {'fail':>4} {'time':>8} {'energy':>8} {'plan s':>6} | "
-             f"{'report':>7} {'inf':>3} {'time':>8} {'energy':>8} {'plan s':>6}"]
+             f"{'pen':>8} {'inf':>3} {'fail':>4} {'pass':>4} {'rep t':>7} {'time':>8} "
+             f"{'energy':>8} {'cpu s':>6} | "
+             f"{'report':>7} {'inf':>3} {'time':>8} {'energy':>8} {'cpu s':>6}"]
     for row in sorted(rows, key=lambda q: (q["rho"], q["seed"])):
         c, r = row["complete"], row["report"]
         pen = max(c["penetration"].values())
         lines.append(
             f"{row['rho']:4.1f} {row['seed']:4d} | {c['n_cells']:5d} {c['coverage']:7.4f} "
             f"{c['coverable']:7.4f} {c['pocket_area']:7.4f} {pen:8.1e} {c['infeasible']:3d} "
-            f"{c['failed'] + len(c['failed_transfers']):4d} {c['time']:8.3f} {c['energy']:8.3f} "
-            f"{c['wall']:6.1f} | {r['coverage']:7.4f} {r['infeasible']:3d} {r['time']:8.3f} "
-            f"{r['energy']:8.3f} {r['wall']:6.1f}")
-    lines += ["", "time, energy: sweeps and transfers between cells (turns apart: the optimal "
-              "turns of a plan without cells are not counted, nor the straight connectors inside "
-              "cells)", "",
+            f"{c['failed'] + len(c['failed_transfers']):4d} {c.get('repair_passes', 0):4d} "
+            f"{c.get('repair_time', 0.0):7.3f} {c['time']:8.3f} {c['energy']:8.3f} "
+            f"{_cpu(c):6.1f} | {r['coverage']:7.4f} {r['infeasible']:3d} {r['time']:8.3f} "
+            f"{r['energy']:8.3f} {_cpu(r):6.1f}")
+    lines += ["", "time, energy: sweeps, transfers between cells and the repair tour ('pass': its "
+              "passes, 'rep t': its time); the turns apart (the optimal turns of a plan without "
+              "cells are not counted, nor the straight connectors inside cells); 'cpu s': the "
+              "plan's CPU time in its worker (the machine is shared: wall time is not comparable)",
+              "",
               "per radius over the seeds: least coverable fraction (default mode), least "
               "coverage (report), worst penetration; time, energy, planning time of the default "
               "mode over the report's and over the obstacle-free plan (means)"]
@@ -147,12 +160,17 @@ def size_report(out, command):
             f"x{np.mean([a['time'] for a in c]) / free['time']:.3f} free; energy "
             f"x{np.mean([a['energy'] / b['energy'] for a, b in zip(c, r)]):.3f} report, "
             f"x{np.mean([a['energy'] for a in c]) / free['energy']:.3f} free; planning "
-            f"x{np.mean([a['wall'] / b['wall'] for a, b in zip(c, r)]):.2f} report")
+            f"x{np.mean([_cpu(a) / _cpu(b) for a, b in zip(c, r)]):.2f} report")
     text = "\n".join(lines) + "\n"
-    with open(os.path.join(HERE, "bench_cells_size.txt"), "w") as fh:
+    with open(os.path.join(HERE, f"bench_cells_size{tag}.txt"), "w") as fh:
         fh.write(command + "\n\n" + text)
     print(text)
-    size_figure(out)
+    size_figure(out, os.path.join(HERE, f"size_study{tag}.png"))
+
+
+def _cpu(row):
+    """A plan's CPU seconds (its wall time in rows logged before they were recorded)."""
+    return row.get("cpu", row["wall"])
 
 
 def size_figure(out, path=os.path.join(HERE, "size_study.png")):
@@ -239,7 +257,7 @@ def random_fields(n, jobs, rows=None, command=None):
                 log.flush()
     lines = [f"{'seed':>4} {'verts':>5} {'holes':>5} {'discs':>5} | {'cells':>5} {'trans':>5} "
              f"{'coverbl':>7} {'pockets':>7} {'boundary':>8} {'holes':>8} {'discs':>8} "
-             f"{'visited':>7} {'unswept':>7} {'inf':>3} {'fail':>4} {'plan s':>6}"]
+             f"{'visited':>7} {'unswept':>7} {'inf':>3} {'fail':>4} {'pass':>4} {'cpu s':>6}"]
     remainders = []
     for row in rows:
         if "error" in row:
@@ -252,7 +270,8 @@ def random_fields(n, jobs, rows=None, command=None):
             f"{row['pocket_area']:7.4f} {p['boundary']:8.1e} {p['holes']:8.1e} {p['discs']:8.1e} "
             f"{str(row['visited_all']):>7} "
             f"{sum(a for _, a in row.get('unswept', [])):7.1e} {row['infeasible']:3d} "
-            f"{row['failed'] + len(row['failed_transfers']):4d} {row['wall']:6.1f}")
+            f"{row['failed'] + len(row['failed_transfers']):4d} {row.get('repair_passes', 0):4d} "
+            f"{_cpu(row):6.1f}")
         remainders += [f"  seed {row['seed']}: {msg}" for msg in row["remainders"]]
     ok = [r for r in rows if "error" not in r]
     pen = [max(r["penetration"].values()) for r in ok]
@@ -281,9 +300,14 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--n", type=int, default=50)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--radii", type=float, nargs="+", default=None,
+                    help="size study: these radii only (written to bench_cells_size_part.*)")
     args = ap.parse_args()
     if args.study == "size":
-        size_study(args.seeds, args.jobs)
+        if args.radii:
+            size_study(args.seeds, args.jobs, [round(x, 1) for x in args.radii], "_part")
+        else:
+            size_study(args.seeds, args.jobs)
     elif args.study == "random":
         random_fields(args.n, args.jobs)
     elif args.study == "random-table":  # the table again, from the rows logged so far

@@ -113,15 +113,20 @@ def _check_plan(plan, least=0.99):
     assert len(plan.transfers) == len(plan.cells) - 1
     assert all(tr.success for tr in plan.transfers.values())
     tot = plan.totals()
-    assert tot["time"] == pytest.approx(tot["sweep_time"] + tot["transfer_time"], rel=1e-12)
+    assert tot["time"] == pytest.approx(tot["sweep_time"] + tot["transfer_time"]
+                                        + tot["repair_time"], rel=1e-12)
     assert tot["sweep_time"] == pytest.approx(sum(r.tf for r in plan.slices if r.success))
     assert tot["transfer_time"] == pytest.approx(sum(t.tf for t in plan.transfers.values()))
+    assert tot["repair_time"] == pytest.approx(sum(s.result.tf for s in plan.repairs.segments))
     tr = plan.trajectory()
     assert (tr.kind == "transfer").any() == bool(plan.transfers)
-    # the state is continuous where a transfer begins or ends (at rest) and between its legs
+    assert (tr.kind == "repair").any() == bool(plan.repairs.segments)
+    # the state is continuous where a transfer or the repair tour begins or ends (at
+    # rest) and between their legs
     kinds = [p[0] for p in _pieces(plan)]
-    near = [a == "transfer" or b == "transfer" for a, b in zip(kinds[:-1], kinds[1:])]
-    assert sum(near) >= 2 * len(plan.transfers)
+    near = [a in ("transfer", "repair") or b in ("transfer", "repair")
+            for a, b in zip(kinds[:-1], kinds[1:])]
+    assert sum(near) >= 2 * len(plan.transfers) + len(plan.repairs.segments)
     assert np.all(tr.jumps[near] <= 1e-9)
     return m
 
@@ -172,3 +177,77 @@ def test_plan_by_cells_json(tmp_path):
     assert data["inputs"]["field"]["vertices"][0] == [0.0, 0.0]
     assert data["totals"]["coverable_fraction"] == pytest.approx(
         plan.metrics.coverable_fraction)
+
+
+# --------------------------------------------------------------------------- repair tour
+
+
+def _raster_fraction(field, discs, paths, radius, h=0.02):
+    """The share of a raster of step ``h`` over the free area within ``radius`` of the
+    densely sampled ``paths`` (an independent coverage measure)."""
+    from scipy.spatial import cKDTree
+    from shapely import contains_xy
+
+    poly = field.polygon()
+    x0, y0, x1, y1 = poly.bounds
+    gx, gy = np.meshgrid(np.arange(x0 + h / 2, x1, h), np.arange(y0 + h / 2, y1, h))
+    gx, gy = gx.ravel(), gy.ravel()
+    free = contains_xy(poly, gx, gy)
+    for d in discs:
+        free &= np.hypot(gx - d.x, gy - d.y) > d.r
+    tree = cKDTree(np.hstack(paths).T)
+    dist, _ = tree.query(np.c_[gx[free], gy[free]])
+    return float(np.mean(dist <= radius))
+
+
+def _dense_paths(plan, kinds):
+    out = []
+    for kind, _, tf, evaluate, _ in _pieces(plan):
+        if kind in kinds:
+            out.append(evaluate(np.linspace(0.0, tf, max(2, int(tf / 0.002))))[0][:2])
+    return out
+
+
+def test_repair_tour_on_a_plan_by_cells_covers_the_residue_inside_the_field():
+    from pontryagin_cov.coverage.metrics import penetration
+
+    discs = [Circle(1.3, 1.2, 0.2), Circle(4.6, 1.9, 0.15), Circle(1.6, 4.4, 0.2)]
+    field = pc.Field(L_FIELD)
+    plan = pc.plan_coverage(field, 0.5, discs)
+    m = _check_plan(plan, least=0.999)
+    rep = plan.repairs
+    assert rep.n_passes >= 1 and rep.failed == 0 and rep.blocked == 0
+    # independently, on a raster of step 0.02: the sweeps alone leave more than the
+    # floor allows (so the tour ran), sweeps and tour leave nothing but raster slivers
+    sweeps = _raster_fraction(field, discs, _dense_paths(plan, ("sweep",)), 0.5)
+    both = _raster_fraction(field, discs, _dense_paths(plan, ("sweep", "repair")), 0.5)
+    assert sweeps < 0.995 <= both
+    assert both >= 0.999 and m.coverable_fraction == pytest.approx(both, abs=2e-3)
+    # every pass runs rest to rest inside the field and out of the discs: the dense check
+    for seg in rep.segments:
+        xy = seg.frame.to_field(np.asarray(seg.result.sol(
+            np.linspace(0.0, seg.result.tf, 20001)), dtype=float)[:2])
+        pen = penetration(field, discs, xy)
+        assert pen["boundary"] == 0.0 and pen["holes"] == 0.0 and pen["discs"] <= 1e-6
+        if seg.kind == "pass":
+            assert np.allclose(seg.problem.x0[2:], 0) and np.allclose(seg.problem.xf[2:], 0)
+    data = plan.to_dict()
+    assert [s["kind"] for s in data["repairs"]["segments"]] == [s.kind for s in rep.segments]
+    assert data["repairs"]["time"] == pytest.approx(plan.totals()["repair_time"])
+
+
+def test_pass_corridor_is_the_walls_clearance():
+    from shapely.geometry import Polygon
+
+    from pontryagin_cov.coverage.cell_repair import pass_corridor
+
+    field = Polygon([(0, 0), (6, 0), (6, 4), (0, 4)], [[(2, 1.3), (3, 1.3), (3, 2), (2, 2)]])
+    # above the pass at y = 1: the hole's lower edge, 0.3 away; below nothing within r
+    assert pass_corridor(field.boundary, (1, 1.0), (5, 1.0), 0.5) == pytest.approx((-0.5, 0.3))
+    # reversed, the sides swap; at y = 0.2 the field's edge is 0.2 below
+    assert pass_corridor(field.boundary, (5, 1.0), (1, 1.0), 0.5) == pytest.approx((-0.3, 0.5))
+    assert pass_corridor(field.boundary, (1, 0.2), (5, 0.2), 0.5) == pytest.approx((-0.2, 0.5))
+    # a slanted wall y = 1.1 + 0.05 x: its least height over the pass inside the rectangle
+    slanted = Polygon([(0, 0), (6, 0), (6, 1.4), (0, 1.1)])
+    assert pass_corridor(slanted.boundary, (1, 0.7), (5, 0.7), 0.5) == pytest.approx(
+        (-0.5, 1.15 - 0.7))

@@ -195,7 +195,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                      warm_start=warm_start, solver_options=solver_options, progress=progress,
                      x1_bounds=x1_bounds, include_connectors=include_connectors,
                      compare=compare, max_slices=max_slices, max_obstacles=max_obstacles,
-                     wall0=wall0)
+                     repair_floor=repair_floor, repair_budget=repair_budget, wall0=wall0)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
     staged = _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns_given,
@@ -413,8 +413,10 @@ def _by_cells(field, radius, obstacles, mode, theta, turns, preset, max_slices, 
 
 def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, method,
                    cross_check, warm_start, solver_options, progress, x1_bounds,
-                   include_connectors, compare, max_slices, max_obstacles, wall0):
-    """`plan_coverage` by cells (`~pontryagin_cov.coverage.cells`): layout, solves, transfers."""
+                   include_connectors, compare, max_slices, max_obstacles, repair_floor,
+                   repair_budget, wall0):
+    """`plan_coverage` by cells (`~pontryagin_cov.coverage.cells`): layout, solves,
+    transfers, the repair tour (`~pontryagin_cov.coverage.cell_repair`)."""
     from .cells import cell_report, cell_transfers, layout_cells
     from .complete import complete_runner
 
@@ -445,8 +447,25 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
                        include_connectors)
+    repairs = None
+    if any(r.success for r in results):
+        from .cell_repair import repair_by_cells
+        from .repair import REPAIR_FLOOR
+
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PontryaginCovWarning)
+            repairs = repair_by_cells(
+                layout, geometry, results, metrics, radius, obstacles, w, _reported(base),
+                method, field, solver_options,
+                floor=REPAIR_FLOOR if repair_floor is None else repair_floor,
+                budget=repair_budget)
+        solve_time += time.perf_counter() - t0
+        if repairs.segments:
+            metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
+                               include_connectors, repairs.segments)
     _add_cell_metrics(metrics, layout, transfers)
-    pen = _dense_penetration(field, obstacles, geometry, results, transfers)
+    pen = _dense_penetration(field, obstacles, geometry, results, transfers, repairs)
     checks = _cross_check_summary(results)
     counts, status, message = _plan_status(results)
     bad = [k for k, tr in transfers.items() if not tr.success]
@@ -469,7 +488,7 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         wall_time=time.perf_counter() - wall0, mode="complete",
         cells=cell_report(layout, metrics.covered_region), layout=layout,
         transfers=transfers, penetration=pen, blocking=tuple(blocking), turn_mode="straight",
-        headland=None,
+        headland=None, repairs=repairs,
     )
     logger.info("coverage plan by %d cells: %s; coverable fraction %.6g", len(layout.cells),
                 message, metrics.coverable_fraction)
@@ -524,13 +543,15 @@ def _add_cell_metrics(metrics, layout, transfers):
     metrics["n_transfers"] = len(transfers)
 
 
-def _dense_penetration(field, obstacles, geometry, results, transfers):
-    """The dense check of every solved sweep and transfer against the field's boundary,
-    its holes and every disc (`~pontryagin_cov.coverage.metrics.penetration`)."""
+def _dense_penetration(field, obstacles, geometry, results, transfers, repairs=None):
+    """The dense check of every solved sweep, transfer and repair segment against the
+    field's boundary, its holes and every disc (`~pontryagin_cov.coverage.metrics.penetration`)."""
     from .metrics import penetration
 
     worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
-    for sl, res in zip(geometry, results):
+    pieces = list(zip(geometry, results))
+    pieces += [(seg, seg.result) for seg in (repairs.segments if repairs is not None else [])]
+    for sl, res in pieces:
         if not res.success:
             continue
         t = np.linspace(0.0, float(res.tf), 4001)
