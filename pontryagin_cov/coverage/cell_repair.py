@@ -265,7 +265,7 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         As `~pontryagin_cov.coverage.repair.plan_repairs`, with ``penetration``
         (the worst of the kept segments, ``{'boundary', 'holes', 'discs'}``).
     """
-    from .metrics import path_length, penetration
+    from .metrics import path_length
 
     r = float(radius)
     walls = field.polygon().boundary
@@ -294,46 +294,20 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
             if budget is not None and spent + estimate > budget and not below_floor:
                 over += 1
                 continue
-            frame, pp = _pass_problem(a, b, w, r, obstacles, walls)
-            if pp.blocking_obstacles():
-                blocked += 1
+            got = _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options,
+                         field, region)
+            if isinstance(got, str):
+                blocked += got == "blocked"
+                failed += got != "blocked"
+                if got != "blocked":
+                    notes.append(got)
                 continue
-            target = np.concatenate([a, [0.0, 0.0]])
-            if float(np.hypot(*(a - here))) > 1e-9 or np.any(state[2:]):
-                tr = solve_transfer(state, target, w, obstacles, run, options, region=region,
-                                    field=field, clearance=0.5 * r)
-                if not tr.success or max(tr.penetration["boundary"],
-                                         tr.penetration["holes"]) > WALL_TOL:
-                    failed += 1
-                    notes.append(f"transfer to piece {piece}: " + (
-                        tr.message if not tr.success else
-                        f"leaves the field by {max(tr.penetration.values()):.3g}"))
-                    continue
-            else:
-                tr = None
-            p_res = run(pp, None, options)
-            if not p_res.success:
-                failed += 1
-                notes.append(f"pass of piece {piece}: status {p_res.status}: {p_res.message}")
-                continue
-            pen = penetration(field, obstacles, _dense(frame, p_res))
-            if max(pen["boundary"], pen["holes"]) > WALL_TOL:
-                failed += 1
-                notes.append(f"pass of piece {piece} leaves the field by "
-                             f"{max(pen['boundary'], pen['holes']):.3g}")
-                continue
+            new, pen = got
             for key in worst:
-                worst[key] = max(worst[key], pen[key], tr.penetration[key] if tr else 0.0)
-            for leg in (tr.legs if tr is not None else []):
-                spent += float(leg["result"].tf)
-                segments.append(RepairSegment(
-                    kind="transfer", frame=leg["frame"], problem=leg["problem"],
-                    result=leg["result"], piece=piece, round=n_round,
-                    path=leg["frame"].to_field(np.asarray(leg["result"].x, float)[:2])))
-            spent += float(p_res.tf)
-            segments.append(RepairSegment(kind="pass", frame=frame, problem=pp, result=p_res,
-                                          piece=piece, round=n_round,
-                                          path=frame.to_field(np.asarray(p_res.x, float)[:2])))
+                worst[key] = max(worst[key], pen[key])
+            spent += sum(float(seg.result.tf) for seg in new)
+            segments.extend(new)
+            frame, pp = new[-1].frame, new[-1].problem
             left -= area
             state = frame.state_to_field(pp.xf)[:, 0]
             added += 1
@@ -357,6 +331,42 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         success=failed == 0, message=message, budget=budget, floor=floor, penetration=worst,
         notes=notes, residue_area=float(residue.area),
     )
+
+
+def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, field, region):
+    """The transfer from ``state`` to the rest state at ``a`` and the pass ``a -> b``, solved and
+    densely checked: ``(segments, penetration)``, or ``'blocked'``, or a note of what failed."""
+    from .metrics import penetration
+
+    frame, pp = _pass_problem(a, b, w, r, obstacles, walls)
+    if pp.blocking_obstacles():
+        return "blocked"
+    worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
+    legs = []
+    if float(np.hypot(*(a - state[:2]))) > 1e-9 or np.any(state[2:]):
+        tr = solve_transfer(state, np.concatenate([a, [0.0, 0.0]]), w, obstacles, run, options,
+                            region=region, field=field, clearance=0.5 * r)
+        if not tr.success:
+            return f"transfer to piece {piece}: {tr.message}"
+        if max(tr.penetration["boundary"], tr.penetration["holes"]) > WALL_TOL:
+            return (f"transfer to piece {piece} leaves the field by "
+                    f"{max(tr.penetration['boundary'], tr.penetration['holes']):.3g}")
+        worst = dict(tr.penetration)
+        legs = tr.legs
+    p_res = run(pp, None, options)
+    if not p_res.success:
+        return f"pass of piece {piece}: status {p_res.status}: {p_res.message}"
+    pen = penetration(field, obstacles, _dense(frame, p_res))
+    if max(pen["boundary"], pen["holes"]) > WALL_TOL:
+        return (f"pass of piece {piece} leaves the field by "
+                f"{max(pen['boundary'], pen['holes']):.3g}")
+    out = [RepairSegment(kind="transfer", frame=leg["frame"], problem=leg["problem"],
+                         result=leg["result"], piece=piece, round=n_round,
+                         path=leg["frame"].to_field(np.asarray(leg["result"].x, float)[:2]))
+           for leg in legs]
+    out.append(RepairSegment(kind="pass", frame=frame, problem=pp, result=p_res, piece=piece,
+                             round=n_round, path=frame.to_field(np.asarray(p_res.x, float)[:2])))
+    return out, {key: max(worst[key], pen[key]) for key in pen}
 
 
 def repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, run, method,

@@ -449,17 +449,10 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
                        include_connectors)
     repairs = None
     if any(r.success for r in results):
-        from .cell_repair import repair_by_cells
-        from .repair import REPAIR_FLOOR
-
         t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", PontryaginCovWarning)
-            repairs = repair_by_cells(
-                layout, geometry, results, metrics, radius, obstacles, w, _reported(base),
-                method, field, solver_options,
-                floor=REPAIR_FLOOR if repair_floor is None else repair_floor,
-                budget=repair_budget)
+        repairs = _cell_repair_stage(layout, geometry, results, metrics, radius, obstacles, w,
+                                     _reported(base), method, field, solver_options,
+                                     repair_floor, repair_budget)
         solve_time += time.perf_counter() - t0
         if repairs.segments:
             metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -504,6 +497,19 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         plan["report_plan"] = report
         plan["price_of_completeness"] = price_of_completeness(plan, report)
     return plan
+
+
+def _cell_repair_stage(layout, geometry, results, metrics, radius, obstacles, w, run, method,
+                       field, options, floor, budget):
+    """The repair tour of a plan by cells (`~pontryagin_cov.coverage.cell_repair`)."""
+    from .cell_repair import repair_by_cells
+    from .repair import REPAIR_FLOOR
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        return repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, run,
+                               method, field, options,
+                               floor=REPAIR_FLOOR if floor is None else floor, budget=budget)
 
 
 def _reported(run):
