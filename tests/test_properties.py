@@ -11,15 +11,26 @@
   result for each sweep, in order, with a status from the one table.
 
 Profiles: ``ci`` (the default, 410 cases in all, a few seconds each test) and
-``large`` (10,250 cases in all, by hand:
+``large`` (10,000 slices, 10,000 fields and 3,500 junk inputs, by hand:
 ``PONTRYAGIN_COV_HYPOTHESIS=large python -m pytest tests/test_properties.py
 --hypothesis-show-statistics``). Both are derandomised, so a run is
 reproducible; ``PONTRYAGIN_COV_HYPOTHESIS=explore`` draws fresh cases.
+
+For a long run by hand, ``PONTRYAGIN_COV_HYPOTHESIS_LOG=cases.jsonl`` appends
+one JSON line per case as it ends (test, outcome, seconds, the case's repr, the
+error of a failing case), so an interrupted run still has its counts, and
+``PONTRYAGIN_COV_HYPOTHESIS_KEEP_GOING=1`` records a failing case in that log
+and goes on to the next case instead of stopping to shrink it; the module then
+fails at its end, listing every failure (a failure is never dropped).
 """
 
 import collections
+import functools
+import json
 import math
 import os
+import time
+import traceback
 import warnings
 
 import numpy as np
@@ -34,7 +45,7 @@ from pontryagin_cov.exceptions import (INFEASIBLE, SLICE_MESSAGES,  # noqa: E402
 
 #: Cases per test in each profile: (free slices, obstacle slices, fields in report
 #: mode, fields in complete mode, junk inputs).
-PROFILES = {"ci": (120, 50, 30, 10, 200), "large": (3500, 2500, 500, 250, 3500),
+PROFILES = {"ci": (120, 50, 30, 10, 200), "large": (5000, 5000, 8000, 2000, 3500),
             "explore": (120, 50, 30, 10, 200)}
 PROFILE = os.environ.get("PONTRYAGIN_COV_HYPOTHESIS", "ci")
 COUNTS = dict(zip(("free", "obstacle", "field", "complete", "junk"), PROFILES[PROFILE]))
@@ -43,6 +54,9 @@ COMMON = dict(deadline=None, database=None, derandomize=PROFILE != "explore",
 
 #: What the cases gave, printed at the end of the module (``-s`` shows it).
 OUTCOMES = collections.Counter()
+LOG = os.environ.get("PONTRYAGIN_COV_HYPOTHESIS_LOG")
+KEEP_GOING = os.environ.get("PONTRYAGIN_COV_HYPOTHESIS_KEEP_GOING") == "1"
+FAILURES = []
 
 N_CHECK = 20001
 TOL = 1e-6
@@ -53,6 +67,32 @@ PENALTY_TOL = 1e-4  # solve_indirect's penalty_tol: the penalty fallback's accur
 def _print_outcomes():
     yield
     print(f"\nproperty cases ({PROFILE}):", dict(sorted(OUTCOMES.items())))
+    assert not FAILURES, f"{len(FAILURES)} failing cases (kept going): {FAILURES}"
+
+
+def logged(test):
+    """Log each case of `test` (`LOG`), and with `KEEP_GOING` record a failing case
+    and go on; placed under ``@given``, so it wraps one case."""
+    @functools.wraps(test)
+    def case(**kwargs):
+        before, start, error = OUTCOMES.copy(), time.perf_counter(), None
+        try:
+            test(**kwargs)
+        except hypothesis.errors.UnsatisfiedAssumption:
+            raise
+        except Exception as exc:
+            error = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+            if not KEEP_GOING:
+                raise
+            FAILURES.append((test.__name__, repr(kwargs), error))
+            OUTCOMES[f"FAILED {test.__name__}"] += 1
+        finally:
+            if LOG:
+                row = dict(test=test.__name__, seconds=round(time.perf_counter() - start, 3),
+                           outcome=dict(OUTCOMES - before), case=repr(kwargs), error=error)
+                with open(LOG, "a") as f:
+                    f.write(json.dumps(row) + "\n")
+    return case
 
 
 def _grids(res):
@@ -163,6 +203,7 @@ weight = st.floats(0.05, 0.95)
 @settings(max_examples=COUNTS["free"], **COMMON)
 @given(length=st.floats(0.5, 20.0), dy=st.floats(-2.0, 2.0), w=weight,
        v=st.tuples(speed, speed, speed, speed))
+@logged
 def test_random_free_slices(length, dy, w, v):
     problem = pc.SliceProblem([0.0, 0.0, v[0], v[1]], [length, dy, v[2], v[3]], w)
     assert _solve(problem) == "solved"  # unconstrained: the closed form always exists
@@ -188,6 +229,7 @@ def obstacle_slices(draw):
 
 @settings(max_examples=COUNTS["obstacle"], **COMMON)
 @given(problem=obstacle_slices())
+@logged
 def test_random_obstacle_slices(problem):
     hypothesis.note(repr(problem))
     kind = _solve(problem)
@@ -231,12 +273,14 @@ def fields(draw):
 
 @settings(max_examples=COUNTS["field"], **COMMON)
 @given(case=fields())
+@logged
 def test_random_fields_report_every_slice(case):
     _check_plan(case, "report")
 
 
 @settings(max_examples=COUNTS["complete"], **COMMON)
 @given(case=fields())
+@logged
 def test_random_fields_complete_mode(case):
     """Complete mode: a windowed sweep is checked as any slice, against the sweep's
     own SliceProblem (its ends, corridor, discs), piece by piece (`_grids`). A window
@@ -296,6 +340,7 @@ ARGUMENTS = [(k, name) for k, args in VALID.items() for name in args]
 
 @settings(max_examples=COUNTS["junk"], **COMMON)
 @given(target=st.sampled_from(ARGUMENTS), value=junk)
+@logged
 def test_junk_input_raises_only_the_documented_errors(target, value):
     """One argument junk, the others valid: a TypeError or ValueError naming it, or a
     valid object (a junk value may be valid: 0.5, a pair...)."""
