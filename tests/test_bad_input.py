@@ -2,12 +2,21 @@
 
 Each kind must be refused with one line naming the input, a non-zero exit
 status (CLI) or a TypeError/ValueError (library), within a second and before
-any solving (every solver is replaced by one that fails the test), with
-nothing in an existing output folder touched.
+any solving, with nothing in an existing output folder touched.
+
+"Before any solving" is checked twice (`no_solving`): every solver entry point
+is replaced by one that fails the test, and a profile hook records any call
+into the code of a solver (the package's, `solve_bvp`, `minimize`) however it
+is reached (an alias the replacement would miss, a thread). "Within a second"
+is the CPU time of the process (`time.process_time`), which the other jobs of a
+loaded machine do not inflate, as they inflated the wall clock (a refusal once
+took over a second of wall time at a load of 10 on 2 cores).
 """
 
 import json
 import os
+import sys
+import threading
 import time
 
 import pytest
@@ -21,9 +30,29 @@ BOW_TIE = {"vertices": [[0, 0], [4, 4], [4, 0], [0, 4]]}
 HOLE_OUTSIDE = {"vertices": [[0, 0], [4, 0], [4, 4], [0, 4]], "holes": [[[3, 3], [5, 3], [5, 5]]]}
 
 
+def _solver_codes():
+    """The code objects of every solver entry point (the package's and scipy's)."""
+    import scipy.integrate
+    import scipy.optimize
+
+    from pontryagin_cov.coverage import planner
+    from pontryagin_cov.ocp import budget, crosscheck, direct, indirect, multiarc, penalty
+
+    functions = [indirect.solve_indirect, direct.solve_direct, crosscheck.solve_slice,
+                 planner._solve_slices, budget.solve_bvp_within, multiarc.solve_structures,
+                 penalty.penalty_continuation, scipy.integrate.solve_bvp,
+                 scipy.optimize.minimize]
+    return {f.__code__: f"{f.__module__}.{f.__qualname__}" for f in functions}
+
+
+SOLVER_CODES = _solver_codes()
+
+
 @pytest.fixture
 def no_solving(monkeypatch):
-    """Every solver replaced by one that fails the test: refusals come before solving."""
+    """Refusals come before solving: every solver replaced by one that fails the
+    test, and every call into a solver's code recorded by a profile hook (in
+    this thread and any thread started meanwhile) and failed at the end."""
     from pontryagin_cov.coverage import planner
     from pontryagin_cov.ocp import crosscheck, direct, indirect
 
@@ -34,6 +63,33 @@ def no_solving(monkeypatch):
                          (crosscheck, "solve_slice"), (planner, "_solve_slices"),
                          (crosscheck, "solve_indirect"), (crosscheck, "solve_direct")):
         monkeypatch.setattr(module, name, solver)
+    entered = []
+
+    def hook(frame, event, arg):
+        if event == "call" and frame.f_code in SOLVER_CODES:
+            entered.append(SOLVER_CODES[frame.f_code])
+
+    before = sys.getprofile()
+    sys.setprofile(hook)
+    threading.setprofile(hook)
+    try:
+        yield entered
+    finally:
+        sys.setprofile(before)
+        threading.setprofile(None)
+    assert entered == [], f"solvers entered on bad input: {entered}"
+
+
+def test_the_solver_spy_sees_a_solve_however_it_is_reached(no_solving):
+    """The hook of `no_solving` records a solver reached through an alias that the
+    replaced module attribute does not cover (here, scipy's `solve_bvp` itself)."""
+    from scipy.integrate import solve_bvp
+    import numpy as np
+
+    solve_bvp(lambda x, y: np.vstack([y[1], -y[0]]), lambda a, b: np.array([a[0], b[0] - 1]),
+              np.linspace(0, 1, 5), np.zeros((2, 5)))
+    assert no_solving == ["scipy.integrate._bvp.solve_bvp"]
+    no_solving.clear()  # seen: the fixture's own check at the end passes
 
 
 @pytest.fixture
@@ -130,12 +186,12 @@ CLI_CASES = [
 @pytest.mark.parametrize("argv,text", [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES])
 def test_cli_refuses_bad_input_in_one_line(argv, text, folders, no_solving, capsys):
     before = _snapshot(folders)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse's own refusals
         code = exc.code
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0  # CPU seconds (see the module notes)
     out, err = capsys.readouterr()
     lines = err.strip().splitlines()
     assert code == 2
@@ -210,10 +266,10 @@ LIBRARY_CASES = [
 @pytest.mark.parametrize("call,exc,text", [c[1:] for c in LIBRARY_CASES],
                          ids=[c[0] for c in LIBRARY_CASES])
 def test_library_refuses_bad_input_naming_it(call, exc, text, no_solving):
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(exc) as info:
         call()
-    assert time.perf_counter() - t0 < 1.0
+    assert time.process_time() - t0 < 1.0  # CPU seconds (see the module notes)
     message = str(info.value)
     assert text in message
     assert "\n" not in message
