@@ -4,9 +4,9 @@
   for bad input, nothing while solving (non-convergence is a result).
 * Every returned success passes an independent dense verification
   (`verify_success`): end states, the dynamics, every constraint on a grid of
-  20001 points to 1e-6 (1e-4 for the documented penalty fallback,
-  ``method='penalty'``), the reported ``max_violation`` never below the
-  measured one, the cost by quadrature.
+  20001 points to 1e-6 (a penalty fallback, ``method='penalty'``, too: it
+  stands for the exact extremal), the reported ``max_violation`` never below
+  the measured one, the cost by quadrature.
 * Every failure or infeasible slice is reported, never dropped: a slice
   result for each sweep, in order, with a status from the one table.
 
@@ -60,7 +60,6 @@ FAILURES = []
 
 N_CHECK = 20001
 TOL = 1e-6
-PENALTY_TOL = 1e-4  # solve_indirect's penalty_tol: the penalty fallback's accuracy floor
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -132,7 +131,6 @@ def verify_success(res, problem):
     assert math.isfinite(tf) and tf > 0
     pieces = [(t,) + _samples(res, problem, sample) for t, sample in _grids(res)]
     x = np.hstack([p[1] for p in pieces])
-    u = np.hstack([p[2] for p in pieces])
     scale = 1.0 + float(np.max(np.abs(x)))
     np.testing.assert_allclose(x[:, 0], problem.x0, atol=TOL * scale)
     np.testing.assert_allclose(x[:, -1], problem.xf, atol=TOL * scale)
@@ -148,9 +146,9 @@ def verify_success(res, problem):
         assert integral(lambda xp, up: up[k]) == pytest.approx(x[2 + k, -1] - x[2 + k, 0],
                                                                abs=1e-5 * scale)
     worst = _violation(problem, x[0], x[1])
-    # An exact extremal meets every constraint to 1e-6; the penalty fallback
-    # (method 'penalty', documented) is accepted up to its floor penalty_tol.
-    assert worst <= (PENALTY_TOL if res.method == "penalty" else TOL)
+    # Every success meets every constraint to 1e-6, a penalty fallback too
+    # (until it was judged at constraint_tol, one passed at 7.4e-5 inside a disc).
+    assert worst <= TOL
     assert worst <= float(res.max_violation) + 1e-9  # the result's own report is honest
     running = integral(lambda xp, up: problem.w + (1 - problem.w) * (up[0] ** 2 + up[1] ** 2))
     assert running == pytest.approx(float(res.cost), rel=1e-6, abs=1e-9)
@@ -193,6 +191,8 @@ def _solve(problem):
         verify_success(res, problem)
     kind = check_reported(res)
     OUTCOMES[f"slice {kind}"] += 1
+    if res.method == "penalty":
+        OUTCOMES[f"slice {kind} (penalty fallback)"] += 1
     return kind
 
 
@@ -305,6 +305,8 @@ def _check_plan(case, mode, solver_options=None):
     kinds = [check_reported(r) for r in plan.slices]
     OUTCOMES[f"field ({mode})"] += 1
     OUTCOMES.update(f"field ({mode}) slice {k}" for k in kinds)
+    OUTCOMES.update(f"field ({mode}) slice {k} (penalty fallback)"
+                    for k, r in zip(kinds, plan.slices) if r.get("method") == "penalty")
     for sl, res, kind in zip(plan.geometry, plan.slices, kinds):
         if kind == "solved":
             verify_success(res, sl.problem)

@@ -25,7 +25,10 @@ The route, for a slice with constraints:
    stopped when it stalls); its solution seeds the exact problem again;
 5. if that fails too, the penalty solution itself is returned (carried on to
    ``penalty_tol`` on at most `PENALTY_MAX_NODES` nodes), marked
-   ``method='penalty'``, with its measured violation.
+   ``method='penalty'``, with its measured violation, and judged as an exact
+   result would be: a success only within ``constraint_tol``, otherwise
+   status 2 (measured: the continuation stalls near 1e-4 and never reaches
+   1e-6, so such a fallback is a reported failure, never a success).
 
 The stages are `_Route.free_extremal`, `_Route.exact_from`,
 `_Route.exact_from_direct` and `_penalty_route`; every result of the route
@@ -104,7 +107,9 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
     hamiltonian_tol : float
         Accepted ``max |H|``.
     penalty_tol : float
-        Accepted violation of a penalty solution (its accuracy floor).
+        Violation the penalty continuation aims at, and the accepted one of a
+        penalty solution asked for (``formulation='penalty'``). The fallback
+        of ``'auto'`` is judged at ``constraint_tol``, as an exact result.
     time_budget : float or None
         CPU seconds (of the process) the solve may take, 8 by default;
         when they run out the solve stops and returns a failure (status 1)
@@ -367,9 +372,13 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
                                                                    cont["violation"])
     if failures:
         note += "; exact solve failed: " + "; ".join(failures)
+    # Asked for (formulation 'penalty'), the penalty solution is judged at its own
+    # accuracy, penalty_tol; as the fallback of 'auto' it stands for the exact
+    # extremal and is judged as one, at constraint_tol: a fallback at 1e-4 is status 2.
+    accepted = penalty_tol if formulation == "penalty" else route.tolerances.constraint
     return route.result(pen, method="penalty", converged=cont["res"] is not None, message=note,
                         tolerances=Tolerances(hamiltonian=hamiltonian_tol,
-                                              constraint=penalty_tol),
+                                              constraint=accepted),
                         H_of_y=cont["num"].H, n_nodes=pen.breaks.size,
                         continuation_steps=cont["steps"], seed="penalty",
                         penalty_weight=cont.get("mu"), penalty_history=cont["history"])

@@ -1,0 +1,43 @@
+"""The penalty fallback of `solve_indirect` is judged as an exact result (issue 14).
+
+Where no exact structure verifies, 'auto' returns the penalty solution
+(``method='penalty'``). It stands for the exact extremal, so it is a success only
+within ``constraint_tol`` (1e-6), the check every exact success passes. Measured
+(/work/notes/s3/issue14.md): the continuation stalls near 1e-4 and does not reach
+1e-6, and it lies below the exact J (the penalty relaxes the constraint), so
+such a fallback is status 2, reported with its violation, never a success.
+"""
+
+import warnings
+
+import pytest
+
+from pontryagin_cov import solve_indirect
+from pontryagin_cov.exceptions import CONSTRAINT_VIOLATED, PontryaginCovWarning
+from pontryagin_cov.ocp import indirect
+from pontryagin_cov.ocp.verify import dense_violation
+
+from conftest import make_obstacle_slice
+
+EXACT_J = 3.44362847  # the exact extremal of the obstacle slice (tests/test_indirect.py)
+
+
+def test_a_penalty_fallback_at_1e_4_is_reported_not_a_success(monkeypatch):
+    """The report's obstacle slice with every exact stage taken away: the fallback
+    meets the disc to ~9e-5 only. It was a success at penalty_tol = 1e-4; it is
+    now status 2 with that violation, which an independent grid confirms."""
+    problem = make_obstacle_slice()
+    monkeypatch.setattr(indirect._Route, "exact_from", lambda *a, **k: None)
+    monkeypatch.setattr(indirect._Route, "exact_from_direct", lambda *a, **k: None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        res = solve_indirect(problem)
+    assert res.method == "penalty" and res.seed == "penalty"
+    assert not res.success and res.status == CONSTRAINT_VIOLATED
+    assert 1e-6 < res.max_violation <= 1e-4  # it reached penalty_tol, not constraint_tol
+    assert res.message.startswith(f"constraint violated by {res.max_violation:.3g} (> 1e-06)")
+    measured = dense_violation(problem, res.sol, res.tf, n=20001)[0]
+    assert measured == pytest.approx(res.max_violation, rel=1e-3)
+    assert "penalty-only solution" in res.message
+    assert res.cost < EXACT_J  # the relaxed problem's J lies below the exact one
+
