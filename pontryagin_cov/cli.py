@@ -755,6 +755,29 @@ def _on_sigint(signum, frame):
     raise KeyboardInterrupt()
 
 
+def _raise_received():
+    """Raise again a signal that reached this run and was swallowed.
+
+    The handlers raise `KeyboardInterrupt` (or `Terminated`) wherever the
+    main thread is; inside a C extension's module initialisation that becomes
+    an ``ImportError`` (numpy's: "PyCapsule_Import could not import module
+    'datetime'"), and a library that imports an optional module under
+    ``except ImportError`` then swallows it and the run would go on to exit 0.
+    """
+    if _RECEIVED and sys.exc_info()[0] is None:  # not while a signal is being handled
+        raise Terminated() if _RECEIVED[-1] == "SIGTERM" else KeyboardInterrupt()
+
+
+class _Args(argparse.Namespace):
+    """The parsed arguments; each new stage (``args.where = ...``) is a checkpoint
+    at which a swallowed signal is raised again (`_raise_received`)."""
+
+    def __setattr__(self, name, value):
+        super().__setattr__(name, value)
+        if name == "where":
+            _raise_received()
+
+
 def _interrupted(name, where):
     """One line for a signal; 143 for SIGTERM, 130 for SIGINT."""
     sig = _RECEIVED[-1]
@@ -766,7 +789,10 @@ def _run(args):
     """Run the command; every failure becomes one line on stderr and its exit status."""
     name = f"pontryagin-cov {args.command}"
     try:
-        return COMMANDS[args.command][1](args)
+        code = COMMANDS[args.command][1](args)
+        if _RECEIVED:  # swallowed after the last checkpoint: the run still ends as interrupted
+            return _interrupted(name, args.where)
+        return code
     except KeyboardInterrupt as exc:
         print(f"{name}: interrupted by {_signal_name(exc)} {args.where}", file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
@@ -802,14 +828,18 @@ def main(argv=None):
     except ValueError:  # not the main thread: the signals keep their handlers
         pass
     try:
-        args = build_parser().parse_args(argv)
-        args.where = "before solving"
+        args = build_parser().parse_args(argv, namespace=_Args())
+        args.where = "before solving"  # a checkpoint (`_Args`)
         started = time.perf_counter()
         code = _run(args)
     except KeyboardInterrupt as exc:  # while parsing (the parser imports lazily)
         print(f"pontryagin-cov: interrupted by {_signal_name(exc)} before solving",
               file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
+    except Exception:  # a signal in a C extension's import while parsing: ImportError
+        if not _RECEIVED:
+            raise
+        return _interrupted("pontryagin-cov", "before solving")
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

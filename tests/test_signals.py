@@ -123,22 +123,120 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     assert data["counts"]["solved"] == 2  # the solved part is all there
 
 
+def _handlers_installed(pid):
+    """Whether the CLI's `main` has installed its handlers: SIGTERM is caught
+    (Python itself catches SIGINT only). Read from /proc/<pid>/status (SigCgt)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            mask = next(int(line.split()[1], 16) for line in f if line.startswith("SigCgt:"))
+    except (OSError, StopIteration):
+        return False
+    return bool(mask & (1 << (signal.SIGTERM - 1)))
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs /proc")
 def test_interrupt_of_a_slice_solve_is_one_line(tmp_path):
+    """SIGINT as soon as `main` has its handlers (during the lazy imports or the
+    solves): one line and 130, whatever the load. Before that moment the signal
+    meets Python's own start-up (see /work/notes/s3/issue14.md), not the CLI."""
     proc = subprocess.Popen(CLI + ["compare", "--x0", "0", "0.375", "1", "0", "--xf", "10",
                                    "0.375", "1", "0", "--corridor", "0.125", "0.625",
                                    "--obstacle", "5", "0.30", "0.15", "--figure",
                                    str(tmp_path / "c.png")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(0.3)  # inside the imports or the solves: either way one line
+    assert _wait_until(proc, lambda: _handlers_installed(proc.pid))
     os.kill(proc.pid, signal.SIGINT)
     rc, err = _finish(proc)
-    if rc == 0:
-        pytest.skip("the comparison finished before the signal")
     assert rc == 130 and "Traceback" not in err
     assert err.strip().startswith("pontryagin-cov") and "interrupted by SIGINT" in err
     assert len(err.strip().splitlines()) == 1
     assert not os.path.exists(tmp_path / "c.png") or \
         (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _swallow_a_real_sigint(propagate=False):
+    """Send this process a real SIGINT where a C extension is initialised under a
+    library's ``except ImportError`` (an optional import): the handler's
+    KeyboardInterrupt comes out of the initialisation as an ImportError, which
+    the library swallows (``propagate=False``) or lets through (numpy re-raises
+    it: "PyCapsule_Import could not import module 'datetime'")."""
+    try:
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)  # the handler raises here, at once
+            raise AssertionError("the SIGINT never arrived")
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+    except ImportError:
+        if propagate:
+            raise
+
+
+def test_a_swallowed_sigint_still_ends_the_run_as_interrupted(monkeypatch, capsys):
+    """Before: the slice was solved and the run ended with 0. Now the signal
+    recorded by the handler ends it with 130 and its one line."""
+    from pontryagin_cov import cli
+    from pontryagin_cov.ocp import indirect
+
+    solve = indirect.solve_indirect
+
+    def swallowing_solve(*args, **kwargs):
+        _swallow_a_real_sigint()
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(indirect, "solve_indirect", swallowing_solve)
+    code = cli.main(["slice", "--x0", "0", "0", "0", "0", "--xf", "10", "0", "0", "0"])
+    out, err = capsys.readouterr()
+    assert code == 130
+    assert err == "pontryagin-cov slice: interrupted by SIGINT while solving\n"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
+def test_a_sigint_swallowed_before_solving_stops_at_the_next_stage(tmp_path, monkeypatch,
+                                                                   capsys):
+    """Swallowed while the plan's inputs are read: the run stops when it enters
+    the solving stage (a checkpoint), before any solve, and writes nothing."""
+    from pontryagin_cov import cli
+    from pontryagin_cov.coverage import planner
+
+    inputs = cli._plan_inputs
+
+    def swallowing_inputs(args):
+        _swallow_a_real_sigint()
+        return inputs(args)
+
+    planned = []
+
+    def no_plan(*args, **kwargs):
+        planned.append(args)
+        raise AssertionError("planned after the SIGINT")
+
+    monkeypatch.setattr(cli, "_plan_inputs", swallowing_inputs)
+    monkeypatch.setattr(planner, "plan_coverage", no_plan)
+    out = tmp_path / "out"
+    code = cli.main(SMALL + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert planned == []
+    assert code == 130
+    assert err == (f"pontryagin-cov plan: interrupted by SIGINT while solving; nothing "
+                   f"written, {str(out)!r} is as it was\n")
+    assert not out.exists() or os.listdir(out) == []
+
+
+def test_a_sigint_in_an_import_while_parsing_is_one_line(monkeypatch, capsys):
+    """numpy's case: the ImportError comes out of the parser's lazy import (it was
+    a traceback and exit 1); the recorded signal makes it an interrupt."""
+    from pontryagin_cov import cli
+
+    add_plan = cli.COMMANDS["plan"][0]
+
+    def importing_adder(sub):
+        _swallow_a_real_sigint(propagate=True)
+        add_plan(sub)
+
+    monkeypatch.setitem(cli.COMMANDS, "plan", (importing_adder, cli.COMMANDS["plan"][1]))
+    assert cli.main(["derive"]) == 130
+    assert capsys.readouterr().err == "pontryagin-cov: interrupted by SIGINT before solving\n"
 
 
 def test_a_signal_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):
