@@ -76,6 +76,13 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
     return v
 
 
+def _holds_bool(value):
+    """Whether a nested list or tuple holds a bool (which numpy would read as a number)."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    return isinstance(value, (list, tuple)) and any(_holds_bool(v) for v in value)
+
+
 def reals(name, value, shape=None, *, limit=MAX_MAGNITUDE):
     """``value`` as a float array, refused unless every entry is a finite real number.
 
@@ -102,6 +109,8 @@ def reals(name, value, shape=None, *, limit=MAX_MAGNITUDE):
     if arr.dtype.kind not in "iuf" or (arr.dtype == object):
         bad = type(value).__name__ if arr.ndim == 0 else f"entries of kind {arr.dtype}"
         raise TypeError(f"`{name}` must hold real numbers, got {bad}: {value!r:.80}.")
+    if _holds_bool(value):  # numpy reads [True, 1] as integers
+        raise TypeError(f"`{name}` must hold real numbers, got a bool: {value!r:.80}.")
     arr = arr.astype(float)
     if shape is not None and (arr.ndim != len(shape) or any(
             s not in (-1, a) for s, a in zip(shape, arr.shape))):

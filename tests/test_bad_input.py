@@ -260,6 +260,17 @@ LIBRARY_CASES = [
     ("w within 1e-12 of one", _problem(w=1 - 1e-14), ValueError, "lies within 1e-12 of 1"),
     ("random seed as a float", lambda: pc.random_obstacles(pc.Field.rectangle(4, 4), 3, 0.5),
      TypeError, "`seed` must be an integer"),
+    # Found in the review of Field's validation (s3): holes skipped the exterior's checks.
+    ("hole of strings", lambda: pc.Field(HOLE_OUTSIDE["vertices"],
+                                         [[("1", "1"), ("2", "1"), ("2", "2")]]),
+     TypeError, "`holes[0]` must hold real numbers"),
+    ("hole with a bool", lambda: pc.Field(HOLE_OUTSIDE["vertices"],
+                                          [[(True, 1), (2, 1), (2, 2)]]),
+     TypeError, "`holes[0]` must hold real numbers, got a bool"),
+    ("state holding a bool", _problem(x0=[0, True, 1, 0]), TypeError,
+     "`x0` must hold real numbers, got a bool"),
+    ("hole too large", lambda: pc.Field(HOLE_OUTSIDE["vertices"], [[(1, 1), (2e6, 1), (2, 2)]]),
+     ValueError, "`holes[0]` has an entry 2e+06 beyond the supported magnitude"),
 ]
 
 

@@ -172,7 +172,10 @@ class Field:
         convex = not np.any(cross < -_REL_TOL * scale**2) and abs(turning - 2 * np.pi) <= 1e-6
         if not isinstance(holes, (list, tuple)):
             raise TypeError(f"`holes` must be a list of rings, got {type(holes).__name__}.")
-        hole_rings = [ring_array(f"holes[{i}]", h) for i, h in enumerate(holes)]
+        # Holes pass the exterior's type checks (strings and bools refused, magnitudes
+        # capped: `reals`) before `ring_array` (found: string holes were converted).
+        hole_rings = [ring_array(f"holes[{i}]", reals(f"holes[{i}]", h))
+                      for i, h in enumerate(holes)]
         if not convex or hole_rings:
             # A general field: a simple exterior (else the crossing edges are named),
             # simple holes inside it, not overlapping.
