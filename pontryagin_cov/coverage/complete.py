@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from ..ocp.guess import FreeExtremal
-from ..ocp.problem import SliceProblem
+from ..ocp.problem import SliceProblem, disc_chains
 from ..ocp.numeric import optimal_control
 from ..ocp.results import SliceResult, Trajectory
 
@@ -110,18 +110,10 @@ def reference_state(problem, s):
 def _crossing(problem):
     """Indices of the slice's discs that the sweep line ``x2 = 0`` crosses, with every
     disc overlapping them (a chain of discs is passed as one, so no waypoint lies
-    inside a disc of the chain)."""
+    inside a disc of the chain: `disc_chains`, touching discs included)."""
     obs = problem.obstacles
-    out = {i for i, ob in enumerate(obs) if abs(ob.y) < ob.r}
-    grew = True
-    while grew:
-        grew = False
-        for j, ob in enumerate(obs):
-            if j not in out and any(math.hypot(ob.x - obs[i].x, ob.y - obs[i].y)
-                                    <= ob.r + obs[i].r for i in out):
-                out.add(j)
-                grew = True
-    return sorted(out)
+    return sorted(i for chain in disc_chains(obs) if any(abs(obs[k].y) < obs[k].r for k in chain)
+                  for i in chain)
 
 
 def sweep_windows(problem, half_widths):

@@ -77,7 +77,6 @@ Pipeline
 """
 
 from dataclasses import dataclass, field as dc_field
-import itertools
 import logging
 import math
 
@@ -88,7 +87,7 @@ from shapely.geometry import LineString, MultiLineString, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import linemerge, polygonize
 
-from ..ocp.problem import Circle
+from ..ocp.problem import Circle, disc_chains
 from .polygons import check_polygon, cross, exterior_array, ring_array
 
 __all__ = [
@@ -197,23 +196,8 @@ def circle_area_loss(quad_segs=QUAD_SEGS, rho=1.0):
 
 
 def _disc_groups(discs, min_gap):
-    """Groups (lists of indices) of discs closer than `min_gap` to each other (union-find)."""
-    parent = list(range(len(discs)))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in itertools.combinations(range(len(discs)), 2):
-        a, b = discs[i], discs[j]
-        if math.hypot(a.x - b.x, a.y - b.y) <= a.r + b.r + min_gap:
-            parent[find(i)] = find(j)
-    groups = {}
-    for i in range(len(discs)):
-        groups.setdefault(find(i), []).append(i)
-    return sorted(groups.values())
+    """Groups (lists of indices) of discs closer than `min_gap` to each other (`disc_chains`)."""
+    return disc_chains(discs, gap=min_gap)
 
 
 def classify_discs(discs, radius, theta=0.0, walls=None, min_gap=0.0):

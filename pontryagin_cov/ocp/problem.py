@@ -340,12 +340,15 @@ class SliceProblem:
         return self.tf is not None
 
 
-def disc_chains(discs, touching=True):
+def disc_chains(discs, touching=True, gap=0.0):
     """Groups of discs that overlap or touch, transitively: lists of indices.
 
     Two discs belong to one chain when the distance of their centres is at
     most the sum of their radii (exact arithmetic on the given numbers, no
-    polygon). Chains are listed by their smallest index, members sorted.
+    polygon), or their radii and `gap`. Chains are listed by their smallest
+    index, members sorted. The one grouping of discs in the package: the
+    coverage half's (`classify_discs`' groups closer than ``min_gap``, the
+    chains a sweep line crosses in `pontryagin_cov.coverage.complete`) call it.
 
     Parameters
     ----------
@@ -353,7 +356,10 @@ def disc_chains(discs, touching=True):
         Anything with ``x``, ``y`` and ``r``.
     touching : bool
         Whether discs that only touch (distance equal to the sum of the
-        radii) belong to one chain; False: overlapping discs only.
+        radii and `gap`) belong to one chain; False: closer discs only.
+    gap : float
+        Largest gap between two discs of one chain (``>= 0``; 0: overlapping
+        or touching discs only).
     """
     n = len(discs)
     parent = list(range(n))
@@ -368,7 +374,7 @@ def disc_chains(discs, touching=True):
         for j in range(i + 1, n):
             a, b = discs[i], discs[j]
             d = math.hypot(a.x - b.x, a.y - b.y)
-            if d < a.r + b.r or (touching and d == a.r + b.r):
+            if d < a.r + b.r + gap or (touching and d == a.r + b.r + gap):
                 parent[find(i)] = find(j)
     chains = {}
     for i in range(n):
