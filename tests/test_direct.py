@@ -352,3 +352,21 @@ def test_more_contacts_than_segments_fall_back_to_one_full_interval(monkeypatch)
     res = direct.solve_direct(make_obstacle_slice(), n_nodes=40)
     assert res.segments == 1 and res.n_nodes == 40
     assert res.success and res.cost == pytest.approx(3.44362847, rel=1e-4)
+
+
+def test_with_fractions_keeps_the_transcription_but_the_mesh():
+    """`_polish_breaks` re-solves at fixed breaks through `with_fractions`: the same
+    nodes, check points, extra check points and touches, on the given segment durations."""
+    from pontryagin_cov.ocp.transcription import DirectTranscription
+
+    p = make_obstacle_slice()
+    c = p.constraints[-1]
+    tr = DirectTranscription(p, [8, 10], 3, [np.array([0.25]), np.array([-0.5, 0.5])],
+                             fractions=[0.5, 0.5], free_breaks=True, touches=[(1, c)])
+    fixed = tr.with_fractions([0.3, 0.9])
+    assert fixed.nodes == [8, 10] and fixed.check_points == 3
+    assert fixed.touches == tr.touches and not fixed.free_breaks
+    assert [e.tolist() for e in fixed.extra_tau] == [e.tolist() for e in tr.extra_tau]
+    assert 0.25 in tr.extra_tau[0] and {-0.5, 0.5} <= set(tr.extra_tau[1])
+    np.testing.assert_allclose(fixed.fractions, [0.25, 0.75], rtol=1e-15)
+    assert fixed.n_free == tr.n_free - 1  # one time (tf) in place of two durations

@@ -626,8 +626,7 @@ def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
 
     def solve_at(breaks):
         h = np.diff(np.concatenate([[0.0], breaks, [problem.tf]]))
-        fixed = DirectTranscription(problem, tr.nodes, opts.check_points, tr.extra_tau,
-                                    fractions=h / h.sum(), touches=tr.touches)
+        fixed = tr.with_fractions(h / h.sum())
         out = _solve_from(fixed, traj, traj.control, h, POLISH_TOL, opts.max_iter, opts.scaled)
         return (fixed, out[0]), int(out[0].nit)
 

@@ -63,6 +63,7 @@ class DirectTranscription:
     def __init__(self, problem, n_nodes, check_points, extra_tau=(), *, fractions=None,
                  free_breaks=False, touches=(), windows=None):
         self.problem = problem
+        self.check_points = int(check_points)
         nodes = [int(n_nodes)] if np.ndim(n_nodes) == 0 else [int(k) for k in n_nodes]
         K = self.K = len(nodes)
         self.nodes = nodes
@@ -82,6 +83,12 @@ class DirectTranscription:
         P_check = self._check_rows(self._extra_per_segment(extra_tau), int(check_points))
         self._keepout_masks()
         self._linear_rows(P_check, windows)
+
+    def with_fractions(self, fractions):
+        """The same transcription (nodes, check points, extra check points, touches)
+        on fixed segment durations, `fractions` of ``tf`` (no free breaks, no windows)."""
+        return DirectTranscription(self.problem, self.nodes, self.check_points, self.extra_tau,
+                                   fractions=fractions, touches=self.touches)
 
     def _layout(self):
         """The decision vector: X (4, M) state-major, U (2, n_ctrl), then h (K) or tf."""
