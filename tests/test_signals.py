@@ -185,11 +185,12 @@ def test_a_swallowed_sigint_still_ends_the_run_as_interrupted(monkeypatch, capsy
         return solve(*args, **kwargs)
 
     monkeypatch.setattr(indirect, "solve_indirect", swallowing_solve)
+    before = signal.getsignal(signal.SIGINT)
     code = cli.main(["slice", "--x0", "0", "0", "0", "0", "--xf", "10", "0", "0", "0"])
     out, err = capsys.readouterr()
     assert code == 130
     assert err == "pontryagin-cov slice: interrupted by SIGINT while solving\n"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_a_sigint_swallowed_before_solving_stops_at_the_next_stage(tmp_path, monkeypatch,
