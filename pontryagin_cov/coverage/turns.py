@@ -14,16 +14,24 @@ first piece's end, ``x2`` along the outward normal of the field edge it ends
 on, ``x1`` along that edge, pointing towards the next piece's start (the frame
 may be a reflection: the dynamics and the cost do not change under one). The
 headland of that edge is then the one-sided corridor ``x2 <= h``; an edge
-parallel to it bounds ``x2`` from below, and an edge perpendicular to it
-bounds ``x1``, so on a rectangle every edge is a constraint of the
-`SliceProblem`. An edge at another angle is not a constraint of the problem:
-the solution is measured against it, and a turn that leaves the headland
-there fails, saying so (``headland_excess``). The slice solver
+parallel to it bounds ``x2`` from below, an edge perpendicular to it bounds
+``x1``, and an edge at another angle is a half-plane of the `SliceProblem`
+(``halfplanes``), added where the solution would cross it (a slanted edge
+near a corner). The slice solver
 (`~pontryagin_cov.ocp.indirect.solve_indirect`) solves the exact extremal,
 multi-arc where a constraint is active: between two sweeps that end at speed
 ``v`` the turn touches the headland's edge and runs along it (a boundary arc
 of the second-order constraint ``x2 <= h``, enclosed by two touch points)
 when ``h`` is below the free turn's reach.
+
+On a field planned by cells (not convex, or with holes: `TurnRegion`) the
+region is the exterior grown by ``h``, out of the holes (width 0 there); a
+sweep may end on a cut between two cells, and its turn may use the next
+cell's free space. The frame's ``x2`` is then the end velocity's direction,
+and the turn is constrained by the half-planes of the boundary edges it would
+cross, each holding both of its ends (a convex part of the region); a turn
+that would need an edge whose half-plane does not hold both ends fails and
+says so.
 
 With ``h = 0`` a piece that ends on the field edge moving outwards has no
 feasible turn: the sweeps then end at rest (`plan_coverage` sets
@@ -37,9 +45,10 @@ import numpy as np
 from ..exceptions import CONSTRAINT_VIOLATED
 from ..ocp.problem import Circle, SliceProblem
 from ..ocp.results import SliceResult
+from ..ocp.verify import infeasible_result
 from .metrics import path_length
 
-__all__ = ["TurnFrame", "turn_problem", "solve_turn", "plan_turns", "optimal_turns",
+__all__ = ["TurnFrame", "TurnRegion", "turn_problem", "solve_turn", "plan_turns", "optimal_turns",
            "totals_of_turns", "headland_excess"]
 
 #: Accepted excess of a turn over the headland (a distance).
@@ -86,48 +95,219 @@ class TurnFrame:
 
 def _outward(field):
     """Outward unit normals (n, 2) of the field's edges and their first vertices (n, 2)."""
-    e = field.edges
+    return _ring_normals(np.asarray(field.vertices, dtype=float))
+
+
+def _ring_normals(ring):
+    """Unit normals to the right of each edge of a ring (n, 2), and its first vertices (n, 2):
+    outward for a counter-clockwise exterior, into the hole for a clockwise hole."""
+    e = np.roll(ring, -1, axis=0) - ring
     L = np.hypot(e[:, 0], e[:, 1])
-    return np.column_stack([e[:, 1] / L, -e[:, 0] / L]), np.asarray(field.vertices)
+    return np.column_stack([e[:, 1] / L, -e[:, 0] / L]), ring
 
 
-def headland_excess(field, headland, xy):
-    """How far the points ``xy`` go beyond the headland of width ``headland``: the
-    largest ``n_j . (p - v_j) - h`` over the edges (<= 0 inside; ``-inf`` for an
-    unbounded headland).
+class TurnRegion:
+    """Where a turn may go: the field grown by the headland, out of its holes.
+
+    Each boundary edge ``j`` (the exterior's, counter-clockwise, and each
+    hole's, clockwise) is the half-plane ``n_j . (p - v_j) <= h_j`` with its
+    normal ``n_j`` pointing out of the free region: ``h_j`` is the headland
+    width ``h`` on the exterior and 0 on a hole (a turn never enters a hole).
+    On a convex field without holes the region is the intersection of these
+    half-planes; otherwise it is the polygon ``exact`` (the exterior grown by
+    ``h`` with mitred corners, minus the holes), and a turn is constrained by
+    the half-planes of the edges it would cross, each containing both of the
+    turn's ends (a convex part of the region around the turn).
 
     Parameters
     ----------
     field : Field
     headland : float
+        Width ``h >= 0`` beyond the exterior's edges (``inf``: no headland there).
+    """
+
+    def __init__(self, field, headland):
+        self.field = field
+        self.headland = float(headland)
+        rings = [np.asarray(field.vertices, dtype=float)] + [np.asarray(h, dtype=float)
+                                                             for h in field.holes]
+        normals, points, widths, ends = [], [], [], []
+        for k, ring in enumerate(rings):
+            n, v = _ring_normals(ring)
+            keep = slice(None) if k or math.isfinite(headland) else slice(0, 0)
+            normals.append(n[keep])
+            points.append(v[keep])
+            ends.append(np.roll(ring, -1, axis=0)[keep])
+            widths.append(np.full(len(n[keep]), headland if k == 0 else 0.0))
+        self.normals = np.vstack(normals) if normals else np.zeros((0, 2))
+        self.points = np.vstack(points)
+        self.ends = np.vstack(ends)
+        self.widths = np.concatenate(widths)
+        self.convex = bool(field.convex)
+        self.exact = None
+        if not self.convex:
+            from shapely.geometry import Polygon
+
+            outer = Polygon(rings[0])
+            if math.isfinite(headland) and headland > 0:
+                outer = outer.buffer(headland, join_style="mitre", mitre_limit=1e6)
+            elif not math.isfinite(headland):
+                outer = None
+            holes = [Polygon(h) for h in rings[1:]]
+            if outer is None:
+                self.exact = ("holes", holes)
+            else:
+                for h in holes:
+                    outer = outer.difference(h)
+                self.exact = ("region", outer)
+
+    def __len__(self):
+        return len(self.widths)
+
+    def edge_excess(self, xy):
+        """``n_j . (p - v_j) - h_j`` maximised over the points, per edge (m,)."""
+        xy = np.asarray(xy, dtype=float).reshape(2, -1)
+        if not len(self):
+            return np.zeros(0)
+        return (np.max(self.normals @ xy - np.sum(self.normals * self.points, axis=1)[:, None],
+                       axis=1) - self.widths)
+
+    def excess(self, xy):
+        """How far the points go out of the region (<= 0 inside; ``-inf`` when unbounded)."""
+        xy = np.asarray(xy, dtype=float).reshape(2, -1)
+        if self.exact is None:
+            return float(np.max(self.edge_excess(xy))) if len(self) else -math.inf
+        import shapely
+
+        kind, geom = self.exact
+        if kind == "holes":
+            if not geom:
+                return -math.inf
+            inside = np.zeros(xy.shape[1], dtype=bool)
+            depth = np.zeros(xy.shape[1])
+            for h in geom:
+                isin = shapely.contains_xy(h, xy[0], xy[1])
+                d = shapely.distance(h.exterior, shapely.points(xy.T))
+                depth = np.where(isin, np.maximum(depth, d), depth)
+                inside |= isin
+            return float(np.max(depth)) if inside.any() else 0.0
+        pts = shapely.points(xy.T)
+        d = shapely.distance(geom.boundary, pts)
+        out = ~shapely.covers(geom, pts)
+        return float(np.max(np.where(out, d, -d)))
+
+    def contains_ends(self, j, xa, xb, tol=1e-12):
+        """Whether edge ``j``'s half-plane holds both end positions."""
+        c = float(self.normals[j] @ self.points[j]) + self.widths[j]
+        scale = max(1.0, float(np.max(np.abs(self.points))))
+        return all(float(self.normals[j] @ p[:2]) <= c + tol * scale for p in (xa, xb))
+
+    def crossed(self, xy, xa, xb):
+        """The edges whose half-planes a path ``xy`` (2, m) crosses where it leaves the region.
+
+        Convex: every edge with a positive excess. Otherwise each point out of
+        the region is laid to the edge nearest to it among those it lies
+        beyond, preferring edges whose half-plane holds both ends.
+        """
+        xy = np.asarray(xy, dtype=float).reshape(2, -1)
+        if not len(self):
+            return []
+        if self.exact is None:
+            return [int(j) for j in np.flatnonzero(self.edge_excess(xy) > 0.0)]
+        import shapely
+
+        kind, geom = self.exact
+        pts = shapely.points(xy.T)
+        if kind == "holes":
+            out = np.zeros(xy.shape[1], dtype=bool)
+            for h in geom:
+                out |= shapely.contains_xy(h, xy[0], xy[1])
+        else:
+            out = ~shapely.covers(geom, pts)
+        if not out.any():
+            return []
+        q = xy[:, out]
+        beyond = (self.normals @ q - np.sum(self.normals * self.points, axis=1)[:, None]
+                  - self.widths[:, None]) > 0.0            # (m, k)
+        dist = _segment_distance(self.points, self.ends, q)  # (m, k)
+        ok = np.array([self.contains_ends(j, xa, xb) for j in range(len(self))])
+        found = set()
+        for i in range(q.shape[1]):
+            cand = np.flatnonzero(beyond[:, i])
+            if not cand.size:
+                continue
+            good = cand[ok[cand]]
+            pool = good if good.size else cand
+            found.add(int(pool[np.argmin(dist[pool, i])]))
+        return sorted(found)
+
+
+def _segment_distance(a, b, q):
+    """Distances (m, k) from the points ``q`` (2, k) to the segments ``a[j] -> b[j]``."""
+    d = b - a                                               # (m, 2)
+    L2 = np.maximum(np.sum(d * d, axis=1), 1e-300)[:, None]
+    rel = q[None, :, :] - a[:, :, None]                     # (m, 2, k)
+    s = np.clip(np.einsum("mi,mik->mk", d, rel) / L2, 0.0, 1.0)
+    foot = a[:, :, None] + d[:, :, None] * s[:, None, :]
+    return np.hypot(q[None, 0] - foot[:, 0], q[None, 1] - foot[:, 1])
+
+
+def _region(field, headland):
+    """``field`` as a `TurnRegion` (a region is passed through)."""
+    return field if isinstance(field, TurnRegion) else TurnRegion(field, headland)
+
+
+def headland_excess(field, headland, xy):
+    """How far the points ``xy`` go beyond the headland of width ``headland``: on a convex
+    field the largest ``n_j . (p - v_j) - h`` over the edges (<= 0 inside; ``-inf`` for an
+    unbounded headland); otherwise the distance out of the `TurnRegion` (negative inside).
+
+    Parameters
+    ----------
+    field : Field or TurnRegion
+    headland : float
         Width ``h`` beyond the edges.
     xy : array_like, shape (2, m)
         Field points.
     """
-    if not math.isfinite(headland):
-        return -math.inf
-    n, v = _outward(field)
-    xy = np.asarray(xy, dtype=float).reshape(2, -1)
-    d = n @ xy - np.sum(n * v, axis=1)[:, None]
-    return float(np.max(d) - headland)
+    return _region(field, headland).excess(xy)
 
 
-def _edge_of(field, xa):
+def _edge_of(normals, points, xa):
     """The field edge a piece ends on: among the edges through its end point, the
     one its velocity leaves most steeply; else the nearest edge."""
-    n, v = _outward(field)
-    d = np.sum(n * (xa[:2] - v), axis=1)  # <= 0 inside
-    scale = max(float(np.ptp(field.vertices, axis=0).max()), 1.0)
+    d = np.sum(normals * (xa[:2] - points), axis=1)  # <= 0 inside
+    scale = max(float(np.ptp(points, axis=0).max()), 1.0)
     on = np.flatnonzero(np.abs(d) <= 1e-9 * scale)
     if on.size:
-        return int(on[np.argmax(n[on] @ xa[2:])])
+        return int(on[np.argmax(normals[on] @ xa[2:])])
     return int(np.argmax(d))
 
 
 def turn_frame(field, xa, xb):
-    """The `TurnFrame` of a turn from field state ``xa`` to ``xb`` (see the module notes)."""
-    n_all, _ = _outward(field)
-    n = n_all[_edge_of(field, xa)]
+    """The `TurnFrame` of a turn from field state ``xa`` to ``xb`` (see the module notes).
+
+    On a convex field ``x2`` is the outward normal of the edge the first piece
+    ends on. Elsewhere (a field planned by cells, where a sweep may end on a
+    cut between two cells) ``x2`` is the direction of the end velocity (at
+    rest: square to the chord ``xb - xa``); ``x1`` points towards ``xb``.
+    """
+    xa = np.asarray(xa, dtype=float)
+    xb = np.asarray(xb, dtype=float)
+    f = field.field if isinstance(field, TurnRegion) else field
+    if f.convex:
+        normals, points = _outward(f)
+        n = normals[_edge_of(normals, points, xa)]
+    else:
+        speed = float(np.hypot(*xa[2:]))
+        chord = xb[:2] - xa[:2]
+        if speed > 0:
+            n = xa[2:] / speed
+        elif np.any(chord):
+            c = chord / float(np.hypot(*chord))
+            n = np.array([-c[1], c[0]])
+        else:
+            n = np.array([0.0, 1.0])
     e = np.array([n[1], -n[0]])
     if float(e @ (xb[:2] - xa[:2])) < 0:
         e = -e
@@ -142,7 +322,8 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, 
     xa, xb : array_like, shape (4,)
         End state of one piece and start state of the next (field frame).
     w : float
-    field : Field
+    field : Field or TurnRegion
+        The region the turn may use (a `Field` is grown by ``headland``).
     obstacles : sequence of Circle
         The plan's discs (field frame).
     headland : float
@@ -150,37 +331,42 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, 
     discs : sequence of int, optional
         Which obstacles are constraints (default: all).
     edges : sequence of int, optional
-        Which field edges' headlands are constraints (default: all that the
-        frame can state).
+        Which boundary edges of the `TurnRegion` are constraints (default:
+        all). An edge parallel or perpendicular to the frame's axes is a
+        bound of ``x2`` (``corridor``) or ``x1`` (``x1_bounds``); one at
+        another angle is one of the problem's ``halfplanes``.
 
     Returns
     -------
     frame : TurnFrame
     problem : SliceProblem
     free_edges : list of int
-        Edges whose headland is not a constraint of ``problem`` (not among
-        ``edges``, or not parallel or perpendicular to the frame's axes):
+        Edges that are not constraints of ``problem`` (not among ``edges``):
         measured after the solve.
     """
     xa = np.asarray(xa, dtype=float)
     xb = np.asarray(xb, dtype=float)
-    frame = turn_frame(field, xa, xb)
+    region = _region(field, headland)
+    frame = turn_frame(region, xa, xb)
     bounds = {0: [None, None], 1: [None, None]}
+    halfplanes = []
     free_edges = []
-    if math.isfinite(headland):
-        n_all, v_all = _outward(field)
-        for j, (nj, vj) in enumerate(zip(n_all, v_all)):
-            m = frame.R.T @ nj            # the edge's normal in the turn frame
-            c = headland + float(nj @ (vj - frame.origin))   # m . q <= c
-            axis = int(np.argmax(np.abs(m)))
-            if abs(abs(m[axis]) - 1.0) > 1e-12 or (edges is not None and j not in edges):
-                free_edges.append(j)
-                continue
-            lo, hi = bounds[axis]
-            if m[axis] > 0:
-                bounds[axis][1] = c if hi is None else min(hi, c)
-            else:
-                bounds[axis][0] = -c if lo is None else max(lo, -c)
+    for j in range(len(region)):
+        nj, vj, hj = region.normals[j], region.points[j], region.widths[j]
+        if edges is not None and j not in edges:
+            free_edges.append(j)
+            continue
+        m = frame.R.T @ nj            # the edge's normal in the turn frame
+        c = hj + float(nj @ (vj - frame.origin))   # m . q <= c
+        axis = int(np.argmax(np.abs(m)))
+        if abs(abs(m[axis]) - 1.0) > 1e-12:
+            halfplanes.append((-float(m[0]), -float(m[1]), -c))
+            continue
+        lo, hi = bounds[axis]
+        if m[axis] > 0:
+            bounds[axis][1] = c if hi is None else min(hi, c)
+        else:
+            bounds[axis][0] = -c if lo is None else max(lo, -c)
     circles = []
     for i in (range(len(obstacles)) if discs is None else discs):
         ob = obstacles[i]
@@ -192,7 +378,7 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, 
 
     problem = SliceProblem(frame.state_to_local(xa)[:, 0], frame.state_to_local(xb)[:, 0], w,
                            corridor=pair(bounds[1]), x1_bounds=pair(bounds[0]),
-                           obstacles=circles)
+                           obstacles=circles, halfplanes=halfplanes)
     return frame, problem, free_edges
 
 
@@ -216,27 +402,27 @@ def _near_discs(field, obstacles, xa, xb, w):
     return out
 
 
-def _near_edges(field, headland, xa, xb, w):
-    """The field edges whose headland the free turn comes near (within the larger of
-    its chord and its reach): the edges a turn is first solved with (`solve_turn`
-    adds any other edge the solution crosses)."""
+def _near_edges(region, xa, xb, w):
+    """The boundary edges whose half-plane the free turn comes near (within the larger
+    of its chord and its reach): the edges a turn is first solved with (`solve_turn`
+    adds any other edge the solution crosses). Off a convex field only the edges
+    whose half-plane holds both ends, and whose segment the free turn comes near."""
     from ..ocp.guess import FreeExtremal
 
-    if not math.isfinite(headland):
+    if not len(region):
         return []
     free = FreeExtremal(xa, xb, w)
     xy = np.column_stack([free(np.linspace(0.0, free.tf, 201))[:2], xa[:2], xb[:2]])
     chord = float(np.hypot(*(xb[:2] - xa[:2])))
     reach = float(np.max(np.hypot(xy[0] - xa[0], xy[1] - xa[1])))
-    n, v = _outward(field)
-    d = n @ xy - np.sum(n * v, axis=1)[:, None] - headland   # <= 0 inside the headland
-    return [int(j) for j in np.flatnonzero(np.max(d, axis=1) > -max(chord, reach, 1e-3))]
-
-
-def _edge_excess(field, headland, xy):
-    """``n_j . (p - v_j) - h`` maximised over the points, per edge (n,)."""
-    n, v = _outward(field)
-    return np.max(n @ xy - np.sum(n * v, axis=1)[:, None], axis=1) - headland
+    margin = max(chord, reach, 1e-3)
+    d = region.edge_excess(xy)   # <= 0 inside the headland
+    near = np.flatnonzero(d > -margin)
+    if region.convex:
+        return [int(j) for j in near]
+    dist = _segment_distance(region.points, region.ends, xy).min(axis=1)
+    return [int(j) for j in near
+            if dist[j] < margin + region.widths[j] and region.contains_ends(j, xa, xb)]
 
 
 def _same_problem(a, b, tol=1e-12):
@@ -252,7 +438,9 @@ def _same_problem(a, b, tol=1e-12):
             and close(a.corridor, b.corridor) and close(a.x1_bounds, b.x1_bounds)
             and len(a.obstacles) == len(b.obstacles)
             and all(close((p.x, p.y, p.r), (q.x, q.y, q.r))
-                    for p, q in zip(a.obstacles, b.obstacles)))
+                    for p, q in zip(a.obstacles, b.obstacles))
+            and len(a.halfplanes) == len(b.halfplanes)
+            and all(close(p, q) for p, q in zip(a.halfplanes, b.halfplanes)))
 
 
 def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, options=None,
@@ -278,24 +466,42 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
     SliceResult
         In the turn's frame, with ``frame`` (`TurnFrame`), ``problem``,
         ``headland``, ``free_edges``, ``headland_excess`` (how far the path
-        goes beyond the headland, <= 0 inside), ``discs`` (the obstacles
-        that were constraints) and ``edges`` (the field edges whose headland
-        was). The first solve takes the discs and the edges the free turn
-        comes near; a solution that enters another disc, or crosses the
-        headland of another edge the frame can state, is solved again with it
-        (at most three times); one that leaves the headland at an edge the
-        frame cannot state fails with status 2 (`CONSTRAINT_VIOLATED`).
+        goes out of the region, <= 0 inside), ``discs`` (the obstacles that
+        were constraints) and ``edges`` (the boundary edges whose half-planes
+        were). The first solve takes the discs and the edges the free turn
+        comes near; a solution that enters another disc, or leaves the region
+        across another edge, is solved again with it (at most four times); a
+        solution still out of the region then fails with status 2
+        (`CONSTRAINT_VIOLATED`), and so does a turn whose region needs an
+        edge whose half-plane does not hold both ends (off a convex field).
     """
     from ..ocp.indirect import solve_indirect  # SymPy only when a turn is solved
 
     xa = np.asarray(xa, dtype=float)
     xb = np.asarray(xb, dtype=float)
+    region = _region(field, headland)
     options = dict(options or {})
     discs = _near_discs(field, obstacles, xa, xb, w)
-    edges = _near_edges(field, headland, xa, xb, w)
-    for _ in range(4):
-        frame, problem, free_edges = turn_problem(xa, xb, w, field, obstacles, headland, discs,
-                                                  edges)
+    edges = _near_edges(region, xa, xb, w)
+    if region.convex:
+        # an edge at another angle than the frame's axes is a half-plane of its own,
+        # added only where the solution crosses it: a turn away from the corners
+        # stays one problem with its neighbours' (`plan_turns` reuses it)
+        m = np.abs(region.normals @ turn_frame(region, xa, xb).R)
+        edges = [j for j in edges if abs(float(m[j].max()) - 1.0) <= 1e-12]
+    unposed = []
+    for _ in range(5):
+        try:
+            frame, problem, free_edges = turn_problem(xa, xb, w, region, obstacles, headland,
+                                                      discs, edges)
+        except ValueError as exc:   # an end on a constraint's boundary, moving out of it
+            res = infeasible_result(f"the turn is not posed: {exc}", method="none", sol=None,
+                                    niter=0, n_nodes=0, continuation_steps=0, arcs=[],
+                                    solve_time=0.0)
+            res.update(status=CONSTRAINT_VIOLATED, success=False, frame=turn_frame(region, xa, xb),
+                       headland=float(headland), free_edges=[], discs=list(discs),
+                       edges=list(edges), headland_excess=math.nan, reused=False, problem=None)
+            return res
         same = next((r for r in solved or () if _same_problem(r["problem"], problem)), None)
         if same is not None:
             res = SliceResult(same)   # the same problem's solution, its own record
@@ -313,8 +519,9 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         xy = frame.to_field(res.sol(_dense(res))[:2])
         missing = [i for i in range(len(obstacles)) if i not in discs and float(
             np.min(np.hypot(xy[0] - obstacles[i].x, xy[1] - obstacles[i].y))) < obstacles[i].r]
-        stateable = set(free_edges) - set(_unstateable(field, frame))
-        crossed = [j for j in stateable if _edge_excess(field, headland, xy)[j] > 0.0]
+        crossed = [j for j in region.crossed(xy, xa, xb) if j not in edges]
+        unposed = [j for j in crossed if not region.contains_ends(j, xa, xb)]
+        crossed = [j for j in crossed if j not in unposed]
         if not missing and not crossed:
             break
         discs = sorted(discs + missing)
@@ -325,23 +532,17 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
     res["free_edges"] = free_edges
     res["discs"] = list(discs)
     res["edges"] = list(edges)
-    excess = (headland_excess(field, headland, frame.to_field(res.sol(_dense(res))[:2]))
+    excess = (region.excess(frame.to_field(res.sol(_dense(res))[:2]))
               if res.get("sol") is not None and np.isfinite(res.tf) and res.tf > 0
               else math.nan)
     res["headland_excess"] = excess
     if res.success and excess > HEADLAND_TOL:
         res["success"] = False
         res["status"] = CONSTRAINT_VIOLATED
-        res["message"] = (f"the turn leaves the headland by {excess:.3g} at a field edge "
-                          f"{free_edges} that is not a constraint of its frame")
+        why = (f"across the edges {unposed}, whose half-planes do not hold both of its ends"
+               if unposed else f"with the edges {edges} as constraints")
+        res["message"] = f"the turn leaves its region by {excess:.3g} {why}"
     return res
-
-
-def _unstateable(field, frame):
-    """The edges whose normal is neither axis of the frame (no constraint of its problem)."""
-    n_all, _ = _outward(field)
-    m = np.abs(n_all @ frame.R)           # rows: |normal . e1|, |normal . e2|
-    return [j for j in range(len(n_all)) if abs(float(m[j].max()) - 1.0) > 1e-12]
 
 
 def _dense(res, n=2001):
@@ -378,8 +579,9 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
         passed on).
     """
     out, seed, solved = [], None, []
+    region = _region(field, headland)
     for after, before, xa, xb in ends:
-        res = solve_turn(xa, xb, w, field, obstacles, headland, guess=seed, options=options,
+        res = solve_turn(xa, xb, w, region, obstacles, headland, guess=seed, options=options,
                          solved=solved)
         res["after"], res["before"] = tuple(after), tuple(before)
         if res.success and not res["reused"]:
@@ -390,7 +592,7 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
 
 
 def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples=101,
-                  options=None):
+                  options=None, skip=()):
     """The turns between consecutive solved sweeps, and their paths.
 
     Parameters
@@ -405,17 +607,23 @@ def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples
     n_samples : int
         Points of each turn path.
     options : dict, optional
+    skip : collection of int
+        Sweeps after which no turn is made (the last sweep of a cell, where a
+        transfer to the next cell follows).
 
     Returns
     -------
     turns : list of SliceResult
-        One per pair of consecutive feasible sweeps (see `plan_turns`).
+        One per pair of consecutive feasible sweeps (see `plan_turns`), none
+        after a sweep in ``skip``.
     paths : list of ndarray, shape (2, m)
         The turn paths; a straight segment where a turn failed.
     """
     live = [sl for sl in geometry if sl.problem is not None]
     ends = []
     for a, b in zip(live[:-1], live[1:]):
+        if a.index in skip:
+            continue
         xa = a.frame.state_to_field(a.problem.xf)[:, 0]
         xb = b.frame.state_to_field(b.problem.x0)[:, 0]
         ends.append((("sweep", a.index), ("sweep", b.index), xa, xb))

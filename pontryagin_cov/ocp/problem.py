@@ -10,13 +10,14 @@ subject to the double integrator ``x1' = x3, x2' = x4, x3' = u1, x4' = u2``,
 fixed end states ``x(0) = x0``, ``x(tf) = xf``, a free ``tf`` (or a fixed
 one, ``SliceProblem(..., tf=T)``), and the state
 constraints ``g_i(x1, x2) >= 0``: a corridor ``lo <= x2 <= hi``, optional
-bounds ``x1_lo <= x1 <= x1_hi`` and circular keep-out regions.
+bounds ``x1_lo <= x1 <= x1_hi``, optional half-planes ``n1 x1 + n2 x2 >= c`` at
+any angle, and circular keep-out regions.
 
 Every state constraint is one of two kinds, each written ``g >= 0`` in length
 units so that penalties and multipliers of different constraints compare:
 
-* a half-plane ``g = n1 x1 + n2 x2 - c`` with ``|n| = 1`` (corridor edges and
-  x1 bounds);
+* a half-plane ``g = n1 x1 + n2 x2 - c`` with ``|n| = 1`` (corridor edges,
+  x1 bounds and the ``halfplanes`` of a problem);
 * a circle ``g = ((x1 - a)^2 + (x2 - b)^2 - rho^2) / (2 rho)``, which equals the
   signed distance to the circle to first order at its boundary.
 
@@ -164,6 +165,22 @@ def _final_time(value):
     return value
 
 
+def _halfplanes(value):
+    """``halfplanes`` checked: a list or tuple of ``(n1, n2, c)``, ``n`` scaled to unit length."""
+    if not isinstance(value, (list, tuple)):
+        raise TypeError(f"`halfplanes` must be a list or tuple of (n1, n2, c), got "
+                        f"{type(value).__name__}.")
+    out = []
+    for i, hp in enumerate(value):
+        n1, n2, c = (float(v) for v in reals(f"halfplanes[{i}]", hp, shape=(3,)))
+        norm = math.hypot(n1, n2)
+        if not norm > 0:
+            raise ValueError(f"`halfplanes[{i}]` must have a nonzero normal (n1, n2), got "
+                             f"({n1}, {n2}).")
+        out.append((n1 / norm, n2 / norm, c / norm))
+    return tuple(out)
+
+
 def _interval(name, value, one_sided=False):
     """A pair (lo, hi) with lo < hi; with ``one_sided``, either end may be open.
 
@@ -206,6 +223,10 @@ class SliceProblem:
         Keep-out discs.
     x1_bounds : (float, float), optional
         Bounds ``(lo, hi)`` on ``x1``; one side may be open, as for ``corridor``.
+    halfplanes : sequence of (float, float, float), optional
+        Further half-planes ``n1 x1 + n2 x2 >= c``, each ``(n1, n2, c)`` with
+        ``n != 0`` (scaled to ``|n| = 1``): constraints at any angle (the
+        headland of a slanted field edge, the side of a hole, seen from a turn).
     tf : float, optional
         A fixed final time, ``> 0`` and finite. Default None: ``tf`` is free
         and optimised (the condition ``H(tf) = 0``); a fixed ``tf`` replaces
@@ -223,7 +244,8 @@ class SliceProblem:
         ``MAX_MAGNITUDE`` (1e6, `pontryagin_cov._checks`).
     """
 
-    def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None, tf=None):
+    def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None, tf=None,
+                 halfplanes=()):
         self.x0 = _state("x0", x0)
         self.tf = None if tf is None else _final_time(tf)
         self.xf = _state("xf", xf)
@@ -241,6 +263,7 @@ class SliceProblem:
                     f"`obstacles[{i}]` must be a Circle, got {type(ob).__name__}."
                 )
         self.obstacles = obstacles
+        self.halfplanes = _halfplanes(halfplanes)
         self.constraints = self._build_constraints()
         for name, x, sign in (("x0", self.x0, 1.0), ("xf", self.xf, -1.0)):
             for c in self.constraints:
@@ -277,6 +300,8 @@ class SliceProblem:
                 cons.append(Constraint("halfplane", (n[0], n[1], lo), f"{name} lo"))
             if hi is not None:
                 cons.append(Constraint("halfplane", (-n[0], -n[1], -hi), f"{name} hi"))
+        for i, hp in enumerate(self.halfplanes):
+            cons.append(Constraint("halfplane", hp, f"half-plane {i}"))
         for i, ob in enumerate(self.obstacles):
             cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
         return tuple(cons)
@@ -331,7 +356,7 @@ class SliceProblem:
         return (
             f"SliceProblem(x0={self.x0.tolist()}, xf={self.xf.tolist()}, w={self.w}, "
             f"corridor={self.corridor}, obstacles={list(self.obstacles)}, "
-            f"x1_bounds={self.x1_bounds}, tf={self.tf})"
+            f"x1_bounds={self.x1_bounds}, halfplanes={list(self.halfplanes)}, tf={self.tf})"
         )
 
     @property

@@ -1,0 +1,97 @@
+"""Turns in general regions: half-planes at any angle (slanted edges), fields by cells."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import pontryagin_cov as pc
+from pontryagin_cov.coverage.turns import headland_excess, solve_turn
+from pontryagin_cov.ocp.direct import solve_direct
+from pontryagin_cov.ocp.indirect import solve_indirect
+
+R = 0.125
+
+
+def _rotated(problem, phi):
+    """``problem`` (corridor ``x2 <= hi`` only) turned by ``phi``: its corridor a half-plane."""
+    c, s = math.cos(phi), math.sin(phi)
+    Q = np.array([[c, -s], [s, c]])
+
+    def state(x):
+        return np.concatenate([Q @ x[:2], Q @ x[2:]])
+    hi = problem.corridor[1]
+    n = Q @ np.array([0.0, -1.0])          # -x2 >= -hi, turned
+    return pc.SliceProblem(state(problem.x0), state(problem.xf), problem.w,
+                           halfplanes=[(n[0], n[1], -hi)])
+
+
+def test_a_half_plane_at_an_angle_is_the_turned_corridor():
+    """The headland-r turn (a boundary arc on x2 <= r) stated turned by 0.7 rad, its
+    edge then a half-plane at that angle: the same extremal (rotation invariance),
+    J and tf to 1e-9, its contacts on the half-plane."""
+    base = pc.SliceProblem([0.0, 0.0, 0.0, 1.0], [2 * R, 0.0, 0.0, -1.0], 0.5,
+                           corridor=(None, R))
+    a = solve_indirect(base)
+    b = solve_indirect(_rotated(base, 0.7))
+    assert a.success and b.success
+    assert b.cost == pytest.approx(a.cost, abs=1e-9)
+    assert b.tf == pytest.approx(a.tf, abs=1e-9)
+    assert [x.kind for x in b.arcs] == [x.kind for x in a.arcs]
+    assert len([x for x in b.arcs if x.kind != "free"]) >= 1
+    assert {x.constraint for x in b.arcs if x.kind != "free"} == {"half-plane 0"}
+
+
+@pytest.mark.parametrize("bad, match", [
+    ([(0.0, 0.0, 1.0)], r"halfplanes\[0\]"),
+    ([(1.0, 2.0)], r"halfplanes\[0\]"),
+    ((1.0, 0.0, 1.0), r"halfplanes\[0\]"),
+    ("x", "halfplanes"),
+])
+def test_bad_halfplanes_are_refused(bad, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        pc.SliceProblem([0, 0, 1, 0], [1, 0, 1, 0], 0.5, halfplanes=bad)
+
+
+def test_an_end_outside_a_half_plane_is_refused():
+    with pytest.raises(ValueError, match="half-plane 0"):
+        pc.SliceProblem([0, 0, 1, 0], [1, 0, 1, 0], 0.5, halfplanes=[(1.0, 1.0, 0.5)])
+
+
+#: Random convex field 0 of benchmarks/bench_complete.py (12 uniform points, seed 7).
+SLANTED = pc.Field([[0.052653045655747244, 8.212284183827663],
+                    [2.1530869823559895, 1.6021203385784455],
+                    [6.125396042730308, 0.43942007961383367],
+                    [7.756856902451935, 2.2520718999059186],
+                    [9.955002834343926, 7.92661919213753],
+                    [6.221792294411626, 9.889601476818848]])
+
+
+def test_a_turn_at_a_slanted_corner_touches_both_edges_and_agrees_with_direct():
+    """The turn after sweep 7 of that field's default plan ends near the corner of two
+    edges at 21 degrees: its own edge's headland is the corridor of its frame, the
+    other's a half-plane (before, it left the headland there by 0.108 and failed).
+    It touches both, stays in the headland to 1e-9, and a cold direct solve of the
+    same problem gives the same J (1e-8) and tf (1e-5)."""
+    xa = np.array([2.487197785501648, 1.393303808004866, -0.9649690162131637,
+                   -0.2623638651731588])
+    xb = np.array([2.159863797956167, 1.5633811753270621, 0.9649690162131636,
+                   0.26236386517315896])
+    res = solve_turn(xa, xb, 0.5, SLANTED, (), headland=2 * R)
+    assert res.success, res.message
+    assert len(res.problem.halfplanes) == 1
+    touched = {a.constraint for a in res.arcs if a.kind != "free"}
+    assert touched == {"corridor hi", "half-plane 0"}
+    t = np.linspace(0.0, res.tf, 4001)
+    xy = res.frame.to_field(res.sol(t)[:2])
+    assert headland_excess(SLANTED, 2 * R, xy) <= 1e-9
+    assert headland_excess(SLANTED, 2 * R, xy) >= -1e-6       # it reaches the headland
+    direct = solve_direct(res.problem, n_nodes=10)
+    assert direct.success
+    assert direct.cost == pytest.approx(res.cost, rel=1e-8)
+    assert direct.tf == pytest.approx(res.tf, abs=1e-5)
+    # the ends are the pieces' states (in the field frame)
+    ends = res.frame.state_to_field(res.sol(np.array([0.0, res.tf]))[:4])
+    assert np.max(np.abs(ends[:, 0] - xa)) <= 1e-9
+    assert np.max(np.abs(ends[:, 1] - xb)) <= 1e-9
