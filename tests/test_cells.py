@@ -114,21 +114,93 @@ def _check_plan(plan, least=0.99):
     assert all(tr.success for tr in plan.transfers.values())
     tot = plan.totals()
     assert tot["time"] == pytest.approx(tot["sweep_time"] + tot["transfer_time"]
-                                        + tot["repair_time"], rel=1e-12)
+                                        + tot["turn_time"] + tot["repair_time"], rel=1e-12)
     assert tot["sweep_time"] == pytest.approx(sum(r.tf for r in plan.slices if r.success))
     assert tot["transfer_time"] == pytest.approx(sum(t.tf for t in plan.transfers.values()))
+    assert tot["turn_time"] == pytest.approx(sum(t.tf for t in plan.turns))
     assert tot["repair_time"] == pytest.approx(sum(s.result.tf for s in plan.repairs.segments))
-    tr = plan.trajectory()
+    tr = plan.trajectory(dt=0.05)
     assert (tr.kind == "transfer").any() == bool(plan.transfers)
     assert (tr.kind == "repair").any() == bool(plan.repairs.segments)
     # the state is continuous where a transfer or the repair tour begins or ends (at
-    # rest) and between their legs
+    # rest), between their legs, and at every turn: one executable trajectory
     kinds = [p[0] for p in _pieces(plan)]
     near = [a in ("transfer", "repair") or b in ("transfer", "repair")
             for a, b in zip(kinds[:-1], kinds[1:])]
     assert sum(near) >= 2 * len(plan.transfers) + len(plan.repairs.segments)
-    assert np.all(tr.jumps[near] <= 1e-9)
+    assert np.all(tr.jumps <= 1e-9) and tr.executable
+    assert "connector" not in kinds
+    _check_turns_and_transfers(plan, tr)
     return m
+
+
+def _check_turns_and_transfers(plan, tr):
+    """Every turn inside its region (the exterior grown by the headland, out of holes
+    and discs); each transfer's legs start and end on the sweeps' states (position
+    and velocity); the states rebuilt from the controls alone, piece by piece."""
+    from pontryagin_cov.coverage.turns import TurnRegion
+
+    region = TurnRegion(plan.field, plan.headland)
+    n_cell_pairs = sum(max(len([k for k in c["sweeps"] if plan.slices[k].success]) - 1, 0)
+                       for c in plan.cells)
+    assert len(plan.turns) == n_cell_pairs
+    for res in plan.turns:
+        assert res.success, res.message
+        xy = res.frame.to_field(res.sol(np.linspace(0.0, res.tf, 2001))[:2])
+        assert region.excess(xy) <= 1e-9
+        for ob in plan.obstacles:
+            assert np.min(np.hypot(xy[0] - ob.x, xy[1] - ob.y)) >= ob.r - 1e-7
+    for k, t in plan.transfers.items():
+        a = plan.geometry[t.from_sweep]
+        b = plan.geometry[t.to_sweep]
+        ra, rb = plan.slices[t.from_sweep], plan.slices[t.to_sweep]
+        end = a.frame.state_to_field(ra.sol(np.array([ra.tf]))[:4])[:, 0]
+        start = b.frame.state_to_field(rb.sol(np.array([0.0]))[:4])[:, 0]
+        legs = [leg["frame"].state_to_field(leg["result"].sol(np.array([0.0, leg["result"].tf]))[:4])
+                for leg in t.legs]
+        assert np.max(np.abs(legs[0][:, 0] - end)) <= 1e-9
+        assert np.max(np.abs(legs[-1][:, 1] - start)) <= 1e-9
+        for p, q in zip(legs[:-1], legs[1:]):
+            assert np.max(np.abs(p[:, 1] - q[:, 0])) <= 1e-9
+    # a sweep end on a hole or a disc is at rest (no room to turn beyond it), one on
+    # the exterior or a cut keeps the boundary speed (inside a cell)
+    from shapely.geometry import LinearRing, Point
+    walls = [LinearRing(h) for h in plan.field.holes] + [
+        Point(o.x, o.y).buffer(o.r, quad_segs=64).exterior for o in plan.obstacles]
+    at_wall = 0
+    for c in plan.cells:
+        for i, k in enumerate(c["sweeps"]):
+            sl = plan.geometry[k]
+            if sl.problem is None:
+                continue
+            for p, x, inner in ((sl.start, sl.problem.x0, i > 0),
+                                (sl.end, sl.problem.xf, i + 1 < len(c["sweeps"]))):
+                if min((wl.distance(Point(*p)) for wl in walls), default=1.0) < 0.1 * plan.radius:
+                    assert np.hypot(*x[2:]) == 0.0
+                    at_wall += 1
+                elif inner and sl.length > 4 * plan.radius:
+                    assert np.hypot(*x[2:]) == plan.boundary_speed
+    if plan.field.holes:
+        assert at_wall > 0
+    X = np.vstack([tr.x, tr.y, tr.vx, tr.vy])
+    U = np.vstack([tr.ux, tr.uy])
+    for _, _, t0, t1 in tr.pieces:
+        i = np.flatnonzero((tr.t >= t0) & (tr.t <= t1))
+        i = i[1:] if tr.t[i[0]] == tr.t[i[0] + 1] else i     # the right limit at a break
+        i = i[:-1] if tr.t[i[-1]] == tr.t[i[-2]] else i
+        assert _reintegrated(tr.t[i], X[:, i], U[:, i]) <= 1e-9
+
+
+def _reintegrated(t, X, U):
+    """The largest error of the states rebuilt from the first one and the controls
+    alone (the control is linear between samples: `tests/test_trajectory.py`)."""
+    x = X[:, 0].copy()
+    worst = 0.0
+    for i, h in enumerate(np.diff(t)):
+        x = np.concatenate([x[:2] + h * x[2:] + h * h * (2 * U[:, i] + U[:, i + 1]) / 6,
+                            x[2:] + h * (U[:, i] + U[:, i + 1]) / 2])
+        worst = max(worst, float(np.max(np.abs(x - X[:, i + 1]))))
+    return worst
 
 
 @pytest.mark.parametrize("vertices, holes, discs, cells", [

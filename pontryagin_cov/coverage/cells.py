@@ -93,7 +93,7 @@ def _offsets(b_min, b_max, r, tol=1e-9):
 
 def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=False,
                 first_forward=True, start_rest=True, end_rest=True, x1_bounds=True,
-                first_index=0, outer=None):
+                first_index=0, outer=None, walls=None):
     """The sweeps of one cell as `SweepSlice`s with their problems (infeasible ones marked).
 
     Parameters
@@ -120,6 +120,11 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
         The field's extent ``(b_min, b_max)`` across sweeps of direction `theta`:
         where discs wall off a sweep's corridor clipped to the cell, it is
         widened to ``+-2 r`` and then ``+-4 r`` clipped to this.
+    walls : shapely geometry, optional
+        The field's holes and its discs (with optimal turns): a sweep end on
+        one of them is at rest (a turn there has no room beyond the end, as
+        with a headland of width 0); an end on the field's exterior or on a cut
+        between cells keeps ``boundary_speed``. None: every end keeps it.
 
     Returns
     -------
@@ -138,6 +143,8 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
     inset = (_END_INSET * max(1.0, float(np.ptp(ab[0]))) + 1e-3 * r
              + 2e-4 * max([ob.r for ob in obstacles], default=0.0))
     v = float(boundary_speed)
+    # how near a wall an end lies: its inset along the sweep, or a disc's DISC_INSET
+    wall_tol = 4.0 * inset + 1.5 * DISC_INSET * r
     out = []
     for k, bk in enumerate(offsets):
         hit = _clip_line(ab, bk)
@@ -182,8 +189,8 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
             _check_exact(sl, local, obstacles, w)
             if sl.reason != "walled off":
                 break
-        v0 = 0.0 if (start_rest and not out) else v
-        vf = v
+        v0 = 0.0 if (start_rest and not out) or _on_wall(walls, start, wall_tol) else v
+        vf = 0.0 if _on_wall(walls, end, wall_tol) else v
         sl.problem = None
         if sl.infeasible is None:
             sl.problem = (v0, vf, local, x1_bounds)
@@ -244,7 +251,7 @@ class CellLayout:
 
 
 def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bounds=True,
-                 start=None, max_slices=None, min_gap=0.0):
+                 start=None, max_slices=None, min_gap=0.0, rest_at_walls=False):
     """Steps 1-3 of the module notes: cells, order, sweeps (no solve).
 
     Parameters
@@ -263,6 +270,9 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     min_gap : float
         Narrowest passage beside a disc group that keeps it small
         (`~pontryagin_cov.coverage.decomposition.classify_discs`).
+    rest_at_walls : bool
+        Sweeps that end on a hole or a disc end there at rest (``walls`` of
+        `cell_sweeps`; the plan's turns are optimal).
 
     Returns
     -------
@@ -287,6 +297,7 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     order = [i for i in route.order if i not in route.unreachable]
     pocket_cells = [i for i in range(len(dec.cells)) if i not in order]
     pieces = _walk_pieces(route)
+    walls = _walls(field, obstacles) if rest_at_walls else None
     cells, geometry, walks, last_pos = [], [], [], None
     here = None if start is None else np.asarray(start, float)
     for pos, ci in enumerate(order):
@@ -299,7 +310,7 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
                                      boundary_speed=boundary_speed, from_top=from_top,
                                      first_forward=forward, x1_bounds=x1_bounds,
                                      first_index=len(geometry),
-                                     outer=_extent(field, cd.theta))
+                                     outer=_extent(field, cd.theta), walls=walls)
                 if not sweeps:
                     continue
                 cost = 0.0 if here is None else float(np.hypot(*(sweeps[0].start - here)))
@@ -334,6 +345,15 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     return CellLayout(free=fs, decomposition=dec, order=route, coverable=cov, cells=cells,
                       geometry=geometry, pocket_cells=pocket_cells, walks=walks,
                       pockets=pockets)
+
+
+def _on_wall(walls, p, tol):
+    """Whether the point ``p`` lies within ``tol`` of ``walls`` (holes and discs)."""
+    if walls is None or walls.is_empty:
+        return False
+    from shapely.geometry import Point
+
+    return bool(walls.distance(Point(float(p[0]), float(p[1]))) <= tol)
 
 
 def _runs_up(length, v0, vf, w):
@@ -372,6 +392,16 @@ def _check_exact(sl, local, obstacles, w):
         sl.infeasible = (f"slice {sl.index}: the obstacles {list(blockers)} span its corridor "
                          f"x2 in [{sl.corridor[0]:.6g}, {sl.corridor[1]:.6g}]: no passage")
         sl.blocking, sl.reason = blockers, "walled off"
+
+
+def _walls(field, obstacles):
+    """The field's holes and its discs (true circles' polygons) as one shapely geometry."""
+    import shapely
+    from shapely.geometry import LinearRing, Point
+
+    parts = [LinearRing(np.asarray(h)) for h in field.holes]
+    parts += [Point(o.x, o.y).buffer(o.r, quad_segs=64).exterior for o in obstacles]
+    return shapely.union_all(parts) if parts else None
 
 
 def _extent(field, theta):

@@ -195,7 +195,8 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
                      warm_start=warm_start, solver_options=solver_options, progress=progress,
                      x1_bounds=x1_bounds, include_connectors=include_connectors,
                      compare=compare, max_slices=max_slices, max_obstacles=max_obstacles,
-                     repair_floor=repair_floor, repair_budget=repair_budget, wall0=wall0)
+                     repair_floor=repair_floor, repair_budget=repair_budget, wall0=wall0,
+                     turns=turns, headland=headland)
     mode = _resolve_mode(mode, preset)
     obstacles = as_obstacles(obstacles)
     staged = _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns_given,
@@ -263,13 +264,15 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     return plan
 
 
-def _turns(geometry, w, field, obstacles, headland):
-    """Stage 3: the optimal turns, their paths and their totals (solve time included)."""
+def _turns(geometry, w, field, obstacles, headland, cell_of=None):
+    """Stage 3: the optimal turns, their paths and their totals (solve time included);
+    with ``cell_of`` (sweep index -> cell), only between sweeps of one cell."""
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         # the planner reports failed turns itself, once (`_turns_message`)
         warnings.simplefilter("ignore", PontryaginCovWarning)
-        turn_results, paths = optimal_turns(geometry, w, field, obstacles, headland)
+        turn_results, paths = optimal_turns(geometry, w, field, obstacles, headland,
+                                            cell_of=cell_of)
     totals = totals_of_turns(turn_results, paths)
     totals["solve_time"] = time.perf_counter() - t0
     for res in turn_results:
@@ -341,7 +344,7 @@ def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, c
         th = msa.theta if msa is not None else float(theta)
         walled = [sl.index for sl in geometry if sl.problem is None]
         _, blocking = needs_cells(field, radius, obstacles, th)
-        if (walled or blocking) and preset is None and turns in (None, "straight"):
+        if (walled or blocking) and preset is None:
             # discs the corridor cannot absorb: plan by cells
             logger.info("discs %s are wider than the corridor (sweeps %s walled off): the "
                         "field is planned by cells", list(blocking), walled)
@@ -398,10 +401,6 @@ def _by_cells(field, radius, obstacles, mode, theta, turns, preset, max_slices, 
         raise ValueError(
             "`field` is not convex or has holes: only mode='complete' (the default, without "
             "a preset) covers it, by cells.")
-    if turns == "optimal":
-        raise ValueError("`turns`='optimal' is not yet built for a field planned by cells "
-                         "(not convex, or with holes): inside a cell the sweeps are joined by "
-                         "straight connectors; leave `turns` out or pass 'straight'.")
     msa = None
     if theta is None:
         msa = msa_direction(field, obstacles)
@@ -414,15 +413,17 @@ def _by_cells(field, radius, obstacles, mode, theta, turns, preset, max_slices, 
 def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, method,
                    cross_check, warm_start, solver_options, progress, x1_bounds,
                    include_connectors, compare, max_slices, max_obstacles, repair_floor,
-                   repair_budget, wall0):
+                   repair_budget, wall0, turns, headland):
     """`plan_coverage` by cells (`~pontryagin_cov.coverage.cells`): layout, solves,
-    transfers, the repair tour (`~pontryagin_cov.coverage.cell_repair`)."""
+    transfers, the repair tour (`~pontryagin_cov.coverage.cell_repair`) and, with
+    ``turns='optimal'``, the turns between the sweeps of each cell."""
     from .cells import cell_report, cell_transfers, layout_cells
     from .complete import complete_runner
 
     theta, msa, blocking = by_cells
+    optimal = turns == "optimal"
     layout = layout_cells(field, radius, obstacles, theta, w=w, boundary_speed=boundary_speed,
-                          x1_bounds=x1_bounds, max_slices=max_slices)
+                          x1_bounds=x1_bounds, max_slices=max_slices, rest_at_walls=optimal)
     geometry = layout.geometry
     base, cc_mode = _solver(method, cross_check, warm_start)
     run = _reported(complete_runner(base, radius, method))
@@ -436,11 +437,19 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         transfers = cell_transfers(layout, results, obstacles, w, base, leg_options, field,
                                    radius)
     solve_time += time.perf_counter() - t0
+    turn_results, turn_totals, turn_paths = [], None, {}
+    if optimal:
+        cell_of = {k: i for i, c in enumerate(layout.cells) for k in c["sweeps"]}
+        turn_results, paths, turn_totals = _turns(geometry, w, field, obstacles, headland,
+                                                  cell_of=cell_of)
+        turn_paths = {res.after[1]: p for res, p in zip(turn_results, paths)}
     connectors = []
     for k in range(len(geometry) - 1):
         tr = transfers.get(k)
         if tr is not None and tr.success:
             connectors.append(tr.path)
+        elif k in turn_paths:
+            connectors.append(turn_paths[k])
         else:
             connectors.append(np.column_stack([geometry[k].end, geometry[k + 1].start]))
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
@@ -467,6 +476,7 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         if status == PLAN_SOLVED or status == PLAN_SLICE_INFEASIBLE:
             status = PLAN_SLICE_FAILED
             warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
+    message = _turns_message(message, turn_results)
     if layout.pockets:
         message += (f"; {len(layout.pockets)} walled-off pocket(s) of area "
                     f"{sum(layout.pockets):.6g}, {metrics.pocket_area:.6g} of it out of "
@@ -477,11 +487,11 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         msa=msa, geometry=geometry, slices=results, connectors=connectors, metrics=metrics,
         **counts, success=counts["n_failed"] == 0 and not bad, status=status, message=message,
         cross_check=cc_mode, warm_start=warm_start, alternate=True, solve_time=solve_time,
-        field_exit=pen["boundary"], **checks, turns=[], turn_totals=None,
+        field_exit=pen["boundary"], **checks, turns=turn_results, turn_totals=turn_totals,
         wall_time=time.perf_counter() - wall0, mode="complete",
         cells=cell_report(layout, metrics.covered_region), layout=layout,
-        transfers=transfers, penetration=pen, blocking=tuple(blocking), turn_mode="straight",
-        headland=None, repairs=repairs,
+        transfers=transfers, penetration=pen, blocking=tuple(blocking), turn_mode=turns,
+        headland=headland if optimal else None, repairs=repairs,
     )
     logger.info("coverage plan by %d cells: %s; coverable fraction %.6g", len(layout.cells),
                 message, metrics.coverable_fraction)

@@ -592,7 +592,7 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
 
 
 def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples=101,
-                  options=None, skip=()):
+                  options=None, cell_of=None):
     """The turns between consecutive solved sweeps, and their paths.
 
     Parameters
@@ -607,22 +607,22 @@ def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples
     n_samples : int
         Points of each turn path.
     options : dict, optional
-    skip : collection of int
-        Sweeps after which no turn is made (the last sweep of a cell, where a
-        transfer to the next cell follows).
+    cell_of : dict, optional
+        Sweep index -> cell (a plan by cells): turns only between consecutive
+        sweeps of one cell (a transfer joins the cells).
 
     Returns
     -------
     turns : list of SliceResult
-        One per pair of consecutive feasible sweeps (see `plan_turns`), none
-        after a sweep in ``skip``.
+        One per pair of consecutive feasible sweeps (see `plan_turns`), of
+        one cell with ``cell_of``.
     paths : list of ndarray, shape (2, m)
         The turn paths; a straight segment where a turn failed.
     """
     live = [sl for sl in geometry if sl.problem is not None]
     ends = []
     for a, b in zip(live[:-1], live[1:]):
-        if a.index in skip:
+        if cell_of is not None and cell_of.get(a.index) != cell_of.get(b.index):
             continue
         xa = a.frame.state_to_field(a.problem.xf)[:, 0]
         xb = b.frame.state_to_field(b.problem.x0)[:, 0]
