@@ -225,7 +225,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         t0 = time.perf_counter()
         repairs = _repair_stage(geometry, results, metrics, radius, obstacles, w, base_run,
                                 method, solver_options, msa.theta if msa is not None else theta,
-                                boundary_speed, repair_floor, repair_budget)
+                                boundary_speed, repair_floor, repair_budget, field, headland)
         solve_time += time.perf_counter() - t0
         if repairs.segments:
             metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -669,13 +669,15 @@ def _previous_guess(prev, sl, warm_start):
 
 
 def _repair_stage(geometry, results, metrics, radius, obstacles, w, run, method, options,
-                  theta, speed, floor, budget):
-    """Stage 5 of the complete mode: the repair tour over the sweeps' residue."""
+                  theta, speed, floor, budget, field, headland):
+    """Stage 5 of the complete mode: the repair tour over the sweeps' residue, kept to
+    the field grown by the headland (the turns' region)."""
     from .repair import REPAIR_FLOOR, repair_tour
 
     return repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options,
                        theta=theta, speed=speed,
-                       floor=REPAIR_FLOOR if floor is None else floor, budget=budget)
+                       floor=REPAIR_FLOOR if floor is None else floor, budget=budget,
+                       field=field, headland=headland)
 
 
 def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors,

@@ -179,6 +179,71 @@ def _pass_problem(p, q, c0, c1, radius, w, obstacles):
     return frame, problem
 
 
+def _keep_in_region(field, headland):
+    """The `TurnRegion` the tour is kept to (None without a field or a headland)."""
+    if field is None or not math.isfinite(headland):
+        return None
+    from .turns import TurnRegion
+
+    return TurnRegion(field, headland)
+
+
+def _kept(problem, frame, region, every=False):
+    """``problem`` (solved in ``frame``) with the half-planes of the region's edges
+    that its closed-form free extremal comes near (within the larger of its chord
+    and its reach), or of ``every`` edge."""
+    from .turns import _near_edges
+
+    xa = _field_state(frame, problem.x0)
+    xb = _field_state(frame, problem.xf)
+    edges = range(len(region)) if every else _near_edges(region, xa, xb, problem.w)
+    hp = []
+    for j in edges:
+        n = region.normals[j]
+        m = frame.rotation.T @ n            # n . p <= n . v + h, in the frame
+        c = float(n @ (region.points[j] - frame.origin)) + float(region.widths[j])
+        hp.append((-float(m[0]), -float(m[1]), -c))
+    return SliceProblem(problem.x0, problem.xf, problem.w, corridor=problem.corridor,
+                        obstacles=list(problem.obstacles), x1_bounds=problem.x1_bounds,
+                        halfplanes=hp)
+
+
+def _run_kept(run, problem, frame, region, options):
+    """``(problem, result)``: a segment solved inside ``region`` (None: as it is).
+
+    First with the edges its free extremal comes near; a solution that still
+    leaves the region (densely checked) is solved again with every edge; one
+    that leaves it even then is a failed segment, status 2, saying so.
+    """
+    from ..exceptions import CONSTRAINT_VIOLATED
+    from .turns import HEADLAND_TOL
+
+    if region is None:
+        return problem, run(problem, None, options)
+    for every in (False, True):
+        try:
+            kept = _kept(problem, frame, region, every)
+        except ValueError as exc:      # an end beyond the headland: not posed
+            from ..ocp.verify import infeasible_result
+            res = infeasible_result(f"the segment is not posed in the headland: {exc}",
+                                    method="none", sol=None, niter=0, n_nodes=0,
+                                    continuation_steps=0, arcs=[], solve_time=0.0)
+            res.update(status=CONSTRAINT_VIOLATED, success=False)
+            return problem, res
+        res = run(kept, None, options)
+        if not res.success:
+            return kept, res
+        t = np.linspace(0.0, float(res.tf), 2001)
+        excess = region.excess(frame.to_field(np.asarray(res.sol(t), dtype=float)[:2]))
+        res["headland_excess"] = excess
+        if excess <= HEADLAND_TOL:
+            return kept, res
+    res["success"] = False
+    res["status"] = CONSTRAINT_VIOLATED
+    res["message"] = f"the segment leaves the headland by {excess:.3g} with every edge"
+    return kept, res
+
+
 def _field_state(frame, x):
     return frame.state_to_field(np.asarray(x, dtype=float))[:, 0]
 
@@ -333,7 +398,7 @@ def _candidates(state, todo, speed, theta, w, obstacles, radius):
 
 def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run, *,
                  speed=1.0, budget=None, floor=None, min_area=MIN_REPAIR_AREA,
-                 max_rounds=MAX_ROUNDS, options=None):
+                 max_rounds=MAX_ROUNDS, options=None, region=None):
     """The repair tour after the last sweep (see the module notes).
 
     Parameters
@@ -370,6 +435,11 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         Tours at most.
     options : dict, optional
         Solver options passed to ``run``.
+    region : TurnRegion, optional
+        Where the tour may go (`~pontryagin_cov.coverage.turns.TurnRegion`:
+        the field grown by the headland): each transfer and pass is
+        constrained by the half-planes of its edges (`_run_kept`). None: no
+        keep-in.
 
     Returns
     -------
@@ -419,8 +489,9 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
                 continue
             frame, pp = _pass_problem(a, b, float(np.hypot(*target[2:])), c1, radius, w,
                                       obstacles)
-            legs = [(tp, run(tp, None, options)) for tp in problems]
-            p_res = run(pp, None, options) if all(r.success for _, r in legs) else None
+            legs = [_run_kept(run, tp, _FIELD, region, options) for tp in problems]
+            pp, p_res = (_run_kept(run, pp, frame, region, options)
+                         if all(r.success for _, r in legs) else (pp, None))
             if p_res is None or not p_res.success:
                 failed += 1
                 continue
@@ -457,7 +528,7 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
 
 
 def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options=None,
-                *, theta, speed=1.0, floor=None, budget=0.0):
+                *, theta, speed=1.0, floor=None, budget=0.0, field=None, headland=math.inf):
     """The complete mode's repair tour for a solved plan (`plan_coverage` stage 5).
 
     Parameters
@@ -489,6 +560,11 @@ def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, o
         Coverage fraction below which passes are added whatever they cost.
     budget : float or None
         Further time, as a fraction of the sweeps' time (None: every piece).
+    field : Field, optional
+        With ``headland``: the tour is kept to the field grown by the headland
+        (the turns' region, `~pontryagin_cov.coverage.turns.TurnRegion`).
+    headland : float
+        Width beyond the field edges (``inf``: no keep-in).
 
     Returns
     -------
@@ -516,6 +592,6 @@ def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, o
     if method == "indirect":
         opts.setdefault("formulation", "exact")
     return plan_repairs(start, residue_of, metrics.free_area, r, obstacles, theta, w, run,
-                        speed=speed, floor=floor,
+                        speed=speed, floor=floor, region=_keep_in_region(field, headland),
                         budget=None if budget is None else float(budget) * metrics.time,
                         options=opts)
