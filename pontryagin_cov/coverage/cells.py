@@ -23,14 +23,18 @@ has holes, or has discs the corridor cannot absorb
    the cell's boundary. The first sweep of a cell starts at rest and its
    last one ends at rest, so that the transfers start and end at rest (a
    robot cannot turn in a disc or a hole); inside a cell the sweeps end at
-   ``boundary_speed`` and are joined by the straight connectors of the
-   report. Of the four ways into a cell (from its bottom or top, first sweep
-   either way) the one starting nearest to where the previous cell ended
-   is taken;
+   ``boundary_speed``, except at an end on a hole or a disc (with optimal
+   turns: at rest there, no room beyond it). Of the four ways into a cell
+   (from its bottom or top, first sweep either way) the one starting
+   nearest to where the previous cell ended is taken;
 4. the sweeps solved by the complete mode's sweep solver (windows around the
    small discs on a sweep's line, `~pontryagin_cov.coverage.complete`);
 5. between consecutive cells a transfer (`~pontryagin_cov.coverage.transfers`),
-   routed through the shared cut segments of the walk.
+   routed through the shared cut segments of the walk; inside a cell the
+   planner joins consecutive sweeps by optimal turns
+   (`~pontryagin_cov.coverage.turns`: the exterior's headland, out of the
+   holes and discs, the next cell's free space beyond a cut), or by the
+   report's straight connectors with ``turns='straight'``.
 """
 
 import logging
