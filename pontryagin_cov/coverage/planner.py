@@ -437,21 +437,8 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         transfers = cell_transfers(layout, results, obstacles, w, base, leg_options, field,
                                    radius)
     solve_time += time.perf_counter() - t0
-    turn_results, turn_totals, turn_paths = [], None, {}
-    if optimal:
-        cell_of = {k: i for i, c in enumerate(layout.cells) for k in c["sweeps"]}
-        turn_results, paths, turn_totals = _turns(geometry, w, field, obstacles, headland,
-                                                  cell_of=cell_of)
-        turn_paths = {res.after[1]: p for res, p in zip(turn_results, paths)}
-    connectors = []
-    for k in range(len(geometry) - 1):
-        tr = transfers.get(k)
-        if tr is not None and tr.success:
-            connectors.append(tr.path)
-        elif k in turn_paths:
-            connectors.append(turn_paths[k])
-        else:
-            connectors.append(np.column_stack([geometry[k].end, geometry[k + 1].start]))
+    turn_results, turn_totals, connectors = _cell_joins(layout, transfers, w, field, obstacles,
+                                                        headland if optimal else None)
     paths = [sl.frame.to_field(res.x[:2]) if res.success else None
              for sl, res in zip(geometry, results)]
     metrics = _metrics(field, radius, obstacles, geometry, results, paths, connectors,
@@ -507,6 +494,28 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
         plan["report_plan"] = report
         plan["price_of_completeness"] = price_of_completeness(plan, report)
     return plan
+
+
+def _cell_joins(layout, transfers, w, field, obstacles, headland):
+    """The turns inside the cells (``headland`` None: none, straight connectors) and
+    the path joining each sweep to the next: ``(turns, their totals, connectors)``."""
+    geometry = layout.geometry
+    turn_results, turn_totals, turn_paths = [], None, {}
+    if headland is not None:
+        cell_of = {k: i for i, c in enumerate(layout.cells) for k in c["sweeps"]}
+        turn_results, paths, turn_totals = _turns(geometry, w, field, obstacles, headland,
+                                                  cell_of=cell_of)
+        turn_paths = {res.after[1]: p for res, p in zip(turn_results, paths)}
+    connectors = []
+    for k in range(len(geometry) - 1):
+        tr = transfers.get(k)
+        if tr is not None and tr.success:
+            connectors.append(tr.path)
+        elif k in turn_paths:
+            connectors.append(turn_paths[k])
+        else:
+            connectors.append(np.column_stack([geometry[k].end, geometry[k + 1].start]))
+    return turn_results, turn_totals, connectors
 
 
 def _cell_repair_stage(layout, geometry, results, metrics, radius, obstacles, w, run, method,
