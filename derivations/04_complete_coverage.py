@@ -203,12 +203,14 @@ assert sp.simplify(max(bound, key=lambda e: e.subs({a_: 0, b_: 0, bm: 0, r_: 1})
 # rest, where a transfer could not otherwise reach it clear of the discs),
 # free duration, the discs as keep-out, the corridor $|x_2| \le r$ in the
 # pass's frame. A **transfer** joins the route's state to the next pass's
-# start: the same problem in the field frame with the discs as keep-out;
+# start: the same problem in the field frame with the discs as keep-out and
+# the field grown by the headland (the turns' region, width $2r$) as
+# half-planes $n_j \cdot p \le n_j \cdot v_j + h$ of the edges it comes near;
 # where its free extremal would enter a disc, it is stated with interior
 # points beside that disc, whose conditions are those derived above (a free
 # jump $\pi$ and $H(t_1^-) = H(t_1^+) = 0$). So the repair tour, too, is a
 # chain of independent `SliceProblem`s. Where the free extremal of a
-# segment clears every disc and the corridor, it *is* the constrained
+# segment clears every disc, the corridor and the headland, it *is* the constrained
 # optimum (a feasible unconstrained minimum), and `solve_indirect`
 # confirms it in one Newton step. On the one-disc test field (4 x 1,
 # $r = 0.125$, a disc of radius 0.05 at $(2, 0.375)$) the windowed sweep

@@ -1,7 +1,6 @@
 """Turns in general regions: half-planes at any angle (slanted edges), fields by cells."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -95,3 +94,16 @@ def test_a_turn_at_a_slanted_corner_touches_both_edges_and_agrees_with_direct():
     ends = res.frame.state_to_field(res.sol(np.array([0.0, res.tf]))[:4])
     assert np.max(np.abs(ends[:, 0] - xa)) <= 1e-9
     assert np.max(np.abs(ends[:, 1] - xb)) <= 1e-9
+
+
+def test_a_connector_between_two_ends_at_rest_runs_at_speed_one():
+    """A failed turn between two sweep ends at rest (on a hole) is replaced by a straight
+    connector: at speed 1 (its ends' speeds are 0 to rounding), not over 1e16 s."""
+    from pontryagin_cov.coverage.plan import _connector
+
+    a = np.array([0.0, 0.0, 1e-17, 0.0])
+    b = np.array([3.0, 4.0, 0.0, -1e-17])
+    duration, evaluate = _connector(a, b)
+    assert duration == pytest.approx(5.0, rel=1e-15)
+    x, u = evaluate(np.array([duration]))
+    assert np.allclose(x[:2, 0], [3.0, 4.0], atol=1e-12) and not u.any()

@@ -106,10 +106,12 @@ def _turn_states(res, w):
 
 
 def _connector(a, b):
-    """A straight move at constant speed from position ``a[:2]`` to ``b[:2]``."""
+    """A straight move at constant speed from position ``a[:2]`` to ``b[:2]``: the larger
+    end speed, or 1 between two ends at rest (it is not executable either way)."""
     d = b[:2] - a[:2]
     dist = float(np.hypot(*d))
-    speed = max(float(np.hypot(*a[2:])), float(np.hypot(*b[2:])), 1e-9)
+    speed = max(float(np.hypot(*a[2:])), float(np.hypot(*b[2:])))
+    speed = speed if speed > 1e-6 else 1.0   # ends at rest (to rounding)
     duration = dist / speed if dist > 0 else 0.0
     v = d / duration if duration > 0 else np.zeros(2)
 
