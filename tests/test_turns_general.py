@@ -107,3 +107,35 @@ def test_a_connector_between_two_ends_at_rest_runs_at_speed_one():
     assert duration == pytest.approx(5.0, rel=1e-15)
     x, u = evaluate(np.array([duration]))
     assert np.allclose(x[:2, 0], [3.0, 4.0], atol=1e-12) and not u.any()
+
+
+def test_a_turn_round_a_holes_tip_is_two_legs_through_a_waypoint():
+    """Two sweep ends at rest on the two upper edges of a diamond hole, either side of
+    its tip: no half-plane out of the hole holds both, so the turn is two legs
+    through a waypoint off the tip. The state is continuous at the waypoint, each leg
+    stays out of the hole, and a leg with no active constraint is its closed form."""
+    from pontryagin_cov.coverage.turns import TurnRegion
+    from pontryagin_cov.ocp.guess import FreeExtremal
+
+    tip = np.array([5.0, 6.0])
+    hole = [(5.0, 4.0), (4.0, 5.0), (5.0, 6.0), (6.0, 5.0)]     # clockwise
+    field = pc.Field([(0, 0), (10, 0), (10, 10), (0, 10)], holes=[hole])
+    region = TurnRegion(field, 2 * R)
+    xa = np.array([5.3, 5.7, 0.0, 0.0])                 # on the edge (5, 6) - (6, 5)
+    xb = np.array([4.6, 5.6, 0.0, 0.0])                 # on the edge (4, 5) - (5, 6)
+    res = solve_turn(xa, xb, 0.5, region, (), headland=2 * R)
+    assert res.success, res.message
+    one, two = res.legs
+    assert res.tf == pytest.approx(one.tf + two.tf, rel=1e-15)
+    w_end = one.frame.state_to_field(one.sol(np.array([one.tf]))[:4])[:, 0]
+    w_start = two.frame.state_to_field(two.sol(np.array([0.0]))[:4])[:, 0]
+    assert np.max(np.abs(w_end - w_start)) <= 1e-9
+    assert w_end[1] > tip[1]                             # off the tip, above it
+    for leg in (one, two):
+        xy = leg.frame.to_field(leg.sol(np.linspace(0.0, leg.tf, 2001))[:2])
+        assert region.excess(xy) <= 1e-9
+        if all(a.kind == "free" for a in leg.arcs):
+            assert leg.cost == pytest.approx(
+                FreeExtremal(leg.problem.x0, leg.problem.xf, 0.5).cost, rel=1e-9)
+    ends = res.sol(np.array([0.0, res.tf]))
+    assert np.max(np.abs(ends[:, 0] - xa)) <= 1e-9 and np.max(np.abs(ends[:, 1] - xb)) <= 1e-9

@@ -47,7 +47,10 @@ def _pieces(plan):
                             _knots(leg["result"])))
         elif turn is not None and turn.success and tuple(turn["before"]) == ("sweep",
                                                                               solved[n + 1][0]):
-            out.append(("turn", k, float(turn.tf), _turn_states(turn, plan.w), _knots(turn)))
+            # a turn round a corner is two legs through a waypoint (`turns._around_corner`)
+            for part in turn.get("legs") or [turn]:
+                out.append(("turn", k, float(part.tf), _turn_states(part, plan.w),
+                            _knots(part)))
         else:
             nxt_sl, nxt = solved[n + 1][1:]
             a = _sweep_states(sl, res)(np.array([float(res.tf)]))[0][:, 0]

@@ -131,14 +131,19 @@ class TurnRegion:
         self.headland = float(headland)
         rings = [np.asarray(field.vertices, dtype=float)] + [np.asarray(h, dtype=float)
                                                              for h in field.holes]
-        normals, points, widths, ends = [], [], [], []
+        normals, points, widths, ends, prev, nxt = [], [], [], [], [], []
         for k, ring in enumerate(rings):
             n, v = _ring_normals(ring)
             keep = slice(None) if k or math.isfinite(headland) else slice(0, 0)
+            o, m = sum(len(x) for x in normals), len(n[keep])
             normals.append(n[keep])
             points.append(v[keep])
             ends.append(np.roll(ring, -1, axis=0)[keep])
-            widths.append(np.full(len(n[keep]), headland if k == 0 else 0.0))
+            widths.append(np.full(m, headland if k == 0 else 0.0))
+            prev += [o + (i - 1) % m for i in range(m)]
+            nxt += [o + (i + 1) % m for i in range(m)]
+        #: the edges before and after each edge on its ring
+        self.neighbours = list(zip(prev, nxt))
         self.normals = np.vstack(normals) if normals else np.zeros((0, 2))
         self.points = np.vstack(points)
         self.ends = np.vstack(ends)
@@ -444,7 +449,7 @@ def _same_problem(a, b, tol=1e-12):
 
 
 def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, options=None,
-               solved=None):
+               solved=None, _corner=True):
     """One turn, solved exactly by `~pontryagin_cov.ocp.indirect.solve_indirect`.
 
     Parameters
@@ -472,8 +477,12 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         comes near; a solution that enters another disc, or leaves the region
         across another edge, is solved again with it (at most four times); a
         solution still out of the region then fails with status 2
-        (`CONSTRAINT_VIOLATED`), and so does a turn whose region needs an
-        edge whose half-plane does not hold both ends (off a convex field).
+        (`CONSTRAINT_VIOLATED`). A turn whose region needs an edge whose
+        half-plane does not hold both ends (off a convex field: the two ends
+        on either side of a corner of the boundary, such as a hole's tip) is
+        solved as two legs through a waypoint off that corner
+        (`_around_corner`); the result then has ``legs``, and fails with
+        status 2 if they do.
     """
     from ..ocp.indirect import solve_indirect  # SymPy only when a turn is solved
 
@@ -542,6 +551,83 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         why = (f"across the edges {unposed}, whose half-planes do not hold both of its ends"
                if unposed else f"with the edges {edges} as constraints")
         res["message"] = f"the turn leaves its region by {excess:.3g} {why}"
+        if unposed and _corner:
+            chain = _around_corner(xa, xb, w, region, obstacles, headland, options, unposed)
+            if chain is not None:
+                return chain
+            res["message"] += "; no waypoint off their corners gives two solved legs"
+    return res
+
+
+def _around_corner(xa, xb, w, region, obstacles, headland, options, unposed):
+    """A turn whose ends lie on either side of a corner of the region's boundary, as two
+    legs through a waypoint off that corner, or None.
+
+    The corner ``C`` is where an edge ``j`` of ``unposed`` meets a neighbour
+    ``k`` (their lines, each moved out by its width). The waypoint lies off
+    ``C`` into the region, along the bisector of ``-n_j`` and ``-n_k``, a
+    quarter of the turn's chord away; its velocity is across that bisector,
+    towards ``xb``, at the mean speed of the shorter leg's rest-to-rest
+    optimum (`~pontryagin_cov.coverage.transfers.rest_to_rest_time`), else at
+    rest (a stated choice, as the transfers' waypoints: each leg is then the
+    optimum for its own end states, not the turn over every waypoint state).
+    Each leg is a turn of its own (`solve_turn`).
+    """
+    from .transfers import rest_to_rest_time
+
+    chord = float(np.hypot(*(xb[:2] - xa[:2])))
+    for j in unposed:
+        for k in region.neighbours[j]:
+            A = np.vstack([region.normals[j], region.normals[k]])
+            bis = region.normals[j] + region.normals[k]
+            if abs(float(np.linalg.det(A))) < 1e-9 or float(np.hypot(*bis)) < 1e-9:
+                continue
+            C = np.linalg.solve(A, [region.normals[j] @ region.points[j] + region.widths[j],
+                                    region.normals[k] @ region.points[k] + region.widths[k]])
+            bis = bis / float(np.hypot(*bis))
+            W = C - max(0.25 * chord, 1e-3) * bis
+            if region.excess(W[:, None]) > -1e-9 or any(
+                    math.hypot(W[0] - o.x, W[1] - o.y) <= o.r for o in obstacles):
+                continue
+            tangent = np.array([-bis[1], bis[0]])
+            if float(tangent @ (xb[:2] - xa[:2])) < 0:
+                tangent = -tangent
+            short = min(float(np.hypot(*(W - xa[:2]))), float(np.hypot(*(xb[:2] - W))))
+            for speed in (short / rest_to_rest_time(short, w), 0.0):
+                xw = np.concatenate([W, speed * tangent])
+                one = solve_turn(xa, xw, w, region, obstacles, headland, options=options,
+                                 _corner=False)
+                two = one.success and solve_turn(xw, xb, w, region, obstacles, headland,
+                                                 options=options, _corner=False)
+                if two and two.success:
+                    return _chain([one, two], (j, k), xw)
+    return None
+
+
+def _chain(legs, corner, xw):
+    """The result of a turn made of ``legs`` (each a solved turn in its own frame)."""
+    starts = np.concatenate([[0.0], np.cumsum([float(r.tf) for r in legs])])
+
+    def sol(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty((4, t.size))
+        for i, r in enumerate(legs):
+            inside = (t >= starts[i]) & ((t < starts[i + 1]) | (i == len(legs) - 1))
+            if inside.any():
+                y = np.asarray(r.sol(t[inside] - starts[i]), dtype=float)[:4]
+                out[:, inside] = r["frame"].state_to_field(y)
+        return out
+    res = SliceResult(
+        success=True, status=0, method="indirect", legs=list(legs),
+        message=(f"two legs through the waypoint ({xw[0]:.6g}, {xw[1]:.6g}) at speed "
+                 f"{float(np.hypot(*xw[2:])):.6g}, off the corner of edges {list(corner)}"),
+        tf=float(starts[-1]), cost=float(sum(r.cost for r in legs)),
+        energy=float(sum(r.energy for r in legs)),
+        max_violation=float(max(r.max_violation for r in legs)), sol=sol, arcs=[],
+        frame=TurnFrame(np.zeros(2), np.eye(2)), problem=None, reused=False,
+        headland=legs[0]["headland"], free_edges=[], discs=sorted(set().union(
+            *[r["discs"] for r in legs])), edges=sorted(set().union(*[r["edges"] for r in legs])),
+        headland_excess=float(max(r["headland_excess"] for r in legs)), corner=list(corner))
     return res
 
 
@@ -584,7 +670,7 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
         res = solve_turn(xa, xb, w, region, obstacles, headland, guess=seed, options=options,
                          solved=solved)
         res["after"], res["before"] = tuple(after), tuple(before)
-        if res.success and not res["reused"]:
+        if res.success and not res["reused"] and res.get("problem") is not None:
             solved.append(res)
             seed = res if res.get("seed") not in ("free", "none", None) else None
         out.append(res)
