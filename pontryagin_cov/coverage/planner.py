@@ -683,10 +683,13 @@ def _repair_stage(geometry, results, metrics, radius, obstacles, w, run, method,
     the field grown by the headland (the turns' region)."""
     from .repair import REPAIR_FLOOR, repair_tour
 
-    return repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options,
-                       theta=theta, speed=speed,
-                       floor=REPAIR_FLOOR if floor is None else floor, budget=budget,
-                       field=field, headland=headland)
+    with warnings.catch_warnings():
+        # a failed segment is left out and counted by the tour itself (its message)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        return repair_tour(geometry, results, metrics, radius, obstacles, w, run, method,
+                           options, theta=theta, speed=speed,
+                           floor=REPAIR_FLOOR if floor is None else floor, budget=budget,
+                           field=field, headland=headland)
 
 
 def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors,

@@ -190,13 +190,14 @@ def _keep_in_region(field, headland):
 
 def _kept(problem, frame, region, every=False):
     """``problem`` (solved in ``frame``) with the half-planes of the region's edges
-    that its closed-form free extremal comes near (within the larger of its chord
-    and its reach), or of ``every`` edge."""
-    from .turns import _near_edges
-
-    xa = _field_state(frame, problem.x0)
-    xb = _field_state(frame, problem.xf)
-    edges = range(len(region)) if every else _near_edges(region, xa, xb, problem.w)
+    that its closed-form free extremal comes within half a headland of, or of
+    ``every`` edge."""
+    if every:
+        edges = range(len(region))
+    else:
+        free = FreeExtremal(problem.x0, problem.xf, problem.w)
+        xy = frame.to_field(free(np.linspace(0.0, free.tf, 201))[:2])
+        edges = np.flatnonzero(region.edge_excess(xy) > -0.5 * region.widths)
     hp = []
     for j in edges:
         n = region.normals[j]
