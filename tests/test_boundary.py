@@ -144,6 +144,25 @@ def test_bvp_is_square_and_its_jacobians_are_exact():
 
 
 # ---------------------------------------------------------------- the U-turn
+def test_boundary_arc_blocks_are_the_dense_jacobian_and_the_solve_is_solve_bvps(uturn):
+    """The block collocation (`pontryagin_cov.ocp.collocation`) on the U-turn's BVP."""
+    from pontryagin_cov.ocp.boundary import _refine_boundary_times
+    from test_collocation import compare_with_solve_bvp
+
+    seed, contacts, _ = uturn
+    structure = arc_structure(UTURN, contacts)
+    bvp = BoundaryArcBVP(UTURN, structure)
+    structure = _refine_boundary_times(UTURN, seed, seed.tf, structure)
+    tau, Y, p = bvp.initial_guess(seed, seed.tf, structure)
+    dense, dense_p = bvp.fun_jac(tau, Y, p)
+    blocks, blocks_p = bvp.fun_jac_blocks(tau, Y, p)
+    for i in range(bvp.n_arcs):
+        s = slice(8 * i, 8 * i + 8)
+        np.testing.assert_array_equal(blocks[i], dense[s, s])
+        np.testing.assert_array_equal(blocks_p[i], dense_p[s, i])
+    compare_with_solve_bvp(bvp, tau, Y, p, 1e-8)
+
+
 def test_seed_rides_on_the_circle(uturn):
     seed, contacts, _ = uturn
     (c,) = contacts

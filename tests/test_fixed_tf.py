@@ -168,7 +168,10 @@ def test_a_shorter_tf_costs_more_energy_and_less_time():
 def test_bryson_denham_indirect_against_the_closed_forms(a, kind, w):
     with no_package_warning():
         res = solve_indirect(bryson_denham_slice(a, w))
-    assert res.success and res.method == "indirect" and res.tf == 1.0
+    # tf is the sum of the arcs' durations, which the fixed-tf condition holds to
+    # round-off: 1.0 with solve_bvp's pivot order, 1 ulp under it with the block
+    # collocation's (pontryagin_cov.ocp.collocation)
+    assert res.success and res.method == "indirect" and res.tf == pytest.approx(1.0, abs=1e-15)
     assert bd.regime(a) == kind
     assert res.cost == pytest.approx(bd.slice_cost(a, w), abs=1e-8)
     ref = bd.solution(a, [0.0])
@@ -220,7 +223,7 @@ def test_cli_slice_and_compare_take_tf(capsys):
             "--tf", "1", "--json"]
     assert main(["slice", *args]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["tf"] == 1.0 and out["cost"] == pytest.approx(bd.slice_cost(0.2, 0.5), abs=1e-8)
+    assert out["tf"] == pytest.approx(1.0, abs=1e-15) and out["cost"] == pytest.approx(bd.slice_cost(0.2, 0.5), abs=1e-8)
     assert main(["compare", *args, "--figure", ""]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["direct"]["tf"] == pytest.approx(1.0, abs=1e-12)

@@ -312,6 +312,27 @@ class BoundaryArcBVP:
                 dfdp[s, i] = eq("F", Y[s])
         return dfdy, dfdp
 
+    def fun_jac_blocks(self, tau, Y, p):
+        """`fun_jac` per arc, for `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`:
+        ``dfdy`` (n_arcs, 8, 8, m), ``dfdp`` (n_arcs, 8, m) (arc ``i`` depends on ``T_i`` only)."""
+        m = Y.shape[1]
+        nb = len(self.arc_kinds)
+        dfdy = np.empty((nb, 8, 8, m))
+        dfdp = np.empty((nb, 8, m))
+        for i, (kind, index) in enumerate(self.arc_kinds):
+            s = slice(8 * i, 8 * i + 8)
+            if kind == "free":
+                dfdy[i] = p[i] * self.A[:, :, None]
+                dfdp[i] = self.A @ Y[s]
+            else:
+                eq = self.eqs[index]
+                dfdy[i] = p[i] * eq("dF", Y[s]).reshape(8, 8, m)
+                dfdp[i] = eq("F", Y[s])
+        return dfdy, dfdp
+
+    block_params = property(lambda self: tuple(range(len(self.arc_kinds))),
+                            doc="The parameter each arc depends on: its duration.")
+
     # --- boundary conditions ----------------------------------------------
     def bc(self, ya, yb, p):
         n = self.n_arcs
@@ -556,8 +577,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     bvp.check_square()
     structure = _refine_boundary_times(problem, sol, tf, structure)
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
-    res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac,
-                           tol=tol, max_nodes=max_nodes)
+    res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
+                           bc_jac=bvp.bc_jac, tol=tol, max_nodes=max_nodes,
+                           block_params=bvp.block_params)
     T = res.p[: bvp.n_arcs]
     traj = bvp.trajectory(res)
     why = []

@@ -77,8 +77,15 @@ def check_budget():
 
 
 def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
-                     max_nodes=1000, work=BVP_WORK):
+                     max_nodes=1000, work=BVP_WORK, block_params=None):
     """`scipy.integrate.solve_bvp`, stopped once its Jacobian work exceeds ``work``.
+
+    With ``block_params`` (a stack of arcs of equal size, arc ``i`` depending
+    on ``p[block_params[i]]`` only) the solve is
+    `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`, the same method at a
+    cost linear in the number of arcs, and ``fun_jac`` gives the per-arc
+    blocks; the work counted is then the entries of those blocks,
+    ``nodes * n_states * block_size`` per evaluation.
 
     Returns `solve_bvp`'s result, or, when the budget ran out, a failed result
     of the same shape (``success=False``, ``status=3``, a message that names
@@ -87,16 +94,23 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
     Raises `OutOfTime` when the time budget (`time_budget`) runs out.
     """
     n = np.asarray(y).shape[0]
+    width = n if block_params is None else n // len(block_params)
     spent = [0.0]
 
     def counted_jac(*args):
-        spent[0] += np.asarray(args[0]).size * n * n
+        spent[0] += np.asarray(args[0]).size * n * width
         if spent[0] > work:
             raise _OutOfWork
         check_budget()
         return fun_jac(*args)
 
     try:
+        if block_params is not None:
+            from .collocation import solve_bvp_blocks
+
+            return solve_bvp_blocks(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac,
+                                    block_size=width, block_params=block_params, tol=tol,
+                                    max_nodes=max_nodes)
         return solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
                          max_nodes=max_nodes)
     except _OutOfWork:

@@ -85,6 +85,18 @@ class MultiArcBVP:
             dfdp[s, i] = self.A @ Y[s]
         return dfdy, dfdp
 
+    def fun_jac_blocks(self, tau, Y, p):
+        """`fun_jac` per arc, for `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`:
+        ``dfdy`` (n_arcs, 8, 8, m), ``dfdp`` (n_arcs, 8, m) (arc ``i`` depends on ``T_i`` only)."""
+        m = Y.shape[1]
+        T = np.asarray(p[: self.n_arcs], dtype=float)
+        dfdy = np.broadcast_to((T[:, None, None] * self.A)[..., None], (self.n_arcs, 8, 8, m))
+        dfdp = np.einsum("ij,ajm->aim", self.A, Y.reshape(self.n_arcs, 8, m))
+        return dfdy, dfdp
+
+    block_params = property(lambda self: tuple(range(self.n_arcs)),
+                            doc="The parameter each arc depends on: its duration.")
+
     # --- boundary conditions ---------------------------------------------
     def bc(self, ya, yb, p):
         K = self.K
@@ -353,9 +365,10 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # Every arc of an exact extremal is a cubic, which the collocation
         # solves exactly on a coarse mesh: a solve that needs many nodes is
         # diverging, so it is cut short.
-        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac,
+        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
                                bc_jac=bvp.bc_jac, tol=tol,
-                               max_nodes=min(max_nodes, EXACT_MAX_NODES))
+                               max_nodes=min(max_nodes, EXACT_MAX_NODES),
+                               block_params=bvp.block_params)
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):
