@@ -383,6 +383,92 @@ doc.md("The package's solver, started from its default guess, converges to the "
        "cheaper one. This compares the two symmetric candidates; it is not a "
        "proof that no other extremal is cheaper.")
 # %% [markdown]
+# ## How the stacked system is solved
+#
+# With $K$ touch points the exact extremal has $K + 1$ free arcs, and
+# `MultiArcBVP` stacks them into one boundary-value problem: arc $i$ has its
+# own 8 states on $\tau \in [0, 1]$, obeys $dy_i/d\tau = T_i A y_i$ and
+# depends on no other arc and, among the parameters
+# $p = (T_0, \dots, T_K, \nu_1, \dots, \nu_K)$, on its duration $T_i$ only.
+# The arcs meet only in the boundary conditions (the junctions above). So
+# $\partial f / \partial y$ is block diagonal, $K + 1$ blocks of $8 \times 8$,
+# and $\partial f / \partial p$ has one column per arc.
+#
+# `scipy.integrate.solve_bvp` takes $\partial f / \partial y$ as a dense
+# $n \times n$ matrix per node ($n = 8 (K + 1)$), forms the collocation
+# Jacobian's $n \times n$ blocks by dense products ($n^3$ per node) and gives
+# the sparse LU every entry of them, zeros included: a Newton step costs about
+# $K^3$. `pontryagin_cov.ocp.collocation.solve_bvp_blocks` is the same method
+# step for step (the 4th-order Lobatto IIIA collocation, the damped Newton
+# iteration on $\|J^{-1} r\|^2$, the residual estimate and the mesh refinement
+# of Kierzenka and Shampine, with scipy's constants) with the Jacobian
+# assembled from the per-arc blocks, so that the LU sees the true structure
+# and a step costs about $K$. One step differs for these free arcs: each is a
+# cubic, which the collocation represents exactly on any mesh, so a residual
+# above the tolerance means an unconverged Newton iteration, not a coarse
+# mesh; the multi-arc solve keeps its mesh and solves again on it
+# (`refine=False`) where `solve_bvp` would add nodes (measured on the tail
+# benchmark's slowest cases: a failing solve refined to 271 nodes in
+# 0.1-0.4 s, on the kept 11 nodes it fails in 0.07-0.1 s). The boundary-arc
+# BVP, whose arc on the circle is not a cubic, refines as `solve_bvp` does.
+# The entries of the collocation Jacobian on the
+# initial mesh of 11 nodes, per number of touch points (discs of radius 0.12
+# along a corridor, as in `benchmarks/bench_scaling.py --part discs`):
+
+# %%
+from scipy.integrate import solve_bvp
+
+from pontryagin_cov.ocp.collocation import _global_jac, solve_bvp_blocks
+from pontryagin_cov.ocp.multiarc import MultiArcBVP
+
+rows = []
+for K in (1, 2, 4, 8, 16):
+    discs = [Circle(10.0 * (i + 0.5) / K, 0.5 + (0.1 if i % 2 == 0 else -0.1), 0.12)
+             for i in range(K)]
+    chain = SliceProblem([0.0, 0.5, 1.0, 0.0], [10.0, 0.5, 1.0, 0.0], 0.5, corridor=(0.0, 1.0),
+                         obstacles=discs)
+    bvp_K = MultiArcBVP(chain, [i for i, c in enumerate(chain.constraints) if c.kind == "circle"])
+    tau_K = np.linspace(0.0, 1.0, 11)
+    p_K = np.concatenate([np.full(K + 1, 10.0 / (K + 1)), np.ones(K)])
+    Y_K = np.ones((8 * (K + 1), tau_K.size))
+    n_K, k_K, m_K = Y_K.shape[0], p_K.size, tau_K.size
+    dense = 2 * (m_K - 1) * n_K**2 + 2 * (n_K + k_K) * n_K + (m_K - 1) * n_K * k_K + (n_K + k_K) * k_K
+    h_K = np.diff(tau_K)
+    blk, blk_p = bvp_K.fun_jac_blocks(tau_K, Y_K, p_K)
+    blk_m, blk_pm = bvp_K.fun_jac_blocks(tau_K[:-1] + h_K / 2, Y_K[:, :-1], p_K)
+    J_K = _global_jac(K + 1, 8, m_K, k_K, bvp_K.block_params, h_K, blk, blk_m, blk_p, blk_pm,
+                      bvp_K.bc_jac(Y_K[:, 0], Y_K[:, -1], p_K))
+    rows.append([str(K), str(n_K), str(dense), str(J_K.nnz)])
+doc.table(["touch points K", "states n", "entries given to the LU by solve_bvp",
+           "by solve_bvp_blocks"], rows)
+# K from 1 to 16 multiplies the states by 8.5: the block count by about that, solve_bvp's by its square
+assert int(rows[-1][3]) < 10 * int(rows[0][3]) and int(rows[-1][2]) > 50 * int(rows[0][2])
+
+# %% [markdown]
+# On the obstacle slice, from a guess of the exact solution with a final time 3 % too long
+# (so that Newton's method has work to do), both solvers take the same steps:
+
+# %%
+bvp1 = MultiArcBVP(problem, [i for i, c in enumerate(problem.constraints)
+                             if c.name == touch[0].constraint])
+tau1, Y1, p1_ = bvp1.initial_guess(exact.sol, exact.tf * 1.03, np.array([touch[0].t_start]),
+                                   [touch[0].multiplier])
+ref1 = solve_bvp(bvp1.fun, bvp1.bc, tau1, Y1, p1_, fun_jac=bvp1.fun_jac, bc_jac=bvp1.bc_jac,
+                 tol=1e-8, max_nodes=300)
+blk1 = solve_bvp_blocks(bvp1.fun, bvp1.bc, tau1, Y1, p1_, fun_jac=bvp1.fun_jac_blocks,
+                        bc_jac=bvp1.bc_jac, block_size=8, block_params=bvp1.block_params,
+                        tol=1e-8, max_nodes=300)
+assert ref1.success and blk1.success and np.array_equal(ref1.x, blk1.x)
+assert ref1.niter == blk1.niter
+doc.check("nodes of the final mesh of the block collocation", blk1.x.size, ref1.x.size,
+          kind="solve_bvp's value")
+doc.check("t_f = T_0 + T_1 by the block collocation", blk1.p[0] + blk1.p[1],
+          ref1.p[0] + ref1.p[1], atol=1e-12, digits=12, kind="solve_bvp's value")
+doc.check("nu by the block collocation", blk1.p[2], ref1.p[2], atol=1e-12, digits=10,
+          kind="solve_bvp's value")
+doc.check("and against the closed form, t_f", blk1.p[0] + blk1.p[1], tf_touch, rtol=1e-8)
+
+# %% [markdown]
 # ## Boundary arcs of a corridor edge
 #
 # A corridor edge is flat, and a boundary arc on it is cheap: riding the edge

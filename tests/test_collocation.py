@@ -132,3 +132,25 @@ def test_bad_blocks_are_refused_naming_the_argument():
     with pytest.raises(ValueError, match="block_params"):
         solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac, block_size=2,
                          block_params=(0, 2))
+
+
+def test_a_kept_mesh_gives_the_same_extremal_and_fails_by_name_where_cubics_do_not_fit():
+    # free arcs are cubics: on the kept mesh of 11 nodes the solve is the refined one's
+    sol = solve_indirect(OBSTACLE)
+    touch = next(a for a in sol.arcs if a.kind == "touch")
+    bvp = MultiArcBVP(OBSTACLE, [0])
+    tau, Y, p = bvp.initial_guess(lambda t: sol.sol(t) * 1.05, sol.tf * 0.9,
+                                  np.array([touch.t_start * 0.95]), [0.0])
+    kw = dict(fun_jac=bvp.fun_jac_blocks, bc_jac=bvp.bc_jac, block_size=8,
+              block_params=bvp.block_params, tol=1e-8, max_nodes=300)
+    refined = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, **kw)
+    kept = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, refine=False, **kw)
+    assert refined.success and kept.success and kept.x.size == tau.size
+    np.testing.assert_allclose(kept.p, refined.p, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(kept.p[0] + kept.p[1], sol.tf, rtol=1e-10)
+    # Bratu's arcs are not cubics: on a kept mesh of 4 nodes the residual stays above tol
+    fun, _, jac_blocks, bc, bc_jac, tau, Y, p = _bratu_pair()
+    res = solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac, block_size=2,
+                           block_params=(0, 1), tol=1e-8, refine=False)
+    assert not res.success and res.status == 1 and res.x.size == tau.size
+    assert "fixed mesh of 4 nodes after 10 Newton solves" in res.message

@@ -77,7 +77,7 @@ def check_budget():
 
 
 def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
-                     max_nodes=1000, work=BVP_WORK, block_params=None):
+                     max_nodes=1000, work=BVP_WORK, block_params=None, refine=True):
     """`scipy.integrate.solve_bvp`, stopped once its Jacobian work exceeds ``work``.
 
     With ``block_params`` (a stack of arcs of equal size, arc ``i`` depending
@@ -85,7 +85,8 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
     `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`, the same method at a
     cost linear in the number of arcs, and ``fun_jac`` gives the per-arc
     blocks; the work counted is then the entries of those blocks,
-    ``nodes * n_states * block_size`` per evaluation.
+    ``nodes * n_states * block_size`` per evaluation, and ``refine`` is
+    passed on (False: the mesh is kept; see `solve_bvp_blocks`).
 
     Returns `solve_bvp`'s result, or, when the budget ran out, a failed result
     of the same shape (``success=False``, ``status=3``, a message that names
@@ -110,7 +111,7 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
 
             return solve_bvp_blocks(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac,
                                     block_size=width, block_params=block_params, tol=tol,
-                                    max_nodes=max_nodes)
+                                    max_nodes=max_nodes, refine=refine)
         return solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
                          max_nodes=max_nodes)
     except _OutOfWork:

@@ -222,7 +222,7 @@ def _refine(x, insert_1, insert_2):
 
 
 def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_params, tol=1e-3,
-                     max_nodes=1000, bc_tol=None):
+                     max_nodes=1000, bc_tol=None, refine=True):
     """Solve a stacked multi-arc BVP as `scipy.integrate.solve_bvp` does, at linear cost.
 
     Parameters
@@ -239,6 +239,14 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
         ``b``, the states per arc; ``y`` has ``nb b`` rows.
     block_params : sequence of int
         The one parameter each arc's right-hand side depends on.
+    refine : bool
+        True: solve_bvp's mesh refinement. False: the mesh is kept, and an
+        interval whose residual is above ``tol`` gets another Newton solve
+        on it instead (up to solve_bvp's 10 iterations; then status 1 with
+        its own message). For arcs whose solutions the collocation
+        represents exactly (cubics: the free arcs of a slice), a finer mesh
+        adds no accuracy, only unknowns: a residual above ``tol`` there
+        means an unconverged Newton iteration, not a coarse mesh.
 
     Returns
     -------
@@ -304,6 +312,11 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
         insert_1, = np.nonzero((rms_res > tol) & (rms_res < 100 * tol))
         insert_2, = np.nonzero(rms_res >= 100 * tol)
         nodes_added = insert_1.shape[0] + 2 * insert_2.shape[0]
+        if not refine and nodes_added > 0:
+            if iteration >= max_iteration:
+                status = 1
+                break
+            continue  # another Newton solve on the same mesh, from where this one stopped
         if m + nodes_added > max_nodes:
             status = 1
             break
@@ -317,6 +330,10 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
         elif iteration >= max_iteration:
             status = 3
             break
+    message = TERMINATION_MESSAGES[status]
+    if status == 1 and not refine:
+        message = (f"The residuals stayed above tol on the fixed mesh of {x.size} nodes "
+                   f"after {iteration} Newton solves.")
     return OptimizeResult(sol=sol, p=p, x=x, y=y, yp=f, rms_residuals=rms_res, niter=iteration,
-                          status=status, message=TERMINATION_MESSAGES[status],
+                          status=status, message=message,
                           success=status == 0)

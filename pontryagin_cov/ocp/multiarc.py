@@ -23,6 +23,7 @@ from .verify import cost_and_energy, dense_violation
 __all__ = ["MultiArcBVP", "solve_structures"]
 
 EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
+REFINE = False  # free arcs are cubics: the collocation is exact on any mesh (collocation.py)
 NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
 
 
@@ -368,7 +369,7 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
                                bc_jac=bvp.bc_jac, tol=tol,
                                max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=bvp.block_params)
+                               block_params=bvp.block_params, refine=REFINE)
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):
