@@ -221,6 +221,33 @@ def _refine(x, insert_1, insert_2):
                               (x[insert_2] + 2 * x[insert_2 + 1]) / 3)))
 
 
+def _checked(x, y, p, bc, block_size, block_params):
+    """The arguments of `solve_bvp_blocks` as arrays, or a ValueError naming the bad one."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError("`x` must be 1 dimensional.")
+    h = np.diff(x)
+    if np.any(h <= 0):
+        raise ValueError("`x` must be strictly increasing.")
+    y = np.asarray(y, dtype=float)
+    p = np.asarray(p, dtype=float)
+    n, k = y.shape[0], p.size
+    b = int(block_size)
+    block_params = tuple(int(i) for i in block_params)
+    nb = len(block_params)
+    if y.ndim != 2 or y.shape[1] != x.size:
+        raise ValueError(f"`y` must have shape (n, {x.size}), got {y.shape}.")
+    if nb * b != n:
+        raise ValueError(f"`block_params` names {nb} arcs of `block_size` {b}, "
+                         f"but `y` has {n} rows.")
+    if any(not 0 <= i < k for i in block_params):
+        raise ValueError(f"`block_params` must index `p` (size {k}), got {block_params}.")
+    bc_res = np.asarray(bc(y[:, 0], y[:, -1], p), dtype=float)
+    if bc_res.shape != (n + k,):
+        raise ValueError(f"`bc` must return shape {(n + k,)}, got {bc_res.shape}.")
+    return x, h, y, p, b, block_params
+
+
 def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_params, tol=1e-3,
                      max_nodes=1000, bc_tol=None, refine=True):
     """Solve a stacked multi-arc BVP as `scipy.integrate.solve_bvp` does, at linear cost.
@@ -255,30 +282,10 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
         ``p``, ``x``, ``y``, ``yp``, ``rms_residuals``, ``niter``, ``status``
         (its codes 0-3), ``message``, ``success``.
     """
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 1:
-        raise ValueError("`x` must be 1 dimensional.")
-    h = np.diff(x)
-    if np.any(h <= 0):
-        raise ValueError("`x` must be strictly increasing.")
-    y = np.asarray(y, dtype=float)
-    p = np.asarray(p, dtype=float)
-    n, k = y.shape[0], p.size
-    b = int(block_size)
-    block_params = tuple(int(i) for i in block_params)
-    nb = len(block_params)
-    if y.ndim != 2 or y.shape[1] != x.size:
-        raise ValueError(f"`y` must have shape (n, {x.size}), got {y.shape}.")
-    if nb * b != n:
-        raise ValueError(f"`block_params` names {nb} arcs of `block_size` {b}, "
-                         f"but `y` has {n} rows.")
-    if any(not 0 <= i < k for i in block_params):
-        raise ValueError(f"`block_params` must index `p` (size {k}), got {block_params}.")
+    x, h, y, p, b, block_params = _checked(x, y, p, bc, block_size, block_params)
+    n, k, nb = y.shape[0], p.size, len(block_params)
     tol = max(tol, 100 * EPS)
     bc_tol = tol if bc_tol is None else bc_tol
-    bc_res = np.asarray(bc(y[:, 0], y[:, -1], p), dtype=float)
-    if bc_res.shape != (n + k,):
-        raise ValueError(f"`bc` must return shape {(n + k,)}, got {bc_res.shape}.")
 
     def jacobian(x, h):
         x_middle = x[:-1] + 0.5 * h
