@@ -57,7 +57,7 @@ def _plan(field, r, discs, **kw):
 def row(name, field, r, discs, repeat):
     best = {}
     for _ in range(repeat):
-        for mode in ("optimal", "straight"):
+        for mode in ("straight", "optimal") if best else ("optimal", "straight"):
             plan, wall = _plan(field, r, discs, turns=mode)
             if mode not in best or wall < best[mode][1]:
                 best[mode] = (plan, wall)
@@ -122,8 +122,9 @@ def main():
              f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
              f"pontryagin_cov {pc.__version__}", ""]
     for name, field, r, discs in fields():
-        lines += row(name, field, r, discs, args.repeat)
-        print("\n".join(lines[-8:]), flush=True)
+        got = row(name, field, r, discs, args.repeat)
+        lines += got
+        print("\n".join(got), flush=True)
     if args.random:
         lines += ["", "random fields of bench_cells.py (r = 0.25), default plan:"]
         lines += random_rows(args.random)
