@@ -67,8 +67,8 @@ def _plan(field, obstacles, mode):
         "n_cells": len(plan.layout.decomposition.cells) if plan.get("layout") else 0,
         "transfers": len(plan.get("transfers") or {}), "failed_transfers": failed_tr,
         "slices": len(plan.slices), "infeasible": plan.n_infeasible, "failed": plan.n_failed,
-        # sweeps and transfers; the turns apart (a plan by cells joins the sweeps
-        # inside a cell by straight connectors, which count nothing)
+        # sweeps and transfers; the turns apart (benchmarks/bench_trajectory.py
+        # counts them: a plan by cells joins the sweeps inside a cell by optimal turns)
         **{f"{part}_{key}": float(tot.get(f"{part}_{key}", 0.0))
            for part in ("sweep", "turn", "transfer", "repair") for key in ("time", "energy", "cost")},
         "repair_passes": int(plan.repairs.n_passes) if plan.get("repairs") is not None else 0,
@@ -141,8 +141,8 @@ def size_report(out, command, tag=""):
             f"{_cpu(c):6.1f} | {r['coverage']:7.4f} {r['infeasible']:3d} {r['time']:8.3f} "
             f"{r['energy']:8.3f} {_cpu(r):6.1f}")
     lines += ["", "time, energy: sweeps, transfers between cells and the repair tour ('pass': its "
-              "passes, 'rep t': its time); the turns apart (the optimal turns of a plan without "
-              "cells are not counted, nor the straight connectors inside cells); 'cpu s': the "
+              "passes, 'rep t': its time); the turns apart (the optimal turns, inside the cells "
+              "too, are not counted here: bench_trajectory.py counts them); 'cpu s': the "
               "plan's CPU time in its worker (the machine is shared: wall time is not comparable)",
               "",
               "per radius over the seeds: least coverable fraction (default mode), least "

@@ -139,3 +139,22 @@ def test_a_turn_round_a_holes_tip_is_two_legs_through_a_waypoint():
                 FreeExtremal(leg.problem.x0, leg.problem.xf, 0.5).cost, rel=1e-9)
     ends = res.sol(np.array([0.0, res.tf]))
     assert np.max(np.abs(ends[:, 0] - xa)) <= 1e-9 and np.max(np.abs(ends[:, 1] - xb)) <= 1e-9
+
+
+def test_a_failed_repair_segment_is_named_in_the_plan(monkeypatch):
+    """The one-disc field's repair tour (one transfer, one pass: derivation 4) with its
+    segments made to fail: the pass is left out, the plan's message names it and one
+    PlanWarning says so; the residue stays."""
+    from pontryagin_cov.coverage import repair
+    from pontryagin_cov.exceptions import PlanWarning
+
+    def failing(run, problem, frame, region, options):
+        kept, res = problem, run(problem, None, options)
+        res["success"], res["status"], res["message"] = False, 2, "made to fail"
+        return kept, res
+    monkeypatch.setattr(repair, "_run_kept", failing)
+    with pytest.warns(PlanWarning, match="the repair tour left 1 passes out"):
+        plan = pc.plan_coverage(pc.Field.rectangle(4.0, 1.0), R, [pc.Circle(2.0, 0.375, 0.05)])
+    assert plan.repairs.failed == 1 and not plan.repairs.segments
+    assert "the repair tour left 1 passes out" in plan.message
+    assert plan.metrics.residue_area > 1e-3

@@ -235,6 +235,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     exits = [float(np.max(-field.signed_distance(p[0], p[1]))) for p in paths if p is not None]
     counts, status, message = _plan_status(results)
     message = _turns_message(message, turn_results)
+    message = _repairs_message(message, repairs)
     logger.info("coverage plan: %s; coverage %.6g, time %.6g", message,
                 metrics.coverage_fraction, metrics.time)
     plan = CoveragePlan(
@@ -292,6 +293,16 @@ def _turns_message(message, turn_results):
     if failed:
         message += (f"; {len(failed)} of {len(turn_results)} turns failed (after "
                     f"sweeps {failed}): straight connectors, not executable")
+        warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
+    return message
+
+
+def _repairs_message(message, repairs):
+    """The plan's message with the repair passes left out for a failed segment named
+    (and one `PlanWarning`); the slices' status stands."""
+    if repairs is not None and repairs.get("failed"):
+        message += (f"; the repair tour left {repairs.failed} passes out: a segment was not "
+                    "solved")
         warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
     return message
 
