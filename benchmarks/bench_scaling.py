@@ -19,7 +19,11 @@ counts and the share of the three slowest slices.
 Run::
 
     python benchmarks/bench_scaling.py --part discs
-    python benchmarks/bench_scaling.py --part fields [--sides 10 20 40]
+    python benchmarks/bench_scaling.py --part fields [--sides 10 20 40] [--warm-start auto]
+
+``--warm-start`` (``plan_coverage``'s ``warm_start``: ``previous`` seeds each
+slice by its neighbour's solution mapped into its frame, ``auto`` only where
+the two share a disc) measures what reuse across slices gives.
 """
 
 import argparse
@@ -58,7 +62,7 @@ def part_discs(ks, repeat):
         prev = (k, best)
 
 
-def part_fields(sides):
+def part_fields(sides, warm_start=None):
     pc.necessary_conditions()
     base = None
     print(f"{'field':>7} {'sweeps':>6} {'discs':>5} {'CPU s':>8} {'ratio':>6}  "
@@ -73,7 +77,7 @@ def part_fields(sides):
 
         t0 = time.process_time()
         plan = pc.plan_coverage(field, 0.125, obstacles, mode="report", turns="straight",
-                                cross_check=None, progress=progress)
+                                cross_check=None, progress=progress, warm_start=warm_start)
         cpu = time.process_time() - t0
         per = np.diff(np.concatenate([[t0], times])) if times else np.zeros(0)
         top3 = float(np.sum(np.sort(per)[-3:]) / max(per.sum(), 1e-300))
@@ -92,14 +96,16 @@ def main():
     ap.add_argument("--ks", type=int, nargs="+", default=[1, 2, 4, 8, 16])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sides", type=int, nargs="+", default=[10, 20, 40])
+    ap.add_argument("--warm-start", choices=("previous", "auto"), default=None)
     args = ap.parse_args()
     warnings.simplefilter("ignore")
-    print(f"# python benchmarks/bench_scaling.py --part {args.part}; load average "
+    extra = f" --warm-start {args.warm_start}" if args.warm_start else ""
+    print(f"# python benchmarks/bench_scaling.py --part {args.part}{extra}; load average "
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; CPU times")
     if args.part == "discs":
         part_discs(args.ks, args.repeat)
     else:
-        part_fields(args.sides)
+        part_fields(args.sides, args.warm_start)
 
 
 if __name__ == "__main__":
