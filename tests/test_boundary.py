@@ -274,3 +274,46 @@ def test_wrong_structure_is_not_accepted(uturn):
         res = solve_boundary_arc(UTURN, seed, touch)
     assert not res.success and res.status == 2
     assert res.max_violation > 1e-3
+
+
+def test_arc_structure_orders_a_touch_inside_a_half_plane_contact():
+    """Regression: the contacts of a direct seed of a cell sweep (size study, radius 0.4,
+    seed 2, slice 14): a disc touched at t = 4.277 while the path runs along the
+    corridor's upper edge from 4.109 to 4.453. The half-plane contact's touch points
+    are at its ends, so the disc's touch lies between them; ordered by the contacts'
+    own times it came first and `initial_guess` refused the junction times."""
+    from pontryagin_cov.ocp.boundary import junction_times_valid
+    from pontryagin_cov.ocp.contacts import Contact
+    from pontryagin_cov.ocp.guess import FreeExtremal
+
+    length = 5.154968816575083
+    problem = SliceProblem([0.0, 0.0, 1.0, 0.0], [length, 0.0, 0.0, 0.0], W,
+                           corridor=(-0.5, 0.25), x1_bounds=(0.0, length), obstacles=[
+                               Circle(0.9561030299131286, 0.3241058258981946, 0.4),
+                               Circle(-0.38365485137380606, -0.15, 0.4),
+                               Circle(3.8947864421373097, -0.039859810119160066, 0.4)])
+    names = [c.name for c in problem.constraints]
+    assert names[1] == "corridor hi" and names[3] == "x1 hi" and names[6] == "obstacle 2"
+    contacts = [Contact(4, "obstacle 0", "boundary", 1.2738, 1.1899, 1.3611, -2.6e-3),
+                Contact(6, "obstacle 2", "touch", 4.2768, 4.1124, 4.4497, -0.107),
+                Contact(1, "corridor hi", "boundary", 4.2802, 4.1090, 4.4531, -2.8e-3),
+                Contact(3, "x1 hi", "boundary", 6.2183, 6.1309, 6.3278, -6.5e-4),
+                Contact(3, "x1 hi", "touch", 6.8141, 6.7610, 6.8483, -1.0e-5)]
+    structure = arc_structure(problem, contacts)
+    assert [item[:3] for item in structure] == [
+        ("boundary", 4, 1.1899), ("touch", 1, 4.1090), ("touch", 6, 4.2768),
+        ("touch", 1, 4.4531), ("touch", 3, 6.1309), ("touch", 3, 6.3278), ("touch", 3, 6.8141)]
+
+    class Seed:  # any trajectory of the slice with costates; tf past the last contact
+        ext = FreeExtremal(problem.x0, problem.xf, W)
+        tf = 6.848294626884004
+
+        def sol(self, t):
+            return self.ext(np.asarray(t) * self.ext.tf / self.tf)
+
+    seed = Seed()
+    assert junction_times_valid(problem, seed, contacts)
+    tau, Y, p = BoundaryArcBVP(problem, structure).initial_guess(seed.sol, seed.tf, structure)
+    # the arc durations the stacked BVP starts from: positive, summing to tf
+    n_arcs = 1 + len(structure) + sum(item[0] == "boundary" for item in structure)
+    assert np.all(p[:n_arcs] > 0) and p[:n_arcs].sum() == pytest.approx(seed.tf)

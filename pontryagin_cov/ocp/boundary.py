@@ -201,10 +201,22 @@ def arc_structure(problem, contacts):
     Returns
     -------
     list of tuple
-        ``('touch', index, t)`` and ``('boundary', index, t_entry, t_exit)``.
+        ``('touch', index, t)`` and ``('boundary', index, t_entry, t_exit)``,
+        ordered by their (entry) times.
+
+    Notes
+    -----
+    The items are ordered by their own times, not by the contacts' times
+    ``c.t``: a half-plane contact's two touch points lie at its ``t_start``
+    and ``t_end``, on either side of its ``c.t``, so a touch of another
+    constraint inside that interval (a disc touched while the path runs along
+    the corridor's edge) comes between them. Ordered by ``c.t`` it came
+    before the first, and the junction times did not increase (measured on
+    a cell sweep of the size study, radius 0.4, seed 2, where the exact
+    solve was then given up).
     """
     out = []
-    for c in sorted(contacts, key=lambda c: c.t):
+    for c in contacts:
         kind = problem.constraints[c.index].kind
         if c.kind == "boundary" and kind == "circle":
             out.append(("boundary", c.index, float(c.t_start), float(c.t_end)))
@@ -212,7 +224,7 @@ def arc_structure(problem, contacts):
             out += [("touch", c.index, float(c.t_start)), ("touch", c.index, float(c.t_end))]
         else:
             out.append(("touch", c.index, float(c.t)))
-    return out
+    return sorted(out, key=lambda item: item[2])
 
 
 class BoundaryArcBVP:

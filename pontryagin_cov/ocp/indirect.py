@@ -323,7 +323,8 @@ class _Route:
 
         if not junction_times_valid(self.problem, seed, contacts):
             # measured: a 16-node direct seed of tail case 179 gave two junctions
-            # at one time, which `initial_guess` refuses with a ValueError
+            # at one time, which `initial_guess` refuses with a ValueError (a touch
+            # inside a half-plane contact is ordered right by `arc_structure` since)
             self.failures.append(f"{name} seed, boundary arc: its junction times "
                                  "are not increasing")
             return None
