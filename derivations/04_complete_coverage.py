@@ -247,3 +247,27 @@ doc.md(f"The tour adds {fmt(tour.time, 6)} to the sweeps' "
        f"{fmt(one.metrics.time - tour.time, 6)} (+{fmt(100 * tour.time / (one.metrics.time - tour.time), 3)} %): "
        "a strip parallel to the sweeps needs a pass along it and a way there, "
        "and on a field of four 4-unit sweeps that is a third of their time.")
+
+# %% [markdown]
+# ### Repair passes inside walls (plans by cells)
+#
+# A field planned by cells has walls the slice problem does not know: its
+# boundary and holes are polygons, and neither the corridor nor the discs
+# keep a segment inside them. The repair tour of such a plan
+# (`pontryagin_cov.coverage.cell_repair`) therefore states its passes so
+# that the stated problem itself stays inside. A pass is clipped to the
+# field minus its holes (kept $10^{-3} r$ inside) and runs **rest to rest**:
+# with $x(0) = (0, 0, 0, 0)$ and $x(t_f) = (L, 0, 0, 0)$ in its frame, the
+# free extremal has $\lambda_{x_2} = \lambda_{v_2} = 0$, so $u_2 = 0$ and
+# $x_2 \equiv 0$: the path is the segment itself, and its duration is that
+# of document 1's rest-to-rest move, $t_f = (36 (1 - w) L^2 / w)^{1/4}$.
+# Where a disc reaches into the pass, the constrained extremal bends, and
+# the corridor bounds the bend: on each side it is $r$, or less, the least
+# $|x_2|$ of the walls inside the rectangle $[0, L] \times [0, \pm r]$ of the
+# pass's frame. The walls are polygonal, so that least value is at a vertex
+# of their part inside the rectangle, and the corridor lies inside the field
+# exactly. The transfers between passes run through the free region as
+# those between cells do (waypoints on a shortest path inside it, each leg a
+# fixed-end-state problem at a junction of the kind above). Every segment is
+# then checked densely against the walls; one that leaves them by more than
+# $10^{-9}$ is dropped and named.
