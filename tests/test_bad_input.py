@@ -269,6 +269,9 @@ LIBRARY_CASES = [
      TypeError, "`holes[0]` must hold real numbers, got a bool"),
     ("state holding a bool", _problem(x0=[0, True, 1, 0]), TypeError,
      "`x0` must hold real numbers, got a bool"),
+    # Found by tests/test_properties.py's junk rings (s3): an AttributeError, not a line.
+    ("hole equal to the field", lambda: pc.Field([(1, 1), (2, 1), (2, 2)], [[(1, 1), (2, 1), (2, 2)]]),
+     ValueError, "`vertices` with its holes is not a valid polygon: "),
     ("hole too large", lambda: pc.Field(HOLE_OUTSIDE["vertices"], [[(1, 1), (2e6, 1), (2, 2)]]),
      ValueError, "`holes[0]` has an entry 2e+06 beyond the supported magnitude"),
 ]

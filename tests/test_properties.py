@@ -324,18 +324,23 @@ junk = (st.none() | st.booleans() | st.text(max_size=4) | st.floats()
         | st.lists(st.text(max_size=2), min_size=4, max_size=4)
         | st.tuples(st.floats(), st.floats()) | st.tuples(st.integers(-10**400, 10**400),
                                                           st.floats())
-        | st.just([0, 0, 0, 0]) | st.just(0.5) | st.just((None, 1.0)) | st.just({"a": 1}))
+        | st.just([0, 0, 0, 0]) | st.just(0.5) | st.just((None, 1.0)) | st.just({"a": 1})
+        # rings: pairs mixing bools, strings, huge or non-finite numbers into valid ones
+        | st.lists(st.tuples(st.booleans() | st.floats() | st.integers(-10**400, 10**400)
+                             | st.text(max_size=2), st.floats(0, 4)), min_size=3, max_size=5)
+        | st.just([(1, 1), (2, 1), (2, 2)]) | st.just([[(1, 1), (2, 1), (2, 2)]]))
 
 VALID = {
     "problem": dict(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5, corridor=(0.125, 0.625),
                     obstacles=[pc.Circle(5, 0.3, 0.15)], x1_bounds=(0, 10)),
     "circle": dict(x=5, y=0.3, r=0.15),
     "rectangle": dict(width=4, height=4, origin=(0, 0)),
+    "field": dict(vertices=[(0, 0), (4, 0), (4, 4), (0, 4)], holes=[[(1, 1), (2, 1), (2, 2)]]),
     "plan": dict(radius=1.0, obstacles=(), w=0.5, boundary_speed=1.0, theta=None,
                  solver_options=None, max_slices=1000, max_obstacles=1000),
 }
 CALLS = {"problem": lambda a: pc.SliceProblem(**a), "circle": lambda a: pc.Circle(**a),
-         "rectangle": lambda a: pc.Field.rectangle(**a),
+         "rectangle": lambda a: pc.Field.rectangle(**a), "field": lambda a: pc.Field(**a),
          "plan": lambda a: pc.plan_coverage(pc.Field.rectangle(4, 4), **a)}
 ARGUMENTS = [(k, name) for k, args in VALID.items() for name in args]
 

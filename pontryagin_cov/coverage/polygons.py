@@ -11,9 +11,9 @@ import json
 import os
 
 import numpy as np
-import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
+from shapely.validation import explain_validity  # `shapely.validation` is not loaded by `import shapely`
 
 __all__ = ["ring_array", "exterior_array", "ring_crossings", "check_polygon", "parse_polygon",
            "load_polygon", "to_geojson", "cross"]
@@ -192,7 +192,7 @@ def check_polygon(ext, holes, ext_name, hole_names):
     poly = Polygon(ext, holes)
     if not poly.is_valid:
         raise ValueError(f"`{ext_name}` with its holes is not a valid polygon: "
-                         f"{shapely.validation.explain_validity(poly)}.")
+                         f"{explain_validity(poly)}.")
 
 
 # --------------------------------------------------------------------------- field input
