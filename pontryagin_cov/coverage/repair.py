@@ -267,17 +267,20 @@ def _outside(p, q, obstacles, margin=1e-3):
             else (p, q)
     u = d / length
     lo, hi = 0.0, length
-    for o in obstacles:
-        c = np.array([o.x, o.y]) - p
-        s0 = float(np.dot(c, u))
-        h2 = (o.r + margin) ** 2 - (float(np.hypot(*c)) ** 2 - s0 * s0)
-        if h2 <= 0.0:
-            continue
-        e0, e1 = s0 - math.sqrt(h2), s0 + math.sqrt(h2)
-        if e0 <= lo < e1:
-            lo = e1
-        if e0 < hi <= e1:
-            hi = e0
+    moved = True
+    while moved:  # again after a move: an end moved out of one disc may lie in an
+        moved = False  # overlapping one checked before it (found by the property tests)
+        for o in obstacles:
+            c = np.array([o.x, o.y]) - p
+            s0 = float(np.dot(c, u))
+            h2 = (o.r + margin) ** 2 - (float(np.hypot(*c)) ** 2 - s0 * s0)
+            if h2 <= 0.0:
+                continue
+            e0, e1 = s0 - math.sqrt(h2), s0 + math.sqrt(h2)
+            if e0 <= lo < e1:
+                lo, moved = e1, True
+            if e0 < hi <= e1:
+                hi, moved = e0, True
     if hi <= lo:
         return None
     return p + lo * u, p + hi * u
