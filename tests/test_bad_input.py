@@ -36,12 +36,13 @@ def _solver_codes():
     import scipy.optimize
 
     from pontryagin_cov.coverage import planner
-    from pontryagin_cov.ocp import budget, crosscheck, direct, indirect, multiarc, penalty
+    from pontryagin_cov.ocp import (budget, collocation, crosscheck, direct, indirect, multiarc,
+                                    penalty)
 
     functions = [indirect.solve_indirect, direct.solve_direct, crosscheck.solve_slice,
                  planner._solve_slices, budget.solve_bvp_within, multiarc.solve_structures,
-                 penalty.penalty_continuation, scipy.integrate.solve_bvp,
-                 scipy.optimize.minimize]
+                 penalty.penalty_continuation, collocation.solve_bvp_blocks,
+                 scipy.integrate.solve_bvp, scipy.optimize.minimize]
     return {f.__code__: f"{f.__module__}.{f.__qualname__}" for f in functions}
 
 
