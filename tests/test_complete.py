@@ -262,3 +262,34 @@ def test_pass_lines_cover_hand_computed_pieces():
     for a, b in lines[1:]:
         caps = caps.union(LineString([a, b]).buffer(R, quad_segs=256))
     assert piece.difference(caps).area < 1e-6
+
+
+# A slanted five-sided field (random field 21 of benchmarks/bench_cells.py, its
+# discs left out): its sweeps' band extents reach 0.238 beyond the field.
+SLANTED = [[8.850497063713949, 7.1437321152876425], [8.150066677262782, 7.704031803092928],
+           [6.763889393882615, 8.443211915224758], [9.280025071949446, 3.6919315076780235],
+           [9.5602793096181, 4.755164581714944]]
+
+
+@pytest.mark.parametrize("headland, exit_max", [(0.0, 0.0), (0.1, 0.1), (None, 0.25)])
+def test_sweep_ends_and_repairs_kept_to_the_headland(headland, exit_max):
+    """A sweep end lies at most half the headland (and at most r) outside the
+    field, the repair passes stay in the field grown by the headland, every
+    turn is solved, and the trajectory never leaves that region."""
+    field = Field(SLANTED)
+    kw = {} if headland is None else {"headland": headland}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plan = plan_coverage(field, 0.25, [], cross_check=None, **kw)
+    h = 0.5 if headland is None else headland
+    ends = np.array([[sl.start, sl.end] for sl in plan.geometry]).reshape(-1, 2)
+    assert -field.signed_distance(ends[:, 0], ends[:, 1]).min() <= 0.5 * h + 1e-12
+    assert plan.field_exit <= exit_max + 1e-9
+    assert plan.turns and all(t.success for t in plan.turns)
+    tr = plan.trajectory(dt=0.005)
+    assert -field.signed_distance(tr.x, tr.y).min() <= h + 1e-9
+    if headland == 0.0:
+        # before the cap the ends lay 0.238 outside, and the turns and 4 repair
+        # passes of this field were not posed
+        assert plan.repairs is not None and plan.repairs.failed == 0
+    assert plan.metrics.coverage_fraction >= 0.995

@@ -369,7 +369,7 @@ def complete_runner(run, radius, method):
 
 
 def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
-                x1_bounds=True, lift=0.0):
+                x1_bounds=True, lift=0.0, reach=math.inf):
     """Every sweep run over its band's extent, so that its swath reaches the band's corners.
 
     Sweep ``k`` covers the band ``|b - b_k| <= r``. Where a field edge is
@@ -379,8 +379,11 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
     sweep runs from the least to the greatest ``a`` of the field inside the
     band (`_SweepLines.band_extent`): its ends lie in the headland, at most
     ``r`` from the field (the footprint always touches the field), and on a
-    rectangle nothing changes. A sweep whose extended end falls in a disc
-    keeps its old ends.
+    rectangle nothing changes. ``reach`` (the headland) caps how far an end
+    may lie outside the field: with a headland narrower than ``r`` the ends
+    stop at the headland's edge (on the field edge for ``headland=0``), and
+    the repair tour covers what is left of the band's corners. A sweep whose
+    extended end falls in a disc keeps its old ends.
 
     Parameters
     ----------
@@ -402,6 +405,8 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
         Bound ``x1`` by the sweep's ends, as `make_slices` does.
     lift : float
         Raise of the corridor's lower edge (the report's preset).
+    reach : float
+        Greatest distance of a sweep end outside the field (the headland).
 
     Returns
     -------
@@ -415,7 +420,8 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
     lines = _SweepLines(field, float(radius), float(theta), obstacles)
     out = []
     for sl in geometry:
-        new, local = lines.sweep(sl.index, forward=sl.forward, lift=lift, extend=True)
+        new, local = lines.sweep(sl.index, forward=sl.forward, lift=lift, extend=True,
+                                 reach=reach)
         grow = new.length - sl.length
         if grow <= 1e-12 * max(1.0, sl.length):
             out.append(sl)
@@ -507,7 +513,8 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
 
 
 def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
-                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9, extend=False):
+                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9, extend=False,
+                   reach=math.inf):
     """One more sweep at ``b_max - r`` where the sweeps ``2r`` apart stop short of the field.
 
     Sweeps run at ``b_k = b_min + r + 2 r k`` while ``b_k <= b_max - r``: where
@@ -543,6 +550,8 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
         Relative gap below which no sweep is added.
     extend : bool
         Run the added sweep over its band's extent (`extend_ends`).
+    reach : float
+        Greatest distance of its ends outside the field (`extend_ends`).
 
     Returns
     -------
@@ -565,7 +574,7 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
     n = len(geometry)
     k = (lines.b_max - lines.b_min - 2 * r) / (2 * r)  # b_k = b_max - r
     forward = (n % 2 == 0) or not alternate
-    sl, local = lines.sweep(k, forward=forward, lift=lift, extend=extend)
+    sl, local = lines.sweep(k, forward=forward, lift=lift, extend=extend, reach=reach)
     sl = replace(sl, index=n)
     check_feasible(sl, local, obstacles)
     if sl.infeasible is None:
@@ -578,7 +587,7 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
 
 
 def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_speed=1.0,
-                      x1_bounds=True, alternate=True, preset=None):
+                      x1_bounds=True, alternate=True, preset=None, reach=math.inf):
     """The sweeps of the complete mode: `extend_ends`, `reopen_blocked`, then `close_far_side`.
 
     Parameters
@@ -604,6 +613,9 @@ def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_
     preset : {None, 'report'}
         ``'report'`` lifts the lower corridor edge of the added sweep as
         `make_slices` does.
+    reach : float
+        Greatest distance of a sweep end outside the field: the headland
+        (`extend_ends`).
 
     Returns
     -------
@@ -614,10 +626,10 @@ def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_
 
     lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
     geometry = extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed,
-                           x1_bounds, lift)
+                           x1_bounds, lift, reach)
     geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)
     return close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed,
-                          x1_bounds, alternate, lift, extend=True)
+                          x1_bounds, alternate, lift, extend=True, reach=reach)
 
 
 def price_of_completeness(complete, report):

@@ -141,7 +141,10 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         Width ``h >= 0`` of the headland beyond the field edges that the
         optimal turns may use (``math.inf``: unbounded). Default ``2 r``
         (`HEADLAND_RADII`). ``0`` keeps the turns inside the field (the
-        sweeps then end at rest: see ``boundary_speed``).
+        sweeps then end at rest: see ``boundary_speed``). In the complete
+        mode a sweep's end lies at most ``h / 2`` outside the field (and at
+        most ``r``: `~pontryagin_cov.coverage.complete.extend_ends`), and
+        the repair passes are clipped to the field grown by ``h``.
     mode : {'complete', 'report'}, optional
         ``'complete'`` (the default): each detour around a disc is kept inside
         a window around the disc, so no band opens between sweeps
@@ -367,7 +370,8 @@ def _geometry(field, radius, obstacles, mode, theta, preset, alternate, turns, c
         geometry = complete_geometry(geometry, field, radius, obstacles, w=w,
                                      theta=msa.theta if msa is not None else theta,
                                      boundary_speed=boundary_speed, x1_bounds=x1_bounds,
-                                     alternate=alternate, preset=preset)
+                                     alternate=alternate, preset=preset,
+                                     reach=0.5 * cell_args["headland"])
     else:
         held.release()
     return geometry, msa, alternate

@@ -286,16 +286,40 @@ def _outside(p, q, obstacles, margin=1e-3):
     return p + lo * u, p + hi * u
 
 
-def _passes(residue, radius, theta, min_area, obstacles=()):
+def _passes(residue, radius, theta, min_area, obstacles=(), keep=None):
     """``[(piece index, area, p, q)]`` of every piece above ``min_area`` (area shared
-    by its passes); a pass end inside a disc is moved out of it along the pass."""
+    by its passes); a pass is clipped to ``keep`` (the tour's region, see
+    `_keep_polygon`), and a pass end inside a disc is moved out of it along the pass."""
+    from .cell_repair import _clip
+
     out = []
     for i, piece in enumerate(residue_pieces(residue, min_area)):
-        lines = [pq for pq in (_outside(p, q, obstacles)
-                               for p, q in pass_lines(piece, radius, theta)) if pq]
+        lines = pass_lines(piece, radius, theta)
+        if keep is not None:
+            lines = [ab for p, q in lines for ab in _clip(keep, p, q)]
+        lines = [pq for pq in (_outside(p, q, obstacles) for p, q in lines) if pq]
         for p, q in lines:
             out.append((i, piece.area / len(lines), p, q))
     return out
+
+
+def _keep_polygon(region, radius):
+    """The polygon the passes of the tour are clipped to: the region (the field grown
+    by the headland, out of its holes) shrunk by ``WALL_INSET r``, so that a pass
+    ends inside it; None without an exterior keep-in."""
+    from shapely.geometry import Polygon
+
+    from .cell_repair import WALL_INSET
+
+    if region is None or not math.isfinite(region.headland):
+        return None
+    if region.exact is not None:
+        poly = region.exact[1]
+    else:
+        poly = Polygon(region.field.vertices)
+        if region.headland > 0:
+            poly = poly.buffer(region.headland, join_style="mitre", mitre_limit=1e6)
+    return poly.buffer(-WALL_INSET * float(radius), join_style="mitre", mitre_limit=1e6)
 
 
 def _clear(ext, obstacles, n=256):
@@ -461,8 +485,9 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
     state = np.asarray(start, dtype=float)
     segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
     residue = residue_of([])
+    keep = _keep_polygon(region, radius)
     for n_round in range(max_rounds):
-        todo = _passes(residue, radius, theta, min_area, obstacles)
+        todo = _passes(residue, radius, theta, min_area, obstacles, keep)
         if not todo:
             break
         blocked = 0

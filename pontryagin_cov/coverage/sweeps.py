@@ -326,6 +326,7 @@ class _SweepLines:
     """
 
     def __init__(self, field, r, theta, obstacles):
+        self.field = field
         self.r = r
         self.theta = theta
         self.obstacles = obstacles
@@ -356,12 +357,15 @@ class _SweepLines:
         corridor = (lo_b - bk, hi_b - bk) if forward else (bk - hi_b, bk - lo_b)
         return (lo_b, hi_b), corridor
 
-    def band_extent(self, bk):
+    def band_extent(self, bk, reach=math.inf):
         """``(a_lo, a_hi)`` of the field inside the band ``|b - bk| <= r`` (sweep frame).
 
         The swath of a straight sweep from ``a_lo`` to ``a_hi`` covers the
         whole band; where a field edge is slanted these ends lie beyond the
-        line's own ends, at most ``r`` from the field.
+        line's own ends, at most ``r`` from the field. ``reach`` caps that
+        distance (the headland: with ``reach`` 0 the ends are the line's own,
+        on the field edge); a capped end leaves part of the band's corner to
+        the repair tour.
         """
         lo, hi = max(bk - self.r, self.b_min), min(bk + self.r, self.b_max)
         a = [self.ab[0, j] for j in range(self.ab.shape[1]) if lo <= self.ab[1, j] <= hi]
@@ -369,16 +373,37 @@ class _SweepLines:
             hit = _clip_line(self.ab, b)
             if hit is not None:
                 a.extend(hit)
-        return float(min(a)), float(max(a))
+        a_lo, a_hi = float(min(a)), float(max(a))
+        line = _clip_line(self.ab, bk)
+        if reach >= self.r or line is None:
+            return a_lo, a_hi
+        return (self._capped(bk, line[0], a_lo, reach), self._capped(bk, line[1], a_hi, reach))
 
-    def sweep(self, k, forward, lift, extend=False):
+    def _capped(self, bk, a_in, a_out, reach):
+        """The ``a`` between the line's end ``a_in`` (on the field edge) and ``a_out``
+        (beyond it) farthest out at distance at most ``reach`` from the (convex)
+        field: that distance is convex along the line and 0 at ``a_in``, so
+        bisection finds it."""
+        def outside(a):
+            p = a * self.d + bk * self.nrm
+            return -float(self.field.signed_distance(p[0], p[1]))
+
+        if outside(a_out) <= reach:
+            return a_out
+        ok, bad = a_in, a_out
+        for _ in range(60):
+            mid = 0.5 * (ok + bad)
+            ok, bad = (mid, bad) if outside(mid) <= reach else (ok, mid)
+        return ok
+
+    def sweep(self, k, forward, lift, extend=False, reach=math.inf):
         """Sweep ``k`` as a `SweepSlice` (no problem yet) and its discs in the slice frame.
 
         ``extend``: the sweep runs over the band's extent (`band_extent`),
-        not only the line's.
+        not only the line's, its ends at most ``reach`` outside the field.
         """
         bk = self.b_min + self.r + 2 * self.r * k
-        a_lo, a_hi = self.band_extent(bk) if extend else _clip_line(self.ab, bk)
+        a_lo, a_hi = self.band_extent(bk, reach) if extend else _clip_line(self.ab, bk)
         p_lo, p_hi = a_lo * self.d + bk * self.nrm, a_hi * self.d + bk * self.nrm
         start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
         frame = SliceFrame(origin=start, angle=self.theta if forward else self.theta + math.pi)
