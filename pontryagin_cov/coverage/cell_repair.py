@@ -58,15 +58,14 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from ..ocp.problem import Circle, SliceProblem
-from .repair import MAX_ROUNDS, MIN_REPAIR_AREA, RepairSegment, pass_lines
+from .repair import (MAX_ROUNDS, MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
+                     pass_lines)
 from .residue import residue_pieces
 from .sweeps import SliceFrame
 from .transfers import N_CHECK, rest_to_rest_time, solve_transfer
 
-__all__ = ["WALL_INSET", "pass_corridor", "cell_passes", "cell_repair_tour", "repair_by_cells"]
+__all__ = ["pass_corridor", "cell_passes", "cell_repair_tour", "repair_by_cells"]
 
-#: Pass ends are kept this far (in coverage radii) inside the field and out of its holes.
-WALL_INSET = 1e-3
 #: How far (in coverage radii) a pass end is moved out of a disc.
 DISC_INSET = 0.05
 #: Boundary or hole penetration above which a repair segment is dropped.
@@ -117,22 +116,6 @@ def pass_corridor(walls, p, q, radius):
             clear = min(r, float(np.min(np.abs(xy @ n))))
         out.append(sign * clear)
     return out[0], out[1]
-
-
-def _clip(inner, p, q):
-    """The parts of the segment ``p -> q`` inside ``inner`` (a list of ``(p, q)``)."""
-    from shapely.geometry import LineString
-
-    part = inner.intersection(LineString([tuple(p), tuple(q)]))
-    out = []
-    for g in getattr(part, "geoms", [part]):
-        if g.geom_type != "LineString" or g.is_empty:
-            continue
-        a, b = np.asarray(g.coords[0], float), np.asarray(g.coords[-1], float)
-        if np.dot(b - a, np.asarray(q) - np.asarray(p)) < 0:
-            a, b = b, a
-        out.append((a, b))
-    return out
 
 
 def _out_of_discs(p, q, obstacles, margin):
@@ -189,7 +172,7 @@ def cell_passes(residue, radius, directions, inner, obstacles, min_area=MIN_REPA
     for i, piece in enumerate(residue_pieces(residue, min_area)):
         lines = []
         for p, q in pass_lines(piece, r, directions(piece)):
-            for a, b in _clip(inner, p, q):
+            for a, b in clip_segment(inner, p, q):
                 pq = _out_of_discs(a, b, obstacles, DISC_INSET * r)
                 if pq is not None and float(np.hypot(*(pq[1] - pq[0]))) >= min_length:
                     lines.append(pq)

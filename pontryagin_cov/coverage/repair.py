@@ -54,8 +54,8 @@ from ..ocp.problem import Circle, SliceProblem
 from .residue import residue_pieces
 from .sweeps import SliceFrame
 
-__all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "pass_lines",
-           "RepairSegment", "plan_repairs", "repair_tour"]
+__all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "WALL_INSET", "pass_lines",
+           "clip_segment", "RepairSegment", "plan_repairs", "repair_tour"]
 
 #: Default coverage floor of the complete mode: below it repair passes are
 #: added whatever they cost (the issue's bar for the default plan).
@@ -74,6 +74,9 @@ MAX_ROUNDS = 3
 #: Largest height of a band of a piece, in coverage radii (below 2: the ends
 #: of a pass must reach the band's corners).
 BAND = 1.8
+#: Pass ends are kept this far (in coverage radii) inside the region they are
+#: clipped to: the field minus its holes, or the field grown by the headland.
+WALL_INSET = 1e-3
 
 
 class RepairSegment(OptimizeResult):
@@ -290,16 +293,30 @@ def _passes(residue, radius, theta, min_area, obstacles=(), keep=None):
     """``[(piece index, area, p, q)]`` of every piece above ``min_area`` (area shared
     by its passes); a pass is clipped to ``keep`` (the tour's region, see
     `_keep_polygon`), and a pass end inside a disc is moved out of it along the pass."""
-    from .cell_repair import _clip
-
     out = []
     for i, piece in enumerate(residue_pieces(residue, min_area)):
         lines = pass_lines(piece, radius, theta)
         if keep is not None:
-            lines = [ab for p, q in lines for ab in _clip(keep, p, q)]
+            lines = [ab for p, q in lines for ab in clip_segment(keep, p, q)]
         lines = [pq for pq in (_outside(p, q, obstacles) for p, q in lines) if pq]
         for p, q in lines:
             out.append((i, piece.area / len(lines), p, q))
+    return out
+
+
+def clip_segment(inner, p, q):
+    """The parts of the segment ``p -> q`` inside ``inner`` (a list of ``(p, q)``)."""
+    from shapely.geometry import LineString
+
+    part = inner.intersection(LineString([tuple(p), tuple(q)]))
+    out = []
+    for g in getattr(part, "geoms", [part]):
+        if g.geom_type != "LineString" or g.is_empty:
+            continue
+        a, b = np.asarray(g.coords[0], float), np.asarray(g.coords[-1], float)
+        if np.dot(b - a, np.asarray(q) - np.asarray(p)) < 0:
+            a, b = b, a
+        out.append((a, b))
     return out
 
 
@@ -308,8 +325,6 @@ def _keep_polygon(region, radius):
     by the headland, out of its holes) shrunk by ``WALL_INSET r``, so that a pass
     ends inside it; None without an exterior keep-in."""
     from shapely.geometry import Polygon
-
-    from .cell_repair import WALL_INSET
 
     if region is None or not math.isfinite(region.headland):
         return None
