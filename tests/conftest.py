@@ -1,8 +1,10 @@
-"""Shared fixtures: the report's obstacle slice, and a guard against the package's warnings."""
+"""Shared fixtures: the report's obstacle slice, a guard against the package's warnings,
+and the reintegration of a sampled trajectory from its controls."""
 
 import contextlib
 import warnings
 
+import numpy as np
 import pytest
 
 from pontryagin_cov.exceptions import PontryaginCovWarning
@@ -33,3 +35,20 @@ def no_package_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error", PontryaginCovWarning)
         yield
+
+
+def reintegrated(t, X, U):
+    """States rebuilt from the first one and the controls alone; the largest error.
+
+    Between samples the control is linear (every arc of an extremal is a cubic,
+    and the samples hold every junction and break), so x' = v, v' = u
+    integrates exactly: v+ = v + h (u0 + u1) / 2, p+ = p + h v + h^2 (2 u0 + u1) / 6.
+    A break appears twice (h = 0).
+    """
+    x = X[:, 0].copy()
+    worst = 0.0
+    for i, h in enumerate(np.diff(t)):
+        x = np.concatenate([x[:2] + h * x[2:] + h * h * (2 * U[:, i] + U[:, i + 1]) / 6,
+                            x[2:] + h * (U[:, i] + U[:, i + 1]) / 2])
+        worst = max(worst, float(np.max(np.abs(x - X[:, i + 1]))))
+    return worst

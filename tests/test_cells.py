@@ -15,6 +15,7 @@ from pontryagin_cov.coverage.plan import _pieces
 from pontryagin_cov.coverage.transfers import rest_to_rest_time, solve_transfer
 from pontryagin_cov.ocp.indirect import solve_indirect
 from pontryagin_cov.ocp.problem import Circle
+from conftest import reintegrated
 
 L_FIELD = [(0, 0), (6, 0), (6, 3), (3, 3), (3, 6), (0, 6)]
 U_FIELD = [(0, 0), (6, 0), (6, 6), (4, 6), (4, 2), (2, 2), (2, 6), (0, 6)]
@@ -188,19 +189,7 @@ def _check_turns_and_transfers(plan, tr):
         i = np.flatnonzero((tr.t >= t0) & (tr.t <= t1))
         i = i[1:] if tr.t[i[0]] == tr.t[i[0] + 1] else i     # the right limit at a break
         i = i[:-1] if tr.t[i[-1]] == tr.t[i[-2]] else i
-        assert _reintegrated(tr.t[i], X[:, i], U[:, i]) <= 1e-9
-
-
-def _reintegrated(t, X, U):
-    """The largest error of the states rebuilt from the first one and the controls
-    alone (the control is linear between samples: `tests/test_trajectory.py`)."""
-    x = X[:, 0].copy()
-    worst = 0.0
-    for i, h in enumerate(np.diff(t)):
-        x = np.concatenate([x[:2] + h * x[2:] + h * h * (2 * U[:, i] + U[:, i + 1]) / 6,
-                            x[2:] + h * (U[:, i] + U[:, i + 1]) / 2])
-        worst = max(worst, float(np.max(np.abs(x - X[:, i + 1]))))
-    return worst
+        assert reintegrated(tr.t[i], X[:, i], U[:, i]) <= 1e-9
 
 
 @pytest.mark.parametrize("vertices, holes, discs, cells", [

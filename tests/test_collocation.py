@@ -93,6 +93,15 @@ OBSTACLE = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, obstacles=[Circle(5.0,
 
 
 def compare_with_solve_bvp(bvp, tau, Y, p, tol):
+    """Each arc's Jacobian block is the dense Jacobian's diagonal block (and its
+    duration's column), and the block solve is solve_bvp's: same mesh, same
+    iterations, the same solution to rounding."""
+    dense, dense_p = bvp.fun_jac(tau, Y, p)
+    blocks, blocks_p = bvp.fun_jac_blocks(tau, Y, p)
+    for i in range(bvp.n_arcs):
+        s = slice(8 * i, 8 * i + 8)
+        np.testing.assert_array_equal(blocks[i], dense[s, s])
+        np.testing.assert_array_equal(blocks_p[i], dense_p[s, i])
     ref = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac, tol=tol,
                     max_nodes=300)
     res = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
@@ -114,12 +123,6 @@ def test_multiarc_blocks_are_the_dense_jacobian_and_the_solve_is_solve_bvps():
     # a perturbed guess, so that Newton has work to do
     tau, Y, p = bvp.initial_guess(lambda t: sol.sol(t) * 1.02, sol.tf * 0.97,
                                   np.array([touches[0].t_start]), [touches[0].multiplier])
-    dense, dense_p = bvp.fun_jac(tau, Y, p)
-    blocks, blocks_p = bvp.fun_jac_blocks(tau, Y, p)
-    for i in range(bvp.n_arcs):
-        s = slice(8 * i, 8 * i + 8)
-        np.testing.assert_array_equal(blocks[i], dense[s, s])
-        np.testing.assert_array_equal(blocks_p[i], dense_p[s, i])
     res = compare_with_solve_bvp(bvp, tau, Y, p, 1e-8)
     np.testing.assert_allclose(res.p[0] + res.p[1], sol.tf, rtol=1e-9)
 

@@ -10,6 +10,7 @@ import pytest
 
 import pontryagin_cov as pc
 from pontryagin_cov.coverage.turns import headland_excess, solve_turn
+from conftest import reintegrated
 
 ONE_DISC = pc.Circle(2.0, 0.33, 0.05)
 FIELD = pc.Field.rectangle(4.0, 1.0)
@@ -32,23 +33,6 @@ def free_turns():
 def turned():
     """The default: turns in a headland 2r wide, constrained where they reach it."""
     return _plan()
-
-
-def _reintegrated(t, X, U):
-    """States rebuilt from the first one and the controls alone; the largest error.
-
-    Between samples the control is linear (every arc of an extremal is a cubic,
-    and the samples hold every junction and break), so x' = v, v' = u
-    integrates exactly: v+ = v + h (u0 + u1) / 2, p+ = p + h v + h^2 (2 u0 + u1) / 6.
-    A break appears twice (h = 0).
-    """
-    x = X[:, 0].copy()
-    worst = 0.0
-    for i, h in enumerate(np.diff(t)):
-        x = np.concatenate([x[:2] + h * x[2:] + h * h * (2 * U[:, i] + U[:, i + 1]) / 6,
-                            x[2:] + h * (U[:, i] + U[:, i + 1]) / 2])
-        worst = max(worst, float(np.max(np.abs(x - X[:, i + 1]))))
-    return worst
 
 
 def _arrays(tr):
@@ -180,8 +164,8 @@ def test_default_plan_case_2_is_one_continuous_trajectory():
     X, U = _arrays(tr)
     for kind, k, t0, t1 in tr.pieces:
         on = (tr.t >= t0) & (tr.t <= t1) & ((tr.kind == kind) & (tr.index == k))
-        assert _reintegrated(tr.t[on], X[:, on], U[:, on]) < 1e-9
-    assert _reintegrated(tr.t, X, U) < 2e-8
+        assert reintegrated(tr.t[on], X[:, on], U[:, on]) < 1e-9
+    assert reintegrated(tr.t, X, U) < 2e-8
 
 
 def test_turns_keep_out_of_discs_near_the_edge():
@@ -216,7 +200,7 @@ def test_turn_around_a_disc_in_the_headland():
 
 
 def test_states_are_reproduced_from_the_controls(turned):
-    assert _reintegrated(turned.trajectory().t, *_arrays(turned.trajectory())) < 1e-9
+    assert reintegrated(turned.trajectory().t, *_arrays(turned.trajectory())) < 1e-9
 
 
 def test_trajectory_csv_round_trip_and_reintegration(turned, tmp_path):
@@ -232,7 +216,7 @@ def test_trajectory_csv_round_trip_and_reintegration(turned, tmp_path):
     assert [row[7] for row in rows[1:]] == tr.kind.tolist()
     assert [int(row[8]) for row in rows[1:]] == tr.index.tolist()
     # the states follow from the controls of the file alone
-    assert _reintegrated(data[0], data[1:5], data[5:7]) < 1e-9
+    assert reintegrated(data[0], data[1:5], data[5:7]) < 1e-9
 
 
 def test_uniform_grid_with_breaks_and_junctions(turned):

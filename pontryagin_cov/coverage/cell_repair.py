@@ -55,11 +55,10 @@ a disc, leaves some), up to `~pontryagin_cov.coverage.repair.MAX_ROUNDS` tours.
 import math
 
 import numpy as np
-from scipy.optimize import OptimizeResult
 
 from ..ocp.problem import Circle, SliceProblem
 from .repair import (MAX_ROUNDS, MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
-                     pass_lines)
+                     pass_lines, tour_result)
 from .residue import residue_pieces
 from .sweeps import SliceFrame
 from .transfers import N_CHECK, rest_to_rest_time, solve_transfer
@@ -248,8 +247,6 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         As `~pontryagin_cov.coverage.repair.plan_repairs`, with ``penetration``
         (the worst of the kept segments, ``{'boundary', 'holes', 'discs'}``).
     """
-    from .metrics import path_length
-
     r = float(radius)
     walls = field.polygon().boundary
     options = dict(options or {})
@@ -297,23 +294,11 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         if not added:
             break
         residue = residue_of([s.path for s in segments])
-    res = [s.result for s in segments]
-    n_passes = sum(1 for s in segments if s.kind == "pass")
-    message = f"{n_passes} repair passes in {rounds} tours"
-    if over:
-        message += f"; {over} left out for the time budget"
-    if failed:
-        message += f"; {failed} left out: a segment was not solved or left the field"
-    if blocked:
-        message += f"; {blocked} left out: walled off by discs in the pass corridor"
-    return OptimizeResult(
-        segments=segments, time=float(sum(q.tf for q in res)),
-        energy=float(sum(q.energy for q in res)), cost=float(sum(q.cost for q in res)),
-        path_length=float(sum(path_length(s.path) for s in segments)),
-        n_passes=n_passes, n_rounds=rounds, failed=failed, over_budget=over, blocked=blocked,
-        success=failed == 0, message=message, budget=budget, floor=floor, penetration=worst,
-        notes=notes, residue_area=float(residue.area),
-    )
+    return tour_result(segments, rounds, over,
+                       (failed, "a segment was not solved or left the field"),
+                       (blocked, "walled off by discs in the pass corridor"), budget=budget,
+                       floor=floor, penetration=worst, notes=notes,
+                       residue_area=float(residue.area))
 
 
 def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, field, region):

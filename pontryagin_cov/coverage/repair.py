@@ -55,7 +55,7 @@ from .residue import residue_pieces
 from .sweeps import SliceFrame
 
 __all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "WALL_INSET", "pass_lines",
-           "clip_segment", "RepairSegment", "plan_repairs", "repair_tour"]
+           "clip_segment", "RepairSegment", "plan_repairs", "tour_result", "repair_tour"]
 
 #: Default coverage floor of the complete mode: below it repair passes are
 #: added whatever they cost (the issue's bar for the default plan).
@@ -494,8 +494,6 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         (passes of the last tour that no disc-free transfer reaches),
         ``success`` (no segment failed), ``message``.
     """
-    from .metrics import path_length
-
     options = dict(options or {})
     state = np.asarray(start, dtype=float)
     segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
@@ -553,21 +551,32 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         if not added:
             break
         residue = residue_of([s.path for s in segments])
+    return tour_result(segments, rounds, over, (failed, "a segment was not solved"),
+                       (blocked, "no transfer clears the discs"), budget=budget, floor=floor)
+
+
+def tour_result(segments, rounds, over, failed, blocked, **extra):
+    """The repair tour's `OptimizeResult` (see `plan_repairs`) from its segments.
+
+    ``failed`` and ``blocked`` are ``(count, why)``: the passes left out and
+    the reason the message gives; ``extra`` is added as it is.
+    """
+    from .metrics import path_length
+
     res = [s.result for s in segments]
     n_passes = sum(1 for s in segments if s.kind == "pass")
     message = f"{n_passes} repair passes in {rounds} tours"
     if over:
         message += f"; {over} left out for the time budget"
-    if failed:
-        message += f"; {failed} left out: a segment was not solved"
-    if blocked:
-        message += f"; {blocked} left out: no transfer clears the discs"
+    for count, why in (failed, blocked):
+        if count:
+            message += f"; {count} left out: {why}"
     return OptimizeResult(
         segments=segments, time=float(sum(r.tf for r in res)),
         energy=float(sum(r.energy for r in res)), cost=float(sum(r.cost for r in res)),
         path_length=float(sum(path_length(s.path) for s in segments)),
-        n_passes=n_passes, n_rounds=rounds, failed=failed, over_budget=over, blocked=blocked,
-        success=failed == 0, message=message, budget=budget, floor=floor,
+        n_passes=n_passes, n_rounds=rounds, failed=failed[0], over_budget=over,
+        blocked=blocked[0], success=failed[0] == 0, message=message, **extra,
     )
 
 
