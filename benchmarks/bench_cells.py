@@ -204,6 +204,18 @@ def _star_field(rng):
 
 
 def _random_case(seed):
+    field, discs = random_field(seed)
+    out = {"seed": seed, "n_vertices": len(field.vertices), "holes": len(field.holes),
+           "discs": len(discs), "convex": field.convex}
+    try:
+        out.update(_plan(field, discs, "complete"))
+    except Exception as exc:  # noqa: BLE001 - recorded, the benchmark goes on
+        out["error"] = f"{type(exc).__name__}: {exc}"
+    return out
+
+
+def random_field(seed):
+    """Random field ``seed`` of the benchmark: ``(Field, discs)``."""
     import pontryagin_cov as pc
     from shapely.geometry import Point, Polygon
     from pontryagin_cov.ocp.problem import Circle
@@ -237,13 +249,7 @@ def _random_case(seed):
                 if space.buffer(-rho).contains(Point(x, y)) and field.signed_distance(x, y) >= rho:
                     discs.append(Circle(float(x), float(y), float(rho)))
                     break
-    out = {"seed": seed, "n_vertices": len(field.vertices), "holes": len(field.holes),
-           "discs": len(discs), "convex": field.convex}
-    try:
-        out.update(_plan(field, discs, "complete"))
-    except Exception as exc:  # noqa: BLE001 - recorded, the benchmark goes on
-        out["error"] = f"{type(exc).__name__}: {exc}"
-    return out
+    return field, discs
 
 
 def random_fields(n, jobs, rows=None, command=None):
