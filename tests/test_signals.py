@@ -98,16 +98,27 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     """An earlier complete result (pdf figures), then a run with --force writing png and
     svg, terminated among its figures: the folder holds the new part only."""
     out = tmp_path / "out"
-    assert _finish(_start(SMALL + ["--format", "pdf"], out))[0] == 0
-    proc = _start(SMALL + ["--force", "--format", "png", "svg"], out)
+    figures = {"metrics.csv", "timings.json", "trajectory.csv"} | {
+        f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",
+                             "costates_hamiltonian", "modes") for f in ("png", "svg")}
 
     def writing():
         return bool(glob.glob(str(out / ".staging-*" / "timings.json")))
 
-    assert _wait_until(proc, writing)
-    os.kill(proc.pid, signal.SIGTERM)
-    rc, err = _finish(proc)
-    assert rc == 143 and "Traceback" not in err
+    for attempt in range(3):
+        assert _finish(_start(SMALL + ["--force", "--format", "pdf"], out))[0] == 0
+        proc = _start(SMALL + ["--force", "--format", "png", "svg"], out)
+        assert _wait_until(proc, writing)
+        os.kill(proc.pid, signal.SIGTERM)
+        rc, err = _finish(proc)
+        assert rc == 143 and "Traceback" not in err
+        if "holds the complete result" not in err:
+            break
+        # Under heavy load the signal can land after the last figure: the run is then
+        # complete, and must say so truthfully; try again for the moment in between.
+        _no_half_files(out)
+        assert json.loads((out / "plan.json").read_text())["partial"] is None
+        assert set(os.listdir(out)) - {"plan.json"} == figures
     assert "marked partial in plan.json" in err
     _no_half_files(out)
     data = json.loads((out / "plan.json").read_text())
@@ -116,9 +127,7 @@ def test_terminate_while_writing_figures_marks_the_plan_partial(tmp_path):
     written = set(os.listdir(out)) - {"plan.json"}
     assert {"metrics.csv", "timings.json"} <= written
     assert missing and not missing & written
-    assert missing | written == {"metrics.csv", "timings.json", "trajectory.csv"} | {
-        f"{n}.{f}" for n in ("coverage", "cumulative", "states_controls",
-                             "costates_hamiltonian", "modes") for f in ("png", "svg")}
+    assert missing | written == figures
     assert not [f for f in written if f.endswith(".pdf")]  # no figure of the earlier run
     assert data["counts"]["solved"] == 2  # the solved part is all there
 
