@@ -321,19 +321,12 @@ def clip_segment(inner, p, q):
 
 
 def _keep_polygon(region, radius):
-    """The polygon the passes of the tour are clipped to: the region (the field grown
-    by the headland, out of its holes) shrunk by ``WALL_INSET r``, so that a pass
-    ends inside it; None without an exterior keep-in."""
-    from shapely.geometry import Polygon
-
-    if region is None or not math.isfinite(region.headland):
+    """The polygon the passes of the tour are clipped to: the region
+    (`~pontryagin_cov.coverage.turns.TurnRegion.polygon`) shrunk by
+    ``WALL_INSET r``, so that a pass ends inside it; None without a keep-in."""
+    poly = None if region is None else region.polygon()
+    if poly is None:
         return None
-    if region.exact is not None:
-        poly = region.exact[1]
-    else:
-        poly = Polygon(region.field.vertices)
-        if region.headland > 0:
-            poly = poly.buffer(region.headland, join_style="mitre", mitre_limit=1e6)
     return poly.buffer(-WALL_INSET * float(radius), join_style="mitre", mitre_limit=1e6)
 
 

@@ -153,18 +153,23 @@ class TurnRegion:
         if not self.convex:
             from shapely.geometry import Polygon
 
-            outer = Polygon(rings[0])
-            if math.isfinite(headland) and headland > 0:
-                outer = outer.buffer(headland, join_style="mitre", mitre_limit=1e6)
-            elif not math.isfinite(headland):
-                outer = None
-            holes = [Polygon(h) for h in rings[1:]]
-            if outer is None:
-                self.exact = ("holes", holes)
-            else:
-                for h in holes:
-                    outer = outer.difference(h)
-                self.exact = ("region", outer)
+            region = self.polygon()
+            self.exact = (("region", region) if region is not None
+                          else ("holes", [Polygon(h) for h in field.holes]))
+
+    def polygon(self):
+        """The region as a shapely polygon: the exterior grown by the headland with
+        mitred corners, minus the holes (None when the headland is unbounded)."""
+        from shapely.geometry import Polygon
+
+        if not math.isfinite(self.headland):
+            return None
+        outer = Polygon(np.asarray(self.field.vertices, dtype=float))
+        if self.headland > 0:
+            outer = outer.buffer(self.headland, join_style="mitre", mitre_limit=1e6)
+        for h in self.field.holes:
+            outer = outer.difference(Polygon(np.asarray(h, dtype=float)))
+        return outer
 
     def __len__(self):
         return len(self.widths)
