@@ -281,3 +281,30 @@ def test_wide_disc_across_the_free_extremal_is_no_boundary_arc():
     assert res.n_nodes <= 300 * len(res.arcs)
     d = solve_direct(p)
     assert d.success and d.cost == pytest.approx(res.cost, rel=1e-6)
+
+
+def test_end_state_on_a_boundary_by_rounding_is_no_contact():
+    """The start on x1 >= 0 is no contact even when the seed reads x1(0) = -1e-30.
+
+    Measured: the free extremal of a 20 x 20 field's slice gave x1(0) = -1.7e-34,
+    the start became a contact at t = 0 and the free seed failed ("contact times
+    are not strictly inside"), so the slice went to the direct seeds (4 s
+    instead of 0.04 s). Its exact extremal is the direct solution's
+    (J = 5.676948071475, SLSQP on 5 segments).
+    """
+    p = SliceProblem([0.0, 0.0, 1.0, 0.0], [20.0, 0.0, 1.0, 0.0], 0.5, corridor=(-0.25, 0.25),
+                     obstacles=[Circle(2.2644421684564655, -0.11267617279564135, 0.2340199449548335),
+                                Circle(16.961158780604293, -0.07134313405548554, 0.012818346625399303),
+                                Circle(3.3442454973181572, 0.1973063624543645, 0.2173152052878974)],
+                     x1_bounds=(0.0, 20.0))
+
+    def seed(t):
+        t = np.atleast_1d(t)
+        return np.vstack([t - 1e-30, 0.0 * t])
+
+    contacts = detect_contacts(p, seed, 20.0, band=0.0)
+    assert [c.name for c in contacts] == ["obstacle 0", "obstacle 2"]
+    res = solve_indirect(p)
+    assert res.success and res.seed == "free"
+    assert res.cost == pytest.approx(5.676948071475, abs=1e-9)
+    verify_exact(res, p)

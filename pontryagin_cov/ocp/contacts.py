@@ -24,6 +24,11 @@ from .sampling import N_DENSE, dense_times, parabolic_minima, runs
 
 __all__ = ["Contact", "detect_contacts", "path_contacts", "guess_contacts", "merge_contacts"]
 
+#: An end state on a constraint's boundary may read as outside by rounding (measured: a free
+#: extremal's x1(0) = -1.7e-34 against x1 >= 0, which made the start a contact at t = 0 and
+#: sent 3 of the 20 x 20 field's slices to the direct seeds, 7 of its 11 s).
+END_ROUNDOFF = 1e-12
+
 
 @dataclass
 class Contact:
@@ -94,7 +99,7 @@ def detect_contacts(
     for i, c in enumerate(problem.constraints):
         d = c.distance(pos[0], pos[1])
         for a, b in runs(d < band):
-            if (a == 0 or b == t.size - 1) and d[a if a == 0 else b] >= -band:
+            if (a == 0 or b == t.size - 1) and d[a if a == 0 else b] >= -max(band, END_ROUNDOFF):
                 # A run that only grazes a (feasible) end state on its boundary,
                 # such as x1 >= 0 at the start, is no interior contact.
                 k = a + int(np.argmin(d[a : b + 1]))
