@@ -9,6 +9,10 @@ it); ``--clock wall`` times and caps by the wall clock. Every success is checked
 verdict: the end states, a dense grid of 20001 points against every
 constraint (violation at most 1e-6), and ``max |H|`` at most 1e-4.
 
+Each worker process first derives what a plan derives once: the necessary
+conditions and the boundary-arc equations (its time is printed, and counted
+in no case).
+
 Reported: the counts (verified successes, walled off with status 6, other
 failures, wrong successes, no answer), the time distribution (median, 90 %,
 98 %, max), the share answered within 2 s, and the slowest cases.
@@ -39,10 +43,19 @@ def _over_cap(signum, frame):
 def _worker(conn, clock, cap):
     from random_slices import random_slices  # noqa: F401  (same sys.path as the parent)
 
-    from pontryagin_cov import solve_indirect
+    from pontryagin_cov import necessary_conditions, solve_indirect
+    from pontryagin_cov.ocp.boundary import boundary_arc_equations
 
     warnings.simplefilter("ignore")
     now = time.process_time if clock == "cpu" else time.perf_counter
+    # The derivations, once per process as in a plan: the necessary conditions
+    # and the boundary-arc equations of both constraint kinds (these are lazy,
+    # and 2.3 s of SymPy fell into the first case that tried a curved boundary arc).
+    t0 = now()
+    necessary_conditions()
+    for kind in ("circle", "halfplane"):
+        boundary_arc_equations(kind)
+    derivation = now() - t0
     signal.signal(signal.SIGPROF, _over_cap)
     while True:
         item = conn.recv()
@@ -63,6 +76,7 @@ def _worker(conn, clock, cap):
         finally:
             signal.setitimer(signal.ITIMER_PROF, 0)
         out["time"] = min(now() - t0, cap) if out["kind"] == "no answer" else now() - t0
+        out["derivation"] = derivation
         conn.send((k, out))
 
 
@@ -83,7 +97,7 @@ def run(cases, cap, clock="cpu"):
     """Each case in a worker: ``{k: outcome}``. With ``clock='cpu'`` the cap is on the
     worker's CPU time (robust to a loaded machine), with a wall-clock guard of 5x."""
     ctx = mp.get_context("spawn")
-    results = {}
+    results, derivations = {}, []
     parent = worker = None
     wall_cap = cap if clock == "wall" else 5.0 * cap + 5.0
     for k, (label, p) in enumerate(cases):
@@ -92,7 +106,7 @@ def run(cases, cap, clock="cpu"):
             worker = ctx.Process(target=_worker, args=(child, clock, cap), daemon=True)
             worker.start()
             parent.send((-1, cases[0][1]))  # warm-up: the derivation is not a case's time
-            parent.recv()
+            derivations.append(parent.recv()[1]["derivation"])
         parent.send((k, p))
         if parent.poll(wall_cap):
             _, out = parent.recv()
@@ -106,7 +120,7 @@ def run(cases, cap, clock="cpu"):
     if worker is not None:
         parent.send(None)
         worker.join()
-    return results
+    return results, derivations
 
 
 def main():
@@ -124,8 +138,10 @@ def main():
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
           f"{len(cases)} cases, seed {args.seed}, cap {args.cap:g} s of {args.clock} time")
     t0 = time.perf_counter()
-    results = run(cases, args.cap, args.clock)
+    results, derivations = run(cases, args.cap, args.clock)
     wall = time.perf_counter() - t0
+    print(f"derivation per worker process (not counted in any case): "
+          f"{', '.join(f'{d:.2f} s' for d in derivations)}")
     kinds = {}
     for out in results.values():
         kinds[out["kind"]] = kinds.get(out["kind"], 0) + 1
