@@ -411,6 +411,24 @@ doc.md("The package's solver, started from its default guess, converges to the "
 # benchmark's slowest cases: a failing solve refined to 271 nodes in
 # 0.1-0.4 s, on the kept 11 nodes it fails in 0.07-0.1 s). The boundary-arc
 # BVP, whose arc on the circle is not a cubic, refines as `solve_bvp` does.
+#
+# Newton's method runs on the logarithms of the durations,
+# $q = (\log T_0, \dots, \log T_K, \nu_1, \dots, \nu_K)$
+# (`pontryagin_cov.ocp.multiarc.LogDurations`): the same equations and the
+# same root, with the duration columns of the Jacobians scaled by $T_i$ (the
+# chain rule), and no step can reach $T_i \le 0$. On $T$ itself, rough seeds
+# stepped to durations such as $-1.1 \cdot 10^6$ beside $+1.1 \cdot 10^6$ and
+# never came back (on the tail benchmark's 300 slices: one case more solved,
+# the same $J$ on all others, 24 % less time in all).
+#
+# A free arc is a cubic, which meets a circle only at points. When the path
+# should ride on a disc, touch points of it can still satisfy every condition
+# above while the cubics between them dip slightly into the disc (measured:
+# $1.9 \cdot 10^{-7}$ for the U-turn round a disc, with $J$ $7 \cdot 10^{-8}$
+# below the exact one). The solver treats two or more touches of one circle
+# with the path inside it between them (deeper than $10^{-9}$) as a boundary
+# arc: they seed the boundary-arc BVP, and the touch points are kept, named
+# as such in the message, only if that fails.
 # The entries of the collocation Jacobian on the
 # initial mesh of 11 nodes, per number of touch points (discs of radius 0.12
 # along a corridor, as in `benchmarks/bench_scaling.py --part discs`):

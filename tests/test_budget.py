@@ -79,11 +79,26 @@ def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
     assert time.process_time() - t0 < 5.0  # measured 1.2 s
 
 
+# Tail benchmark case 80 (`benchmarks/random_slices.py`): no corridor, two large
+# overlapping discs across the way (a detour round the whole chain) and three more;
+# it fails on the default budget of 8 s. (HARD above is solved exactly in 0.4 s since
+# the multi-arc durations are solved as logarithms and its touch points seed the
+# boundary-arc BVP.)
+TAIL_80 = SliceProblem([2.027338372873836, 0.20940232328475505, 0.8386382663443445, 0.42508249892857763],
+                       [6.019706753235642, 0.34435662913115583, 0.5809408756467318, -0.2505721235183399],
+                       0.12689629424587784,
+                       obstacles=[Circle(3.2732552781828264, -1.113132150099128, 1.492042016215524),
+                                  Circle(3.3632492422640365, -0.42299393044402744, 0.6600669516718684),
+                                  Circle(2.8882282836748496, 2.825209809893453, 2.603404854052721),
+                                  Circle(3.2098684314322887, 0.01414136414912931, 0.1641910387535106),
+                                  Circle(5.849483073339942, 0.4265662630846946, 0.05275485657895373)])
+
+
 def test_time_budget_ends_a_hard_slice_fast_with_a_named_failure():
     t0 = time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = solve_indirect(HARD, time_budget=0.5)
+        res = solve_indirect(TAIL_80, time_budget=0.5)
     spent = time.process_time() - t0
     assert not res.success and res.status == 1
     assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")

@@ -183,13 +183,29 @@ def _check_turns_and_transfers(plan, tr):
                     assert np.hypot(*x[2:]) == plan.boundary_speed
     if plan.field.holes:
         assert at_wall > 0
+    # Exact (1e-9) on pieces of cubic arcs, whose control is linear between samples;
+    # a curved boundary arc on a disc (a turn round it) has a smooth control, and
+    # its pieces converge at second order (8 times the samples: 64 times less error
+    # asymptotically, 39 measured at dt = 0.05 on the wide disc's turns).
+    curved = sum(any(a.kind == "boundary" and a.constraint.startswith("obstacle")
+                     for a in r.arcs) for r in plan.turns)
+    fine = plan.trajectory(dt=0.05 / 8)
+    slow = 0
+    for k, (_, _, t0, t1) in enumerate(tr.pieces):
+        err = _piece_reintegrated(tr, t0, t1)
+        if err > 1e-9:
+            slow += 1
+            assert _piece_reintegrated(fine, *fine.pieces[k][2:]) <= min(err / 20, 1e-6)
+    assert slow <= curved
+
+
+def _piece_reintegrated(tr, t0, t1):
     X = np.vstack([tr.x, tr.y, tr.vx, tr.vy])
     U = np.vstack([tr.ux, tr.uy])
-    for _, _, t0, t1 in tr.pieces:
-        i = np.flatnonzero((tr.t >= t0) & (tr.t <= t1))
-        i = i[1:] if tr.t[i[0]] == tr.t[i[0] + 1] else i     # the right limit at a break
-        i = i[:-1] if tr.t[i[-1]] == tr.t[i[-2]] else i
-        assert reintegrated(tr.t[i], X[:, i], U[:, i]) <= 1e-9
+    i = np.flatnonzero((tr.t >= t0) & (tr.t <= t1))
+    i = i[1:] if tr.t[i[0]] == tr.t[i[0] + 1] else i     # the right limit at a break
+    i = i[:-1] if tr.t[i[-1]] == tr.t[i[-2]] else i
+    return reintegrated(tr.t[i], X[:, i], U[:, i])
 
 
 @pytest.mark.parametrize("vertices, holes, discs, cells", [

@@ -157,3 +157,35 @@ def test_a_kept_mesh_gives_the_same_extremal_and_fails_by_name_where_cubics_do_n
                            block_params=(0, 1), tol=1e-8, refine=False)
     assert not res.success and res.status == 1 and res.x.size == tau.size
     assert "fixed mesh of 4 nodes after 10 Newton solves" in res.message
+
+
+def test_log_durations_are_the_same_problem_with_positive_durations():
+    """`LogDurations`: its Jacobians are the chain rule's (against central differences),
+    and from a rough guess (final time 10 % short, nu 0.3) it reaches `solve_indirect`'s extremal."""
+    from pontryagin_cov.ocp.multiarc import LogDurations
+
+    sol = solve_indirect(OBSTACLE)
+    touch = next(a for a in sol.arcs if a.kind == "touch")
+    bvp = MultiArcBVP(OBSTACLE, [0])
+    logs = LogDurations(bvp)
+    tau, Y, p = bvp.initial_guess(lambda t: sol.sol(t) * 1.05, sol.tf * 0.9,
+                                  np.array([touch.t_start * 0.95]), [0.3])
+    q = logs.logs(p)
+    np.testing.assert_allclose(logs.params(q), p, rtol=1e-15)
+    dfdy, dfdq = logs.fun_jac_blocks(tau, Y, q)
+    dya, dyb, dq = logs.bc_jac(Y[:, 0], Y[:, -1], q)
+    for j in range(q.size):
+        e = np.zeros(q.size)
+        e[j] = 1e-6
+        fd_f = (logs.fun(tau, Y, q + e) - logs.fun(tau, Y, q - e)) / 2e-6
+        fd_bc = (logs.bc(Y[:, 0], Y[:, -1], q + e) - logs.bc(Y[:, 0], Y[:, -1], q - e)) / 2e-6
+        np.testing.assert_allclose(dq[:, j], fd_bc, atol=1e-7)
+        if j < bvp.n_arcs:  # arc j's right-hand side depends on log T_j only
+            np.testing.assert_allclose(fd_f[8 * j:8 * j + 8], dfdq[j], atol=1e-7)
+    kw = dict(block_size=8, block_params=logs.block_params, tol=1e-8, max_nodes=300, refine=False)
+    res = solve_bvp_blocks(logs.fun, logs.bc, tau, Y, q, fun_jac=logs.fun_jac_blocks,
+                           bc_jac=logs.bc_jac, **kw)
+    assert res.success
+    p_res = logs.params(res.p)
+    np.testing.assert_allclose(p_res[0] + p_res[1], sol.tf, rtol=1e-10)
+    np.testing.assert_allclose(p_res[2], touch.multiplier, rtol=1e-8)

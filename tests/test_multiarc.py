@@ -243,11 +243,14 @@ def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
 
 def test_curved_boundary_arc_through_solve_indirect():
     """A U-turn around a disc rides on it over an interval: solve_indirect's
-    route (direct seed -> boundary-arc BVP) returns the exact extremal, not the
-    penalty one; tests/test_boundary.py checks it against the direct solver."""
+    route returns the exact extremal, not the penalty one and not touch points
+    standing in for the arc (from the free seed, two touches of the disc with
+    the cubic between them 1.9e-7 inside it and J 7e-8 below the exact one;
+    they seed the boundary-arc BVP); tests/test_boundary.py checks it against
+    the direct solver."""
     p = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
     res = solve_indirect(p)
-    assert res.success and res.method == "indirect" and res.seed == "direct"
+    assert res.success and res.method == "indirect"
     kinds = [a.kind for a in res.arcs]
     assert kinds == ["free", "boundary", "free"]
     assert res.max_violation <= 1e-9
@@ -308,3 +311,37 @@ def test_end_state_on_a_boundary_by_rounding_is_no_contact():
     assert res.success and res.seed == "free"
     assert res.cost == pytest.approx(5.676948071475, abs=1e-9)
     verify_exact(res, p)
+
+
+def test_tail_case_189_is_a_boundary_arc_found_from_the_free_seed():
+    """Tail benchmark case 189 (one-sided corridor, 5 discs): the free seed's
+    multi-arc solve stepped to negative durations and failed, and the slice ran
+    out of its 8 s budget in the direct seeds. Solved in the logarithms of the
+    durations (`LogDurations`), it gives four touch points of the disc of
+    radius 1.08 that reaches below the corridor's edge, with the path 8.3e-7
+    inside the disc between the last three (J = 6.8974827, within
+    `constraint_tol` but not exact); they seed the boundary-arc BVP, whose
+    extremal rides on the disc. A direct solve seeded by the touch points
+    (40 nodes, 18 s: not run here) gives J = 6.898877, 1.4e-3 above the exact
+    J, as a discretisation of the same path should."""
+    p = SliceProblem([1.25817497611582, 2.5645055337634477, 1.3897517931724364, 0.28711912147693053],
+                     [7.101950724005004, 3.2150687439541277, 1.3594667983225708, -0.34718454493657325],
+                     0.7018091342389483, corridor=(None, 3.3680052148850828),
+                     obstacles=[Circle(6.16556034837253, 2.7690791744681067, 0.0036025139274259),
+                                Circle(4.11886136023197, 3.0872532396270262, 0.20302519132515534),
+                                Circle(6.0087919336527325, 3.6861098579548717, 1.0835197552940103),
+                                Circle(5.781849701275605, 2.780296451569582, 0.09786726804696007),
+                                Circle(1.2344460726571633, 2.371444832578641, 0.08791589391129248)])
+    res = solve_indirect(p)
+    assert res.success and res.method == "indirect" and res.seed == "free"
+    assert [(a.kind, a.constraint) for a in res.arcs] == [
+        ("free", None), ("boundary", "obstacle 2"), ("free", None)]
+    assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-6
+    a = res.arcs[1]
+    y = res.sol(np.linspace(a.t_start, a.t_end, 101))
+    disc = next(c for c in p.constraints if c.name == "obstacle 2")
+    np.testing.assert_allclose(disc.distance(y[0], y[1]), 0.0, atol=1e-8)
+    assert a.multiplier["eta_min"] >= -1e-12
+    # the exact J lies above the touch points' (which cut 8.3e-7 into the disc), below the direct one
+    assert 6.8974827 < res.cost < 6.898877
+    assert res.cost == pytest.approx(6.897485394, abs=1e-8)

@@ -238,7 +238,8 @@ class CoveragePlan(OptimizeResult):
             which the breaks (twice each: their left and right limits) and
             the junctions inside the pieces (touch points, ends of boundary
             arcs) are added, so that the control of an exact extremal is
-            linear between consecutive samples. Default: ``samples`` points on
+            linear between consecutive samples on its free arcs (cubics); on a
+            curved boundary arc (a path riding on a disc) it is smooth. Default: ``samples`` points on
             every piece, its ends and junctions included.
         samples : int
             Points per piece when ``dt`` is None (at least 2).

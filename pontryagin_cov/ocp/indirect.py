@@ -67,6 +67,7 @@ DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.
 DIRECT_SEEDS = ({"n_nodes": 16, "segments": 1}, {"n_nodes": 40, "segments": 1},
                 {"n_nodes": 40, "segments": "auto"})
 DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
+EXACT_DIP = 1e-9  # a touch-point extremal entering a touched circle deeper than this needs a boundary arc
 BOUNDARY_MAX_NODES = 2000  # mesh limit of the boundary-arc BVP (a verified one needs ~200)
 TIME_BUDGET = 8.0  # default CPU seconds of one `solve_indirect` (see `pontryagin_cov.ocp.budget`)
 
@@ -276,6 +277,20 @@ class _Route:
             self.failures.append(f"{name} seed: {why}")
             return None
         r, bvp, traj, n_exact, checked_exact = found
+        dipped = _dipped_circle(problem, bvp, checked_exact[1])
+        if dipped is not None:
+            # Touch points of one circle with the path dipping into it between
+            # them stand in for a boundary arc on it: solve that structure,
+            # seeded by them, and keep the touch points only if it fails.
+            depth = -checked_exact[1][dipped][0]
+            contacts = detect_contacts(problem, traj, traj.tf, band=GUESS_BAND)
+            if any(c.kind == "boundary" and c.name == dipped for c in contacts):
+                found_b = self._boundary_arc(name, traj, contacts, steps)
+                if found_b is not None:
+                    return found_b
+            why += (f" (its touch points of {dipped} stand in for a boundary arc: the path "
+                    f"dips {depth:.2g} into it between them, within constraint_tol; the "
+                    "boundary-arc solve seeded by them failed)")
         return self.result(traj, message=why, violation=checked_exact,
                            niter=self.niter + n_exact, n_nodes=r.x.size,
                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
@@ -338,6 +353,20 @@ class _Route:
             return res_b
         self.failures.append(f"{name} seed, boundary arc: {res_b.message}")
         return None
+
+
+def _dipped_circle(problem, bvp, per):
+    """The circle touched at two or more junctions that the path still enters, or None.
+
+    Between touch points the arcs are cubics, which can lie on a circle only
+    at points: where two touches of one circle hold the path below it
+    (deeper than `EXACT_DIP`, a rounding level), the optimal structure is a
+    boundary arc on it.
+    """
+    names = [problem.constraints[i].name for i in bvp.indices
+             if problem.constraints[i].kind == "circle"]
+    dips = {n: per[n][0] for n in set(names) if names.count(n) >= 2 and per[n][0] < -EXACT_DIP}
+    return min(dips, key=dips.get) if dips else None
 
 
 def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):

@@ -20,7 +20,7 @@ from .problem import Circle, disc_chains
 from .results import Arc, Trajectory
 from .verify import cost_and_energy, dense_violation
 
-__all__ = ["MultiArcBVP", "solve_structures"]
+__all__ = ["MultiArcBVP", "LogDurations", "solve_structures"]
 
 EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
 REFINE = False  # free arcs are cubics: the collocation is exact on any mesh (collocation.py)
@@ -183,6 +183,80 @@ class MultiArcBVP:
                 out.append(Arc("touch", float(edges[i + 1]), float(edges[i + 1]),
                                name, float(nus[i])))
         return out
+
+
+class LogDurations:
+    """A `MultiArcBVP` solved for the logarithms of its arcs' durations.
+
+    The unknowns are ``q = (log T_0, ..., log T_K, nu_1, ..., nu_K)``: the
+    same boundary-value problem, with the same solution, whose durations
+    cannot step to zero or below. Newton's method on ``T`` itself did so
+    from rough seeds (a duration of -1.1e6 beside +1.1e6, then no
+    convergence); measured on the 300 cases of `benchmarks/bench_tail.py`
+    in one process, with every other line unchanged: the same verified J on
+    every case solved both ways (to 1e-7), one case more solved (189, in
+    0.23 s instead of a failure at its 8 s budget), median 14.6 -> 11.7 ms,
+    total CPU 54.5 -> 41.4 s. The chain rule only scales the duration
+    columns of the Jacobians: ``d/d(log T_i) = T_i d/dT_i``. With a fixed
+    final time the durations stay linear (`identity`), so that their sum is
+    ``tf`` to rounding.
+
+    Parameters
+    ----------
+    bvp : MultiArcBVP
+    log : bool
+        False: the durations themselves (``q = p``).
+    """
+
+    #: Bound on ``|log T_i|`` in the map back (``exp`` of a runaway Newton step overflows).
+    MAX_LOG = 50.0
+
+    def __init__(self, bvp, log=True):
+        self.bvp = bvp
+        self.n_arcs = bvp.n_arcs
+        self.block_params = bvp.block_params
+        self.log = log
+
+    @classmethod
+    def identity(cls, bvp):
+        """The same interface with the durations themselves as unknowns (``q = p``)."""
+        return cls(bvp, log=False)
+
+    def params(self, q):
+        """``p = (T, nu)`` of ``q = (log T, nu)``."""
+        q = np.asarray(q, dtype=float)
+        if not self.log:
+            return q.copy()
+        T = np.exp(np.clip(q[: self.n_arcs], -self.MAX_LOG, self.MAX_LOG))
+        return np.concatenate([T, q[self.n_arcs :]])
+
+    def logs(self, p):
+        """``q = (log T, nu)`` of ``p = (T, nu)`` (every ``T_i > 0``)."""
+        p = np.asarray(p, dtype=float)
+        if not self.log:
+            return p.copy()
+        return np.concatenate([np.log(p[: self.n_arcs]), p[self.n_arcs :]])
+
+    def _scale(self, p):
+        """``dT/dq`` of the duration columns: ``T`` (or 1 for the identity)."""
+        return p[: self.n_arcs] if self.log else np.ones(self.n_arcs)
+
+    def fun(self, tau, Y, q):
+        return self.bvp.fun(tau, Y, self.params(q))
+
+    def fun_jac_blocks(self, tau, Y, q):
+        p = self.params(q)
+        dfdy, dfdp = self.bvp.fun_jac_blocks(tau, Y, p)
+        return dfdy, dfdp * self._scale(p)[:, None, None]
+
+    def bc(self, ya, yb, q):
+        return self.bvp.bc(ya, yb, self.params(q))
+
+    def bc_jac(self, ya, yb, q):
+        p = self.params(q)
+        dya, dyb, dp = self.bvp.bc_jac(ya, yb, p)
+        dp[:, : self.n_arcs] *= self._scale(p)
+        return dya, dyb, dp
 
 
 def _circle_sides(problem, index, x):
@@ -366,10 +440,14 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # Every arc of an exact extremal is a cubic, which the collocation
         # solves exactly on a coarse mesh: a solve that needs many nodes is
         # diverging, so it is cut short.
-        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
-                               bc_jac=bvp.bc_jac, tol=tol,
+        # Free final time: durations as logarithms. A fixed one keeps them
+        # linear, so that T_0 + ... + T_K = tf holds to rounding, not to tol.
+        logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
+        res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p),
+                               fun_jac=logs.fun_jac_blocks, bc_jac=logs.bc_jac, tol=tol,
                                max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=bvp.block_params, refine=REFINE)
+                               block_params=logs.block_params, refine=REFINE)
+        res.p = logs.params(res.p)
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):
