@@ -19,7 +19,9 @@ The route, for a slice with constraints:
 3. if that fails, a cold direct LGL solve (`~pontryagin_cov.ocp.direct`,
    two contact refinement rounds) seeds the multi-arc problem, and where it
    rides on a circle over an interval, the boundary-arc problem of
-   `pontryagin_cov.ocp.boundary` (`_Route.exact_from_direct`);
+   `pontryagin_cov.ocp.boundary` (`_Route.exact_from_direct`); on a long
+   slice whose discs lie in short stretches, first a direct solve on those
+   stretches only (`~pontryagin_cov.ocp.windows`);
 4. if that fails, the penalty formulation (`NumericConditions` with
    ``mu > 0``) is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`,
    stopped when it stalls); its solution seeds the exact problem again;
@@ -249,7 +251,8 @@ class _Route:
         res = solve_bvp(num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac,
                         bc_jac=num0.bc_jac, tol=self.tol, max_nodes=self.max_nodes)
         self.niter += res.niter
-        return res, bvp_trajectory(res)
+        self.free = bvp_trajectory(res)
+        return res, self.free
 
     def exact_from(self, name, seed, band, steps=0):
         """Stage 2: the verified exact extremal seeded by ``seed``, as a result, or None."""
@@ -316,6 +319,9 @@ class _Route:
         """
         from .direct import solve_direct
 
+        found = self._exact_from_windows(solve_direct, steps)
+        if found is not None:
+            return found
         for kw in DIRECT_SEEDS:
             self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
             with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
@@ -331,6 +337,26 @@ class _Route:
             if found is not None:
                 return found
         return None
+
+    def _exact_from_windows(self, solve_direct, steps):
+        """Stage 3, first on a long slice: the direct seed solved on windows only
+        (`pontryagin_cov.ocp.windows`), or None."""
+        from .windows import windowed_seed
+
+        free = getattr(self, "free", None)
+        if free is None:
+            return None
+        self.stage = "windowed direct seed"
+        with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            seed, why = windowed_seed(self.problem, free, solve_direct, max_iter=DIRECT_SEED_ITER)
+        if seed is None:
+            return None
+        found = self.exact_from("direct", seed, GUESS_BAND, steps=steps)
+        if found is None:
+            self.failures[-1] = self.failures[-1].replace(
+                "direct seed:", f"windowed direct seed ({why}):", 1)
+        return found
 
     def _boundary_arc(self, name, seed, contacts, steps):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`)."""
