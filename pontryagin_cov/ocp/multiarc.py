@@ -24,6 +24,7 @@ __all__ = ["MultiArcBVP", "LogDurations", "solve_structures"]
 
 EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
 REFINE = False  # free arcs are cubics: the collocation is exact on any mesh (collocation.py)
+COST_TIE = 1e-9  # side choices whose J agree to this (relative) are a tie: the first one stays
 NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
 
 
@@ -159,7 +160,12 @@ class MultiArcBVP:
         edges = np.concatenate([[0.0], times, [tf]])
         T = np.diff(edges)
         tau = np.linspace(0.0, 1.0, n)
-        Y = np.vstack([seed(edges[i] + tau * T[i]) for i in range(self.n_arcs)])
+        if (isinstance(seed, Trajectory) and len(seed.pieces) == self.n_arcs
+                and np.allclose(seed.durations, T, rtol=0.0, atol=1e-12 * tf)):
+            # Arcs of the seed's own: both limits at each junction are kept.
+            Y = np.vstack([piece(tau) for piece in seed.pieces])
+        else:
+            Y = np.vstack([seed(edges[i] + tau * T[i]) for i in range(self.n_arcs)])
         return tau, Y, np.concatenate([T, np.maximum(nus, 0.0)])
 
     def trajectory(self, res):
@@ -358,13 +364,25 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
         else:
             offsets.append(np.zeros(2))
             placed.append(c)
-    times = np.array([c.t for c in placed])
+    return _offset_seed(seed, tf, [c.t for c in placed], offsets), placed
+
+
+def _offset_seed(seed, tf, times, offsets):
+    """``seed`` moved by ``offsets[k]`` (shape (2,)) at ``times[k]`` (sorted).
+
+    Each offset is blended in and out by cubic Hermite ramps that reach the
+    neighbouring times (or the ends) with zero offset and zero slope:
+    positions get ``d_k phi_k(t)``, velocities ``d_k phi_k'(t)``; costates
+    are kept.
+    """
     edges = np.concatenate([[0.0], times, [tf]])
 
     def lifted(t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
         y = np.array(seed(t), dtype=float)
         for k, off in enumerate(offsets):
+            if not np.any(off):
+                continue
             lo, tc, hi = edges[k], edges[k + 1], edges[k + 2]
             phi = np.zeros_like(t)
             dphi = np.zeros_like(t)
@@ -377,7 +395,7 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
             y[2:4] += off[:, None] * dphi
         return y
 
-    return lifted, placed
+    return lifted
 
 
 def _group_sides(problem, contacts, points, groups, flips):
@@ -400,6 +418,124 @@ def _group_sides(problem, contacts, points, groups, flips):
     return direction
 
 
+def _flipped_seed(problem, found, group, groups):
+    """A verified extremal with one group of discs moved to its other side.
+
+    ``found`` passes every group on some side; the seed returned is its
+    trajectory and costates with the junction of ``group`` moved across the
+    group to the boundary point on the other side (`_circle_sides`, at the
+    same ``x1``), blended in by the ramps of `_offset_seed`; every other
+    junction is kept as it is (time and multiplier). A group that ``found``
+    touches at several junctions keeps the one whose point on the other
+    side is outermost (highest passing above, lowest below); a group it
+    does not touch gets a junction where its path comes nearest to the
+    group, with ``nu = 0``.
+
+    Returns
+    -------
+    seed : callable or None
+        None when the other side is not allowed (a corridor edge) or no
+        point of the path lies across the group.
+    current : list of (index, t, nu)
+        The junctions of the seed, in time order.
+    """
+    res, bvp, traj = found[0], found[1], found[2]
+    tf = traj.tf
+    times = np.cumsum(res.p[: bvp.n_arcs])[:-1]
+    nus = res.p[bvp.n_arcs :]
+    junctions = [(i, float(t), float(nu)) for i, t, nu in zip(bvp.indices, times, nus)]
+    members = [j for j in junctions if groups.get(j[0]) == group]
+    if not members:
+        # Where the path comes nearest to the group: a junction there.
+        discs = [i for i, g in groups.items() if g == group]
+        t = np.linspace(0.0, tf, 401)[1:-1]
+        x = traj(t)[:2]
+        dist = np.array([problem.constraints[i].distance(x[0], x[1]) for i in discs])
+        k, m = np.unravel_index(np.argmin(dist), dist.shape)
+        members = [(discs[k], float(t[m]), 0.0)]
+    best = None
+    for i, t, nu in members:
+        x = traj(np.array([t]))[:2, 0]
+        sides = _circle_sides(problem, i, x)
+        if len(sides) < 2:  # one side only: the path is on it
+            continue
+        other = max(sides, key=lambda s_: abs(sides[s_][1][1] - x[1]))
+        index, q = sides[other]
+        height = q[1] if other == "up" else -q[1]
+        if best is None or height > best[0]:
+            best = (height, (index, t, nu), q - x)
+    if best is None:
+        return None, junctions
+    _, moved, offset = best
+    current = [j for j in junctions if groups.get(j[0]) != group] + [moved]
+    current.sort(key=lambda j: j[1])
+    times = np.array([j[1] for j in current])
+    Y = traj(times)
+    x, v = Y[:2], Y[2:4]
+    k = current.index(moved)
+    q = x[:, k] + offset
+    a, b, _ = problem.constraints[moved[0]].params
+    tangent = np.array([-(q[1] - b), q[0] - a])
+    tangent *= np.sign(tangent @ v[:, k]) / np.hypot(*tangent)
+    x[:, k], v[:, k] = q, np.hypot(*v[:, k]) * tangent
+    edges = np.concatenate([[0.0], times, [tf]])
+    x = np.column_stack([problem.x0[:2], x, problem.xf[:2]])
+    v = np.column_stack([problem.x0[2:], v, problem.xf[2:]])
+    # A neighbouring junction that the moved path now clears (its cubic
+    # without that junction stays outside the constraint) is dropped: the
+    # active-set loop of `_solve_exact` adds it back if it is violated.
+    keep = np.ones(edges.size, dtype=bool)
+    for j in (k, k + 2):  # the neighbours, in the numbering of edges
+        if 1 <= j <= len(current):
+            lo, hi = sorted((k + 1, 2 * j - k - 1))
+            arc = _cubic_seed(problem, edges[[lo, hi]], x[:, [lo, hi]], v[:, [lo, hi]])
+            y = arc(np.linspace(edges[lo], edges[hi], 41))
+            keep[j] = np.min(problem.constraints[current[j - 1][0]].distance(y[0], y[1])) <= 0.0
+    current = [c for c, kept in zip(current, keep[1:-1]) if kept]
+    k = current.index(moved)
+    edges, x, v = edges[keep], x[:, keep], v[:, keep]
+    seed = _cubic_seed(problem, edges, x, v)
+    nc = necessary_conditions()
+    for j in range(max(k - 1, 0), min(k + 2, len(current))):
+        left, right = seed.limits(j)
+        _, grad_g, _ = nc.constraint_functions(problem.constraints[current[j][0]])
+        gg = grad_g(right[0], right[1])
+        current[j] = (current[j][0], current[j][1],
+                      max(float((right[4:6] - left[4:6]) @ gg / (gg @ gg)), 0.0))
+    return seed, current
+
+
+def _cubic_seed(problem, edges, x, v):
+    """Free extremal arcs through given states: a cubic in each ``[edges[i], edges[i+1]]``.
+
+    ``x``, ``v`` (2, n) are the positions and velocities at ``edges`` (n).
+    On a free arc the control is ``u = x''`` and the costates follow from
+    the stationarity and costate equations (``dH/du = 0`` gives
+    ``lam_v = -2 (1 - w) u``, and ``lam_v' = -lam_x`` gives
+    ``lam_x = 2 (1 - w) u'``), so each arc solves the free equations
+    exactly; only the junction conditions are left to Newton's method.
+    """
+    c = 2.0 * (1.0 - problem.w)
+    T = np.diff(edges)
+
+    def piece(i):
+        xa, xb, h = x[:, i, None], x[:, i + 1, None], T[i]
+        va, vb = h * v[:, i, None], h * v[:, i + 1, None]
+
+        def y(tau):
+            s_ = np.asarray(tau, dtype=float)[None, :]
+            p = ((2 * s_**3 - 3 * s_**2 + 1) * xa + (s_**3 - 2 * s_**2 + s_) * va
+                 + (3 * s_**2 - 2 * s_**3) * xb + (s_**3 - s_**2) * vb)
+            dp = ((6 * s_**2 - 6 * s_) * (xa - xb) + (3 * s_**2 - 4 * s_ + 1) * va
+                  + (3 * s_**2 - 2 * s_) * vb)
+            ddp = (12 * s_ - 6) * (xa - xb) + (6 * s_ - 4) * va + (6 * s_ - 2) * vb
+            dddp = (12 * (xa - xb) + 6 * (va + vb)) * np.ones_like(s_)
+            return np.vstack([p, dp / h, c * dddp / h**3, -c * ddp / h**2])
+        return y
+
+    return Trajectory([piece(i) for i in range(T.size)], T)
+
+
 def _nu_estimate(problem, seed, contact, nc):
     """Jump multiplier suggested by a seed: the costate change across the contact."""
     c = problem.constraints[contact.index]
@@ -413,14 +549,18 @@ def _nu_estimate(problem, seed, contact, nc):
 
 
 def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
-                 flips=(), _current=None):
+                 flips=(), _current=None, _prune=True):
     """Active-set loop on the touch points.
+
+    ``_current``: the junctions ``(index, t, nu)`` of a seed already on its
+    contacts (used as it is, no lifting); ``_prune``: solve once more without
+    the junctions whose multiplier is zero.
 
     Returns ``((res, bvp, trajectory, niter, dense_violation), message)``, or
     ``(None, why)``.
     """
     nc = necessary_conditions()
-    pruned = _current
+    pruned = None if _prune else ()
     if _current is not None:
         current, guess_seed = list(_current), seed
     else:
@@ -473,7 +613,7 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
                           zip(current, edges, nus, keep) if k]
                 found, _ = _solve_exact(problem, traj, traj.tf, [], tol=tol,
                                         max_nodes=max_nodes, tolerances=tolerances,
-                                        max_updates=1, _current=pruned)
+                                        max_updates=1, _current=pruned, _prune=False)
                 if found is not None:
                     return found, "exact multi-arc extremal"
             return (res, bvp, traj, niter, (worst, per)), "exact multi-arc extremal"
@@ -559,14 +699,24 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
                                                if c.index in groups})]
         best, best_cost, tried = None, np.inf, 0
+        base = None
         for flip in flips:
-            found, why = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
+            found = None
+            if base is not None:
+                found, why = _solve_flip(problem, base, flip[0], groups, kw)
+                WARM[found is not None] += 1
+            if found is None:
+                found, why = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
+            if flip == ():
+                base = found
             if found is None:
                 whys.append(why)
                 continue
             tried += 1
             cost = _extremal_cost(problem, found)
-            if cost < best_cost:
+            # A side choice as cheap as the best to rounding (mirror images:
+            # a disc on the straight line) does not displace it.
+            if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
                 best, best_cost = found, cost
         if best is not None:
             note = "exact multi-arc extremal"
@@ -574,6 +724,17 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
                 note += f" (the cheapest of {tried} verified side choices)"
             return best, note
     return None, " / ".join(whys) if whys else "no contact found"
+
+
+WARM = [0, 0]
+
+
+def _solve_flip(problem, base, group, groups, kw):
+    """`_solve_exact` from the verified extremal ``base`` with ``group`` on its other side."""
+    lifted, current = _flipped_seed(problem, base, group, groups)
+    if lifted is None:
+        return None, "no other side to pass on"
+    return _solve_exact(problem, lifted, base[2].tf, [], _current=current, **kw)
 
 
 def _extremal_cost(problem, found):
