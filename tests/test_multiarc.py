@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import brentq
 
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
+from pontryagin_cov.ocp import indirect, multiarc
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.direct import solve_direct
 from conftest import make_obstacle_slice
@@ -345,3 +346,60 @@ def test_tail_case_189_is_a_boundary_arc_found_from_the_free_seed():
     # the exact J lies above the touch points' (which cut 8.3e-7 into the disc), below the direct one
     assert 6.8974827 < res.cost < 6.898877
     assert res.cost == pytest.approx(6.897485394, abs=1e-8)
+
+
+def _captured_structures(monkeypatch, problem):
+    """The arguments of the solve_structures call of solve_indirect's free seed."""
+    calls = []
+    real = multiarc.solve_structures
+
+    def spy(problem, seed, tf, contacts, **kw):
+        calls.append((seed, tf, contacts, kw))
+        return real(problem, seed, tf, contacts, **kw)
+
+    monkeypatch.setattr(indirect, "solve_structures", spy)
+    res = solve_indirect(problem)
+    monkeypatch.undo()
+    return res, calls[0]
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_flips_from_the_base_extremal_are_the_flips_from_the_free_seed(monkeypatch, case):
+    """Each group of discs on its other side, solved from the verified base
+    extremal (`multiarc._solve_flip`) and from the free extremal lifted anew
+    (`_solve_exact` with ``flips``): where both pass the groups as the base
+    does with that group flipped, the same extremal (J to 1e-9); and
+    solve_indirect returns the cheapest of all of them."""
+    rng = np.random.default_rng(case)
+    k = 6 if case == 0 else int(rng.integers(2, 6))
+    if case == 0:  # alternating discs, as in bench_scaling --part discs
+        discs = [Circle(10 * (i + 0.5) / k, 0.5 + (0.1 if i % 2 == 0 else -0.1), 0.12)
+                 for i in range(k)]
+    else:
+        discs = [Circle(x, 0.5 + rng.uniform(-0.1, 0.1), rng.uniform(0.05, 0.15))
+                 for x in np.sort(rng.uniform(1, 9, k))]
+    p = SliceProblem([0, 0.5, 1, 0], [10, 0.5, 1, 0], 0.5, corridor=(0.0, 1.0), obstacles=discs)
+    res, (seed, tf, contacts, kw) = _captured_structures(monkeypatch, p)
+    assert res.success and res.seed == "free"
+    kw = {key: v for key, v in kw.items() if key != "quick"}
+    structure = multiarc._structures(contacts, tf)[0]
+    groups = multiarc._circle_groups(p)
+    base, _ = multiarc._solve_exact(p, seed, tf, structure, **kw)
+    sides = multiarc._group_passes(p, base[2], groups)
+    costs = [multiarc._extremal_cost(p, base)]
+    agree = 0
+    for g in sorted({groups[c.index] for c in structure if c.index in groups}):
+        wanted = {**sides, g: "down" if sides[g] == "up" else "up"}
+        warm, _ = multiarc._solve_flip(p, base, g, groups, kw)
+        cold, _ = multiarc._solve_exact(p, seed, tf, structure, flips=(g,), **kw)
+        passes = [None if f is None else multiarc._group_passes(p, f[2], groups)
+                  for f in (warm, cold)]
+        costs += [multiarc._extremal_cost(p, f) for f in (warm, cold) if f is not None]
+        if passes[0] == wanted and passes[1] == wanted:
+            assert multiarc._extremal_cost(p, warm) == pytest.approx(
+                multiarc._extremal_cost(p, cold), rel=1e-9)
+            agree += 1
+        if case == 0:
+            assert passes[0] == wanted
+    assert agree >= 1
+    assert res.cost == pytest.approx(min(costs), rel=1e-9)

@@ -6,7 +6,8 @@ solution's contacts: each contact is lifted onto its constraint
 (`_lift_seed`), the active set is updated until the solution is verified
 (`_solve_exact`: every ``nu >= 0``, no violation on the dense grid), and each
 group of overlapping discs is tried on both sides; the cheapest verified
-extremal wins.
+extremal wins (each flip seeded from the extremal of the nearer sides,
+`_flipped_seed`).
 """
 
 from dataclasses import replace
@@ -663,8 +664,12 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     Each structure is solved as seeded and with each group of overlapping
     discs passed on its other side (`_lift_seed` with ``flips``): the nearer
     side is not always the cheaper one, for instance when a second obstacle
-    squeezes the path on that side. The cheapest verified extremal of the
-    first structure that has one is returned. ``quick``: only the first
+    squeezes the path on that side. A flip is seeded from the verified
+    extremal of the nearer sides (`_flipped_seed`), and from the free seed
+    lifted anew when that fails or lands on other sides than asked
+    (`_group_passes`). The cheapest verified extremal of the first structure
+    that has one is returned; side choices as cheap to ``COST_TIE`` are a
+    tie, won by the first. ``quick``: only the first
     structure, with at most two active-set updates per side choice (for a
     guess, which either fits or is not worth more).
 
@@ -699,25 +704,38 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
                                                if c.index in groups})]
         best, best_cost, tried = None, np.inf, 0
-        base = None
+        base = base_sides = None
         for flip in flips:
-            found = None
-            if base is not None:
+            candidates, why, in_class = [], None, False
+            if flip and base is not None:
+                # From the base extremal: a Newton solve or two. When it lands
+                # elsewhere than the base with this group on its other side (a
+                # neighbour cleared by the move passed on its other side too),
+                # it is one more verified candidate, and the flip from the
+                # free seed is solved as before.
                 found, why = _solve_flip(problem, base, flip[0], groups, kw)
-                WARM[found is not None] += 1
-            if found is None:
-                found, why = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
-            if flip == ():
-                base = found
-            if found is None:
+                if found is not None:
+                    candidates.append(found)
+                    wanted = dict(base_sides)
+                    wanted[flip[0]] = "down" if wanted[flip[0]] == "up" else "up"
+                    in_class = _group_passes(problem, found[2], groups) == wanted
+            if not in_class:
+                found, why_cold = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
+                if found is not None:
+                    candidates.append(found)
+                why = why_cold if why is None else f"{why}; from the free seed: {why_cold}"
+            if flip == () and candidates:
+                base = candidates[0]
+                base_sides = _group_passes(problem, base[2], groups)
+            if not candidates:
                 whys.append(why)
-                continue
-            tried += 1
-            cost = _extremal_cost(problem, found)
-            # A side choice as cheap as the best to rounding (mirror images:
-            # a disc on the straight line) does not displace it.
-            if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
-                best, best_cost = found, cost
+            for found in candidates:
+                tried += 1
+                cost = _extremal_cost(problem, found)
+                # A side choice as cheap as the best to rounding (mirror images:
+                # a disc on the straight line) does not displace it.
+                if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
+                    best, best_cost = found, cost
         if best is not None:
             note = "exact multi-arc extremal"
             if tried > 1:
@@ -726,7 +744,20 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     return None, " / ".join(whys) if whys else "no contact found"
 
 
-WARM = [0, 0]
+def _group_passes(problem, traj, groups, n=2001):
+    """The side (``'up'`` or ``'down'``) on which a path passes each group of discs.
+
+    The side of the disc centre's ``x2`` where the path comes nearest to the group.
+    """
+    y = traj(np.linspace(0.0, traj.tf, n))
+    near = {}
+    for i, g in groups.items():
+        c = problem.constraints[i]
+        d = c.distance(y[0], y[1])
+        k = int(np.argmin(d))
+        if g not in near or d[k] < near[g][0]:
+            near[g] = (d[k], "up" if y[1, k] > c.params[1] else "down")
+    return {g: side for g, (_, side) in near.items()}
 
 
 def _solve_flip(problem, base, group, groups, kw):
