@@ -11,7 +11,10 @@ most 1.3).
 ``--part fields``: `plan_coverage` on square fields of side 10, 20 and 40 with
 the coverage radius r = 0.125 (40, 80, 160 sweeps) and discs in proportion to
 the area (10, 40, 160; `random_obstacles`, seed 0), in mode 'report' with
-straight turns and no cross-check, so that the time is the slices' own.
+straight turns and no cross-check (``--cross-check warm``: each slice also
+solved by the direct method, seeded by the indirect solution, and compared),
+so that the time is the slices' own; the imports and the derivation are done
+before the first field (one solve of a free slice).
 Reported: the CPU time, the ratios to the 10 x 10 field (linear in the area:
 4 and 16; the target: at most 6 and 24), the solved/failed/infeasible
 counts and the share of the three slowest slices.
@@ -62,8 +65,14 @@ def part_discs(ks, repeat):
         prev = (k, best)
 
 
-def part_fields(sides, warm_start=None):
+def part_fields(sides, warm_start=None, cross_check=None):
+    # Imports and derivations are no slice's work: the lazy imports of the
+    # first solve (scipy.integrate and the rest, 0.3 s) once counted in the
+    # 10 x 10 field's time, a third of it, and flattered every ratio.
     pc.necessary_conditions()
+    pc.solve_indirect(pc.SliceProblem([0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 0.0], 0.5))
+    if cross_check:
+        pc.solve_direct(pc.SliceProblem([0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 0.0], 0.5))
     base = None
     print(f"{'field':>7} {'sweeps':>6} {'discs':>5} {'CPU s':>8} {'ratio':>6}  "
           f"solved/failed/infeasible  top-3 share")
@@ -77,7 +86,8 @@ def part_fields(sides, warm_start=None):
 
         t0 = time.process_time()
         plan = pc.plan_coverage(field, 0.125, obstacles, mode="report", turns="straight",
-                                cross_check=None, progress=progress, warm_start=warm_start)
+                                cross_check=cross_check, progress=progress,
+                                warm_start=warm_start)
         cpu = time.process_time() - t0
         per = np.diff(np.concatenate([[t0], times])) if times else np.zeros(0)
         top3 = float(np.sum(np.sort(per)[-3:]) / max(per.sum(), 1e-300))
@@ -97,15 +107,18 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sides", type=int, nargs="+", default=[10, 20, 40])
     ap.add_argument("--warm-start", choices=("previous", "auto"), default=None)
+    ap.add_argument("--cross-check", choices=("warm", "cold"), default=None,
+                    help="plan_coverage's cross_check (default: none)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
     extra = f" --warm-start {args.warm_start}" if args.warm_start else ""
+    extra += f" --cross-check {args.cross_check}" if args.cross_check else ""
     print(f"# python benchmarks/bench_scaling.py --part {args.part}{extra}; load average "
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; CPU times")
     if args.part == "discs":
         part_discs(args.ks, args.repeat)
     else:
-        part_fields(args.sides, args.warm_start)
+        part_fields(args.sides, args.warm_start, args.cross_check)
 
 
 if __name__ == "__main__":

@@ -282,3 +282,20 @@ def test_an_unmeasured_violation_is_no_success():
     status, message = _verdict({"max_violation": float("nan"), "max_hamiltonian": 0.0},
                                True, None, "converged", Tolerances(), True)
     assert status == CONSTRAINT_VIOLATED and "nan" in message
+
+
+def test_a_runaway_direct_iterate_is_no_seed():
+    """The free extremal's J bounds every feasible path's from below: a direct seed
+    far above it, or with a final time far off the free one's, is not used."""
+    from types import SimpleNamespace
+
+    from pontryagin_cov.ocp.guess import free_extremal
+    from pontryagin_cov.ocp.indirect import SEED_COST_RATIO, SEED_TF_RATIO, _runaway
+
+    p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, obstacles=[Circle(5.0, 0.1, 0.5)])
+    free = free_extremal(p)
+    assert _runaway(p, SimpleNamespace(cost=3 * free.cost, tf=2 * free.tf)) == ""
+    assert "J = " in _runaway(p, SimpleNamespace(cost=1.01 * SEED_COST_RATIO * free.cost,
+                                                tf=free.tf))
+    assert "tf = " in _runaway(p, SimpleNamespace(cost=free.cost, tf=1.01 * SEED_TF_RATIO * free.tf))
+    assert "tf = " in _runaway(p, SimpleNamespace(cost=free.cost, tf=free.tf / SEED_TF_RATIO))

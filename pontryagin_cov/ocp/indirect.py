@@ -69,6 +69,8 @@ DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.
 DIRECT_SEEDS = ({"n_nodes": 16, "segments": 1}, {"n_nodes": 40, "segments": 1},
                 {"n_nodes": 40, "segments": "auto"})
 DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
+SEED_COST_RATIO = 100.0  # a direct seed's J above this times the free extremal's: a runaway iterate
+SEED_TF_RATIO = 20.0  # a direct seed's tf off the free extremal's by more than this factor: the same
 EXACT_DIP = 1e-9  # a touch-point extremal entering a touched circle deeper than this needs a boundary arc
 BOUNDARY_MAX_NODES = 2000  # mesh limit of the boundary-arc BVP (a verified one needs ~200)
 TIME_BUDGET = 8.0  # default CPU seconds of one `solve_indirect` (see `pontryagin_cov.ocp.budget`)
@@ -333,6 +335,10 @@ class _Route:
             if seed.sol is None or not np.isfinite(seed.tf):
                 self.failures.append(f"{label}: {seed.message}")
                 continue
+            runaway = _runaway(self.problem, seed)
+            if runaway:
+                self.failures.append(f"{label}: no seed ({runaway})")
+                continue
             found = self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps)
             if found is not None:
                 return found
@@ -379,6 +385,25 @@ class _Route:
             return res_b
         self.failures.append(f"{name} seed, boundary arc: {res_b.message}")
         return None
+
+
+def _runaway(problem, seed):
+    """Why a direct seed is no seed (a runaway SLSQP iterate), or "".
+
+    The free extremal's J is a lower bound of every feasible path's (it drops
+    every constraint); a seed above `SEED_COST_RATIO` times it, or with a
+    final time off the free one's by more than `SEED_TF_RATIO`, is an iterate
+    that ran away, not a path near an optimum (measured on the tail
+    benchmark: J = 1.2e9 at tf = 98.6 against the free extremal's 3.15 at
+    4.42, whose exact solve then failed in 0.38 s; the optima found there lie
+    within 4x of the free J and 3x of its final time).
+    """
+    free = free_extremal(problem)
+    if seed.cost > SEED_COST_RATIO * free.cost:
+        return f"J = {seed.cost:.3g} against the free extremal's {free.cost:.3g}"
+    if problem.tf is None and not 1.0 / SEED_TF_RATIO < seed.tf / free.tf < SEED_TF_RATIO:
+        return f"tf = {seed.tf:.3g} against the free extremal's {free.tf:.3g}"
+    return ""
 
 
 def _dipped_circle(problem, bvp, per):
