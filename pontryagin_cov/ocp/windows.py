@@ -25,7 +25,9 @@ from .problem import SliceProblem
 __all__ = ["violation_windows", "windowed_seed"]
 
 MARGIN = 3.0  # window growth on each side, in corridor widths of arc length
-MAX_FRACTION = 0.5  # windows covering more of the free extremal's time: no windowed seed
+MAX_FRACTION = 0.25  # windows covering more of the free extremal's time: no windowed seed
+# (measured on the tail benchmark: windows covering 26 % of a short slice failed in 0.3 s,
+# and covering 46 % of another one solved it; on the 40 x 40 field's sweeps they cover ~6 %)
 N_SCAN = 4000  # samples of the free extremal scanned for violations
 WINDOW_NODES = 16  # LGL nodes of a window's direct solve
 
