@@ -25,6 +25,12 @@ __all__ = ["MultiArcBVP", "LogDurations", "solve_structures"]
 
 EXACT_MAX_NODES = 300  # an exact (piecewise-cubic) solve needing more is diverging
 REFINE = False  # free arcs are cubics: the collocation is exact on any mesh (collocation.py)
+# A flip from the base extremal converges in a few Newton iterations or is
+# left to the free seed. Measured on the 300 cases of benchmarks/bench_tail.py:
+# the 39 that verified on the sides asked used 1-7 collocation Jacobians (28 of
+# them 1-3), those that failed 8-21 (the free-seed flips that verified: 2-12).
+WARM_UPDATES = 3  # active-set updates (2 cut off flips that verify with 3)
+WARM_JACOBIANS = 8  # collocation Jacobians, all its BVP solves together
 COST_TIE = 1e-9  # side choices whose J agree to this (relative) are a tie: the first one stays
 NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
 
@@ -550,9 +556,11 @@ def _nu_estimate(problem, seed, contact, nc):
 
 
 def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
-                 flips=(), _current=None, _prune=True):
+                 flips=(), max_jacobians=None, _current=None, _prune=True):
     """Active-set loop on the touch points.
 
+    ``max_jacobians``: a work budget of the whole loop, in collocation
+    Jacobians (default: `~pontryagin_cov.ocp.budget.BVP_WORK` per BVP solve).
     ``_current``: the junctions ``(index, t, nu)`` of a seed already on its
     contacts (used as it is, no lifting); ``_prune``: solve once more without
     the junctions whose multiplier is zero.
@@ -569,8 +577,14 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         if guess_seed is None:
             return None, "no other side to pass on"
         current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
-    niter = 0
+    niter = jacobians = 0
     guess_tf = tf
+    calls = [0]
+
+    def counted(*args):
+        calls[0] += 1
+        return logs.fun_jac_blocks(*args)
+
     for _ in range(max_updates):
         current.sort(key=lambda c: c[1])
         times = np.array([c[1] for c in current])
@@ -584,10 +598,14 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # Free final time: durations as logarithms. A fixed one keeps them
         # linear, so that T_0 + ... + T_K = tf holds to rounding, not to tol.
         logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
+        budget = {}
+        if max_jacobians is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
+            budget["work"] = (max_jacobians - jacobians) * (2 * tau.size - 1) * Y.shape[0] * 8
         res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p),
-                               fun_jac=logs.fun_jac_blocks, bc_jac=logs.bc_jac, tol=tol,
+                               fun_jac=counted, bc_jac=logs.bc_jac, tol=tol,
                                max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=logs.block_params, refine=REFINE)
+                               block_params=logs.block_params, refine=REFINE, **budget)
+        jacobians = calls[0] // 2
         res.p = logs.params(res.p)
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
@@ -614,7 +632,9 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
                           zip(current, edges, nus, keep) if k]
                 found, _ = _solve_exact(problem, traj, traj.tf, [], tol=tol,
                                         max_nodes=max_nodes, tolerances=tolerances,
-                                        max_updates=1, _current=pruned, _prune=False)
+                                        max_updates=1, max_jacobians=None if max_jacobians
+                                        is None else max_jacobians - jacobians,
+                                        _current=pruned, _prune=False)
                 if found is not None:
                     return found, "exact multi-arc extremal"
             return (res, bvp, traj, niter, (worst, per)), "exact multi-arc extremal"
@@ -765,6 +785,8 @@ def _solve_flip(problem, base, group, groups, kw):
     lifted, current = _flipped_seed(problem, base, group, groups)
     if lifted is None:
         return None, "no other side to pass on"
+    kw = dict(kw, max_updates=min(kw.get("max_updates", 6), WARM_UPDATES),
+              max_jacobians=WARM_JACOBIANS)
     return _solve_exact(problem, lifted, base[2].tf, [], _current=current, **kw)
 
 
