@@ -44,6 +44,7 @@ import sympy as sp
 
 from .budget import solve_bvp_within
 from .conditions import necessary_conditions
+from .multiarc import LogDurations
 from .results import Arc, Trajectory
 from .verify import Tolerances, build_result, dense_violation
 
@@ -589,9 +590,12 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     bvp.check_square()
     structure = _refine_boundary_times(problem, sol, tf, structure)
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
-    res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
-                           bc_jac=bvp.bc_jac, tol=tol, max_nodes=max_nodes,
-                           block_params=bvp.block_params)
+    # durations as logarithms with a free final time, as in the multi-arc solve
+    logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
+    res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p), fun_jac=logs.fun_jac_blocks,
+                           bc_jac=logs.bc_jac, tol=tol, max_nodes=max_nodes,
+                           block_params=logs.block_params)
+    res.p = logs.params(res.p)
     T = res.p[: bvp.n_arcs]
     traj = bvp.trajectory(res)
     why = []
