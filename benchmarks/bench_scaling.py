@@ -6,7 +6,9 @@ centres 0.1 above and below the middle line in turn (each reaches across it,
 so each is a contact). Reported: the CPU time of `solve_indirect` (the best
 of ``--repeat`` runs), its verdict, J, the contacts, and the growth exponent
 between consecutive k (``log(t_2k / t_k) / log 2``; the issue's target is at
-most 1.3).
+most 1.3). ``--direct-seed`` also solves each slice from a cold `solve_direct`
+solution, which tells whether the route's verified extremal is the cheapest
+one (at k = 16 it is not: the side choices are tried one group at a time).
 
 ``--part fields``: `plan_coverage` on square fields of side 10, 20 and 40 with
 the coverage radius r = 0.125 (40, 80, 160 sweeps) and discs in proportion to
@@ -47,7 +49,7 @@ def disc_slice(k):
                            corridor=(0.0, 1.0), obstacles=discs)
 
 
-def part_discs(ks, repeat):
+def part_discs(ks, repeat, direct_seed=False):
     pc.necessary_conditions()  # the derivation is not part of a solve
     print(f"{'k':>3} {'CPU s':>8} {'verdict':<10} {'J':>12} {'contacts':>8}  exponent  message")
     prev = None
@@ -63,6 +65,14 @@ def part_discs(ks, repeat):
         print(f"{k:>3} {best:8.3f} {'success' if res.success else 'status %d' % res.status:<10} "
               f"{res.cost:12.8f} {touches:>8}  {expo:>8}  {res.message[:70]}", flush=True)
         prev = (k, best)
+        if direct_seed:
+            # the same slice seeded by a cold direct solution: is the route's extremal the cheapest?
+            d = pc.solve_direct(p)
+            seeded = pc.solve_indirect(p, guess=d)
+            print(f"      seeded by solve_direct (status {d.status}, J {d.cost:.8f}): "
+                  f"{'success' if seeded.success else 'status %d' % seeded.status} "
+                  f"J {seeded.cost:.8f} ({100 * (seeded.cost - res.cost) / res.cost:+.1f} %)",
+                  flush=True)
 
 
 def part_fields(sides, warm_start=None, cross_check=None):
@@ -105,6 +115,8 @@ def main():
     ap.add_argument("--part", choices=("discs", "fields"), required=True)
     ap.add_argument("--ks", type=int, nargs="+", default=[1, 2, 4, 8, 16])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--direct-seed", action="store_true",
+                    help="discs: also solve each slice seeded by a cold solve_direct (slow: ~10 s at k = 16)")
     ap.add_argument("--sides", type=int, nargs="+", default=[10, 20, 40])
     ap.add_argument("--warm-start", choices=("previous", "auto"), default=None)
     ap.add_argument("--cross-check", choices=("warm", "cold"), default=None,
@@ -116,7 +128,7 @@ def main():
     print(f"# python benchmarks/bench_scaling.py --part {args.part}{extra}; load average "
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; CPU times")
     if args.part == "discs":
-        part_discs(args.ks, args.repeat)
+        part_discs(args.ks, args.repeat, args.direct_seed)
     else:
         part_fields(args.sides, args.warm_start, args.cross_check)
 
