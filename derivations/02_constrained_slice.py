@@ -412,14 +412,13 @@ doc.md("The package's solver, started from its default guess, converges to the "
 # 0.1-0.4 s, on the kept 11 nodes it fails in 0.07-0.1 s). The boundary-arc
 # BVP, whose arc on the circle is not a cubic, refines as `solve_bvp` does.
 #
-# Newton's method runs on the logarithms of the durations,
-# $q = (\log T_0, \dots, \log T_K, \nu_1, \dots, \nu_K)$
+# The boundary-arc BVP runs Newton on the logarithms of its durations
 # (`pontryagin_cov.ocp.multiarc.LogDurations`): the same equations and the
 # same root, with the duration columns of the Jacobians scaled by $T_i$ (the
-# chain rule), and no step can reach $T_i \le 0$. On $T$ itself, rough seeds
-# stepped to durations such as $-1.1 \cdot 10^6$ beside $+1.1 \cdot 10^6$ and
-# never came back (on the tail benchmark's 300 slices: one case more solved,
-# the same $J$ on all others, 24 % less time in all).
+# chain rule), and no step can reach $T_i \le 0$. The touch-point solve keeps
+# $T$ itself: there, log durations solved one more of the tail benchmark's
+# 300 slices but led the free seed of two long sweeps to verified extremals
+# 40 % dearer than the ones the route finds when that solve fails.
 #
 # A free arc is a cubic, which meets a circle only at points. When the path
 # should ride on a disc, touch points of it can still satisfy every condition

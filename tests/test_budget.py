@@ -81,9 +81,7 @@ def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
 
 # Tail benchmark case 80 (`benchmarks/random_slices.py`): no corridor, two large
 # overlapping discs across the way (a detour round the whole chain) and three more;
-# it fails on the default budget of 8 s. (HARD above is solved exactly in 0.4 s since
-# the multi-arc durations are solved as logarithms and its touch points seed the
-# boundary-arc BVP.)
+# it fails on the default budget of 8 s, like HARD above.
 TAIL_80 = SliceProblem([2.027338372873836, 0.20940232328475505, 0.8386382663443445, 0.42508249892857763],
                        [6.019706753235642, 0.34435662913115583, 0.5809408756467318, -0.2505721235183399],
                        0.12689629424587784,

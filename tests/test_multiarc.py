@@ -314,40 +314,6 @@ def test_end_state_on_a_boundary_by_rounding_is_no_contact():
     verify_exact(res, p)
 
 
-def test_tail_case_189_is_a_boundary_arc_found_from_the_free_seed():
-    """Tail benchmark case 189 (one-sided corridor, 5 discs): the free seed's
-    multi-arc solve stepped to negative durations and failed, and the slice ran
-    out of its 8 s budget in the direct seeds. Solved in the logarithms of the
-    durations (`LogDurations`), it gives four touch points of the disc of
-    radius 1.08 that reaches below the corridor's edge, with the path 8.3e-7
-    inside the disc between the last three (J = 6.8974827, within
-    `constraint_tol` but not exact); they seed the boundary-arc BVP, whose
-    extremal rides on the disc. A direct solve seeded by the touch points
-    (40 nodes, 18 s: not run here) gives J = 6.898877, 1.4e-3 above the exact
-    J, as a discretisation of the same path should."""
-    p = SliceProblem([1.25817497611582, 2.5645055337634477, 1.3897517931724364, 0.28711912147693053],
-                     [7.101950724005004, 3.2150687439541277, 1.3594667983225708, -0.34718454493657325],
-                     0.7018091342389483, corridor=(None, 3.3680052148850828),
-                     obstacles=[Circle(6.16556034837253, 2.7690791744681067, 0.0036025139274259),
-                                Circle(4.11886136023197, 3.0872532396270262, 0.20302519132515534),
-                                Circle(6.0087919336527325, 3.6861098579548717, 1.0835197552940103),
-                                Circle(5.781849701275605, 2.780296451569582, 0.09786726804696007),
-                                Circle(1.2344460726571633, 2.371444832578641, 0.08791589391129248)])
-    res = solve_indirect(p)
-    assert res.success and res.method == "indirect" and res.seed == "free"
-    assert [(a.kind, a.constraint) for a in res.arcs] == [
-        ("free", None), ("boundary", "obstacle 2"), ("free", None)]
-    assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-6
-    a = res.arcs[1]
-    y = res.sol(np.linspace(a.t_start, a.t_end, 101))
-    disc = next(c for c in p.constraints if c.name == "obstacle 2")
-    np.testing.assert_allclose(disc.distance(y[0], y[1]), 0.0, atol=1e-8)
-    assert a.multiplier["eta_min"] >= -1e-12
-    # the exact J lies above the touch points' (which cut 8.3e-7 into the disc), below the direct one
-    assert 6.8974827 < res.cost < 6.898877
-    assert res.cost == pytest.approx(6.897485394, abs=1e-8)
-
-
 def _captured_structures(monkeypatch, problem):
     """The arguments of the solve_structures call of solve_indirect's free seed."""
     calls = []

@@ -32,16 +32,44 @@ def test_a_window_is_the_run_inside_a_disc_grown_by_three_corridor_widths():
     np.testing.assert_allclose(x, [c.x - half - 1.5, c.x + half + 1.5], atol=2 * 40 / 4000)
 
 
-def test_the_windowed_seed_gives_the_whole_slice_direct_seeds_extremal(monkeypatch):
-    res = solve_indirect(LONG)
+# Slice 137 of the same field: a slalom in 1.5 length units (above a disc at
+# x = 29.74, below one at 30.15 through a gap of 0.07 between them, above one at
+# 31.24). From the free seed every touch-point solve fails, and the whole-slice
+# direct seeds ran out of the 8 s budget; a segmented direct solve of the whole
+# slice (25 s) gives J = 11.149198, above the exact one as a discretisation is.
+SLALOM = SliceProblem([0.0, 0.0, 1.0, 0.0], [40.0, 0.0, 1.0, 0.0], 0.5, corridor=(-0.25, 0.25),
+                      obstacles=[Circle(21.907931049094913, 0.32810420189640865, 0.17318703421809273),
+                                 Circle(6.322434284014079, -0.09863807758868859, 0.029704853103864313),
+                                 Circle(31.239551608560067, -0.24912204233456237, 0.231076033684221),
+                                 Circle(20.356814501329143, -0.3717943019534289, 0.21573472434012494),
+                                 Circle(30.145813610377, 0.058387516023444164, 0.2192145574466179),
+                                 Circle(29.744559584748917, -0.22379733155558768, 0.20067148979704055)],
+                      x1_bounds=(0.0, 40.0))
+
+
+def test_the_windowed_seed_solves_a_slalom_the_whole_slice_seeds_do_not(monkeypatch):
+    from pontryagin_cov.ocp import indirect
+
+    found = []
+    original = indirect._Route._exact_from_windows
+
+    def spy(self, *args):
+        result = original(self, *args)
+        found.append(result is not None)
+        return result
+
+    monkeypatch.setattr(indirect._Route, "_exact_from_windows", spy)
+    res = solve_indirect(SLALOM)
+    assert found == [True]  # the answer came from the windowed seed
     assert res.success and res.method == "indirect" and res.seed == "direct"
-    # the same slice with no windowed seed: the whole-slice direct seeds (2.7 s)
-    monkeypatch.setattr(windows, "MAX_FRACTION", 0.0)
-    ref = solve_indirect(LONG)
-    assert ref.success and ref.seed == "direct"
-    assert res.cost == pytest.approx(ref.cost, abs=1e-9)
-    assert res.cost == pytest.approx(9.370688194379865, abs=1e-9)
     assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-6
+    assert res.cost == pytest.approx(11.148308809314262, abs=1e-8)
+    assert res.cost < 11.149198  # the segmented direct solve's J
+    # with no windowed seed the route is still in the whole-slice direct seeds after 1 s
+    monkeypatch.setattr(windows, "MAX_FRACTION", 0.0)
+    ref = solve_indirect(SLALOM, time_budget=1.0)
+    assert found == [True, False]
+    assert not ref.success and "ran out in the direct seed" in ref.message
 
 
 def test_a_short_slice_has_no_windowed_seed():
@@ -49,3 +77,10 @@ def test_a_short_slice_has_no_windowed_seed():
                      obstacles=[Circle(1.0, 0.05, 0.2)])
     seed, why = windows.windowed_seed(p, free_extremal(p), None)
     assert seed is None and "not a long slice" in why
+
+
+def test_a_fixed_final_time_has_no_windowed_seed():
+    fixed = SliceProblem(LONG.x0, LONG.xf, LONG.w, corridor=LONG.corridor, obstacles=LONG.obstacles,
+                         x1_bounds=LONG.x1_bounds, tf=1.1 * free_extremal(LONG).tf)
+    seed, why = windows.windowed_seed(fixed, free_extremal(fixed), None)
+    assert seed is None and "fixed final time" in why

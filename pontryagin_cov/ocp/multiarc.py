@@ -199,20 +199,25 @@ class MultiArcBVP:
 
 
 class LogDurations:
-    """A `MultiArcBVP` solved for the logarithms of its arcs' durations.
+    """A stacked multi-arc BVP solved for the logarithms of its arcs' durations.
 
     The unknowns are ``q = (log T_0, ..., log T_K, nu_1, ..., nu_K)``: the
     same boundary-value problem, with the same solution, whose durations
-    cannot step to zero or below. Newton's method on ``T`` itself did so
-    from rough seeds (a duration of -1.1e6 beside +1.1e6, then no
-    convergence); measured on the 300 cases of `benchmarks/bench_tail.py`
-    in one process, with every other line unchanged: the same verified J on
-    every case solved both ways (to 1e-7), one case more solved (189, in
-    0.23 s instead of a failure at its 8 s budget), median 14.6 -> 11.7 ms,
-    total CPU 54.5 -> 41.4 s. The chain rule only scales the duration
+    cannot step to zero or below. The chain rule only scales the duration
     columns of the Jacobians: ``d/d(log T_i) = T_i d/dT_i``. With a fixed
     final time the durations stay linear (`identity`), so that their sum is
-    ``tf`` to rounding.
+    ``tf`` to rounding. Any BVP with ``fun``, ``bc``, ``fun_jac_blocks``,
+    ``bc_jac``, ``n_arcs`` and ``block_params`` (durations first in ``p``)
+    can be wrapped.
+
+    The boundary-arc BVP (`pontryagin_cov.ocp.boundary`) is solved this way;
+    the touch-point solve of `_solve_exact` is not (`identity`). Measured
+    there: on the 300 tail cases log durations solved one case more (189)
+    and gave the same J on all others, but on the 40 x 40 field of
+    `benchmarks/bench_scaling.py` they led the free seed of two slices to
+    verified extremals 40-42 % dearer than the ones found when that solve
+    fails and the direct seed takes over (J 12.058 and 11.852 against 8.464
+    and 8.473: slices 17 and 88).
 
     Parameters
     ----------
@@ -595,9 +600,8 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # Every arc of an exact extremal is a cubic, which the collocation
         # solves exactly on a coarse mesh: a solve that needs many nodes is
         # diverging, so it is cut short.
-        # Free final time: durations as logarithms. A fixed one keeps them
-        # linear, so that T_0 + ... + T_K = tf holds to rounding, not to tol.
-        logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
+        # On T itself, not log T (measured: see `LogDurations`).
+        logs = LogDurations.identity(bvp)
         budget = {}
         if max_jacobians is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
             budget["work"] = (max_jacobians - jacobians) * (2 * tau.size - 1) * Y.shape[0] * 8

@@ -12,9 +12,10 @@ solutions inside them, shifted in time; the exact solve verifies whatever it
 is given (`~pontryagin_cov.ocp.indirect._Route.exact_from_direct`).
 
 A window is a run of the free extremal inside some disc, grown on both sides
-by `MARGIN` times the slice's length scale (the corridor's width, or the
-widest disc's diameter without a corridor) in arc length; windows that meet
-are merged. A slice whose windows cover more than `MAX_FRACTION` of its time
+by `MARGIN` times the slice's length scale (the larger of the corridor's
+width, for a corridor with both edges, and the widest disc's diameter) in
+arc length; windows that meet are merged. A slice with a fixed final time
+has no windowed seed (a window of free time would not keep it). A slice whose windows cover more than `MAX_FRACTION` of its time
 is not long in this sense: the whole-slice direct seeds serve it.
 """
 
@@ -24,12 +25,13 @@ from .problem import SliceProblem
 
 __all__ = ["violation_windows", "windowed_seed"]
 
-MARGIN = 3.0  # window growth on each side, in corridor widths of arc length
+MARGIN = 3.0  # window growth on each side, in length scales of arc length (see `_length_scale`)
 MAX_FRACTION = 0.25  # windows covering more of the free extremal's time: no windowed seed
 # (measured on the tail benchmark: windows covering 26 % of a short slice failed in 0.3 s,
 # and covering 46 % of another one solved it; on the 40 x 40 field's sweeps they cover ~6 %)
 N_SCAN = 4000  # samples of the free extremal scanned for violations
 WINDOW_NODES = 16  # LGL nodes of a window's direct solve
+MAX_TF_RATIO = 20.0  # a window solved in more than this times its free time, or less: a runaway iterate
 
 
 def _length_scale(problem):
@@ -87,7 +89,7 @@ class _Spliced:
 
     def __call__(self, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        y = np.empty((8, t.size))
+        y = np.full((8, t.size), np.nan)
         last = len(self.parts) - 1
         for k, (t0, d, f) in enumerate(self.parts):
             sel = t >= t0
@@ -120,6 +122,8 @@ def windowed_seed(problem, free, solve_direct, max_iter=150):
     why : str
         The windows used, or why there is no windowed seed.
     """
+    if problem.tf is not None:
+        return None, "a fixed final time (a window of free time would not keep it)"
     windows = violation_windows(problem, free)
     if not windows:
         return None, "the free extremal enters no disc"
@@ -147,6 +151,9 @@ def windowed_seed(problem, free, solve_direct, max_iter=150):
                            max_iter=max_iter)
         if res.sol is None or not np.isfinite(res.tf) or res.tf <= 0:
             return None, f"window [{a:.3g}, {b:.3g}]: {res.message}"
+        if not 1.0 / MAX_TF_RATIO < res.tf / (b - a) < MAX_TF_RATIO:
+            return None, (f"window [{a:.3g}, {b:.3g}]: its solve ran away "
+                          f"(tf = {res.tf:.3g} for a window of {b - a:.3g})")
         sol, tf_w = res.sol, float(res.tf)
         parts.append((t_new, tf_w, lambda s, sol=sol: np.asarray(sol(s), dtype=float)))
         t_new += tf_w
