@@ -422,7 +422,8 @@ doc.md("The package's solver, started from its default guess, converges to the "
 #
 # A free arc is a cubic, which meets a circle only at points. When the path
 # should ride on a disc, touch points of it can still satisfy every condition
-# above while the cubics between them dip slightly into the disc (measured:
+# above while the cubics between them dip slightly into the disc (measured, from
+# the free seed with Newton on log durations:
 # $1.9 \cdot 10^{-7}$ for the U-turn round a disc, with $J$ $7 \cdot 10^{-8}$
 # below the exact one). The solver treats two or more touches of one circle
 # with the path inside it between them (deeper than $10^{-9}$) as a boundary

@@ -245,10 +245,10 @@ def test_direct_guess_seeds_the_exact_solve_with_x1_bounds():
 def test_curved_boundary_arc_through_solve_indirect():
     """A U-turn around a disc rides on it over an interval: solve_indirect's
     route returns the exact extremal, not the penalty one and not touch points
-    standing in for the arc (from the free seed, two touches of the disc with
-    the cubic between them 1.9e-7 inside it and J 7e-8 below the exact one;
-    they seed the boundary-arc BVP); tests/test_boundary.py checks it against
-    the direct solver."""
+    standing in for the arc (with Newton on log durations the free seed gave two
+    touches of the disc with the cubic between them 1.9e-7 inside it and J 7e-8
+    below the exact one: such touches seed the boundary-arc BVP);
+    tests/test_boundary.py checks it against the direct solver."""
     p = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
     res = solve_indirect(p)
     assert res.success and res.method == "indirect"
