@@ -72,7 +72,9 @@ DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
 SEED_COST_RATIO = 100.0  # a direct seed's J above this times the free extremal's: a runaway iterate
 SEED_TF_RATIO = 20.0  # a direct seed's tf off the free extremal's by more than this factor: the same
 EXACT_DIP = 1e-9  # a touch-point extremal entering a touched circle deeper than this needs a boundary arc
-BOUNDARY_MAX_NODES = 2000  # mesh limit of the boundary-arc BVP (a verified one needs ~200)
+BOUNDARY_MAX_NODES = 600  # mesh limit of the boundary-arc BVP (a verified one needs ~200; measured: with
+# 600 instead of 2000 the 300 tail cases and the 40 x 40 field's slices keep every verdict and J, and a failing
+# solve that grew to 2000 nodes, 0.5 s of tail case 98, stops sooner)
 TIME_BUDGET = 8.0  # default CPU seconds of one `solve_indirect` (see `pontryagin_cov.ocp.budget`)
 
 
