@@ -311,3 +311,27 @@ def test_arc_structure_orders_a_touch_inside_a_half_plane_contact():
     # the arc durations the stacked BVP starts from: positive, summing to tf
     n_arcs = 1 + len(structure) + sum(item[0] == "boundary" for item in structure)
     assert np.all(p[:n_arcs] > 0) and p[:n_arcs].sum() == pytest.approx(seed.tf)
+
+
+def test_a_collapsed_arc_is_a_failure_not_a_boundary_arc(monkeypatch, uturn):
+    """In log durations an arc that should vanish shrinks towards 0+ instead of
+    crossing it, so `T <= 0` no longer catches it: an arc shorter than 1e-9 tf is
+    refused by name. (The solve is the U-turn's verified one with one duration
+    made 1e-12 tf; the other checks it would pass.)"""
+    import pontryagin_cov.ocp.boundary as B
+
+    seed, contacts, good = uturn
+    assert good.success
+    n_arcs = len([a for a in good.arcs if a.kind != "touch"])
+    original = B.solve_bvp_within
+
+    def collapsing(*args, **kw):
+        res = original(*args, **kw)
+        q = res.p.copy()
+        q[0] = np.log(1e-12 * np.sum(np.exp(q[:n_arcs])))  # the first arc, as log T
+        res.p = q
+        return res
+
+    monkeypatch.setattr(B, "solve_bvp_within", collapsing)
+    res = solve_boundary_arc(UTURN, seed, contacts, warn=False)
+    assert not res.success and "a collapsed arc" in res.message

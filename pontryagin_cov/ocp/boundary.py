@@ -51,6 +51,7 @@ from .verify import Tolerances, build_result, dense_violation
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
            "solve_boundary_arc", "arc_structure"]
 
+COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
 NU_TOL = 1e-9
 
@@ -603,6 +604,10 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         why.append(f"solve_bvp: {res.message}")
     if np.any(T <= 0):
         why.append(f"non-positive durations {T}")
+    elif np.any(T < COLLAPSED * np.sum(T)):
+        # in log durations an arc that should vanish shrinks towards 0+ instead of
+        # crossing it: its structure (two junctions at one time) is not this one
+        why.append(f"a collapsed arc: durations {T}")
     arcs = bvp.arcs(res, traj) if np.all(T > 0) else []
     for a in arcs:
         if a.kind == "touch" and a.multiplier < -NU_TOL:
