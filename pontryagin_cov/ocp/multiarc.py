@@ -211,7 +211,7 @@ class LogDurations:
     can be wrapped.
 
     The boundary-arc BVP (`pontryagin_cov.ocp.boundary`) is solved this way;
-    the touch-point solve of `_solve_exact` is not (`identity`). Measured
+    the touch-point solve of `_solve_exact` is not. Measured
     there: on the 300 tail cases log durations solved one case more (189)
     and gave the same J on all others, but on the 40 x 40 field of
     `benchmarks/bench_scaling.py` they led the free seed of two slices to
@@ -588,7 +588,7 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
 
     def counted(*args):
         calls[0] += 1
-        return logs.fun_jac_blocks(*args)
+        return bvp.fun_jac_blocks(*args)
 
     for _ in range(max_updates):
         current.sort(key=lambda c: c[1])
@@ -601,16 +601,14 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         # solves exactly on a coarse mesh: a solve that needs many nodes is
         # diverging, so it is cut short.
         # On T itself, not log T (measured: see `LogDurations`).
-        logs = LogDurations.identity(bvp)
         budget = {}
         if max_jacobians is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
             budget["work"] = (max_jacobians - jacobians) * (2 * tau.size - 1) * Y.shape[0] * 8
-        res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p),
-                               fun_jac=counted, bc_jac=logs.bc_jac, tol=tol,
+        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p,
+                               fun_jac=counted, bc_jac=bvp.bc_jac, tol=tol,
                                max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=logs.block_params, refine=REFINE, **budget)
+                               block_params=bvp.block_params, refine=REFINE, **budget)
         jacobians = calls[0] // 2
-        res.p = logs.params(res.p)
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
         if not res.success or np.any(T <= 0):
