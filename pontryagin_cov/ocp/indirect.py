@@ -233,6 +233,7 @@ class _Route:
         self.raise_on_failure = raise_on_failure
         self.niter = 0
         self.failures = []
+        self.free = None  # the free extremal's trajectory, once solved
         self.stage = "free extremal"
 
     def result(self, traj, *, message, n_nodes, method="indirect", converged=True,
@@ -351,7 +352,7 @@ class _Route:
         (`pontryagin_cov.ocp.windows`), or None."""
         from .windows import windowed_seed
 
-        free = getattr(self, "free", None)
+        free = self.free
         if free is None:
             return None
         self.stage = "windowed direct seed"

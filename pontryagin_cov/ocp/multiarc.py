@@ -17,6 +17,7 @@ import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that 
 
 from .budget import solve_bvp_within
 from .conditions import necessary_conditions
+from .guess import FreeExtremal
 from .problem import Circle, disc_chains
 from .results import Arc, Trajectory
 from .verify import cost_and_energy, dense_violation
@@ -521,31 +522,17 @@ def _cubic_seed(problem, edges, x, v):
     """Free extremal arcs through given states: a cubic in each ``[edges[i], edges[i+1]]``.
 
     ``x``, ``v`` (2, n) are the positions and velocities at ``edges`` (n).
-    On a free arc the control is ``u = x''`` and the costates follow from
-    the stationarity and costate equations (``dH/du = 0`` gives
-    ``lam_v = -2 (1 - w) u``, and ``lam_v' = -lam_x`` gives
-    ``lam_x = 2 (1 - w) u'``), so each arc solves the free equations
-    exactly; only the junction conditions are left to Newton's method.
+    Each arc is the closed-form extremal between its end states in its
+    duration (`~pontryagin_cov.ocp.guess.FreeExtremal` with that ``tf``), with
+    its costates, so it solves the free equations exactly; only the junction
+    conditions are left to Newton's method.
     """
-    c = 2.0 * (1.0 - problem.w)
     T = np.diff(edges)
-
-    def piece(i):
-        xa, xb, h = x[:, i, None], x[:, i + 1, None], T[i]
-        va, vb = h * v[:, i, None], h * v[:, i + 1, None]
-
-        def y(tau):
-            s_ = np.asarray(tau, dtype=float)[None, :]
-            p = ((2 * s_**3 - 3 * s_**2 + 1) * xa + (s_**3 - 2 * s_**2 + s_) * va
-                 + (3 * s_**2 - 2 * s_**3) * xb + (s_**3 - s_**2) * vb)
-            dp = ((6 * s_**2 - 6 * s_) * (xa - xb) + (3 * s_**2 - 4 * s_ + 1) * va
-                  + (3 * s_**2 - 2 * s_) * vb)
-            ddp = (12 * s_ - 6) * (xa - xb) + (6 * s_ - 4) * va + (6 * s_ - 2) * vb
-            dddp = (12 * (xa - xb) + 6 * (va + vb)) * np.ones_like(s_)
-            return np.vstack([p, dp / h, c * dddp / h**3, -c * ddp / h**2])
-        return y
-
-    return Trajectory([piece(i) for i in range(T.size)], T)
+    states = np.vstack([x, v])
+    arcs = [FreeExtremal(states[:, i], states[:, i + 1], problem.w, tf=T[i])
+            for i in range(T.size)]
+    return Trajectory([(lambda ext: (lambda tau: ext(np.asarray(tau) * ext.tf)))(ext)
+                       for ext in arcs], T)
 
 
 def _nu_estimate(problem, seed, contact, nc):
