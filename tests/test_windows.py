@@ -59,6 +59,8 @@ def test_the_windowed_seed_solves_a_slalom_the_whole_slice_seeds_do_not(monkeypa
         return result
 
     monkeypatch.setattr(indirect._Route, "_exact_from_windows", spy)
+    # the lateral seed (tried before the direct seeds) solves it too; without it:
+    monkeypatch.setattr(indirect._Route, "exact_from_lateral", lambda self: None)
     res = solve_indirect(SLALOM)
     assert found == [True]  # the answer came from the windowed seed
     assert res.success and res.method == "indirect" and res.seed == "direct"

@@ -185,6 +185,9 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
             found = route.exact_from(name, seed, band)
             if found is not None:
                 return found
+        found = route.exact_from_lateral()
+        if found is not None:
+            return found
         found = route.exact_from_direct()
         if found is not None:
             return found
@@ -259,11 +262,16 @@ class _Route:
         self.free = bvp_trajectory(res)
         return res, self.free
 
-    def exact_from(self, name, seed, band, steps=0):
-        """Stage 2: the verified exact extremal seeded by ``seed``, as a result, or None."""
+    def exact_from(self, name, seed, band, steps=0, contacts=None):
+        """Stage 2: the verified exact extremal seeded by ``seed``, as a result, or None.
+
+        ``contacts``: the seed's own contacts, if it knows them; otherwise
+        they are read from it within ``band`` (`detect_contacts`).
+        """
         problem = self.problem
         self.stage = f"exact solve from the {name} seed"
-        contacts = detect_contacts(problem, seed, seed.tf, band=band)
+        if contacts is None:
+            contacts = detect_contacts(problem, seed, seed.tf, band=band)
         if not contacts:
             self.failures.append(f"{name} seed: it touches no constraint")
             return None
@@ -302,6 +310,25 @@ class _Route:
         return self.result(traj, message=why, violation=checked_exact,
                            niter=self.niter + n_exact, n_nodes=r.x.size,
                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
+
+    def exact_from_lateral(self):
+        """Stage 2b: the exact extremal seeded by the lateral seed (`pontryagin_cov.ocp.lateral`), or None."""
+        from .lateral import lateral_seed
+
+        if self.free is None:
+            return None
+        self.stage = "lateral seed"
+        seed, contacts, why = lateral_seed(self.problem, self.free)
+        if seed is None:
+            self.failures.append(f"no lateral seed: {why}")
+            return None
+        if not contacts:
+            self.failures.append(f"lateral seed: it touches no constraint ({why})")
+            return None
+        found = self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
+        if found is None:
+            self.failures[-1] = self.failures[-1].replace("lateral seed:", f"{why}:", 1)
+        return found
 
     def exact_from_direct(self, steps=0):
         """Stage 3: the exact extremal seeded by a cold direct solve, or None.

@@ -1,0 +1,379 @@
+"""The lateral seed: the free extremal bent round the discs by a spline QP.
+
+On a sweep the exact extremal is the free extremal plus a lateral deviation
+that is small but can be long: to thread a gap of 0.005 between a disc and
+the corridor's edge, the 40 x 40 field's slice 75 starts descending 25
+length units before it, touching a disc 10 units ahead on the way. Windows
+of a few length scales (`~pontryagin_cov.ocp.windows`) cannot hold that, and
+a whole-slice direct solve finds it in 2.5 s. The lateral seed finds it in
+milliseconds by solving, instead, the linear-quadratic model of the sweep:
+
+* the path is written in the frame of its chord (from the start position to
+  the end position): ``p = p0 + s e + n(s) e_perp``, and ``n = n_free + d``
+  with ``n_free`` the free extremal's lateral offset;
+* the lateral acceleration at speed ``v`` is about ``v^2 d''(s)``, so the
+  added control energy is about ``int v^3 d''(s)^2 ds``: a convex quadratic
+  in ``d``, with ``d = d' = 0`` at both ends;
+* each constraint is a bound on ``n`` at each grid point ``s_j``: a corridor
+  edge one bound, a disc passed above ``n >= c_n + h_j`` or below
+  ``n <= c_n - h_j`` (``h_j`` its half chord at ``s_j``).
+
+For a choice of sides this is a box-constrained QP with a pentadiagonal
+Hessian (`box_qp`, an active-set method with banded solves: 1-7 ms against
+0.3-1.2 s of `scipy.optimize.lsq_linear` on 200 points, with the same
+minimiser to 1e-11). A group of overlapping discs is passed on one side as a
+whole (a path that is a graph over ``s`` cannot separate two discs that
+meet); a side whose disc reaches past a corridor edge is blocked. The sides
+start where the free path needs the smaller displacement, and each group's
+other side is tried once, kept if the model's energy is lower. The seed is
+that path, timed as the free extremal runs along the chord, with the
+costates of a free arc (``lam_v = -2(1-w)u``, ``lam_x = 2(1-w)u'``); its
+contacts are the QP's active bounds. It is a seed only: the exact solve
+verifies whatever it is given.
+
+There is no lateral seed when the free path does not advance along its
+chord (it turns back) or a grid point has no feasible lateral offset.
+"""
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.linalg import solveh_banded
+
+from .contacts import Contact, detect_contacts
+
+__all__ = ["lateral_seed", "box_qp"]
+
+N_BASE = 100  # uniform grid points along the chord
+N_DISC = 25  # extra grid points over each disc's chord span (grown by DISC_GROW)
+DISC_GROW = 1.5  # the extra points cover the disc's centre +- DISC_GROW radii
+N_SCAN = 4001  # samples of the free extremal
+BOUNDARY_FRACTION = 0.02  # an active run longer than this fraction of tf: a boundary arc
+MAX_QP_ITER = 500
+MAX_PASSES = 4  # passes of the side search (`lateral_seed`)
+BAND = 1e-4  # a constraint within this distance of the seed is a contact (as a guess's)
+
+
+def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
+    """Minimise ``x' H x / 2`` subject to ``lb <= x <= ub``, ``H`` pentadiagonal positive definite.
+
+    A primal active-set method from the unconstrained minimiser ``x = 0``:
+    each violated run of bounds fixes its most violated point, and a fixed
+    point whose multiplier has the wrong sign is released; each step solves
+    the free points' system, which stays pentadiagonal, by a banded Cholesky
+    factorisation.
+
+    Parameters
+    ----------
+    ab : ndarray, shape (3, n)
+        ``H`` in the upper banded form of `scipy.linalg.solveh_banded`.
+    lb, ub : ndarray, shape (n,)
+        Bounds (``-inf`` / ``inf`` where there is none), ``lb <= ub``.
+
+    Returns
+    -------
+    x : ndarray, shape (n,)
+    fixed : ndarray of bool, shape (n,)
+        The active bounds.
+    multipliers : ndarray, shape (n,)
+        ``H x`` (zero on free points).
+    ok : bool
+        Whether the KKT conditions hold within ``tol`` after at most ``max_iter`` steps.
+    """
+    n = lb.size
+    fixed = np.zeros(n, dtype=bool)
+    val = np.zeros(n)
+    x = np.zeros(n)
+    for _ in range(max_iter):
+        x = np.where(fixed, val, 0.0)
+        idx = np.flatnonzero(~fixed)
+        if idx.size:
+            x[idx] = solveh_banded(_sub_banded(ab, idx), -_hess_dot(ab, x)[idx])
+        scale = max(1.0, float(np.max(np.abs(x))))
+        below, above = lb - x, x - ub
+        viol = np.maximum(below, above)
+        viol[fixed] = -np.inf
+        bad = np.flatnonzero(viol > tol * scale)
+        if bad.size:
+            for run in np.split(bad, np.flatnonzero(np.diff(bad) > 1) + 1):
+                k = run[np.argmax(viol[run])]
+                fixed[k] = True
+                val[k] = lb[k] if below[k] > 0 else ub[k]
+            continue
+        g = _hess_dot(ab, x)
+        at_lo = fixed & (val == lb)
+        wrong = np.where(at_lo, -g, np.where(fixed, g, 0.0))
+        if wrong.max() > 1e-10 * max(1e-300, float(np.max(np.abs(g)))):
+            fixed[np.argmax(wrong)] = False
+            continue
+        return x, fixed, np.where(fixed, g, 0.0), True
+    return x, fixed, np.zeros(n), False
+
+
+def _hess_dot(ab, x):
+    """``H x`` for ``H`` in upper banded form with two superdiagonals."""
+    y = ab[2] * x
+    y[:-1] += ab[1, 1:] * x[1:]
+    y[1:] += ab[1, 1:] * x[:-1]
+    y[:-2] += ab[0, 2:] * x[2:]
+    y[2:] += ab[0, 2:] * x[:-2]
+    return y
+
+
+def _sub_banded(ab, idx):
+    """Upper banded form of ``H[idx][:, idx]``: removing points keeps the bandwidth at 2."""
+    m = idx.size
+    sub = np.zeros((3, m))
+    sub[2] = ab[2, idx]
+    d1 = np.diff(idx)
+    sub[1, 1:] = np.where(d1 == 1, ab[1, idx[1:]], np.where(d1 == 2, ab[0, idx[1:]], 0.0))
+    if m > 2:
+        sub[0, 2:] = np.where(idx[2:] - idx[:-2] == 2, ab[0, idx[2:]], 0.0)
+    return sub
+
+
+def _second_differences(s, weights):
+    """Rows ``sqrt(w_j dA_j) d''(s_j)`` (three-point formula on a nonuniform grid) as diagonals."""
+    h = np.diff(s)
+    hm, hp = h[:-1], h[1:]
+    c0 = 2.0 / (hm * (hm + hp))
+    c2 = 2.0 / (hp * (hm + hp))
+    rw = np.sqrt(weights[1:-1] * 0.5 * (hm + hp))
+    return rw * c0, -rw * (c0 + c2), rw * c2
+
+
+def _banded_hessian(c0, c1, c2):
+    """``A' A`` in upper banded form for ``A`` with rows ``(c0_i, c1_i, c2_i)`` at columns ``i..i+2``,
+    restricted to the interior unknowns ``2 .. m-3`` (``d = d' = 0`` at both ends)."""
+    r = c0.size  # rows i = 0..m-3, columns i, i+1, i+2 of the full grid 0..m-1
+    m = r + 2
+    diag = np.zeros(m)
+    sup1 = np.zeros(m)  # H[j, j+1] stored at j + 1
+    sup2 = np.zeros(m)  # H[j, j+2] stored at j + 2
+    for a, ca in enumerate((c0, c1, c2)):
+        np.add.at(diag, np.arange(r) + a, ca * ca)
+    np.add.at(sup1, np.arange(r) + 1, c0 * c1)
+    np.add.at(sup1, np.arange(r) + 2, c1 * c2)
+    np.add.at(sup2, np.arange(r) + 2, c0 * c2)
+    ab = np.vstack([sup2, sup1, diag])[:, 2:m - 2].copy()
+    ab[1, 0] = 0.0
+    ab[0, :2] = 0.0
+    return ab
+
+
+class _Seed:
+    """The seed path: ``y(t)`` (8, m) with ``tf``."""
+
+    def __init__(self, tf, fn):
+        self.tf = float(tf)
+        self._fn = fn
+
+    def __call__(self, t):
+        return self._fn(np.atleast_1d(np.asarray(t, dtype=float)))
+
+
+def lateral_seed(problem, free):
+    """The lateral seed of a slice and its contacts, or ``(None, None, why)``.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    free : callable with ``tf``
+        The free extremal (``free(t)`` returns ``y`` (8, m)).
+
+    Returns
+    -------
+    seed : callable with ``tf``, or None
+    contacts : list of Contact, or None
+        The QP's active bounds, one touch point per run of a constraint's
+        active grid points (a boundary arc if the run is long).
+    why : str
+        What was searched, or why there is no lateral seed.
+    """
+    w = problem.w
+    p0 = np.asarray(problem.x0[:2], dtype=float)
+    chord = np.asarray(problem.xf[:2], dtype=float) - p0
+    L = float(np.hypot(*chord))
+    if L == 0.0:
+        return None, None, "the slice starts where it ends (no chord)"
+    e = chord / L
+    en = np.array([-e[1], e[0]])
+    tf = float(free.tf)
+    t_scan = np.linspace(0.0, tf, N_SCAN)
+    y = np.asarray(free(t_scan), dtype=float)
+    s_free, n_free_t = e @ (y[:2] - p0[:, None]), en @ (y[:2] - p0[:, None])
+    if np.any(np.diff(s_free) <= 0.0):
+        return None, None, "the free extremal turns back along its chord"
+    circles = [(i, c) for i, c in enumerate(problem.constraints) if c.kind == "circle"]
+    grids = [np.linspace(s_free[0], s_free[-1], N_BASE)]
+    for _, c in circles:
+        a, b, rho = c.params
+        cs = float(e @ (np.array([a, b]) - p0))
+        grids.append(np.linspace(cs - DISC_GROW * rho, cs + DISC_GROW * rho, N_DISC))
+    s = np.unique(np.concatenate(grids))
+    s = s[(s >= s_free[0]) & (s <= s_free[-1])]
+    s = s[np.concatenate([[True], np.diff(s) > 1e-9 * max(L, 1.0)])]
+    m = s.size
+    n_free = np.interp(s, s_free, n_free_t)
+    speed = np.interp(s, s_free, np.hypot(y[2], y[3]))
+    chord_pts = p0[:, None] + np.outer(e, s)
+
+    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+    lo_src, hi_src = np.full(m, -1), np.full(m, -1)
+    for i, c in enumerate(problem.constraints):
+        if c.kind != "halfplane":
+            continue
+        a = np.array(c.params[:2])
+        an = float(a @ en)
+        rhs = c.params[2] - a @ chord_pts  # a . (P + n en) >= c  <=>  an n >= rhs
+        if abs(an) < 1e-12:
+            if np.any(rhs > 1e-9):
+                return None, None, f"{c.name} cuts the chord"
+            continue
+        bound = rhs / an
+        if an > 0:
+            sel = bound > lo
+            lo[sel], lo_src[sel] = bound[sel], i
+        else:
+            sel = bound < hi
+            hi[sel], hi_src[sel] = bound[sel], i
+    discs = []  # (constraint index, grid indices, bottom, top)
+    for i, c in circles:
+        a, b, rho = c.params
+        cs, cn = e @ (np.array([a, b]) - p0), en @ (np.array([a, b]) - p0)
+        idx = np.flatnonzero(np.abs(s - cs) < rho)
+        if idx.size:
+            h = np.sqrt(rho**2 - (s[idx] - cs) ** 2)
+            discs.append((i, idx, cn - h, cn + h))
+    if not discs:
+        return None, None, "no disc lies across the chord"
+    groups = _overlap_groups(problem, [d[0] for d in discs])
+
+    def need(g, side):
+        """The free path's largest displacement that passing group ``g`` on ``side`` needs."""
+        worst = 0.0
+        for (_, idx, bot, top), gg in zip(discs, groups):
+            if gg != g:
+                continue
+            if side > 0:
+                if np.any(top > hi[idx]):
+                    return np.inf
+                worst = max(worst, float(np.max(top - n_free[idx])))
+            else:
+                if np.any(bot < lo[idx]):
+                    return np.inf
+                worst = max(worst, float(np.max(n_free[idx] - bot)))
+        return worst
+
+    n_groups = max(groups) + 1
+    group_centres = np.array([np.mean([s[idx].mean() for (_, idx, _, _), gg in zip(discs, groups) if gg == g])
+                              for g in range(n_groups)])
+    sides, free_choice = [], []
+    for g in range(n_groups):
+        up, down = need(g, 1), need(g, -1)
+        if not (np.isfinite(up) or np.isfinite(down)):
+            return None, None, "a group of discs blocks the corridor on both sides"
+        sides.append(1 if up <= down else -1)
+        free_choice.append(bool(np.isfinite(up) and np.isfinite(down)))
+
+    c0, c1, c2 = _second_differences(s, np.maximum(speed, 1e-3) ** 3)
+    ab = _banded_hessian(c0, c1, c2)
+
+    def solve(sides):
+        l, u, ls, us = lo.copy(), hi.copy(), lo_src.copy(), hi_src.copy()
+        for (i, idx, bot, top), g in zip(discs, groups):
+            if sides[g] > 0:
+                sel = idx[top > l[idx]]
+                l[sel], ls[sel] = top[top > l[idx]], i
+            else:
+                sel = idx[bot < u[idx]]
+                u[sel], us[sel] = bot[bot < u[idx]], i
+        l, u = l - n_free, u - n_free
+        ends = [0, 1, m - 2, m - 1]
+        if np.any(l[ends] > 1e-9) or np.any(u[ends] < -1e-9) or np.any(l > u):
+            return None
+        d, fixed, mult, ok = box_qp(ab, l[2:m - 2], u[2:m - 2])
+        if not ok:
+            return None
+        energy = float(d @ _hess_dot(ab, d))
+        src = np.where(np.isclose(d, l[2:m - 2], rtol=0, atol=1e-12), ls[2:m - 2], us[2:m - 2])
+        return (energy, np.concatenate([[0.0, 0.0], d, [0.0, 0.0]]), np.flatnonzero(fixed) + 2,
+                src[fixed], np.abs(mult[fixed]))
+
+    best = solve(sides)
+    if best is None:
+        return None, None, "the QP of the sides the free path is nearest to has no solution"
+    # Steepest descent over the sides: each pass tries every free group's other side, and
+    # each pair of neighbouring free groups' (two discs close together are often passed on
+    # one side, which no single flip reaches from a weave between them), and keeps the best.
+    order = [g for g in np.argsort(group_centres) if free_choice[g]]
+    moves = [(g,) for g in order] + list(zip(order[:-1], order[1:]))
+    tried = 1
+    for _ in range(MAX_PASSES):
+        pass_best = None
+        for move in moves:
+            trial = list(sides)
+            for g in move:
+                trial[g] = -trial[g]
+            found = solve(trial)
+            tried += 1
+            if found is not None and found[0] < (pass_best or best)[0] * (1.0 - 1e-9):
+                pass_best, pass_sides = found, trial
+        if pass_best is None:
+            break
+        best, sides = pass_best, pass_sides
+    energy, d, active, active_src, force = best
+    lateral = CubicSpline(s, n_free + d)
+    along = CubicSpline(t_scan, s_free)
+    t_of_s = lambda sj: np.interp(sj, s_free, t_scan)  # noqa: E731
+
+    def y_of_t(t):
+        sc = np.clip(along(t), s[0], s[-1])
+        s1, s2, s3 = along(t, 1), along(t, 2), along(t, 3)
+        n0, n1, n2, n3 = (lateral(sc, k) for k in range(4))
+        pos = p0[:, None] + np.outer(e, sc) + np.outer(en, n0)
+        vel = np.outer(e, s1) + np.outer(en, n1 * s1)
+        u = np.outer(e, s2) + np.outer(en, n2 * s1**2 + n1 * s2)
+        du = np.outer(e, s3) + np.outer(en, n3 * s1**3 + 3 * n2 * s1 * s2 + n1 * s3)
+        return np.vstack([pos, vel, 2 * (1 - w) * du, -2 * (1 - w) * u])
+
+    contacts = []
+    for ci in np.unique(active_src):
+        pts, f = active[active_src == ci], force[active_src == ci]
+        for run in np.split(np.arange(pts.size), np.flatnonzero(np.diff(pts) > 1) + 1):
+            ta, tb = float(t_of_s(s[pts[run[0]]])), float(t_of_s(s[pts[run[-1]]]))
+            kind = "boundary" if tb - ta > BOUNDARY_FRACTION * tf else "touch"
+            # a touch where the bounds of the run push, on average
+            weights = f[run] if f[run].sum() > 0 else np.ones(run.size)
+            tm = float(t_of_s(np.average(s[pts[run]], weights=weights)))
+            contacts.append(Contact(int(ci), problem.constraints[ci].name, kind, tm, ta, tb, 0.0))
+    # The dense scan of the seed finds each contact where the seed itself is deepest; it can
+    # miss a touch of a small disc (within 1e-4 over 0.004 of arc length, between its samples),
+    # which the QP's active bounds name.
+    seen = detect_contacts(problem, _Seed(tf, y_of_t), tf, band=BAND)
+    for c in contacts:
+        if not any(d.index == c.index and d.t_start - 1e-9 <= c.t_end and c.t_start <= d.t_end + 1e-9
+                   for d in seen):
+            seen.append(c)
+    contacts = sorted(seen, key=lambda c: c.t)
+    why = (f"lateral seed: {tried} side choice(s) of {n_groups} disc group(s) in its model, "
+           f"model energy {energy:.3g}, {len(contacts)} contact(s)")
+    return _Seed(tf, y_of_t), contacts, why
+
+
+def _overlap_groups(problem, indices):
+    """Group label of each circle constraint in ``indices``: circles that meet share one."""
+    params = [problem.constraints[i].params for i in indices]
+    parent = list(range(len(indices)))
+
+    def root(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i, (a, b, r) in enumerate(params):
+        for j in range(i):
+            aj, bj, rj = params[j]
+            if np.hypot(a - aj, b - bj) < r + rj:
+                parent[root(i)] = root(j)
+    roots = sorted({root(i) for i in range(len(indices))})
+    return [roots.index(root(i)) for i in range(len(indices))]
