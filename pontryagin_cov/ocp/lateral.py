@@ -184,180 +184,234 @@ def lateral_seed(problem, free):
     -------
     seed : callable with ``tf``, or None
     contacts : list of Contact, or None
-        The QP's active bounds, one touch point per run of a constraint's
-        active grid points (a boundary arc if the run is long).
+        The contacts of a dense scan of the seed (within `BAND`), and the QP's
+        active bounds the scan missed (one touch point per run of a
+        constraint's active grid points, a boundary arc if the run is long).
     why : str
         What was searched, or why there is no lateral seed.
     """
-    w = problem.w
-    p0 = np.asarray(problem.x0[:2], dtype=float)
-    chord = np.asarray(problem.xf[:2], dtype=float) - p0
-    L = float(np.hypot(*chord))
-    if L == 0.0:
-        return None, None, "the slice starts where it ends (no chord)"
-    e = chord / L
-    en = np.array([-e[1], e[0]])
-    tf = float(free.tf)
-    t_scan = np.linspace(0.0, tf, N_SCAN)
-    y = np.asarray(free(t_scan), dtype=float)
-    s_free, n_free_t = e @ (y[:2] - p0[:, None]), en @ (y[:2] - p0[:, None])
-    if np.any(np.diff(s_free) <= 0.0):
-        return None, None, "the free extremal turns back along its chord"
-    circles = [(i, c) for i, c in enumerate(problem.constraints) if c.kind == "circle"]
-    grids = [np.linspace(s_free[0], s_free[-1], N_BASE)]
-    for _, c in circles:
-        a, b, rho = c.params
-        cs = float(e @ (np.array([a, b]) - p0))
-        grids.append(np.linspace(cs - DISC_GROW * rho, cs + DISC_GROW * rho, N_DISC))
-    s = np.unique(np.concatenate(grids))
-    s = s[(s >= s_free[0]) & (s <= s_free[-1])]
-    s = s[np.concatenate([[True], np.diff(s) > 1e-9 * max(L, 1.0)])]
-    m = s.size
-    n_free = np.interp(s, s_free, n_free_t)
-    speed = np.interp(s, s_free, np.hypot(y[2], y[3]))
-    chord_pts = p0[:, None] + np.outer(e, s)
+    model, why = _Model.build(problem, free)
+    if model is None:
+        return None, None, why
+    found, tried = model.choose_sides()
+    if found is None:
+        return None, None, "the QP of the sides the free path is nearest to has no solution"
+    energy, d, active, active_src, force = found
+    seed = model.seed(d)
+    contacts = model.contacts(seed, active, active_src, force)
+    return seed, contacts, (f"lateral seed: {tried} side choice(s) of {model.n_groups} disc "
+                            f"group(s) in its model, model energy {energy:.3g}, "
+                            f"{len(contacts)} contact(s)")
 
-    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
-    lo_src, hi_src = np.full(m, -1), np.full(m, -1)
-    for i, c in enumerate(problem.constraints):
-        if c.kind != "halfplane":
-            continue
-        a = np.array(c.params[:2])
-        an = float(a @ en)
-        rhs = c.params[2] - a @ chord_pts  # a . (P + n en) >= c  <=>  an n >= rhs
-        if abs(an) < 1e-12:
-            if np.any(rhs > 1e-9):
-                return None, None, f"{c.name} cuts the chord"
-            continue
-        bound = rhs / an
-        if an > 0:
-            sel = bound > lo
-            lo[sel], lo_src[sel] = bound[sel], i
-        else:
-            sel = bound < hi
-            hi[sel], hi_src[sel] = bound[sel], i
-    discs = []  # (constraint index, grid indices, bottom, top)
-    for i, c in circles:
-        a, b, rho = c.params
-        cs, cn = e @ (np.array([a, b]) - p0), en @ (np.array([a, b]) - p0)
-        idx = np.flatnonzero(np.abs(s - cs) < rho)
-        if idx.size:
-            h = np.sqrt(rho**2 - (s[idx] - cs) ** 2)
-            discs.append((i, idx, cn - h, cn + h))
-    if not discs:
-        return None, None, "no disc lies across the chord"
-    groups = _overlap_groups(problem, [d[0] for d in discs])
 
-    def need(g, side):
+class _Model:
+    """The QP model of a slice in its chord's frame (see the module notes)."""
+
+    @classmethod
+    def build(cls, problem, free):
+        """``(model, "")``, or ``(None, why)`` where the slice has no lateral model."""
+        p0 = np.asarray(problem.x0[:2], dtype=float)
+        chord = np.asarray(problem.xf[:2], dtype=float) - p0
+        L = float(np.hypot(*chord))
+        if L == 0.0:
+            return None, "the slice starts where it ends (no chord)"
+        m = cls()
+        m.problem, m.p0, m.e = problem, p0, chord / L
+        m.en = np.array([-m.e[1], m.e[0]])
+        m.tf = float(free.tf)
+        m.t_scan = np.linspace(0.0, m.tf, N_SCAN)
+        y = np.asarray(free(m.t_scan), dtype=float)
+        m.s_free = m.e @ (y[:2] - p0[:, None])
+        if np.any(np.diff(m.s_free) <= 0.0):
+            return None, "the free extremal turns back along its chord"
+        m.s = m._grid(L)
+        m.n_free = np.interp(m.s, m.s_free, m.en @ (y[:2] - p0[:, None]))
+        speed = np.interp(m.s, m.s_free, np.hypot(y[2], y[3]))
+        why = m._edge_bounds()
+        if why:
+            return None, why
+        m._disc_bounds()
+        if not m.discs:
+            return None, "no disc lies across the chord"
+        m.ab = _banded_hessian(*_second_differences(m.s, np.maximum(speed, 1e-3) ** 3))
+        return m, ""
+
+    def _grid(self, L):
+        """``N_BASE`` points along the chord, and ``N_DISC`` more over each disc."""
+        s0, s1 = self.s_free[0], self.s_free[-1]
+        grids = [np.linspace(s0, s1, N_BASE)]
+        for c in self.problem.constraints:
+            if c.kind == "circle":
+                a, b, rho = c.params
+                cs = float(self.e @ (np.array([a, b]) - self.p0))
+                grids.append(np.linspace(cs - DISC_GROW * rho, cs + DISC_GROW * rho, N_DISC))
+        s = np.unique(np.concatenate(grids))
+        s = s[(s >= s0) & (s <= s1)]
+        return s[np.concatenate([[True], np.diff(s) > 1e-9 * max(L, 1.0)])]
+
+    def _edge_bounds(self):
+        """The half-planes' bounds on ``n`` (and which constraint gives each); why not, or ""."""
+        m = self.s.size
+        self.lo, self.hi = np.full(m, -np.inf), np.full(m, np.inf)
+        self.lo_src, self.hi_src = np.full(m, -1), np.full(m, -1)
+        chord_pts = self.p0[:, None] + np.outer(self.e, self.s)
+        for i, c in enumerate(self.problem.constraints):
+            if c.kind != "halfplane":
+                continue
+            a = np.array(c.params[:2])
+            an = float(a @ self.en)
+            rhs = c.params[2] - a @ chord_pts  # a . (P + n en) >= c  <=>  an n >= rhs
+            if abs(an) < 1e-12:
+                if np.any(rhs > 1e-9):
+                    return f"{c.name} cuts the chord"
+                continue
+            bound = rhs / an
+            if an > 0:
+                sel = bound > self.lo
+                self.lo[sel], self.lo_src[sel] = bound[sel], i
+            else:
+                sel = bound < self.hi
+                self.hi[sel], self.hi_src[sel] = bound[sel], i
+        return ""
+
+    def _disc_bounds(self):
+        """Each disc across the chord: its grid points and its lower and upper edge there."""
+        self.discs = []  # (constraint index, grid indices, bottom, top)
+        for i, c in enumerate(self.problem.constraints):
+            if c.kind != "circle":
+                continue
+            a, b, rho = c.params
+            cs, cn = self.e @ (np.array([a, b]) - self.p0), self.en @ (np.array([a, b]) - self.p0)
+            idx = np.flatnonzero(np.abs(self.s - cs) < rho)
+            if idx.size:
+                h = np.sqrt(rho**2 - (self.s[idx] - cs) ** 2)
+                self.discs.append((i, idx, cn - h, cn + h))
+        if not self.discs:
+            return
+        self.groups = _overlap_groups(self.problem, [d[0] for d in self.discs])
+        self.n_groups = max(self.groups) + 1
+        self.centres = np.array([np.mean([self.s[idx].mean() for (_, idx, _, _), g
+                                          in zip(self.discs, self.groups) if g == k])
+                                 for k in range(self.n_groups)])
+
+    def need(self, g, side):
         """The free path's largest displacement that passing group ``g`` on ``side`` needs."""
         worst = 0.0
-        for (_, idx, bot, top), gg in zip(discs, groups):
+        for (_, idx, bot, top), gg in zip(self.discs, self.groups):
             if gg != g:
                 continue
             if side > 0:
-                if np.any(top > hi[idx]):
+                if np.any(top > self.hi[idx]):
                     return np.inf
-                worst = max(worst, float(np.max(top - n_free[idx])))
+                worst = max(worst, float(np.max(top - self.n_free[idx])))
             else:
-                if np.any(bot < lo[idx]):
+                if np.any(bot < self.lo[idx]):
                     return np.inf
-                worst = max(worst, float(np.max(n_free[idx] - bot)))
+                worst = max(worst, float(np.max(self.n_free[idx] - bot)))
         return worst
 
-    n_groups = max(groups) + 1
-    group_centres = np.array([np.mean([s[idx].mean() for (_, idx, _, _), gg in zip(discs, groups) if gg == g])
-                              for g in range(n_groups)])
-    sides, free_choice = [], []
-    for g in range(n_groups):
-        up, down = need(g, 1), need(g, -1)
-        if not (np.isfinite(up) or np.isfinite(down)):
-            return None, None, "a group of discs blocks the corridor on both sides"
-        sides.append(1 if up <= down else -1)
-        free_choice.append(bool(np.isfinite(up) and np.isfinite(down)))
-
-    c0, c1, c2 = _second_differences(s, np.maximum(speed, 1e-3) ** 3)
-    ab = _banded_hessian(c0, c1, c2)
-
-    def solve(sides):
-        l, u, ls, us = lo.copy(), hi.copy(), lo_src.copy(), hi_src.copy()
-        for (i, idx, bot, top), g in zip(discs, groups):
+    def solve(self, sides):
+        """The QP of one choice of sides: ``(energy, d, active points, their constraints,
+        their forces)``, or None if it has no solution."""
+        l, u = self.lo.copy(), self.hi.copy()
+        ls, us = self.lo_src.copy(), self.hi_src.copy()
+        for (i, idx, bot, top), g in zip(self.discs, self.groups):
             if sides[g] > 0:
-                sel = idx[top > l[idx]]
-                l[sel], ls[sel] = top[top > l[idx]], i
+                sel = top > l[idx]
+                l[idx[sel]], ls[idx[sel]] = top[sel], i
             else:
-                sel = idx[bot < u[idx]]
-                u[sel], us[sel] = bot[bot < u[idx]], i
-        l, u = l - n_free, u - n_free
+                sel = bot < u[idx]
+                u[idx[sel]], us[idx[sel]] = bot[sel], i
+        m = self.s.size
+        l, u = l - self.n_free, u - self.n_free
         ends = [0, 1, m - 2, m - 1]
         if np.any(l[ends] > 1e-9) or np.any(u[ends] < -1e-9) or np.any(l > u):
             return None
-        d, fixed, mult, ok = box_qp(ab, l[2:m - 2], u[2:m - 2])
+        d, fixed, mult, ok = box_qp(self.ab, l[2:m - 2], u[2:m - 2])
         if not ok:
             return None
-        energy = float(d @ _hess_dot(ab, d))
+        energy = float(d @ _hess_dot(self.ab, d))
         src = np.where(np.isclose(d, l[2:m - 2], rtol=0, atol=1e-12), ls[2:m - 2], us[2:m - 2])
         return (energy, np.concatenate([[0.0, 0.0], d, [0.0, 0.0]]), np.flatnonzero(fixed) + 2,
                 src[fixed], np.abs(mult[fixed]))
 
-    best = solve(sides)
-    if best is None:
-        return None, None, "the QP of the sides the free path is nearest to has no solution"
-    # Steepest descent over the sides: each pass tries every free group's other side, and
-    # each pair of neighbouring free groups' (two discs close together are often passed on
-    # one side, which no single flip reaches from a weave between them), and keeps the best.
-    order = [g for g in np.argsort(group_centres) if free_choice[g]]
-    moves = [(g,) for g in order] + list(zip(order[:-1], order[1:]))
-    tried = 1
-    for _ in range(MAX_PASSES):
-        pass_best = None
-        for move in moves:
-            trial = list(sides)
-            for g in move:
-                trial[g] = -trial[g]
-            found = solve(trial)
-            tried += 1
-            if found is not None and found[0] < (pass_best or best)[0] * (1.0 - 1e-9):
-                pass_best, pass_sides = found, trial
-        if pass_best is None:
-            break
-        best, sides = pass_best, pass_sides
-    energy, d, active, active_src, force = best
-    lateral = CubicSpline(s, n_free + d)
-    along = CubicSpline(t_scan, s_free)
-    t_of_s = lambda sj: np.interp(sj, s_free, t_scan)  # noqa: E731
+    def choose_sides(self):
+        """The sides of least QP energy by steepest descent: ``(solution, choices tried)``.
 
-    def y_of_t(t):
-        sc = np.clip(along(t), s[0], s[-1])
-        s1, s2, s3 = along(t, 1), along(t, 2), along(t, 3)
-        n0, n1, n2, n3 = (lateral(sc, k) for k in range(4))
-        pos = p0[:, None] + np.outer(e, sc) + np.outer(en, n0)
-        vel = np.outer(e, s1) + np.outer(en, n1 * s1)
-        u = np.outer(e, s2) + np.outer(en, n2 * s1**2 + n1 * s2)
-        du = np.outer(e, s3) + np.outer(en, n3 * s1**3 + 3 * n2 * s1 * s2 + n1 * s3)
-        return np.vstack([pos, vel, 2 * (1 - w) * du, -2 * (1 - w) * u])
+        The sides start where the free path needs the smaller displacement; each
+        pass tries every free group's other side, and each pair of neighbouring
+        free groups' (two discs close together are often passed on one side,
+        which no single flip reaches from a weave between them), and keeps the best.
+        """
+        sides, free_choice = [], []
+        for g in range(self.n_groups):
+            up, down = self.need(g, 1), self.need(g, -1)
+            if not (np.isfinite(up) or np.isfinite(down)):
+                return None, 0
+            sides.append(1 if up <= down else -1)
+            free_choice.append(bool(np.isfinite(up) and np.isfinite(down)))
+        best = self.solve(sides)
+        if best is None:
+            return None, 1
+        order = [g for g in np.argsort(self.centres) if free_choice[g]]
+        moves = [(g,) for g in order] + list(zip(order[:-1], order[1:]))
+        tried = 1
+        for _ in range(MAX_PASSES):
+            pass_best = None
+            for move in moves:
+                trial = list(sides)
+                for g in move:
+                    trial[g] = -trial[g]
+                found = self.solve(trial)
+                tried += 1
+                if found is not None and found[0] < (pass_best or best)[0] * (1.0 - 1e-9):
+                    pass_best, pass_sides = found, trial
+            if pass_best is None:
+                break
+            best, sides = pass_best, pass_sides
+        return best, tried
 
-    contacts = []
-    for ci in np.unique(active_src):
-        pts, f = active[active_src == ci], force[active_src == ci]
-        for run in np.split(np.arange(pts.size), np.flatnonzero(np.diff(pts) > 1) + 1):
-            ta, tb = float(t_of_s(s[pts[run[0]]])), float(t_of_s(s[pts[run[-1]]]))
-            kind = "boundary" if tb - ta > BOUNDARY_FRACTION * tf else "touch"
-            # a touch where the bounds of the run push, on average
-            weights = f[run] if f[run].sum() > 0 else np.ones(run.size)
-            tm = float(t_of_s(np.average(s[pts[run]], weights=weights)))
-            contacts.append(Contact(int(ci), problem.constraints[ci].name, kind, tm, ta, tb, 0.0))
-    # The dense scan of the seed finds each contact where the seed itself is deepest; it can
-    # miss a touch of a small disc (within 1e-4 over 0.004 of arc length, between its samples),
-    # which the QP's active bounds name.
-    seen = detect_contacts(problem, _Seed(tf, y_of_t), tf, band=BAND)
-    for c in contacts:
-        if not any(d.index == c.index and d.t_start - 1e-9 <= c.t_end and c.t_start <= d.t_end + 1e-9
-                   for d in seen):
-            seen.append(c)
-    contacts = sorted(seen, key=lambda c: c.t)
-    why = (f"lateral seed: {tried} side choice(s) of {n_groups} disc group(s) in its model, "
-           f"model energy {energy:.3g}, {len(contacts)} contact(s)")
-    return _Seed(tf, y_of_t), contacts, why
+    def seed(self, d):
+        """The seed path of the deviation ``d``: states, and a free arc's costates."""
+        w, p0, e, en = self.problem.w, self.p0, self.e, self.en
+        lateral = CubicSpline(self.s, self.n_free + d)
+        along = CubicSpline(self.t_scan, self.s_free)
+        s0, s1 = self.s[0], self.s[-1]
+
+        def y_of_t(t):
+            sc = np.clip(along(t), s0, s1)
+            v, a, j = along(t, 1), along(t, 2), along(t, 3)
+            n0, n1, n2, n3 = (lateral(sc, k) for k in range(4))
+            pos = p0[:, None] + np.outer(e, sc) + np.outer(en, n0)
+            vel = np.outer(e, v) + np.outer(en, n1 * v)
+            u = np.outer(e, a) + np.outer(en, n2 * v**2 + n1 * a)
+            du = np.outer(e, j) + np.outer(en, n3 * v**3 + 3 * n2 * v * a + n1 * j)
+            return np.vstack([pos, vel, 2 * (1 - w) * du, -2 * (1 - w) * u])
+
+        return _Seed(self.tf, y_of_t)
+
+    def contacts(self, seed, active, active_src, force):
+        """The seed's contacts: a dense scan's, and the QP's active bounds it missed."""
+        s, tf = self.s, self.tf
+        t_of_s = lambda sj: np.interp(sj, self.s_free, self.t_scan)  # noqa: E731
+        named = []
+        for ci in np.unique(active_src):
+            pts, f = active[active_src == ci], force[active_src == ci]
+            for run in np.split(np.arange(pts.size), np.flatnonzero(np.diff(pts) > 1) + 1):
+                ta, tb = float(t_of_s(s[pts[run[0]]])), float(t_of_s(s[pts[run[-1]]]))
+                kind = "boundary" if tb - ta > BOUNDARY_FRACTION * tf else "touch"
+                # a touch where the bounds of the run push, on average
+                weights = f[run] if f[run].sum() > 0 else np.ones(run.size)
+                tm = float(t_of_s(np.average(s[pts[run]], weights=weights)))
+                named.append(Contact(int(ci), self.problem.constraints[ci].name, kind, tm, ta, tb, 0.0))
+        # The dense scan finds each contact where the seed itself is deepest; it can miss a
+        # touch of a small disc (within 1e-4 over 0.004 of arc length, between its samples).
+        seen = detect_contacts(self.problem, seed, tf, band=BAND)
+        for c in named:
+            if not any(d.index == c.index and d.t_start - 1e-9 <= c.t_end
+                       and c.t_start <= d.t_end + 1e-9 for d in seen):
+                seen.append(c)
+        return sorted(seen, key=lambda c: c.t)
 
 
 def _overlap_groups(problem, indices):
