@@ -325,9 +325,10 @@ class _Route:
         if not contacts:
             self.failures.append(f"lateral seed: it touches no constraint ({why})")
             return None
+        n_failed = len(self.failures)
         found = self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
-        if found is None:
-            self.failures[-1] = self.failures[-1].replace("lateral seed:", f"{why}:", 1)
+        if found is None and len(self.failures) > n_failed:
+            self.failures[n_failed] = self.failures[n_failed].replace("lateral seed:", f"{why}:", 1)
         return found
 
     def exact_from_direct(self, steps=0):
