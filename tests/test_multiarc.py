@@ -335,7 +335,9 @@ def test_flips_from_the_base_extremal_are_the_flips_from_the_free_seed(monkeypat
     extremal (`multiarc._solve_flip`) and from the free extremal lifted anew
     (`_solve_exact` with ``flips``): where both pass the groups as the base
     does with that group flipped, the same extremal (J to 1e-9); and
-    solve_indirect returns the cheapest of all of them."""
+    solve_indirect returns none dearer than the cheapest of them (it also
+    solves the lateral relaxation's sides, and above `SMALL_GROUPS` groups
+    those instead of the flips: case 0 has six)."""
     rng = np.random.default_rng(case)
     k = 6 if case == 0 else int(rng.integers(2, 6))
     if case == 0:  # alternating discs, as in bench_scaling --part discs
@@ -368,4 +370,31 @@ def test_flips_from_the_base_extremal_are_the_flips_from_the_free_seed(monkeypat
         if case == 0:
             assert passes[0] == wanted
     assert agree >= 1
-    assert res.cost == pytest.approx(min(costs), rel=1e-9)
+    assert res.cost <= min(costs) * (1 + 1e-9)
+
+
+def test_lateral_sides_find_an_extremal_the_one_group_flips_miss(monkeypatch):
+    """Six discs alternating about the middle of a corridor (bench_scaling
+    --part discs, k = 6): the sides of the lateral relaxation
+    (`multiarc._lateral_choice`) lead to a verified extremal 0.4 % cheaper
+    than the cheapest of the nearer sides and every group flipped on its own,
+    which a cold direct solve finds too; the direct solve started from the
+    new one agrees with it (cost to 1e-5, the cross-check's tolerance)."""
+    from pontryagin_cov import solve_slice
+
+    discs = [Circle(10 * (i + 0.5) / 6, 0.5 + (0.1 if i % 2 == 0 else -0.1), 0.12)
+             for i in range(6)]
+    p = SliceProblem([0, 0.5, 1, 0], [10, 0.5, 1, 0], 0.5, corridor=(0.0, 1.0), obstacles=discs)
+    res = solve_indirect(p)
+    assert res.success and "lateral relaxation" in res.message
+    checked = solve_slice(p, cross_check="warm")
+    assert checked.cross_check.agree and checked.cross_check.mode == "warm"
+    assert checked.cross_check.cost_rel_diff <= 1e-5
+    # The old search: each group flipped on its own, no lateral sides.
+    monkeypatch.setattr(multiarc, "SMALL_GROUPS", 100)
+    monkeypatch.setattr(multiarc, "_lateral_choice", lambda problem, groups: None)
+    flips = solve_indirect(p)
+    assert flips.success
+    cold = solve_direct(p)
+    assert cold.success and cold.cost == pytest.approx(flips.cost, rel=1e-5)
+    assert res.cost < flips.cost * (1 - 3e-3)  # measured: 3.50650 against 3.52119

@@ -17,7 +17,7 @@ import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that 
 
 from .budget import solve_bvp_within
 from .conditions import necessary_conditions
-from .guess import FreeExtremal
+from .guess import FreeExtremal, free_extremal
 from .problem import Circle, disc_chains
 from .results import Arc, Trajectory
 from .verify import cost_and_energy, dense_violation
@@ -34,6 +34,10 @@ WARM_UPDATES = 3  # active-set updates (2 cut off flips that verify with 3)
 WARM_JACOBIANS = 8  # collocation Jacobians, all its BVP solves together
 COST_TIE = 1e-9  # side choices whose J agree to this (relative) are a tie: the first one stays
 NU_TOL = 1e-9  # a jump multiplier below -NU_TOL * max|nu| has the wrong sign
+SMALL_GROUPS = 4  # up to this many groups of discs touched: each is flipped on its own (k + 1 solves)
+LATERAL_SLOPES = 15  # lateral velocities per side at a touch of `_lateral_choice`'s programme
+LATERAL_SKIP = 12  # stages one free cubic of that programme may pass without touching
+LATERAL_SAMPLES = 2001  # samples of the free extremal for the stages (`_lateral_stages`)
 
 
 class MultiArcBVP:
@@ -508,14 +512,231 @@ def _flipped_seed(problem, found, group, groups):
     k = current.index(moved)
     edges, x, v = edges[keep], x[:, keep], v[:, keep]
     seed = _cubic_seed(problem, edges, x, v)
+    return seed, _seed_multipliers(problem, seed, current,
+                                   range(max(k - 1, 0), min(k + 2, len(current))))
+
+
+def _seed_multipliers(problem, seed, current, which):
+    """``current`` with the jump multiplier of each junction in ``which`` read off ``seed``.
+
+    ``seed`` is a `Trajectory` of one arc between consecutive junctions; the
+    multiplier is the costate jump across junction ``j`` along the
+    constraint's gradient, ``nu = (lam_x(t_j+) - lam_x(t_j-)) . grad g / |grad g|^2``
+    (at least 0).
+    """
     nc = necessary_conditions()
-    for j in range(max(k - 1, 0), min(k + 2, len(current))):
+    current = list(current)
+    for j in which:
         left, right = seed.limits(j)
         _, grad_g, _ = nc.constraint_functions(problem.constraints[current[j][0]])
         gg = grad_g(right[0], right[1])
         current[j] = (current[j][0], current[j][1],
                       max(float((right[4:6] - left[4:6]) @ gg / (gg @ gg)), 0.0))
-    return seed, current
+    return current
+
+
+def _lateral_stages(problem, ref, groups, n=LATERAL_SAMPLES):
+    """Where the free extremal ``ref`` passes each group of discs, in its own frame.
+
+    A group is passed abreast where one of its discs' centres lies within its
+    radius along the path's direction; its stage is the median of those
+    sample times, ``t_g``. There, with the path's tangent ``tau`` and normal
+    ``n`` (``tau`` turned left), the stage holds the group's lateral extent
+    ``[lo, hi]`` (its discs' centre offsets along ``n``, minus and plus the
+    radius), the discs that attain the two ends, and the lateral bounds
+    ``[cl, ch]`` the half-planes (the corridor) leave there. Returns the
+    stages in time order and the samples ``(t, position, velocity)``.
+    """
+    t = np.linspace(0.0, float(ref.tf), n)
+    y = np.asarray(ref(t), dtype=float)
+    pos, vel = y[:2], y[2:4]
+    tau = vel / np.maximum(np.hypot(*vel), 1e-300)
+    nrm = np.array([-tau[1], tau[0]])
+    members = {}
+    for i, g in groups.items():
+        members.setdefault(g, []).append(i)
+    stages = []
+    for g, idx in members.items():
+        abreast = []
+        for i in idx:
+            a, b, rho = problem.constraints[i].params
+            along = tau[0] * (a - pos[0]) + tau[1] * (b - pos[1])
+            k = int(np.argmin(np.abs(along)))
+            if abs(along[k]) < rho and 0 < k < n - 1:
+                abreast.append(k)
+        if not abreast:
+            continue
+        k = int(np.median(abreast))
+        ext = []
+        for i in idx:
+            a, b, rho = problem.constraints[i].params
+            off = nrm[0, k] * (a - pos[0, k]) + nrm[1, k] * (b - pos[1, k])
+            ext.append((off - rho, off + rho, i))
+        lo, lo_i = min((e[0], e[2]) for e in ext)
+        hi, hi_i = max((e[1], e[2]) for e in ext)
+        cl, ch = -np.inf, np.inf
+        for c in problem.constraints:
+            if c.kind != "halfplane":
+                continue
+            dn = c.params[0] * nrm[0, k] + c.params[1] * nrm[1, k]
+            d = float(c.distance(pos[0, k], pos[1, k]))
+            if dn > 1e-9:
+                cl = max(cl, -d / dn)
+            elif dn < -1e-9:
+                ch = min(ch, -d / dn)
+        stages.append({"group": g, "k": k, "t": float(t[k]), "lo": lo, "hi": hi,
+                       "lo_i": lo_i, "hi_i": hi_i, "cl": cl, "ch": ch})
+    stages.sort(key=lambda st: st["t"])
+    return stages, (t, pos, vel)
+
+
+def _hermite(h, y0, v0, y1, v1, s):
+    """The cubic through ``(0, y0, v0)`` and ``(h, y1, v1)`` at ``t = s h``."""
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * v0
+            + (3 * s2 - 2 * s3) * y1 + (s3 - s2) * h * v1)
+
+
+def _hermite_energy(h, y0, v0, y1, v1):
+    """``int_0^h y''^2 dt`` of that cubic."""
+    d = y1 - y0
+    return (4.0 / h * (v0 * v0 + v0 * v1 + v1 * v1) - 12.0 / h**2 * d * (v0 + v1)
+            + 12.0 / h**3 * d * d)
+
+
+def _lateral_choice(problem, groups):
+    """Sides of the groups of discs from a lateral relaxation, by dynamic programming.
+
+    The relaxation: with ``tf`` held at the free extremal's ``f``, a path
+    ``f + d`` (``d = d' = 0`` at both ends) costs exactly ``J_f + (1 - w)
+    int |d''|^2`` (``f`` is stationary for that fixed time, and J is
+    quadratic), and the discs are kept only at their stages
+    (`_lateral_stages`), as a lateral offset ``d . n`` outside the group's
+    extent and inside the corridor, with ``d`` along ``n``. Its optimum
+    touches some stages at an end of their extent and is one free cubic
+    between touches; the programme runs over the touches in time order, with
+    the lateral velocity at a touch on a grid (`LATERAL_SLOPES` per side),
+    and a cubic may pass up to `LATERAL_SKIP` stages (each on the side it
+    passes, within the corridor there). Linear in the number of groups.
+    It is a heuristic for the exact problem (not a bound): its sides seed one
+    exact solve, which verifies what it finds.
+
+    Returns
+    -------
+    None, or (sides, junctions)
+        ``sides``: ``{group: 'up' or 'down'}`` (as in `_group_passes`) for
+        the groups with a stage; ``junctions``: ``(index, t, q, v)`` of each
+        touch, the disc's extreme point ``q`` along the normal and the
+        velocity ``v`` along the path (tangent to the disc there), in time order.
+    """
+    ref = free_extremal(problem)
+    stages, (t, pos, vel) = _lateral_stages(problem, ref, groups)
+    G = len(stages)
+    if G == 0:
+        return None
+    T = np.concatenate([[0.0], [st["t"] for st in stages], [ref.tf]])
+    extent = max(max(abs(st["lo"]), abs(st["hi"])) for st in stages)
+    slope = 3.0 * extent / max(float(np.min(np.diff(T))), 1e-12)
+    q = np.linspace(-1.0, 1.0, LATERAL_SLOPES)
+    grid = slope * np.sign(q) * q**2
+    m = 2 * LATERAL_SLOPES  # states of a stage: (side, velocity); side 0 touches hi, 1 lo
+    Y, V = np.zeros((G + 2, m)), np.zeros((G + 2, m))
+    ok = np.zeros((G + 2, m), dtype=bool)
+    lo = np.array([-np.inf] + [st["lo"] for st in stages] + [-np.inf])
+    hi = np.array([np.inf] + [st["hi"] for st in stages] + [np.inf])
+    cl = np.array([-np.inf] + [st["cl"] for st in stages] + [-np.inf])
+    ch = np.array([np.inf] + [st["ch"] for st in stages] + [np.inf])
+    for j, st in enumerate(stages, start=1):
+        for side, y0 in ((0, st["hi"]), (1, st["lo"])):
+            sl = slice(side * LATERAL_SLOPES, (side + 1) * LATERAL_SLOPES)
+            Y[j, sl], V[j, sl] = y0, grid
+            ok[j, sl] = st["cl"] <= y0 <= st["ch"]
+    ok[0, 0] = ok[G + 1, 0] = True  # the ends: d = 0, d' = 0
+    cost = np.full((G + 2, m), np.inf)
+    cost[0, 0] = 0.0
+    back = np.full((G + 2, m, 2), -1, dtype=int)
+    for l in range(1, G + 2):
+        dst = np.flatnonzero(ok[l])
+        for j in range(max(0, l - 1 - LATERAL_SKIP), l):
+            src = np.flatnonzero(ok[j] & np.isfinite(cost[j]))
+            if src.size == 0 or dst.size == 0:
+                continue
+            h = T[l] - T[j]
+            y0, v0 = Y[j, src][:, None], V[j, src][:, None]
+            y1, v1 = Y[l, dst][None, :], V[l, dst][None, :]
+            c = cost[j, src][:, None] + _hermite_energy(h, y0, v0, y1, v1)
+            if l > j + 1:
+                mid = np.arange(j + 1, l)[:, None, None]
+                ym = _hermite(h, y0, v0, y1, v1, (T[mid] - T[j]) / h)
+                feas = (((ym >= hi[mid]) | (ym <= lo[mid])) & (ym >= cl[mid])
+                        & (ym <= ch[mid])).all(axis=0)
+                c = np.where(feas, c, np.inf)
+            best = np.argmin(c, axis=0)
+            cb = c[best, np.arange(dst.size)]
+            better = cb < cost[l, dst]
+            cost[l, dst[better]] = cb[better]
+            back[l, dst[better], 0] = j
+            back[l, dst[better], 1] = src[best[better]]
+    if not np.isfinite(cost[G + 1, 0]):
+        return None
+    path, l, state = [], G + 1, 0
+    while l > 0:
+        path.append((l, state))
+        l, state = back[l, state]
+    path.reverse()
+    sides, junctions, (j, sj) = {}, [], (0, 0)
+
+    def side_of(st, positive):  # the normal (tau turned left) points up where x1 grows
+        return "up" if positive == (vel[0, st["k"]] >= 0.0) else "down"
+
+    for l, state in path:
+        h = T[l] - T[j]
+        for mid in range(j + 1, l):
+            ym = _hermite(h, Y[j, sj], V[j, sj], Y[l, state], V[l, state], (T[mid] - T[j]) / h)
+            sides[stages[mid - 1]["group"]] = side_of(stages[mid - 1], ym >= hi[mid])
+        if l <= G:
+            st = stages[l - 1]
+            positive = state < LATERAL_SLOPES
+            sides[st["group"]] = side_of(st, positive)
+            index = st["hi_i"] if positive else st["lo_i"]
+            a, b, rho = problem.constraints[index].params
+            k = st["k"]
+            speed = np.hypot(*vel[:, k])
+            tau = vel[:, k] / speed
+            normal = np.array([-tau[1], tau[0]])
+            centre = np.array([a, b])
+            # The disc's extreme point along the normal, where the path passes abreast of it.
+            tj = t[k] + float(tau @ (centre - pos[:, k])) / speed
+            point = centre + (rho if positive else -rho) * normal
+            junctions.append((index, tj, point, np.hypot(speed, V[l, state]) * tau))
+        j, sj = l, state
+    junctions.sort(key=lambda jn: jn[1])
+    return sides, junctions
+
+
+def _solved_already(sides, base_sides, flipped):
+    """Whether ``sides`` are the base's, or the base's with one group of ``flipped`` on its other side."""
+    differ = [g for g, side in sides.items() if base_sides.get(g) != side]
+    return not differ or (len(differ) == 1 and differ[0] in flipped)
+
+
+def _solve_lateral(problem, choice, kw):
+    """`_solve_exact` from the sides of `_lateral_choice`: ``(found, why)``.
+
+    The seed is the free cubic between consecutive touches of the programme
+    (`_cubic_seed`), with the multipliers its costate jumps give.
+    """
+    _, junctions = choice
+    tf = free_extremal(problem).tf
+    edges = np.concatenate([[0.0], [jn[1] for jn in junctions], [tf]])
+    if not junctions or np.any(np.diff(edges) <= 0.0):
+        return None, "its touches are not strictly inside (0, tf)"
+    x = np.column_stack([problem.x0[:2]] + [jn[2] for jn in junctions] + [problem.xf[:2]])
+    v = np.column_stack([problem.x0[2:]] + [jn[3] for jn in junctions] + [problem.xf[2:]])
+    seed = _cubic_seed(problem, edges, x, v)
+    current = _seed_multipliers(problem, seed, [(jn[0], jn[1], 0.0) for jn in junctions],
+                                range(len(junctions)))
+    return _solve_exact(problem, seed, tf, [], _current=current, **kw)
 
 
 def _cubic_seed(problem, edges, x, v):
@@ -709,12 +930,34 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     if quick:
         structures = structures[:1]
         kw = dict(kw, max_updates=2)
-    for structure in structures:
-        flips = [()] + [(g,) for g in sorted({groups[c.index] for c in structure
-                                               if c.index in groups})]
-        best, best_cost, tried = None, np.inf, 0
+    for n_structure, structure in enumerate(structures):
+        touched = sorted({groups[c.index] for c in structure if c.index in groups})
+        one_by_one = len(touched) <= SMALL_GROUPS
+        flips = [()] + ([(g,) for g in touched] if one_by_one else [])
+        # The sides of the lateral relaxation (`_lateral_choice`) are solved
+        # once, after the flips, unless they are the base's or one flip of it.
+        # With flips, only when the nearer sides verify: where they do not,
+        # the route goes on to its direct seeds, as before (measured on tail
+        # case 217: the lateral sides verified at J = 2.0655 and stopped the
+        # route, whose direct seed leads to 1.9857).
+        lateral = n_structure == 0 and not quick and bool(touched)
         base = base_sides = None
-        for flip in flips:
+        verified = []
+        for flip in flips + ["lateral"]:
+            if flip == "lateral":
+                if not lateral or (one_by_one and base is None):
+                    continue
+                choice = _lateral_choice(problem, groups)
+                if choice is None:
+                    whys.append("lateral sides: the relaxation has no feasible path")
+                elif base_sides is None or not _solved_already(choice[0], base_sides,
+                                                                touched if one_by_one else ()):
+                    found, why = _solve_lateral(problem, choice, kw)
+                    if found is None:
+                        whys.append(f"lateral sides: {why}")
+                    else:
+                        verified.append(found)
+                continue
             candidates, why, in_class = [], None, False
             if flip and base is not None:
                 # From the base extremal: a Newton solve or two. When it lands
@@ -738,17 +981,21 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
                 base_sides = _group_passes(problem, base[2], groups)
             if not candidates:
                 whys.append(why)
-            for found in candidates:
-                tried += 1
-                cost = _extremal_cost(problem, found)
-                # A side choice as cheap as the best to rounding (mirror images:
-                # a disc on the straight line) does not displace it.
-                if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
-                    best, best_cost = found, cost
+            verified += candidates
+        best, best_cost = None, np.inf
+        for found in verified:
+            cost = _extremal_cost(problem, found)
+            # A side choice as cheap as the best to rounding (mirror images:
+            # a disc on the straight line) does not displace it.
+            if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
+                best, best_cost = found, cost
         if best is not None:
             note = "exact multi-arc extremal"
-            if tried > 1:
-                note += f" (the cheapest of {tried} verified side choices)"
+            if len(verified) > 1:
+                searched = ("the nearer sides, each group on its other side" if one_by_one
+                            else "the nearer sides")
+                note += (f" (the cheapest of {len(verified)} verified side choices; searched: "
+                         f"{searched}, the lateral relaxation's sides)")
             return best, note
     return None, " / ".join(whys) if whys else "no contact found"
 
