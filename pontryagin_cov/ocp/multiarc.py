@@ -652,6 +652,23 @@ def _lateral_choice(problem, groups):
             Y[j, sl], V[j, sl] = y0, grid
             ok[j, sl] = st["cl"] <= y0 <= st["ch"]
     ok[0, 0] = ok[G + 1, 0] = True  # the ends: d = 0, d' = 0
+    path = _lateral_programme(T, Y, V, ok, (lo, hi, cl, ch))
+    if path is None:
+        return None
+    return _lateral_touches(problem, stages, (t, pos, vel), T, Y, V, hi, path)
+
+
+def _lateral_programme(T, Y, V, ok, bounds):
+    """The dynamic programme of `_lateral_choice`: the cheapest chain of touches.
+
+    ``T`` (G + 2): the times of the start, the stages and the end; ``Y``,
+    ``V`` (G + 2, m): offset and lateral velocity of each state of a stage,
+    ``ok`` which are allowed; ``bounds``: the arrays ``(lo, hi, cl, ch)`` of
+    each stage (infinite at the ends). Returns the chain ``[(stage, state),
+    ...]`` from the first touch to the end, or None.
+    """
+    lo, hi, cl, ch = bounds
+    G, m = T.size - 2, Y.shape[1]
     cost = np.full((G + 2, m), np.inf)
     cost[0, 0] = 0.0
     back = np.full((G + 2, m, 2), -1, dtype=int)
@@ -683,7 +700,13 @@ def _lateral_choice(problem, groups):
     while l > 0:
         path.append((l, state))
         l, state = back[l, state]
-    path.reverse()
+    return path[::-1]
+
+
+def _lateral_touches(problem, stages, samples, T, Y, V, hi, path):
+    """``(sides, junctions)`` of `_lateral_choice` from the programme's chain ``path``."""
+    t, pos, vel = samples
+    G = len(stages)
     sides, junctions, (j, sj) = {}, [], (0, 0)
 
     def side_of(st, positive):  # the normal (tau turned left) points up where x1 grows
