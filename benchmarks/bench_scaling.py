@@ -8,7 +8,8 @@ of ``--repeat`` runs), its verdict, J, the contacts, and the growth exponent
 between consecutive k (``log(t_2k / t_k) / log 2``; the issue's target is at
 most 1.3). ``--direct-seed`` also solves each slice from a cold `solve_direct`
 solution, which tells whether the route's verified extremal is the cheapest
-one (at k = 16 it is not: the side choices are tried one group at a time).
+one it knows of (before the lateral relaxation's sides it was not at k = 16:
+the side choices were tried one group at a time, J 5.4206 against 4.7586).
 
 ``--part fields``: `plan_coverage` on square fields of side 10, 20 and 40 with
 the coverage radius r = 0.125 (40, 80, 160 sweeps) and discs in proportion to
@@ -63,7 +64,7 @@ def part_discs(ks, repeat, direct_seed=False):
         touches = sum(1 for a in res.arcs if a.kind in ("touch", "boundary"))
         expo = "" if prev is None else f"{math.log(best / prev[1]) / math.log(k / prev[0]):8.2f}"
         print(f"{k:>3} {best:8.3f} {'success' if res.success else 'status %d' % res.status:<10} "
-              f"{res.cost:12.8f} {touches:>8}  {expo:>8}  {res.message[:70]}", flush=True)
+              f"{res.cost:12.8f} {touches:>8}  {expo:>8}  {res.message[:150]}", flush=True)
         prev = (k, best)
         if direct_seed:
             # the same slice seeded by a cold direct solution: is the route's extremal the cheapest?

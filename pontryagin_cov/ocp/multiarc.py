@@ -5,9 +5,11 @@ junction is built: `MultiArcBVP.bc`); `solve_structures` solves it from a seed
 solution's contacts: each contact is lifted onto its constraint
 (`_lift_seed`), the active set is updated until the solution is verified
 (`_solve_exact`: every ``nu >= 0``, no violation on the dense grid), and each
-group of overlapping discs is tried on both sides; the cheapest verified
-extremal wins (each flip seeded from the extremal of the nearer sides,
-`_flipped_seed`).
+group of overlapping discs is tried on both sides (each flip seeded from
+the extremal of the nearer sides, `_flipped_seed`), or, with many groups,
+the sides a lateral relaxation chooses by dynamic programming
+(`_lateral_choice`, linear in the groups) are solved; the cheapest verified
+extremal wins.
 """
 
 from dataclasses import replace
@@ -726,15 +728,35 @@ def _lateral_touches(problem, stages, samples, T, Y, V, hi, path):
             k = st["k"]
             speed = np.hypot(*vel[:, k])
             tau = vel[:, k] / speed
-            normal = np.array([-tau[1], tau[0]])
+            # The touch: where the disc's tangent runs along the relaxed path's
+            # direction there (forward speed, lateral velocity), on its side.
+            d = speed * tau + V[l, state] * np.array([-tau[1], tau[0]])
+            d /= np.hypot(*d)
             centre = np.array([a, b])
-            # The disc's extreme point along the normal, where the path passes abreast of it.
-            tj = t[k] + float(tau @ (centre - pos[:, k])) / speed
-            point = centre + (rho if positive else -rho) * normal
-            junctions.append((index, tj, point, np.hypot(speed, V[l, state]) * tau))
+            point = centre + (rho if positive else -rho) * np.array([-d[1], d[0]])
+            tj = t[k] + float(tau @ (point - pos[:, k])) / speed
+            junctions.append((index, tj, point, np.hypot(speed, V[l, state]) * d))
         j, sj = l, state
     junctions.sort(key=lambda jn: jn[1])
     return sides, junctions
+
+
+def _side_note(n_verified, flipped, lateral):
+    """The message of `solve_structures`: what was searched, and how many side choices verified.
+
+    ``flipped``: each group was tried on its other side; ``lateral``: the
+    lateral relaxation's sides were solved (True: verified, False: not),
+    or None (not solved: the same as a choice above, or not tried).
+    """
+    note = "exact multi-arc extremal"
+    searched = ["the nearer sides"] + (["each group on its other side"] if flipped else [])
+    if lateral is not None:
+        searched.append("the lateral relaxation's sides" + ("" if lateral else
+                                                             " (which did not verify)"))
+    if n_verified > 1 or lateral is False:
+        note += (f" (the cheapest of {n_verified} verified side choices; searched: "
+                 f"{', '.join(searched)})")
+    return note
 
 
 def _solved_already(sides, base_sides, flipped):
@@ -914,17 +936,23 @@ def _structures(contacts, tf, long_fraction=0.05):
 def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     """Solve the candidate structures of `_structures`; the cheapest verified one wins.
 
-    Each structure is solved as seeded and with each group of overlapping
-    discs passed on its other side (`_lift_seed` with ``flips``): the nearer
-    side is not always the cheaper one, for instance when a second obstacle
-    squeezes the path on that side. A flip is seeded from the verified
-    extremal of the nearer sides (`_flipped_seed`), and from the free seed
-    lifted anew when that fails or lands on other sides than asked
-    (`_group_passes`). The cheapest verified extremal of the first structure
-    that has one is returned; side choices as cheap to ``COST_TIE`` are a
-    tie, won by the first. ``quick``: only the first
-    structure, with at most two active-set updates per side choice (for a
-    guess, which either fits or is not worth more).
+    Each structure is solved as seeded (the nearer side of each group of
+    overlapping discs), and, with at most `SMALL_GROUPS` groups touched (or
+    ``quick``), with each group passed on its other side (`_lift_seed` with
+    ``flips``): the nearer side is not always the cheaper one, for instance
+    when a second obstacle squeezes the path on that side. A flip is seeded
+    from the verified extremal of the nearer sides (`_flipped_seed`), and
+    from the free seed lifted anew when that fails or lands on other sides
+    than asked (`_group_passes`). The first structure also gets the sides of
+    the lateral relaxation (`_lateral_choice`, `_solve_lateral`), unless
+    they are the base's or one of its flips, and with flips only where the
+    nearer sides verified; with more groups these two side choices are all
+    that is solved (flipping each group is k + 1 solves of size k). The
+    cheapest verified extremal of the first structure that has one is
+    returned, its message naming what was searched; side choices as cheap
+    to ``COST_TIE`` are a tie, won by the first. ``quick``: only the first
+    structure, with at most two active-set updates per side choice but the
+    lateral one (for a guess, which either fits or is not worth more).
 
     Parameters
     ----------
@@ -950,12 +978,13 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     whys = []
     groups = _circle_groups(problem)
     structures = _structures(contacts, tf)
+    lateral_kw = kw
     if quick:
         structures = structures[:1]
         kw = dict(kw, max_updates=2)
     for n_structure, structure in enumerate(structures):
         touched = sorted({groups[c.index] for c in structure if c.index in groups})
-        one_by_one = len(touched) <= SMALL_GROUPS
+        one_by_one = len(touched) <= SMALL_GROUPS or quick  # a guess's own sides: flipped as before
         flips = [()] + ([(g,) for g in touched] if one_by_one else [])
         # The sides of the lateral relaxation (`_lateral_choice`) are solved
         # once, after the flips, unless they are the base's or one flip of it.
@@ -963,8 +992,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         # the route goes on to its direct seeds, as before (measured on tail
         # case 217: the lateral sides verified at J = 2.0655 and stopped the
         # route, whose direct seed leads to 1.9857).
-        lateral = n_structure == 0 and not quick and bool(touched)
-        base = base_sides = None
+        lateral = n_structure == 0 and bool(touched)
+        base = base_sides = lateral_solved = None
         verified = []
         for flip in flips + ["lateral"]:
             if flip == "lateral":
@@ -975,7 +1004,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
                     whys.append("lateral sides: the relaxation has no feasible path")
                 elif base_sides is None or not _solved_already(choice[0], base_sides,
                                                                 touched if one_by_one else ()):
-                    found, why = _solve_lateral(problem, choice, kw)
+                    found, why = _solve_lateral(problem, choice, lateral_kw)
+                    lateral_solved = found is not None
                     if found is None:
                         whys.append(f"lateral sides: {why}")
                     else:
@@ -1013,13 +1043,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
             if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
                 best, best_cost = found, cost
         if best is not None:
-            note = "exact multi-arc extremal"
-            if len(verified) > 1:
-                searched = ("the nearer sides, each group on its other side" if one_by_one
-                            else "the nearer sides")
-                note += (f" (the cheapest of {len(verified)} verified side choices; searched: "
-                         f"{searched}, the lateral relaxation's sides)")
-            return best, note
+            return best, _side_note(len(verified), one_by_one and len(touched) > 0,
+                                    lateral_solved)
     return None, " / ".join(whys) if whys else "no contact found"
 
 
