@@ -774,6 +774,9 @@ def _solve_lateral(problem, choice, kw):
     _, junctions = choice
     tf = free_extremal(problem).tf
     edges = np.concatenate([[0.0], [jn[1] for jn in junctions], [tf]])
+    if not np.all(np.isfinite(edges)) or not all(
+            np.all(np.isfinite(jn[2])) and np.all(np.isfinite(jn[3])) for jn in junctions):
+        return None, "a touch where the free extremal stops (no direction there)"
     if not junctions or np.any(np.diff(edges) <= 0.0):
         return None, "its touches are not strictly inside (0, tf)"
     x = np.column_stack([problem.x0[:2]] + [jn[2] for jn in junctions] + [problem.xf[:2]])
@@ -945,8 +948,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     from the free seed lifted anew when that fails or lands on other sides
     than asked (`_group_passes`). The first structure also gets the sides of
     the lateral relaxation (`_lateral_choice`, `_solve_lateral`), unless
-    they are the base's or one of its flips, and with flips only where the
-    nearer sides verified; with more groups these two side choices are all
+    they are the base's or one of its flips, and with flips only where
+    some side choice verified; with more groups these two side choices are all
     that is solved (flipping each group is k + 1 solves of size k). The
     cheapest verified extremal of the first structure that has one is
     returned, its message naming what was searched; side choices as cheap
@@ -988,8 +991,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         flips = [()] + ([(g,) for g in touched] if one_by_one else [])
         # The sides of the lateral relaxation (`_lateral_choice`) are solved
         # once, after the flips, unless they are the base's or one flip of it.
-        # With flips, only when the nearer sides verify: where they do not,
-        # the route goes on to its direct seeds, as before (measured on tail
+        # With flips, only when some side choice verified: where none does,
+        # the route goes on to its other seeds, as before (measured on tail
         # case 217: the lateral sides verified at J = 2.0655 and stopped the
         # route, whose direct seed leads to 1.9857).
         lateral = n_structure == 0 and bool(touched)
@@ -997,7 +1000,7 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         verified = []
         for flip in flips + ["lateral"]:
             if flip == "lateral":
-                if not lateral or (one_by_one and base is None):
+                if not lateral or (one_by_one and not verified):
                     continue
                 choice = _lateral_choice(problem, groups)
                 if choice is None:
