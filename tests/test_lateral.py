@@ -19,8 +19,8 @@ def _sweep(*discs):
 # Slice 75: the disc at x = 31.95 leaves gaps of 0.0046 below and 0.027 above, and the
 # next one, at 33.24, blocks the top. The exact extremal threads the lower gap: it starts
 # descending at x = 6.4, touches the disc at 20.6 on the way, and rides the corridor's
-# lower edge into the gap. From the free seed every touch-point solve fails; on the code
-# before the lateral seed the route found it from the 40-node whole-slice direct seed,
+# lower edge into the gap. From the free seed every touch-point solve fails; before the
+# lateral seed the route found it from the 40-node whole-slice direct seed,
 # J = 8.469859054581896, after 4.5 s.
 GAP = _sweep((34.36619759800849, -0.40355554210892564, 0.21322225662087316),
              (30.315962481378254, 0.23461356185062954, 0.11807783525437038),
@@ -71,7 +71,7 @@ def test_the_lateral_seed_threads_the_narrow_gap(monkeypatch):
 
     monkeypatch.setattr(indirect._Route, "exact_from_lateral", spy)
     res = solve_indirect(GAP)
-    assert calls == [True]  # the free seed failed, the lateral seed was the answer
+    assert calls == [True]  # the lateral seed was the answer
     assert res.success and res.method == "indirect" and res.seed == "lateral"
     assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-6
     assert res.cost == pytest.approx(8.469859054581896, rel=1e-9)
@@ -127,3 +127,37 @@ def test_no_lateral_seed_where_the_free_path_turns_back():
                      obstacles=[Circle(1.0, 0.0, 0.2)])
     seed, contacts, why = lateral.lateral_seed(p, free_extremal(p))
     assert seed is None and "turns back" in why
+
+
+def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
+    # The discs benchmark's slalom (16 discs, `benchmarks/bench_scaling.py --part discs`) with
+    # every disc passed below: the path dips to the corridor's edge, its fast pass cycles
+    # (with up to 155 points fixed), and the monotone primal active-set method ends it.
+    import sys
+    sys.path.insert(0, "benchmarks")
+    from bench_scaling import disc_slice
+
+    p = disc_slice(16)
+    model, _ = lateral._Model.build(p, free_extremal(p))
+    calls = []
+    original = lateral._primal_active_set
+
+    def spy(*args):
+        calls.append(1)
+        return original(*args)
+
+    monkeypatch.setattr(lateral, "_primal_active_set", spy)
+    m = model.s.size
+    l, u = model.lo.copy(), model.hi.copy()
+    for (_, idx, bot, top), g in zip(model.discs, model.groups):
+        u[idx] = np.minimum(u[idx], bot)
+    lb, ub = (l - model.n_free)[2:m - 2], (u - model.n_free)[2:m - 2]
+    x, fixed, mult, ok = lateral.box_qp(model.ab, lb, ub)
+    assert calls and ok
+    g = lateral._hess_dot(model.ab, x)
+    scale = 1e2 * np.max(model.ab[2]) * np.max(np.abs(x))  # g = H x at rounding level: H is stiff
+    assert np.all(x >= lb - 1e-12) and np.all(x <= ub + 1e-12)  # feasible
+    np.testing.assert_allclose(g[~fixed], 0.0, atol=1e-12 * scale)  # stationary where free
+    on_lo = fixed & np.isclose(x, lb, rtol=0, atol=1e-12)
+    assert np.all(g[on_lo] >= -1e-12 * scale) and np.all(g[fixed & ~on_lo] <= 1e-12 * scale)
+    assert 20 < fixed.sum() < 100

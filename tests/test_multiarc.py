@@ -263,7 +263,7 @@ def test_curved_boundary_arc_through_solve_indirect():
     assert res.cost == pytest.approx(2.932724235, rel=1e-8)  # direct N = 60: 2.932724222
 
 
-def test_wide_disc_across_the_free_extremal_is_no_boundary_arc():
+def test_wide_disc_across_the_free_extremal_is_no_boundary_arc(monkeypatch):
     """Issue reproducer: a disc of radius 2.7 lies across the free extremal, which
     crosses it over an interval. That is no curved boundary arc (the free path
     ignores the discs); the touch-point structure solves it, J = 2.09893026 as
@@ -277,6 +277,10 @@ def test_wide_disc_across_the_free_extremal_is_no_boundary_arc():
                    Circle(6.890746267025431, 7.8439951549667795, 0.001),
                    Circle(6.4613369387627175, 6.598013588171939, 0.1962288780742938),
                    Circle(6.389932863216707, 6.321879887689972, 0.18093198449022607)])
+    first = solve_indirect(p)  # the lateral seed comes first, and finds the same extremal
+    assert first.success and first.seed == "lateral"
+    assert first.cost == pytest.approx(2.09893026, abs=1e-8)
+    monkeypatch.setattr(indirect._Route, "exact_from_lateral", lambda self: None)
     res = solve_indirect(p)
     assert res.success and res.method == "indirect" and res.seed == "free"
     assert res.cost == pytest.approx(2.09893026, abs=1e-8)
@@ -287,7 +291,7 @@ def test_wide_disc_across_the_free_extremal_is_no_boundary_arc():
     assert d.success and d.cost == pytest.approx(res.cost, rel=1e-6)
 
 
-def test_end_state_on_a_boundary_by_rounding_is_no_contact():
+def test_end_state_on_a_boundary_by_rounding_is_no_contact(monkeypatch):
     """The start on x1 >= 0 is no contact even when the seed reads x1(0) = -1e-30.
 
     Measured: the free extremal of a 20 x 20 field's slice gave x1(0) = -1.7e-34,
@@ -308,6 +312,10 @@ def test_end_state_on_a_boundary_by_rounding_is_no_contact():
 
     contacts = detect_contacts(p, seed, 20.0, band=0.0)
     assert [c.name for c in contacts] == ["obstacle 0", "obstacle 2"]
+    first = solve_indirect(p)  # the lateral seed comes first, and finds the same extremal
+    assert first.success and first.seed == "lateral"
+    assert first.cost == pytest.approx(5.676948071475, abs=1e-9)
+    monkeypatch.setattr(indirect._Route, "exact_from_lateral", lambda self: None)
     res = solve_indirect(p)
     assert res.success and res.seed == "free"
     assert res.cost == pytest.approx(5.676948071475, abs=1e-9)
@@ -315,7 +323,8 @@ def test_end_state_on_a_boundary_by_rounding_is_no_contact():
 
 
 def _captured_structures(monkeypatch, problem):
-    """The arguments of the solve_structures call of solve_indirect's free seed."""
+    """The arguments of the solve_structures call of solve_indirect's free seed (the
+    lateral seed, tried before it, taken away)."""
     calls = []
     real = multiarc.solve_structures
 
@@ -324,6 +333,7 @@ def _captured_structures(monkeypatch, problem):
         return real(problem, seed, tf, contacts, **kw)
 
     monkeypatch.setattr(indirect, "solve_structures", spy)
+    monkeypatch.setattr(indirect._Route, "exact_from_lateral", lambda self: None)
     res = solve_indirect(problem)
     monkeypatch.undo()
     return res, calls[0]

@@ -71,6 +71,11 @@ WARM_STARTS = ("analytic", "direct")
 CROSS_CHECKS = ("warm", "cold", None)
 
 
+#: Grid points of `compare_solutions` this close to a junction (in ``s = t / tf``) are left
+#: out of the costate difference.
+JUMP_BAND = 1e-6
+
+
 def compare_solutions(a, b, *, n=1001, tolerances=None):
     """Agreement of two solutions of the same slice.
 
@@ -97,7 +102,10 @@ def compare_solutions(a, b, *, n=1001, tolerances=None):
     -----
     The grid is normalised so that solutions with slightly different final
     times are compared at the same phase of the sweep: a difference in ``tf``
-    is reported once, in ``tf_diff``, not again in every state.
+    is reported once, in ``tf_diff``, not again in every state. The costates
+    are compared away from the junctions (by more than `JUMP_BAND`), where
+    they are continuous; a jump in the wrong place still shows, on the grid
+    points between the two junctions.
     """
     tol = dict(CROSS_CHECK_TOLERANCES)
     if tolerances is not None:
@@ -118,7 +126,14 @@ def compare_solutions(a, b, *, n=1001, tolerances=None):
     cost_rel = abs(cost_a - cost_b) / abs(cost_a) if cost_a != 0 else abs(cost_b)
     tf_diff = abs(float(a.tf) - float(b.tf))
     dx = float(np.max(np.abs(ya[:4] - yb[:4])))
-    dlam = float(np.max(np.abs(ya[4:] - yb[4:])))
+    # The costates jump at touch points: at a grid point within JUMP_BAND of a junction
+    # of either solution the two may be read on opposite sides of one jump (measured: the
+    # obstacle slice's touch at s = 0.5 + 2e-12 read the jump nu as a costate difference).
+    smooth = np.ones(s.size, dtype=bool)
+    for r in (a, b):
+        for j in getattr(r.sol, "junctions", ()):
+            smooth &= np.abs(s - j / float(r.tf)) > JUMP_BAND
+    dlam = float(np.max(np.abs(ya[4:, smooth] - yb[4:, smooth]))) if smooth.any() else 0.0
     diffs = {"cost_rtol": cost_rel, "tf_atol": tf_diff, "state_atol": dx, "costate_atol": dlam}
     # NaN (a failed measurement) never agrees, nor does a failed solution.
     success = (bool(a.get("success", True)), bool(b.get("success", True)))

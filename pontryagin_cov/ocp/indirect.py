@@ -11,8 +11,11 @@ The route, for a slice with constraints:
    touch points into arcs, each mapped onto ``[0, 1]`` and stacked into one
    `solve_bvp` system with the arc durations and the jump multipliers as
    unknown parameters (`~pontryagin_cov.ocp.multiarc.MultiArcBVP`). Its
-   contacts are seeded from the free extremal (where it cuts into a
-   constraint most deeply, `~pontryagin_cov.ocp.contacts.detect_contacts`),
+   contacts and its initial mesh come first from the lateral seed (the free
+   extremal bent round the discs by a spline QP, `~pontryagin_cov.ocp.lateral`;
+   its contacts are the QP's active bounds), then from the free extremal
+   itself (where it cuts into a constraint most deeply,
+   `~pontryagin_cov.ocp.contacts.detect_contacts`),
    and the active set is updated until the solution is verified: every
    multiplier ``nu >= 0``, no constraint violated anywhere (dense check),
    ``H = 0`` on every arc;
@@ -180,12 +183,14 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
         return route.result(free, message="free extremal: no constraint active",
                             violation=checked, n_nodes=res.x.size)
     if formulation != "penalty":
-        seeds = [("guess", seed_guess, GUESS_BAND)] if seed_guess is not None else []
-        for name, seed, band in seeds + [("free", free, 0.0)]:
-            found = route.exact_from(name, seed, band)
+        if seed_guess is not None:
+            found = route.exact_from("guess", seed_guess, GUESS_BAND)
             if found is not None:
                 return found
         found = route.exact_from_lateral()
+        if found is not None:
+            return found
+        found = route.exact_from("free", free, 0.0)
         if found is not None:
             return found
         found = route.exact_from_direct()

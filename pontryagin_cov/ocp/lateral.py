@@ -21,14 +21,16 @@ milliseconds by solving, instead, the linear-quadratic model of the sweep:
 For a choice of sides this is a box-constrained QP with a pentadiagonal
 Hessian (`box_qp`, an active-set method with banded solves: 1-7 ms against
 0.3-1.2 s of `scipy.optimize.lsq_linear` on 200 points, with the same
-minimiser to 1e-11). A group of overlapping discs is passed on one side as a
-whole (a path that is a graph over ``s`` cannot separate two discs that
-meet); a side whose disc reaches past a corridor edge is blocked. The sides
-start where the free path needs the smaller displacement, and each group's
-other side is tried once, kept if the model's energy is lower. The seed is
-that path, timed as the free extremal runs along the chord, with the
-costates of a free arc (``lam_v = -2(1-w)u``, ``lam_x = 2(1-w)u'``); its
-contacts are the QP's active bounds. It is a seed only: the exact solve
+minimiser to 1e-11; where that fast pass cycles, a monotone primal
+active-set method finishes). A group of overlapping discs is passed on one
+side as a whole (a path that is a graph over ``s`` cannot separate two discs
+that meet); a side whose disc reaches past a corridor edge is blocked. The
+sides start where the free path needs the smaller displacement and go down
+the QP's energy by steepest descent over single groups and neighbouring
+pairs (`_Model.choose_sides`). The seed is that path, timed as the free
+extremal runs along the chord, with the costates of a free arc
+(``lam_v = -2(1-w)u``, ``lam_x = 2(1-w)u'``); its contacts are a dense
+scan's, plus any constraint only the QP's active bounds name. It is a seed only: the exact solve
 verifies whatever it is given.
 
 There is no lateral seed when the free path does not advance along its
@@ -48,7 +50,8 @@ N_DISC = 25  # extra grid points over each disc's chord span (grown by DISC_GROW
 DISC_GROW = 1.5  # the extra points cover the disc's centre +- DISC_GROW radii
 N_SCAN = 4001  # samples of the free extremal
 BOUNDARY_FRACTION = 0.02  # an active run longer than this fraction of tf: a boundary arc
-MAX_QP_ITER = 500
+MAX_QP_ITER = 5000  # steps of `box_qp` in all
+FAST_ITER = 200  # steps of its fast pass before the monotone method takes over
 MAX_PASSES = 4  # passes of the side search (`lateral_seed`)
 BAND = 1e-4  # a constraint within this distance of the seed is a contact (as a guess's)
 
@@ -56,11 +59,15 @@ BAND = 1e-4  # a constraint within this distance of the seed is a contact (as a 
 def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
     """Minimise ``x' H x / 2`` subject to ``lb <= x <= ub``, ``H`` pentadiagonal positive definite.
 
-    A primal active-set method from the unconstrained minimiser ``x = 0``:
+    First a fast active-set pass from the unconstrained minimiser ``x = 0``:
     each violated run of bounds fixes its most violated point, and a fixed
-    point whose multiplier has the wrong sign is released; each step solves
-    the free points' system, which stays pentadiagonal, by a banded Cholesky
-    factorisation.
+    point whose multiplier has the wrong sign is released. It usually ends in
+    a few steps, but it is not monotone and can cycle (measured: 68 active
+    points of a slalom of 16 discs); if it has not ended after `FAST_ITER`
+    steps, the primal active-set method (Nocedal and Wright, Algorithm 16.3)
+    goes on from its iterate clipped into the box, which decreases the
+    objective at every step. Each step solves the free points' system, which
+    stays pentadiagonal, by a banded Cholesky factorisation.
 
     Parameters
     ----------
@@ -75,7 +82,7 @@ def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
     fixed : ndarray of bool, shape (n,)
         The active bounds.
     multipliers : ndarray, shape (n,)
-        ``H x`` (zero on free points).
+        ``H x`` on the active bounds (zero elsewhere).
     ok : bool
         Whether the KKT conditions hold within ``tol`` after at most ``max_iter`` steps.
     """
@@ -83,11 +90,10 @@ def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
     fixed = np.zeros(n, dtype=bool)
     val = np.zeros(n)
     x = np.zeros(n)
-    for _ in range(max_iter):
-        x = np.where(fixed, val, 0.0)
-        idx = np.flatnonzero(~fixed)
-        if idx.size:
-            x[idx] = solveh_banded(_sub_banded(ab, idx), -_hess_dot(ab, x)[idx])
+    pinned = np.isfinite(lb) & np.isfinite(ub)
+    pinned[pinned] = ub[pinned] - lb[pinned] <= tol * np.maximum(1.0, np.abs(lb[pinned]))  # never released
+    for _ in range(min(FAST_ITER, max_iter)):
+        x = _free_solve(ab, fixed, np.where(fixed, val, 0.0))
         scale = max(1.0, float(np.max(np.abs(x))))
         below, above = lb - x, x - ub
         viol = np.maximum(below, above)
@@ -99,14 +105,65 @@ def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
                 fixed[k] = True
                 val[k] = lb[k] if below[k] > 0 else ub[k]
             continue
-        g = _hess_dot(ab, x)
-        at_lo = fixed & (val == lb)
-        wrong = np.where(at_lo, -g, np.where(fixed, g, 0.0))
-        if wrong.max() > 1e-10 * max(1e-300, float(np.max(np.abs(g)))):
-            fixed[np.argmax(wrong)] = False
+        release = _wrong_multiplier(ab, x, fixed, val == lb, pinned)
+        if release is None:
+            return x, fixed, np.where(fixed, _hess_dot(ab, x), 0.0), True
+        fixed[release] = False
+    return _primal_active_set(ab, lb, ub, np.clip(x, lb, ub), pinned, max_iter, tol)
+
+
+def _primal_active_set(ab, lb, ub, x, pinned, max_iter, tol):
+    """`box_qp` from a feasible ``x``: the working set holds the bounds ``x`` is on."""
+    at_lo, at_hi = x <= lb, x >= ub
+    fixed = at_lo | at_hi
+    released = None
+    for _ in range(max_iter):
+        target = _free_solve(ab, fixed, np.where(fixed, x, 0.0))
+        p = target - x
+        scale = max(1.0, float(np.max(np.abs(x))))
+        if np.max(np.abs(p)) <= tol * scale:
+            release = _wrong_multiplier(ab, x, fixed, at_lo, pinned)
+            if release is None:
+                return x, fixed, np.where(fixed, _hess_dot(ab, x), 0.0), True
+            fixed[release] = at_lo[release] = at_hi[release] = False
+            released = release
             continue
-        return x, fixed, np.where(fixed, g, 0.0), True
-    return x, fixed, np.zeros(n), False
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(p < 0, (lb - x) / p, np.where(p > 0, (ub - x) / p, np.inf))
+        room[fixed] = np.inf
+        k = int(np.argmin(room))
+        alpha = min(1.0, max(0.0, float(room[k])))
+        x = x + alpha * p
+        if alpha < 1.0:
+            low = p[k] < 0
+            x[k] = lb[k] if low else ub[k]
+            fixed[k], at_lo[k], at_hi[k] = True, low, not low
+            if alpha == 0.0 and k == released:
+                # released on a multiplier at rounding level, it blocks at once: hold it
+                pinned = pinned.copy()
+                pinned[k] = True
+        released = None
+    return x, fixed, np.zeros(x.size), False
+
+
+def _free_solve(ab, fixed, x_fixed):
+    """The minimiser over the free points with the fixed ones held at ``x_fixed``."""
+    x = x_fixed.copy()
+    idx = np.flatnonzero(~fixed)
+    if idx.size:
+        x[idx] = solveh_banded(_sub_banded(ab, idx), -_hess_dot(ab, x_fixed)[idx])
+    return x
+
+
+def _wrong_multiplier(ab, x, fixed, at_lo, pinned):
+    """The active bound whose multiplier has the wrong sign most, or None (KKT holds);
+    a point whose bounds meet (``pinned``) is held either way."""
+    g = _hess_dot(ab, x)
+    wrong = np.where(fixed & at_lo, -g, np.where(fixed, g, 0.0))
+    wrong[pinned] = 0.0
+    if wrong.max() > 1e-10 * max(1e-300, float(np.max(np.abs(g)))):
+        return int(np.argmax(wrong))
+    return None
 
 
 def _hess_dot(ab, x):
@@ -406,12 +463,18 @@ class _Model:
                 named.append(Contact(int(ci), self.problem.constraints[ci].name, kind, tm, ta, tb, 0.0))
         # The dense scan finds each contact where the seed itself is deepest; it can miss a
         # touch of a small disc (within 1e-4 over 0.004 of arc length, between its samples).
+        # The QP's runs of one disc may split where the scan sees one touch, so only a
+        # constraint the scan does not see at all is added from them.
         seen = detect_contacts(self.problem, seed, tf, band=BAND)
-        for c in named:
-            if not any(d.index == c.index and d.t_start - 1e-9 <= c.t_end
-                       and c.t_start <= d.t_end + 1e-9 for d in seen):
-                seen.append(c)
-        return sorted(seen, key=lambda c: c.t)
+        for k, c in enumerate(seen):
+            if c.kind == "boundary" and self.problem.constraints[c.index].kind == "halfplane":
+                # flat on an edge over some grid points, as a spline through the QP's
+                # bounds is: a touch in the middle (the active set adds the other end
+                # of a true boundary arc, two touches at one height)
+                tm = 0.5 * (c.t_start + c.t_end)
+                seen[k] = Contact(c.index, c.name, "touch", tm, c.t_start, c.t_end, c.depth)
+        found = {c.index for c in seen}
+        return sorted(seen + [c for c in named if c.index not in found], key=lambda c: c.t)
 
 
 def _overlap_groups(problem, indices):
