@@ -6,10 +6,14 @@ centres 0.1 above and below the middle line in turn (each reaches across it,
 so each is a contact). Reported: the CPU time of `solve_indirect` (the best
 of ``--repeat`` runs), its verdict, J, the contacts, and the growth exponent
 between consecutive k (``log(t_2k / t_k) / log 2``; the issue's target is at
-most 1.3). ``--direct-seed`` also solves each slice from a cold `solve_direct`
+most 1.3). ``--direct-seed`` also times the direct solver on each slice: the
+warm cross-check's `solve_direct` (16 nodes, its breaks at the route's
+contacts) and a cold one (its own coarse search; CPU time, status, segments,
+J and the growth exponent), and solves each slice from the cold direct
 solution, which tells whether the route's verified extremal is the cheapest
 one it knows of (before the lateral relaxation's sides it was not at k = 16:
-the side choices were tried one group at a time, J 5.4206 against 4.7586).
+the side choices were tried one group at a time, J 5.4206 against 4.7586),
+and whether the direct J is that of a verified extremal.
 
 ``--part fields``: `plan_coverage` on square fields of side 10, 20 and 40 with
 the coverage radius r = 0.125 (40, 80, 160 sweeps) and discs in proportion to
@@ -53,7 +57,7 @@ def disc_slice(k):
 def part_discs(ks, repeat, direct_seed=False):
     pc.necessary_conditions()  # the derivation is not part of a solve
     print(f"{'k':>3} {'CPU s':>8} {'verdict':<10} {'J':>12} {'contacts':>8}  exponent  message")
-    prev = None
+    prev = prev_d = None
     for k in ks:
         p = disc_slice(k)
         best, res = np.inf, None
@@ -68,11 +72,24 @@ def part_discs(ks, repeat, direct_seed=False):
         prev = (k, best)
         if direct_seed:
             # the same slice seeded by a cold direct solution: is the route's extremal the cheapest?
+            # (the cold direct solve is timed too: its CPU time, segments and growth exponent)
+            t0 = time.process_time()
+            warm = pc.solve_direct(p, 16, guess=res, contacts="guess")  # the warm cross-check's
+            t_w = time.process_time() - t0
+            print(f"      warm solve_direct (16 nodes, contacts of the route's extremal): {t_w:.3f} s "
+                  f"CPU, status {warm.status}, {warm['segments']} segments, J {warm.cost:.8f} "
+                  f"({(warm.cost - res.cost) / res.cost:+.1e} relative)")
+            t0 = time.process_time()
             d = pc.solve_direct(p)
+            t_d = time.process_time() - t0
             seeded = pc.solve_indirect(p, guess=d)
-            print(f"      seeded by solve_direct (status {d.status}, J {d.cost:.8f}): "
-                  f"{'success' if seeded.success else 'status %d' % seeded.status} "
-                  f"J {seeded.cost:.8f} ({100 * (seeded.cost - res.cost) / res.cost:+.1f} %)",
+            expo_d = "" if prev_d is None else f", exponent {math.log(t_d / prev_d[1]) / math.log(k / prev_d[0]):.2f}"
+            prev_d = (k, t_d)
+            print(f"      cold solve_direct: {t_d:.3f} s CPU{expo_d}, status {d.status}, "
+                  f"{d['segments']} segments, J {d.cost:.8f}")
+            print(f"      seeded by it: {'success' if seeded.success else 'status %d' % seeded.status} "
+                  f"J {seeded.cost:.8f} ({100 * (seeded.cost - res.cost) / res.cost:+.1f} % against "
+                  f"the route's; direct J {(d.cost - seeded.cost) / seeded.cost:+.2e} relative to it)",
                   flush=True)
 
 

@@ -343,12 +343,17 @@ def test_small_disc_on_the_sweep_line_segments_at_the_touch():
                                                                               rel=1e-4)
 
 
-def test_more_contacts_than_segments_fall_back_to_one_full_interval(monkeypatch):
-    """With more coarse contacts than MAX_CONTACTS the result is one interval
-    of n_nodes, not the 16-node coarse solve (it once was)."""
+def test_failed_segments_fall_back_to_one_full_interval(monkeypatch):
+    """When the segments at the contacts fail, the result is one interval of
+    n_nodes, not the 16-node coarse solve (it once was)."""
     import pontryagin_cov.ocp.direct as direct
 
-    monkeypatch.setattr(direct, "MAX_CONTACTS", 0)  # the obstacle slice's one touch is "too many"
+    trials = direct._segment_trials
+
+    def failed(*args):
+        tr, res, _, _, nit, nref = trials(*args)
+        return tr, res, False, False, nit, nref
+    monkeypatch.setattr(direct, "_segment_trials", failed)
     res = direct.solve_direct(make_obstacle_slice(), n_nodes=40)
     assert res.segments == 1 and res.n_nodes == 40
     assert res.success and res.cost == pytest.approx(3.44362847, rel=1e-4)

@@ -60,6 +60,32 @@ touch point, ``lam(t1+) = lam(t1-) + nu grad g`` (``nu >= 0``, ``g`` in length
 units as in `~pontryagin_cov.ocp.problem.Constraint`), is approximated by the sum
 of the ``mu_c`` of the rows around the touch: ``constraint_multipliers``.
 
+Rows near the path. SLSQP is dense: each iteration solves a least-squares
+problem in all ``n`` unknowns with every row and bound, about ``n^2 m``
+operations. A keep-out row of every disc at every node and check point (and
+at the 10 rows clustered on each side of every contact junction) made ``m``
+grow like the number of discs times the number of contacts (measured on the
+discs benchmark at k = 16, 9 segments: 4536 inequality rows, 223 ms per
+iteration). On the segments at the contacts, whose guess (the coarse
+solution, or an exact one) is close to the solution, a disc's rows are kept
+only where that guess passes within two radii plus 2 % of its arc length of
+the disc (`_near_path`), and not among the rows clustered at another
+constraint's junction (with the 4-node segments below: 233 unknowns and 696
+rows instead of 311 and 4536, 24 ms per iteration, the same J). A
+solution that enters a disc where it has no rows dips into it, and the
+refinement round after it is built on that solution, whose intervals then
+hold the dip. The one-interval solves (the coarse one, ``segments=1``, the
+fallback) keep every row: they start from the free extremal, far from their
+solution (measured: pruned, the coarse solve of random slice 22 found
+another contact, and the segments from there failed). Each segment gets at
+least 4 nodes, which hold its cubic exactly (6 next to a half-plane boundary
+arc), and ``n_nodes`` is spread over the segments in proportion to their
+durations, so ``n`` grows like ``max(n_nodes, 4 K)``. The number of contacts
+is not limited. Beyond ``n_nodes / 4`` segments an iteration still costs
+about ``K^3`` (dense SLSQP; measured: the warm check at k = 16, 17 segments,
+353 unknowns, 110 ms per iteration, against 16 ms at k = 8); a solver on the
+sparse KKT system would make it linear.
+
 BLAS threads. SLSQP works with dense matrices of a few hundred rows through
 BLAS/LAPACK calls; on such small problems a multi-threaded BLAS spends more
 time synchronising threads than computing. `solve_direct` therefore limits
@@ -100,9 +126,30 @@ COARSE_NODES = 16  # nodes of the single-interval solve that locates the contact
 CONTACT_EPS = 1e-3  # a constraint this close to the coarse path is a contact
 ARC_MIN = 0.05  # a half-plane contact longer than ARC_MIN * tf is a boundary arc
 BREAK_GAP = 0.01  # contacts (and breaks) at least BREAK_GAP * tf apart and from the ends
+# The same for contacts read off an exact guess (``contacts='guess'``): their
+# times are exact, and on a long slice two discs touched 0.0083 tf apart are
+# two contacts (measured: slice 118 of the 40 x 40 field; with BREAK_GAP one
+# of them was merged away, every round dipped into it and the solve failed).
+GUESS_GAP = 1e-3
 WINDOW = 2e-3  # a refined break time stays within WINDOW * tf of its contact
-MAX_CONTACTS = 6  # more contacts than this: one interval instead
-MIN_SEGMENT_NODES = 6
+# ... and the window is WINDOW_GROWTH times wider after each round that ended
+# with a break at its window's edge (measured: the discs benchmark at k = 16,
+# where the breaks drift by about 1.5e-3 tf per round: with a fixed window the
+# 7 rounds ran out with J 2.6e-4 above the settled one, reported as converged)
+WINDOW_GROWTH = 4.0
+# Least nodes of a segment: 4 hold its cubic exactly; 6 next to a boundary
+# arc of a half-plane, whose entry and exit are double roots of dV/db that
+# SLSQP resolves less well on 4 nodes (measured: the breaks 1.9e-3 off,
+# against 1.7e-5 with 6, on the boundary arc of tests/test_direct.py).
+MIN_SEGMENT_NODES = 4
+MIN_ARC_NODES = 6
+# Rows near the path (`_near_path`): a disc's keep-out rows are kept where the
+# guess passes within NEAR_RADII radii plus NEAR_LENGTH of the guess's arc
+# length of its boundary, widened by NEAR_TIME tf on each side.
+NEAR_RADII = 2.0
+NEAR_LENGTH = 0.02
+NEAR_TIME = 0.02
+NEAR_SAMPLES = 2001
 POLISH_TOL = 1e-12  # SLSQP ftol of the fixed-break solves of `_polish_breaks`
 POLISH_COST = 1e-9  # largest relative cost increase `_polish_breaks` accepts
 # Active rows of an SLSQP solution.
@@ -194,7 +241,7 @@ def _dipping_points(tr, traj, depth):
     return np.asarray(times, dtype=float)[order], [which[i] for i in order]
 
 
-def _next_contacts(tr, res, dips):
+def _next_contacts(tr, res, dips, gap=BREAK_GAP):
     """The contacts of the next solve, and whether they differ from this one's.
 
     A junction contact stays if its interior point multiplier is not negative
@@ -238,7 +285,7 @@ def _next_contacts(tr, res, dips):
         active = c.g(p1, p2) < ACTIVE_G
         for t_k, c_k in kept:
             if c_k is c:  # rows next to a junction contact belong to it
-                active &= np.abs(t_rows - t_k) > BREAK_GAP * tf
+                active &= np.abs(t_rows - t_k) > gap * tf
         arc_seg = arc_segs.get(id(c), np.zeros(tr.K, dtype=bool))
         idx = np.flatnonzero(active & ~junction & ~arc_seg[tr.row_seg])
         if idx.size == 0:
@@ -252,18 +299,57 @@ def _next_contacts(tr, res, dips):
                 new.append((float(t_rows[grp[int(np.argmin(c.g(p1[grp], p2[grp])))]]), c))
     # a new contact replaces a kept one of the same constraint close by: the
     # kept junction is then not where the path meets the boundary
-    gap = BREAK_GAP * tf
+    gap = gap * tf
     kept = [(t, c) for t, c in kept if not any(cn is c and abs(tn - t) < gap for tn, cn in new)]
     merged = merge_contacts(kept + new, tf, gap)
     changed = changed or [t for t, _ in merged] != [t for t, _ in kept]
     return merged, changed
 
 
+def _near_path(problem, y_of_t, tf):
+    """Per disc, the intervals of ``sigma = t / tf`` where the guess ``y_of_t`` passes near it.
+
+    Near: within ``NEAR_RADII rho + NEAR_LENGTH s`` (``s`` the guess's arc length) of the disc's
+    boundary, the intervals widened by ``NEAR_TIME`` on each side. Only
+    those rows of a disc enter the NLP (`DirectTranscription`'s ``near``).
+    A solution that moves into a disc where it has no rows dips into it,
+    and the refinement round after it is built on that solution, whose
+    intervals then hold the dip: the rows are never the judge of
+    feasibility, the dense check of `build_result` is.
+    """
+    sigma = np.linspace(0.0, 1.0, NEAR_SAMPLES)
+    pos = np.asarray(y_of_t(sigma * tf), dtype=float)
+    length = float(np.sum(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
+    out = []
+    for c in problem.constraints:
+        if c.kind != "circle":
+            continue
+        near = c.distance(pos[0], pos[1]) < NEAR_RADII * c.params[2] + NEAR_LENGTH * length
+        idx = np.flatnonzero(near)
+        if idx.size == 0:
+            out.append(np.zeros((0, 2)))
+            continue
+        runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+        out.append(np.array([(sigma[r[0]] - NEAR_TIME, sigma[r[-1]] + NEAR_TIME) for r in runs]))
+    return out
+
+
 def _allocate(n_total, durations, n_min):
-    """Nodes per segment: about ``n_total`` in all, in proportion to the durations."""
+    """Nodes per segment: about ``n_total`` in all, in proportion to the durations,
+    at least ``n_min`` (an int or one per segment)."""
     h = np.asarray(durations, dtype=float)
     n = np.maximum(n_min, np.round(n_total * h / h.sum()).astype(int))
     return [int(k) for k in n]
+
+
+def _least_nodes(contacts, K):
+    """`MIN_SEGMENT_NODES` per segment, `MIN_ARC_NODES` on a half-plane boundary
+    arc (a segment between two junctions of one half-plane) and its neighbours."""
+    n_min = np.full(K, MIN_SEGMENT_NODES)
+    for i, ((_, c0), (_, c1)) in enumerate(zip(contacts[:-1], contacts[1:])):
+        if c0 is c1 and c0.kind == "halfplane":  # segment i + 1 is on the edge
+            n_min[max(i, 0):min(i + 3, K)] = MIN_ARC_NODES
+    return n_min
 
 
 def _to_segments(sigma, h):
@@ -318,7 +404,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     problem : SliceProblem
     n_nodes : int or sequence of int
         Number of LGL nodes (``N + 1``, 4 to 400), in all segments together
-        (each segment gets a share in proportion to its duration, at least 6). An increasing sequence, e.g.
+        (each segment gets a share in proportion to its duration, at least 4,
+        and 6 on and next to a half-plane boundary arc). An increasing sequence, e.g.
         ``(16, 40)``, is a mesh continuation: each solve starts from the
         interpolated solution of the previous one.
     segments : 'auto' or int
@@ -440,9 +527,10 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     else:
         h = np.full(int(segments), tf0 / int(segments))
     with _blas_threads(blas_threads):
-        tr, res, niter, refinements = _solve_stages(opts, stages, h, y_of_t, u_of_t, auto,
-                                                    segments, guess if contacts == "guess" else None)
-    return _direct_result(problem, tr, res, niter=niter, refinements=refinements,
+        tr, res, settled, niter, refinements = _solve_stages(
+            opts, stages, h, y_of_t, u_of_t, auto, segments,
+            guess if contacts == "guess" else None)
+    return _direct_result(problem, tr, res, settled=settled, niter=niter, refinements=refinements,
                           started=started, hamiltonian_tol=hamiltonian_tol,
                           constraint_tol=constraint_tol, raise_on_failure=raise_on_failure)
 
@@ -469,6 +557,7 @@ class _Settings:
         self.tol, self.max_iter, self.scaled = tol, max_iter, scaled
         self.check_points, self.max_refine = check_points, max_refine
         self.constraint_tol = constraint_tol
+        self.gap = BREAK_GAP  # least gap between contacts, a fraction of tf
 
     def solve(self, tr, y_of_t, u_of_t, h):
         """One NLP solve of ``tr`` from a guess: ``(res, X, U, h, trajectory)``."""
@@ -480,14 +569,17 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
 
     With ``contact_guess`` (``contacts='guess'``) the guess's own contacts
     place the breaks and there is no coarse solve. Returns ``(transcription,
-    SLSQP result, niter, refinements)`` of the final solve.
+    SLSQP result, settled, niter, refinements)`` of the final solve (``settled``
+    as `_segment_trials` gives it; True on one interval).
     """
     niter = refinements = 0
     contacts = []
+    settled = True
     if auto and contact_guess is not None:
         tf0 = float(np.sum(h))
         contacts = merge_contacts(guess_contacts(opts.problem, contact_guess, y_of_t, tf0,
-                                                 ARC_MIN * tf0), tf0, BREAK_GAP * tf0)
+                                                 ARC_MIN * tf0), tf0, GUESS_GAP * tf0)
+        opts.gap = GUESS_GAP
         h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf0]]))
         if len(stages) > 1:
             stages = stages[1:]
@@ -507,36 +599,33 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
         h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf]]))
         y_of_t, u_of_t = traj, traj.control
     coarse = (h, y_of_t, u_of_t)
-    if auto and len(contacts) > MAX_CONTACTS:
-        # more contacts than segments are placed for: one interval of n_nodes,
-        # never the coarse solve itself as the result
-        logger.info("direct: %d contacts (more than %d); one interval instead",
-                    len(contacts), MAX_CONTACTS)
-        auto = False
     if auto:
-        tr, res, auto, nit, nref = _segment_trials(opts, stages, coarse, contacts)
+        tr, res, auto, settled, nit, nref = _segment_trials(opts, stages, coarse, contacts)
         niter, refinements = niter + nit, refinements + nref
         if auto and opts.problem.tf is not None and tr.K > 1:
             tr, res, nit = _polish_breaks(opts, tr, res)
             niter += nit
         if not auto:
+            settled = True
             logger.info("direct: segments at the contacts failed (%s); one interval instead",
                         res.message)
     if not auto:
         h, y_of_t, u_of_t = coarse
         if segments == "auto":
             h = np.array([np.sum(h)])
-        tr, res, t_dip, nit, nref, contacts = _mesh_loop(opts, stages, h, [], False,
-                                                         y_of_t, u_of_t)
+        tr, res, t_dip, nit, nref, contacts, _ = _mesh_loop(opts, stages, h, [], False,
+                                                            y_of_t, u_of_t)
         niter, refinements = niter + nit, refinements + nref
-    return tr, res, niter, refinements
+    return tr, res, settled, niter, refinements
 
 
 def _segment_trials(opts, stages, coarse, contacts):
     """Segments at the contacts; if that fails, once more with arcs made touches.
 
-    Returns ``(transcription, result, solved, niter, refinements)``; ``solved``
-    is whether a segmented solve converged without dips and few contacts.
+    Returns ``(transcription, result, solved, settled, niter, refinements)``;
+    ``solved``: a segmented solve converged without dips; ``settled``: its
+    contacts settled too (`_mesh_loop`). A solved trial that did not settle
+    is kept, and returned unsettled if no trial settles.
     """
     _, y_of_t, u_of_t = coarse
     tf = float(np.sum(coarse[0]))
@@ -544,16 +633,21 @@ def _segment_trials(opts, stages, coarse, contacts):
     trials = [contacts, _touches_for_arcs(contacts)]
     if trials[1] is not None and _pushes_on_edges(opts.problem, contacts, u_of_t, tf):
         trials.reverse()
+    unsettled = None
     for trial in trials:
         if trial is None:
             continue
         h = np.diff(np.concatenate([[0.0], [t for t, _ in trial], [tf]]))
-        tr, res, t_dip, nit, nref, found = _mesh_loop(opts, stages, h, trial, True,
-                                                      y_of_t, u_of_t)
+        tr, res, t_dip, nit, nref, found, settled = _mesh_loop(opts, stages, h, trial, True,
+                                                               y_of_t, u_of_t)
         niter, refinements = niter + nit, refinements + nref
-        if res.success and t_dip.size == 0 and len(found) <= MAX_CONTACTS:
-            return tr, res, True, niter, refinements
-    return tr, res, False, niter, refinements
+        if res.success and t_dip.size == 0:
+            if settled:
+                return tr, res, True, True, niter, refinements
+            unsettled = unsettled or (tr, res)
+    if unsettled is not None:
+        return (*unsettled, True, False, niter, refinements)
+    return tr, res, False, False, niter, refinements
 
 
 def _break_gradient(tr, res):
@@ -723,36 +817,47 @@ def _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t):
 def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
     """The NLP solves of every stage with their refinement rounds.
 
-    Returns ``(transcription, result, dips, niter, refinements, contacts)``.
+    Returns ``(transcription, result, dips, niter, refinements, contacts,
+    settled)``; ``settled``: the last solve converged, and (``auto``) its
+    contacts stayed on their junctions with no dips and no break at the edge
+    of its window (else the rounds ran out first: the NLP's breaks are not
+    free at its solution, so it is no optimum of the direct problem).
     """
     nit = refinements = 0
     free_breaks = auto
     extra_sigma = np.zeros(0)
     refined_contacts = False
+    settled = False
+    edge_rounds = 0  # rounds so far that ended with a break at its window's edge
     for n in stages:
         for _ in range(int(opts.max_refine) + 1):
-            nodes = _allocate(n, h, MIN_SEGMENT_NODES) if h.size > 1 else [n]
+            nodes = (_allocate(n, h, _least_nodes(contacts, h.size)) if h.size > 1 else [n])
             # an extra row next to a junction would duplicate its node row
             cut = np.cumsum(h)[:-1] / np.sum(h)
             extra_sigma = np.array([e for e in extra_sigma
-                                    if np.min(np.abs(cut - e), initial=np.inf) > 0.25 * BREAK_GAP])
+                                    if np.min(np.abs(cut - e), initial=np.inf) > 0.25 * opts.gap])
             win = None
             if free_breaks and refined_contacts:
-                delta = WINDOW * np.sum(h)
+                delta = WINDOW * WINDOW_GROWTH**edge_rounds * np.sum(h)
                 win = [(t - delta, t + delta) for t in np.cumsum(h)[:-1]]
+            # rows near the path on the segments at the contacts, whose guess is
+            # close to the solution; one interval (`segments=1`, the fallback)
+            # keeps them all: it starts from a guess far from its solution
+            near = _near_path(opts.problem, y_of_t, np.sum(h)) if free_breaks else None
             tr = DirectTranscription(opts.problem, nodes, opts.check_points,
                                      _to_segments(extra_sigma, h), fractions=h / h.sum(),
                                      free_breaks=free_breaks,
                                      touches=[(j + 1, c) for j, (_, c) in enumerate(contacts)],
-                                     windows=win)
+                                     windows=win, near=near)
             res, X, U, h, traj = opts.solve(tr, y_of_t, u_of_t, h)
             nit += int(res.nit)
             y_of_t, u_of_t = traj, traj.control
             t_dip, c_dip = _dipping_points(tr, traj, 0.1 * opts.constraint_tol)
+            settled = False
             if not res.success:
                 break
             if auto:
-                contacts, changed = _next_contacts(tr, res, (t_dip, c_dip))
+                contacts, changed = _next_contacts(tr, res, (t_dip, c_dip), opts.gap)
                 logger.debug("direct n=%s: J=%.12g, breaks %s, dips %s -> contacts %s",
                              tr.nodes, res.fun, np.round(np.cumsum(h)[:-1], 6),
                              np.round(t_dip, 6), [(round(t, 6), c.name) for t, c in contacts])
@@ -760,26 +865,31 @@ def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
                     min(abs(b - lo), abs(hi - b)) < 1e-9 * traj.tf
                     for b, (lo, hi) in zip(np.cumsum(h)[:-1], win))
                 if not changed and t_dip.size == 0 and not at_edge:
+                    settled = True
                     break
+                edge_rounds += bool(at_edge)
                 refined_contacts = True
                 extra_sigma = np.concatenate([extra_sigma, t_dip / traj.tf])
-                if len(contacts) > MAX_CONTACTS:
-                    break
                 if changed:
                     h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [traj.tf]]))
             elif t_dip.size == 0:
+                settled = True
                 break
             else:
                 extra_sigma = np.concatenate([extra_sigma, t_dip / traj.tf])
             refinements += 1
         logger.debug("direct n=%s: %s (nit=%d, J=%.12g, %d extra rows)",
                      tr.nodes, res.message, res.nit, res.fun, extra_sigma.size)
-    return tr, res, t_dip, nit, refinements, contacts
+    return tr, res, t_dip, nit, refinements, contacts, settled
 
 
 def _direct_result(problem, tr, res, *, niter, refinements, started, hamiltonian_tol,
-                   constraint_tol, raise_on_failure):
-    """The final solve measured and judged (`build_result`), with the costate estimates."""
+                   constraint_tol, raise_on_failure, settled=True):
+    """The final solve measured and judged (`build_result`), with the costate estimates.
+
+    ``settled=False``: the segments' contacts did not settle within
+    ``max_refine`` rounds; the result is then not converged, whatever SLSQP says.
+    """
     X, U, h = tr.unpack(res.x)
     lam, mu = _costates(tr, res)
     multipliers = {name: {"t": t_c, "mu": mu_c, "total": float(np.sum(mu_c))}
@@ -790,8 +900,11 @@ def _direct_result(problem, tr, res, *, niter, refinements, started, hamiltonian
                       constraint=constraint_tol)
     num0 = necessary_conditions().numeric(problem, mu=0.0)
     message = f"SLSQP (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
+    if not settled:
+        message += ("; but the contacts did not settle on their junctions within max_refine "
+                    "rounds (a break at its window's edge, or contacts re-placed)")
     return build_result(
-        problem, traj, method="direct", converged=bool(res.success), message=message,
+        problem, traj, method="direct", converged=bool(res.success) and settled, message=message,
         tolerances=tols, H_of_y=num0.H, raise_on_failure=raise_on_failure,
         niter=niter, n_nodes=tr.n_ctrl, refinements=refinements,
         solve_time=time.perf_counter() - started,

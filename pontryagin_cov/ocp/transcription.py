@@ -48,6 +48,16 @@ class DirectTranscription:
     windows : sequence of (float, float), optional
         With ``free_breaks``: bounds on each interior break time (one pair per
         junction), keeping a contact junction near the contact it was placed at.
+    near : sequence of array_like, optional
+        One array of ``(lo, hi)`` intervals of ``sigma = t / tf`` per disc
+        (the problem's circles in order): the disc's keep-out rows are kept
+        only at rows whose time (on the initial ``fractions``) lies in one of
+        them; ``None`` (default) keeps every row of every disc. A disc far
+        from the path constrains nothing there, and its rows would only
+        enlarge the dense QP of every SLSQP iteration (see
+        `~pontryagin_cov.ocp.direct`, "Rows near the path"). With ``near``, a
+        disc also has no rows among those clustered at another constraint's
+        contact junction.
 
     Attributes
     ----------
@@ -61,8 +71,10 @@ class DirectTranscription:
     """
 
     def __init__(self, problem, n_nodes, check_points, extra_tau=(), *, fractions=None,
-                 free_breaks=False, touches=(), windows=None):
+                 free_breaks=False, touches=(), windows=None, near=None):
         self.problem = problem
+        self.near = None if near is None else [np.asarray(w, dtype=float).reshape(-1, 2)
+                                                for w in near]
         self.check_points = int(check_points)
         nodes = [int(n_nodes)] if np.ndim(n_nodes) == 0 else [int(k) for k in n_nodes]
         K = self.K = len(nodes)
@@ -88,7 +100,7 @@ class DirectTranscription:
         """The same transcription (nodes, check points, extra check points, touches)
         on fixed segment durations, `fractions` of ``tf`` (no free breaks, no windows)."""
         return DirectTranscription(self.problem, self.nodes, self.check_points, self.extra_tau,
-                                   fractions=fractions, touches=self.touches)
+                                   fractions=fractions, touches=self.touches, near=self.near)
 
     def _layout(self):
         """The decision vector: X (4, M) state-major, U (2, n_ctrl), then h (K) or tf."""
@@ -153,10 +165,12 @@ class DirectTranscription:
         # Rows clustered towards each contact junction, on both sides: a path
         # that touches at the junction must not cross the boundary next to it.
         frac_j = (np.arange(1, JUNCTION_ROWS + 1) / (JUNCTION_ROWS + 1)) ** 2
-        for j, _ in self.touches:
+        self._clusters = []  # (segment, tau of its clustered rows, the junction's constraint)
+        for j, c in self.touches:
             if 1 <= j <= K - 1:
                 extra[j - 1] = np.concatenate([extra[j - 1], 1.0 - 2.0 * frac_j])
                 extra[j] = np.concatenate([extra[j], -1.0 + 2.0 * frac_j])
+                self._clusters += [(j - 1, 1.0 - 2.0 * frac_j, c), (j, -1.0 + 2.0 * frac_j, c)]
         self.extra_tau = [np.unique(e) for e in extra]
         return self.extra_tau
 
@@ -188,9 +202,22 @@ class DirectTranscription:
     def _keepout_masks(self):
         """The inequality rows of each disc: all rows but the junctions where it is an equality."""
         self.circles = [c for c in self.problem.constraints if c.kind == "circle"]
+        if self.near is not None and len(self.near) != len(self.circles):
+            raise ValueError(f"`near` must hold one array of intervals per disc "
+                             f"({len(self.circles)}), got {len(self.near)}.")
+        sigma = self.row_times(self.fractions)
         self._ko_keep = []
-        for c in self.circles:
+        for i, c in enumerate(self.circles):
             keep = np.ones(self.P_keepout.shape[0], dtype=bool)
+            if self.near is not None:
+                w = self.near[i]
+                keep = np.any((sigma[:, None] >= w[None, :, 0]) & (sigma[:, None] <= w[None, :, 1]),
+                              axis=1)
+                # the rows clustered at another constraint's contact junction
+                # are for that constraint: here they are ordinary check rows
+                for k, tau, ct in self._clusters:
+                    if ct is not c:
+                        keep &= ~((self.row_seg == k) & np.isin(self.row_tau, tau))
             for (j, ct), node in zip(self.touches, self.touch_nodes):
                 if ct is c:
                     keep[node] = False
