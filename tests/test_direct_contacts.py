@@ -20,17 +20,22 @@ def disc_slice(k):
 
 
 def test_eight_contacts_are_eight_segment_junctions():
-    """k = 8 discs, 8 contacts: the cold direct solve has a segment between each pair
-    and reaches the exact extremal's J (before: more contacts than MAX_CONTACTS = 6
-    fell back to one interval, status 2 with J 3.67110961, 0.03 % off and 4.9e-4
-    inside a disc)."""
+    """k = 8 discs: the cold direct solve passes each disc on its nearer side, 8
+    contacts, with a segment between each pair, and reaches that structure's
+    verified indirect J, 3.67226530 (the route's extremal until the lateral
+    relaxation's sides found a cheaper one, 3.54927004 with 3 contacts:
+    benchmarks/bench_scaling_discs.txt). Before: more contacts than
+    MAX_CONTACTS = 6 fell back to one interval, status 2 with J 3.67110961,
+    4.9e-4 inside a disc. Seeded by the warm check's 16 nodes at the route's
+    contacts, the direct J is the route's."""
     p = disc_slice(8)
-    exact = solve_indirect(p)
     res = solve_direct(p)
-    assert exact.success and res.success
-    assert res.segments == 9
-    assert res.cost == pytest.approx(exact.cost, rel=1e-8)
+    assert res.success and res.segments == 9
     assert res.cost == pytest.approx(3.67226530, rel=1e-8)
+    exact = solve_indirect(p)
+    assert exact.success
+    warm = solve_direct(p, 16, guess=exact, contacts="guess")
+    assert warm.success and warm.cost == pytest.approx(exact.cost, rel=1e-9)
 
 
 # Slice 118 of the 40 x 40 field of bench_scaling.py --part fields: 8 touches,
