@@ -408,3 +408,31 @@ def test_lateral_sides_find_an_extremal_the_one_group_flips_miss(monkeypatch):
     cold = solve_direct(p)
     assert cold.success and cold.cost == pytest.approx(flips.cost, rel=1e-5)
     assert res.cost < flips.cost * (1 - 3e-3)  # measured: 3.50650 against 3.52119
+
+
+def test_the_lateral_relaxation_cost_is_exact_at_the_free_final_time():
+    """`multiarc._lateral_choice` rests on J(f + d) = J(f) + (1 - w) int |d''|^2
+    for the free extremal f and any d with d = d' = 0 at both ends (same tf):
+    checked by quadrature for a quartic bump; and the programme's cubic
+    (`_hermite`) and its energy (`_hermite_energy`) against the cubic's
+    power form."""
+    from pontryagin_cov.ocp.guess import FreeExtremal
+
+    w = 0.3
+    f = FreeExtremal([0.0, 0.5, 1.0, 0.2], [6.0, 1.5, 0.8, -0.1], w)
+    T = f.tf
+    x, wx = np.polynomial.legendre.leggauss(40)
+    t, wq = 0.5 * T * (x + 1.0), 0.5 * T * wx
+    c = np.array([0.3, -0.7])
+    d2 = c[:, None] * (12 * t**2 - 12 * T * t + 2 * T**2)  # (t^2 (T - t)^2)''
+    u = 2 * f.c2[:, None] + 6 * f.c3[:, None] * t
+    J = w * T + (1 - w) * np.sum(wq * np.sum((u + d2) ** 2, axis=0))
+    assert J == pytest.approx(f.cost + (1 - w) * np.sum(wq * np.sum(d2**2, axis=0)), rel=1e-12)
+    h, y0, v0, y1, v1 = 1.7, 0.2, -0.4, -0.1, 0.9
+    a2 = (3 * (y1 - y0) / h - 2 * v0 - v1) / h
+    a3 = (2 * (y0 - y1) / h + v0 + v1) / h**2
+    tau, wt = 0.5 * h * (x + 1.0), 0.5 * h * wx
+    assert multiarc._hermite(h, y0, v0, y1, v1, tau / h) == pytest.approx(
+        y0 + v0 * tau + a2 * tau**2 + a3 * tau**3, abs=1e-14)
+    assert multiarc._hermite_energy(h, y0, v0, y1, v1) == pytest.approx(
+        np.sum(wt * (2 * a2 + 6 * a3 * tau) ** 2), rel=1e-12)
