@@ -161,3 +161,21 @@ def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     on_lo = fixed & np.isclose(x, lb, rtol=0, atol=1e-12)
     assert np.all(g[on_lo] >= -1e-12 * scale) and np.all(g[fixed & ~on_lo] <= 1e-12 * scale)
     assert 20 < fixed.sum() < 100
+
+
+def test_many_groups_take_the_programme_not_a_descent():
+    # 32 discs in a slalom: a descent would solve 2k QPs per pass, each about (active
+    # bounds) x (grid points) (measured: 16 / 32 / 64 groups 0.14 / 0.83 / 9.3 s); above
+    # DESCENT_GROUPS the nearer sides and the lateral programme's are the two candidates.
+    import sys
+    sys.path.insert(0, "benchmarks")
+    from bench_scaling import disc_slice
+
+    p = disc_slice(32)
+    seed, contacts, why = lateral.lateral_seed(p, free_extremal(p))
+    assert lateral.DESCENT_GROUPS < 32
+    assert why.startswith("lateral seed: 2 side choice(s) of 32 disc group(s)")
+    # the seed passes every disc outside it (at its grid points, to rounding)
+    t = np.linspace(0.0, seed.tf, 20001)
+    x1, x2 = seed(t)[:2]
+    assert min(c.distance(x1, x2).min() for c in p.obstacles) > -1e-3

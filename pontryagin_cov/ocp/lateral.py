@@ -52,7 +52,8 @@ N_SCAN = 4001  # samples of the free extremal
 BOUNDARY_FRACTION = 0.02  # an active run longer than this fraction of tf: a boundary arc
 MAX_QP_ITER = 5000  # steps of `box_qp` in all
 FAST_ITER = 200  # steps of its fast pass before the monotone method takes over
-MAX_PASSES = 4  # passes of the side search (`lateral_seed`)
+MAX_PASSES = 4  # passes of the side search (`_Model.choose_sides`)
+DESCENT_GROUPS = 16  # above this many groups of discs, no descent (see `_Model.choose_sides`)
 BAND = 1e-4  # a constraint within this distance of the seed is a contact (as a guess's)
 
 
@@ -408,6 +409,15 @@ class _Model:
             sides.append(1 if up <= down else -1)
             free_choice.append(bool(np.isfinite(up) and np.isfinite(down)))
         best = self.solve(sides)
+        if self.n_groups > DESCENT_GROUPS:
+            # Each QP costs about (active bounds) x (grid points), so a descent over 2k
+            # moves grows like k^3 (measured: 16 / 32 / 64 groups 0.14 / 0.83 / 9.3 s);
+            # the lateral relaxation's programme (linear in the groups) proposes one more.
+            dp = self._programme_sides()
+            found = None if dp is None else self.solve(dp)
+            if found is not None and (best is None or found[0] < best[0]):
+                best = found
+            return best, 1 if dp is None else 2
         if best is None:
             return None, 1
         order = [g for g in np.argsort(self.centres) if free_choice[g]]
@@ -427,6 +437,25 @@ class _Model:
                 break
             best, sides = pass_best, pass_sides
         return best, tried
+
+    def _programme_sides(self):
+        """The sides of `~pontryagin_cov.ocp.multiarc._lateral_choice` (a dynamic programme
+        over the groups' stages), as this model's sides, or None."""
+        from .multiarc import _circle_groups, _lateral_choice
+
+        if abs(self.en[1]) < 1e-9:  # its 'up' and 'down' are in x2: no sense across x2
+            return None
+        groups = _circle_groups(self.problem)
+        choice = _lateral_choice(self.problem, groups)
+        if choice is None:
+            return None
+        up = 1 if self.en[1] > 0 else -1
+        sides = [0] * self.n_groups
+        for (i, _, _, _), g in zip(self.discs, self.groups):
+            side = choice[0].get(groups.get(i))
+            if side is not None:
+                sides[g] = up if side == "up" else -up
+        return sides if all(sides) else None
 
     def seed(self, d):
         """The seed path of the deviation ``d``: states, and a free arc's costates."""
