@@ -179,3 +179,24 @@ def test_many_groups_take_the_programme_not_a_descent():
     t = np.linspace(0.0, seed.tf, 20001)
     x1, x2 = seed(t)[:2]
     assert min(c.distance(x1, x2).min() for c in p.obstacles) > -1e-3
+
+
+def test_a_disc_far_below_the_grid_spacing_is_no_crash(monkeypatch):
+    # radius 1e-6 on the path: 25 points over 3e-6 made the QP's Hessian indefinite in
+    # floating point (LinAlgError out of solve_indirect); the grid keeps its centre only
+    p = SliceProblem([0, 0, 1, 0], [10, 0.0, 1, 0], 0.5, corridor=(-0.25, 0.25),
+                     obstacles=[Circle(5, 0.0003, 1e-6), Circle(5.002, -0.0001, 1e-6)])
+    lateral.lateral_seed(p, free_extremal(p))
+    res = solve_indirect(p)
+    assert res.success and res.max_violation <= 1e-6
+    # a factorisation that fails in floating point makes the QP "not ok", never an exception
+
+    def indefinite(*args, **kw):
+        raise np.linalg.LinAlgError("2th leading minor not positive definite")
+
+    monkeypatch.setattr(lateral, "solveh_banded", indefinite)
+    ab = lateral._banded_hessian(*lateral._second_differences(np.linspace(0, 1, 8), np.ones(8)))
+    x, fixed, mult, ok = lateral.box_qp(ab, np.full(4, -np.inf), np.full(4, np.inf))
+    assert not ok
+    seed, contacts, why = lateral.lateral_seed(p, free_extremal(p))
+    assert seed is None and "no solution" in why

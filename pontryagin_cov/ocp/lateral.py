@@ -48,6 +48,7 @@ __all__ = ["lateral_seed", "box_qp"]
 N_BASE = 100  # uniform grid points along the chord
 N_DISC = 25  # extra grid points over each disc's chord span (grown by DISC_GROW)
 DISC_GROW = 1.5  # the extra points cover the disc's centre +- DISC_GROW radii
+MIN_SPACING = 1e-5  # the least spacing of those points, a fraction of the chord
 N_SCAN = 4001  # samples of the free extremal
 BOUNDARY_FRACTION = 0.02  # an active run longer than this fraction of tf: a boundary arc
 MAX_QP_ITER = 5000  # steps of `box_qp` in all
@@ -85,8 +86,17 @@ def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
     multipliers : ndarray, shape (n,)
         ``H x`` on the active bounds (zero elsewhere).
     ok : bool
-        Whether the KKT conditions hold within ``tol`` after at most ``max_iter`` steps.
+        Whether the KKT conditions hold within ``tol`` after at most ``max_iter`` steps
+        (False also where rounding leaves a system without a Cholesky factor).
     """
+    try:
+        return _box_qp(ab, lb, ub, max_iter, tol)
+    except _Indefinite:
+        return np.zeros(lb.size), np.zeros(lb.size, dtype=bool), np.zeros(lb.size), False
+
+
+def _box_qp(ab, lb, ub, max_iter, tol):
+    """`box_qp`'s two methods (`_Indefinite` can escape)."""
     n = lb.size
     fixed = np.zeros(n, dtype=bool)
     val = np.zeros(n)
@@ -148,12 +158,20 @@ def _primal_active_set(ab, lb, ub, x, pinned, max_iter, tol):
 
 
 def _free_solve(ab, fixed, x_fixed):
-    """The minimiser over the free points with the fixed ones held at ``x_fixed``."""
+    """The minimiser over the free points with the fixed ones held at ``x_fixed``
+    (`_Indefinite` if rounding leaves their system without a Cholesky factor)."""
     x = x_fixed.copy()
     idx = np.flatnonzero(~fixed)
     if idx.size:
-        x[idx] = solveh_banded(_sub_banded(ab, idx), -_hess_dot(ab, x_fixed)[idx])
+        try:
+            x[idx] = solveh_banded(_sub_banded(ab, idx), -_hess_dot(ab, x_fixed)[idx])
+        except np.linalg.LinAlgError as exc:
+            raise _Indefinite(str(exc)) from exc
     return x
+
+
+class _Indefinite(Exception):
+    """The free points' system of `box_qp` has no Cholesky factor in floating point."""
 
 
 def _wrong_multiplier(ab, x, fixed, at_lo, pinned):
@@ -302,7 +320,11 @@ class _Model:
             if c.kind == "circle":
                 a, b, rho = c.params
                 cs = float(self.e @ (np.array([a, b]) - self.p0))
-                grids.append(np.linspace(cs - DISC_GROW * rho, cs + DISC_GROW * rho, N_DISC))
+                # an odd count keeps the centre; no spacing below MIN_SPACING of the chord
+                # (measured: a disc of radius 1e-6 made the QP's Hessian indefinite in floats)
+                n = min(N_DISC, 2 * int(DISC_GROW * rho / (MIN_SPACING * L)) + 1)
+                grids.append(np.linspace(cs - DISC_GROW * rho, cs + DISC_GROW * rho, n) if n > 1
+                             else np.array([cs]))
         s = np.unique(np.concatenate(grids))
         s = s[(s >= s0) & (s <= s1)]
         return s[np.concatenate([[True], np.diff(s) > 1e-9 * max(L, 1.0)])]
