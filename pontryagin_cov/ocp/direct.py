@@ -274,8 +274,20 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
     # A junction contact stays if its multiplier is not negative, and it is
     # not inside a boundary arc of its half-plane (both neighbours on it):
     # such a junction splits the arc for nothing and is dropped.
+    # A negative multiplier does not say so while the constraint is also
+    # active at rows beside the junction: the jump is then split between the
+    # junction's row and theirs, and its sign is theirs together (measured:
+    # slice 68 of the 40 x 40 field, a corridor touch with eta = -1.49 at the
+    # junction and active rows 0.005 and 0.022 beside it, where the exact jump
+    # is +2.75; dropped, the contact was re-placed every round and SLSQP
+    # stalled for 16 s).
+    def split(j, c):
+        beside = (np.abs(t_rows - breaks[j - 1]) < BREAK_GAP * tf) & (np.arange(t_rows.size)
+                                                                      != tr.off[j])
+        return bool(np.any(c.g(p1[beside], p2[beside]) < ACTIVE_G))
+
     kept = [(float(breaks[j - 1]), c) for (j, c), e in zip(tr.touches, eta)
-            if not e < -1e-9
+            if (not e < -1e-9 or split(j, c))
             and not (id(c) in arc_segs and arc_segs[id(c)][j - 1] and arc_segs[id(c)][j])]
     changed = len(kept) != len(tr.touches)
     junction = np.zeros(t_rows.size, dtype=bool)
@@ -285,7 +297,7 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
         active = c.g(p1, p2) < ACTIVE_G
         for t_k, c_k in kept:
             if c_k is c:  # rows next to a junction contact belong to it
-                active &= np.abs(t_rows - t_k) > gap * tf
+                active &= np.abs(t_rows - t_k) > BREAK_GAP * tf
         arc_seg = arc_segs.get(id(c), np.zeros(tr.K, dtype=bool))
         idx = np.flatnonzero(active & ~junction & ~arc_seg[tr.row_seg])
         if idx.size == 0:
@@ -299,9 +311,9 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
                 new.append((float(t_rows[grp[int(np.argmin(c.g(p1[grp], p2[grp])))]]), c))
     # a new contact replaces a kept one of the same constraint close by: the
     # kept junction is then not where the path meets the boundary
-    gap = gap * tf
-    kept = [(t, c) for t, c in kept if not any(cn is c and abs(tn - t) < gap for tn, cn in new)]
-    merged = merge_contacts(kept + new, tf, gap)
+    near = BREAK_GAP * tf
+    kept = [(t, c) for t, c in kept if not any(cn is c and abs(tn - t) < near for tn, cn in new)]
+    merged = merge_contacts(kept + new, tf, gap * tf)
     changed = changed or [t for t, _ in merged] != [t for t, _ in kept]
     return merged, changed
 
