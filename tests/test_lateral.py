@@ -131,8 +131,10 @@ def test_no_lateral_seed_where_the_free_path_turns_back():
 
 def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     # The discs benchmark's slalom (16 discs, `benchmarks/bench_scaling.py --part discs`) with
-    # every disc passed below: the path dips to the corridor's edge, its fast pass cycles
-    # (with up to 155 points fixed), and the monotone primal active-set method ends it.
+    # every disc passed below: the path dips to the corridor's edge. With 25 grid points per
+    # disc the fast pass cycled there (up to 155 points fixed); the monotone primal
+    # active-set method ends it, and here it is made to take over after 3 steps.
+    monkeypatch.setattr(lateral, "FAST_ITER", 3)
     import sys
     sys.path.insert(0, "benchmarks")
     from bench_scaling import disc_slice
@@ -160,7 +162,7 @@ def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     np.testing.assert_allclose(g[~fixed], 0.0, atol=1e-12 * scale)  # stationary where free
     on_lo = fixed & np.isclose(x, lb, rtol=0, atol=1e-12)
     assert np.all(g[on_lo] >= -1e-12 * scale) and np.all(g[fixed & ~on_lo] <= 1e-12 * scale)
-    assert 20 < fixed.sum() < 100
+    assert 10 < fixed.sum() < 100
 
 
 def test_many_groups_take_the_programme_not_a_descent():

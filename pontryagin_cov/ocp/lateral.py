@@ -46,7 +46,7 @@ from .contacts import Contact, detect_contacts
 __all__ = ["lateral_seed", "box_qp"]
 
 N_BASE = 100  # uniform grid points along the chord
-N_DISC = 25  # extra grid points over each disc's chord span (grown by DISC_GROW)
+N_DISC = 13  # extra grid points over each disc's chord span (grown by DISC_GROW)
 DISC_GROW = 1.5  # the extra points cover the disc's centre +- DISC_GROW radii
 MIN_SPACING = 1e-5  # the least spacing of those points, a fraction of the chord
 N_SCAN = 4001  # samples of the free extremal
