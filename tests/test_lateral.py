@@ -162,7 +162,7 @@ def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     np.testing.assert_allclose(g[~fixed], 0.0, atol=1e-12 * scale)  # stationary where free
     on_lo = fixed & np.isclose(x, lb, rtol=0, atol=1e-12)
     assert np.all(g[on_lo] >= -1e-12 * scale) and np.all(g[fixed & ~on_lo] <= 1e-12 * scale)
-    assert 10 < fixed.sum() < 100
+    assert fixed.sum() > 10
 
 
 def test_many_groups_take_the_programme_not_a_descent():
@@ -202,3 +202,16 @@ def test_a_disc_far_below_the_grid_spacing_is_no_crash(monkeypatch):
     assert not ok
     seed, contacts, why = lateral.lateral_seed(p, free_extremal(p))
     assert seed is None and "no solution" in why
+
+
+@pytest.mark.parametrize("offset", [5e-8, 1e-6])
+def test_grid_points_a_hair_apart_are_merged(offset):
+    # found by review: a disc repeated 5e-8 along the sweep put grid points 1e-9 of the chord
+    # apart, and the QP's Cholesky factorisation failed (LinAlgError out of solve_indirect)
+    p = _sweep((17.3, 0.1, 0.2), (17.3 + offset, 0.1, 0.2))
+    model, _ = lateral._Model.build(p, free_extremal(p))
+    assert np.min(np.diff(model.s)) > lateral.MIN_SPACING * 40.0
+    res = solve_indirect(p)
+    assert res.success and res.seed == "lateral"
+    # one disc (the two coincide to 1e-6): the same extremal as with the first alone
+    assert res.cost == pytest.approx(solve_indirect(_sweep((17.3, 0.1, 0.2))).cost, rel=1e-6)

@@ -323,7 +323,11 @@ class _Route:
         if self.free is None:
             return None
         self.stage = "lateral seed"
-        seed, contacts, why = lateral_seed(self.problem, self.free)
+        try:
+            seed, contacts, why = lateral_seed(self.problem, self.free)
+        except (ValueError, np.linalg.LinAlgError) as exc:  # a seed never stops the route
+            self.failures.append(f"no lateral seed: {type(exc).__name__}: {exc}")
+            return None
         if seed is None:
             self.failures.append(f"no lateral seed: {why}")
             return None

@@ -327,7 +327,9 @@ class _Model:
                              else np.array([cs]))
         s = np.unique(np.concatenate(grids))
         s = s[(s >= s0) & (s <= s1)]
-        return s[np.concatenate([[True], np.diff(s) > 1e-9 * max(L, 1.0)])]
+        # points closer than MIN_SPACING of the chord merged: 1e-9..1e-8 apart, they left the
+        # QP's Hessian without a Cholesky factor in floats (found by review)
+        return s[np.concatenate([[True], np.diff(s) > MIN_SPACING * max(L, 1.0)])]
 
     def _edge_bounds(self):
         """The half-planes' bounds on ``n`` (and which constraint gives each); why not, or ""."""
