@@ -54,6 +54,7 @@ BOUNDARY_FRACTION = 0.02  # an active run longer than this fraction of tf: a bou
 MAX_QP_ITER = 5000  # steps of `box_qp` in all
 FAST_ITER = 200  # steps of its fast pass before the monotone method takes over
 MAX_PASSES = 4  # passes of the side search (`_Model.choose_sides`)
+PAIR_GROUPS = 8  # above this many groups the descent moves single groups only (the pairs double its QPs)
 DESCENT_GROUPS = 16  # above this many groups of discs, no descent (see `_Model.choose_sides`)
 BAND = 1e-4  # a constraint within this distance of the seed is a contact (as a guess's)
 
@@ -445,7 +446,9 @@ class _Model:
         if best is None:
             return None, 1
         order = [g for g in np.argsort(self.centres) if free_choice[g]]
-        moves = [(g,) for g in order] + list(zip(order[:-1], order[1:]))
+        moves = [(g,) for g in order]
+        if self.n_groups <= PAIR_GROUPS:
+            moves += list(zip(order[:-1], order[1:]))
         tried = 1
         for _ in range(MAX_PASSES):
             pass_best = None
