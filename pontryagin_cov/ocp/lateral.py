@@ -26,8 +26,9 @@ active-set method finishes). A group of overlapping discs is passed on one
 side as a whole (a path that is a graph over ``s`` cannot separate two discs
 that meet); a side whose disc reaches past a corridor edge is blocked. The
 sides start where the free path needs the smaller displacement and go down
-the QP's energy by steepest descent over single groups and neighbouring
-pairs (`_Model.choose_sides`). The seed is that path, timed as the free
+the QP's energy by steepest descent over single groups and (up to
+`PAIR_GROUPS` groups) neighbouring pairs; above `DESCENT_GROUPS` the lateral
+relaxation's programme proposes the one other choice (`_Model.choose_sides`). The seed is that path, timed as the free
 extremal runs along the chord, with the costates of a free arc
 (``lam_v = -2(1-w)u``, ``lam_x = 2(1-w)u'``); its contacts are a dense
 scan's, plus any constraint only the QP's active bounds name. It is a seed only: the exact solve
@@ -422,9 +423,10 @@ class _Model:
         """The sides of least QP energy by steepest descent: ``(solution, choices tried)``.
 
         The sides start where the free path needs the smaller displacement; each
-        pass tries every free group's other side, and each pair of neighbouring
-        free groups' (two discs close together are often passed on one side,
-        which no single flip reaches from a weave between them), and keeps the best.
+        pass tries every free group's other side, and (up to `PAIR_GROUPS`
+        groups) each pair of neighbouring free groups' (two discs close together
+        are often passed on one side, which no single flip reaches from a weave
+        between them), and keeps the best.
         """
         sides, free_choice = [], []
         for g in range(self.n_groups):
