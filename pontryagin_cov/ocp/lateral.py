@@ -43,6 +43,7 @@ from scipy.interpolate import CubicSpline
 from scipy.linalg import solveh_banded
 
 from .contacts import Contact, detect_contacts
+from .problem import Circle, disc_chains
 
 __all__ = ["lateral_seed", "box_qp"]
 
@@ -372,7 +373,11 @@ class _Model:
                 self.discs.append((i, idx, cn - h, cn + h))
         if not self.discs:
             return
-        self.groups = _overlap_groups(self.problem, [d[0] for d in self.discs])
+        # a path that is a graph over s passes a chain of overlapping discs on one side
+        chains = disc_chains([Circle(*self.problem.constraints[d[0]].params) for d in self.discs],
+                             touching=False)
+        label = {k: g for g, chain in enumerate(chains) for k in chain}
+        self.groups = [label[k] for k in range(len(self.discs))]
         self.n_groups = max(self.groups) + 1
         self.centres = np.array([np.mean([self.s[idx].mean() for (_, idx, _, _), g
                                           in zip(self.discs, self.groups) if g == k])
@@ -533,22 +538,3 @@ class _Model:
                 seen[k] = Contact(c.index, c.name, "touch", tm, c.t_start, c.t_end, c.depth)
         found = {c.index for c in seen}
         return sorted(seen + [c for c in named if c.index not in found], key=lambda c: c.t)
-
-
-def _overlap_groups(problem, indices):
-    """Group label of each circle constraint in ``indices``: circles that meet share one."""
-    params = [problem.constraints[i].params for i in indices]
-    parent = list(range(len(indices)))
-
-    def root(i):
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    for i, (a, b, r) in enumerate(params):
-        for j in range(i):
-            aj, bj, rj = params[j]
-            if np.hypot(a - aj, b - bj) < r + rj:
-                parent[root(i)] = root(j)
-    roots = sorted({root(i) for i in range(len(indices))})
-    return [roots.index(root(i)) for i in range(len(indices))]
