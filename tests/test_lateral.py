@@ -1,5 +1,7 @@
 """The lateral seed (`pontryagin_cov.ocp.lateral`): a spline QP bends the free extremal round the discs."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
@@ -8,6 +10,8 @@ from pontryagin_cov import Circle, SliceProblem, solve_indirect
 from pontryagin_cov.ocp import indirect, lateral
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.guess import free_extremal
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 def _sweep(*discs):
@@ -135,8 +139,7 @@ def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     # disc the fast pass cycled there (up to 155 points fixed); the monotone primal
     # active-set method ends it, and here it is made to take over after 3 steps.
     monkeypatch.setattr(lateral, "FAST_ITER", 3)
-    import sys
-    sys.path.insert(0, "benchmarks")
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
     from bench_scaling import disc_slice
 
     p = disc_slice(16)
@@ -165,12 +168,11 @@ def test_box_qp_meets_kkt_where_its_fast_pass_cycles(monkeypatch):
     assert fixed.sum() > 10
 
 
-def test_many_groups_take_the_programme_not_a_descent():
+def test_many_groups_take_the_programme_not_a_descent(monkeypatch):
     # 32 discs in a slalom: a descent would solve 2k QPs per pass, each about (active
     # bounds) x (grid points) (measured: 16 / 32 / 64 groups 0.14 / 0.83 / 9.3 s); above
     # DESCENT_GROUPS the nearer sides and the lateral programme's are the two candidates.
-    import sys
-    sys.path.insert(0, "benchmarks")
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
     from bench_scaling import disc_slice
 
     p = disc_slice(32)

@@ -104,8 +104,9 @@ def compare_solutions(a, b, *, n=1001, tolerances=None):
     times are compared at the same phase of the sweep: a difference in ``tf``
     is reported once, in ``tf_diff``, not again in every state. The costates
     are compared away from the junctions (by more than `JUMP_BAND`), where
-    they are continuous; a jump in the wrong place still shows, on the grid
-    points between the two junctions.
+    they are continuous; a jump in the wrong place still shows where a grid
+    point lies between the two junctions (not for junctions closer than the
+    grid's spacing).
     """
     tol = dict(CROSS_CHECK_TOLERANCES)
     if tolerances is not None:

@@ -42,6 +42,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.linalg import solveh_banded
 
+from .budget import check_budget
 from .contacts import Contact, detect_contacts
 from .problem import Circle, disc_chains
 
@@ -80,6 +81,10 @@ def box_qp(ab, lb, ub, max_iter=MAX_QP_ITER, tol=1e-12):
         ``H`` in the upper banded form of `scipy.linalg.solveh_banded`.
     lb, ub : ndarray, shape (n,)
         Bounds (``-inf`` / ``inf`` where there is none), ``lb <= ub``.
+    max_iter : int
+        Steps of both methods together.
+    tol : float
+        Violation of a bound (relative to ``max(1, max |x|)``) still counted as met.
 
     Returns
     -------
@@ -416,6 +421,7 @@ class _Model:
         ends = [0, 1, m - 2, m - 1]
         if np.any(l[ends] > 1e-9) or np.any(u[ends] < -1e-9) or np.any(l > u):
             return None
+        check_budget()  # the solve's time budget (up to ~2k QPs a pass)
         d, fixed, mult, ok = box_qp(self.ab, l[2:m - 2], u[2:m - 2])
         if not ok:
             return None
