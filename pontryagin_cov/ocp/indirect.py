@@ -267,18 +267,20 @@ class _Route:
         self.free = bvp_trajectory(res)
         return res, self.free
 
-    def exact_from(self, name, seed, band, steps=0, contacts=None):
+    def exact_from(self, name, seed, band, steps=0, contacts=None, label=None):
         """Stage 2: the verified exact extremal seeded by ``seed``, as a result, or None.
 
         ``contacts``: the seed's own contacts, if it knows them; otherwise
-        they are read from it within ``band`` (`detect_contacts`).
+        they are read from it within ``band`` (`detect_contacts`). ``label``
+        names the seed in the failures (default ``'{name} seed'``).
         """
         problem = self.problem
+        label = label or f"{name} seed"
         self.stage = f"exact solve from the {name} seed"
         if contacts is None:
             contacts = detect_contacts(problem, seed, seed.tf, band=band)
         if not contacts:
-            self.failures.append(f"{name} seed: it touches no constraint")
+            self.failures.append(f"{label}: it touches no constraint")
             return None
         # The free extremal ignores the constraints: an interval of it near a
         # circle crosses the disc and never rides on it, so a curved boundary
@@ -288,14 +290,14 @@ class _Route:
         if name != "free" and any(c.kind == "boundary"
                                   and problem.constraints[c.index].kind == "circle"
                                   for c in contacts):
-            found = self._boundary_arc(name, seed, contacts, steps)
+            found = self._boundary_arc(name, seed, contacts, steps, label)
             if found is not None:
                 return found
         found, why = solve_structures(problem, seed, seed.tf, contacts, tol=self.tol,
                                       max_nodes=self.max_nodes, tolerances=self.tolerances,
                                       quick=name == "guess")
         if found is None:
-            self.failures.append(f"{name} seed: {why}")
+            self.failures.append(f"{label}: {why}")
             return None
         r, bvp, traj, n_exact, checked_exact = found
         dipped = _dipped_circle(problem, bvp, checked_exact[1])
@@ -306,7 +308,7 @@ class _Route:
             depth = -checked_exact[1][dipped][0]
             contacts = detect_contacts(problem, traj, traj.tf, band=GUESS_BAND)
             if any(c.kind == "boundary" and c.name == dipped for c in contacts):
-                found_b = self._boundary_arc(name, traj, contacts, steps)
+                found_b = self._boundary_arc(name, traj, contacts, steps, label)
                 if found_b is not None:
                     return found_b
             why += (f" (its touch points of {dipped} stand in for a boundary arc: the path "
@@ -331,14 +333,7 @@ class _Route:
         if seed is None:
             self.failures.append(f"no lateral seed: {why}")
             return None
-        if not contacts:
-            self.failures.append(f"lateral seed: it touches no constraint ({why})")
-            return None
-        n_failed = len(self.failures)
-        found = self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
-        if found is None and len(self.failures) > n_failed:
-            self.failures[n_failed] = self.failures[n_failed].replace("lateral seed:", f"{why}:", 1)
-        return found
+        return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts, label=why)
 
     def exact_from_direct(self, steps=0):
         """Stage 3: the exact extremal seeded by a cold direct solve, or None.
@@ -398,13 +393,10 @@ class _Route:
             seed, why = windowed_seed(self.problem, free, solve_direct, max_iter=DIRECT_SEED_ITER)
         if seed is None:
             return None
-        found = self.exact_from("direct", seed, GUESS_BAND, steps=steps)
-        if found is None:
-            self.failures[-1] = self.failures[-1].replace(
-                "direct seed:", f"windowed direct seed ({why}):", 1)
-        return found
+        return self.exact_from("direct", seed, GUESS_BAND, steps=steps,
+                               label=f"windowed direct seed ({why})")
 
-    def _boundary_arc(self, name, seed, contacts, steps):
+    def _boundary_arc(self, name, seed, contacts, steps, label):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`)."""
         from .boundary import junction_times_valid, solve_boundary_arc
 
@@ -412,7 +404,7 @@ class _Route:
             # measured: a 16-node direct seed of tail case 179 gave two junctions
             # at one time, which `initial_guess` refuses with a ValueError (a touch
             # inside a half-plane contact is ordered right by `arc_structure` since)
-            self.failures.append(f"{name} seed, boundary arc: its junction times "
+            self.failures.append(f"{label}, boundary arc: its junction times "
                                  "are not increasing")
             return None
         res_b = solve_boundary_arc(self.problem, seed, contacts, tol=self.tol,
@@ -423,7 +415,7 @@ class _Route:
             res_b["continuation_steps"] = steps
             res_b["solve_time"] = time.perf_counter() - self.started
             return res_b
-        self.failures.append(f"{name} seed, boundary arc: {res_b.message}")
+        self.failures.append(f"{label}, boundary arc: {res_b.message}")
         return None
 
 
