@@ -74,8 +74,13 @@ def one_minus_w(expr, w=None):
 
 
 # --------------------------------------------------------------------- numbers
-def fmt(value, digits=10, floor=1e-12):
-    """The number ``value`` as text, deterministic.
+#: Below this magnitude a number in a document is rounding noise (`fmt`).
+NOISE = 1e-10
+#: Significant digits of a residual above the noise (a discretisation error, say).
+RESIDUAL_DIGITS = 2
+
+def fmt(value, digits=10, floor=NOISE):
+    """The number ``value`` as text, the same on every machine.
 
     Parameters
     ----------
@@ -83,7 +88,9 @@ def fmt(value, digits=10, floor=1e-12):
     digits : int
         Significant digits.
     floor : float
-        Magnitudes below it print as ``< floor`` (rounding noise).
+        Magnitudes below it print as ``< floor``: rounding noise, whose digits
+        differ from one CPU or BLAS kernel to the next (a residual of 8.7636565e-12
+        on one machine was 8.7645446e-12 on another).
     """
     value = float(value)
     if math.isnan(value):
@@ -146,7 +153,10 @@ class Document:
         """Assert ``|value - expected| <= atol + rtol |expected|`` and record it.
 
         The line written shows the computed value and the value it is checked
-        against, both to ``digits`` significant digits. ``kind`` names that
+        against, both to ``digits`` significant digits; a residual (``expected``
+        0) shows as ``< 1e-10`` (or ``< tolerance``, if smaller) when it is
+        rounding noise, and to `RESIDUAL_DIGITS` digits above it, so that the
+        document is the same on every CPU. ``kind`` names that
         value: ``'closed form'`` (an exact value) or ``'expected value'`` (an
         asymptotic or heuristic one).
         """
@@ -160,9 +170,12 @@ class Document:
             raise AssertionError(
                 f"{name}: {value!r} differs from the {kind} {expected!r} by {err:.3g} "
                 f"(atol {atol:g}, rtol {rtol:g})")
-        shown = "0" if expected == 0 else fmt(expected, digits)
-        self.parts.append(f"- {name}: {fmt(value, digits)} ({kind} "
-                          f"{shown}, tolerance {atol + rtol * abs(expected):.0e})")
+        tolerance = atol + rtol * abs(expected)
+        if expected == 0:  # a residual: its size, not its noise digits
+            shown, computed = "0", fmt(value, RESIDUAL_DIGITS, floor=min(NOISE, tolerance) or NOISE)
+        else:
+            shown, computed = fmt(expected, digits), fmt(value, digits)
+        self.parts.append(f"- {name}: {computed} ({kind} {shown}, tolerance {tolerance:.0e})")
 
     def figure(self, path, draw, caption):
         """An image link; ``draw(full_path)`` writes the figure when ``figures`` is on."""

@@ -1,6 +1,6 @@
 """Work and time budgets of the slice solvers (`pontryagin_cov.ocp.budget`)."""
 
-import time
+import tracemalloc
 import warnings
 
 import numpy as np
@@ -73,10 +73,14 @@ def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
                                          max_iter=150))
     contacts = detect_contacts(HARD, seed, seed.tf, band=1e-4)
     assert any(c.kind == "boundary" for c in contacts)
-    t0 = time.process_time()
-    res = solve_boundary_arc(HARD, seed, contacts, max_nodes=20000, warn=False)
+    tracemalloc.start()
+    try:
+        res = solve_boundary_arc(HARD, seed, contacts, max_nodes=20000, warn=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     assert not res.success and "work budget ran out" in res.message
-    assert time.process_time() - t0 < 5.0  # measured 1.2 s
+    assert peak < 100e6  # bytes, whatever the machine's speed
 
 
 # Tail benchmark case 80 (`benchmarks/random_slices.py`): no corridor, two large
@@ -92,15 +96,33 @@ TAIL_80 = SliceProblem([2.027338372873836, 0.20940232328475505, 0.83863826634434
                                   Circle(5.849483073339942, 0.4265662630846946, 0.05275485657895373)])
 
 
-def test_time_budget_ends_a_hard_slice_fast_with_a_named_failure():
-    t0 = time.process_time()
+class _StepClock:
+    """A CPU clock that advances ``step`` seconds at each reading: a budget measured
+    on it runs out after the same work on every machine."""
+
+    def __init__(self, step):
+        self.step, self.readings = step, 0
+
+    def process_time(self):
+        self.readings += 1
+        return self.readings * self.step
+
+
+def test_time_budget_ends_a_hard_slice_at_its_next_check_with_a_named_failure(monkeypatch):
+    """The route reads the clock between its stages, at each collocation Jacobian and at
+    each SLSQP iteration; once the budget is spent, the next reading ends the solve."""
+    from pontryagin_cov.ocp import budget
+
+    clock = _StepClock(2.0**-6)  # exact in binary: no rounding at the budget's edge
+    monkeypatch.setattr(budget, "time", clock)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = solve_indirect(TAIL_80, time_budget=0.5)
-    spent = time.process_time() - t0
     assert not res.success and res.status == 1
     assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")
-    assert spent < 3.0  # the budget plus one step of the stage it stopped in, and the check
+    # reading 1 starts the budget; reading 34, 33/64 s after it, is the first past 0.5 s
+    # and it stops the solve: no reading after it
+    assert clock.readings == 34
 
 
 @pytest.mark.parametrize("value, error", [("1", TypeError), (True, TypeError),

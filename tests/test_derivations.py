@@ -61,8 +61,24 @@ def test_document_check_asserts_and_records():
 
 def test_fmt_is_deterministic_for_rounding_noise():
     assert teaching.fmt(3.4436284742) == "3.443628474"
-    assert teaching.fmt(2e-16) == "< 1e-12"
+    assert teaching.fmt(2e-16) == "< 1e-10"
+    assert teaching.fmt(8.7636565e-12) == teaching.fmt(8.7645446e-12) == "< 1e-10"
     assert teaching.fmt(-0.0708213849, 6) == "-0.0708214"
+
+
+def test_a_residual_prints_its_size_not_its_noise_digits():
+    """Two kernels' residuals of one check (8.7636565e-12 and 8.7645446e-12 were
+    measured on two CPUs) give one line; a residual above the noise keeps two digits;
+    a tolerance below the noise floor is the bound shown."""
+    lines = []
+    for value, tol in [(8.7636565e-12, 1e-8), (8.7645446e-12, 1e-8), (3.2164e-5, 1e-2),
+                       (3e-13, 1e-12)]:
+        doc = teaching.Document()
+        doc.check("r", value, 0.0, atol=tol)
+        lines.append(doc.text)
+    assert lines[0] == lines[1] == "- r: < 1e-10 (closed form 0, tolerance 1e-08)\n"
+    assert lines[2] == "- r: 3.2e-05 (closed form 0, tolerance 1e-02)\n"
+    assert lines[3] == "- r: < 1e-12 (closed form 0, tolerance 1e-12)\n"
 
 
 def test_report_eq5_indicator_terms_vanish_when_feasible():
