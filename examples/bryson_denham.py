@@ -23,6 +23,7 @@
 # `pontryagin_cov.ocp.bryson_denham`.
 
 # %%
+import os
 import sys
 
 import numpy as np
@@ -30,6 +31,9 @@ import numpy as np
 from pontryagin_cov import SliceProblem, solve_indirect
 from pontryagin_cov.ocp import bryson_denham as bd
 
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "bryson_denham-output")
+os.makedirs(OUT, exist_ok=True)
 W = 0.5
 bounds = [0.3, 0.25, 0.2, 1 / 6, 0.125, 0.1, 0.075, 0.05]
 if len(sys.argv) > 1:  # e.g. `python bryson_denham.py 3`: fewer bounds
@@ -60,5 +64,5 @@ ax.set_ylabel("x(t)")
 ax.set_title("Bryson-Denham: the optimal x(t) under x <= a (tf = 1)")
 ax.legend(fontsize=8)
 ax.grid(alpha=0.3)
-fig.savefig("bryson_denham.png", dpi=120)
-print("wrote bryson_denham.png")
+fig.savefig(os.path.join(OUT, "bryson_denham.png"), dpi=120)
+print("wrote", os.path.join(OUT, "bryson_denham.png"))

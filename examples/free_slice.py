@@ -32,6 +32,9 @@ import numpy as np
 from pontryagin_cov import SliceProblem, solve_indirect
 
 SMALL = os.environ.get("PONTRYAGIN_COV_EXAMPLES") == "small"  # the test suite's setting
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "free_slice-output")
+os.makedirs(OUT, exist_ok=True)
 L = 10.0
 weights = (0.2, 0.5, 0.8) if SMALL else (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
@@ -79,5 +82,5 @@ ax2.plot(rows[:, 0], rows[:, 1], "o-", label="tf (indirect)")
 ax2.plot(rows[:, 0], rows[:, 2], "k+", ms=10, label="tf (closed form)")
 ax2.set_xlabel("w")
 ax2.legend(fontsize=8)
-fig.savefig("free_slice.png", dpi=110)
-print("wrote free_slice.png")
+fig.savefig(os.path.join(OUT, "free_slice.png"), dpi=110)
+print("wrote", os.path.join(OUT, "free_slice.png"))

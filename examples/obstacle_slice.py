@@ -27,6 +27,9 @@ import os
 from pontryagin_cov import Circle, SliceProblem, compare_solutions, solve_direct, solve_indirect
 
 SMALL = os.environ.get("PONTRYAGIN_COV_EXAMPLES") == "small"  # the test suite's setting
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "obstacle_slice-output")
+os.makedirs(OUT, exist_ok=True)
 n_nodes = 16 if SMALL else 40
 problem = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], 0.5, corridor=(0.125, 0.625),
                        obstacles=[Circle(5, 0.30, 0.15)])
@@ -54,5 +57,5 @@ print(f"jump nu: indirect {touch[0].multiplier:.8f}, direct (sum of the row mult
 # %% One figure: states, controls, costates (with the jump) and H, both methods
 from pontryagin_cov.plotting import plot_comparison  # noqa: E402
 
-plot_comparison(ind, dct, "obstacle_slice.png")
-print("wrote obstacle_slice.png")
+plot_comparison(ind, dct, os.path.join(OUT, "obstacle_slice.png"))
+print("wrote", os.path.join(OUT, "obstacle_slice.png"))

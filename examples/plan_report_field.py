@@ -13,10 +13,14 @@
 
 # %%
 import logging
+import os
 
 from pontryagin_cov import Field, msa_direction, plan_coverage, random_obstacles
 
 logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "plan_report_field-output")
+os.makedirs(OUT, exist_ok=True)
 
 field = Field.rectangle(10.0, 10.0)
 obstacles = random_obstacles(field, 10, seed=0)
@@ -38,6 +42,6 @@ print(f"Case 1 total time {free.metrics.time:.6f} (closed form 50 x 5.877485 = 2
       "the report gives 293.26)")
 
 # %% Figures and files
-written = plan.plot("plan-example-output", formats=("png",))
-plan.to_json("plan-example-output/plan.json")
+written = plan.plot(OUT, formats=("png",))
+written.append(plan.to_json(os.path.join(OUT, "plan.json")))
 print("\n".join(written))

@@ -20,7 +20,6 @@
 
 # %%
 import os
-import tempfile
 
 import numpy as np
 
@@ -35,10 +34,11 @@ if SMALL:  # a 4 x 4 field, four sweeps per plan, serially in this process
 else:
     spec = study_spec("w", values=(0.1, 0.3, 0.5, 0.7, 0.9), seeds=4)
     workers = None
-out = os.environ.get("STUDY_OUT") or tempfile.mkdtemp(prefix="small-study-")
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "small_study-output")
 
 # %% Run it (the rows are written to runs.csv as each plan finishes)
-res = run_study(spec, out, workers=workers, force=True)
+res = run_study(spec, OUT, workers=workers, force=True)
 print(f"{len(res.runs)} plans on {res.executor} in {res.elapsed:.1f} s: {res.counts}")
 for r in res.summary:
     print(f"w = {r['value']:.2f}: time {r['time_mean']:9.4f} +- {r['time_std']:.3g}, "

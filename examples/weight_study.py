@@ -20,6 +20,7 @@
 
 # %%
 import logging
+import os
 import sys
 
 import numpy as np
@@ -27,6 +28,9 @@ import numpy as np
 from pontryagin_cov import Field, plan_coverage, random_obstacles
 
 logging.basicConfig(level=logging.WARNING)
+# the folder of everything this example writes (the tests point it at a tmp dir)
+OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "weight_study-output")
+os.makedirs(OUT, exist_ok=True)
 
 weights = np.round(np.arange(0.10, 0.901, 0.05), 2)
 if len(sys.argv) > 1:  # e.g. `python weight_study.py 5`: fewer weights
@@ -52,5 +56,5 @@ for ax, k, label in zip(fig.subplots(1, 3), (1, 2, 3), ("total time", "total ene
     ax.set_xlabel("w")
     ax.set_ylabel(label)
     ax.grid(alpha=0.3)
-fig.savefig("weight_study.png", dpi=120)
-print("wrote weight_study.png")
+fig.savefig(os.path.join(OUT, "weight_study.png"), dpi=120)
+print("wrote", os.path.join(OUT, "weight_study.png"))

@@ -1,7 +1,13 @@
-"""The example scripts run, and what they compute is checked against closed forms."""
+"""The example scripts run, and what they compute is checked against closed forms.
+
+Each example writes into one folder, ``$PONTRYAGIN_COV_EXAMPLE_OUT`` or else
+``<example>-output`` in the current directory, and nothing else: every test
+runs it from an empty directory and checks what appeared there.
+"""
 
 import os
 import runpy
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +20,44 @@ T_SWEEP = 5.877484899694811  # argmin_T 0.5 T + 0.5 * 12 (10 - T)^2 / T^3 (tests
 J_SWEEP = 0.5 * T_SWEEP + 0.5 * 12 * (10 - T_SWEEP) ** 2 / T_SWEEP**3
 
 
-def test_plan_report_field(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def _listing(folder):
+    """Every file and folder under `folder`, relative to it."""
+    return sorted(os.path.relpath(os.path.join(d, n), folder)
+                  for d, dirs, files in os.walk(folder) for n in dirs + files)
+
+
+def run_example(name, tmp_path, monkeypatch, argv=None, small=False, default_out=False):
+    """Run examples/`name` from the empty folder ``tmp_path/cwd``; its namespace and folder.
+
+    The example writes into ``tmp_path/out`` (``$PONTRYAGIN_COV_EXAMPLE_OUT``),
+    or with `default_out` into its default ``<name>-output`` in the cwd; either
+    way nothing else appears in the cwd or in `tmp_path`.
+    """
+    cwd, out = tmp_path / "cwd", tmp_path / "out"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    if default_out:
+        monkeypatch.delenv("PONTRYAGIN_COV_EXAMPLE_OUT", raising=False)
+        out = cwd / f"{Path(name).stem}-output"
+    else:
+        monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLE_OUT", str(out))
+    if small:
+        monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLES", "small")
+    monkeypatch.setattr(sys, "argv", [name] + list(argv or []))
+    before = _listing(cwd)
     with no_package_warning():
-        ns = runpy.run_path(str(EXAMPLES / "plan_report_field.py"), run_name="__main__")
+        ns = runpy.run_path(str(EXAMPLES / name), run_name="__main__")
+    # nothing outside the example's folder: the cwd holds at most that folder
+    assert before == []
+    outside = [p for p in _listing(cwd) if not (cwd / p).resolve().is_relative_to(out)]
+    assert outside == [], f"{name} wrote {outside} outside {out}"
+    assert sorted(os.listdir(tmp_path)) == (["cwd"] if default_out else ["cwd", "out"])
+    assert _listing(out), f"{name} wrote nothing into {out}"
+    return ns, out
+
+
+def test_plan_report_field(tmp_path, monkeypatch):
+    ns, out = run_example("plan_report_field.py", tmp_path, monkeypatch)
     plan, free = ns["plan"], ns["free"]
     assert len(plan.slices) == 40 and all(r.success for r in plan.slices)
     # a constrained optimum costs at least the free one; no path penetrates
@@ -26,21 +66,14 @@ def test_plan_report_field(tmp_path, monkeypatch):
     assert plan.metrics.max_penetration <= 1e-9
     assert free.metrics.time == pytest.approx(50 * T_SWEEP, rel=1e-9)
     assert free.metrics.coverage_fraction == pytest.approx(1.0, abs=1e-9)
-    assert os.path.exists("plan-example-output/plan.json")
+    assert (out / "plan.json").exists() and (out / "coverage.png").exists()
 
 
 def test_weight_study_is_monotone(tmp_path, monkeypatch):
     """Every slice trades time for energy along its Pareto front, so as w grows
     the total time falls and the total energy rises (strictly: the free sweeps
     alone are strict)."""
-    import sys
-
-    import numpy as np
-
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sys, "argv", ["weight_study.py", "3"])
-    with no_package_warning():
-        ns = runpy.run_path(str(EXAMPLES / "weight_study.py"), run_name="__main__")
+    ns, out = run_example("weight_study.py", tmp_path, monkeypatch, argv=["3"])
     rows = ns["rows"]
     assert list(rows[:, 0]) == [0.1, 0.5, 0.9]
     assert np.all(rows[:, 4] == rows[:, 5])  # every slice solved
@@ -49,19 +82,12 @@ def test_weight_study_is_monotone(tmp_path, monkeypatch):
     # never costs less than the free one)
     cost = 0.5 * rows[1, 1] + 0.5 * rows[1, 2]
     assert cost >= 40 * J_SWEEP * (1 - 1e-12)
-    assert (tmp_path / "weight_study.png").exists()
+    assert (out / "weight_study.png").exists()
 
 
 def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
     """Three bounds, one in each regime: J = 2, the touch branch, 4 / (9 a)."""
-    import sys
-
-    import numpy as np
-
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sys, "argv", ["bryson_denham.py", "3"])
-    with no_package_warning():
-        ns = runpy.run_path(str(EXAMPLES / "bryson_denham.py"), run_name="__main__")
+    ns, out = run_example("bryson_denham.py", tmp_path, monkeypatch, argv=["3"])
     results = ns["results"]
     assert list(results) == [0.3, 0.175, 0.05]
     J = {a: (r.cost - 0.5) / (2 * 0.5) for a, r in results.items()}
@@ -76,41 +102,35 @@ def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
     assert touches[0.05] == pytest.approx([0.15, 0.85], abs=1e-6)
     for a, r in results.items():
         assert np.max(r.x[1]) <= a + 1e-9
-    assert os.path.exists("bryson_denham.png")
-
-
-def _run_small(name, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLES", "small")
-    monkeypatch.setenv("STUDY_OUT", str(tmp_path / "study"))
-    with no_package_warning():
-        return runpy.run_path(str(EXAMPLES / name), run_name="__main__")
+    assert (out / "bryson_denham.png").exists()
 
 
 def test_free_slice_meets_its_closed_form(tmp_path, monkeypatch):
-    ns = _run_small("free_slice.py", tmp_path, monkeypatch)
+    # the one example run with its default folder: free_slice-output in the cwd
+    ns, out = run_example("free_slice.py", tmp_path, monkeypatch, small=True, default_out=True)
+    assert out.name == "free_slice-output"
     rows = ns["rows"]  # w, tf, T (closed form), J, J (closed form), max |dx1|, max |du1|, max |H|
     assert list(rows[:, 0]) == [0.2, 0.5, 0.8]
     assert rows[:, 1] == pytest.approx(rows[:, 2], rel=1e-10)
     assert rows[:, 3] == pytest.approx(rows[:, 4], rel=1e-12)
     assert rows[1, 2] == pytest.approx(T_SWEEP, rel=1e-12) and rows[1, 4] == pytest.approx(J_SWEEP)
     assert max(rows[:, 5]) < 1e-10 and max(rows[:, 6]) < 1e-9 and max(rows[:, 7]) < 1e-10
-    assert (tmp_path / "free_slice.png").exists()
+    assert (out / "free_slice.png").exists()
 
 
 def test_obstacle_slice_indirect_and_direct_agree(tmp_path, monkeypatch):
-    ns = _run_small("obstacle_slice.py", tmp_path, monkeypatch)
+    ns, out = run_example("obstacle_slice.py", tmp_path, monkeypatch, small=True)
     ind, dct, check, (touch,) = ns["ind"], ns["dct"], ns["check"], ns["touch"]
     assert ind.cost == pytest.approx(3.44362847, abs=5e-9)  # README, tests/test_indirect.py
     assert touch.t_start == pytest.approx(ind.tf / 2, abs=1e-9)  # the disc is centred at x1 = 5
     assert touch.multiplier == pytest.approx(0.07082, abs=1e-5)
     assert check.agree and dct.cost == pytest.approx(ind.cost, rel=1e-9)
     assert ns["nu_direct"] == pytest.approx(touch.multiplier, rel=1e-4)
-    assert (tmp_path / "obstacle_slice.png").exists()
+    assert (out / "obstacle_slice.png").exists()
 
 
 def test_small_study_trades_time_for_energy_on_every_field(tmp_path, monkeypatch):
-    ns = _run_small("small_study.py", tmp_path, monkeypatch)
+    ns, out = run_example("small_study.py", tmp_path, monkeypatch, small=True)
     res = ns["res"]
     assert res.counts == {"solved": 6, "infeasible": 0, "failed": 0, "error": 0}
     assert np.all(np.diff(ns["time_of"], axis=1) < 0) and np.all(np.diff(ns["energy_of"], axis=1) > 0)
@@ -122,4 +142,4 @@ def test_small_study_trades_time_for_energy_on_every_field(tmp_path, monkeypatch
                 if abs(x.imag) < 1e-9 and 0 < x.real < 4)
         J = r["w"] * T + (1 - r["w"]) * 12 * (4 - T) ** 2 / T**3
         assert r["cost"] >= 4 * J * (1 - 1e-12)
-    assert (tmp_path / "study" / "study.png").exists()
+    assert (out / "study.png").exists()
