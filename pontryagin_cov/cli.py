@@ -31,6 +31,7 @@ import sys
 import time
 import warnings
 
+from ._text import plural
 from .exceptions import (PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                          PontryaginCovWarning)
 
@@ -542,7 +543,7 @@ def _print_plan(plan, out, files):
     print(f"solve time         {plan.solve_time:.3f} s")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')}, "
-          f"{os.path.join(out, 'trajectory.csv')} and {len(files)} figures")
+          f"{os.path.join(out, 'trajectory.csv')} and {plural(len(files), 'figure')}")
 
 
 def _print_residue_and_price(plan, t):
@@ -552,8 +553,8 @@ def _print_residue_and_price(plan, t):
         print(f"repair tour        {rep.message}; time {rep.time:.6g}, energy {rep.energy:.6g}")
     print(f"mode               {plan.get('mode')}")
     if t["residue_pieces"]:
-        print(f"residue            {t['residue_area']:.6g} uncovered in {t['residue_pieces']} "
-              f"pieces (largest {t['residue_largest']:.6g})")
+        print(f"residue            {t['residue_area']:.6g} uncovered in "
+              f"{plural(t['residue_pieces'], 'piece')} (largest {t['residue_largest']:.6g})")
     else:
         print(f"residue            none ({t['residue_area']:.3g})")
     price = plan.get("price_of_completeness")
@@ -666,8 +667,9 @@ def _cmd_study(args):
     out = args.out if args.out is not None else f"study-{args.kind}"
     args.where = "before solving"
     n = len(spec.runs())
-    print(f"study {spec.kind!r}: {len(spec.values)} points x {len(spec.modes)} mode(s) x "
-          f"{spec.seeds} seeds = {n} plans into {out!r}", file=sys.stderr)
+    print(f"study {spec.kind!r}: {plural(len(spec.values), 'point')} x "
+          f"{plural(len(spec.modes), 'mode')} x {plural(spec.seeds, 'seed')} = "
+          f"{plural(n, 'plan')} into {out!r}", file=sys.stderr)
     args.where = (f"while solving; {out!r} keeps every finished run (runs.csv, summary.csv; "
                   "study.json marked partial): --resume continues it")
     res = run_study(spec, out, workers=args.workers, scheduler=args.scheduler,

@@ -9,13 +9,15 @@ lazily, as in `pontryagin_cov.plotting`.
 
 import numpy as np
 
+from ._text import plural
+
 __all__ = ["plot_modes", "save_modes_figure"]
 
 
 def _title(name, plan):
     t = plan.metrics.totals()
     return (f"{name}: coverage {t['coverage_fraction']:.4f}, time {t['time']:.2f}\n"
-            f"residue {t['residue_area']:.3f} in {t['residue_pieces']} pieces "
+            f"residue {t['residue_area']:.3f} in {plural(t['residue_pieces'], 'piece')} "
             f"(largest {t['residue_largest']:.3f})")
 
 
