@@ -21,6 +21,7 @@ import os
 import numpy as np
 
 from ._io import atomic_write_bytes
+from ._text import plural
 
 __all__ = [
     "plot_coverage",
@@ -31,6 +32,8 @@ __all__ = [
     "save_figures",
     "plot_comparison",
     "plot_costate_jumps",
+    "cell_label_points",
+    "no_offsets",
     "FORMATS",
 ]
 
@@ -58,8 +61,31 @@ def _figure(**kw):
     return Figure(**kw)
 
 
+def no_offsets(fig):
+    """Show every linear axis of ``fig`` in full values, without an offset ("+9.925e1").
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    from matplotlib.ticker import ScalarFormatter
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if isinstance(axis.get_major_formatter(), ScalarFormatter):
+                axis.get_major_formatter().set_useOffset(False)
+    return fig
+
+
 def _save(fig, path, fmt, dpi=150):
-    """Render ``fig`` in format ``fmt`` and write it to ``path`` atomically; returns the path."""
+    """Render ``fig`` in format ``fmt`` (no axis offsets) and write it to ``path`` atomically;
+    returns the path."""
+    no_offsets(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)
     return atomic_write_bytes(str(path), buf.getvalue())
@@ -162,7 +188,8 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     m = plan.metrics
-    ax.set_title(title or (f"{len(plan.slices)} sweeps, {len(plan.obstacles)} obstacles: "
+    ax.set_title(title or (f"{plural(len(plan.slices), 'sweep')}, "
+                           f"{plural(len(plan.obstacles), 'obstacle')}: "
                            f"coverage {m.coverage_fraction:.4f}, time {m.time:.2f}"))
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize="small")
     return fig
@@ -208,34 +235,62 @@ def _each_slice(plan, slices):
 def plot_states_controls(plan, slices=None):
     """States ``x1..x4`` and controls ``u1, u2`` against time (report Figs. 12/14).
 
+    One line per slice, coloured by its sweep number (the colorbar 'sweep',
+    numbered from 1 as the iterations of `plot_cumulative`).
+
     Parameters
     ----------
     plan : CoveragePlan
     slices : iterable of int, optional
         Slice indices to draw (default: every solved slice).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     labels = ["$x_1$ (along)", "$x_2$ (across)", "$x_3$", "$x_4$", "$u_1$", "$u_2$"]
-    return _traces(plan, slices, labels, lambda res: list(res.x) + list(res.u))
+    return _traces(plan, slices, labels, lambda res: list(res.x) + list(res.u),
+                   "states and controls")
 
 
-def _traces(plan, slices, labels, rows_of):
-    """A 2 x 3 grid of time traces, one line per slice, one panel per label."""
-    fig = _figure(figsize=(11, 6))
-    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.09, top=0.97, wspace=0.3, hspace=0.28)
-    axes = fig.subplots(2, 3).ravel()
-    from matplotlib.collections import LineCollection
-
-    lines = [[] for _ in labels]
-    for sl, res in _each_slice(plan, slices):
+def _trace_lines(pairs, n_rows, rows_of):
+    """Per panel, one ``(t, value)`` polyline per slice, at most TRACE_POINTS each."""
+    lines = [[] for _ in range(n_rows)]
+    for sl, res in pairs:
         # at most TRACE_POINTS per line: the figure shows no more
         keep = np.unique(np.linspace(0, res.t.size - 1, min(res.t.size, TRACE_POINTS)).astype(int))
         for panel, row in zip(lines, rows_of(res)):
             panel.append(np.column_stack([res.t[keep], np.asarray(row, dtype=float)[keep]]))
-    colors = [f"C{i % 10}" for i in range(len(lines[0]))]
-    for ax, panel in zip(axes, lines):
+    return lines
+
+
+def _traces_title(what, plan, drawn):
+    n = len(plan.slices)
+    count = plural(n, "sweep") if drawn == n else f"{drawn} of {plural(n, 'sweep')}"
+    return f"{what} of {count}, each in its own frame (x1 along the sweep, x2 across)"
+
+
+def _traces(plan, slices, labels, rows_of, what):
+    """A 2 x 3 grid of time traces, one line per slice coloured by its sweep, a colorbar."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.ticker import MaxNLocator
+
+    fig = _figure(figsize=(11.5, 6.3))
+    fig.subplots_adjust(left=0.07, right=0.9, bottom=0.09, top=0.92, wspace=0.3, hspace=0.28)
+    axes = fig.subplots(2, 3).ravel()
+    pairs = _each_slice(plan, slices)
+    sweeps = np.array([sl.index + 1 for sl, _ in pairs], dtype=float)
+    first = sweeps.min() if sweeps.size else 1.0
+    norm = Normalize(first, max(sweeps.max() if sweeps.size else 0.0, first + 1))
+    cmap = __import__("matplotlib").colormaps["viridis"]
+    collection = None
+    for ax, panel in zip(axes, _trace_lines(pairs, len(labels), rows_of)):
         if panel:
-            # one artist per panel, one colour per slice as ax.plot would cycle
-            ax.add_collection(LineCollection(panel, colors=colors, linewidths=0.7))
+            # one artist per panel; each slice's colour is its sweep number
+            collection = LineCollection(panel, array=sweeps, cmap=cmap, norm=norm,
+                                        linewidths=0.7)
+            ax.add_collection(collection)
             ax.autoscale_view()
     for ax, lab in zip(axes, labels):
         ax.set_xlabel("t")
@@ -243,6 +298,12 @@ def _traces(plan, slices, labels, rows_of):
         ax.grid(alpha=0.3)
     for ax in axes[len(labels):]:
         ax.set_visible(False)
+    if collection is not None:
+        cax = fig.add_axes([0.925, 0.09, 0.015, 0.83])
+        bar = fig.colorbar(collection, cax=cax, label="sweep")
+        bar.locator = MaxNLocator(integer=True)
+        bar.update_ticks()
+    fig.suptitle(_traces_title(what, plan, len(pairs)))
     return fig
 
 
@@ -261,7 +322,84 @@ def plot_costates_hamiltonian(plan, slices=None):
     """
     labels = [r"$\lambda_1$", r"$\lambda_2$", r"$\lambda_3$", r"$\lambda_4$", "$H$"]
     return _traces(plan, slices, labels,
-                   lambda res: list(res.lam) + [np.asarray(res.hamiltonian)])
+                   lambda res: list(res.lam) + [np.asarray(res.hamiltonian)],
+                   "costates and the Hamiltonian H(t)")
+
+
+#: Reach of a cell's number and its sweep-direction arrow in `plot_cells` (the
+#: arrow's half-length), as a share of the field's larger extent.
+LABEL_REACH = 0.07
+
+
+def cell_label_points(cells, obstacles, reach, avoid=None):
+    """Where `plot_cells` writes each cell's number: far from the discs and the other labels.
+
+    Each point is the pole of inaccessibility (shapely's ``polylabel``) of its
+    cell less every disc grown by ``reach`` (the label's arrow), less the
+    labels placed before it, grown by twice ``reach``, and less `avoid` grown
+    by half ``reach``. A cell too small for that gives up, in turn, `avoid`,
+    the margin around the discs, the distance to the other labels, then the
+    discs.
+
+    Parameters
+    ----------
+    cells : sequence of shapely Polygon
+        The cells, in their visiting order.
+    obstacles : sequence of Circle
+    reach : float
+        How far a label and its arrow reach from their point, in field units.
+    avoid : shapely geometry, optional
+        Lines best kept clear of the labels (`plot_cells`: the transfers).
+
+    Returns
+    -------
+    list of shapely Point
+        One per cell, inside it.
+    """
+    from shapely.geometry import Point
+    from shapely.ops import unary_union
+
+    plain = unary_union([Point(o.x, o.y).buffer(o.r, 32) for o in obstacles])
+    grown = plain.buffer(reach, 16)
+    lines = avoid.buffer(reach / 2, 8) if avoid is not None else grown
+    points = []
+    for cell in cells:
+        taken = unary_union([p.buffer(2 * reach, 16) for p in points])
+        region = cell
+        for blocked in (unary_union([grown, taken, lines]), grown.union(taken),
+                        plain.union(taken), plain):
+            rest = cell.difference(blocked)
+            if rest.area > 1e-9 * cell.area:
+                region = rest
+                break
+        points.append(_pole(region) if region.area > 0 else cell.representative_point())
+    return points
+
+
+def _pole(region):
+    """The pole of inaccessibility of the largest-margin piece of a (Multi)Polygon."""
+    from shapely.ops import polylabel
+
+    best, margin = None, -1.0
+    for piece in getattr(region, "geoms", [region]):
+        if piece.geom_type != "Polygon" or piece.is_empty:
+            continue
+        tol = 1e-3 * max(np.sqrt(piece.area), 1e-12)
+        p = polylabel(piece, tolerance=tol)
+        m = piece.exterior.distance(p) if piece.contains(p) else 0.0
+        m = min([m] + [h.distance(p) for h in piece.interiors])
+        if m > margin:
+            best, margin = p, m
+    return best if best is not None else region.representative_point()
+
+
+def _transfer_lines(plan):
+    """The transfers' paths as one shapely geometry (None without any)."""
+    from shapely.geometry import LineString, MultiLineString
+
+    paths = [tr.path[:2].T for tr in (plan.get("transfers") or {}).values()
+             if tr.path.size and tr.path.shape[1] > 1]
+    return MultiLineString([LineString(p) for p in paths]) if paths else None
 
 
 def plot_cells(plan, ax=None):
@@ -288,12 +426,13 @@ def plot_cells(plan, ax=None):
         fig = ax.figure
     dec = layout.decomposition
     cmap = __import__("matplotlib").colormaps["tab20"]
-    for pos, c in enumerate(plan.cells):
-        poly = dec.cells[c["cell"]]
+    polys = [dec.cells[c["cell"]] for c in plan.cells]
+    reach = LABEL_REACH * max(np.ptp(np.asarray(plan.field.bounds).reshape(2, 2), axis=0))
+    points = cell_label_points(polys, plan.obstacles, reach, _transfer_lines(plan))
+    for pos, (c, poly, pt) in enumerate(zip(plan.cells, polys, points)):
         _add_polygon(ax, poly, facecolor=cmap(pos % 20), edgecolor="k", lw=0.6, alpha=0.55,
                      zorder=1)
-        pt = poly.representative_point()
-        d = 0.35 * plan.radius * 4 * np.array([np.cos(c["theta"]), np.sin(c["theta"])])
+        d = reach * np.array([np.cos(c["theta"]), np.sin(c["theta"])])
         ax.annotate("", xy=(pt.x + d[0], pt.y + d[1]), xytext=(pt.x - d[0], pt.y - d[1]),
                     arrowprops=dict(arrowstyle="<->", color="0.25", lw=0.8), zorder=7)
         ax.text(pt.x, pt.y, str(pos + 1), ha="center", va="center", fontsize=9,
@@ -323,8 +462,8 @@ def plot_cells(plan, ax=None):
         first = False
     _frame_field(ax, field)
     m = plan.metrics
-    ax.set_title(f"{len(plan.cells)} cells ({layout.order.method} order), "
-                 f"{len(plan.get('transfers') or {})} transfers: coverable "
+    ax.set_title(f"{plural(len(plan.cells), 'cell')} ({layout.order.method} order), "
+                 f"{plural(len(plan.get('transfers') or {}), 'transfer')}: coverable "
                  f"{m.coverable_fraction:.4f}")
     if not first or layout.coverable.pockets:
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize="small")
@@ -418,9 +557,10 @@ def plot_comparison(indirect, direct, path=None):
 def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
     """The costates of an exact constrained extremal, with their jumps.
 
-    Left: the path ``x2(x1)`` with the constraints of ``problem`` and the touch
-    points. Right: ``lam1`` and ``lam2``, which are constant on each arc and
-    jump by ``nu * dg/dx`` at a touch point (marked, with ``nu``). With a
+    Above: the path ``x2(x1)`` on equal axes (a disc is round), with the
+    constraints of ``problem`` and the touch points. Below: ``lam1`` and
+    ``lam2``, which are constant on each arc and jump by ``nu * dg/dx`` at a
+    touch point (marked, with ``nu``). With a
     ``penalty`` solution of the same slice, its costates are drawn dashed: the
     exterior penalty smooths each jump into a steep ramp.
 
@@ -435,8 +575,8 @@ def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
     path : str, optional
         Output file; its suffix picks the format.
     """
-    fig = _figure(figsize=(11, 4.2))
-    ax_p, ax_l = fig.subplots(1, 2)
+    fig = _figure(figsize=(11, 5.8))
+    ax_p, ax_l = fig.subplots(2, 1, gridspec_kw={"height_ratios": (1, 2.4)})
     ax_p.plot(exact.x[0], exact.x[1], label="exact")
     if penalty is not None:
         ax_p.plot(penalty.x[0], penalty.x[1], "--", label="penalty")
@@ -454,8 +594,9 @@ def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
         ax_p.plot(y[0], y[1], "o", color="C3")
     ax_p.set_xlabel("x1")
     ax_p.set_ylabel("x2")
-    ax_p.set_title("path")
-    ax_p.legend(fontsize=8)
+    ax_p.set_title("path (equal axes)")
+    ax_p.set_aspect("equal", adjustable="datalim")  # a disc is drawn round
+    ax_p.legend(fontsize=8, loc="upper right")
     for i, color in ((0, "C0"), (1, "C1")):
         ax_l.plot(exact.t, exact.lam[i], color=color, label=f"lam{i + 1} exact")
         if penalty is not None:
