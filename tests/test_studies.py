@@ -157,6 +157,34 @@ def test_summary_statistics_are_those_of_the_rows():
     assert row["time_ci95"] == pytest.approx(t975 * used.std(ddof=1) / 3**0.5, rel=1e-12)
 
 
+def _close_totals(spec, seeds):
+    """Run rows whose totals differ in the fifth digit: matplotlib would offset the axes."""
+    from pontryagin_cov.studies.worker import TOTALS
+
+    return [{"run": f"complete/{i}/{s}", "point": i, "mode": "complete", "status": "solved",
+             "n_infeasible": 0, "n_failed": 0,
+             **{k: 99.251 + 0.001 * i + 1e-4 * s for k in TOTALS}}
+            for i in range(len(spec.values)) for s in range(seeds)]
+
+
+@pytest.mark.parametrize("seeds, caption", [(1, "1 seed per point"), (2, "2 seeds per point")])
+def test_study_figure_has_no_axis_offset_and_counts_its_seeds(seeds, caption):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from pontryagin_cov.studies.figure import study_figure
+
+    spec = study_spec("w", values=(0.3, 0.5, 0.7), seeds=seeds, n_obstacles=1, **TINY)
+    fig = study_figure(spec, summarize(spec, _close_totals(spec, seeds)))
+    FigureCanvasAgg(fig).draw()
+    assert caption in fig._suptitle.get_text() and "1 disc (" in fig._suptitle.get_text()
+    assert len(fig.axes) == 5
+    for ax in fig.axes:
+        assert ax.yaxis.get_offset_text().get_text() == ""
+        assert ax.xaxis.get_offset_text().get_text() == ""
+    labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    assert any(lab.startswith("99.25") for lab in labels), labels
+
+
 def test_the_report_settings_are_the_defaults():
     w = study_spec("w")
     assert w.values == tuple(round(0.10 + 0.05 * k, 2) for k in range(17))
@@ -217,7 +245,7 @@ def test_cli_study_writes_its_files_and_refuses_bad_input(tmp_path, capsys):
             "--out", str(out)]
     assert main(args) == 0
     printed = capsys.readouterr()
-    assert "2 plans" in printed.err and "2/2 runs" in printed.err
+    assert "2 points x 1 mode x 1 seed = 2 plans" in printed.err and "2/2 runs" in printed.err
     assert {"study.json", "runs.csv", "summary.csv", "study.png"} <= set(os.listdir(out))
     with open(out / "summary.csv", newline="") as fh:
         summary = list(csv.DictReader(fh))

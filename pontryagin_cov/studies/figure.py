@@ -11,7 +11,9 @@ and how many had a failed one (or raised).
 
 import numpy as np
 
-__all__ = ["plot_study", "PANELS"]
+from .._text import plural
+
+__all__ = ["plot_study", "study_figure", "PANELS"]
 
 #: The totals drawn for each study, with their axis labels.
 PANELS = {
@@ -45,9 +47,31 @@ def plot_study(spec, summary, path, formats=("png",), dpi=130):
     list of str
         The files written (each atomically).
     """
+    from ..plotting import _save
+
+    fig = study_figure(spec, summary)
+    return [_save(fig, f"{path}.{f}", f, dpi=dpi) for f in formats]
+
+
+def study_figure(spec, summary):
+    """The study's figure (`plot_study` writes it): one panel per total, the counts below.
+
+    The axes show their values in full, without an offset ("+9.925e1"):
+    the totals of one study are often close together.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    summary : list of dict
+        `~pontryagin_cov.studies.summary.summarize` of the study's runs.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from matplotlib.figure import Figure
 
-    from ..plotting import _save
+    from ..plotting import no_offsets
 
     panels = PANELS[spec.kind]
     fig = Figure(figsize=(3.3 * len(panels), 4.6))
@@ -69,7 +93,7 @@ def plot_study(spec, summary, path, formats=("png",), dpi=130):
     _counts(ax, spec, summary, x, step)
     ax.set_xlim(*xlim)
     fig.suptitle(_title(spec), fontsize=10)
-    return [_save(fig, f"{path}.{f}", f, dpi=dpi) for f in formats]
+    return no_offsets(fig)
 
 
 def _band(ax, x, rows, key, mode):
@@ -109,9 +133,11 @@ def _counts(ax, spec, summary, x, step):
 
 
 def _title(spec):
-    fixed = {"w": f"{spec.n_obstacles} discs (squared radius {spec.rad_scale:g} U(0,1))",
+    fixed = {"w": f"{plural(spec.n_obstacles, 'disc')} (squared radius {spec.rad_scale:g} "
+                  "U(0,1))",
              "n-obstacles": f"w = {spec.w:g}, squared disc radius {spec.rad_scale:g} U(0,1)",
-             "obstacle-radius": f"{spec.n_obstacles} equal discs, w = {spec.w:g}"}[spec.kind]
+             "obstacle-radius": f"{plural(spec.n_obstacles, 'equal disc')}, w = {spec.w:g}"
+             }[spec.kind]
     return (f"study '{spec.kind}': {fixed}, r = {spec.radius:g}, "
-            f"{spec.field_size[0]:g} x {spec.field_size[1]:g} field, {spec.seeds} seeds per point; "
-            "line: mean, bands: +-1 s.d. and min-max")
+            f"{spec.field_size[0]:g} x {spec.field_size[1]:g} field, "
+            f"{plural(spec.seeds, 'seed')} per point; line: mean, bands: +-1 s.d. and min-max")
