@@ -26,8 +26,9 @@ def _listing(folder):
                   for d, dirs, files in os.walk(folder) for n in dirs + files)
 
 
-def run_example(name, tmp_path, monkeypatch, argv=None, small=False, default_out=False):
-    """Run examples/`name` from the empty folder ``tmp_path/cwd``; its namespace and folder.
+def run_example(name, tmp_path, monkeypatch, argv=None, default_out=False):
+    """Run examples/`name` from the empty folder ``tmp_path/cwd`` with
+    ``PONTRYAGIN_COV_EXAMPLES=small``; its namespace and folder.
 
     The example writes into ``tmp_path/out`` (``$PONTRYAGIN_COV_EXAMPLE_OUT``),
     or with `default_out` into its default ``<name>-output`` in the cwd; either
@@ -41,8 +42,7 @@ def run_example(name, tmp_path, monkeypatch, argv=None, small=False, default_out
         out = cwd / f"{Path(name).stem}-output"
     else:
         monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLE_OUT", str(out))
-    if small:
-        monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLES", "small")
+    monkeypatch.setenv("PONTRYAGIN_COV_EXAMPLES", "small")  # read by the slices and the study
     monkeypatch.setattr(sys, "argv", [name] + list(argv or []))
     before = _listing(cwd)
     with no_package_warning():
@@ -107,7 +107,7 @@ def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
 
 def test_free_slice_meets_its_closed_form(tmp_path, monkeypatch):
     # the one example run with its default folder: free_slice-output in the cwd
-    ns, out = run_example("free_slice.py", tmp_path, monkeypatch, small=True, default_out=True)
+    ns, out = run_example("free_slice.py", tmp_path, monkeypatch, default_out=True)
     assert out.name == "free_slice-output"
     rows = ns["rows"]  # w, tf, T (closed form), J, J (closed form), max |dx1|, max |du1|, max |H|
     assert list(rows[:, 0]) == [0.2, 0.5, 0.8]
@@ -119,7 +119,7 @@ def test_free_slice_meets_its_closed_form(tmp_path, monkeypatch):
 
 
 def test_obstacle_slice_indirect_and_direct_agree(tmp_path, monkeypatch):
-    ns, out = run_example("obstacle_slice.py", tmp_path, monkeypatch, small=True)
+    ns, out = run_example("obstacle_slice.py", tmp_path, monkeypatch)
     ind, dct, check, (touch,) = ns["ind"], ns["dct"], ns["check"], ns["touch"]
     assert ind.cost == pytest.approx(3.44362847, abs=5e-9)  # README, tests/test_indirect.py
     assert touch.t_start == pytest.approx(ind.tf / 2, abs=1e-9)  # the disc is centred at x1 = 5
@@ -130,7 +130,7 @@ def test_obstacle_slice_indirect_and_direct_agree(tmp_path, monkeypatch):
 
 
 def test_small_study_trades_time_for_energy_on_every_field(tmp_path, monkeypatch):
-    ns, out = run_example("small_study.py", tmp_path, monkeypatch, small=True)
+    ns, out = run_example("small_study.py", tmp_path, monkeypatch)
     res = ns["res"]
     assert res.counts == {"solved": 6, "infeasible": 0, "failed": 0, "error": 0}
     assert np.all(np.diff(ns["time_of"], axis=1) < 0) and np.all(np.diff(ns["energy_of"], axis=1) > 0)
