@@ -167,7 +167,7 @@ def _close_totals(spec, seeds):
             for i in range(len(spec.values)) for s in range(seeds)]
 
 
-@pytest.mark.parametrize("seeds, caption", [(1, "1 seed per point"), (2, "2 seeds per point")])
+@pytest.mark.parametrize("seeds, caption", [(1, "1 seed per point"), (3, "3 seeds per point")])
 def test_study_figure_has_no_axis_offset_and_counts_its_seeds(seeds, caption):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -183,6 +183,8 @@ def test_study_figure_has_no_axis_offset_and_counts_its_seeds(seeds, caption):
         assert ax.xaxis.get_offset_text().get_text() == ""
     labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
     assert any(lab.startswith("99.25") for lab in labels), labels
+    counts = fig.axes[-1].get_yticks()  # plans: whole numbers
+    assert len(counts) >= 2 and all(c == int(c) for c in counts)
 
 
 def test_the_report_settings_are_the_defaults():

@@ -107,6 +107,8 @@ def _band(ax, x, rows, key, mode):
 
 
 def _counts(ax, spec, summary, x, step):
+    from matplotlib.ticker import MaxNLocator
+
     width = 0.8 * step / (2 * len(spec.modes))
     for m, mode in enumerate(spec.modes):
         rows = [r for r in summary if r["mode"] == mode]
@@ -126,6 +128,7 @@ def _counts(ax, spec, summary, x, step):
         ax.set_xticks(x)
         ax.tick_params(axis="x", labelsize=7)
     ax.set_ylim(0, spec.seeds * 1.6)  # room for the legend above the bars
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of plans: whole numbers
     ax.set_ylabel(f"plans of {spec.seeds}", fontsize=8)
     ax.set_xlabel(_XLABEL[spec.kind])
     ax.legend(fontsize=7, ncol=2 * len(spec.modes), loc="upper left")
