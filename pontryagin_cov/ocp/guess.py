@@ -27,7 +27,7 @@ import numpy as np
 
 from .numeric import optimal_control
 
-__all__ = ["FreeExtremal", "free_extremal", "initial_mesh", "guess_trajectory", "guess_functions"]
+__all__ = ["FreeExtremal", "free_extremal", "free_times", "initial_mesh", "guess_trajectory", "guess_functions"]
 
 
 class FreeExtremal:
@@ -95,6 +95,61 @@ class FreeExtremal:
         lam_v = -2.0 * (1.0 - self.w) * u
         lam_p = 12.0 * (1.0 - self.w) * c3 * np.ones_like(t)
         return np.vstack([pos, vel, lam_p, lam_v])
+
+
+def free_times(x0, xf, w):
+    """The optimal final times of many closed-form free extremals at once.
+
+    `FreeExtremal` solves the quartic ``dJ/dT = 0`` of one pair of states
+    (`numpy.roots`, its companion matrix's eigenvalues); a route search that
+    ranks hundreds of candidate moves by their free time needs them all,
+    and one object per candidate was its cost. Here the companion matrices
+    of every pair are stacked and their eigenvalues found in one call, the
+    positive real root of least ``J`` kept and polished by the same three
+    Newton steps: the same time as ``FreeExtremal(x0, xf, w).tf``.
+
+    Parameters
+    ----------
+    x0, xf : array_like, shape (4,) or (n, 4)
+        Start and end states (broadcast against each other).
+    w : float
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``nan`` where no positive time is stationary (degenerate end states,
+        where `FreeExtremal` raises).
+
+    Examples
+    --------
+    >>> t = free_times([0.0, 0.0, 1.0, 0.0], [[2.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0]], 0.5)
+    >>> bool(abs(t[0] - FreeExtremal([0, 0, 1, 0], [2, 0, 1, 0], 0.5).tf) < 1e-12)
+    True
+    """
+    x0, xf = np.broadcast_arrays(np.atleast_2d(np.asarray(x0, dtype=float)),
+                                 np.atleast_2d(np.asarray(xf, dtype=float)))
+    w = float(w)
+    L = xf[:, :2] - x0[:, :2]
+    v0, vf = x0[:, 2:], xf[:, 2:]
+    a = 12.0 * np.sum(L**2, axis=1)
+    b = -12.0 * np.sum(L * (v0 + vf), axis=1)
+    c = 4.0 * np.sum(v0**2 + v0 * vf + vf**2, axis=1)
+    k = (1.0 - w) / w
+    comp = np.zeros((a.size, 4, 4))
+    comp[:, 0, 1:] = np.column_stack([k * c, 2 * k * b, 3 * k * a])
+    comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1.0
+    roots = np.linalg.eigvals(comp) if a.size else np.zeros((0, 4), dtype=complex)
+    T = roots.real
+    ok = (np.abs(roots.imag) < 1e-9 * np.abs(roots)) & (T > 0)
+    Ts = np.where(ok, T, 1.0)
+    J = np.where(ok, w * Ts + (1 - w) * (a[:, None] / Ts**3 + b[:, None] / Ts**2
+                                           + c[:, None] / Ts), np.inf)
+    T = np.take_along_axis(Ts, np.argmin(J, axis=1)[:, None], axis=1)[:, 0]
+    for _ in range(3):  # the same polish as FreeExtremal.optimal_time
+        f = w * T**4 - (1 - w) * (c * T**2 + 2 * b * T + 3 * a)
+        df = 4 * w * T**3 - (1 - w) * (2 * c * T + 2 * b)
+        T = T - f / df
+    return np.where(ok.any(axis=1), T, np.nan)
 
 
 def free_extremal(problem, tf=None):
