@@ -27,7 +27,6 @@ disc (`~pontryagin_cov.coverage.metrics.penetration`); a transfer whose leg
 failed says so in its result.
 """
 
-import heapq
 import math
 
 import numpy as np
@@ -36,7 +35,9 @@ from scipy.optimize import OptimizeResult
 from ..ocp.problem import Circle, SliceProblem
 from .sweeps import SliceFrame
 
-__all__ = ["TransferResult", "route", "rest_to_rest_time", "leg_problem", "solve_transfer"]
+__all__ = ["TransferResult", "route", "rest_to_rest_time", "leg_problem", "solve_transfer",
+           "shortest_polyline", "waypoint_states", "segment_distances", "DiscRoutes",
+           "ROUTE_SIDES"]
 
 #: Points per leg of the dense check.
 N_CHECK = 4001
@@ -104,6 +105,58 @@ def _on_segment(seg, n=21):
     return [np.array(seg.interpolate(float(k), normalized=True).coords[0]) for k in s]
 
 
+def shortest_polyline(nodes, visible):
+    """The shortest polyline from ``nodes[0]`` to ``nodes[1]`` over the visible pairs.
+
+    The one shortest-path core of the package's routes (the transfers between
+    cells through a polygon's corners, `_visibility_path`, and the repair
+    tour's routes round the discs, `DiscRoutes`): a visibility graph whose
+    edges are the straight segments ``visible`` accepts, weighted by their
+    length, searched by Dijkstra's algorithm
+    (`scipy.sparse.csgraph.dijkstra`), so the path is the shortest polyline
+    through the nodes, not a greedy or a recursive guess.
+
+    Parameters
+    ----------
+    nodes : ndarray, shape (n, 2)
+        Start, goal, then the corners a path may bend at.
+    visible : callable
+        ``visible(i, j)`` -> bool array: whether the segments
+        ``nodes[i] -> nodes[j]`` (index arrays, ``i < j``) are free, all
+        pairs tested at once.
+
+    Returns
+    -------
+    list of int or None
+        Node indices from 0 to 1; None when the goal is not reached.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nodes = np.array([[0.0, 0.0], [2.0, 0.0], [1.0, 1.0], [1.0, -3.0]])
+    >>> shortest_polyline(nodes, lambda i, j: ~((i == 0) & (j == 1)))
+    [0, 2, 1]
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    nodes = np.asarray(nodes, dtype=float)
+    n = len(nodes)
+    i, j = np.triu_indices(n, 1)
+    ok = np.asarray(visible(i, j), dtype=bool) if i.size else np.zeros(0, dtype=bool)
+    i, j = i[ok], j[ok]
+    # a zero-length edge (a repeated node) is kept as a tiny one: csgraph drops zeros
+    length = np.maximum(np.hypot(*(nodes[i] - nodes[j]).T), 1e-300)
+    graph = csr_matrix((length, (i, j)), shape=(n, n))
+    dist, prev = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+    if n < 2 or not np.isfinite(dist[1]):
+        return None
+    path = [1]
+    while path[-1] != 0:
+        path.append(int(prev[path[-1]]))
+    return path[::-1]
+
+
 def _visibility_path(region, p, q, clearance, keep_out=None):
     """Shortest polygonal path from `p` to `q` inside `region` through corners of the
     region shrunk by `clearance` (simplified within it); None if there is none."""
@@ -119,35 +172,15 @@ def _visibility_path(region, p, q, clearance, keep_out=None):
             corners.extend(np.asarray(ring.coords)[:-1])
     if keep_out is not None:
         corners = [c for c in corners if not keep_out.intersects(Point(c))]
-    nodes = [np.asarray(p, float), np.asarray(q, float)] + [np.asarray(c) for c in corners]
-    n = len(nodes)
-    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
-    lines = [LineString([tuple(nodes[i]), tuple(nodes[j])]) for i, j in pairs]
-    ok = shapely.covers(region, lines) if lines else []
-    adj = {i: [] for i in range(n)}
-    for (i, j), good in zip(pairs, ok):
-        if good:
-            d = float(np.hypot(*(nodes[i] - nodes[j])))
-            adj[i].append((j, d))
-            adj[j].append((i, d))
-    dist, prev, heap = {0: 0.0}, {}, [(0.0, 0)]
-    while heap:
-        d, i = heapq.heappop(heap)
-        if i == 1:
-            break
-        if d > dist.get(i, math.inf):
-            continue
-        for j, e in adj[i]:
-            if d + e < dist.get(j, math.inf) - 1e-15:
-                dist[j], prev[j] = d + e, i
-                heapq.heappush(heap, (d + e, j))
-    if 1 not in dist:
-        return None
-    path, i = [nodes[1]], 1
-    while i != 0:
-        i = prev[i]
-        path.append(nodes[i])
-    return path[::-1]
+    nodes = np.array([np.asarray(p, float), np.asarray(q, float)]
+                     + [np.asarray(c, float) for c in corners])
+
+    def visible(i, j):
+        lines = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
+        return shapely.covers(region, lines)
+
+    path = shortest_polyline(nodes, visible)
+    return None if path is None else [nodes[k] for k in path]
 
 
 def route(region, p, q, segments=(), clearance=0.1, keep_out=None):
@@ -208,6 +241,247 @@ def route(region, p, q, segments=(), clearance=0.1, keep_out=None):
             kind = "cuts+corners" if kind != "unrouted" else kind
             out.extend(detour[1:])
     return out, kind
+
+
+def waypoint_states(xa, xb, points, w, at_rest=False, speeds=None):
+    """The fixed states of a transfer from `xa` to `xb` through the interior `points`.
+
+    A waypoint fixes the whole state, so each leg between two is a well-posed
+    fixed-end-state problem; its velocity is a stated choice (the principle
+    of optimality makes each leg optimal for its own end states, not the
+    transfer over all waypoint states): along the bisector of its two legs
+    (the path's direction there: at a corner round a disc, the tangent), at
+    the mean speed of the shorter leg's rest-to-rest optimum
+    (`rest_to_rest_time`), a speed the shorter leg can reach and lose again,
+    or at rest with ``at_rest``.
+
+    Parameters
+    ----------
+    xa, xb : array_like, shape (4,)
+        End states (field frame).
+    points : sequence of array_like, shape (2,)
+        The path's positions, its ends included (``points[0]`` is ``xa``'s
+        position, ``points[-1]`` ``xb``'s).
+    w : float
+    at_rest : bool
+    speeds : array_like, shape (len(points) - 2,), optional
+        The speeds at the interior points instead (the direction is still
+        the bisector).
+
+    Returns
+    -------
+    list of ndarray, shape (4,)
+        ``xa``, one state per interior point, ``xb``.
+
+    Examples
+    --------
+    >>> s = waypoint_states([0, 0, 0, 0], [2, 2, 0, 0], [(0, 0), (2, 0), (2, 2)], 0.5)
+    >>> s[1].round(6).tolist()
+    [2.0, 0.0, 0.408248, 0.408248]
+    """
+    pts = [np.asarray(p, dtype=float)[:2] for p in points]
+    states = [np.asarray(xa, dtype=float)]
+    for k in range(1, len(pts) - 1):
+        prev, cur, nxt = pts[k - 1], pts[k], pts[k + 1]
+        lens = [float(np.hypot(*(cur - prev))), float(np.hypot(*(nxt - cur)))]
+        u = (nxt - prev) / max(float(np.hypot(*(nxt - prev))), 1e-300)
+        if speeds is not None:
+            speed = float(speeds[k - 1])
+        else:
+            speed = 0.0 if at_rest else min(lens) / rest_to_rest_time(min(lens), w)
+        states.append(np.concatenate([cur, speed * u]))
+    states.append(np.asarray(xb, dtype=float))
+    return states
+
+
+#: Corners of the polygon of a disc grown by the clearance (`DiscRoutes`), the
+#: visibility graph's nodes. With 16 the polygon's edges lie within
+#: ``1 - cos(pi / 16)`` = 1.9 % of the grown radius inside its circle, and a path round
+#: one disc is at most 1.9 % of the grown radius closer to it than the
+#: tangent-arc-tangent path round the grown circle.
+ROUTE_SIDES = 16
+
+
+def segment_distances(a, b, q):
+    """Distances (m, k) from the points ``q`` (2, k) to the segments ``a[j] -> b[j]`` (m, 2).
+
+    Every pair at once (the visibility tests of `DiscRoutes`, the turns'
+    nearest edges): the foot of each point on each segment, clipped to it.
+    """
+    d = b - a                                               # (m, 2)
+    L2 = np.maximum(np.sum(d * d, axis=1), 1e-300)[:, None]
+    rel = q[None, :, :] - a[:, :, None]                     # (m, 2, k)
+    s = np.clip(np.einsum("mi,mik->mk", d, rel) / L2, 0.0, 1.0)
+    foot = a[:, :, None] + d[:, :, None] * s[:, None, :]
+    return np.hypot(q[None, 0] - foot[:, 0], q[None, 1] - foot[:, 1])
+
+
+class DiscRoutes:
+    """Shortest paths in the plane round discs grown by a clearance: a visibility graph.
+
+    Why
+    ---
+    A transfer of the repair tour is a fixed-end-state problem with the discs
+    as keep-out; where its closed-form free extremal runs into a disc, it is
+    stated through waypoints round the discs (each leg its own exact
+    problem). Where those waypoints go is a shortest-path question of plane
+    geometry, answered here exactly for the polygonised discs, in a time
+    set by the few discs near the path, not by a search over every disc.
+
+    The geometry
+    ------------
+    Each disc (centre ``c``, radius ``rho``) grown by the clearance ``delta``
+    is the regular polygon of ``sides`` corners on the circle of radius
+    ``rho + delta`` (shapely's ``Point(c).buffer(rho + delta, quad_segs=sides // 4)``).
+    Its edges are tangent to the circle of radius ``(rho + delta) cos(pi / sides)``,
+    the keep-out a segment is tested against: a segment is free where its
+    distance to each centre is at least that (numpy, every segment and disc
+    at once), so the polygons' own edges are free and a path lies outside
+    every grown disc but for the polygonisation. The ends of a query may lie
+    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge): a
+    segment from an end may come as near each disc as that end is, never
+    into the disc. The graph's nodes are the two ends and the corners
+    outside the other grown discs (and inside ``keep``); its edges are the
+    free segments; the path is Dijkstra's (`shortest_polyline`).
+
+    Only the discs that matter are in the graph: first those the straight
+    segment crosses, then each one that the shortest path so far crosses,
+    until it crosses none. That path is the shortest round every disc: the
+    shortest round a subset of them, and clear of all (more discs can only
+    lengthen a path); a goal unreachable round the subset is unreachable.
+
+    Parameters
+    ----------
+    obstacles : sequence of Circle
+        The discs (field frame).
+    clearance : float
+        How far the path keeps from the discs' edges (``delta >= 0``).
+    keep : shapely Polygon, optional
+        Where the path must stay (the tour's region): corners outside it are
+        no nodes, and in a region that is not convex each segment is tested
+        too (a goal that only a route round its concave corners reaches is
+        then unreachable).
+    sides : int
+        Corners of a grown disc's polygon.
+    """
+
+    def __init__(self, obstacles, clearance, keep=None, sides=ROUTE_SIDES):
+        import shapely
+
+        self.centres = np.array([[o.x, o.y] for o in obstacles], dtype=float).reshape(-1, 2)
+        self.radii = np.array([o.r for o in obstacles], dtype=float)
+        grown = self.radii + float(clearance)
+        self.inner = grown * math.cos(math.pi / sides) * (1.0 - 1e-9)
+        ang = 2.0 * math.pi * np.arange(sides) / sides
+        unit = np.column_stack([np.cos(ang), np.sin(ang)])
+        self.corners = self.centres[:, None, :] + grown[:, None, None] * unit[None]
+        self.keep = keep
+        self.kept = np.ones(self.corners.shape[:2], dtype=bool)
+        if keep is not None and self.corners.size:
+            self.kept = shapely.contains_xy(keep, self.corners[..., 0], self.corners[..., 1])
+        self._convex = keep is None or keep.convex_hull.area <= keep.area * (1.0 + 1e-9)
+
+    def hits(self, a, b, ids, ends, limit=None):
+        """Whether each segment ``a[i] -> b[i]`` (m, 2) comes too near each disc ``ids``:
+        (m, len(ids)) bool. ``ends`` (m, 2) bool: whether ``a[i]`` / ``b[i]`` is a
+        query's end (the segment may then come as near a disc as that end is).
+        ``limit``: the nearest a segment may come to each centre (default the
+        circle each grown polygon holds)."""
+        c = self.centres[ids]
+        dist = segment_distances(a, b, c.T)
+        limit = self.inner if limit is None else limit
+        lim = np.broadcast_to(limit[ids], dist.shape).copy()
+        for pts, is_end in ((a, ends[:, 0]), (b, ends[:, 1])):
+            if is_end.any():
+                own = np.hypot(*(pts[is_end][:, None, :] - c[None, :, :]).transpose(2, 0, 1))
+                lim[is_end] = np.minimum(lim[is_end], own * (1.0 - 1e-9))
+        return dist < np.maximum(lim, self.radii[ids] * (1.0 + 1e-9))
+
+    def _free(self, nodes, i, j, ids):
+        """Whether the segments ``nodes[i] -> nodes[j]`` are free of the discs ``ids``
+        (and inside a keep-in that is not convex), in chunks of bounded memory."""
+        import shapely
+
+        out = np.ones(i.size, dtype=bool)
+        step = max(1, 400_000 // max(ids.size, 1))
+        for s in range(0, i.size, step):
+            a, b = i[s:s + step], j[s:s + step]
+            ends = np.column_stack([a < 2, b < 2])
+            if ids.size:
+                out[s:s + step] = ~self.hits(nodes[a], nodes[b], ids, ends).any(axis=1)
+        if not self._convex and out.any():
+            k = np.flatnonzero(out)
+            lines = shapely.linestrings(np.stack([nodes[i[k]], nodes[j[k]]], axis=1))
+            out[k] = shapely.covers(self.keep, lines)
+        return out
+
+    def _nodes(self, ends, ids):
+        """The ends, then the corners of the discs ``ids`` outside the others' grown discs."""
+        corners = self.corners[ids].reshape(-1, 2)
+        ok = self.kept[ids].reshape(-1)
+        if ids.size:
+            ok &= np.all(np.hypot(*(corners[:, None, :] - self.centres[ids][None]).transpose(
+                2, 0, 1)) >= self.inner[ids][None, :], axis=1)
+        return np.vstack([ends, corners[ok]])
+
+    def pulled(self, pts, margin):
+        """``pts`` with the corners it can do without: each kept segment is the longest
+        from its start that keeps ``margin`` off every disc's edge (a string pulled
+        taut round the discs grown by ``margin``, below the clearance).
+
+        Why: round one disc the shortest path bends at every corner of its
+        polygon, a fixed state each for the transfer; with the corners a
+        tighter keep-out allows dropped, a transfer has a leg per disc it
+        passes, not per corner, and each leg still keeps ``margin`` off the
+        discs along its chord.
+        """
+        pts = np.asarray(pts, dtype=float)
+        every = np.arange(self.radii.size)
+        if len(pts) <= 2 or not every.size:
+            return list(pts)
+        limit = self.radii + float(margin)
+        out, i, n = [0], 0, len(pts)
+        while i < n - 1:
+            js = np.arange(n - 1, i, -1)                 # farthest first
+            a = np.repeat(pts[i][None, :], js.size, axis=0)
+            ends = np.column_stack([np.full(js.size, i == 0), js == n - 1])
+            ok = ~self.hits(a, pts[js], every, ends, limit).any(axis=1)
+            ok[-1] = True                                  # the route's own segment
+            i = int(js[np.argmax(ok)])
+            out.append(i)
+        return list(pts[out])
+
+    def path(self, p, q):
+        """The shortest path from ``p`` to ``q`` round the grown discs (see the class notes).
+
+        Parameters
+        ----------
+        p, q : array_like, shape (2,)
+
+        Returns
+        -------
+        list of ndarray, shape (2,), or None
+            ``p``, the corners it bends at, ``q``; None when ``q`` is not reachable.
+        """
+        ends = np.array([np.asarray(p, dtype=float)[:2], np.asarray(q, dtype=float)[:2]])
+        every = np.arange(self.radii.size)
+        both = np.array([[True, True]])
+        ids = every[self.hits(ends[:1], ends[1:], every, both)[0]] if every.size else every
+        while True:
+            nodes = self._nodes(ends, ids)
+            found = shortest_polyline(nodes, lambda i, j: self._free(nodes, i, j, ids))
+            if found is None:
+                return None
+            idx = np.asarray(found)
+            pts = nodes[idx]
+            if not every.size:
+                return list(pts)
+            crossed = self.hits(pts[:-1], pts[1:], every,
+                                np.column_stack([idx[:-1] < 2, idx[1:] < 2])).any(axis=0)
+            new = np.setdiff1d(every[crossed], ids)
+            if not new.size:
+                return list(pts)
+            ids = np.union1d(ids, new)
 
 
 def leg_problem(xa, xb, w, obstacles, reach):
@@ -348,14 +622,7 @@ def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segm
         pts.append(xb[:2])
     at_rest = False
     while True:
-        states = [xa]
-        for k in range(1, len(pts) - 1):
-            prev, cur, nxt = pts[k - 1], pts[k], pts[k + 1]
-            lens = [float(np.hypot(*(cur - prev))), float(np.hypot(*(nxt - cur)))]
-            u = (nxt - prev) / max(float(np.hypot(*(nxt - prev))), 1e-300)
-            speed = 0.0 if at_rest else min(lens) / rest_to_rest_time(min(lens), w)
-            states.append(np.concatenate([cur, speed * u]))
-        states.append(xb)
+        states = waypoint_states(xa, xb, pts, w, at_rest)
         legs, path, ok, messages = _solve_legs(states, w, obstacles, run, options, clearance,
                                                reach)
         pen = (penetration(field, obstacles, path) if field is not None and path.size

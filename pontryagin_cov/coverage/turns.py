@@ -47,6 +47,7 @@ from ..ocp.problem import Circle, SliceProblem
 from ..ocp.results import SliceResult
 from ..ocp.verify import infeasible_result
 from .metrics import path_length
+from .transfers import segment_distances as _segment_distance
 
 __all__ = ["TurnFrame", "TurnRegion", "turn_problem", "solve_turn", "plan_turns", "optimal_turns",
            "totals_of_turns", "headland_excess"]
@@ -250,16 +251,6 @@ class TurnRegion:
             pool = good if good.size else cand
             found.add(int(pool[np.argmin(dist[pool, i])]))
         return sorted(found)
-
-
-def _segment_distance(a, b, q):
-    """Distances (m, k) from the points ``q`` (2, k) to the segments ``a[j] -> b[j]``."""
-    d = b - a                                               # (m, 2)
-    L2 = np.maximum(np.sum(d * d, axis=1), 1e-300)[:, None]
-    rel = q[None, :, :] - a[:, :, None]                     # (m, 2, k)
-    s = np.clip(np.einsum("mi,mik->mk", d, rel) / L2, 0.0, 1.0)
-    foot = a[:, :, None] + d[:, :, None] * s[:, None, :]
-    return np.hypot(q[None, 0] - foot[:, 0], q[None, 1] - foot[:, 1])
 
 
 def _region(field, headland):
