@@ -38,10 +38,32 @@ solver when the plan asks).
 The route
 ---------
 The tour starts at the last sweep's end state. It takes the passes greedily:
-next is the pass (and direction) whose start the closed-form free extremal
-reaches in the least time. After one tour the residue is measured again; a
-second tour covers what a detour of a pass left. A piece of at most
-`MIN_REPAIR_AREA` is not repaired (see its note).
+next is the pass (direction and end speeds) whose start the transfer reaches
+in the least time. Every candidate's closed-form free transfer time is found
+at once (`~pontryagin_cov.ocp.guess.free_times`, the quartic of each pair's
+``H = 0`` in one stacked eigenvalue call) and ranks them; only the head is
+refined into its transfer (`_Ranking`): the free extremal itself where it
+clears every disc (a feasible unconstrained optimum is the constrained one),
+else a chain of legs through the corners of the shortest path round the
+discs grown by `ROUTE_CLEARANCE` ``r`` (a visibility graph and Dijkstra,
+`~pontryagin_cov.coverage.transfers.DiscRoutes`), pulled taut to half that
+clearance (a corner per disc passed, not per corner of its polygon), each
+corner a fixed state along the path at the speed the straight move as long
+as the route would have there (`_unrolled_speeds`). Such a candidate is
+timed by the sum of its legs' free times and put back in the ranking, until
+the head is a refined candidate. A transfer that no path reaches leaves its
+passes ``blocked``. Each leg is solved with the discs near it as keep-out
+(multi-arc where it touches one); a solved leg that enters a disc its
+problem left out is solved again with it (`_Tour._leg`). After one tour the
+residue is measured again; a second tour covers what a detour of a pass
+left. A piece of at most `MIN_REPAIR_AREA` is not repaired (see its note).
+
+Before issue 25 a candidate's transfer was ranked by its free extremal
+alone (three times its time where it met a disc) and routed by a recursive
+search of waypoints beside the first disc it met, at ``2r``, ``4r`` or
+``8r`` from it: on the 20 x 20 field of the scaling benchmark 15,636 calls
+and 31,743 free extremals, 84 of its 100 s, for passes the budget then left
+out.
 """
 
 import math
@@ -173,10 +195,11 @@ def _pass_problem(p, q, c0, c1, radius, w, obstacles):
     frame = SliceFrame(origin=np.asarray(p, dtype=float), angle=math.atan2(d[1], d[0]))
     local = []
     r = float(radius)
-    for o in obstacles:
-        c = frame.to_local([[o.x], [o.y]])[:, 0]
-        if -2 * r - o.r < c[0] < length + 2 * r + o.r and abs(c[1]) < r + o.r:
-            local.append(Circle(float(c[0]), float(c[1]), o.r))
+    if obstacles:
+        c = frame.to_local(np.array([[o.x for o in obstacles], [o.y for o in obstacles]]))
+        for k, o in enumerate(obstacles):  # every disc in reach of the corridor, at once
+            if -2 * r - o.r < c[0, k] < length + 2 * r + o.r and abs(c[1, k]) < r + o.r:
+                local.append(Circle(float(c[0, k]), float(c[1, k]), o.r))
     problem = SliceProblem([0.0, 0.0, c0, 0.0], [length, 0.0, c1, 0.0], w,
                            corridor=(-r, r), obstacles=local)
     return frame, problem
@@ -270,6 +293,14 @@ def _outside(p, q, obstacles, margin=1e-3):
             else (p, q)
     u = d / length
     lo, hi = 0.0, length
+    if obstacles:
+        # only a disc the segment meets (within the margin) can hold an end: those
+        # are found at once, and looped over in their order
+        from .transfers import segment_distances
+
+        centres = np.array([[o.x for o in obstacles], [o.y for o in obstacles]], dtype=float)
+        dist = segment_distances(p[None, :], q[None, :], centres)[0]
+        obstacles = [o for o, s in zip(obstacles, dist) if s < o.r + margin + 1e-12]
     moved = True
     while moved:  # again after a move: an end moved out of one disc may lie in an
         moved = False  # overlapping one checked before it (found by the property tests)
@@ -330,106 +361,285 @@ def _keep_polygon(region, radius):
     return poly.buffer(-WALL_INSET * float(radius), join_style="mitre", mitre_limit=1e6)
 
 
-def _clear(ext, obstacles, n=256):
-    """Whether the closed-form free extremal ``ext`` stays out of every disc."""
-    if not obstacles:
-        return True
-    xy = ext(np.linspace(0.0, ext.tf, n))[:2]
-    return all(float(np.min(np.hypot(xy[0] - o.x, xy[1] - o.y))) > o.r * (1 + 1e-3) + 1e-6
-               for o in obstacles)
+#: The repair transfers' clearance from the discs, in coverage radii: the
+#: corners of their routes (`~pontryagin_cov.coverage.transfers.DiscRoutes`)
+#: lie this far beyond a disc's edge.
+ROUTE_CLEARANCE = 1.0
+#: The end speeds ``(c0, c1)`` of a pass a candidate may take, as fractions
+#: of the sweeps' end speed: at it at both ends, from rest, to rest, at rest.
+_SPEEDS = ((1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0))
 
 
-def _route(state, target, w, radius, obstacles, depth):
-    """``(free time, [states])``: waypoints from ``state`` to ``target`` whose free legs
-    clear every disc, or None (see `_transfer_legs`)."""
-    ext = FreeExtremal(state, target, w)
-    if _clear(ext, obstacles):
-        return ext.tf, [state, target]
-    if depth == 0:
-        return None
-    xy = ext(np.linspace(0.0, ext.tf, 256))[:2]
-    hits = [(int(np.argmin(np.hypot(xy[0] - o.x, xy[1] - o.y))), o) for o in obstacles
-            if np.min(np.hypot(xy[0] - o.x, xy[1] - o.y)) <= o.r * (1 + 1e-3) + 1e-6]
-    hit = min(hits, key=lambda h: h[0])[1]
-    d = target[:2] - state[:2]
-    d = d / max(float(np.hypot(*d)), 1e-300)
-    n = np.array([-d[1], d[0]])
-    v = 0.5 * (float(np.hypot(*state[2:])) + float(np.hypot(*target[2:])))
-    best = None
-    for k in (1.0, 2.0, 4.0):
-        for sign in (1.0, -1.0):
-            via = np.concatenate([np.array([hit.x, hit.y]) + sign * n * (hit.r + 2 * k * radius),
-                                  v * d])
-            if any(np.hypot(via[0] - o.x, via[1] - o.y) <= o.r + radius for o in obstacles):
-                continue
-            one = _route(state, via, w, radius, obstacles, depth - 1)
-            two = one and _route(via, target, w, radius, obstacles, depth - 1)
-            if two and (best is None or one[0] + two[0] < best[0]):
-                best = (one[0] + two[0], one[1] + two[1][1:])
-        if best is not None:
-            return best
-    return None
+class _Discs:
+    """The discs as arrays, and the routes round them: built once per tour.
 
-
-def _transfer_legs(state, target, w, radius, obstacles, depth=3):
-    """The transfer from ``state`` to ``target``: one `SliceProblem`, or a chain through waypoints.
-
-    Where the closed-form free extremal clears every disc it is the optimum
-    and the transfer is one problem. Where it runs into a disc, the transfer
-    is stated with an interior point beside the first disc it meets
-    (position the disc's centre ``+-(rho + 2kr)`` across the transfer's
-    direction, ``k`` = 1, 2, 4, velocity along it at the mean of the two end
-    speeds), recursively up to ``depth`` times, on the side whose free legs
-    clear every disc at the least time; each leg is then its own problem,
-    solved like the others.
-
-    Returns the list of problems and whether their free extremals clear
-    every disc (else the list is the one problem with the discs as keep-out).
+    The tests a candidate transfer needs (does its free extremal clear the
+    discs, does a pass end head into one, which discs does a solved leg
+    enter) are numpy over every disc at once.
     """
-    state, target = np.asarray(state, dtype=float), np.asarray(target, dtype=float)
-    found = _route(state, target, w, radius, obstacles, depth)
-    if found is None:
-        return [SliceProblem(state, target, w, obstacles=list(obstacles))], False
-    states = found[1]
-    return [SliceProblem(x0, x1, w, obstacles=_near(
-                obstacles, np.column_stack([x0[:2], x1[:2]]),
-                1.0 + max(float(np.hypot(*x0[2:])), float(np.hypot(*x1[2:])))))
-            for x0, x1 in zip(states[:-1], states[1:])], True
 
+    def __init__(self, obstacles, radius, keep):
+        from .transfers import DiscRoutes
 
-def _heads_into_disc(p, d, radius, obstacles):
-    """Whether the ray from ``p`` along ``d`` meets a disc within ``4r``: a pass
-    ending there would leave the next transfer no free way out."""
-    q = p + 4.0 * radius * d
-    for o in obstacles:
-        c = np.array([o.x, o.y])
-        s = np.clip(np.dot(c - p, d), 0.0, 4.0 * radius)
-        if np.hypot(*(p + s * d - c)) < o.r + 0.5 * radius and np.dot(q - p, c - p) > 0:
+        self.obstacles, self.radius = list(obstacles), float(radius)
+        self.centres = np.array([[o.x, o.y] for o in self.obstacles], dtype=float).reshape(-1, 2)
+        self.radii = np.array([o.r for o in self.obstacles], dtype=float)
+        self.routes = DiscRoutes(self.obstacles, ROUTE_CLEARANCE * float(radius), keep)
+
+    def distances(self, xy):
+        """Distances (k, m) from each disc's centre to the points ``xy`` (2, m)."""
+        return np.hypot(xy[0][None, :] - self.centres[:, :1], xy[1][None, :] - self.centres[:, 1:])
+
+    def clear(self, ext, n=256):
+        """Whether the closed-form free extremal ``ext`` stays out of every disc (by
+        ``1e-3`` of its radius and ``1e-6``, sampled at ``n`` times)."""
+        if not self.radii.size:
             return True
-    return False
+        xy = ext(np.linspace(0.0, ext.tf, n))[:2]
+        return bool(np.all(self.distances(xy).min(axis=1) > self.radii * (1 + 1e-3) + 1e-6))
+
+    def heads_into(self, p, d, radius):
+        """Whether the ray from each ``p[i]`` along ``d[i]`` (m, 2) meets a disc within
+        ``4r`` (passing nearer than ``r/2`` to it): a pass ending there would leave the
+        next transfer no free way out."""
+        if not self.radii.size:
+            return np.zeros(len(p), dtype=bool)
+        rel = self.centres[None, :, :] - p[:, None, :]             # (m, k, 2)
+        along = np.einsum("mki,mi->mk", rel, d)
+        s = np.clip(along, 0.0, 4.0 * radius)
+        off = rel - s[:, :, None] * d[:, None, :]
+        near = np.hypot(off[..., 0], off[..., 1]) < self.radii + 0.5 * radius
+        return np.any(near & (along > 0), axis=1)
+
+    def entered(self, xy, tol=1e-9):
+        """The discs the path ``xy`` (2, m) enters by more than ``tol``."""
+        if not self.radii.size:
+            return []
+        depth = self.radii - self.distances(xy).min(axis=1)
+        return [self.obstacles[k] for k in np.flatnonzero(depth > tol)]
 
 
-def _candidates(state, todo, speed, theta, w, obstacles, radius):
-    """Each pass in both directions, scored by the free transfer's time to its start.
+def _candidates(todo, speed, theta, discs, radius):
+    """Every pass in both directions at the four end-speed pairs, as arrays.
 
-    A transfer whose closed-form free extremal clears every disc is that
-    extremal, exactly (a feasible unconstrained optimum is the constrained
-    one); one that would touch a disc needs the multi-arc solve, so it
-    counts three times its free time.
+    A candidate is ``(pass j, start a, end b, direction d, c0, c1)``: the
+    transfer ends at ``a`` moving at ``c0`` along ``d``, the pass ends at
+    ``b`` at ``c1``. One ending at speed towards a disc within ``4r``
+    (`_Discs.heads_into`) is left out. Built once per tour (its passes do not
+    change), ranked from each state by `_Ranking`.
     """
-    out = []
+    job, ends, dirs, c = [], [], [], []
     for j, (_, _, p, q) in enumerate(todo):
         for a, b in ((p, q), (q, p)):
             length = float(np.hypot(*(b - a)))
             d = (b - a) / length if length > 0 else np.array([math.cos(theta), math.sin(theta)])
-            for c0, c1 in ((speed, speed), (0.0, speed), (speed, 0.0), (0.0, 0.0)):
-                target = np.concatenate([a, c0 * d])
-                ext = FreeExtremal(state, target, w)
-                score = ext.tf * (1.0 if _clear(ext, obstacles) else 3.0)
-                if c1 > 0 and _heads_into_disc(b, d, radius, obstacles):
-                    score = math.inf
-                out.append((score, j, a, b, target, c1))
-    return sorted(out, key=lambda c: (c[0], math.hypot(*(c[2] - state[:2])), -c[5]))
+            for c0, c1 in _SPEEDS:
+                job.append(j)
+                ends.append((a, b))
+                dirs.append(d)
+                c.append((c0 * speed, c1 * speed))
+    ends, dirs, c = np.array(ends, dtype=float), np.array(dirs, dtype=float), np.array(c)
+    out = {"job": np.array(job, dtype=int), "a": ends[:, 0], "b": ends[:, 1], "d": dirs,
+           "c1": c[:, 1], "targets": np.column_stack([ends[:, 0], c[:, :1] * dirs])}
+    out["excluded"] = (c[:, 1] > 0) & discs.heads_into(ends[:, 1], dirs, radius)
+    return out
+
+
+def _transfer_states(state, target, w, discs):
+    """The transfer from ``state`` to ``target``: ``(states, time)``, or ``(None, inf)``.
+
+    Where the closed-form free extremal clears every disc it is the optimum:
+    the two end states, its time the free one. Else the transfer runs
+    through the corners of the shortest path round the discs grown by
+    `ROUTE_CLEARANCE` ``r`` (`~pontryagin_cov.coverage.transfers.DiscRoutes`),
+    each corner a fixed state moving along the path
+    (`~pontryagin_cov.coverage.transfers.waypoint_states`) at the speed of
+    `_unrolled_speeds`; its time is the sum of the legs' free times (and at
+    least the straight one's). None: no path reaches ``target``.
+    """
+    from ..ocp.guess import free_times
+    from .transfers import waypoint_states
+
+    if np.allclose(state, target, rtol=0.0, atol=1e-12):
+        return [state], 0.0                     # already there: no transfer
+    ext = FreeExtremal(state, target, w)
+    if discs.clear(ext):
+        return [state, target], ext.tf
+    pts = discs.routes.path(state[:2], target[:2])
+    if pts is None:
+        return None, math.inf
+    pts = discs.routes.pulled(pts, 0.5 * ROUTE_CLEARANCE * discs.radius)
+    states = waypoint_states(state, target, pts, w, speeds=_unrolled_speeds(state, target,
+                                                                             pts, w))
+    t = float(np.sum(free_times(np.array(states[:-1]), np.array(states[1:]), w)))
+    return states, max(t, ext.tf)
+
+
+def _unrolled_speeds(state, target, pts, w, n=1025):
+    """The speeds at the route's corners: those of the free extremal of the straight move
+    as long as the route, between the transfer's end speeds, where it has run as far as
+    the route has at each corner (the route unrolled onto a line).
+
+    A speed the transfer's own optimum would have if its path were straight: it
+    starts and ends as the transfer does, and it neither crawls round a disc
+    (the rest-to-rest speed of a corner's short legs) nor races a short route.
+    """
+    pts = np.asarray(pts, dtype=float)
+    run = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    line = FreeExtremal([0.0, 0.0, float(np.hypot(*state[2:])), 0.0],
+                        [run[-1], 0.0, float(np.hypot(*target[2:])), 0.0], w)
+    y = line(np.linspace(0.0, line.tf, n))
+    reach = np.maximum.accumulate(y[0])     # where it has run to (first passage)
+    return np.abs(np.interp(run[1:-1], reach, y[2]))
+
+
+def _leg_problems(states, w, obstacles):
+    """Each leg between consecutive ``states`` as a `SliceProblem` with the discs near it
+    as keep-out (a leg that still touches one is solved as a multi-arc extremal)."""
+    return [SliceProblem(x0, x1, w, obstacles=_near(
+                obstacles, np.column_stack([x0[:2], x1[:2]]),
+                1.0 + max(float(np.hypot(*x0[2:])), float(np.hypot(*x1[2:])))))
+            for x0, x1 in zip(states[:-1], states[1:])]
+
+
+class _Ranking:
+    """The candidates ranked from one state, lazily (best-first).
+
+    Every candidate's closed-form free transfer time (one vectorised call,
+    `~pontryagin_cov.ocp.guess.free_times`) is its key. `best` refines the
+    head into its transfer (`_transfer_states`: the free extremal where it
+    clears the discs, else the route round them, whose time is at least the
+    key) and puts it back at its refined time, until a refined candidate is
+    the head. So the chosen one has the least refined time of all (ties: the
+    nearer start, then the faster pass end), and a route is built only for
+    the candidates whose free time is below it. The ranking holds while the
+    state does (a pass left out for the budget does not move the tour).
+    """
+
+    def __init__(self, state, cands, alive, discs, w):
+        import heapq
+
+        from ..ocp.guess import free_times
+
+        self.state, self.cands, self.discs, self.w = state, cands, discs, w
+        rows = np.flatnonzero(alive[cands["job"]] & ~cands["excluded"])
+        key = np.nan_to_num(free_times(state, cands["targets"][rows], w), nan=0.0)
+        dist = np.hypot(*(cands["a"][rows] - state[:2]).T)
+        self.heap = [(k, s, -c, int(row), None) for k, s, c, row in
+                     zip(key.tolist(), dist.tolist(), cands["c1"][rows].tolist(), rows)]
+        heapq.heapify(self.heap)
+
+    def best(self, alive):
+        """``(row, transfer states)`` of the best candidate of a pass still ``alive``, or
+        None when no path reaches any."""
+        import heapq
+
+        while self.heap:
+            key, s, c, row, states = heapq.heappop(self.heap)
+            if not alive[self.cands["job"][row]]:
+                continue
+            if states is None:
+                states, t = _transfer_states(self.state, self.cands["targets"][row], self.w,
+                                             self.discs)
+                if states is None:
+                    continue
+                if t > key:
+                    heapq.heappush(self.heap, (t, s, c, row, states))
+                    continue
+            return row, states
+        return None
+
+
+class _Tour:
+    """The repair tour's state and tallies as it goes (see `plan_repairs`)."""
+
+    def __init__(self, start, run, options, region, discs, w):
+        self.state = np.asarray(start, dtype=float)
+        self.run, self.options, self.region, self.discs, self.w = run, options, region, discs, w
+        self.radius = discs.radius
+        self.segments, self.failed, self.over, self.blocked, self.spent = [], 0, 0, 0, 0.0
+
+    def tour(self, todo, n_round, left, limits):
+        """One tour over the passes ``todo``: the number added. ``limits``: the
+        ``speed``, ``theta``, ``budget``, ``floor`` and ``free_area`` of `plan_repairs`."""
+        from ..ocp.guess import free_times
+
+        cands = _candidates(todo, limits["speed"], limits["theta"], self.discs, self.radius)
+        alive = np.ones(len(todo), dtype=bool)
+        self.blocked, added, ranking = 0, 0, None
+        while alive.any():
+            if ranking is None or ranking.state is not self.state:
+                ranking = _Ranking(self.state, cands, alive, self.discs, self.w)
+            got = ranking.best(alive)
+            if got is None:
+                # no transfer from here reaches the passes left: they wait for the
+                # next tour (from another state) or stay out
+                self.blocked += int(alive.sum())
+                break
+            row, states = got
+            j = int(cands["job"][row])
+            alive[j] = False
+            floor = limits["floor"]
+            below_floor = floor is not None and 1.0 - left / limits["free_area"] < floor
+            a, b, target = cands["a"][row], cands["b"][row], cands["targets"][row]
+            end = np.concatenate([b, cands["c1"][row] * cands["d"][row]])
+            # the free transfer's and pass's times (closed form; nan: no move at all)
+            estimate = float(np.sum(np.nan_to_num(free_times(
+                np.array([self.state, target]), np.array([target, end]), self.w))))
+            if (limits["budget"] is not None and self.spent + estimate > limits["budget"]
+                    and not below_floor):
+                self.over += 1
+                continue
+            if self.serve(todo[j][0], n_round, _leg_problems(states, self.w, self.discs.obstacles),
+                          (a, b, target, cands["c1"][row])):
+                left -= todo[j][1]
+                added += 1
+        return added
+
+    def _leg(self, problem):
+        """A transfer leg solved in the region; one whose path enters a disc its problem
+        left out (not near its chord) is stated again with that disc."""
+        for _ in range(3):
+            kept, res = _run_kept(self.run, problem, _FIELD, self.region, self.options)
+            if not res.success:
+                return kept, res
+            t = np.linspace(0.0, float(res.tf), 2001)
+            missed = [o for o in self.discs.entered(np.asarray(res.sol(t), dtype=float)[:2])
+                      if o not in problem.obstacles]
+            if not missed:
+                return kept, res
+            problem = SliceProblem(problem.x0, problem.xf, problem.w,
+                                   obstacles=list(problem.obstacles) + missed)
+        res["success"], res["status"] = False, 2
+        res["message"] = "the transfer leg enters discs its problem left out"
+        return kept, res
+
+    def serve(self, piece, n_round, problems, pass_ends):
+        """The transfer legs and the pass ``(a, b, target, c1)`` solved and added: whether
+        they were (a failed segment leaves the pass out, counted ``failed``)."""
+        a, b, target, c1 = pass_ends
+        frame, pp = _pass_problem(a, b, float(np.hypot(*target[2:])), c1, self.radius, self.w,
+                                  self.discs.obstacles)
+        legs = []
+        for tp in problems:
+            legs.append(self._leg(tp))
+            if not legs[-1][1].success:
+                break
+        p_res = None
+        if all(r.success for _, r in legs):
+            pp, p_res = _run_kept(self.run, pp, frame, self.region, self.options)
+        if p_res is None or not p_res.success:
+            self.failed += 1
+            return False
+        self.spent += sum(float(r.tf) for _, r in legs) + float(p_res.tf)
+        for tp, t_res in legs:
+            self.segments.append(RepairSegment(kind="transfer", frame=_FIELD, problem=tp,
+                                               result=t_res, piece=piece, round=n_round,
+                                               path=_path(_FIELD, t_res)))
+        self.segments.append(RepairSegment(kind="pass", frame=frame, problem=pp, result=p_res,
+                                           piece=piece, round=n_round, path=_path(frame, p_res)))
+        self.state = _field_state(frame, pp.xf)
+        return True
 
 
 def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run, *,
@@ -487,65 +697,23 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         (passes of the last tour that no disc-free transfer reaches),
         ``success`` (no segment failed), ``message``.
     """
-    options = dict(options or {})
-    state = np.asarray(start, dtype=float)
-    segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
-    residue = residue_of([])
     keep = _keep_polygon(region, radius)
+    tour = _Tour(start, run, dict(options or {}), region, _Discs(obstacles, radius, keep), w)
+    limits = {"speed": float(speed), "theta": float(theta), "budget": budget, "floor": floor,
+              "free_area": float(free_area)}
+    rounds = 0
+    residue = residue_of([])
     for n_round in range(max_rounds):
         todo = _passes(residue, radius, theta, min_area, obstacles, keep)
         if not todo:
             break
-        blocked = 0
         rounds = n_round + 1
-        left = float(residue.area)
-        added = 0
-        while todo:
-            # the nearest pass whose transfer clears the discs (solved at once),
-            # else the nearest one, its transfer solved with the discs as keep-out
-            ranked = _candidates(state, todo, speed, theta, w, obstacles, radius)
-            for score, j, a, b, target, c1 in ranked:
-                problems, clear = _transfer_legs(state, target, w, radius, obstacles)
-                if clear and math.isfinite(score):
-                    break
-            else:
-                # no transfer from here clears the discs: the passes left wait
-                # for the next tour (from another state) or stay out
-                blocked += len(todo)
-                break
-            piece, area = todo.pop(j)[:2]
-            below_floor = floor is not None and 1.0 - left / free_area < floor
-            d = target[2:] / max(float(np.hypot(*target[2:])), 1e-300) if target[2:].any() \
-                else (b - a) / max(float(np.hypot(*(b - a))), 1e-300)
-            estimate = FreeExtremal(state, target, w).tf + FreeExtremal(
-                target, np.concatenate([b, c1 * d]), w).tf
-            if budget is not None and spent + estimate > budget and not below_floor:
-                over += 1
-                continue
-            frame, pp = _pass_problem(a, b, float(np.hypot(*target[2:])), c1, radius, w,
-                                      obstacles)
-            legs = [_run_kept(run, tp, _FIELD, region, options) for tp in problems]
-            pp, p_res = (_run_kept(run, pp, frame, region, options)
-                         if all(r.success for _, r in legs) else (pp, None))
-            if p_res is None or not p_res.success:
-                failed += 1
-                continue
-            spent += sum(float(r.tf) for _, r in legs) + float(p_res.tf)
-            left -= area
-            for tp, t_res in legs:
-                segments.append(RepairSegment(kind="transfer", frame=_FIELD, problem=tp,
-                                              result=t_res, piece=piece, round=n_round,
-                                              path=_path(_FIELD, t_res)))
-            segments.append(RepairSegment(kind="pass", frame=frame, problem=pp, result=p_res,
-                                          piece=piece, round=n_round,
-                                          path=_path(frame, p_res)))
-            state = _field_state(frame, pp.xf)
-            added += 1
-        if not added:
+        if not tour.tour(todo, n_round, float(residue.area), limits):
             break
-        residue = residue_of([s.path for s in segments])
-    return tour_result(segments, rounds, over, (failed, "a segment was not solved"),
-                       (blocked, "no transfer clears the discs"), budget=budget, floor=floor)
+        residue = residue_of([s.path for s in tour.segments])
+    return tour_result(tour.segments, rounds, tour.over, (tour.failed, "a segment was not solved"),
+                       (tour.blocked, "no transfer clears the discs"), budget=budget,
+                       floor=floor)
 
 
 def tour_result(segments, rounds, over, failed, blocked, **extra):
