@@ -133,6 +133,19 @@ def test_a_pulled_route_keeps_its_margin_with_fewer_corners():
         assert clearance(skip, [disc])[0] < disc.r + 0.5 * delta
 
 
+def test_a_goal_in_a_gap_narrower_than_the_clearance_is_reached():
+    """A repair pass of the 20 x 20 field (seed 3) starts in a gap of 0.063 between two
+    discs, inside both grown discs: every way out comes nearer one of them than the
+    start is, so the route leaves it passing the discs at their edges."""
+    discs = [Circle(0.0, 0.0, 0.21089), Circle(0.4318, -0.11332, 0.17237)]
+    start, goal = np.array([0.2207, -0.05632]), np.array([-6.0, 14.0])
+    pts = DiscRoutes(discs, 0.125).path(goal, start)
+    assert pts is not None and np.allclose(pts[-1], start)
+    gaps = clearance(pts, discs) - np.array([d.r for d in discs])
+    assert np.all(gaps >= np.array([d.r for d in discs]) * 1e-3)   # never into a disc
+    assert np.min(gaps) < 0.125                                     # inside the clearance
+
+
 def test_a_goal_walled_in_by_discs_is_not_reached():
     ring = [Circle(1.2 * math.cos(a), 1.2 * math.sin(a), 0.45)
             for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]

@@ -338,9 +338,11 @@ class DiscRoutes:
     distance to each centre is at least that (numpy, every segment and disc
     at once), so the polygons' own edges are free and a path lies outside
     every grown disc but for the polygonisation. The ends of a query may lie
-    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge): a
-    segment from an end may come as near each disc as that end is, never
-    into the disc. The graph's nodes are the two ends and the corners
+    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge, often in
+    a gap narrower than the clearance): a segment from an end inside a
+    disc's keep-out may pass that disc at its edge (``1e-3`` of its radius
+    off it, the free extremals' clearance test; or as near as the end
+    itself is, if that is nearer), never into it. The graph's nodes are the two ends and the corners
     outside the other grown discs (and inside ``keep``); its edges are the
     free segments; the path is Dijkstra's (`shortest_polyline`).
 
@@ -384,17 +386,20 @@ class DiscRoutes:
     def hits(self, a, b, ids, ends, limit=None):
         """Whether each segment ``a[i] -> b[i]`` (m, 2) comes too near each disc ``ids``:
         (m, len(ids)) bool. ``ends`` (m, 2) bool: whether ``a[i]`` / ``b[i]`` is a
-        query's end (the segment may then come as near a disc as that end is).
+        query's end (see the class notes: a disc whose keep-out holds it may then
+        be passed at its edge).
         ``limit``: the nearest a segment may come to each centre (default the
         circle each grown polygon holds)."""
         c = self.centres[ids]
         dist = segment_distances(a, b, c.T)
         limit = self.inner if limit is None else limit
         lim = np.broadcast_to(limit[ids], dist.shape).copy()
+        edge = self.radii[ids] * (1.0 + 1e-3) + 1e-6     # the free extremals' clearance
         for pts, is_end in ((a, ends[:, 0]), (b, ends[:, 1])):
             if is_end.any():
                 own = np.hypot(*(pts[is_end][:, None, :] - c[None, :, :]).transpose(2, 0, 1))
-                lim[is_end] = np.minimum(lim[is_end], own * (1.0 - 1e-9))
+                lim[is_end] = np.where(own < lim[is_end],
+                                       np.minimum(own * (1.0 - 1e-9), edge), lim[is_end])
         return dist < np.maximum(lim, self.radii[ids] * (1.0 + 1e-9))
 
     def _free(self, nodes, i, j, ids):
