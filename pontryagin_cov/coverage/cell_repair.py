@@ -202,6 +202,20 @@ def _estimate(here, a, b, w):
             + rest_to_rest_time(float(np.hypot(*(b - a))), w))
 
 
+def _next_pass(here, todo, w):
+    """``(j, a, b)``: the pass of ``todo`` (either direction, ``a`` its start) of least time
+    per area covered, the time `_estimate`'s, every candidate scored at once (numpy: the
+    tour's ranking was a Python loop over all of them at every step)."""
+    ends = np.array([(p, q) for _, _, p, q in todo], dtype=float)      # (n, 2, 2)
+    a = ends.reshape(-1, 2)                                              # p0, q0, p1, q1, ...
+    b = ends[:, ::-1].reshape(-1, 2)                                     # q0, p0, q1, p1, ...
+    area = np.repeat([float(t[1]) for t in todo], 2)
+    score = (rest_to_rest_time(np.hypot(*(a - here).T), w)
+             + rest_to_rest_time(np.hypot(*(b - a).T), w)) / area
+    k = int(np.argmin(score))                                            # the first least
+    return k // 2, a[k], b[k]
+
+
 def _dense(frame, res):
     t = np.linspace(0.0, float(res.tf), N_CHECK)
     return frame.to_field(np.asarray(res.sol(t), dtype=float)[:2])
@@ -264,10 +278,7 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         added = 0
         while todo:
             here = state[:2]
-            # least time per area: the rest-to-rest times of the straight transfer and pass
-            j, a, b = min(((j, a, b) for j, (_, _, p, q) in enumerate(todo)
-                           for a, b in ((p, q), (q, p))),
-                          key=lambda c: _estimate(here, c[1], c[2], w) / todo[c[0]][1])
+            j, a, b = _next_pass(here, todo, w)
             piece, area = todo.pop(j)[:2]
             below_floor = floor is not None and 1.0 - left / coverable_area < floor
             estimate = _estimate(here, a, b, w)
