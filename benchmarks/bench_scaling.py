@@ -17,19 +17,29 @@ and whether the direct J is that of a verified extremal.
 
 ``--part fields``: `plan_coverage` on square fields of side 10, 20 and 40 with
 the coverage radius r = 0.125 (40, 80, 160 sweeps) and discs in proportion to
-the area (10, 40, 160; `random_obstacles`, seed 0), in mode 'report' with
-straight turns and no cross-check (``--cross-check warm``: each slice also
-solved by the direct method, seeded by the indirect solution, and compared),
-so that the time is the slices' own; the imports and the derivation are done
-before the first field (one solve of a free slice).
-Reported: the CPU time, the ratios to the 10 x 10 field (linear in the area:
-4 and 16; the target: at most 6 and 24), the solved/failed/infeasible
-counts and the share of the three slowest slices.
+the area (10, 40, 160; `random_obstacles`, ``--seeds``, default 0), by
+default in the default mode (``--mode complete``: windows, optimal turns,
+the repair tour) with no cross-check; ``--mode report`` plans the report's
+sweeps with straight turns, so that the time is the slices' own
+(``--cross-check warm``: each slice also solved by the direct method, seeded
+by the indirect solution, and compared). The imports and the derivations
+(the necessary conditions, the boundary arcs' equations) are done before
+the first field (and one solve of a free slice), and the sides are
+planned in turn for each seed (the machine's load drifts: interleaved, each
+side sees the same). Reported per plan: the CPU time, the
+solved/failed/infeasible sweeps, the turns solved/failed, the repair tour's
+passes/failed/blocked/over-budget, the coverage, and each stage's share of
+the CPU time (`StageTimes`: geometry, sweeps, turns, transfers between
+cells, metrics, the repair tour's solves, residue overlays and route);
+then the slowest plan of each side and its ratio to the slowest of the
+smallest (linear in the area: 4 and 16; issue 25's target for the default
+mode: at most 5 and 20).
 
 Run::
 
     python benchmarks/bench_scaling.py --part discs
-    python benchmarks/bench_scaling.py --part fields [--sides 10 20 40] [--warm-start auto]
+    python benchmarks/bench_scaling.py --part fields [--sides 10 20 40] [--seeds 0 1 2 3]
+        [--mode complete|report] [--warm-start auto]
 
 ``--warm-start`` (``plan_coverage``'s ``warm_start``: ``previous`` seeds each
 slice by its neighbour's solution mapped into its frame, ``auto`` only where
@@ -93,39 +103,142 @@ def part_discs(ks, repeat, direct_seed=False):
                   flush=True)
 
 
-def part_fields(sides, warm_start=None, cross_check=None):
+class StageTimes:
+    """CPU time of each planner stage, by wrapping the planner's stage functions.
+
+    The planner records wall times only (``plan.solve_time``, the turns'
+    ``solve_time``), and on a shared machine a wall time is mostly the other
+    processes' load. So the stage functions are wrapped for the run (module
+    attributes, looked up at each call) with `time.process_time`: the sweeps
+    (``_solve_slices``), the turns (``_turns``), the transfers between cells,
+    the metrics (``_metrics``, called again after the repairs), the geometry
+    (``_geometry``: slices, windows, the layout by cells) and the repair tour,
+    split into its segments' own solves (the ``run`` it is given), its
+    residue overlays (``residue_of``) and the rest (the route search, the
+    pass lines). Each stage's time is its own: less that of the timed stages
+    it calls. ``other`` is what no stage holds.
+    """
+
+    STAGES = ("geometry", "sweeps", "turns", "transfers", "metrics", "repair solves",
+              "repair residue", "repair route")
+
+    def __init__(self):
+        from pontryagin_cov.coverage import cell_repair, cells, planner, repair
+
+        self.times = dict.fromkeys(self.STAGES, 0.0)
+        self._patches = [(planner, "_geometry", "geometry", None),
+                         (planner, "_solve_slices", "sweeps", None),
+                         (planner, "_turns", "turns", None),
+                         (cells, "cell_transfers", "transfers", None),
+                         (planner, "_metrics", "metrics", None),
+                         (repair, "plan_repairs", "repair route", 7),
+                         (cell_repair, "cell_repair_tour", "repair route", 7)]
+        self._saved = []
+        self._stack = []
+
+    def _timed(self, fn, stage):
+        """``fn`` with its CPU time added to ``stage``, less that of the timed stages it calls
+        (a plan by cells runs inside ``_geometry``; the tour's solves inside the tour)."""
+        def wrapped(*args, **kwargs):
+            self._stack.append([time.process_time(), 0.0])
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                t0, inner = self._stack.pop()
+                spent = time.process_time() - t0
+                self.times[stage] += spent - inner
+                if self._stack:
+                    self._stack[-1][1] += spent
+        return wrapped
+
+    def _tour(self, fn, at):
+        """The repair tour with its ``run`` and ``residue_of`` timed on their own."""
+        timed = self._timed(fn, "repair route")
+
+        def wrapped(*args, **kwargs):
+            args = list(args)
+            args[1] = self._timed(args[1], "repair residue")
+            args[at] = self._timed(args[at], "repair solves")
+            return timed(*args, **kwargs)
+        return wrapped
+
+    def __enter__(self):
+        for module, name, stage, at in self._patches:
+            fn = getattr(module, name)
+            self._saved.append((module, name, fn))
+            setattr(module, name, self._timed(fn, stage) if at is None else self._tour(fn, at))
+        return self
+
+    def __exit__(self, *exc):
+        for module, name, fn in self._saved:
+            setattr(module, name, fn)
+        return False
+
+
+def _field_run(side, seed, mode, cross_check, warm_start):
+    """One plan of the fields part: ``(plan, CPU s, stage CPU times)``."""
+    field = pc.Field.rectangle(side, side)
+    obstacles = pc.random_obstacles(field, int(round(10 * (side / 10.0) ** 2)), seed=seed)
+    turns = "optimal" if mode == "complete" else "straight"
+    with StageTimes() as stages:
+        t0 = time.process_time()
+        plan = pc.plan_coverage(field, 0.125, obstacles, mode=mode, turns=turns,
+                                cross_check=cross_check, warm_start=warm_start)
+        cpu = time.process_time() - t0
+    return plan, cpu, stages.times
+
+
+def _field_row(side, seed, plan, cpu, times):
+    """One printed row: the plan's counts, coverage and each stage's share of its CPU time."""
+    rep = plan.get("repairs")
+    turns = plan.get("turns") or []
+    n_turn_failed = sum(1 for t in turns if not t.success)
+    tour = "-" if rep is None else (f"{rep.n_passes}p/{rep.failed}f/{rep.blocked}b/"
+                                    f"{rep.over_budget}o")
+    cells = plan.get("layout")
+    cells = "-" if cells is None else str(len(cells.cells))
+    shares = " ".join(f"{100 * times[s] / cpu:5.1f}" for s in StageTimes.STAGES)
+    other = 100 * (cpu - sum(times.values())) / cpu
+    return (f"{side:>3}x{side:<3} {seed:>4} {len(plan.slices):>6} {len(plan.obstacles):>5} "
+            f"{cells:>5} {cpu:8.2f}  {plan.n_solved}/{plan.n_failed}/{plan.n_infeasible:<3} "
+            f"{len(turns) - n_turn_failed}/{n_turn_failed:<3} {tour:>11} "
+            f"{plan.metrics.coverage_fraction:8.5f}  {shares} {other:5.1f}")
+
+
+def part_fields(sides, seeds=(0,), mode="complete", warm_start=None, cross_check=None):
+    """Plans on square fields, the sides interleaved seed by seed (see the module notes)."""
     # Imports and derivations are no slice's work: the lazy imports of the
     # first solve (scipy.integrate and the rest, 0.3 s) once counted in the
-    # 10 x 10 field's time, a third of it, and flattered every ratio.
+    # 10 x 10 field's time, a third of it, and flattered every ratio; the
+    # boundary arcs' equations (SymPy, derived once per process on the first
+    # boundary arc: 2 s) fell on the first plan with one, the 20 x 20 cell
+    # plan of seed 2, a third of its time.
+    from pontryagin_cov.ocp.boundary import boundary_arc_equations
+
     pc.necessary_conditions()
+    for kind in ("circle", "halfplane"):
+        boundary_arc_equations(kind)
     pc.solve_indirect(pc.SliceProblem([0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 0.0], 0.5))
     if cross_check:
         pc.solve_direct(pc.SliceProblem([0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 0.0], 0.5))
-    base = None
-    print(f"{'field':>7} {'sweeps':>6} {'discs':>5} {'CPU s':>8} {'ratio':>6}  "
-          f"solved/failed/infeasible  top-3 share")
-    for side in sides:
-        field = pc.Field.rectangle(side, side)
-        obstacles = pc.random_obstacles(field, int(round(10 * (side / 10.0) ** 2)), seed=0)
-        times = []
-
-        def progress(k, n, result):
-            times.append(time.process_time())
-
-        t0 = time.process_time()
-        plan = pc.plan_coverage(field, 0.125, obstacles, mode="report", turns="straight",
-                                cross_check=cross_check, progress=progress,
-                                warm_start=warm_start)
-        cpu = time.process_time() - t0
-        per = np.diff(np.concatenate([[t0], times])) if times else np.zeros(0)
-        top3 = float(np.sum(np.sort(per)[-3:]) / max(per.sum(), 1e-300))
-        base = cpu if base is None else base
-        print(f"{side:>3}x{side:<3} {len(plan.slices):>6} {len(obstacles):>5} {cpu:8.2f} "
-              f"{cpu / base:6.2f}  {plan.n_solved}/{plan.n_failed}/{plan.n_infeasible}"
-              f"{'':>16}{100 * top3:5.1f} %", flush=True)
-        for r in plan.slices:
-            if not r.success and r.status != 6:
-                print(f"        failed slice {r['index']}: status {r.status}: {r.message[:110]}")
+    print(f"{'field':>7} {'seed':>4} {'sweeps':>6} {'discs':>5} {'cells':>5} {'CPU s':>8}  s/f/i    "
+          f"turns  tour p/f/b/o coverage  % of CPU: "
+          + " ".join(f"{s.split()[-1][:5]:>5}" for s in StageTimes.STAGES) + " other")
+    slowest = {}
+    for seed in seeds:
+        for side in sides:
+            plan, cpu, times = _field_run(side, seed, mode, cross_check, warm_start)
+            print(_field_row(side, seed, plan, cpu, times), flush=True)
+            for r in plan.slices:
+                if not r.success and r.status != 6:
+                    print(f"        failed slice {r['index']}: status {r.status}: "
+                          f"{r.message[:110]}")
+            slowest[side] = max(slowest.get(side, 0.0), cpu)
+    base = slowest.get(min(sides))
+    if base:
+        print("# slowest plan of each side / slowest of the smallest: " + ", ".join(
+            f"{side}x{side} {slowest[side]:.2f} s ({slowest[side] / base:.2f})"
+            for side in sides if side in slowest))
 
 
 def main():
@@ -139,16 +252,25 @@ def main():
     ap.add_argument("--warm-start", choices=("previous", "auto"), default=None)
     ap.add_argument("--cross-check", choices=("warm", "cold"), default=None,
                     help="plan_coverage's cross_check (default: none)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0],
+                    help="fields: seeds of the random discs (each side planned per seed, in turn)")
+    ap.add_argument("--mode", choices=("complete", "report"), default="complete",
+                    help="fields: 'complete' (the default plan, optimal turns) or 'report' "
+                    "(straight turns)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
-    extra = f" --warm-start {args.warm_start}" if args.warm_start else ""
+    extra = ""
+    if args.part == "fields":
+        extra = (f" --sides {' '.join(map(str, args.sides))} --seeds "
+                 f"{' '.join(map(str, args.seeds))} --mode {args.mode}")
+    extra += f" --warm-start {args.warm_start}" if args.warm_start else ""
     extra += f" --cross-check {args.cross_check}" if args.cross_check else ""
     print(f"# python benchmarks/bench_scaling.py --part {args.part}{extra}; load average "
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; CPU times")
     if args.part == "discs":
         part_discs(args.ks, args.repeat, args.direct_seed)
     else:
-        part_fields(args.sides, args.warm_start, args.cross_check)
+        part_fields(args.sides, args.seeds, args.mode, args.warm_start, args.cross_check)
 
 
 if __name__ == "__main__":
