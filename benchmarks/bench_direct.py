@@ -135,7 +135,7 @@ def boundary_arc_slice():
                     r = solve_direct(prob, n_nodes=n, segments=seg)
                     print(f"{str(prob.corridor):>12s} {n:4d} {seg!s:>9s} {r.solve_time:7.3f} "
                           f"{abs(r.cost - J_ARC) / J_ARC:10.2e} {str(r.success)[0]:>3s} "
-                          f"{r.segments:2d}  {np.round(r.breaks, 6) if seg == 'auto' else ''}")
+                          f"{r.n_segments:2d}  {np.round(r.breaks, 6) if seg == 'auto' else ''}")
 
 
 def main(argv=None):

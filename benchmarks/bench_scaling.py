@@ -77,7 +77,7 @@ def part_discs(ks, repeat, direct_seed=False):
             warm = pc.solve_direct(p, 16, guess=res, contacts="guess")  # the warm cross-check's
             t_w = time.process_time() - t0
             print(f"      warm solve_direct (16 nodes, contacts of the route's extremal): {t_w:.3f} s "
-                  f"CPU, status {warm.status}, {warm['segments']} segments, J {warm.cost:.8f} "
+                  f"CPU, status {warm.status}, {warm['n_segments']} segments, J {warm.cost:.8f} "
                   f"({(warm.cost - res.cost) / res.cost:+.1e} relative)")
             t0 = time.process_time()
             d = pc.solve_direct(p)
@@ -86,7 +86,7 @@ def part_discs(ks, repeat, direct_seed=False):
             expo_d = "" if prev_d is None else f", exponent {math.log(t_d / prev_d[1]) / math.log(k / prev_d[0]):.2f}"
             prev_d = (k, t_d)
             print(f"      cold solve_direct: {t_d:.3f} s CPU{expo_d}, status {d.status}, "
-                  f"{d['segments']} segments, J {d.cost:.8f}")
+                  f"{d['n_segments']} segments, J {d.cost:.8f}")
             print(f"      seeded by it: {'success' if seeded.success else 'status %d' % seeded.status} "
                   f"J {seeded.cost:.8f} ({100 * (seeded.cost - res.cost) / res.cost:+.1f} % against "
                   f"the route's; direct J {(d.cost - seeded.cost) / seeded.cost:+.2e} relative to it)",

@@ -182,7 +182,7 @@ def test_planner_slice_segments_at_the_touches_match_the_exact_extremal():
     assert res.method == "indirect" and res.success
     assert res.cost == pytest.approx(3.51882139589243, rel=1e-9)
     d = res.counterpart
-    assert d.success and d.segments == 3 and d.free_breaks
+    assert d.success and d.n_segments == 3 and d.free_breaks
     assert CROSS_CHECK_TOLERANCES["state_atol"] == 1e-3  # the default, unchanged
     assert res.cross_check.agree
     assert abs(d.cost - res.cost) / res.cost < 1e-5
@@ -212,7 +212,7 @@ def test_single_interval_converges_only_algebraically_through_a_touch():
     exact = 3.4436284742  # closed form of document 2 (derivations)
     one = solve_direct(p, n_nodes=20, segments=1)
     seg = solve_direct(p, n_nodes=20)
-    assert one.segments == 1 and seg.segments == 2
+    assert one.n_segments == 1 and seg.n_segments == 2
     assert abs(one.cost - exact) / exact > 1e-7
     assert seg.cost == pytest.approx(exact, rel=1e-9)
     assert seg.breaks[0] == pytest.approx(seg.tf / 2, abs=1e-7)  # symmetric slice
@@ -221,7 +221,7 @@ def test_single_interval_converges_only_algebraically_through_a_touch():
 def test_fixed_segments():
     p = obstacle_slice()
     res = solve_direct(p, n_nodes=40, segments=4)
-    assert res.success and res.segments == 4 and not res.free_breaks
+    assert res.success and res.n_segments == 4 and not res.free_breaks
     np.testing.assert_allclose(np.diff(np.concatenate([[0], res.breaks, [res.tf]])), res.tf / 4,
                                rtol=1e-12)
     assert res.cost == pytest.approx(3.4436284742, rel=1e-5)
@@ -308,7 +308,7 @@ def test_boundary_arc_segments_match_the_closed_form(corridor):
     p = boundary_arc_slice(corridor)
     assert p.corridor == corridor
     res = solve_direct(p, n_nodes=40)
-    assert res.success and res.segments == 3 and res.free_breaks
+    assert res.success and res.n_segments == 3 and res.free_breaks
     assert res.cost == pytest.approx(J, rel=1e-7)
     assert res.tf == pytest.approx(T, abs=1e-4)
     # J is quadratic in a break time, so the breaks are known to about the
@@ -334,7 +334,7 @@ def test_small_disc_on_the_sweep_line_segments_at_the_touch():
     p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.135, 0.625),
                      obstacles=[Circle(3.319460885021323, 0.3782602237104796, 0.13311898723246582)])
     res = solve_direct(p, n_nodes=40)
-    assert res.success and res.segments == 2 and res.free_breaks
+    assert res.success and res.n_segments == 2 and res.free_breaks
     assert res.max_violation <= 1e-6
     assert res.cost == pytest.approx(3.451178287473442, rel=1e-9)
     assert res.tf == pytest.approx(5.887858587725261, abs=1e-5)
@@ -355,7 +355,7 @@ def test_failed_segments_fall_back_to_one_full_interval(monkeypatch):
         return tr, res, False, False, nit, nref
     monkeypatch.setattr(direct, "_segment_trials", failed)
     res = direct.solve_direct(make_obstacle_slice(), n_nodes=40)
-    assert res.segments == 1 and res.n_nodes == 40
+    assert res.n_segments == 1 and res.n_nodes == 40
     assert res.success and res.cost == pytest.approx(3.44362847, rel=1e-4)
 
 

@@ -30,7 +30,7 @@ def test_eight_contacts_are_eight_segment_junctions():
     contacts, the direct J is the route's."""
     p = disc_slice(8)
     res = solve_direct(p)
-    assert res.success and res.segments == 9
+    assert res.success and res.n_segments == 9
     assert res.cost == pytest.approx(3.67226530, rel=1e-8)
     exact = solve_indirect(p)
     assert exact.success
@@ -66,7 +66,7 @@ def test_warm_check_keeps_contacts_closer_than_the_coarse_gap():
     touches = sorted(a.t_start for a in exact.arcs if a.kind == "touch")
     assert len(touches) == 8 and np.min(np.diff(touches)) < direct.BREAK_GAP * exact.tf
     res = solve_direct(SLICE_118, 16, guess=exact, contacts="guess")
-    assert res.success and res.segments == 9
+    assert res.success and res.n_segments == 9
     assert res.cost == pytest.approx(exact.cost, rel=1e-9)
     np.testing.assert_allclose(res.breaks, touches, atol=1e-4)
 
@@ -120,7 +120,7 @@ def test_contacts_that_did_not_settle_are_no_success(monkeypatch):
     monkeypatch.setattr(direct, "_segment_trials", unsettled)
     with pytest.warns(ConvergenceWarning, match="did not settle"):
         res = solve_direct(disc_slice(2))
-    assert res.nlp.success and res.segments == 3
+    assert res.nlp.success and res.n_segments == 3
     assert not res.success and res.status == 1
     assert "did not settle" in res.message
     # the path itself is the settled one (only the verdict is withheld here)

@@ -146,7 +146,7 @@ def test_warm_cross_check_starts_at_the_touch_and_agrees_with_cold():
     touch = [a.t_start for a in warm.arcs if a.kind == "touch"]
     assert len(touch) == 1 and touch[0] == pytest.approx(warm.tf / 2, abs=1e-9)
     d = warm.counterpart
-    assert d.segments == 2 and d.breaks == pytest.approx(touch, abs=1e-6)
+    assert d.n_segments == 2 and d.breaks == pytest.approx(touch, abs=1e-6)
     assert d.n_nodes < cold.counterpart.n_nodes
     for res in (warm, cold):
         assert res.cross_check.agree

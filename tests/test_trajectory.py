@@ -168,6 +168,29 @@ def test_default_plan_case_2_is_one_continuous_trajectory():
     assert reintegrated(tr.t, X, U) < 2e-8
 
 
+def test_a_direct_plan_is_one_continuous_trajectory(turned):
+    """method='direct': every sweep (the windowed one as its 3 segments) by the direct
+    solver, whose count of LGL segments no longer reads as a windowed sweep's list of
+    segments. The trajectory is continuous at every join, keeps out of the disc as the
+    indirect plan's does, lasts the sum of its pieces, and costs what the indirect plan
+    costs."""
+    plan = _plan(method="direct")
+    assert plan.success and {r.method for r in plan.slices} == {"direct"}
+    assert [len(r.get("segments") or [r]) for r in plan.slices] == [1, 3, 1, 1]
+    tr = plan.trajectory()
+    assert tr.executable and np.max(tr.jumps) <= 1e-9
+    assert [p[0] for p in tr.pieces] == [p[0] for p in turned.trajectory().pieces]
+    for t in (tr, turned.trajectory()):
+        clearance = float(np.min(np.hypot(t.x - ONE_DISC.x, t.y - ONE_DISC.y))) - ONE_DISC.r
+        assert -1e-7 <= clearance <= 1e-7  # the sweep past the disc touches it
+    durations = [t1 - t0 for _, _, t0, t1 in tr.pieces]
+    pieces = sum(r.tf for r in plan.slices) + sum(r.tf for r in plan.turns)
+    assert tr.t[-1] == pytest.approx(sum(durations), rel=1e-12)
+    assert tr.t[-1] == pytest.approx(pieces, rel=1e-12)
+    assert tr.time == pytest.approx(pieces, rel=1e-12)
+    assert plan.totals()["cost"] == pytest.approx(turned.totals()["cost"], rel=1e-8)
+
+
 def test_turns_keep_out_of_discs_near_the_edge():
     """A disc near the field edge and a rest-to-rest turn along the edge past it;
     every piece continuous, no piece inside a disc."""

@@ -496,7 +496,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         ``lam_nodes`` : ndarray, shape (4, n)
             Costates ``nu_k / w_k`` from the dynamics multipliers (per
             segment, so the jump at a contact junction is resolved).
-        ``segments``, ``segment_nodes``, ``breaks``, ``free_breaks``
+        ``n_segments``, ``segment_nodes``, ``breaks``, ``free_breaks``
             Number of segments, nodes of each, interior break times, and
             whether the breaks were free.
         ``lam_control`` : ndarray, shape (2, n)
@@ -922,6 +922,6 @@ def _direct_result(problem, tr, res, *, niter, refinements, started, hamiltonian
         solve_time=time.perf_counter() - started,
         t_nodes=tr.control_times(h), x_nodes=X_seg, u_nodes=U, lam_nodes=np.hstack(lam),
         lam_control=-2.0 * (1.0 - problem.w) * U, constraint_multipliers=multipliers,
-        segments=tr.K, segment_nodes=list(tr.nodes), breaks=np.cumsum(h)[:-1],
+        n_segments=tr.K, segment_nodes=list(tr.nodes), breaks=np.cumsum(h)[:-1],
         free_breaks=tr.free_breaks, nlp=res,
     )
