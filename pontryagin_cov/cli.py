@@ -159,6 +159,9 @@ def _cmd_slice(args):
         warnings.simplefilter("ignore", PontryaginCovWarning)
         res = solve_indirect(problem, formulation=args.formulation)
     s = res.summary()
+    if res.get("violation_tol") is not None:  # a penalty solution: judged at its own tolerance
+        s["penalty_weight"] = float(res.get("penalty_weight") or "nan")
+        s["violation_tol"] = float(res.violation_tol)
     if args.figure:
         from .plotting import plot_costate_jumps
 
@@ -174,6 +177,10 @@ def _cmd_slice(args):
     else:
         _print_summary(s, ["method", "success", "message", "tf", "cost", "energy",
                            "max_hamiltonian", "max_violation", "solve_time"])
+        if "violation_tol" in s:
+            print(f"penalty          mu = {s['penalty_weight']:.3g}: an approximation, judged at "
+                  f"its own tolerance, violation <= {s['violation_tol']:.3g}; the exact "
+                  "extremal: --formulation auto")
         for a in s["arcs"]:
             if a["kind"] == "touch":
                 print(f"touch  t = {a['t_start']:.10g}  {a['constraint']}  "

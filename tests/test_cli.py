@@ -21,6 +21,21 @@ def test_slice_json(capsys):
     assert [a["kind"] for a in out["arcs"]] == ["free", "touch", "free"]
 
 
+def test_slice_penalty_formulation_of_the_readme(capsys):
+    """The README's obstacle slice with --formulation penalty: exit 0, the penalty
+    solution at its own tolerance (1e-4), J below the exact one by nu * violation."""
+    assert main(["slice", *OBSTACLE_SLICE, "--formulation", "penalty", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and out["method"] == "penalty" and out["violation_tol"] == 1e-4
+    assert 1e-6 < out["max_violation"] <= 1e-4 and out["penalty_weight"] == pytest.approx(1e9)
+    nu = 0.0708213  # the exact touch multiplier (test_slice_figure_marks_the_jump)
+    assert (J_EXACT - out["cost"]) / (nu * out["max_violation"]) == pytest.approx(1, abs=2e-3)
+    assert main(["slice", *OBSTACLE_SLICE, "--formulation", "penalty"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == ("penalty          mu = 1e+09: an approximation, judged at its own "
+                         "tolerance, violation <= 0.0001; the exact extremal: --formulation auto")
+
+
 def test_slice_bad_input_exit_code(capsys):
     assert main(["slice", *OBSTACLE_SLICE, "--w", "1.0"]) == 2
     assert "`--w` must lie in the open interval (0, 1)" in capsys.readouterr().err

@@ -8,6 +8,7 @@ within ``constraint_tol`` (1e-6), the check every exact success passes. Measured
 such a fallback is status 2, reported with its violation, never a success.
 """
 
+import math
 import warnings
 
 import pytest
@@ -41,3 +42,29 @@ def test_a_penalty_fallback_at_1e_4_is_reported_not_a_success(monkeypatch):
     assert "penalty-only solution" in res.message
     assert res.cost < EXACT_J  # the relaxed problem's J lies below the exact one
 
+
+
+def test_a_penalty_solution_asked_for_is_judged_at_penalty_tol():
+    """The README's `slice --formulation penalty`: the continuation reaches penalty_tol
+    (1e-4) at mu = 1e9 within the default time budget; the result is the penalty
+    solution, infeasible by 9.3e-5 as any penalty solution is, and says at which
+    tolerance it was judged. Its J lies below the exact one by nu * violation (nu,
+    the exact touch multiplier, is dJ/d(offset) of the constraint), and its
+    violation falls like mu^(-2/5) (derivation 2)."""
+    problem = make_obstacle_slice()
+    exact = solve_indirect(problem)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PontryaginCovWarning)
+        res = solve_indirect(problem, formulation="penalty")
+    assert res.method == "penalty" and res.success and res.status == 0
+    assert res.violation_tol == 1e-4 and res.penalty_weight == pytest.approx(1e9)
+    assert 1e-6 < res.max_violation <= 1e-4
+    assert dense_violation(problem, res.sol, res.tf, n=20001)[0] == pytest.approx(
+        res.max_violation, rel=1e-3)
+    nu = [a.multiplier for a in exact.arcs if a.kind == "touch"][0]
+    assert exact.cost == pytest.approx(EXACT_J, rel=1e-8)
+    assert (exact.cost - res.cost) / (nu * res.max_violation) == pytest.approx(1.0, abs=2e-3)
+    mu, viol = zip(*[(m, v) for m, v, _ in res.penalty_history])
+    assert [round(math.log10(m)) for m in mu] == list(range(2, 10))
+    for a, b in zip(viol[3:], viol[4:]):
+        assert a / b == pytest.approx(10 ** 0.4, rel=1e-2)

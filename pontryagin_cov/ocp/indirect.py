@@ -67,6 +67,12 @@ FORMULATIONS = ("auto", "exact", "penalty")
 SEED_VIOLATION = 5e-3  # penalty continuation stops here when it only seeds the exact solve
 GUESS_BAND = 1e-4  # a guess's constraint counts as touched within this distance
 PENALTY_MAX_NODES = 5000  # mesh limit of the penalty fallback (`_continue_penalty`)
+#: `solve_bvp` tolerance of the steps of a penalty solution asked for (``formulation='penalty'``).
+#: Measured on the obstacle slice: at every mu from 1e2 to 1e10 its J (to 10 digits) and its
+#: violation (to 4) are those of steps at 1e-5 and 1e-6, on 5-8 times fewer nodes (mu = 1e8:
+#: 1673 nodes against 13737 at 1e-6, where mu = 1e9 overran the 20000-node mesh limit, so a
+#: solve at 1e-6 stopped at 1.3e-4 > penalty_tol after 17 s); max |H| stays below 1e-10.
+PENALTY_STEP_TOL = 1e-4
 DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.exact_from_direct`)
 #: The direct seeds of `_Route.exact_from_direct`, cheapest first.
 DIRECT_SEEDS = ({"n_nodes": 16, "segments": 1}, {"n_nodes": 40, "segments": 1},
@@ -109,7 +115,8 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
         returns the penalty solution (for comparison and teaching).
     tol : float
         `solve_bvp` residual tolerance of the free and the exact solves
-        (penalty continuation steps use ``1e-6``, ``1e-4`` while only seeding).
+        (the penalty continuation's steps use ``1e-4``, `PENALTY_STEP_TOL`;
+        those of the fallback of ``'auto'`` carried on to ``penalty_tol``, ``1e-6``).
     max_nodes : int
         `solve_bvp` mesh limit.
     constraint_tol : float
@@ -118,8 +125,16 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
         Accepted ``max |H|``.
     penalty_tol : float
         Violation the penalty continuation aims at, and the accepted one of a
-        penalty solution asked for (``formulation='penalty'``). The fallback
-        of ``'auto'`` is judged at ``constraint_tol``, as an exact result.
+        penalty solution asked for (``formulation='penalty'``): a penalty
+        solution is infeasible by nature (its violation falls like
+        ``mu^(-2/5)``, and its J lies below the exact one by about
+        ``nu * violation``), so it is judged at this tolerance of its own,
+        and its result says so (``max_violation``, ``violation_tol``, the
+        tolerance it was judged at, ``penalty_weight``, ``penalty_history``
+        of ``(mu, violation, nodes)``). Measured on the obstacle slice: ``mu = 1e9``,
+        violation 9.3e-5, J 3.44362191 against the exact 3.44362847, in
+        eight steps. The fallback of ``'auto'`` is judged at
+        ``constraint_tol``, as an exact result.
     time_budget : float or None
         CPU seconds (of the process) the solve may take, 8 by default;
         when they run out the solve stops and returns a failure (status 1)
@@ -460,7 +475,7 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     if formulation == "penalty":
         cont = penalty_continuation(problem, (res.x, res.y, res.p), target=penalty_tol,
-                                    max_nodes=max_nodes)
+                                    tol=PENALTY_STEP_TOL, max_nodes=max_nodes)
     else:
         cont = penalty_continuation(problem, (res.x, res.y, res.p), target=SEED_VIOLATION,
                                     tol=1e-4, max_nodes=min(max_nodes, 5000), mu_max=1e6)
@@ -494,7 +509,8 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
                                               constraint=accepted),
                         H_of_y=cont["num"].H, n_nodes=pen.breaks.size,
                         continuation_steps=cont["steps"], seed="penalty",
-                        penalty_weight=cont.get("mu"), penalty_history=cont["history"])
+                        penalty_weight=cont.get("mu"), penalty_history=cont["history"],
+                        violation_tol=accepted)
 
 
 def _continue_penalty(route, cont, pen, penalty_tol):
