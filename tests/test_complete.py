@@ -68,6 +68,22 @@ def test_obstacle_free_field_gives_the_closed_form_plan_in_both_modes(mode):
     assert plan.metrics.residue_area < 1e-9
 
 
+def test_the_repair_tour_says_the_floor_is_met_and_what_it_left_out():
+    """Below the floor (99.34 % < 99.5 %) the one-disc field gets its pass; with a floor
+    of 0.99 the sweeps meet it, and the pass is left out for the time budget (0 by
+    default): the message says so plainly, not as a failure."""
+    field = Field.rectangle(4.0, 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plan = plan_coverage(field, R, [ONE_DISC], repair_floor=0.99)
+    rep = plan.repairs
+    assert rep.success and rep.n_passes == 0 and rep.over_budget == 1 and not rep.segments
+    assert rep.coverage == pytest.approx(plan.metrics.coverage_fraction, abs=1e-12)
+    assert rep.coverage == pytest.approx(0.993355, abs=1e-6)
+    assert rep.message == ("coverage floor 0.99 met (0.993355) with no repair pass; 1 further "
+                           "pass left out: beyond the floor, over the repair time budget 0")
+
+
 def test_one_disc_report_gap_and_complete_residue():
     field = Field.rectangle(4.0, 1.0)
     with warnings.catch_warnings():
@@ -92,6 +108,8 @@ def test_one_disc_report_gap_and_complete_residue():
     assert complete.metrics.coverage_fraction == pytest.approx(1.0, abs=1e-9)
     rep = complete.repairs
     assert rep.success and rep.n_passes == 1 and rep.over_budget == 0
+    assert rep.coverage == pytest.approx(complete.metrics.coverage_fraction, abs=1e-12)
+    assert rep.message == "coverage floor 0.995 met (1) with 1 repair pass in 1 tour"
     assert [s.kind for s in rep.segments] == ["transfer", "pass"]
     assert all(s.result.method == "indirect" for s in rep.segments)
     # the pass runs along the strip above the disc (y = 0.45 .. 0.5) at its mid-line,

@@ -317,6 +317,23 @@ def test_exact_order_matches_brute_force_and_walk_is_a_walk():
         assert h.cost >= o.cost - 1e-12
 
 
+def test_the_local_search_of_the_cell_order_reports_its_moves():
+    """Beyond 12 cells the order is a local search whose length is not known in advance:
+    it reports each improving move (a count with no total, the progress line's), over
+    both of its seeds, and reporting changes nothing."""
+    from pontryagin_cov import _progress
+    from pontryagin_cov.coverage.cell_order import MOVES_STAGE
+
+    discs = [(2, 2, 0.6), (5, 5, 0.8), (7, 2, 0.5), (3, 7, 0.7), (8, 7, 0.6), (5, 1.5, 0.4)]
+    dec = decompose(free_space(SQUARE, discs=discs, theta=1.1), 1.1)
+    events = []
+    with _progress.reporting(lambda *e: events.append(e)):
+        o = order_cells(dec)
+    assert len(dec.cells) == 19 and o.method == "heuristic"
+    assert events == [("cell order", 0, None)] + [(MOVES_STAGE, k, None) for k in range(1, 17)]
+    assert order_cells(dec).order == o.order
+
+
 def test_order_cost_by_hand_on_the_hole_field():
     dec = decompose(free_space(SQUARE, holes=[HOLE]), 0.0)
     o = order_cells(dec, start=(0.5, 0.5), metric="centroid")

@@ -349,3 +349,45 @@ def test_failed_slice_makes_a_plan_warning_and_its_own_status():
     assert issubclass(PlanWarning, RuntimeWarning)
     assert plan.status == PLAN_SLICE_FAILED and not plan.success and plan.n_failed >= 1
     assert PLAN_MESSAGES[plan.status] == "some slice failed"
+
+
+def _stages(events):
+    """The stage names of ``on_stage`` events in order, repeats merged, with their last counts."""
+    out = []
+    for name, done, total in events:
+        if out and out[-1][0] == name:
+            out[-1] = (name, done, total)
+        else:
+            out.append((name, done, total))
+    return out
+
+
+def test_every_stage_reports_itself_in_order_and_nothing_is_printed(capsys):
+    """A plan reports its stages to ``on_stage`` (the CLI's progress line), with their
+    counts where they have them, and prints nothing itself; the report-mode plan of the
+    price of completeness reports inside it, named so."""
+    events = []
+    with no_package_warning():
+        plan_coverage(Field.rectangle(4.0, 1.0), 0.125, [Circle(2.0, 0.375, 0.05)],
+                      compare=True, on_stage=lambda *e: events.append(e))
+    assert capsys.readouterr() == ("", "")
+    assert _stages(events) == [
+        ("geometry", 4, 4), ("sweeps", 4, 4), ("turns", 3, 3), ("metrics", 0, None),
+        ("repair", 1, 1), ("metrics", 0, None),  # one pass, then the metrics with it
+        ("report plan: geometry", 4, 4), ("report plan: sweeps", 4, 4),
+        ("report plan: turns", 3, 3), ("report plan: metrics", 0, None)]
+    assert [e[1:] for e in events if e[0] == "sweeps"] == [(k, 4) for k in range(5)]
+
+
+def test_a_plan_by_cells_reports_its_decomposition_cells_and_transfers():
+    events = []
+    U = [(0, 0), (6, 0), (6, 6), (4, 6), (4, 2), (2, 2), (2, 6), (0, 6)]
+    with no_package_warning():
+        plan = plan_coverage(Field(U), 0.5, on_stage=lambda *e: events.append(e))
+    assert len(plan.layout.cells) == 3 and len(plan.transfers) == 2
+    assert _stages(events) == [
+        ("decomposition", 1, 1), ("coverable area", 0, None), ("cell order", 0, None),
+        ("cells", 3, 3), ("sweeps", 6, 6), ("transfers", 2, 2), ("turns", 3, 3),
+        ("metrics", 0, None), ("repair", 0, None)]
+    with pytest.raises(TypeError, match="`on_stage` must be callable or None, got int"):
+        plan_coverage(Field(U), 0.5, on_stage=3)

@@ -153,8 +153,12 @@ def test_a_failed_repair_segment_is_named_in_the_plan(monkeypatch):
         res["success"], res["status"], res["message"] = False, 2, "made to fail"
         return kept, res
     monkeypatch.setattr(repair, "_run_kept", failing)
-    with pytest.warns(PlanWarning, match="the repair tour left 1 passes out"):
+    with pytest.warns(PlanWarning, match="the repair tour left 1 pass out"):
         plan = pc.plan_coverage(pc.Field.rectangle(4.0, 1.0), R, [pc.Circle(2.0, 0.375, 0.05)])
     assert plan.repairs.failed == 1 and not plan.repairs.segments
-    assert "the repair tour left 1 passes out" in plan.message
+    assert "the repair tour left 1 pass out" in plan.message
+    assert plan.repairs.message == (
+        f"coverage floor 0.995 NOT met ({plan.repairs.coverage:.6g}) with no repair pass; "
+        "1 pass left out: a segment was not solved")
+    assert plan.repairs.coverage == pytest.approx(plan.metrics.coverage_fraction, abs=1e-12)
     assert plan.metrics.residue_area > 1e-3

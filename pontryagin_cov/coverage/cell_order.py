@@ -12,7 +12,12 @@ import itertools
 import numpy as np
 from shapely.geometry import Point
 
+from .. import _progress
+
 __all__ = ["CellOrder", "order_cells"]
+
+#: The progress stage of the local search (`_local_search`), ``done`` its moves so far.
+MOVES_STAGE = "cell order: improving moves"
 
 # --------------------------------------------------------------------------- cell order
 
@@ -119,10 +124,14 @@ def _heuristic_order(D, nodes, start):
         if v not in depth:
             depth.append(v)
             stack.extend(sorted((u for u in nodes if u not in depth), key=lambda u: -D[v, u]))
-    return min((_local_search(D, seed) for seed in (nearest, depth)), key=lambda o: _path_cost(D, o))
+    moves = [0]  # of both searches, reported as they are taken
+    return min((_local_search(D, seed, moves) for seed in (nearest, depth)),
+               key=lambda o: _path_cost(D, o))
 
 
-def _local_search(D, order):
+def _local_search(D, order, moves):
+    """First-improvement moves (`_neighbour_orders`) to a local optimum; each move taken
+    counts in ``moves[0]``, reported (`MOVES_STAGE`, no total: it is not known in advance)."""
     cost = _path_cost(D, order)
     improved = True
     while improved:
@@ -131,6 +140,8 @@ def _local_search(D, order):
             c = _path_cost(D, cand)
             if c < cost - 1e-12 * max(cost, 1.0):
                 order, cost, improved = cand, c, True
+                moves[0] += 1
+                _progress.stage(MOVES_STAGE, moves[0], None)
                 break
     return order
 
@@ -178,6 +189,7 @@ def order_cells(decomposition, start=0, exact_limit=12, metric="boundary"):
     if n == 0:
         return CellOrder([], [], 0.0, "exact", [], np.zeros((0, 0)))
     s = _start_cell(cells, start)
+    _progress.stage("cell order")
     weights = _edge_weights(cells, decomposition.adjacency, decomposition.shared, metric)
     D, nxt = _shortest_paths(n, weights)
     nodes = [v for v in range(n) if np.isfinite(D[s, v])]

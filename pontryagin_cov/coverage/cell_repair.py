@@ -56,6 +56,7 @@ import math
 
 import numpy as np
 
+from .. import _progress
 from ..ocp.problem import Circle, SliceProblem
 from .repair import (MAX_ROUNDS, MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
                      pass_lines, tour_result)
@@ -261,8 +262,9 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
             break
         rounds = n_round + 1
         left = float(residue.area)
-        added = 0
+        added, n_todo = 0, len(todo)
         while todo:
+            _progress.stage("repair", n_todo - len(todo), n_todo)
             here = state[:2]
             # least time per area: the rest-to-rest times of the straight transfer and pass
             j, a, b = min(((j, a, b) for j, (_, _, p, q) in enumerate(todo)
@@ -291,6 +293,7 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
             left -= area
             state = frame.state_to_field(pp.xf)[:, 0]
             added += 1
+        _progress.stage("repair", n_todo, n_todo)
         if not added:
             break
         residue = residue_of([s.path for s in segments])
@@ -298,7 +301,8 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
                        (failed, "a segment was not solved or left the field"),
                        (blocked, "walled off by discs in the pass corridor"), budget=budget,
                        floor=floor, penetration=worst, notes=notes,
-                       residue_area=float(residue.area))
+                       residue_area=float(residue.area),
+                       coverage=1.0 - float(residue.area) / coverable_area)
 
 
 def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, field, region):

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _progress
 from ..ocp.problem import Circle, SliceProblem
 from .sweeps import SliceFrame, SweepSlice, _clip_line, _rotate_points
 
@@ -286,11 +287,13 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     from .decomposition import cell_direction, coverable_area, decompose, free_space
 
     r = float(radius)
+    _progress.stage("decomposition")
     fs = free_space(field.vertices, [np.asarray(h) for h in field.holes], obstacles,
                     radius=r, theta=theta, min_gap=min_gap)
     dec = decompose(fs, theta)
     if not dec.cells:
         raise ValueError("`field`: no free space is left once the discs are removed.")
+    _progress.stage("coverable area")
     cov = coverable_area(fs, r, start, clearance=0.0)
     region = cov.region
     inside = [i for i, c in enumerate(dec.cells)
@@ -305,6 +308,7 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     cells, geometry, walks, last_pos = [], [], [], None
     here = None if start is None else np.asarray(start, float)
     for pos, ci in enumerate(order):
+        _progress.stage("cells", pos, len(order))
         cell = dec.cells[ci]
         cd = cell_direction(cell, r, dec.theta)
         best = None
@@ -340,6 +344,7 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
             raise ValueError(
                 f"`radius` {r:g} gives more than `max_slices` = {max_slices} sweeps over the "
                 "cells of this field (raise `max_slices`, --max-slices on the command line).")
+    _progress.stage("cells", len(order), len(order))
     from .decomposition import _polygons
 
     seed = dec.cells[first].intersection(fs.polygon).representative_point()
@@ -458,7 +463,9 @@ def cell_transfers(layout, results, obstacles, w, run, options, field, radius):
     out = {}
     covered = [c for c in layout.cells if c["sweeps"]]
     region = layout.free.region
-    for walk, (ca, cb) in zip(layout.walks, zip(covered[:-1], covered[1:])):
+    pairs = list(zip(layout.walks, zip(covered[:-1], covered[1:])))
+    for k, (walk, (ca, cb)) in enumerate(pairs):
+        _progress.stage("transfers", k, len(pairs))
         ka, kb = ca["sweeps"][-1], cb["sweeps"][0]
         sa, sb = geometry[ka], geometry[kb]
         if sa.problem is None or sb.problem is None:
@@ -471,6 +478,7 @@ def cell_transfers(layout, results, obstacles, w, run, options, field, radius):
         res["walk"] = list(walk)
         res["from_sweep"], res["to_sweep"] = ka, kb
         out[ka] = res
+    _progress.stage("transfers", len(pairs), len(pairs))
     return out
 
 

@@ -87,6 +87,7 @@ from shapely.geometry import LineString, MultiLineString, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import linemerge, polygonize
 
+from .. import _progress
 from ..ocp.problem import Circle, disc_chains
 from .polygons import check_polygon, cross, exterior_array, ring_array
 
@@ -586,12 +587,14 @@ def decompose(free, theta=None, min_height=0.0):
         return Decomposition([], [], {}, [], [], [], theta, 0.0)
     sw = shapely.union_all(polys) if len(polys) > 1 else polys[0]
     cuts = []
-    for c in crit:
+    for k, c in enumerate(crit):  # a cut through each critical point
+        _progress.stage("decomposition", k, len(crit))
         cut = _cut(polys[c["polygon"]], (0.5 * (c["a"][0] + c["a"][1]), c["b"]), tol)
         if cut is None:
             logger.warning("no cut through the critical point at b = %.12g, a = %s", c["b"], c["a"])
         else:
             cuts.append(cut)
+    _progress.stage("decomposition", len(crit), len(crit))
     lines = [p.boundary for p in polys] + cuts
     faces = [orient(f, 1.0) for f in polygonize(shapely.union_all(lines))]
     tiny = 1e-15 * sw.area  # rounding slivers of the noding, not cells

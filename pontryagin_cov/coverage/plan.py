@@ -174,7 +174,8 @@ def _repair_summary(repairs, n_samples):
     return {k: jsonable(repairs[k]) for k in ("time", "energy", "cost", "path_length",
                                                "n_passes", "n_rounds", "failed",
                                                "over_budget", "blocked", "success",
-                                               "message", "floor", "budget")} | {
+                                               "message", "floor", "budget",
+                                               "coverage")} | {
         "segments": segments}
 
 
@@ -218,7 +219,12 @@ class CoveragePlan(OptimizeResult):
     field_exit : float
         Farthest any solved path leaves the field (a distance, >= 0).
     solve_time : float
-        Wall time of the solves (s); ``wall_time`` includes geometry and metrics.
+        Wall time of the solves (s): the sweeps, the transfers between cells
+        and the repair tour (the turns' is ``turn_totals['solve_time']``).
+    wall_time : float
+        Wall time of the whole `plan_coverage` call (s): geometry, solves,
+        turns, metrics, repair tour and, with ``compare``, the report-mode
+        plan (`timings`; the CLI prints it as its planning time).
     """
 
     def paths(self):

@@ -33,6 +33,7 @@ import warnings
 
 import numpy as np
 
+from .. import _progress
 from .._checks import options
 from ..exceptions import (INFEASIBLE, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                           PlanWarning, PontryaginCovWarning)
@@ -53,6 +54,13 @@ _METHODS = ("indirect", "direct")
 
 WARM_STARTS = (None, "analytic", "direct", "previous", "auto")
 TURNS = ("straight", "optimal")
+#: The stages a plan reports to ``on_stage`` (`plan_coverage`), in order: a plan by cells
+#: has 'decomposition' (counting its cuts), 'coverable area', 'cell order' (then
+#: `~pontryagin_cov.coverage.cell_order.MOVES_STAGE` beyond 12 cells), 'cells' (the sweeps
+#: of each cell) and 'transfers'; a plan in the complete mode 'repair' (after which
+#: the metrics are counted again).
+STAGES = ("geometry", "decomposition", "coverable area", "cell order", "cells", "sweeps",
+          "transfers", "turns", "metrics", "repair")
 
 #: Default headland width, in coverage radii: one swath (``2r``) beyond the
 #: field edge. Measured on Case 2 (the README, "Turns"): the turns between
@@ -62,12 +70,13 @@ TURNS = ("straight", "optimal")
 HEADLAND_RADII = 2.0
 
 
+@_progress.installs
 def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, preset=None,
                   method="indirect", cross_check=None, warm_start=None, theta=None,
                   alternate=None, include_connectors=False, solver_options=None,
                   progress=None, x1_bounds=True, turns=None, headland=None, mode=None,
                   compare=False, max_slices=MAX_SLICES, max_obstacles=MAX_OBSTACLES,
-                  repair_floor=None, repair_budget=0.0):
+                  repair_floor=None, repair_budget=0.0, on_stage=None):
     """Plan the coverage of a field: MSA, slices, Algorithm 1, metrics.
 
     Parameters
@@ -120,7 +129,7 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
     solver_options : dict, optional
         Passed to the slice solver (e.g. ``tol``, ``max_nodes``).
     progress : callable, optional
-        ``progress(k, n, result)`` after each slice (the CLI's progress bar).
+        ``progress(k, n, result)`` after each slice.
     x1_bounds : bool
         Bound ``x1`` by the sweep's ends (see `make_slices`).
     turns : {'optimal', 'straight'}, optional
@@ -169,6 +178,13 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         Complete mode: further repair passes beyond the floor, while the
         tour's time stays within this fraction of the sweeps' time (default
         0: none); None repairs every piece.
+    on_stage : callable, optional
+        ``on_stage(stage, done, total)`` as each stage of the plan starts
+        (``done = 0``) and as it advances (the CLI's progress line; the
+        library itself never prints): `STAGES` in order, those of a plan by
+        cells among them, with their counts where they have them (``total``
+        None otherwise: 'geometry', 'metrics'); the report-mode plan of
+        ``compare`` reports as ``'report plan: sweeps'`` and so on.
 
     Returns
     -------
@@ -253,19 +269,27 @@ def plan_coverage(field, radius, obstacles=(), *, w=0.5, boundary_speed=None, pr
         mode=mode, turn_mode=turns, headland=headland, repairs=repairs,
     )
     if compare and mode == "complete":
-        from .complete import price_of_completeness
-
-        report = plan_coverage(field, radius, obstacles, w=w, boundary_speed=boundary_speed,
-                               preset=preset, method=method, cross_check=cross_check,
-                               warm_start=warm_start, theta=theta, alternate=alternate,
-                               include_connectors=include_connectors,
-                               solver_options=solver_options, x1_bounds=x1_bounds,
-                               turns=turns, headland=headland, mode="report",
-                               max_slices=max_slices,
-                               max_obstacles=max_obstacles)
-        plan["report_plan"] = report
-        plan["price_of_completeness"] = price_of_completeness(plan, report)
+        _attach_report_plan(plan, preset=preset, warm_start=warm_start, theta=theta,
+                            alternate=alternate, include_connectors=include_connectors,
+                            solver_options=solver_options, x1_bounds=x1_bounds, turns=turns,
+                            headland=headland, max_slices=max_slices,
+                            max_obstacles=max_obstacles)
+        plan["wall_time"] = time.perf_counter() - wall0  # the report plan's included
     return plan
+
+
+def _attach_report_plan(plan, **kwargs):
+    """The plan's field planned again in mode 'report' (`plan_coverage` with ``kwargs``
+    and the plan's own inputs), attached as ``plan.report_plan`` with the price of
+    completeness (`~pontryagin_cov.coverage.complete.price_of_completeness`)."""
+    from .complete import price_of_completeness
+
+    with _progress.nested("report plan"):
+        report = plan_coverage(plan.field, plan.radius, plan.obstacles, w=plan.w,
+                               boundary_speed=plan.boundary_speed, method=plan.method,
+                               cross_check=plan.cross_check, mode="report", **kwargs)
+    plan["report_plan"] = report
+    plan["price_of_completeness"] = price_of_completeness(plan, report)
 
 
 def _turns(geometry, w, field, obstacles, headland, cell_of=None):
@@ -304,8 +328,10 @@ def _repairs_message(message, repairs):
     """The plan's message with the repair passes left out for a failed segment named
     (and one `PlanWarning`); the slices' status stands."""
     if repairs is not None and repairs.get("failed"):
-        message += (f"; the repair tour left {repairs.failed} passes out: a segment was not "
-                    "solved")
+        from .repair import plural
+
+        message += (f"; the repair tour left {plural(repairs.failed, 'pass', 'passes')} out: "
+                    "a segment was not solved")
         warnings.warn(f"coverage plan: {message}", PlanWarning, stacklevel=3)
     return message
 
@@ -498,16 +524,11 @@ def _plan_by_cells(field, radius, obstacles, by_cells, *, w, boundary_speed, met
     logger.info("coverage plan by %d cells: %s; coverable fraction %.6g", len(layout.cells),
                 message, metrics.coverable_fraction)
     if compare and field.convex:  # the report's mode needs a convex field
-        from .complete import price_of_completeness
-
-        report = plan_coverage(field, radius, obstacles, w=w, boundary_speed=boundary_speed,
-                               method=method, cross_check=cross_check, warm_start=warm_start,
-                               theta=theta, include_connectors=include_connectors,
-                               solver_options=solver_options, x1_bounds=x1_bounds,
-                               mode="report", max_slices=max_slices,
-                               max_obstacles=max_obstacles)
-        plan["report_plan"] = report
-        plan["price_of_completeness"] = price_of_completeness(plan, report)
+        _attach_report_plan(plan, warm_start=warm_start, theta=theta,
+                            include_connectors=include_connectors,
+                            solver_options=solver_options, x1_bounds=x1_bounds,
+                            max_slices=max_slices, max_obstacles=max_obstacles)
+        plan["wall_time"] = time.perf_counter() - wall0  # the report plan's included
     return plan
 
 
@@ -539,6 +560,7 @@ def _cell_repair_stage(layout, geometry, results, metrics, radius, obstacles, w,
     from .cell_repair import repair_by_cells
     from .repair import REPAIR_FLOOR
 
+    _progress.stage("repair")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         return repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, run,
@@ -650,7 +672,8 @@ def _solve_slices(geometry, run, warm_start, options, progress):
     A failed slice is logged here once; its result says why.
     """
     results, prev, solve_time = [], None, 0.0
-    for sl in geometry:
+    for k, sl in enumerate(geometry):
+        _progress.stage("sweeps", k, len(geometry))
         if sl.problem is None:
             res = _infeasible_result(sl)
         else:
@@ -676,6 +699,7 @@ def _solve_slices(geometry, run, warm_start, options, progress):
         results.append(res)
         if progress is not None:
             progress(sl.index, len(geometry), res)
+    _progress.stage("sweeps", len(geometry), len(geometry))
     return results, solve_time
 
 
@@ -698,6 +722,7 @@ def _repair_stage(geometry, results, metrics, radius, obstacles, w, run, method,
     the field grown by the headland (the turns' region)."""
     from .repair import REPAIR_FLOOR, repair_tour
 
+    _progress.stage("repair")
     with warnings.catch_warnings():
         # a failed segment is left out and counted by the tour itself (its message)
         warnings.simplefilter("ignore", PontryaginCovWarning)
@@ -710,6 +735,7 @@ def _repair_stage(geometry, results, metrics, radius, obstacles, w, run, method,
 def _metrics(field, radius, obstacles, geometry, results, paths, connectors, include_connectors,
              repairs=()):
     """Stage 4: the coverage metrics of the solved slices (and the repair tour's segments)."""
+    _progress.stage("metrics")
     ok = [res.success for res in results]
     return coverage_metrics(
         field, radius, paths, obstacles,

@@ -49,6 +49,7 @@ import math
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .. import _progress
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import Circle, SliceProblem
 from .residue import residue_pieces
@@ -485,7 +486,9 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         ``failed`` (passes left out because a segment failed),
         ``over_budget`` (passes left out for the budget), ``blocked``
         (passes of the last tour that no disc-free transfer reaches),
-        ``success`` (no segment failed), ``message``.
+        ``coverage`` (the fraction of ``free_area`` covered after the tour),
+        ``success`` (no segment failed), ``message`` (`tour_message`: whether
+        the coverage floor is met, and which passes were left out and why).
     """
     options = dict(options or {})
     state = np.asarray(start, dtype=float)
@@ -499,8 +502,9 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         blocked = 0
         rounds = n_round + 1
         left = float(residue.area)
-        added = 0
+        added, n_todo = 0, len(todo)
         while todo:
+            _progress.stage("repair", n_todo - len(todo), n_todo)
             # the nearest pass whose transfer clears the discs (solved at once),
             # else the nearest one, its transfer solved with the discs as keep-out
             ranked = _candidates(state, todo, speed, theta, w, obstacles, radius)
@@ -541,35 +545,65 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
                                           path=_path(frame, p_res)))
             state = _field_state(frame, pp.xf)
             added += 1
+        _progress.stage("repair", n_todo, n_todo)
         if not added:
             break
         residue = residue_of([s.path for s in segments])
     return tour_result(segments, rounds, over, (failed, "a segment was not solved"),
-                       (blocked, "no transfer clears the discs"), budget=budget, floor=floor)
+                       (blocked, "no transfer clears the discs"), budget=budget, floor=floor,
+                       coverage=1.0 - float(residue.area) / free_area)
 
 
-def tour_result(segments, rounds, over, failed, blocked, **extra):
+def plural(n, one, many=None):
+    """``'1 tour'``, ``'2 tours'``; ``many`` where the plural is not ``one + 's'``."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
+def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
+    """What the repair tour did, plainly: whether the coverage floor is met (the tour's
+    purpose), by how many passes, and which passes were left out and why.
+
+    ``left_out`` is a list of ``(count, why)``; ``coverage`` the fraction covered
+    after the tour (None: not known). For instance "coverage floor 0.995 met (0.99641)
+    with no repair pass; 16 further passes left out: beyond the floor, over the repair
+    time budget 0".
+    """
+    passes = "no repair pass" if not n_passes else (
+        f"{plural(n_passes, 'repair pass', 'repair passes')} in {plural(rounds, 'tour')}")
+    if floor is None or coverage is None:
+        message = passes
+    else:
+        met = "met" if coverage >= floor else "NOT met"
+        message = f"coverage floor {floor:g} {met} ({coverage:.6g}) with {passes}"
+    if over:
+        message += (f"; {plural(over, 'further pass', 'further passes')} left out: beyond "
+                    f"the floor, over the repair time budget {budget:.3g}")
+    for count, why in left_out:
+        if count:
+            message += f"; {plural(count, 'pass', 'passes')} left out: {why}"
+    return message
+
+
+def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **extra):
     """The repair tour's `OptimizeResult` (see `plan_repairs`) from its segments.
 
     ``failed`` and ``blocked`` are ``(count, why)``: the passes left out and
-    the reason the message gives; ``extra`` is added as it is.
+    the reason the message gives; ``coverage`` the fraction covered after the
+    tour (kept, and said against ``extra['floor']``); ``extra`` is added as it is.
     """
     from .metrics import path_length
 
     res = [s.result for s in segments]
     n_passes = sum(1 for s in segments if s.kind == "pass")
-    message = f"{n_passes} repair passes in {rounds} tours"
-    if over:
-        message += f"; {over} left out for the time budget"
-    for count, why in (failed, blocked):
-        if count:
-            message += f"; {count} left out: {why}"
+    message = tour_message(n_passes, rounds, over, (failed, blocked), floor=extra.get("floor"),
+                           coverage=coverage, budget=extra.get("budget"))
     return OptimizeResult(
         segments=segments, time=float(sum(r.tf for r in res)),
         energy=float(sum(r.energy for r in res)), cost=float(sum(r.cost for r in res)),
         path_length=float(sum(path_length(s.path) for s in segments)),
         n_passes=n_passes, n_rounds=rounds, failed=failed[0], over_budget=over,
-        blocked=blocked[0], success=failed[0] == 0, message=message, **extra,
+        blocked=blocked[0], success=failed[0] == 0, message=message, coverage=coverage,
+        **extra,
     )
 
 

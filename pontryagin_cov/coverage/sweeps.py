@@ -30,6 +30,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+from .. import _progress
 from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real, weight
 from ..ocp.problem import Circle, SliceProblem, disc_chains
 from .field import check_obstacles, field_and_radius, msa_direction
@@ -289,7 +290,8 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
             "line, to plan it anyway).")
     lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
     slices = []
-    for k in range(lines.n_sweeps):
+    for k in range(lines.n_sweeps):  # every input checked: the geometry stage begins
+        _progress.stage("geometry", k, lines.n_sweeps)
         sl, local = lines.sweep(k, forward=(k % 2 == 0) or not alternate, lift=lift)
         check_feasible(sl, local, obstacles)
         if sl.infeasible is None:
@@ -302,6 +304,7 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
         else:
             logger.warning("%s; the slice is marked infeasible and skipped", sl.infeasible)
         slices.append(sl)
+    _progress.stage("geometry", lines.n_sweeps, lines.n_sweeps)
     return slices, msa
 
 

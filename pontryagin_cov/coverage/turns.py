@@ -42,6 +42,7 @@ import math
 
 import numpy as np
 
+from .. import _progress
 from ..exceptions import CONSTRAINT_VIOLATED
 from ..ocp.problem import Circle, SliceProblem
 from ..ocp.results import SliceResult
@@ -671,7 +672,8 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
     """
     out, seed, solved = [], None, []
     region = _region(field, headland)
-    for after, before, xa, xb in ends:
+    for k, (after, before, xa, xb) in enumerate(ends):
+        _progress.stage("turns", k, len(ends))
         res = solve_turn(xa, xb, w, region, obstacles, headland, guess=seed, options=options,
                          solved=solved)
         res["after"], res["before"] = tuple(after), tuple(before)
@@ -679,6 +681,7 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
             solved.append(res)
             seed = res if res.get("seed") not in ("free", "none", None) else None
         out.append(res)
+    _progress.stage("turns", len(ends), len(ends))
     return out
 
 
