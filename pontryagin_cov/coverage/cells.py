@@ -296,8 +296,9 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     _progress.stage("coverable area")
     cov = coverable_area(fs, r, start, clearance=0.0)
     region = cov.region
+    grown = region.buffer(1e-9)  # once: buffering it per cell took 29 s for 955 cells
     inside = [i for i, c in enumerate(dec.cells)
-              if c.representative_point().within(region.buffer(1e-9))
+              if c.representative_point().within(grown)
               or c.intersection(region).area > 0.5 * c.area]
     first = inside[0] if start is None else start
     route = order_cells(dec, start=first)
