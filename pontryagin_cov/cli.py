@@ -46,6 +46,8 @@ EXIT_CODES = {
     2: "bad input or a refused overwrite, found before any solving",
     3: "plan: some slice is geometrically infeasible, none failed",
     4: "internal error (a bug: please report it with the command line)",
+    5: "an OS error after the solving began (the results could not be written: a full disk, "
+       "a folder or its permissions changed meanwhile)",
     130: "interrupted by SIGINT (Ctrl-C)",
     143: "terminated by SIGTERM",
 }
@@ -154,7 +156,7 @@ def _cmd_slice(args):
     problem = _problem_from(args)
     from .ocp.indirect import solve_indirect
 
-    args.where = "while solving"
+    args.where, args.solving = "while solving", True
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         res = solve_indirect(problem, formulation=args.formulation)
@@ -206,7 +208,7 @@ def _cmd_compare(args):
     from .ocp.direct import solve_direct
     from .ocp.indirect import solve_indirect
 
-    args.where = "while solving"
+    args.where, args.solving = "while solving", True
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         ind = solve_indirect(problem)
@@ -334,17 +336,57 @@ def _add_plan_parser(sub):
                    default=["png"], help="figure formats (default png)")
 
 
-def _progress_bar(k, n, res, started, stream=None):
-    stream = stream or sys.stderr
-    done = k + 1
-    width = 30
-    fill = int(round(width * done / n))
-    state = "ok" if res.success else ("infeasible" if res.get("infeasible") else "FAILED")
-    stream.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done:>3}/{n} slice {k:>3} "
-                 f"{state:<10} {time.perf_counter() - started:7.2f} s")
-    if done == n:
-        stream.write("\n")
-    stream.flush()
+class _StageLine:
+    """The progress display of ``plan`` on stderr: a line per stage, as soon as it starts.
+
+    Each stage the library reports (``on_stage`` of `plan_coverage`) and the
+    command's own ('figures', 'writing') gets a line, rewritten as it advances
+    ('sweeps 12/40', with a bar where the stage has a count, and the last
+    slice's verdict) and ended when the next one starts; the time on the right
+    is the time since the command started. Redrawn at most every `EVERY` s,
+    and whenever the stage changes or finishes.
+    """
+
+    EVERY = 0.1
+    WIDTH = 30
+
+    def __init__(self, started, stream=None):
+        self.started, self.stream = started, stream or sys.stderr
+        self.name, self.done, self.total, self.note, self.drawn = None, 0, None, "", 0.0
+
+    def stage(self, name, done=0, total=None):
+        """``on_stage(name, done, total)``."""
+        now = time.perf_counter()
+        new = name != self.name
+        if new:
+            self.close()
+            self.note = ""
+        self.name, self.done, self.total = name, done, total
+        if new or done == total or now - self.drawn >= self.EVERY:
+            self._draw(now)
+
+    def slice_done(self, k, n, res):
+        """``progress(k, n, result)``: the verdict of slice ``k``."""
+        state = "ok" if res.success else ("infeasible" if res.get("infeasible") else "FAILED")
+        self.done, self.total, self.note = k + 1, n, f" slice {k:>3} {state}"
+        self._draw(time.perf_counter())
+
+    def _draw(self, now):
+        text = self.name + (f" {self.done}" if self.total is None and self.done else "")
+        if self.total:
+            fill = int(round(self.WIDTH * self.done / self.total))
+            text = (f"[{'#' * fill}{'.' * (self.WIDTH - fill)}] {self.name} "
+                    f"{self.done}/{self.total}{self.note}")
+        self.stream.write(f"\r{text:<66} {now - self.started:7.2f} s")
+        self.stream.flush()
+        self.drawn = now
+
+    def close(self):
+        """End the current stage's line (before the next one, or any message)."""
+        if self.name is not None:
+            self.stream.write("\n")
+            self.stream.flush()
+        self.name = None
 
 
 def _is_result_file(name):
@@ -395,8 +437,6 @@ def _plan_inputs(args):
 
 
 def _cmd_plan(args):
-    from .coverage.planner import plan_coverage
-
     from ._checks import integer, real
 
     out = _check_out(args)
@@ -404,20 +444,30 @@ def _cmd_plan(args):
     if args.animate:
         integer("--frames", args.frames, low=2)
     field, obstacles = _plan_inputs(args)
-    started = time.perf_counter()
+    from .coverage.planner import plan_coverage
+
+    line = _StageLine(args.started)
+
+    def on_stage(name, done, total):
+        if name == "sweeps":  # the solving begins: an error from here on is no bad input
+            args.solving = True
+        line.stage(name, done, total)
+
     args.where = f"while solving; nothing written, {out!r} is as it was"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PontryaginCovWarning)
-        plan = plan_coverage(
-            field, args.radius, obstacles, w=args.w,
-            boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
-            cross_check=args.cross_check, turns=args.turns, headland=args.headland,
-            mode=args.mode,
-            compare=args.mode != "report" and args.preset != "report",
-            max_slices=args.max_slices, max_obstacles=args.max_obstacles,
-            progress=lambda k, n, res: _progress_bar(k, n, res, started),
-        )
-    files = _write_plan(plan, out, args)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PontryaginCovWarning)
+            plan = plan_coverage(
+                field, args.radius, obstacles, w=args.w,
+                boundary_speed=args.boundary_speed, preset=args.preset, method=args.method,
+                cross_check=args.cross_check, turns=args.turns, headland=args.headland,
+                mode=args.mode, compare=args.mode != "report" and args.preset != "report",
+                max_slices=args.max_slices, max_obstacles=args.max_obstacles,
+                progress=line.slice_done, on_stage=on_stage)
+        args.solving = True
+        files = _write_plan(plan, out, args, line.stage)
+    finally:
+        line.close()  # a message after it starts on a line of its own
     _print_plan(plan, out, files)
     return PLAN_EXIT_CODES[plan.status]
 
@@ -434,14 +484,16 @@ class _SignalsBlocked:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, self._SIGNALS)
 
 
-def _write_plan(plan, out, args):
+def _write_plan(plan, out, args, stage_line=lambda name: None):
     """Write the plan's files into `out` through a staging folder; returns the figure paths.
 
     Everything is written into ``out/.staging-*`` first, then moved into `out`
-    with plan.json last, signals held back meanwhile. Interrupted while
-    writing, the finished files are moved in all the same, with a plan.json
-    whose ``"partial"`` names the missing ones; results of an earlier run that
-    were not rewritten are removed, so the folder never mixes two runs.
+    with plan.json last, signals held back meanwhile; ``stage_line(name)`` names
+    each stage ('writing', 'figures', 'animation', 'writing plan.json') as it
+    starts. Interrupted while writing, the finished files are moved in all the
+    same, with a plan.json whose ``"partial"`` names the missing ones; results
+    of an earlier run that were not rewritten are removed, so the folder never
+    mixes two runs.
     """
     from ._io import StagedFolder
 
@@ -458,9 +510,11 @@ def _write_plan(plan, out, args):
     stage = StagedFolder(out)
     try:
         args.where = f"while writing into {out!r}"
+        stage_line("writing")
         plan.metrics_csv(stage.path("metrics.csv"))
         plan.timings_json(stage.path("timings.json"))
         plan.trajectory_csv(stage.path("trajectory.csv"), dt=args.dt)
+        stage_line("figures")
         plan.plot(stage.stage, formats=args.formats)
         if plan.get("report_plan") is not None:
             from .plot_complete import save_modes_figure
@@ -469,7 +523,9 @@ def _write_plan(plan, out, args):
         if args.animate:
             from .animation import animate
 
+            stage_line("animation")
             animate(plan, stage.path(expected[-1]), frames=args.frames)
+        stage_line("writing plan.json")
     except KeyboardInterrupt as exc:
         with _SignalsBlocked():
             done = stage.finished()
@@ -546,7 +602,12 @@ def _print_plan(plan, out, files):
               f"cost {whole['cost']:.10g} (the figures above are the sweeps')")
     else:
         print("turns              straight connectors (not executable; not counted)")
-    print(f"solve time         {plan.solve_time:.3f} s")
+    # the two times timings.json records, as it records them (wall times, s)
+    print(f"solve time         {plan.solve_time:.3f} s: the solves of the sweeps, transfers "
+          "and repair passes (timings.json solve_time)")
+    print(f"planning time      {plan.wall_time:.3f} s: all of plan_coverage, geometry to "
+          "repair" + (", the report plan too" if plan.get("report_plan") is not None else "")
+          + " (timings.json wall_time)")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')}, "
           f"{os.path.join(out, 'trajectory.csv')} and {len(files)} figures")
@@ -556,11 +617,14 @@ def _print_residue_and_price(plan, t):
     """The residue (named, never hidden) and, in complete mode, the price against 'report'."""
     rep = plan.get("repairs")
     if rep is not None and (rep.segments or rep.over_budget or rep.failed or rep.blocked):
-        print(f"repair tour        {rep.message}; time {rep.time:.6g}, energy {rep.energy:.6g}")
+        print(f"repair tour        {rep.message}"
+              + (f"; time {rep.time:.6g}, energy {rep.energy:.6g}" if rep.segments else ""))
     print(f"mode               {plan.get('mode')}")
     if t["residue_pieces"]:
-        print(f"residue            {t['residue_area']:.6g} uncovered in {t['residue_pieces']} "
-              f"pieces (largest {t['residue_largest']:.6g})")
+        from .coverage.repair import plural
+
+        print(f"residue            {t['residue_area']:.6g} uncovered in "
+              f"{plural(t['residue_pieces'], 'piece')} (largest {t['residue_largest']:.6g})")
     else:
         print(f"residue            none ({t['residue_area']:.3g})")
     price = plan.get("price_of_completeness")
@@ -677,8 +741,13 @@ def _cmd_study(args):
           f"{spec.seeds} seeds = {n} plans into {out!r}", file=sys.stderr)
     args.where = (f"while solving; {out!r} keeps every finished run (runs.csv, summary.csv; "
                   "study.json marked partial): --resume continues it")
+
+    def progress(state):  # a run finished: the solving has begun
+        args.solving = True
+        _study_progress(state)
+
     res = run_study(spec, out, workers=args.workers, scheduler=args.scheduler,
-                    resume=args.resume, force=args.force, progress=_study_progress,
+                    resume=args.resume, force=args.force, progress=progress,
                     formats=args.formats)
     _print_study(res)
     c = res.counts
@@ -806,10 +875,15 @@ def _run(args):
     except Exception as exc:
         if _RECEIVED:  # the signal hit a C extension's import, which re-raised it as ImportError
             return _interrupted(name, args.where)
-        if isinstance(exc, (ValueError, TypeError, OSError)):
+        bad_input = isinstance(exc, (ValueError, TypeError, OSError))
+        if bad_input and not getattr(args, "solving", False):  # found before any solving
             print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
             return 2
-        # a bug: one line, not a traceback
+        if isinstance(exc, OSError):
+            print(f"{name}: error {args.where}: {type(exc).__name__}: {exc} (exit 5)",
+                  file=sys.stderr)
+            return 5
+        # a bug (a ValueError or TypeError after the solving began, too): one line
         print(f"{name}: internal error: {type(exc).__name__}: {exc} (exit 4: please report "
               "it with the command line)", file=sys.stderr)
         return 4
@@ -837,7 +911,8 @@ def main(argv=None):
     try:
         args = build_parser().parse_args(argv, namespace=_Args())
         args.where = "before solving"  # a checkpoint (`_Args`)
-        started = time.perf_counter()
+        args.solving = False  # set as the solving begins: an error after it is no bad input
+        started = args.started = time.perf_counter()
         code = _run(args)
     except KeyboardInterrupt as exc:  # while parsing (the parser imports lazily)
         print(f"pontryagin-cov: interrupted by {_signal_name(exc)} before solving",
@@ -850,7 +925,9 @@ def main(argv=None):
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    if args.command != "derive" and not getattr(args, "json", False) and code in (0, 1, 3):
+    # plan prints the times it records in timings.json instead (`_print_plan`)
+    if args.command not in ("derive", "plan") and not getattr(args, "json", False) \
+            and code in (0, 1, 3):
         print(f"wall time  {time.perf_counter() - started:.3f} s", file=sys.stderr)
     return code
 

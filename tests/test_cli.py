@@ -1,6 +1,7 @@
 """The command line: slice, compare and derive, checked on their printed values."""
 
 import json
+import os
 
 import pytest
 
@@ -95,3 +96,85 @@ def test_an_internal_error_is_one_line_and_exit_4(tmp_path, monkeypatch, capsys)
     assert err == ["pontryagin-cov plan: internal error: ZeroDivisionError: a bug (exit 4: "
                    "please report it with the command line)"]
     assert not (tmp_path / "out").exists()
+
+
+SMALL_PLAN = ["plan", "--n-obstacles", "0", "--radius", "2.5", "--no-cross-check"]
+
+
+def _stage_names(err):
+    """The stage names of the progress lines on stderr, in order, repeats merged."""
+    import re
+
+    names = []
+    for chunk in re.split(r"[\r\n]+", err):
+        m = re.fullmatch(r"(?:\[[#.]+\] )?(.+?)(?: \d+/\d+(?: slice .*?)?)?\s+\d+\.\d+ s", chunk)
+        if m and (not names or names[-1] != m.group(1)):
+            names.append(m.group(1))
+    return names
+
+
+def test_plan_shows_every_stage_in_order_and_the_times_it_records(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(SMALL_PLAN + ["--out", str(out)]) == 0
+    std, err = capsys.readouterr()
+    assert _stage_names(err) == [
+        "geometry", "sweeps", "turns", "metrics", "repair", "report plan: geometry",
+        "report plan: sweeps", "report plan: turns", "report plan: metrics", "writing",
+        "figures", "writing plan.json"]
+    assert "sweeps 2/2 slice   1 ok" in err and "turns 1/1" in err
+    assert err.endswith(" s\n") and "wall time" not in err
+    # the two times printed are the two timings.json records, as recorded
+    timings = json.loads((out / "timings.json").read_text())
+    lines = {ln.split()[0] + " " + ln.split()[1]: float(ln.split()[2]) for ln in std.splitlines()
+             if ln.startswith(("solve time", "planning time"))}
+    assert lines == {"solve time": round(timings["solve_time"], 3),
+                     "planning time": round(timings["wall_time"], 3)}
+    assert timings["solve_time"] < timings["wall_time"]
+
+
+def test_plan_method_direct_writes_every_file(tmp_path, capsys):
+    """`plan --method direct` (it failed after solving with "'int' object is not
+    iterable", exit 2): the one-disc 4 x 1 field, every sweep by the direct solver,
+    cross-checked by the indirect one; every file written, the trajectory executable."""
+    (tmp_path / "field.json").write_text(json.dumps({"vertices": [[0, 0], [4, 0], [4, 1],
+                                                                  [0, 1]]}))
+    (tmp_path / "discs.json").write_text(json.dumps([{"x": 2.0, "y": 0.33, "r": 0.05}]))
+    out = tmp_path / "out"
+    assert main(["plan", "--method", "direct", "--field", str(tmp_path / "field.json"),
+                 "--obstacles", str(tmp_path / "discs.json"), "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert {"plan.json", "metrics.csv", "timings.json", "trajectory.csv", "coverage.png",
+            "cumulative.png", "states_controls.png", "costates_hamiltonian.png",
+            "modes.png"} <= set(os.listdir(out))
+    data = json.loads((out / "plan.json").read_text())
+    assert data["inputs"]["method"] == "direct" and data["success"]
+    assert {s["method"] for s in data["slices"]} == {"direct"}
+    assert data["cross_check_disagree"] == [] and data["cross_check_failed"] == []
+    tr = data["trajectory"]
+    assert tr["executable"] and max(tr["jumps"]) <= 1e-9
+    assert tr["t"][-1] == pytest.approx(data["totals"]["time"], rel=1e-12)
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert [float(r.split(",")[0]) for r in rows[1:]] == tr["t"]
+
+
+@pytest.mark.parametrize("exc, code, text", [
+    (ValueError("a bug"), 4, "internal error: ValueError: a bug (exit 4"),
+    (OSError(28, "No space left on device"), 5,
+     "error while writing into {out!r}: OSError: [Errno 28] No space left on device (exit 5)"),
+])
+def test_an_error_after_solving_is_no_bad_input(exc, code, text, tmp_path, monkeypatch, capsys):
+    """Exit 2 means bad input found before any solving: an exception once the solving
+    has begun is a bug (4) or, an OSError, results that could not be written (5), and
+    the output folder is left as it was."""
+    from pontryagin_cov.coverage.plan import CoveragePlan
+
+    def broken(self, path=None, dt=0.05):
+        raise exc
+
+    monkeypatch.setattr(CoveragePlan, "trajectory_csv", broken)
+    out = tmp_path / "out"
+    assert main(SMALL_PLAN + ["--out", str(out)]) == code
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith("pontryagin-cov plan: ")
+    assert text.format(out=str(out)) in err[-1]
+    assert not out.exists() or os.listdir(out) == []
