@@ -38,7 +38,12 @@ def reporting(callback):
 @contextlib.contextmanager
 def nested(prefix):
     """Within this block, every stage name is reported as ``'{prefix}: {name}'``
-    (a computation inside another: the report-mode plan of the price of completeness)."""
+    (a computation inside another: the report-mode plan of the price of completeness).
+
+    Parameters
+    ----------
+    prefix : str
+    """
     outer = _CALLBACK.get()
     if outer is None:
         yield
@@ -68,7 +73,17 @@ def stage(name, done=0, total=None):
 def installs(function):
     """`function` with its keyword ``on_stage`` installed as the progress callback
     (`reporting`) while it runs; ``on_stage=None`` keeps the callback already
-    installed (a plan inside a plan reports to the outer caller)."""
+    installed (a plan inside a plan reports to the outer caller).
+
+    Parameters
+    ----------
+    function : callable
+        A function with a keyword argument ``on_stage`` (callable or None).
+
+    Returns
+    -------
+    callable
+    """
     @functools.wraps(function)
     def wrapper(*args, **kwargs):
         on_stage = kwargs.get("on_stage")

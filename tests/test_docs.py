@@ -21,7 +21,7 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
            "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
            "coverage.cell_order", "coverage.complete", "coverage.residue", "plot_complete",
-           "_threads", "plotting", "teaching", "animation",
+           "_threads", "_progress", "plotting", "teaching", "animation",
            "exceptions", "_io", "ocp.bryson_denham", "studies.spec", "studies.worker",
            "studies.executors", "studies.runner", "studies.summary", "studies.figure"]
 

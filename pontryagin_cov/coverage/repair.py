@@ -555,7 +555,16 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
 
 
 def plural(n, one, many=None):
-    """``'1 tour'``, ``'2 tours'``; ``many`` where the plural is not ``one + 's'``."""
+    """``'1 tour'``, ``'2 tours'``: ``n`` and the noun that fits it.
+
+    Parameters
+    ----------
+    n : int
+    one : str
+        The singular.
+    many : str, optional
+        The plural, where it is not ``one + 's'``.
+    """
     return f"{n} {one if n == 1 else (many or one + 's')}"
 
 
@@ -563,10 +572,23 @@ def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
     """What the repair tour did, plainly: whether the coverage floor is met (the tour's
     purpose), by how many passes, and which passes were left out and why.
 
-    ``left_out`` is a list of ``(count, why)``; ``coverage`` the fraction covered
-    after the tour (None: not known). For instance "coverage floor 0.995 met (0.99641)
-    with no repair pass; 16 further passes left out: beyond the floor, over the repair
-    time budget 0".
+    For instance "coverage floor 0.995 met (0.99641) with no repair pass; 16 further
+    passes left out: beyond the floor, over the repair time budget 0".
+
+    Parameters
+    ----------
+    n_passes, rounds : int
+        Passes made, and the tours they took.
+    over : int
+        Passes left out for the time budget (the floor met).
+    left_out : sequence of (int, str)
+        Further passes left out, each count with its reason.
+    floor : float or None
+        The coverage floor.
+    coverage : float or None
+        The fraction covered after the tour (None: not known).
+    budget : float or None
+        The tour's time budget.
     """
     passes = "no repair pass" if not n_passes else (
         f"{plural(n_passes, 'repair pass', 'repair passes')} in {plural(rounds, 'tour')}")
