@@ -197,15 +197,17 @@ def test_time_reversed_extremal_is_a_failure():
 
 
 def test_failure_is_reported_and_can_raise():
+    """A penalty asked for 1e-9 on a mesh of 600 nodes cannot reach it (it stops near
+    5e-4): a failure by the mesh, not by a clock, so the same on every machine."""
     p = make_obstacle_slice()
+    kw = dict(formulation="penalty", penalty_tol=1e-9, max_nodes=600, time_budget=None)
     with pytest.warns(RuntimeWarning, match="not solved"):
-        res = solve_indirect(p, formulation="penalty", penalty_tol=1e-9, max_nodes=1500)
-    assert not res.success and res.status in (1, 2)
-    assert res.max_violation > 1e-9
+        res = solve_indirect(p, **kw)
+    assert not res.success and res.status == 2
+    assert res.max_violation > 1e-9 and "constraint violated" in res.message
     with pytest.raises(SliceFailure) as info:
-        solve_indirect(p, formulation="penalty", penalty_tol=1e-9, max_nodes=1500,
-                       raise_on_failure=True)
-    assert not info.value.result.success
+        solve_indirect(p, raise_on_failure=True, **kw)
+    assert not info.value.result.success and info.value.result.status == 2
 
 
 def test_warm_start_from_previous_solution():

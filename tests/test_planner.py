@@ -331,7 +331,7 @@ def test_default_plan_records_the_closed_form_seed():
 
 def test_failed_slice_makes_a_plan_warning_and_its_own_status():
     """A slice that fails (a penalty-only solve asked for an accuracy it cannot
-    reach) is reported once, by the plan: a PlanWarning (the slice's own
+    reach on its mesh: no clock decides it) is reported once, by the plan: a PlanWarning (the slice's own
     ConvergenceWarning is the planner's to silence) and the plan status
     PLAN_SLICE_FAILED, from the plan's own table."""
     import warnings
@@ -341,9 +341,9 @@ def test_failed_slice_makes_a_plan_warning_and_its_own_status():
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        plan = plan_coverage(Field.rectangle(10, 1.0), 0.125, [Circle(5, 0.375, 0.2)],
+        plan = plan_coverage(Field.rectangle(10, 0.25), 0.125, [Circle(5, 0.125, 0.05)],
                              solver_options={"formulation": "penalty", "penalty_tol": 1e-9,
-                                             "max_nodes": 1500})
+                                             "max_nodes": 600, "time_budget": None})
     kinds = [type(w.message) for w in caught]
     assert PlanWarning in kinds and ConvergenceWarning not in kinds
     assert issubclass(PlanWarning, RuntimeWarning)
