@@ -71,6 +71,8 @@ import math
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .. import _progress
+from .._text import plural
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import Circle, SliceProblem
 from .residue import residue_pieces
@@ -568,6 +570,7 @@ class _Tour:
         alive = np.ones(len(todo), dtype=bool)
         self.blocked, added, ranking = 0, 0, None
         while alive.any():
+            _progress.stage("repair", len(todo) - int(alive.sum()), len(todo))
             if ranking is None or ranking.state is not self.state:
                 ranking = _Ranking(self.state, cands, alive, self.discs, self.w)
             got = ranking.best(alive)
@@ -594,6 +597,7 @@ class _Tour:
                           (a, b, target, cands["c1"][row])):
                 left -= todo[j][1]
                 added += 1
+        _progress.stage("repair", len(todo), len(todo))
         return added
 
     def _leg(self, problem):
@@ -695,7 +699,9 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         ``failed`` (passes left out because a segment failed),
         ``over_budget`` (passes left out for the budget), ``blocked``
         (passes of the last tour that no disc-free transfer reaches),
-        ``success`` (no segment failed), ``message``.
+        ``coverage`` (the fraction of ``free_area`` covered after the tour),
+        ``success`` (no segment failed), ``message`` (`tour_message`: whether
+        the coverage floor is met, and which passes were left out and why).
     """
     keep = _keep_polygon(region, radius)
     tour = _Tour(start, run, dict(options or {}), region, _Discs(obstacles, radius, keep), w)
@@ -713,31 +719,67 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         residue = residue_of([s.path for s in tour.segments])
     return tour_result(tour.segments, rounds, tour.over, (tour.failed, "a segment was not solved"),
                        (tour.blocked, "no transfer clears the discs"), budget=budget,
-                       floor=floor)
+                       floor=floor, coverage=1.0 - float(residue.area) / free_area)
 
 
-def tour_result(segments, rounds, over, failed, blocked, **extra):
+def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
+    """What the repair tour did, plainly: whether the coverage floor is met (the tour's
+    purpose), by how many passes, and which passes were left out and why.
+
+    For instance "coverage floor 0.995 met (0.99641) with no repair pass; 16 further
+    passes left out: beyond the floor, over the repair time budget 0".
+
+    Parameters
+    ----------
+    n_passes, rounds : int
+        Passes made, and the tours they took.
+    over : int
+        Passes left out for the time budget (the floor met).
+    left_out : sequence of (int, str)
+        Further passes left out, each count with its reason.
+    floor : float or None
+        The coverage floor.
+    coverage : float or None
+        The fraction covered after the tour (None: not known).
+    budget : float or None
+        The tour's time budget.
+    """
+    passes = "no repair pass" if not n_passes else (
+        f"{plural(n_passes, 'repair pass', 'repair passes')} in {plural(rounds, 'tour')}")
+    if floor is None or coverage is None:
+        message = passes
+    else:
+        met = "met" if coverage >= floor else "NOT met"
+        message = f"coverage floor {floor:g} {met} ({coverage:.6g}) with {passes}"
+    if over:
+        message += (f"; {plural(over, 'further pass', 'further passes')} left out: beyond "
+                    f"the floor, over the repair time budget {budget:.3g}")
+    for count, why in left_out:
+        if count:
+            message += f"; {plural(count, 'pass', 'passes')} left out: {why}"
+    return message
+
+
+def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **extra):
     """The repair tour's `OptimizeResult` (see `plan_repairs`) from its segments.
 
     ``failed`` and ``blocked`` are ``(count, why)``: the passes left out and
-    the reason the message gives; ``extra`` is added as it is.
+    the reason the message gives; ``coverage`` the fraction covered after the
+    tour (kept, and said against ``extra['floor']``); ``extra`` is added as it is.
     """
     from .metrics import path_length
 
     res = [s.result for s in segments]
     n_passes = sum(1 for s in segments if s.kind == "pass")
-    message = f"{n_passes} repair passes in {rounds} tours"
-    if over:
-        message += f"; {over} left out for the time budget"
-    for count, why in (failed, blocked):
-        if count:
-            message += f"; {count} left out: {why}"
+    message = tour_message(n_passes, rounds, over, (failed, blocked), floor=extra.get("floor"),
+                           coverage=coverage, budget=extra.get("budget"))
     return OptimizeResult(
         segments=segments, time=float(sum(r.tf for r in res)),
         energy=float(sum(r.energy for r in res)), cost=float(sum(r.cost for r in res)),
         path_length=float(sum(path_length(s.path) for s in segments)),
         n_passes=n_passes, n_rounds=rounds, failed=failed[0], over_budget=over,
-        blocked=blocked[0], success=failed[0] == 0, message=message, **extra,
+        blocked=blocked[0], success=failed[0] == 0, message=message, coverage=coverage,
+        **extra,
     )
 
 

@@ -319,38 +319,12 @@ def segment_distances(a, b, q):
 class DiscRoutes:
     """Shortest paths in the plane round discs grown by a clearance: a visibility graph.
 
-    Why
-    ---
     A transfer of the repair tour is a fixed-end-state problem with the discs
     as keep-out; where its closed-form free extremal runs into a disc, it is
     stated through waypoints round the discs (each leg its own exact
     problem). Where those waypoints go is a shortest-path question of plane
     geometry, answered here exactly for the polygonised discs, in a time
     set by the few discs near the path, not by a search over every disc.
-
-    The geometry
-    ------------
-    Each disc (centre ``c``, radius ``rho``) grown by the clearance ``delta``
-    is the regular polygon of ``sides`` corners on the circle of radius
-    ``rho + delta`` (shapely's ``Point(c).buffer(rho + delta, quad_segs=sides // 4)``).
-    Its edges are tangent to the circle of radius ``(rho + delta) cos(pi / sides)``,
-    the keep-out a segment is tested against: a segment is free where its
-    distance to each centre is at least that (numpy, every segment and disc
-    at once), so the polygons' own edges are free and a path lies outside
-    every grown disc but for the polygonisation. The ends of a query may lie
-    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge, often in
-    a gap narrower than the clearance): a segment from an end inside a
-    disc's keep-out may pass that disc at its edge (``1e-3`` of its radius
-    off it, the free extremals' clearance test; or as near as the end
-    itself is, if that is nearer), never into it. The graph's nodes are the two ends and the corners
-    outside the other grown discs (and inside ``keep``); its edges are the
-    free segments; the path is Dijkstra's (`shortest_polyline`).
-
-    Only the discs that matter are in the graph: first those the straight
-    segment crosses, then each one that the shortest path so far crosses,
-    until it crosses none. That path is the shortest round every disc: the
-    shortest round a subset of them, and clear of all (more discs can only
-    lengthen a path); a goal unreachable round the subset is unreachable.
 
     Parameters
     ----------
@@ -365,6 +339,31 @@ class DiscRoutes:
         then unreachable).
     sides : int
         Corners of a grown disc's polygon.
+
+    Notes
+    -----
+    Each disc (centre ``c``, radius ``rho``) grown by the clearance ``delta``
+    is the regular polygon of ``sides`` corners on the circle of radius
+    ``rho + delta`` (shapely's ``Point(c).buffer(rho + delta, quad_segs=sides // 4)``).
+    Its edges are tangent to the circle of radius ``(rho + delta) cos(pi / sides)``,
+    the keep-out a segment is tested against: a segment is free where its
+    distance to each centre is at least that (numpy, every segment and disc
+    at once), so the polygons' own edges are free and a path lies outside
+    every grown disc but for the polygonisation. The ends of a query may lie
+    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge, often in
+    a gap narrower than the clearance): a segment from an end inside a
+    disc's keep-out may pass that disc at its edge (``1e-3`` of its radius
+    off it, the free extremals' clearance test; or as near as the end
+    itself is, if that is nearer), never into it. The graph's nodes are the
+    two ends and the corners outside the other grown discs (and inside
+    ``keep``); its edges are the free segments; the path is Dijkstra's
+    (`shortest_polyline`).
+
+    Only the discs that matter are in the graph: first those the straight
+    segment crosses, then each one that the shortest path so far crosses,
+    until it crosses none. That path is the shortest round every disc: the
+    shortest round a subset of them, and clear of all (more discs can only
+    lengthen a path); a goal unreachable round the subset is unreachable.
     """
 
     def __init__(self, obstacles, clearance, keep=None, sides=ROUTE_SIDES):
