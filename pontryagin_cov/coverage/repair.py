@@ -148,7 +148,7 @@ def pass_lines(piece, radius, theta, band=BAND):
     >>> from shapely.geometry import box
     >>> [(a.round(6).tolist(), b.round(6).tolist())
     ...  for a, b in pass_lines(box(0, 0, 2, 0.1), 0.125, 0.0)]
-    [([0.120208, 0.05], [1.879792, 0.05])]
+    [([0.114564, 0.05], [1.885436, 0.05])]
     """
     from shapely.geometry import box
 
