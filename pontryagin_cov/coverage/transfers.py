@@ -350,11 +350,13 @@ class DiscRoutes:
     distance to each centre is at least that (numpy, every segment and disc
     at once), so the polygons' own edges are free and a path lies outside
     every grown disc but for the polygonisation. The ends of a query may lie
-    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge, often in
-    a gap narrower than the clearance): a segment from an end inside a
-    disc's keep-out may pass that disc at its edge (``1e-3`` of its radius
-    off it, the free extremals' clearance test; or as near as the end
-    itself is, if that is nearer), never into it. The graph's nodes are the
+    nearer a disc (a repair pass starts ``1e-3`` off a disc's edge): a
+    segment from an end inside a disc's keep-out may come as near that disc
+    as the end is; where that leaves no way out (an end in a gap narrower
+    than the clearance, where every way out nears one of the two discs), the
+    search is made again with such a segment allowed to pass the disc at its
+    edge (``1e-3`` of its radius off it, the free extremals' clearance
+    test), never into it. The graph's nodes are the
     two ends and the corners outside the other grown discs (and inside
     ``keep``); its edges are the free segments; the path is Dijkstra's
     (`shortest_polyline`).
@@ -381,12 +383,13 @@ class DiscRoutes:
         if keep is not None and self.corners.size:
             self.kept = shapely.contains_xy(keep, self.corners[..., 0], self.corners[..., 1])
         self._convex = keep is None or keep.convex_hull.area <= keep.area * (1.0 + 1e-9)
+        self._edge_ends = False
 
     def hits(self, a, b, ids, ends, limit=None):
         """Whether each segment ``a[i] -> b[i]`` (m, 2) comes too near each disc ``ids``:
         (m, len(ids)) bool. ``ends`` (m, 2) bool: whether ``a[i]`` / ``b[i]`` is a
         query's end (see the class notes: a disc whose keep-out holds it may then
-        be passed at its edge).
+        be passed as near as the end is, or at its edge while ``_edge_ends``).
         ``limit``: the nearest a segment may come to each centre (default the
         circle each grown polygon holds)."""
         c = self.centres[ids]
@@ -397,8 +400,10 @@ class DiscRoutes:
         for pts, is_end in ((a, ends[:, 0]), (b, ends[:, 1])):
             if is_end.any():
                 own = np.hypot(*(pts[is_end][:, None, :] - c[None, :, :]).transpose(2, 0, 1))
-                lim[is_end] = np.where(own < lim[is_end],
-                                       np.minimum(own * (1.0 - 1e-9), edge), lim[is_end])
+                near = own * (1.0 - 1e-9)
+                if self._edge_ends:
+                    near = np.minimum(near, edge)
+                lim[is_end] = np.where(own < lim[is_end], near, lim[is_end])
         return dist < np.maximum(lim, self.radii[ids] * (1.0 + 1e-9))
 
     def _free(self, nodes, i, j, ids):
@@ -467,6 +472,18 @@ class DiscRoutes:
         list of ndarray, shape (2,), or None
             ``p``, the corners it bends at, ``q``; None when ``q`` is not reachable.
         """
+        for edge in (False, True):      # at the ends' own distance first, then at the edge
+            self._edge_ends = edge
+            try:
+                found = self._path(p, q)
+            finally:
+                self._edge_ends = False
+            if found is not None:
+                return found
+        return None
+
+    def _path(self, p, q):
+        """`path` with the ends' allowance of ``_edge_ends``."""
         ends = np.array([np.asarray(p, dtype=float)[:2], np.asarray(q, dtype=float)[:2]])
         every = np.arange(self.radii.size)
         both = np.array([[True, True]])
