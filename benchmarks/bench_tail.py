@@ -15,7 +15,8 @@ in no case).
 
 Reported: the counts (verified successes, walled off with status 6, other
 failures, wrong successes, no answer), the time distribution (median, 90 %,
-98 %, max), the share answered within 2 s, and the slowest cases.
+98 %, max), the share answered within 2 s, the longest failure and success message (in characters) and the most
+attempts (``result.attempts``) of a case, and the slowest cases.
 
 Run::
 
@@ -83,14 +84,16 @@ def _worker(conn, clock, cap):
 def _verdict(p, res):
     if not res.success:
         kind = "walled off" if res.status == 6 else "failed"
-        return {"kind": kind, "status": int(res.status), "message": str(res.message)[:200]}
+        return {"kind": kind, "status": int(res.status), "message": str(res.message),
+                "attempts": len(res.get("attempts", ()))}
     t = np.linspace(0.0, res.tf, 20001)
     y = np.asarray(res.sol(t))
     ends = max(np.max(np.abs(y[:4, 0] - p.x0)), np.max(np.abs(y[:4, -1] - p.xf)))
     viol = p.violation(y[0], y[1])
     ok = res.tf > 0 and ends < 1e-6 and viol <= 1e-6 and res.max_hamiltonian <= 1e-4
     return {"kind": "success" if ok else "wrong success", "cost": float(res.cost),
-            "violation": float(viol), "ends": float(ends), "method": res.method}
+            "violation": float(viol), "ends": float(ends), "method": res.method,
+            "message": str(res.message), "attempts": len(res.get("attempts", ()))}
 
 
 def run(cases, cap, clock="cpu"):
@@ -121,6 +124,19 @@ def run(cases, cap, clock="cpu"):
         parent.send(None)
         worker.join()
     return results, derivations
+
+
+def _print_messages(results):
+    """The longest message of the failures and of the successes (a message is one
+    sentence, its stages' log is ``result.attempts``), and the most attempts."""
+    for what, kinds in (("failure", ("failed", "walled off")), ("success", ("success",))):
+        outs = [(len(o.get("message", "")), k) for k, o in results.items() if o["kind"] in kinds]
+        if outs:
+            n, k = max(outs)
+            print(f"longest {what} message: {n} characters (case {k}: "
+                  f"{results[k]['message'][:120]!r}{'...' if n > 120 else ''})")
+    most = max(results.values(), key=lambda o: o.get("attempts", 0))
+    print(f"most attempts of a case: {most.get('attempts', 0)} ({most['label']})")
 
 
 def main():
@@ -154,6 +170,7 @@ def main():
     print(f"time per case: median {1e3 * np.median(times):.1f} ms, 90 % {np.percentile(times, 90):.3f} s, "
           f"98 % {np.percentile(times, 98):.3f} s, max {times.max():.3f} s; over 10 s: "
           f"{int(np.sum(times >= 10.0))}; wall {wall:.1f} s")
+    _print_messages(results)
     print("slowest:")
     for k in np.argsort(-times)[:args.slowest]:
         o = results[int(k)]
