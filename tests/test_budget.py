@@ -99,7 +99,11 @@ def test_time_budget_ends_a_hard_slice_fast_with_a_named_failure():
         res = solve_indirect(TAIL_80, time_budget=0.5)
     spent = time.process_time() - t0
     assert not res.success and res.status == 1
-    assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")
+    stage, outcome = res.attempts[-1]
+    n = len(res.attempts) - 1
+    assert outcome == "the time budget ran out"
+    assert res.message == (f"time budget of 0.5 s (CPU) ran out in the {stage}, after {n} "
+                           f"attempt{'s' if n > 1 else ''} without a verified extremal")
     assert spent < 3.0  # the budget plus one step of the stage it stopped in, and the check
 
 

@@ -178,7 +178,7 @@ def test_many_groups_take_the_programme_not_a_descent(monkeypatch):
     p = disc_slice(32)
     seed, contacts, why = lateral.lateral_seed(p, free_extremal(p))
     assert lateral.DESCENT_GROUPS < 32
-    assert why.startswith("lateral seed: 2 side choice(s) of 32 disc group(s)")
+    assert why.startswith("2 side choice(s) of 32 disc group(s)")
     # the seed passes every disc outside it (at its grid points, to rounding)
     t = np.linspace(0.0, seed.tf, 20001)
     x1, x2 = seed(t)[:2]

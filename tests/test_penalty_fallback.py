@@ -38,6 +38,15 @@ def test_a_penalty_fallback_at_1e_4_is_reported_not_a_success(monkeypatch):
     assert res.message.startswith(f"constraint violated by {res.max_violation:.3g} (> 1e-06)")
     measured = dense_violation(problem, res.sol, res.tf, n=20001)[0]
     assert measured == pytest.approx(res.max_violation, rel=1e-3)
-    assert "penalty-only solution" in res.message
+    mu, viol = res.penalty_weight, res.penalty_history[-1][1]
+    assert res.message == (f"constraint violated by {res.max_violation:.3g} (> 1e-06); "
+                           f"penalty-only solution (mu = {mu:.3g}, violation {viol:.3g}, at its "
+                           "target), since no exact stage verified")
+    # the stages: the exact solves taken away, the lateral seed is built but solves nothing
+    assert [stage for stage, _ in res.attempts] == ["free extremal", "lateral seed",
+                                                    "penalty continuation", "penalty fallback"]
+    assert res.attempts[0] == ("free extremal", "violates obstacle 0 by 0.075")
+    assert res.attempts[2][1].startswith("a seed at mu = ")
+    assert res.attempts[-1] == ("penalty fallback", res.message)
     assert res.cost < EXACT_J  # the relaxed problem's J lies below the exact one
 

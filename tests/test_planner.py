@@ -12,6 +12,7 @@ from pontryagin_cov.coverage.planner import _MappedGuess, plan_coverage
 from pontryagin_cov.coverage.sweeps import make_slices
 from pontryagin_cov.exceptions import INFEASIBLE, PLAN_SLICE_INFEASIBLE
 from pontryagin_cov.ocp.problem import Circle
+from pontryagin_cov.ocp.results import MESSAGE_LIMIT
 from conftest import no_package_warning
 
 
@@ -193,6 +194,14 @@ def test_ten_obstacle_plan_every_slice_solved_or_infeasible(tmp_path):
     assert s0["tf"] == pytest.approx(plan.slices[0].tf)
     assert np.array(s0["trajectory"]["x"]).shape == (4, 101)
     assert s0["trajectory"]["x"][0][-1] == pytest.approx(10.0, abs=1e-9)
+    # each slice's message is one sentence, its stages' log is "attempts" (issue 24)
+    for entry, res in zip(data["slices"], plan.slices):
+        assert entry["attempts"] == [list(a) for a in res.attempts]
+        assert len(entry["message"]) <= MESSAGE_LIMIT
+        if res.success:
+            assert entry["attempts"][-1][1] == f"verified: {res.message}"
+        else:  # infeasible: found before solving
+            assert entry["attempts"] == [["passage check", res.message]]
 
 
 def test_figures_written(tmp_path):

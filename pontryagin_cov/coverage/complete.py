@@ -56,7 +56,7 @@ import numpy as np
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import SliceProblem, disc_chains
 from ..ocp.numeric import optimal_control
-from ..ocp.results import SliceResult, Trajectory
+from ..ocp.results import SliceResult, Trajectory, prefixed_attempts, with_reason
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
@@ -251,8 +251,7 @@ def _combine(problem, results, windows, n_widened):
     message = (f"windowed sweep: {len(results)} segments, {n_det} detour windows"
                + (f" ({n_widened} widened)" if n_widened else ""))
     if bad:
-        first = results[bad[0]]
-        message += f"; segment {bad[0]} failed: {first.message}"
+        message = with_reason(f"{message}; segment {bad[0]} failed", results[bad[0]].message)
     methods = {r.get("method") for r in results}
     out = SliceResult(
         success=not bad, status=0 if not bad else (int(results[bad[0]].status) or 1),
@@ -269,6 +268,8 @@ def _combine(problem, results, windows, n_widened):
         arcs=arcs, sol=chain,
         solve_time=float(sum(r.get("solve_time", 0.0) for r in results)),
         segments=results, waypoint_times=chain.starts[1:].copy(),
+        attempts=prefixed_attempts(results, [f"segment {k}" for k in range(len(results))])
+        + [("windowed sweep", message if bad else f"verified: {message}")],
         windows=[w for w in windows if w], n_widened=n_widened,
     )
     seeds = {r.get("warm_start") for r in results}

@@ -150,13 +150,18 @@ def _turn_entry(res):
     """One turn's record in `CoveragePlan.to_dict`."""
     return {"after": list(res.get("after") or ()), "before": list(res.get("before") or ()),
             "status": int(res.status), "success": bool(res.success), "message": res.message,
-            "method": res.get("method"), "tf": json_number(res.tf),
+            "attempts": _attempts(res), "method": res.get("method"), "tf": json_number(res.tf),
             "cost": json_number(res.cost), "energy": json_number(res.energy),
             "max_violation": json_number(res.max_violation),
             "headland_excess": json_number(res.get("headland_excess")),
             "arcs": [{"kind": a.kind, "t_start": a.t_start, "t_end": a.t_end,
                       "constraint": a.constraint, "multiplier": json_number(a.multiplier)}
                      for a in res.get("arcs") or []]}
+
+
+def _attempts(res):
+    """A result's log of stages, ``[[stage, outcome], ...]`` (`SliceResult` ``attempts``)."""
+    return [[str(stage), str(outcome)] for stage, outcome in res.get("attempts") or ()]
 
 
 def _repair_summary(repairs, n_samples):
@@ -374,6 +379,7 @@ class CoveragePlan(OptimizeResult):
                 "success": bool(res.success),
                 "infeasible": bool(res.get("infeasible", False)),
                 "message": res.message,
+                "attempts": _attempts(res),
                 "method": res.get("method"),
                 "tf": json_number(res.tf),
                 "cost": json_number(res.cost),

@@ -557,7 +557,8 @@ def _reported(run):
         except ValueError as exc:
             res = infeasible_result(f"the solver raised {type(exc).__name__}: {exc}",
                                     method="none", sol=None, niter=0, n_nodes=0,
-                                    continuation_steps=0, arcs=[], solve_time=0.0)
+                                    continuation_steps=0, arcs=[], solve_time=0.0,
+                                    stage="slice solver")
             res["status"] = 1
             return res
     return guarded

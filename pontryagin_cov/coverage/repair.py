@@ -231,7 +231,8 @@ def _run_kept(run, problem, frame, region, options):
             from ..ocp.verify import infeasible_result
             res = infeasible_result(f"the segment is not posed in the headland: {exc}",
                                     method="none", sol=None, niter=0, n_nodes=0,
-                                    continuation_steps=0, arcs=[], solve_time=0.0)
+                                    continuation_steps=0, arcs=[], solve_time=0.0,
+                                    stage="headland segment")
             res.update(status=CONSTRAINT_VIOLATED, success=False)
             return problem, res
         res = run(kept, None, options)
@@ -245,6 +246,7 @@ def _run_kept(run, problem, frame, region, options):
     res["success"] = False
     res["status"] = CONSTRAINT_VIOLATED
     res["message"] = f"the segment leaves the headland by {excess:.3g} with every edge"
+    res["attempts"] = list(res.get("attempts", ())) + [("headland check", res["message"])]
     return kept, res
 
 

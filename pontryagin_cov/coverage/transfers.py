@@ -249,25 +249,30 @@ def _solve_leg(run, problem, options):
     """The leg solved by the planner's solver; where that fails (or raises on a
     degenerate seed), by the direct solver alone, marked ``method='direct'``."""
     from ..ocp.direct import solve_direct
+    from ..ocp.results import with_reason
     from ..ocp.verify import infeasible_result
 
-    first = None
+    first, tried = None, []
     try:
         res = run(problem, None, dict(options or {}))
         if res.success:
             return res
-        first = f"status {res.status}: {res.message}"
+        first, tried = f"status {res.status}: {res.message}", list(res.get("attempts", ()))
     except ValueError as exc:  # a degenerate seed inside the exact solver
         first = f"{type(exc).__name__}: {exc}"
+        tried = [("leg solver", f"raised {first}")]
     try:
         res = solve_direct(problem)
     except ValueError as exc:
-        res = infeasible_result(f"the leg failed: {first}; direct: {exc}", method="none",
+        res = infeasible_result(with_reason("the leg failed, and the direct solve raised",
+                                            f"{type(exc).__name__}: {exc}"), method="none",
                                 sol=None, niter=0, n_nodes=0, continuation_steps=0, arcs=[],
-                                solve_time=0.0)
+                                solve_time=0.0, stage="direct solve")
         res["status"], res["success"] = 1, False
+        res["attempts"] = tried + res["attempts"]
         return res
-    res["message"] = f"{res.message} (the indirect solve failed: {first})"
+    res["message"] = with_reason(res.message, f"the indirect solve failed: {first}")
+    res["attempts"] = tried + list(res.get("attempts", ()))
     return res
 
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from ..exceptions import CONSTRAINT_VIOLATED
 from ..ocp.problem import Circle, SliceProblem
-from ..ocp.results import SliceResult
+from ..ocp.results import SliceResult, prefixed_attempts
 from ..ocp.verify import infeasible_result
 from .metrics import path_length
 
@@ -511,7 +511,7 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         except ValueError as exc:   # an end on a constraint's boundary, moving out of it
             res = infeasible_result(f"the turn is not posed: {exc}", method="none", sol=None,
                                     niter=0, n_nodes=0, continuation_steps=0, arcs=[],
-                                    solve_time=0.0)
+                                    solve_time=0.0, stage="turn problem")
             res.update(status=CONSTRAINT_VIOLATED, success=False, frame=turn_frame(region, xa, xb),
                        headland=float(headland), free_edges=[], discs=list(discs),
                        edges=list(edges), headland_excess=math.nan, reused=False, problem=None)
@@ -561,6 +561,7 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
             if chain is not None:
                 return chain
             res["message"] += "; no waypoint off their corners gives two solved legs"
+        res["attempts"] = list(res.get("attempts", ())) + [("region check", res["message"])]
     return res
 
 
@@ -622,17 +623,19 @@ def _chain(legs, corner, xw):
                 y = np.asarray(r.sol(t[inside] - starts[i]), dtype=float)[:4]
                 out[:, inside] = r["frame"].state_to_field(y)
         return out
+    message = (f"two legs through the waypoint ({xw[0]:.6g}, {xw[1]:.6g}) at speed "
+               f"{float(np.hypot(*xw[2:])):.6g}, off the corner of edges {list(corner)}")
     res = SliceResult(
-        success=True, status=0, method="indirect", legs=list(legs),
-        message=(f"two legs through the waypoint ({xw[0]:.6g}, {xw[1]:.6g}) at speed "
-                 f"{float(np.hypot(*xw[2:])):.6g}, off the corner of edges {list(corner)}"),
+        success=True, status=0, method="indirect", legs=list(legs), message=message,
         tf=float(starts[-1]), cost=float(sum(r.cost for r in legs)),
         energy=float(sum(r.energy for r in legs)),
         max_violation=float(max(r.max_violation for r in legs)), sol=sol, arcs=[],
         frame=TurnFrame(np.zeros(2), np.eye(2)), problem=None, reused=False,
         headland=legs[0]["headland"], free_edges=[], discs=sorted(set().union(
             *[r["discs"] for r in legs])), edges=sorted(set().union(*[r["edges"] for r in legs])),
-        headland_excess=float(max(r["headland_excess"] for r in legs)), corner=list(corner))
+        headland_excess=float(max(r["headland_excess"] for r in legs)), corner=list(corner),
+        attempts=prefixed_attempts(legs, ["leg 0", "leg 1"])
+        + [("turn round the corner", f"verified: {message}")])
     return res
 
 

@@ -45,7 +45,7 @@ import sympy as sp
 from .budget import solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
-from .results import Arc, Trajectory
+from .results import Arc, Trajectory, reasons_phrase
 from .verify import Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
@@ -603,11 +603,11 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     if not res.success:
         why.append(f"solve_bvp: {res.message}")
     if np.any(T <= 0):
-        why.append(f"non-positive durations {T}")
+        why.append(f"an arc of duration {float(np.min(T)):.3g} <= 0")
     elif np.any(T < COLLAPSED * np.sum(T)):
         # in log durations an arc that should vanish shrinks towards 0+ instead of
         # crossing it: its structure (two junctions at one time) is not this one
-        why.append(f"a collapsed arc: durations {T}")
+        why.append(f"a collapsed arc: duration {float(np.min(T)):.3g} of {float(np.sum(T)):.3g}")
     arcs = bvp.arcs(res, traj) if np.all(T > 0) else []
     for a in arcs:
         if a.kind == "touch" and a.multiplier < -NU_TOL:
@@ -628,13 +628,14 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     converged = not why
     kinds = [j[0] for j in bvp.junctions]
     message = (f"exact extremal: {kinds.count('entry')} boundary arc(s), "
-               f"{kinds.count('touch')} touch point(s)" if converged else "; ".join(why))
+               f"{kinds.count('touch')} touch point(s)" if converged else reasons_phrase(why, shown=2))
     # H is arc-wise (H_b on a boundary arc): judged as a function of time.
     H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
     result = build_result(problem, traj, method="indirect", converged=converged,
                           message=message, tolerances=tols, violation=violation, H_of_t=H_of_t,
                           raise_on_failure=raise_on_failure, warn=warn,
-                          warning="boundary-arc solve failed", niter=res.niter,
+                          warning="boundary-arc solve failed", stage="boundary-arc solve",
+                          niter=res.niter,
                           n_nodes=res.x.size, continuation_steps=0, arcs=arcs,
                           seed=seed_name, H_jumps=jumps,
                           solve_time=time.perf_counter() - started)

@@ -268,6 +268,9 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
         main = solve_indirect(problem, guess=guess, raise_on_failure=raise_on_failure, **iopts)
         main["warm_start"] = ("direct" if direct is not None and guess is direct
                               else "guess" if guess is not None else "analytic")
+        if direct is not None:  # the direct warm start was this solve's first stage
+            main["attempts"] = ([("direct warm start", direct.attempts[-1][1])]
+                                + list(main.get("attempts", ())))
         other = direct
         if cross_check and direct is not None:
             mode = "cold"

@@ -115,7 +115,7 @@ from .guess import free_extremal, guess_functions
 from .sampling import N_DENSE, parabolic_minima
 from .results import Trajectory
 from .transcription import DirectTranscription, trajectory_of
-from .verify import Tolerances, build_result
+from .verify import Tolerances, build_result, no_passage_message
 
 __all__ = ["solve_direct", "DirectTranscription"]
 
@@ -553,12 +553,11 @@ def _walled_off(problem, raise_on_failure):
     No path joins the end states for any final time, free or fixed, so no
     NLP is solved (it could only report a violated or unconverged path).
     """
-    names = ", ".join(f"obstacle {i}" for i in problem.blocking_obstacles())
     ext = free_extremal(problem)
     return build_result(problem, Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]),
                         method="direct", converged=False, status=INFEASIBLE,
-                        message=f"no passage: {names} wall off the corridor {problem.corridor} "
-                        "between x0 and xf", raise_on_failure=raise_on_failure)
+                        message=no_passage_message(problem, problem.blocking_obstacles()),
+                        stage="passage check", raise_on_failure=raise_on_failure)
 
 
 class _Settings:

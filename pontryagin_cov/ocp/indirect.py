@@ -38,6 +38,9 @@ The route, for a slice with constraints:
 The stages are `_Route.free_extremal`, `_Route.exact_from`,
 `_Route.exact_from_direct` and `_penalty_route`; every result of the route
 is judged by `~pontryagin_cov.ocp.verify.build_result` (`_Route.result`).
+Each stage, a seed or a solve from one, leaves its outcome in the route's
+``attempts`` (`_Route.tried`), which the result carries: its ``message`` is
+one sentence (what was found, or what failed and why), ``attempts`` the log.
 """
 
 import logging
@@ -47,7 +50,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from ..exceptions import INFEASIBLE, ConvergenceWarning
+from ..exceptions import INFEASIBLE, SLICE_MESSAGES, ConvergenceWarning
 from . import budget
 from .conditions import necessary_conditions
 from .contacts import detect_contacts
@@ -55,8 +58,9 @@ from .guess import free_extremal, guess_trajectory, initial_mesh
 from .multiarc import MultiArcBVP, solve_structures
 from .penalty import penalty_continuation
 from .problem import SliceProblem
-from .results import Trajectory, bvp_trajectory
-from .verify import Tolerances, build_result, dense_violation
+from .results import Trajectory, bvp_trajectory, with_reason
+from .verify import (Tolerances, attempt_outcome, build_result, dense_violation,
+                     no_passage_message, report_failure)
 
 __all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation", "FORMULATIONS"]
 
@@ -123,7 +127,8 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
     time_budget : float or None
         CPU seconds (of the process) the solve may take, 8 by default;
         when they run out the solve stops and returns a failure (status 1)
-        whose message names the budget and the stage it stopped in, so that
+        whose message names the budget and the stage it stopped in (its
+        ``attempts`` end with that stage), so that
         a slice that cannot be answered fails fast instead of running on.
         ``None``: no budget. Each `solve_bvp` also has a deterministic work
         budget (`pontryagin_cov.ocp.budget`), independent of this one.
@@ -137,6 +142,9 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
         ``method`` is ``'indirect'`` for an exact extremal (``arcs`` lists its
         touch points and multipliers, empty when no constraint is active) or
         ``'penalty'``. ``seed`` tells what seeded the exact solve.
+        ``message`` is one sentence; ``attempts`` lists every stage tried
+        with its outcome, ``(stage, outcome)``, the last one the stage that
+        gave the result.
 
     Examples
     --------
@@ -158,18 +166,18 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
             pass
     return route.result(_closed_form_trajectory(problem), converged=False, n_nodes=0,
                         message=f"time budget of {time_budget:g} s (CPU) ran out in the "
-                        f"{route.stage}; " + "; ".join(route.failures))
+                        f"{route.stage}{route.after_attempts()}",
+                        outcome="the time budget ran out")
 
 
 def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_tol):
     """The stages of `solve_indirect`, in order (see the module notes)."""
     blocking = problem.blocking_obstacles()
     if blocking:
-        names = ", ".join(f"obstacle {i}" for i in blocking)
+        route.stage = "passage check"
         return route.result(_closed_form_trajectory(problem), converged=False,
                             status=INFEASIBLE, n_nodes=0, H_of_y=None,
-                            message=f"no passage: {names} wall off the corridor "
-                            f"{problem.corridor} between x0 and xf")
+                            message=no_passage_message(problem, blocking))
     # The free extremal always starts from its closed form: the free problem's
     # H = 0 condition has several roots (tf < 0 among them), and the closed
     # form picks the optimal one. A guess seeds the constrained solve instead.
@@ -182,9 +190,10 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
     if checked[0] <= route.tolerances.constraint and formulation != "penalty":
         return route.result(free, message="free extremal: no constraint active",
                             violation=checked, n_nodes=res.x.size)
+    route.tried(_violated(checked))
     if formulation != "penalty":
         if seed_guess is not None:
-            found = route.exact_from("guess", seed_guess, GUESS_BAND)
+            found = route.exact_from("guess", seed_guess, GUESS_BAND, label="guess")
             if found is not None:
                 return found
         found = route.exact_from_lateral()
@@ -197,6 +206,15 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
         if found is not None:
             return found
     return _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol)
+
+
+def _violated(checked):
+    """The free extremal's outcome: the constraint it violates most, and by how much."""
+    bad = sorted((d, name) for name, (d, _) in checked[1].items() if d < 0)
+    if not bad:
+        return "violates no constraint"
+    more = f" (and {len(bad) - 1} more constraint(s))" if len(bad) > 1 else ""
+    return f"violates {bad[0][1]} by {-bad[0][0]:.3g}{more}"
 
 
 def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonian_tol,
@@ -227,8 +245,10 @@ def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonia
 class _Route:
     """One indirect solve in progress: what every result of the route shares.
 
-    ``niter`` sums the Newton iterations of every stage so far; ``failures``
-    collects why each exact attempt failed (the message of a fallback).
+    ``niter`` sums the Newton iterations of every stage so far; ``attempts``
+    logs each stage tried with its outcome, ``(stage, outcome)`` (`tried`),
+    and ``stage`` names the one in progress (where a time budget that runs
+    out stops it). Every result of the route carries the log (`finish`).
     """
 
     def __init__(self, problem, tol, max_nodes, tolerances, raise_on_failure):
@@ -240,26 +260,46 @@ class _Route:
         self.tolerances = tolerances
         self.raise_on_failure = raise_on_failure
         self.niter = 0
-        self.failures = []
+        self.attempts = []
         self.free = None  # the free extremal's trajectory, once solved
         self.stage = "free extremal"
 
+    def tried(self, outcome):
+        """Log the outcome of the stage in progress, a short phrase, in ``attempts``."""
+        self.attempts.append((self.stage, outcome))
+
+    def after_attempts(self):
+        """``', after N attempts without a verified extremal'`` (``''`` before any)."""
+        n = len(self.attempts)
+        return f", after {n} attempt{'s' if n > 1 else ''} without a verified extremal" if n else ""
+
     def result(self, traj, *, message, n_nodes, method="indirect", converged=True,
                H_of_y="free", niter=None, continuation_steps=0, arcs=(), seed="none",
-               tolerances=None, **extra):
-        """`build_result` with the route's shared fields (H of the free problem by default)."""
-        return build_result(
+               tolerances=None, outcome=None, log=True, **extra):
+        """`build_result` with the route's shared fields (H of the free problem by
+        default), finished by `finish` (``outcome``, ``log``: see there)."""
+        res = build_result(
             self.problem, traj, method=method, converged=converged, message=message,
             tolerances=tolerances or self.tolerances,
             H_of_y=self.num0.H if H_of_y == "free" else H_of_y,
             niter=self.niter if niter is None else niter, n_nodes=n_nodes,
             continuation_steps=continuation_steps, arcs=list(arcs), seed=seed,
-            solve_time=time.perf_counter() - self.started,
-            raise_on_failure=self.raise_on_failure, **extra)
+            solve_time=time.perf_counter() - self.started, warn=False, attempts=[], **extra)
+        return self.finish(res, message, outcome, log)
+
+    def finish(self, res, note, outcome=None, log=True):
+        """A result of the route: the stage in progress logged (``log``) with ``outcome``
+        (default ``'verified: note'``, or the failure's message), the log kept as
+        ``res.attempts``, and a failure reported (raised or warned, `report_failure`)."""
+        if log:
+            self.tried(outcome or attempt_outcome(res.status, note, res.message))
+        res["attempts"] = list(self.attempts)
+        return report_failure(res, raise_on_failure=self.raise_on_failure, stacklevel=5)
 
     def free_extremal(self):
         """Stage 1: the free extremal from its closed form; ``(solve_bvp result, trajectory)``."""
         num0 = self.num0
+        self.stage = "free extremal"
         tau, y, p = initial_mesh(self.problem, None)
         res = solve_bvp(num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac,
                         bc_jac=num0.bc_jac, tol=self.tol, max_nodes=self.max_nodes)
@@ -272,15 +312,16 @@ class _Route:
 
         ``contacts``: the seed's own contacts, if it knows them; otherwise
         they are read from it within ``band`` (`detect_contacts`). ``label``
-        names the seed in the failures (default ``'{name} seed'``).
+        names the seed in the stages of ``attempts`` (default ``'{name} seed'``):
+        ``'exact solve from the {label}'``, and its boundary-arc solves.
         """
         problem = self.problem
         label = label or f"{name} seed"
-        self.stage = f"exact solve from the {name} seed"
+        stage = self.stage = f"exact solve from the {label}"
         if contacts is None:
             contacts = detect_contacts(problem, seed, seed.tf, band=band)
         if not contacts:
-            self.failures.append(f"{label}: it touches no constraint")
+            self.tried("it touches no constraint")
             return None
         # The free extremal ignores the constraints: an interval of it near a
         # circle crosses the disc and never rides on it, so a curved boundary
@@ -290,14 +331,15 @@ class _Route:
         if name != "free" and any(c.kind == "boundary"
                                   and problem.constraints[c.index].kind == "circle"
                                   for c in contacts):
-            found = self._boundary_arc(name, seed, contacts, steps, label)
+            found = self._boundary_arc(name, seed, contacts, steps, f"boundary arc from the {label}")
             if found is not None:
                 return found
+            self.stage = stage
         found, why = solve_structures(problem, seed, seed.tf, contacts, tol=self.tol,
                                       max_nodes=self.max_nodes, tolerances=self.tolerances,
                                       quick=name == "guess")
         if found is None:
-            self.failures.append(f"{label}: {why}")
+            self.tried(why)
             return None
         r, bvp, traj, n_exact, checked_exact = found
         dipped = _dipped_circle(problem, bvp, checked_exact[1])
@@ -308,12 +350,13 @@ class _Route:
             depth = -checked_exact[1][dipped][0]
             contacts = detect_contacts(problem, traj, traj.tf, band=GUESS_BAND)
             if any(c.kind == "boundary" and c.name == dipped for c in contacts):
-                found_b = self._boundary_arc(name, traj, contacts, steps, label)
+                found_b = self._boundary_arc(name, traj, contacts, steps,
+                                             f"boundary arc on {dipped} from the {label}'s touch points")
                 if found_b is not None:
                     return found_b
-            why += (f" (its touch points of {dipped} stand in for a boundary arc: the path "
-                    f"dips {depth:.2g} into it between them, within constraint_tol; the "
-                    "boundary-arc solve seeded by them failed)")
+                self.stage = stage
+            why = with_reason(why, f"its touch points of {dipped} stand in for a boundary arc: "
+                              f"the path dips {depth:.2g} into it, within constraint_tol")
         return self.result(traj, message=why, violation=checked_exact,
                            niter=self.niter + n_exact, n_nodes=r.x.size,
                            continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
@@ -328,12 +371,13 @@ class _Route:
         try:
             seed, contacts, why = lateral_seed(self.problem, self.free)
         except (ValueError, np.linalg.LinAlgError) as exc:  # a seed never stops the route
-            self.failures.append(f"no lateral seed: {type(exc).__name__}: {exc}")
+            self.tried(f"no seed: {type(exc).__name__}: {exc}")
             return None
         if seed is None:
-            self.failures.append(f"no lateral seed: {why}")
+            self.tried(f"no seed: {why}")
             return None
-        return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts, label=why)
+        self.tried(why)
+        return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
 
     def exact_from_direct(self, steps=0):
         """Stage 3: the exact extremal seeded by a cold direct solve, or None.
@@ -360,21 +404,23 @@ class _Route:
         if found is not None:
             return found
         for kw in DIRECT_SEEDS:
-            self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
+            label = self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
             with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
                                     max_iter=DIRECT_SEED_ITER, **kw)
             self.niter += int(seed.get("niter", 0))
-            label = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
             if seed.sol is None or not np.isfinite(seed.tf):
-                self.failures.append(f"{label}: {seed.message}")
+                self.tried(f"no seed: {seed.message}")
                 continue
             runaway = _runaway(self.problem, seed)
             if runaway:
-                self.failures.append(f"{label}: no seed ({runaway})")
+                self.tried(f"no seed: a runaway iterate ({runaway})")
                 continue
-            found = self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps)
+            self.tried(f"a seed with J = {seed.cost:.6g}, tf = {seed.tf:.6g}"
+                       + ("" if seed.success else f" ({SLICE_MESSAGES[seed.status]})"))
+            found = self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, steps=steps,
+                                    label=label)
             if found is not None:
                 return found
         return None
@@ -392,20 +438,23 @@ class _Route:
             warnings.simplefilter("ignore", ConvergenceWarning)
             seed, why = windowed_seed(self.problem, free, solve_direct, max_iter=DIRECT_SEED_ITER)
         if seed is None:
+            self.tried(f"no seed: {why}")
             return None
+        self.tried(f"a seed with {why}")
         return self.exact_from("direct", seed, GUESS_BAND, steps=steps,
-                               label=f"windowed direct seed ({why})")
+                               label="windowed direct seed")
 
-    def _boundary_arc(self, name, seed, contacts, steps, label):
-        """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`)."""
+    def _boundary_arc(self, name, seed, contacts, steps, stage):
+        """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`),
+        logged as ``stage``; the verified result, or None."""
         from .boundary import junction_times_valid, solve_boundary_arc
 
+        self.stage = stage
         if not junction_times_valid(self.problem, seed, contacts):
             # measured: a 16-node direct seed of tail case 179 gave two junctions
             # at one time, which `initial_guess` refuses with a ValueError (a touch
             # inside a half-plane contact is ordered right by `arc_structure` since)
-            self.failures.append(f"{label}, boundary arc: its junction times "
-                                 "are not increasing")
+            self.tried("its junction times are not increasing")
             return None
         res_b = solve_boundary_arc(self.problem, seed, contacts, tol=self.tol,
                                    max_nodes=min(self.max_nodes, BOUNDARY_MAX_NODES), tolerances=self.tolerances,
@@ -414,8 +463,8 @@ class _Route:
             res_b["niter"] = res_b.get("niter", 0) + self.niter
             res_b["continuation_steps"] = steps
             res_b["solve_time"] = time.perf_counter() - self.started
-            return res_b
-        self.failures.append(f"{label}, boundary arc: {res_b.message}")
+            return self.finish(res_b, res_b.message)
+        self.tried(res_b.message)
         return None
 
 
@@ -455,7 +504,6 @@ def _dipped_circle(problem, bvp, per):
 def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     """Stages 4 and 5: penalty continuation, the exact solve from it, or the penalty result."""
     problem, max_nodes = route.problem, route.max_nodes
-    failures = route.failures
     route.stage = "penalty continuation"
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     if formulation == "penalty":
@@ -467,24 +515,26 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     route.niter += cont["niter"]
     if cont["res"] is None:
         return route.result(free, method="penalty", converged=False, n_nodes=res.x.size,
-                            message="penalty continuation failed at its first step; "
-                            + "; ".join(failures))
+                            message="penalty continuation failed at its first step")
     pen = bvp_trajectory(cont["res"])
     if formulation != "penalty":
+        route.tried(f"a seed at {_penalty_state(cont)}")
         found = route.exact_from("penalty", pen, 10 * penalty_tol, steps=cont["steps"])
         if found is not None:
             return found
         if formulation == "exact":
-            return route.result(pen, method="penalty", converged=False,
-                                message="exact solve failed: " + "; ".join(failures),
+            stage, why = route.attempts[-1]
+            return route.result(pen, method="penalty", converged=False, log=False,
+                                message=with_reason("exact solve failed: no stage verified an "
+                                                    "extremal", f"the last, {stage}: {why}"),
                                 H_of_y=cont["num"].H, n_nodes=cont["res"].x.size,
                                 continuation_steps=cont["steps"], seed="penalty")
+        route.stage = "penalty fallback"
         if cont["violation"] > penalty_tol:
             cont, pen = _continue_penalty(route, cont, pen, penalty_tol)
-    note = "penalty-only solution (mu = %.3g, violation %.3g)" % (cont.get("mu", np.nan),
-                                                                   cont["violation"])
-    if failures:
-        note += "; exact solve failed: " + "; ".join(failures)
+    note = f"penalty-only solution ({_penalty_state(cont)})"
+    if formulation != "penalty":
+        note += ", since no exact stage verified"
     # Asked for (formulation 'penalty'), the penalty solution is judged at its own
     # accuracy, penalty_tol; as the fallback of 'auto' it stands for the exact
     # extremal and is judged as one, at constraint_tol: a fallback at 1e-4 is status 2.
@@ -495,6 +545,12 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
                         H_of_y=cont["num"].H, n_nodes=pen.breaks.size,
                         continuation_steps=cont["steps"], seed="penalty",
                         penalty_weight=cont.get("mu"), penalty_history=cont["history"])
+
+
+def _penalty_state(cont):
+    """Where a penalty continuation stopped, and why: ``'mu = .., violation .., stalled'``."""
+    why = {"target": "at its target", "mu_max": "at its largest mu"}.get(cont["stop"], cont["stop"])
+    return f"mu = {cont.get('mu', np.nan):.3g}, violation {cont['violation']:.3g}, {why}"
 
 
 def _continue_penalty(route, cont, pen, penalty_tol):

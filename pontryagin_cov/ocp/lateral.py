@@ -283,7 +283,7 @@ def lateral_seed(problem, free):
     energy, d, active, active_src, force = found
     seed = model.seed(d)
     contacts = model.contacts(seed, active, active_src, force)
-    return seed, contacts, (f"lateral seed: {tried} side choice(s) of {model.n_groups} disc "
+    return seed, contacts, (f"{tried} side choice(s) of {model.n_groups} disc "
                             f"group(s) in its model, model energy {energy:.3g}, "
                             f"{len(contacts)} contact(s)")
 

@@ -21,7 +21,7 @@ from .budget import solve_bvp_within
 from .conditions import necessary_conditions
 from .guess import FreeExtremal, free_extremal
 from .problem import Circle, disc_chains
-from .results import Arc, Trajectory
+from .results import Arc, Trajectory, reasons_phrase
 from .verify import cost_and_energy, dense_violation
 
 __all__ = ["MultiArcBVP", "LogDurations", "solve_structures"]
@@ -867,8 +867,10 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         jacobians = calls[0] // 2
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
-        if not res.success or np.any(T <= 0):
-            return None, f"multi-arc solve_bvp failed: {res.message} (durations {T})"
+        if not res.success:
+            return None, f"multi-arc solve_bvp failed: {res.message}"
+        if np.any(T <= 0):
+            return None, f"the multi-arc solve gave an arc of duration {float(np.min(T)):.3g} <= 0"
         traj = bvp.trajectory(res)
         # Wrong-sign multiplier: that contact is not active; drop the worst one.
         if np.any(nus < -NU_TOL * max(1.0, float(np.max(np.abs(nus))))):
@@ -1031,7 +1033,7 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
                 found, why_cold = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
                 if found is not None:
                     candidates.append(found)
-                why = why_cold if why is None else f"{why}; from the free seed: {why_cold}"
+                why = why_cold  # the one from the free seed, the flip's last word
             if flip == () and candidates:
                 base = candidates[0]
                 base_sides = _group_passes(problem, base[2], groups)
@@ -1048,7 +1050,11 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         if best is not None:
             return best, _side_note(len(verified), one_by_one and len(touched) > 0,
                                     lateral_solved)
-    return None, " / ".join(whys) if whys else "no contact found"
+    if not whys:
+        return None, "no contact found"
+    if len(whys) == 1:
+        return None, whys[0]
+    return None, f"none of {len(whys)} side choices verified: {reasons_phrase(whys)}"
 
 
 def _group_passes(problem, traj, groups, n=2001):

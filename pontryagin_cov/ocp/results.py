@@ -2,6 +2,11 @@
 
 Results mimic `scipy.optimize.OptimizeResult`: attribute access, ``success``,
 ``status`` and ``message``; non-convergence is reported, never hidden.
+
+A slice result's ``message`` is one sentence of at most about
+`MESSAGE_LIMIT` characters: what was found, or what failed and why. The log
+of every stage its solver tried is ``attempts``, a list of ``(stage,
+outcome)`` pairs of strings (`reasons_phrase` and `with_reason` keep both short).
 """
 
 from dataclasses import dataclass, field
@@ -9,7 +14,45 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "bvp_trajectory"]
+__all__ = ["Trajectory", "SliceResult", "Arc", "CrossCheck", "bvp_trajectory", "MESSAGE_LIMIT",
+           "reasons_phrase", "with_reason", "prefixed_attempts"]
+
+#: A result's ``message`` stays within about this many characters (`with_reason`).
+MESSAGE_LIMIT = 200
+
+
+def reasons_phrase(reasons, shown=1):
+    """Many failure reasons as one short phrase: the first ``shown`` distinct ones, counted.
+
+    ``['a', 'b', 'a']`` -> ``'a (2 of 3), and 1 other reason'``. Empty: ``''``.
+    """
+    counts = {}
+    for r in reasons:
+        counts[r] = counts.get(r, 0) + 1
+    total = sum(counts.values())
+    parts = [r if n == total == 1 else f"{r} ({n} of {total})"
+             for r, n in list(counts.items())[:shown]]
+    rest = len(counts) - shown
+    if rest > 0:
+        parts.append(f"and {rest} other reason{'s' if rest > 1 else ''}")
+    return ", ".join(parts)
+
+
+def with_reason(head, reason, limit=MESSAGE_LIMIT):
+    """``'head (reason)'`` if that fits in ``limit`` characters, else ``head``.
+
+    A sentence keeps its reason only where it stays short; the reason is kept
+    in full in the result's ``attempts`` anyway.
+    """
+    full = f"{head} ({reason})" if reason else head
+    return full if len(full) <= limit else head
+
+
+def prefixed_attempts(results, names):
+    """The ``attempts`` of several results as one list, each stage prefixed by its
+    part's name (``'segment 2: lateral seed'``)."""
+    return [(f"{name}: {stage}", outcome) for name, res in zip(names, results)
+            for stage, outcome in res.get("attempts", ())]
 
 
 class Trajectory:
@@ -146,6 +189,14 @@ class SliceResult(OptimizeResult):
         (3), ``HAMILTONIAN_FAILED`` (4), ``INFEASIBLE`` (6: no passage, found
         geometrically).
     message : str
+        One sentence (at most about `MESSAGE_LIMIT` characters): what was
+        found, or what failed and why.
+    attempts : list of (str, str)
+        Every stage the solver tried, in order, with its outcome in a short
+        phrase: ``('lateral seed', '3 side choice(s) ...')``, ``('exact solve
+        from the free seed', 'verified: exact multi-arc extremal')``. A
+        success ends with the stage that verified; a failure that ran out of
+        time with the stage it stopped in.
     method : str
         ``'indirect'`` (exact, possibly multi-arc), ``'penalty'``, or ``'direct'``.
     niter : int
@@ -179,6 +230,7 @@ class SliceResult(OptimizeResult):
             "success": bool(self.success),
             "status": int(self.status),
             "message": self.message,
+            "attempts": [list(a) for a in self.get("attempts", ())],
             "tf": float(self.tf),
             "cost": float(self.cost),
             "energy": float(self.energy),

@@ -25,8 +25,8 @@ from .numeric import optimal_control
 from .results import SliceResult
 from .sampling import N_DENSE, dense_times, local_minima
 
-__all__ = ["measure", "build_result", "infeasible_result", "dense_violation", "cost_and_energy",
-           "Tolerances"]
+__all__ = ["measure", "build_result", "infeasible_result", "no_passage_message", "report_failure", "attempt_outcome",
+           "dense_violation", "cost_and_energy", "Tolerances"]
 
 logger = logging.getLogger(__name__)
 
@@ -224,7 +224,14 @@ def _unmeasured(tf):
     }
 
 
-def infeasible_result(message, *, method, **extra):
+def no_passage_message(problem, blocking):
+    """The message of a slice whose obstacles ``blocking`` (indices) wall off its corridor."""
+    names = ", ".join(f"obstacle {i}" for i in blocking)
+    lo, hi = problem.corridor
+    return f"no passage: {names} wall off the corridor x2 in [{lo:.6g}, {hi:.6g}] between x0 and xf"
+
+
+def infeasible_result(message, *, method, stage="passage check", **extra):
     """The `SliceResult` of a slice without a feasible path (`INFEASIBLE`), found before solving.
 
     Parameters
@@ -233,11 +240,13 @@ def infeasible_result(message, *, method, **extra):
         Why no path exists (the obstacles responsible).
     method : str
         The solver that would have solved it (``'none'`` when none was asked).
+    stage : str
+        What found it, the one entry of the result's ``attempts`` (with ``message``).
     **extra
         Further result fields.
     """
     return SliceResult(success=False, status=INFEASIBLE, message=message, method=method,
-                       **{**_unmeasured(np.nan), **extra})
+                       attempts=[(stage, message)], **{**_unmeasured(np.nan), **extra})
 
 
 def _verdict(data, converged, status, message, tol, judge_H):
@@ -255,7 +264,7 @@ def _verdict(data, converged, status, message, tol, judge_H):
 
 def build_result(problem, trajectory, *, method, converged, message, tolerances=None,
                  H_of_y=None, H_of_t=None, raise_on_failure=False, warn=True, violation=None,
-                 status=None, warning=None, **extra):
+                 status=None, warning=None, stage=None, **extra):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
 
     The verdict, in order: a positive final time (``TIME_REVERSED``: a
@@ -294,6 +303,10 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
     warning : str, optional
         The warning's text before the message (default ``'slice not solved
         (method)'``).
+    stage : str, optional
+        The name of the solve in the result's ``attempts``, its one entry
+        (default ``'{method} solve'``; a solver of several stages passes its
+        own ``attempts`` in ``extra`` instead).
     **extra
         Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
 
@@ -312,13 +325,27 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
         data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation, H_of_t=H_of_t)
         status, msg = _verdict(data, converged, status, message, tol,
                                H_of_y is not None or H_of_t is not None)
+    if "attempts" not in extra:
+        extra["attempts"] = [(stage or f"{method} solve", attempt_outcome(status, message, msg))]
     result = SliceResult(success=status == SUCCESS, status=status, message=msg, method=method,
                          sol=trajectory, **data, **extra)
-    if status != SUCCESS:
+    return report_failure(result, raise_on_failure=raise_on_failure, warn=warn,
+                          warning=warning, stacklevel=4)
+
+
+def attempt_outcome(status, note, message):
+    """The outcome of a stage in ``attempts``: ``'verified: note'``, or the failure's ``message``."""
+    return f"verified: {note}" if status == SUCCESS else message
+
+
+def report_failure(result, *, raise_on_failure=False, warn=True, warning=None, stacklevel=3):
+    """A failed result raised (`SliceFailure`), or warned of (`ConvergenceWarning`) and
+    logged; a success as it is. Returns ``result``."""
+    if result.status != SUCCESS:
         if raise_on_failure:
             raise SliceFailure(result)
         if warn:
-            warnings.warn(f"{warning or f'slice not solved ({method})'}: {msg}",
-                          ConvergenceWarning, stacklevel=3)
-        logger.info("slice failed: %s", msg)
+            warnings.warn(f"{warning or f'slice not solved ({result.method})'}: "
+                          f"{result.message}", ConvergenceWarning, stacklevel=stacklevel)
+        logger.info("slice failed: %s", result.message)
     return result
