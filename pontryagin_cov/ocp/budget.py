@@ -19,6 +19,14 @@ them, and `solve_bvp_within` and the direct solver's SLSQP iterations
 (`~pontryagin_cov.ocp.direct`) check it as they go. When it runs out the solve
 stops and reports a failure that names the budget, never a result it has not
 verified.
+
+A Newton iteration from a poor seed can overflow (the stacked boundary-arc
+equations are polynomials of high degree in the states, and a runaway step
+squares them): numpy's floating-point warnings inside a solve are the
+solve's own business (`quiet_iterates`), since the iteration rejects such a
+step (its damped line search halves it, or the solve fails), and a solve
+that ends on non-finite values is reported as failed
+(`NONFINITE_STATUS`), never as converged.
 """
 
 import contextlib
@@ -30,7 +38,8 @@ import scipy.interpolate
 import scipy.optimize
 from scipy.integrate import solve_bvp
 
-__all__ = ["solve_bvp_within", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime"]
+__all__ = ["solve_bvp_within", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime",
+           "quiet_iterates", "finite_or_failed", "NONFINITE_STATUS"]
 
 #: Default budget, in Jacobian entries (``nodes * n_states^2`` summed over the
 #: evaluations of ``fun_jac``): about 1-2 s on the reference machine, where the
@@ -39,6 +48,7 @@ __all__ = ["solve_bvp_within", "BVP_WORK", "time_budget", "budget_expired", "Out
 BVP_WORK = 2.5e6
 
 BUDGET_STATUS = 3  # solve_bvp's own statuses are 0, 1, 2
+NONFINITE_STATUS = 4  # a solve that ended on non-finite values (`solve_bvp_within`)
 
 
 class _OutOfWork(Exception):
@@ -76,6 +86,22 @@ def check_budget():
         raise OutOfTime
 
 
+def quiet_iterates():
+    """numpy's overflow, invalid-value and division warnings off, for a Newton
+    iteration whose steps are judged by their residuals (see the module notes)."""
+    return np.errstate(over="ignore", invalid="ignore", divide="ignore")
+
+
+def finite_or_failed(res):
+    """A `solve_bvp` result, marked failed (`NONFINITE_STATUS`) if its solution, parameters
+    or residuals are not all finite: a NaN residual passes `solve_bvp`'s mesh test."""
+    values = [res.y, res.p, res.rms_residuals]
+    if res.success and not all(v is None or np.all(np.isfinite(v)) for v in values):
+        res.success, res.status = False, NONFINITE_STATUS
+        res.message = "The Newton iterates overflowed: the solution is not finite."
+    return res
+
+
 def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
                      max_nodes=1000, work=BVP_WORK, block_params=None, refine=True):
     """`scipy.integrate.solve_bvp`, stopped once its Jacobian work exceeds ``work``.
@@ -92,6 +118,8 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
     of the same shape (``success=False``, ``status=3``, a message that names
     the budget) holding the initial guess, with ``sol`` its linear
     interpolant, so that callers measure and report it as any failed solve.
+    A result that is not finite is failed too (`finite_or_failed`). numpy's
+    floating-point warnings are off inside the solve (`quiet_iterates`).
     Raises `OutOfTime` when the time budget (`time_budget`) runs out.
     """
     n = np.asarray(y).shape[0]
@@ -106,14 +134,17 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
         return fun_jac(*args)
 
     try:
-        if block_params is not None:
-            from .collocation import solve_bvp_blocks
+        with quiet_iterates():
+            if block_params is not None:
+                from .collocation import solve_bvp_blocks
 
-            return solve_bvp_blocks(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac,
-                                    block_size=width, block_params=block_params, tol=tol,
-                                    max_nodes=max_nodes, refine=refine)
-        return solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
-                         max_nodes=max_nodes)
+                res = solve_bvp_blocks(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac,
+                                       block_size=width, block_params=block_params, tol=tol,
+                                       max_nodes=max_nodes, refine=refine)
+            else:
+                res = solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
+                                max_nodes=max_nodes)
+        return finite_or_failed(res)
     except _OutOfWork:
         res = scipy.optimize.OptimizeResult(
             sol=scipy.interpolate.interp1d(x, y, axis=1, fill_value="extrapolate"),

@@ -301,8 +301,10 @@ class _Route:
         num0 = self.num0
         self.stage = "free extremal"
         tau, y, p = initial_mesh(self.problem, None)
-        res = solve_bvp(num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac,
-                        bc_jac=num0.bc_jac, tol=self.tol, max_nodes=self.max_nodes)
+        with budget.quiet_iterates():
+            res = budget.finite_or_failed(solve_bvp(
+                num0.fun, num0.bc, tau, y, p, fun_jac=num0.fun_jac, bc_jac=num0.bc_jac,
+                tol=self.tol, max_nodes=self.max_nodes))
         self.niter += res.niter
         self.free = bvp_trajectory(res)
         return res, self.free

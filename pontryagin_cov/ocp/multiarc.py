@@ -681,6 +681,8 @@ def _lateral_programme(T, Y, V, ok, bounds):
             if src.size == 0 or dst.size == 0:
                 continue
             h = T[l] - T[j]
+            if h <= 0.0:  # two stages at one time: no cubic joins them (an infinite energy)
+                continue
             y0, v0 = Y[j, src][:, None], V[j, src][:, None]
             y1, v1 = Y[l, dst][None, :], V[l, dst][None, :]
             c = cost[j, src][:, None] + _hermite_energy(h, y0, v0, y1, v1)
