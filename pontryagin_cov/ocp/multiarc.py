@@ -869,10 +869,8 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         jacobians = calls[0] // 2
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
-        if not res.success:
-            return None, f"multi-arc solve_bvp failed: {res.message}"
-        if np.any(T <= 0):
-            return None, f"the multi-arc solve gave an arc of duration {float(np.min(T)):.3g} <= 0"
+        if not res.success or np.any(T <= 0):
+            return None, _failed_solve(res, T)
         traj = bvp.trajectory(res)
         # Wrong-sign multiplier: that contact is not active; drop the worst one.
         if np.any(nus < -NU_TOL * max(1.0, float(np.max(np.abs(nus))))):
@@ -1052,11 +1050,23 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         if best is not None:
             return best, _side_note(len(verified), one_by_one and len(touched) > 0,
                                     lateral_solved)
+    return None, _none_verified(whys)
+
+
+def _failed_solve(res, T):
+    """Why a multi-arc solve is no extremal: its `solve_bvp` failed, or an arc's duration."""
+    if not res.success:
+        return f"multi-arc solve_bvp failed: {res.message}"
+    return f"the multi-arc solve gave an arc of duration {float(np.min(T)):.3g} <= 0"
+
+
+def _none_verified(whys):
+    """The message of `solve_structures` when no side choice verified: its reasons, counted."""
     if not whys:
-        return None, "no contact found"
+        return "no contact found"
     if len(whys) == 1:
-        return None, whys[0]
-    return None, f"none of {len(whys)} side choices verified: {reasons_phrase(whys)}"
+        return whys[0]
+    return f"none of {len(whys)} side choices verified: {reasons_phrase(whys)}"
 
 
 def _group_passes(problem, traj, groups, n=2001):
