@@ -94,7 +94,19 @@ def quiet_iterates():
 
 def finite_or_failed(res):
     """A `solve_bvp` result, marked failed (`NONFINITE_STATUS`) if its solution, parameters
-    or residuals are not all finite: a NaN residual passes `solve_bvp`'s mesh test."""
+    or residuals are not all finite: a NaN residual passes `solve_bvp`'s mesh test.
+
+    Parameters
+    ----------
+    res : OptimizeResult
+        With ``success``, ``status``, ``message``, ``y``, ``p`` and ``rms_residuals``
+        (``p`` and ``rms_residuals`` may be None).
+
+    Returns
+    -------
+    OptimizeResult
+        ``res`` itself, changed in place where it is not finite.
+    """
     values = [res.y, res.p, res.rms_residuals]
     if res.success and not all(v is None or np.all(np.isfinite(v)) for v in values):
         res.success, res.status = False, NONFINITE_STATUS

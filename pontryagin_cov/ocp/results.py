@@ -24,7 +24,19 @@ MESSAGE_LIMIT = 200
 def reasons_phrase(reasons, shown=1):
     """Many failure reasons as one short phrase: the first ``shown`` distinct ones, counted.
 
-    ``['a', 'b', 'a']`` -> ``'a (2 of 3), and 1 other reason'``. Empty: ``''``.
+    ``['a', 'b', 'a']`` -> ``'a (2 of 3), and 1 other reason'``; one reason
+    once is itself, none is ``''``.
+
+    Parameters
+    ----------
+    reasons : sequence of str
+        In the order they arose (the first distinct ones are named).
+    shown : int
+        How many distinct reasons are named.
+
+    Returns
+    -------
+    str
     """
     counts = {}
     for r in reasons:
@@ -43,6 +55,19 @@ def with_reason(head, reason, limit=MESSAGE_LIMIT):
 
     A sentence keeps its reason only where it stays short; the reason is kept
     in full in the result's ``attempts`` anyway.
+
+    Parameters
+    ----------
+    head : str
+        What happened (kept in any case).
+    reason : str
+        Why (``''``: none).
+    limit : int
+        Largest length of the sentence with its reason.
+
+    Returns
+    -------
+    str
     """
     full = f"{head} ({reason})" if reason else head
     return full if len(full) <= limit else head
@@ -50,7 +75,19 @@ def with_reason(head, reason, limit=MESSAGE_LIMIT):
 
 def prefixed_attempts(results, names):
     """The ``attempts`` of several results as one list, each stage prefixed by its
-    part's name (``'segment 2: lateral seed'``)."""
+    part's name (``'segment 2: lateral seed'``).
+
+    Parameters
+    ----------
+    results : sequence of SliceResult
+        The parts of a composite result (segments of a sweep, legs of a turn).
+    names : sequence of str
+        The name of each part.
+
+    Returns
+    -------
+    list of (str, str)
+    """
     return [(f"{name}: {stage}", outcome) for name, res in zip(names, results)
             for stage, outcome in res.get("attempts", ())]
 

@@ -225,7 +225,19 @@ def _unmeasured(tf):
 
 
 def no_passage_message(problem, blocking):
-    """The message of a slice whose obstacles ``blocking`` (indices) wall off its corridor."""
+    """The message of a slice whose obstacles ``blocking`` wall off its corridor.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+        A slice with a two-sided corridor.
+    blocking : sequence of int
+        Indices of the obstacles (`SliceProblem.blocking_obstacles`).
+
+    Returns
+    -------
+    str
+    """
     names = ", ".join(f"obstacle {i}" for i in blocking)
     lo, hi = problem.corridor
     return f"no passage: {names} wall off the corridor x2 in [{lo:.6g}, {hi:.6g}] between x0 and xf"
@@ -334,13 +346,45 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
 
 
 def attempt_outcome(status, note, message):
-    """The outcome of a stage in ``attempts``: ``'verified: note'``, or the failure's ``message``."""
+    """The outcome of a stage in ``attempts``: ``'verified: note'``, or the failure's ``message``.
+
+    Parameters
+    ----------
+    status : int
+        The result's status (`~pontryagin_cov.exceptions.SLICE_MESSAGES`).
+    note : str
+        The stage's own account (the message before the verdict).
+    message : str
+        The result's message (with the verdict).
+
+    Returns
+    -------
+    str
+    """
     return f"verified: {note}" if status == SUCCESS else message
 
 
 def report_failure(result, *, raise_on_failure=False, warn=True, warning=None, stacklevel=3):
     """A failed result raised (`SliceFailure`), or warned of (`ConvergenceWarning`) and
-    logged; a success as it is. Returns ``result``."""
+    logged; a success as it is.
+
+    Parameters
+    ----------
+    result : SliceResult
+    raise_on_failure : bool
+        Raise `SliceFailure` for a failure.
+    warn : bool
+        Warn of a failure (`ConvergenceWarning`).
+    warning : str, optional
+        The warning's text before the message (default ``'slice not solved (method)'``).
+    stacklevel : int
+        Of the warning, counted from this function.
+
+    Returns
+    -------
+    SliceResult
+        ``result`` itself.
+    """
     if result.status != SUCCESS:
         if raise_on_failure:
             raise SliceFailure(result)
