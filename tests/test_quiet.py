@@ -23,6 +23,17 @@ SEED_8_SLICE = SliceProblem([0.0, 0.0, 0.0, 0.0], [0.5, -0.027008997281727787, 0
                                        Circle(0.3023585976417893, 0.9662188436823405, 1.0)])
 
 
+#: A turn of a random field of tests/test_properties.py (complete mode: 3.34 x 3.375,
+#: r = 0.9, two discs, w = 0.0733): its failed boundary-arc solve ended on values
+#: whose measurement overflowed ("overflow encountered in square", in H and the energy).
+TURN_SLICE = SliceProblem([0.0, 0.0, -1.1134239941466658e-16, 1.818359375],
+                          [1.5408614846751418, 0.0, 3.3402719824399975e-16, -1.818359375],
+                          0.07327332199103923, corridor=(-5.175, 1.8),
+                          obstacles=[Circle(0.4441204616118952, -1.8331660898434348, 0.650268756198738),
+                                     Circle(1.4819821860950855, -1.9620796872750224, 0.22339702745862858)],
+                          x1_bounds=(-2.7, 4.2408614846751425))
+
+
 def _foreign(caught):
     """The RuntimeWarnings caught that are not the package's own."""
     return [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)
@@ -52,6 +63,25 @@ def test_an_overflowing_boundary_arc_solve_is_quiet_and_the_slice_still_verified
     for o in SEED_8_SLICE.obstacles:
         assert np.min(np.hypot(y[0] - o.x, y[1] - o.y)) >= o.r - 1e-9
     assert res.max_hamiltonian <= 1e-6
+
+
+def test_a_failed_boundary_arc_solve_is_measured_quietly():
+    """The failed solve is measured (its verdict says it failed) without numpy's
+    warnings; the touch-point extremal on the corridor's edge then verifies, as an
+    independent direct solve confirms."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = solve_slice(TURN_SLICE, cross_check="cold")
+    assert _foreign(caught) == []
+    stages = dict(res.attempts)
+    assert stages["boundary arc from the lateral seed"].startswith(
+        "solve_bvp: A singular Jacobian encountered")
+    assert res.attempts[-1] == ("exact solve from the free seed", f"verified: {res.message}")
+    assert res.success and [a.constraint for a in res.arcs] == [None, "corridor hi", None]
+    assert res.cross_check.agree
+    assert res.cost == pytest.approx(res.counterpart.cost, rel=1e-9)
+    t = np.linspace(0.0, res.tf, 20001)
+    assert np.max(res.sol(t)[1]) <= 1.8 + 1e-9
 
 
 def test_the_issue_check_on_that_slice_raises_nothing_foreign():

@@ -36,13 +36,14 @@ the control is continuous at the junction). H continuity is verified on the
 solution.
 """
 
+import contextlib
 import functools
 import time
 
 import numpy as np
 import sympy as sp
 
-from .budget import solve_bvp_within
+from .budget import quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
 from .results import Arc, Trajectory, reasons_phrase
@@ -597,6 +598,18 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
                            bc_jac=logs.bc_jac, tol=tol, max_nodes=max_nodes,
                            block_params=logs.block_params)
     res.p = logs.params(res.p)
+    # A failed solve may end on overflowed values: measuring it is as quiet as its
+    # iterations were (`quiet_iterates`), and it is reported as failed all the same.
+    with contextlib.nullcontext() if res.success else quiet_iterates():
+        return _judged(problem, bvp, res, tols, {"raise_on_failure": raise_on_failure,
+                                                 "warn": warn, "seed": seed_name},
+                       started)
+
+
+def _judged(problem, bvp, res, tols, report, started):
+    """The `SliceResult` of a boundary-arc solve ``res``: its checks (durations,
+    ``nu``, ``eta``), the jumps of H, and `build_result` (``report``: its
+    ``raise_on_failure``, ``warn`` and the result's ``seed``)."""
     T = res.p[: bvp.n_arcs]
     traj = bvp.trajectory(res)
     why = []
@@ -618,12 +631,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
                 why.append(f"eta = {m['eta_min']:.3g} < 0 on the boundary arc of {a.constraint}")
     jumps = []
     if np.all(T > 0):
-        t_j = traj.junctions
-        for k in range(t_j.size):
+        for k in range(traj.junctions.size):
             left, right = traj.limits(k)
-            Hl = _arc_H(bvp, k, left)
-            Hr = _arc_H(bvp, k + 1, right)
-            jumps.append(float(Hr - Hl))
+            jumps.append(float(_arc_H(bvp, k + 1, right) - _arc_H(bvp, k, left)))
     violation = dense_violation(problem, traj, traj.tf) if np.all(T > 0) else None
     converged = not why
     kinds = [j[0] for j in bvp.junctions]
@@ -633,12 +643,10 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
     result = build_result(problem, traj, method="indirect", converged=converged,
                           message=message, tolerances=tols, violation=violation, H_of_t=H_of_t,
-                          raise_on_failure=raise_on_failure, warn=warn,
+                          raise_on_failure=report["raise_on_failure"], warn=report["warn"],
                           warning="boundary-arc solve failed", stage="boundary-arc solve",
-                          niter=res.niter,
-                          n_nodes=res.x.size, continuation_steps=0, arcs=arcs,
-                          seed=seed_name, H_jumps=jumps,
-                          solve_time=time.perf_counter() - started)
+                          niter=res.niter, n_nodes=res.x.size, continuation_steps=0,
+                          arcs=arcs, seed=report["seed"], H_jumps=jumps)
     result["solve_time"] = time.perf_counter() - started
     return result
 

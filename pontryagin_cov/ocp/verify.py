@@ -13,6 +13,7 @@ and returns the `~pontryagin_cov.ocp.results.SliceResult`:
   minimisation, so that a penetration between samples is not missed.
 """
 
+import contextlib
 import logging
 import warnings
 
@@ -21,6 +22,7 @@ from scipy.optimize import minimize_scalar
 
 from ..exceptions import (CONSTRAINT_VIOLATED, HAMILTONIAN_FAILED, INFEASIBLE, NOT_CONVERGED,
                           SUCCESS, TIME_REVERSED, ConvergenceWarning, SliceFailure)
+from .budget import quiet_iterates
 from .numeric import optimal_control
 from .results import SliceResult
 from .sampling import N_DENSE, dense_times, local_minima
@@ -334,7 +336,11 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
         data, status = _unmeasured(tf), TIME_REVERSED
         msg = f"time-reversed or degenerate extremal (tf = {tf:.6g} <= 0); {message}"
     else:
-        data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation, H_of_t=H_of_t)
+        # a solve that did not converge may end on overflowed values: measured
+        # quietly (`quiet_iterates`), its verdict is a failure whatever they are
+        with contextlib.nullcontext() if converged else quiet_iterates():
+            data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation,
+                           H_of_t=H_of_t)
         status, msg = _verdict(data, converged, status, message, tol,
                                H_of_y is not None or H_of_t is not None)
     if "attempts" not in extra:
