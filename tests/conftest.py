@@ -52,3 +52,16 @@ def reintegrated(t, X, U):
                             x[2:] + h * (U[:, i] + U[:, i + 1]) / 2])
         worst = max(worst, float(np.max(np.abs(x - X[:, i + 1]))))
     return worst
+
+
+class StepClock:
+    """A CPU clock that advances ``step`` seconds at each reading: a time budget
+    measured on it (``monkeypatch.setattr(budget, "time", StepClock(...))``) runs out
+    after the same work on every machine."""
+
+    def __init__(self, step):
+        self.step, self.readings = step, 0
+
+    def process_time(self):
+        self.readings += 1
+        return self.readings * self.step

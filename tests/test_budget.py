@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_bvp
 
+from conftest import StepClock
+
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
+from pontryagin_cov._text import plural
 from pontryagin_cov.ocp.boundary import solve_boundary_arc
 from pontryagin_cov.ocp.budget import BUDGET_STATUS, solve_bvp_within
 from pontryagin_cov.ocp.contacts import detect_contacts
@@ -96,30 +99,22 @@ TAIL_80 = SliceProblem([2.027338372873836, 0.20940232328475505, 0.83863826634434
                                   Circle(5.849483073339942, 0.4265662630846946, 0.05275485657895373)])
 
 
-class _StepClock:
-    """A CPU clock that advances ``step`` seconds at each reading: a budget measured
-    on it runs out after the same work on every machine."""
-
-    def __init__(self, step):
-        self.step, self.readings = step, 0
-
-    def process_time(self):
-        self.readings += 1
-        return self.readings * self.step
-
-
 def test_time_budget_ends_a_hard_slice_at_its_next_check_with_a_named_failure(monkeypatch):
     """The route reads the clock between its stages, at each collocation Jacobian and at
     each SLSQP iteration; once the budget is spent, the next reading ends the solve."""
     from pontryagin_cov.ocp import budget
 
-    clock = _StepClock(2.0**-6)  # exact in binary: no rounding at the budget's edge
+    clock = StepClock(2.0**-6)  # exact in binary: no rounding at the budget's edge
     monkeypatch.setattr(budget, "time", clock)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = solve_indirect(TAIL_80, time_budget=0.5)
     assert not res.success and res.status == 1
-    assert res.message.startswith("time budget of 0.5 s (CPU) ran out in the ")
+    stage, outcome = res.attempts[-1]
+    n = len(res.attempts) - 1
+    assert outcome == "the time budget ran out"
+    assert res.message == (f"time budget of 0.5 s (CPU) ran out in the {stage}, after "
+                           f"{plural(n, 'attempt')} without a verified extremal")
     # reading 1 starts the budget; reading 34, 33/64 s after it, is the first past 0.5 s
     # and it stops the solve: no reading after it
     assert clock.readings == 34

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+from conftest import StepClock
+
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
-from pontryagin_cov.ocp import windows
+from pontryagin_cov.ocp import budget, windows
 from pontryagin_cov.ocp.guess import free_extremal
 
 # Slice 77 of the 40 x 40 field of `benchmarks/bench_scaling.py --part fields`: a
@@ -67,11 +69,16 @@ def test_the_windowed_seed_solves_a_slalom_the_whole_slice_seeds_do_not(monkeypa
     assert res.max_violation <= 1e-9 and res.max_hamiltonian <= 1e-6
     assert res.cost == pytest.approx(11.148308809314262, abs=1e-8)
     assert res.cost < 11.149198  # the segmented direct solve's J
-    # with no windowed seed the route is still in the whole-slice direct seeds after 1 s
+    # with no windowed seed the whole-slice seeds find nothing within a budget of 1 s
+    # counted on a step clock (256 readings: the same work on every machine)
     monkeypatch.setattr(windows, "MAX_FRACTION", 0.0)
+    monkeypatch.setattr(budget, "time", StepClock(2.0**-8))
     ref = solve_indirect(SLALOM, time_budget=1.0)
-    assert found == [True, False]
-    assert not ref.success and "ran out in the direct seed" in ref.message
+    assert found == [True, False]  # the windowed seed was asked and gave none
+    assert not ref.success and ref.status == 1
+    assert ref.message.startswith("time budget of 1 s (CPU) ran out in the ")
+    assert ref.attempts[-1][1] == "the time budget ran out"
+    assert not any(outcome.startswith("verified") for _, outcome in ref.attempts)
 
 
 def test_a_short_slice_has_no_windowed_seed():
