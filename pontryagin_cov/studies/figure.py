@@ -128,7 +128,8 @@ def _counts(ax, spec, summary, x, step):
         ax.set_xticks(x)
         ax.tick_params(axis="x", labelsize=7)
     ax.set_ylim(0, spec.seeds * 1.6)  # room for the legend above the bars
-    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of plans: whole numbers
+    # counts of plans: whole numbers, at most 0 ... seeds in three steps (a short panel)
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=3, integer=True))
     ax.set_ylabel(f"plans of {spec.seeds}", fontsize=8)
     ax.set_xlabel(_XLABEL[spec.kind])
     ax.legend(fontsize=7, ncol=2 * len(spec.modes), loc="upper left")
