@@ -11,8 +11,14 @@ first use, so ``import pontryagin_cov`` itself imports neither SymPy nor SciPy.
 """
 
 import importlib
+import logging
 
 __version__ = "0.1.0"
+
+# A library never prints: its log records go nowhere unless the application (the CLI, a
+# user's script) configures logging; without this, Python's last-resort handler would
+# write its warnings to stderr.
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 # Public name -> the module that defines it (imported on first access).
 _EXPORTS = {

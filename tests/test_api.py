@@ -138,3 +138,16 @@ def test_no_function_is_too_long_to_hold_in_ones_head():
                 if node.end_lineno - start + 1 > 80:
                     too_long.append(f"{name}.{node.name}")
     assert not too_long, too_long
+
+
+def test_the_library_logs_but_never_prints(capsys):
+    """The package's loggers end in a NullHandler: a warning of a module (a cell with no
+    sweep line, say) reaches a handler the application installs, and no stderr of its own."""
+    import logging
+
+    import pontryagin_cov  # noqa: F401
+
+    root = logging.getLogger("pontryagin_cov")
+    assert any(isinstance(h, logging.NullHandler) for h in root.handlers)
+    logging.getLogger("pontryagin_cov.coverage.cells").warning("cell 9 holds no sweep line")
+    assert capsys.readouterr().err == ""
