@@ -44,12 +44,13 @@ PLAN_EXIT_CODES = {PLAN_SOLVED: 0, PLAN_SLICE_FAILED: 1, PLAN_SLICE_INFEASIBLE: 
 EXIT_CODES = {
     0: "success (every slice solved)",
     1: "some slice failed: not converged or not verified (the output says which)",
-    2: "bad input or a refused overwrite, found before any solving",
+    2: "bad input, a refused overwrite or a missing optional extra, found before any solving",
     3: "plan: some slice is geometrically infeasible, none failed",
     4: "internal error (a bug: please report it with the command line)",
     5: "an OS error after the solving began (the results could not be written: a full disk, "
        "a folder or its permissions changed meanwhile)",
     130: "interrupted by SIGINT (Ctrl-C)",
+    141: "the reader of the output closed it (`... | head`): nothing more is printed",
     143: "terminated by SIGTERM",
 }
 
@@ -153,6 +154,8 @@ def _check_figure(path):
 def _cmd_slice(args):
     if args.figure == "":
         raise ValueError("`--figure` must name a file, got ''.")
+    if args.with_penalty and not args.figure:
+        raise ValueError("`--with-penalty` draws the penalty path in the figure: give `--figure`.")
     _check_figure(args.figure)
     problem = _problem_from(args)
     from .ocp.indirect import solve_indirect
@@ -195,8 +198,8 @@ def _add_compare_parser(sub):
     p = _subparser(sub, "compare", help="solve one slice indirectly and directly, side by side")
     _add_slice_options(p)
     p.add_argument("--n-nodes", type=int, default=40, help="LGL nodes of the direct solve")
-    p.add_argument("--figure", default="compare.png",
-                   help="figure file (states, controls, costates, H); '' for none")
+    p.add_argument("--figure", default=None,
+                   help="figure file (states, controls, costates, H); none unless given")
 
 
 def _cmd_compare(args):
@@ -600,7 +603,8 @@ def _print_plan(plan, out, files):
               + f" in a headland of {head:.6g}: time {tt['time']:.10g}, "
               f"energy {tt['energy']:.10g}, cost {tt['cost']:.10g}")
         print(f"with the turns     time {whole['time']:.10g}, energy {whole['energy']:.10g}, "
-              f"cost {whole['cost']:.10g} (the figures above are the sweeps')")
+              f"cost {whole['cost']:.10g} (the figures above are the sweeps'"
+              + (" and the repair tour's)" if t.get("repair_time") else ")"))
     else:
         print("turns              straight connectors (not executable; not counted)")
     # the two times timings.json records, as it records them (wall times, s)
@@ -872,10 +876,14 @@ def _run(args):
     except KeyboardInterrupt as exc:
         print(f"{name}: interrupted by {_signal_name(exc)} {args.where}", file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
+    except BrokenPipeError:  # `pontryagin-cov derive | head`: the reader has what it wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
+        return 141
     except Exception as exc:
         if _RECEIVED:  # the signal hit a C extension's import, which re-raised it as ImportError
             return _interrupted(name, args.where)
-        bad_input = isinstance(exc, (ValueError, TypeError, OSError))
+        # ImportError: an optional extra that is not installed (its message names it)
+        bad_input = isinstance(exc, (ValueError, TypeError, OSError, ImportError))
         if bad_input and not getattr(args, "solving", False):  # found before any solving
             print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
             return 2

@@ -178,3 +178,34 @@ def test_an_error_after_solving_is_no_bad_input(exc, code, text, tmp_path, monke
     assert err[-1].startswith("pontryagin-cov plan: ")
     assert text.format(out=str(out)) in err[-1]
     assert not out.exists() or os.listdir(out) == []
+
+
+def test_a_reader_that_closes_the_output_is_no_error():
+    """`pontryagin-cov derive | head`: the reader leaves; the command stops quietly with
+    141 (as a process ended by SIGPIPE), never "bad input" (2) with a traceback."""
+    import subprocess
+    import sys
+
+    code = "import sys; from pontryagin_cov.cli import main; sys.exit(main(['derive']))"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()  # gone before the first line: every write fails
+    err = proc.stderr.read()
+    proc.wait(timeout=120)
+    assert proc.returncode == 141 and err == b""
+
+
+def test_a_missing_optional_extra_is_named_before_any_solving(monkeypatch, capsys, tmp_path):
+    """A study on a Dask scheduler without the dask extra: one line naming the extra,
+    exit 2 (found before any solving), not an internal error."""
+    from pontryagin_cov.studies import executors
+
+    def no_dask():
+        raise ImportError(executors.DASK_HINT)
+
+    monkeypatch.setattr(executors, "import_distributed", no_dask)
+    code = main(["study", "w", "--values", "0.5", "--seeds", "1", "--field-size", "2", "2",
+                 "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "study")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("pontryagin-cov study: error: Dask is an optional extra")
