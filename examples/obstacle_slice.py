@@ -55,7 +55,7 @@ print(f"jump nu: indirect {touch[0].multiplier:.8f}, direct (sum of the row mult
       f"{nu_direct:.8f}")
 
 # %% One figure: states, controls, costates (with the jump) and H, both methods
-from pontryagin_cov.plotting import plot_comparison  # noqa: E402
+from pontryagin_cov.viz.slice import plot_comparison  # noqa: E402
 
 plot_comparison(ind, dct, os.path.join(OUT, "obstacle_slice.png"))
 print("wrote", os.path.join(OUT, "obstacle_slice.png"))

@@ -166,7 +166,7 @@ def _cmd_slice(args):
         s["penalty_weight"] = float(res.get("penalty_weight") or "nan")
         s["violation_tol"] = float(res.violation_tol)
     if args.figure:
-        from .plotting import plot_costate_jumps
+        from .viz.slice import plot_costate_jumps
 
         penalty = None
         if args.with_penalty and problem.has_constraints:
@@ -231,7 +231,7 @@ def _cmd_compare(args):
               f"{check.tf_diff:.3g}, max state difference {check.max_state_diff:.3g}: "
               + ("agree" if check.agree else "DISAGREE"))
     if args.figure:
-        from .plotting import plot_comparison
+        from .viz.slice import plot_comparison
 
         args.where = "while writing the figure (written atomically: no half file)"
         plot_comparison(ind, dct, args.figure)
@@ -503,7 +503,7 @@ def _write_plan(plan, out, args, stage_line=lambda name: None):
     expected = ["metrics.csv", "timings.json", "trajectory.csv"] + [
         f"{name}.{f}" for name in names for f in args.formats]
     if args.animate:
-        from .animation import animation_suffix
+        from .viz.animation import animation_suffix
 
         expected.append(f"animation.{animation_suffix()}")
     earlier = [f for f in os.listdir(out) if _is_result_file(f)] if os.path.isdir(out) else []
@@ -518,11 +518,11 @@ def _write_plan(plan, out, args, stage_line=lambda name: None):
         stage_line("figures")
         plan.plot(stage.stage, formats=args.formats)
         if plan.get("report_plan") is not None:
-            from .plot_complete import save_modes_figure
+            from .viz.modes import save_modes_figure
 
             save_modes_figure(plan, stage.stage, formats=args.formats)
         if args.animate:
-            from .animation import animate
+            from .viz.animation import animate
 
             stage_line("animation")
             animate(plan, stage.path(expected[-1]), frames=args.frames)

@@ -112,14 +112,14 @@ def test_ocp_never_imports_coverage():
     for m, edges in graph.items():
         if m.startswith("pontryagin_cov.ocp"):
             bad = sorted(e for e in edges if e.startswith("pontryagin_cov.coverage")
-                         or e in ("pontryagin_cov.plotting", "pontryagin_cov.cli"))
+                         or e.startswith("pontryagin_cov.viz") or e == "pontryagin_cov.cli")
             assert not bad, f"{m} imports {bad}"
 
 
 def test_the_graph_sees_lazy_imports():
     """The checker itself: an import inside a function is an edge too."""
     graph = import_graph()
-    assert "pontryagin_cov.plotting" in graph["pontryagin_cov.coverage.plan"]
+    assert "pontryagin_cov.viz.plan" in graph["pontryagin_cov.coverage.plan"]
 
 
 def test_no_function_is_too_long_to_hold_in_ones_head():

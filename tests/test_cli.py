@@ -68,7 +68,7 @@ def test_slice_figure_marks_the_jump(tmp_path, capsys):
 
 def test_costate_jump_figure_with_penalty():
     from pontryagin_cov import solve_indirect
-    from pontryagin_cov.plotting import plot_costate_jumps
+    from pontryagin_cov.viz.slice import plot_costate_jumps
 
     p = make_obstacle_slice()
     exact = solve_indirect(p)

@@ -20,10 +20,11 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "ocp.lgl", "ocp.transcription", "ocp.direct", "ocp.verify", "ocp.results",
            "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
            "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
-           "coverage.cell_order", "coverage.complete", "coverage.residue", "plot_complete",
-           "_threads", "_progress", "plotting", "teaching", "animation",
+           "coverage.cell_order", "coverage.complete", "coverage.residue", "viz.modes",
+           "_threads", "_progress", "viz.common", "viz.plan", "viz.slice", "teaching",
+           "viz.animation",
            "exceptions", "_io", "ocp.bryson_denham", "studies.spec", "studies.worker",
-           "studies.executors", "studies.runner", "studies.summary", "studies.figure"]
+           "studies.executors", "studies.runner", "studies.summary", "viz.study"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",
             "Notes", "References", "Examples", "Attributes", "Methods", "Other Parameters"}

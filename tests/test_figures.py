@@ -13,9 +13,10 @@ from shapely.geometry import Point, box
 import pontryagin_cov as pc
 from pontryagin_cov._text import plural
 from pontryagin_cov.ocp.problem import Circle
-from pontryagin_cov.plotting import (LABEL_REACH, cell_label_points, plot_cells,
-                                     plot_costate_jumps, plot_costates_hamiltonian,
-                                     plot_coverage, plot_states_controls)
+from pontryagin_cov.viz.plan import (LABEL_REACH, cell_label_points, plot_cells,
+                                     plot_costates_hamiltonian, plot_coverage,
+                                     plot_states_controls)
+from pontryagin_cov.viz.slice import plot_costate_jumps
 from conftest import no_package_warning
 
 SQUARE = [(0, 0), (10, 0), (10, 10), (0, 10)]
@@ -141,14 +142,14 @@ def test_figure_texts_count_in_the_right_number(small_plan, cells_plan):
 def test_saved_figures_have_no_axis_offset(tmp_path):
     from matplotlib.figure import Figure
 
-    from pontryagin_cov.plotting import _save, no_offsets
+    from pontryagin_cov.viz.common import no_offsets, save_figure
 
     fig = Figure()
     ax = fig.add_subplot()
     ax.plot([0, 1, 2], [99.251, 99.252, 99.253])
     _drawn(fig)
     assert ax.yaxis.get_offset_text().get_text() != ""  # matplotlib's default: "+9.925e1"
-    _save(fig, tmp_path / "f.png", "png")
+    save_figure(fig, tmp_path / "f.png", "png")
     assert ax.yaxis.get_offset_text().get_text() == ""
     labels = [t.get_text() for t in ax.get_yticklabels()]
     assert any(lab.startswith("99.25") for lab in labels), labels

@@ -171,7 +171,7 @@ def _close_totals(spec, seeds):
 def test_study_figure_has_no_axis_offset_and_counts_its_seeds(seeds, caption):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from pontryagin_cov.studies.figure import study_figure
+    from pontryagin_cov.viz.study import study_figure
 
     spec = study_spec("w", values=(0.3, 0.5, 0.7), seeds=seeds, n_obstacles=1, **TINY)
     fig = study_figure(spec, summarize(spec, _close_totals(spec, seeds)))

@@ -289,7 +289,7 @@ def test_bad_arguments(turned, kwargs, name):
 def test_animation_renders_a_few_frames(turned, tmp_path):
     from PIL import Image
 
-    from pontryagin_cov.animation import animate
+    from pontryagin_cov.viz.animation import animate
 
     path = animate(turned, tmp_path / "a.gif", frames=3, size=1.5, dpi=40)
     with Image.open(path) as im:

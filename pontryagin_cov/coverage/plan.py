@@ -537,7 +537,7 @@ class CoveragePlan(OptimizeResult):
         return text
 
     def plot(self, out_dir, formats=("png",), **kwargs):
-        """Write every figure into `out_dir`; returns the written paths (see `plotting.save_figures`)."""
-        from ..plotting import save_figures
+        """Write every figure into `out_dir`; returns the written paths (`viz.plan.save_figures`)."""
+        from ..viz.plan import save_figures
 
         return save_figures(self, out_dir, formats=formats, **kwargs)

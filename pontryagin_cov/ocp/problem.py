@@ -43,7 +43,7 @@ discs only: `~pontryagin_cov.coverage.field` (`as_obstacles`,
 `check_obstacles`, the obstacle widths of MSA), `~pontryagin_cov.coverage.sweeps`
 (the slices' obstacles, `check_feasible`), `~pontryagin_cov.coverage.metrics`
 (`max_penetration`, the free area), `~pontryagin_cov.coverage.plan` (JSON),
-`~pontryagin_cov.plotting` and the CLI's ``--obstacle x y r``. A shape that
+`~pontryagin_cov.viz` and the CLI's ``--obstacle x y r``. A shape that
 is not a disc also needs an orientation there: slice frames are rotated by
 the sweep direction.
 """

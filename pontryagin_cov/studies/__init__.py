@@ -10,8 +10,10 @@
   pool, or a Dask cluster through ``dask.distributed``'s executor);
 * `runner`: `run_study` (the output folder, results written as each run
   finishes, ``resume``, progress, interrupts);
-* `summary`: statistics per point (`summarize`);
-* `figure`: the figure in the layout of the report's Figs. 15-17 (`plot_study`).
+* `summary`: statistics per point (`summarize`).
+
+The figure in the layout of the report's Figs. 15-17 is drawn by
+`~pontryagin_cov.viz.study.plot_study`.
 
 The study calls the planner through its public API only
 (`~pontryagin_cov.coverage.planner.plan_coverage`).

@@ -10,7 +10,7 @@ The output folder holds
   study's order at the end;
 * ``summary.csv``: one row per point and mode (`~pontryagin_cov.studies.summary`);
 * ``study.png`` (and ``.pdf``/``.svg`` on request): the figure
-  (`~pontryagin_cov.studies.figure.plot_study`).
+  (`~pontryagin_cov.viz.study.plot_study`).
 
 A folder that holds another study is refused; ``resume=True`` continues the
 same study (its settings unchanged, the seed count may grow), skipping the
@@ -277,7 +277,7 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, executor=
     with _signals_held():
         files = _write_tables(spec, out, rows)
     if figure:
-        from .figure import plot_study
+        from ..viz.study import plot_study
 
         files += plot_study(spec, summarize(spec, rows), os.path.join(out, _FIGURE), formats)
     with _signals_held():
@@ -295,7 +295,7 @@ def _make(workers, scheduler, client):
 
 
 def _check_formats(formats):
-    from ..plotting import FORMATS
+    from ..viz.common import FORMATS
 
     if isinstance(formats, str):
         formats = (formats,)

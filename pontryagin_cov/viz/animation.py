@@ -48,7 +48,7 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
     """
     import os
 
-    from ._checks import integer, real
+    from .._checks import integer, real
 
     frames = integer("frames", frames, low=2)
     fps = integer("fps", fps, low=1)
@@ -76,7 +76,7 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
     times = np.linspace(0.0, float(tr.t[-1]), frames)
     r = plan.radius
     fig = Figure(figsize=(size, size), dpi=dpi)
-    FigureCanvasAgg(fig)  # no pyplot: Agg-safe, like the figures of `plotting`
+    FigureCanvasAgg(fig)  # no pyplot: Agg-safe, like every figure of `pontryagin_cov.viz`
     ax = fig.add_subplot()
     try:
         ax.add_patch(PolygonPatch(plan.field.vertices, closed=True, fill=False, lw=1.0,

@@ -12,6 +12,7 @@ and how many had a failed one (or raised).
 import numpy as np
 
 from .._text import plural
+from .common import MODE_COLOURS, new_figure, no_offsets, save_figure
 
 __all__ = ["plot_study", "study_figure", "PANELS"]
 
@@ -24,7 +25,6 @@ PANELS = {
 }
 PANELS["obstacle-radius"] = PANELS["n-obstacles"]
 _XLABEL = {"w": "weight w", "n-obstacles": "number of discs", "obstacle-radius": "disc radius"}
-_COLOURS = {"complete": "C0", "report": "C3"}
 
 
 def plot_study(spec, summary, path, formats=("png",), dpi=130):
@@ -47,10 +47,8 @@ def plot_study(spec, summary, path, formats=("png",), dpi=130):
     list of str
         The files written (each atomically).
     """
-    from ..plotting import _save
-
     fig = study_figure(spec, summary)
-    return [_save(fig, f"{path}.{f}", f, dpi=dpi) for f in formats]
+    return [save_figure(fig, f"{path}.{f}", f, dpi=dpi) for f in formats]
 
 
 def study_figure(spec, summary):
@@ -69,12 +67,8 @@ def study_figure(spec, summary):
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.figure import Figure
-
-    from ..plotting import no_offsets
-
     panels = PANELS[spec.kind]
-    fig = Figure(figsize=(3.3 * len(panels), 4.6))
+    fig = new_figure(figsize=(3.3 * len(panels), 4.6))
     grid = fig.add_gridspec(2, len(panels), height_ratios=(3, 1.1), hspace=0.35, wspace=0.35,
                             left=0.06, right=0.985, top=0.88, bottom=0.11)
     x = np.asarray(spec.values, dtype=float)
@@ -99,7 +93,7 @@ def study_figure(spec, summary):
 def _band(ax, x, rows, key, mode):
     mean, std, lo, hi = (np.array([r[f"{key}_{s}"] for r in rows], dtype=float)
                          for s in ("mean", "std", "min", "max"))
-    colour = _COLOURS.get(mode, "C2")
+    colour = MODE_COLOURS.get(mode, "C2")
     std = np.where(np.isnan(std), 0.0, std)
     ax.fill_between(x, lo, hi, color=colour, alpha=0.12, lw=0)
     ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.3, lw=0)
@@ -115,7 +109,7 @@ def _counts(ax, spec, summary, x, step):
         infeasible = np.array([r["infeasible"] for r in rows])
         failed = np.array([r["failed"] + r["error"] for r in rows])
         offset = (2 * m - len(spec.modes) + 0.5) * width
-        colour = _COLOURS.get(mode, "C2")
+        colour = MODE_COLOURS.get(mode, "C2")
         ax.bar(x + offset, infeasible, width, color=colour, alpha=0.45,
                label=f"'{mode}': plans with an infeasible sweep")
         ax.bar(x + offset + width, failed, width, color="k", alpha=0.7 if m else 0.45,

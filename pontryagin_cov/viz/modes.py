@@ -4,12 +4,15 @@
 (`plan_coverage(..., compare=True)` attaches it as ``plan.report_plan``),
 each with its residue (the uncovered free area) in red, and a third panel of
 the cumulative coverage fraction of both per sweep. matplotlib is imported
-lazily, as in `pontryagin_cov.plotting`.
+lazily, as in every module of `pontryagin_cov.viz`.
 """
+
+import os
 
 import numpy as np
 
-from ._text import plural
+from .._text import plural
+from .common import new_figure, save_figure
 
 __all__ = ["plot_modes", "save_modes_figure"]
 
@@ -35,14 +38,12 @@ def plot_modes(complete, report=None):
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.figure import Figure
-
-    from .plotting import plot_coverage
+    from .plan import plot_coverage
 
     report = report if report is not None else complete.get("report_plan")
     if report is None:
         raise ValueError("`report` is missing: plan with compare=True or pass the report's plan.")
-    fig = Figure(figsize=(16, 6.2))
+    fig = new_figure(figsize=(16, 6.2))
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.16, top=0.88, wspace=0.18)
     axes = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 0.8]})
     for ax, name, plan in ((axes[0], "complete", complete), (axes[1], "report", report)):
@@ -78,9 +79,5 @@ def save_modes_figure(plan, out_dir, formats=("png",), dpi=150):
     list
         The paths written, one per format.
     """
-    import os
-
-    from .plotting import _save
-
     fig = plot_modes(plan)
-    return [_save(fig, os.path.join(out_dir, f"modes.{f}"), f, dpi) for f in formats]
+    return [save_figure(fig, os.path.join(out_dir, f"modes.{f}"), f, dpi) for f in formats]

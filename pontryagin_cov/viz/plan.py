@@ -10,18 +10,20 @@
   waypoints, the walled-off pockets;
 * `save_figures`: all of them as PNG (and PDF/SVG on request), written atomically.
 
+The figures of one slice are in `pontryagin_cov.viz.slice`; both modes side
+by side in `pontryagin_cov.viz.modes`.
+
 States, controls and costates are drawn in each slice's own frame (``x1``
 along the direction of travel, ``x2`` across, zero on the sweep line).
 """
 
-import io
 import logging
 import os
 
 import numpy as np
 
-from ._io import atomic_write_bytes
-from ._text import plural
+from .._text import plural
+from .common import FORMATS, new_figure, save_figure
 
 __all__ = [
     "plot_coverage",
@@ -30,16 +32,11 @@ __all__ = [
     "plot_costates_hamiltonian",
     "plot_cells",
     "save_figures",
-    "plot_comparison",
-    "plot_costate_jumps",
     "cell_label_points",
-    "no_offsets",
-    "FORMATS",
+    "LABEL_REACH",
 ]
 
 logger = logging.getLogger(__name__)
-
-FORMATS = ("png", "pdf", "svg")
 
 #: Samples per slice in the time-trace figures (a 3.5-inch panel at 150 dpi
 #: is about 500 pixels wide; a slice's output grid can hold thousands).
@@ -53,42 +50,6 @@ def _frame_field(ax, field):
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - pad, y1 + pad)
     ax.set_aspect("equal")
-
-
-def _figure(**kw):
-    from matplotlib.figure import Figure
-
-    return Figure(**kw)
-
-
-def no_offsets(fig):
-    """Show every linear axis of ``fig`` in full values, without an offset ("+9.925e1").
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        ``fig``.
-    """
-    from matplotlib.ticker import ScalarFormatter
-
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            if isinstance(axis.get_major_formatter(), ScalarFormatter):
-                axis.get_major_formatter().set_useOffset(False)
-    return fig
-
-
-def _save(fig, path, fmt, dpi=150):
-    """Render ``fig`` in format ``fmt`` (no axis offsets) and write it to ``path`` atomically;
-    returns the path."""
-    no_offsets(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi)
-    return atomic_write_bytes(str(path), buf.getvalue())
 
 
 def _solved(plan):
@@ -133,7 +94,7 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
     if ax is None:
-        fig = _figure(figsize=(7, 7.6))
+        fig = new_figure(figsize=(7, 7.6))
         fig.subplots_adjust(left=0.09, right=0.97, bottom=0.14, top=0.95)
         ax = fig.add_subplot()
     else:
@@ -146,7 +107,7 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
         _add_polygon(ax, covered, facecolor="0.85", edgecolor="none", label="covered", zorder=1)
     residue = plan.metrics.get("residue")
     if shade and residue is not None and not residue.is_empty:
-        from .coverage.residue import RESIDUE_STYLE, residue_pieces
+        from ..coverage.residue import RESIDUE_STYLE, residue_pieces
 
         for i, piece in enumerate(residue_pieces(residue)):  # slivers are not drawn
             _add_polygon(ax, piece, label=None if i else "uncovered (residue)",
@@ -206,7 +167,7 @@ def plot_cumulative(plan):
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(figsize=(11, 3.5))
+    fig = new_figure(figsize=(11, 3.5))
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.15, top=0.96, wspace=0.3)
     cum = plan.metrics.cumulative
     k = np.arange(1, len(plan.slices) + 1)
@@ -276,7 +237,7 @@ def _traces(plan, slices, labels, rows_of, what):
     from matplotlib.colors import Normalize
     from matplotlib.ticker import MaxNLocator
 
-    fig = _figure(figsize=(11.5, 6.3))
+    fig = new_figure(figsize=(11.5, 6.3))
     fig.subplots_adjust(left=0.07, right=0.9, bottom=0.09, top=0.92, wspace=0.3, hspace=0.28)
     axes = fig.subplots(2, 3).ravel()
     pairs = _each_slice(plan, slices)
@@ -420,7 +381,7 @@ def plot_cells(plan, ax=None):
 
     layout = plan["layout"]
     if ax is None:
-        fig = _figure(figsize=(7, 7.6))
+        fig = new_figure(figsize=(7, 7.6))
         ax = fig.add_subplot(111)
     else:
         fig = ax.figure
@@ -505,119 +466,6 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
     written = []
     for name, fig in figures.items():
         for f in formats:
-            written.append(_save(fig, os.path.join(out_dir, f"{name}.{f}"), f, dpi))
+            written.append(save_figure(fig, os.path.join(out_dir, f"{name}.{f}"), f, dpi))
     logger.info("wrote %d figures into %s", len(written), out_dir)
     return written
-
-
-def plot_comparison(indirect, direct, path=None):
-    """Indirect (lines) against direct (markers at the LGL nodes) for one slice.
-
-    ``indirect`` and ``direct`` are the two `SliceResult` of the same slice;
-    ``path`` is an optional output file (its suffix picks the format).
-
-    Four panels: states, controls, costates, and H(t) of both. Returns the
-    figure; saves it atomically to ``path`` when given.
-
-    Parameters
-    ----------
-    indirect, direct : SliceResult
-        The two solutions of one slice.
-    path : str, optional
-        Output file; its suffix picks the format.
-    """
-    fig = _figure(figsize=(11, 7))
-    (ax_x, ax_u), (ax_l, ax_h) = fig.subplots(2, 2)
-    t_d = getattr(direct, "t_nodes", direct.t)
-    x_d = getattr(direct, "x_nodes", direct.x)
-    u_d = getattr(direct, "u_nodes", direct.u)
-    lam_d = getattr(direct, "lam_nodes", direct.lam)
-    for i in range(4):
-        line, = ax_x.plot(indirect.t, indirect.x[i], label=f"x{i + 1}")
-        ax_x.plot(t_d, x_d[i], "o", ms=3, color=line.get_color())
-        line, = ax_l.plot(indirect.t, indirect.lam[i], label=f"lam{i + 1}")
-        ax_l.plot(t_d, lam_d[i], "o", ms=3, color=line.get_color())
-    for i in range(2):
-        line, = ax_u.plot(indirect.t, indirect.u[i], label=f"u{i + 1}")
-        ax_u.plot(t_d, u_d[i], "o", ms=3, color=line.get_color())
-    ax_h.plot(indirect.t, indirect.hamiltonian, label="indirect")
-    ax_h.plot(direct.t, direct.hamiltonian, ".", ms=3, label="direct")
-    for ax, title in ((ax_x, "states"), (ax_u, "controls"), (ax_l, "costates"),
-                      (ax_h, "Hamiltonian H(t)")):
-        ax.set_title(title)
-        ax.set_xlabel("t [s]")
-        ax.legend(fontsize=7)
-    fig.suptitle("indirect (lines) vs direct LGL (markers at the nodes)")
-    fig.tight_layout()
-    if path is not None:
-        _save(fig, path, os.path.splitext(str(path))[1].lstrip(".") or "png")
-    return fig
-
-
-def plot_costate_jumps(exact, penalty=None, problem=None, path=None):
-    """The costates of an exact constrained extremal, with their jumps.
-
-    Above: the path ``x2(x1)`` on equal axes (a disc is round), with the
-    constraints of ``problem`` and the touch points. Below: ``lam1`` and
-    ``lam2``, which are constant on each arc and jump by ``nu * dg/dx`` at a
-    touch point (marked, with ``nu``). With a
-    ``penalty`` solution of the same slice, its costates are drawn dashed: the
-    exterior penalty smooths each jump into a steep ramp.
-
-    Parameters
-    ----------
-    exact : SliceResult
-        The exact constrained extremal (with ``arcs``).
-    penalty : SliceResult, optional
-        A penalty solution of the same slice.
-    problem : SliceProblem, optional
-        The slice, for its constraints.
-    path : str, optional
-        Output file; its suffix picks the format.
-    """
-    fig = _figure(figsize=(11, 5.8))
-    ax_p, ax_l = fig.subplots(2, 1, gridspec_kw={"height_ratios": (1, 2.4)})
-    ax_p.plot(exact.x[0], exact.x[1], label="exact")
-    if penalty is not None:
-        ax_p.plot(penalty.x[0], penalty.x[1], "--", label="penalty")
-    if problem is not None:
-        from matplotlib.patches import Circle as CirclePatch
-
-        for ob in problem.obstacles:
-            ax_p.add_patch(CirclePatch((ob.x, ob.y), ob.r, color="k", alpha=0.8))
-        for c in problem.constraints:
-            if c.kind == "halfplane" and c.params[0] == 0.0:
-                ax_p.axhline(c.params[2] / c.params[1], color="0.5", lw=0.8, ls=":")
-    touches = [a for a in exact.get("arcs", []) if a.kind == "touch"]
-    for a in touches:
-        y = exact.sol(np.array([a.t_start]))[:, 0]
-        ax_p.plot(y[0], y[1], "o", color="C3")
-    ax_p.set_xlabel("x1")
-    ax_p.set_ylabel("x2")
-    ax_p.set_title("path (equal axes)")
-    ax_p.set_aspect("equal", adjustable="datalim")  # a disc is drawn round
-    ax_p.legend(fontsize=8, loc="upper right")
-    for i, color in ((0, "C0"), (1, "C1")):
-        ax_l.plot(exact.t, exact.lam[i], color=color, label=f"lam{i + 1} exact")
-        if penalty is not None:
-            ax_l.plot(penalty.t, penalty.lam[i], "--", color=color, label=f"lam{i + 1} penalty")
-    for a in touches:
-        ax_l.axvline(a.t_start, color="C3", lw=0.8, ls=":")
-        ax_l.annotate(f"nu = {a.multiplier:.4g}\n{a.constraint}", (a.t_start, 0.0),
-                      textcoords="offset points", xytext=(4, 10), fontsize=8, color="C3")
-    if touches and penalty is not None:
-        # Zoom on the first jump: the penalty's ramp against the exact step.
-        t1 = touches[0].t_start
-        inset = ax_l.inset_axes([0.55, 0.3, 0.4, 0.35])
-        tz = np.linspace(t1 - 0.15, t1 + 0.15, 601)
-        inset.plot(tz, exact.sol(tz)[5], color="C1")
-        inset.plot(tz, penalty.sol(tz)[5], "--", color="C1")
-        inset.set_title("lam2 near t1", fontsize=7)
-        inset.tick_params(labelsize=6)
-    ax_l.set_xlabel("t [s]")
-    ax_l.set_title("costates: jump lam(t1+) - lam(t1-) = nu grad g")
-    ax_l.legend(fontsize=8)
-    fig.tight_layout()
-    if path is not None:
-        _save(fig, path, os.path.splitext(str(path))[1].lstrip(".") or "png")
-    return fig
