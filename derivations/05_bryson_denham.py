@@ -9,7 +9,7 @@
 #
 # Its final time is fixed. This document shows what changes in the
 # necessary conditions when $t_f$ is fixed, derives the three regimes of the
-# solution in closed form (SymPy, `pontryagin_cov.ocp.bryson_denham`), and solves
+# solution in closed form (SymPy, `pontryagin_cov.teaching_bryson_denham`), and solves
 # the problem with the package's indirect and direct solvers, posed as a
 # slice: $x_2$ is the book's $x$ under the one-sided corridor $x_2 \le a$,
 # $x_1$ at rest, `SliceProblem(..., tf=1)`.
@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from pontryagin_cov import SliceProblem, necessary_conditions, solve_indirect
-from pontryagin_cov.ocp import bryson_denham as bd
+from pontryagin_cov import teaching_bryson_denham as bd
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.teaching import document, fmt
 
@@ -57,7 +57,7 @@ doc.md("Fixed $t_f$: " + why_fixed + ".")
 #
 # Where the constraint is inactive, $\lambda_x' = -H_x = 0$ and
 # $\lambda_v' = -\lambda_x$, so $u = -\lambda_v$ is linear and every arc is a
-# cubic. `bryson_denham.derive` solves, for each regime, the boundary
+# cubic. `teaching_bryson_denham.derive` solves, for each regime, the boundary
 # conditions and the junction conditions of the first arc (the path is
 # symmetric about $t = 1/2$):
 

@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 
 from pontryagin_cov import Field
 from pontryagin_cov.coverage.turns import solve_turn
-from pontryagin_cov.ocp import bryson_denham as bd
+from pontryagin_cov import teaching_bryson_denham as bd
 from pontryagin_cov.teaching import document, fmt
 
 doc = document()

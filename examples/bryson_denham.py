@@ -20,7 +20,7 @@
 #
 # Each bound is solved by the indirect method (`solve_indirect`, the exact
 # multi-arc extremal) and compared with the closed form of
-# `pontryagin_cov.ocp.bryson_denham`.
+# `pontryagin_cov.teaching_bryson_denham`.
 
 # %%
 import os
@@ -29,7 +29,7 @@ import sys
 import numpy as np
 
 from pontryagin_cov import SliceProblem, solve_indirect
-from pontryagin_cov.ocp import bryson_denham as bd
+from pontryagin_cov import teaching_bryson_denham as bd
 
 # the folder of everything this example writes (the tests point it at a tmp dir)
 OUT = os.environ.get("PONTRYAGIN_COV_EXAMPLE_OUT", "bryson_denham-output")

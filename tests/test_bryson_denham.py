@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from pontryagin_cov.ocp.bryson_denham import ARC_LIMIT, TOUCH_LIMIT, derive, regime, slice_cost, solution
+from pontryagin_cov.teaching_bryson_denham import ARC_LIMIT, TOUCH_LIMIT, derive, regime, slice_cost, solution
 
 t, a = sp.symbols("t a", positive=True)
 

@@ -23,7 +23,7 @@ MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sam
            "coverage.cell_order", "coverage.complete", "coverage.residue", "viz.modes",
            "_threads", "_progress", "viz.common", "viz.plan", "viz.slice", "teaching",
            "viz.animation",
-           "exceptions", "_io", "ocp.bryson_denham", "studies.spec", "studies.worker",
+           "exceptions", "_io", "teaching_bryson_denham", "studies.spec", "studies.worker",
            "studies.executors", "studies.runner", "studies.summary", "viz.study"]
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",

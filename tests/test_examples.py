@@ -92,7 +92,7 @@ def test_bryson_denham_reproduces_the_book(tmp_path, monkeypatch):
     assert list(results) == [0.3, 0.175, 0.05]
     J = {a: (r.cost - 0.5) / (2 * 0.5) for a, r in results.items()}
     assert J[0.3] == pytest.approx(2.0, abs=1e-8)  # free: x = t - t^2
-    from pontryagin_cov.ocp.bryson_denham import solution  # the touch branch, by SymPy
+    from pontryagin_cov.teaching_bryson_denham import solution  # the touch branch, by SymPy
 
     assert J[0.175] == pytest.approx(solution(0.175, [0.0])["J"], abs=1e-8)
     assert J[0.05] == pytest.approx(4 / (9 * 0.05), abs=1e-8)  # boundary arc

@@ -1,6 +1,6 @@
 """A fixed final time: validation, the condition on H, and Bryson-Denham by both solvers.
 
-The closed forms are those of `pontryagin_cov.ocp.bryson_denham` (derived by SymPy
+The closed forms are those of `pontryagin_cov.teaching_bryson_denham` (derived by SymPy
 from the book problem's own conditions). The embedding: ``x2`` is the book's
 ``x`` under the one-sided corridor ``x2 <= a``, ``x1`` at rest, ``tf = 1``; the
 slice cost is ``w + 2 (1 - w) J`` and the slice costates are ``2 (1 - w)``
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pontryagin_cov import SliceProblem, solve_indirect
-from pontryagin_cov.ocp import bryson_denham as bd
+from pontryagin_cov import teaching_bryson_denham as bd
 from pontryagin_cov.cli import main
 from pontryagin_cov.exceptions import INFEASIBLE, ConvergenceWarning
 from pontryagin_cov.ocp.conditions import necessary_conditions

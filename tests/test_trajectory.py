@@ -66,7 +66,7 @@ def _headland_turn_cost(h, r, v, w):
     free final time minimises the sum."""
     from scipy.optimize import minimize_scalar
 
-    from pontryagin_cov.ocp import bryson_denham
+    from pontryagin_cov import teaching_bryson_denham as bryson_denham
 
     def J(T):
         jbd = bryson_denham.solution(h / (v * T), [0.0])["J"]
