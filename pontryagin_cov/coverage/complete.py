@@ -58,7 +58,7 @@ from ..ocp.problem import SliceProblem, disc_chains
 from ..ocp.numeric import optimal_control
 from ..ocp.results import SliceResult, Trajectory, prefixed_attempts, with_reason
 
-__all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_state",
+__all__ = ["WINDOW", "MAX_WIDENINGS", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
            "extend_ends", "reopen_blocked", "close_far_side", "complete_geometry", "price_of_completeness"]
 
@@ -66,7 +66,6 @@ __all__ = ["WINDOW", "MAX_WIDENINGS", "MODES", "BLOCKED_CORRIDOR", "reference_st
 WINDOW = 4.0
 #: How often a window whose exact solve fails is doubled before the sweep fails.
 MAX_WIDENINGS = 2
-MODES = ("complete", "report")
 #: Half-width of the corridor (in coverage radii) of a sweep whose +-2r corridor
 #: a chain of discs walls off (the report's mode leaves it unswept).
 BLOCKED_CORRIDOR = 4.0

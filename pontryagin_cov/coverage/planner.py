@@ -37,7 +37,9 @@ from .. import _progress
 from .._checks import options
 from ..exceptions import (INFEASIBLE, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                           PlanWarning, PontryaginCovWarning)
+from ..ocp import METHODS, SLICE_WARM_STARTS
 from ..ocp.verify import infeasible_result
+from . import MODES
 from .field import as_obstacles
 from .metrics import coverage_metrics
 from .plan import CoveragePlan
@@ -49,10 +51,10 @@ __all__ = ["plan_coverage"]
 
 logger = logging.getLogger(__name__)
 
-_METHODS = ("indirect", "direct")
-
-
-WARM_STARTS = (None, "analytic", "direct", "previous", "auto")
+#: Values of `plan_coverage`'s ``warm_start``: the seeds of one slice (None is
+#: ``'analytic'``) and those of a plan, the previous slice's solution (``'previous'``,
+#: or ``'auto'``: where the two slices share an obstacle).
+PLAN_WARM_STARTS = (None, *SLICE_WARM_STARTS, "previous", "auto")
 TURNS = ("straight", "optimal")
 #: The stages a plan reports to ``on_stage`` (`plan_coverage`), in order: a plan by cells
 #: has 'decomposition' (counting its cuts), 'coverable area', 'cell order' (then
@@ -629,8 +631,6 @@ def _dense_penetration(field, obstacles, geometry, results, transfers, repairs=N
 
 def _resolve_mode(mode, preset):
     """``mode`` given, or the default: ``'report'`` under ``preset='report'``, else ``'complete'``."""
-    from .complete import MODES
-
     if mode is None:
         return "report" if preset == "report" else "complete"
     if mode not in MODES:
@@ -644,12 +644,12 @@ def _check_options(method, warm_start, turns, alternate, preset, solver_options,
     Returns the solver options as a dict, their names checked against the
     slice solver's keywords (a typo would otherwise fail in the first solve).
     """
-    if not isinstance(method, str) or method not in _METHODS:
-        raise ValueError(f"`method` must be one of {_METHODS}, got {method!r}.")
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
     if turns not in TURNS:
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {turns!r}.")
-    if isinstance(warm_start, bool) or warm_start not in WARM_STARTS:
-        raise ValueError(f"`warm_start` must be one of {WARM_STARTS}, got {warm_start!r}.")
+    if isinstance(warm_start, bool) or warm_start not in PLAN_WARM_STARTS:
+        raise ValueError(f"`warm_start` must be one of {PLAN_WARM_STARTS}, got {warm_start!r}.")
     if progress is not None and not callable(progress):
         raise TypeError(f"`progress` must be callable or None, got {type(progress).__name__}.")
     return options("solver_options", solver_options, _solver_keywords(method))

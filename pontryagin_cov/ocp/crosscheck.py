@@ -41,11 +41,12 @@ import warnings
 import numpy as np
 
 from ..exceptions import CrossCheckWarning
+from . import CROSS_CHECKS, METHODS, SLICE_WARM_STARTS
 from .direct import solve_direct
 from .indirect import solve_indirect
 from .results import CrossCheck
 
-__all__ = ["solve_slice", "compare_solutions", "CROSS_CHECK_TOLERANCES", "METHODS", "WARM_STARTS"]
+__all__ = ["solve_slice", "compare_solutions", "CROSS_CHECK_TOLERANCES"]
 
 logger = logging.getLogger(__name__)
 
@@ -63,12 +64,6 @@ CROSS_CHECK_TOLERANCES = {
 #: LGL nodes of a warm cross-check (see `solve_slice`, ``n_nodes``).
 WARM_NODES = 16
 
-#: Values of ``method``: the slice solvers.
-METHODS = ("indirect", "direct")
-#: Values of `solve_slice`'s ``warm_start``.
-WARM_STARTS = ("analytic", "direct")
-#: Values of ``cross_check`` (``True`` is ``'warm'``, ``False`` is None).
-CROSS_CHECKS = ("warm", "cold", None)
 
 
 #: Grid points of `compare_solutions` this close to a junction (in ``s = t / tf``) are left
@@ -234,8 +229,8 @@ def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_chec
     """
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
-    if warm_start not in WARM_STARTS:
-        raise ValueError(f"`warm_start` must be one of {WARM_STARTS}, got {warm_start!r}.")
+    if warm_start not in SLICE_WARM_STARTS:
+        raise ValueError(f"`warm_start` must be one of {SLICE_WARM_STARTS}, got {warm_start!r}.")
     cross_check = _cross_check_mode(cross_check)
     if guess is not None and (warm_start == "direct" or method == "direct"):
         raise ValueError("`guess` seeds the indirect solve of method='indirect' with "

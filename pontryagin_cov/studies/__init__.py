@@ -19,9 +19,11 @@ The study calls the planner through its public API only
 (`~pontryagin_cov.coverage.planner.plan_coverage`).
 """
 
+# Planner modes a study may run: all of `plan_coverage`'s ``mode``, defined by the
+# package `pontryagin_cov.coverage`, which imports nothing (no numpy for the CLI's --help).
+from ..coverage import MODES
+
 __all__ = ["KINDS", "MODES"]
 
 #: The study kinds, as `pontryagin-cov study` names them.
 KINDS = ("w", "n-obstacles", "obstacle-radius")
-#: Planner modes a study may run (`plan_coverage`'s ``mode``).
-MODES = ("complete", "report")

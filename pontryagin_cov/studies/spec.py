@@ -21,13 +21,13 @@ same draw as the field of n + 2.
 import dataclasses
 
 from .._checks import integer, real, weight
+from ..ocp import CROSS_CHECKS
 from . import KINDS, MODES
 
 __all__ = ["KINDS", "MODES", "StudySpec", "RunKey", "study_spec", "run_inputs"]
 
 #: Most runs of one study (points x modes x seeds), refused beyond.
 MAX_RUNS = 100_000
-CROSS_CHECKS = ("warm", "cold", None)
 
 
 def _grid(start, stop, step, digits):
