@@ -10,16 +10,20 @@
   pool, or a Dask cluster through ``dask.distributed``'s executor);
 * `runner`: `run_study` (the output folder, results written as each run
   finishes, ``resume``, progress, interrupts);
-* `summary`: statistics per point (`summarize`);
-* `figure`: the figure in the layout of the report's Figs. 15-17 (`plot_study`).
+* `summary`: statistics per point (`summarize`).
+
+The figure in the layout of the report's Figs. 15-17 is drawn by
+`~pontryagin_cov.viz.study.plot_study`.
 
 The study calls the planner through its public API only
 (`~pontryagin_cov.coverage.planner.plan_coverage`).
 """
 
+# Planner modes a study may run: all of `plan_coverage`'s ``mode``, defined by the
+# package `pontryagin_cov.coverage`, which imports nothing (no numpy for the CLI's --help).
+from ..coverage import MODES
+
 __all__ = ["KINDS", "MODES"]
 
 #: The study kinds, as `pontryagin-cov study` names them.
 KINDS = ("w", "n-obstacles", "obstacle-radius")
-#: Planner modes a study may run (`plan_coverage`'s ``mode``).
-MODES = ("complete", "report")
