@@ -13,11 +13,13 @@ import numpy as np
 import pytest
 
 from pontryagin_cov import Circle, SliceProblem, solve_direct, solve_indirect, solve_slice
+from pontryagin_cov._text import plural
 from pontryagin_cov.exceptions import INFEASIBLE, NOT_CONVERGED, PontryaginCovWarning
+from pontryagin_cov.ocp import budget
 from pontryagin_cov.ocp.guess import free_extremal
 from pontryagin_cov.ocp.results import MESSAGE_LIMIT, reasons_phrase, with_reason
 
-from conftest import make_obstacle_slice
+from conftest import StepClock, make_obstacle_slice
 from test_budget import TAIL_80
 
 #: The stages of `solve_indirect`'s route, in the order it tries them; the direct
@@ -54,11 +56,13 @@ def _free_violation(problem):
     return name, depth[name]
 
 
-def test_a_failing_hard_slice_says_why_in_one_sentence_and_logs_its_stages():
+def test_a_failing_hard_slice_says_why_in_one_sentence_and_logs_its_stages(monkeypatch):
     """Tail case 80 (a detour round two large overlapping discs, which the default
     budget of 8 s does not find) on a budget of 1.5 s: one sentence naming the budget
     and the stage it stopped in; its attempts name every stage before, in route order,
-    each with a short outcome (no arrays of durations, as the joined failures had)."""
+    each with a short outcome (no arrays of durations, as the joined failures had). The
+    budget is counted on a step clock (96 readings): the same stages on every machine."""
+    monkeypatch.setattr(budget, "time", StepClock(2.0**-6))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         res = solve_indirect(TAIL_80, time_budget=1.5)
@@ -69,8 +73,8 @@ def test_a_failing_hard_slice_says_why_in_one_sentence_and_logs_its_stages():
     stage, outcome = attempts[-1]
     assert outcome == "the time budget ran out"
     n = len(attempts) - 1
-    assert res.message == (f"time budget of 1.5 s (CPU) ran out in the {stage}, after {n} "
-                           f"attempt{'s' if n > 1 else ''} without a verified extremal")
+    assert res.message == (f"time budget of 1.5 s (CPU) ran out in the {stage}, after "
+                           f"{plural(n, 'attempt')} without a verified extremal")
     positions = _route_positions(attempts)
     assert positions == sorted(positions)  # the route's order
     # the first stage, the free extremal, cuts into the disc its closed form cuts into most
@@ -86,10 +90,13 @@ def test_a_failing_hard_slice_says_why_in_one_sentence_and_logs_its_stages():
         assert "[" not in outcome and len(outcome) <= 2 * MESSAGE_LIMIT
 
 
-def test_a_penalty_solve_out_of_time_ends_its_sentence():
+def test_a_penalty_solve_out_of_time_ends_its_sentence(monkeypatch):
     """The issue's slice (`pontryagin-cov slice ... --formulation penalty`): the message
     was cut off after '; ' (no exact stage had failed); the straight free extremal
-    at x2 = 0.375 cuts 0.375 - (0.30 + 0.15) = 0.075 into the disc."""
+    at x2 = 0.375 cuts 0.375 - (0.30 + 0.15) = 0.075 into the disc. The budget is
+    counted on a step clock (32 readings), so that it runs out in the continuation
+    on every machine (the continuation takes 0.5-0.9 s of CPU, about the budget)."""
+    monkeypatch.setattr(budget, "time", StepClock(2.0**-6))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
         res = solve_indirect(make_obstacle_slice(), formulation="penalty", time_budget=0.5)
