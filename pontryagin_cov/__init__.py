@@ -53,6 +53,7 @@ _EXPORTS = {
     "run_study": "studies.runner",
     # the exception and the warnings (the status tables: pontryagin_cov.exceptions)
     "SliceFailure": "exceptions",
+    "MissingExtra": "exceptions",
     "PontryaginCovWarning": "exceptions",
     "ConvergenceWarning": "exceptions",
     "CrossCheckWarning": "exceptions",

@@ -32,7 +32,7 @@ import time
 import warnings
 
 from ._text import plural
-from .exceptions import (PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
+from .exceptions import (MissingExtra, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                          PontryaginCovWarning)
 
 __all__ = ["main", "EXIT_CODES", "PLAN_EXIT_CODES"]
@@ -882,8 +882,8 @@ def _run(args):
     except Exception as exc:
         if _RECEIVED:  # the signal hit a C extension's import, which re-raised it as ImportError
             return _interrupted(name, args.where)
-        # ImportError: an optional extra that is not installed (its message names it)
-        bad_input = isinstance(exc, (ValueError, TypeError, OSError, ImportError))
+        # MissingExtra: an optional extra that is not installed (its message names it)
+        bad_input = isinstance(exc, (ValueError, TypeError, OSError, MissingExtra))
         if bad_input and not getattr(args, "solving", False):  # found before any solving
             print(f"{name}: error: {_as_option(str(exc))}", file=sys.stderr)
             return 2

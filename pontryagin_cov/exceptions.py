@@ -11,6 +11,7 @@ still catches them, and the planner and the CLI silence only these.
 """
 
 __all__ = [
+    "MissingExtra",
     "SUCCESS",
     "NOT_CONVERGED",
     "CONSTRAINT_VIOLATED",
@@ -83,6 +84,11 @@ class SliceFailure(RuntimeError):
     def __init__(self, result):
         super().__init__(result.message)
         self.result = result
+
+
+class MissingExtra(ImportError):
+    """An optional extra that a call needs is not installed; the message names the
+    extra to install (``pip install "pontryagin_cov[dask]"``)."""
 
 
 class PontryaginCovWarning(RuntimeWarning):

@@ -198,10 +198,11 @@ def test_a_reader_that_closes_the_output_is_no_error():
 def test_a_missing_optional_extra_is_named_before_any_solving(monkeypatch, capsys, tmp_path):
     """A study on a Dask scheduler without the dask extra: one line naming the extra,
     exit 2 (found before any solving), not an internal error."""
+    from pontryagin_cov.exceptions import MissingExtra
     from pontryagin_cov.studies import executors
 
     def no_dask():
-        raise ImportError(executors.DASK_HINT)
+        raise MissingExtra(executors.DASK_HINT)
 
     monkeypatch.setattr(executors, "import_distributed", no_dask)
     code = main(["study", "w", "--values", "0.5", "--seeds", "1", "--field-size", "2", "2",

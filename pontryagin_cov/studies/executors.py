@@ -16,6 +16,7 @@ import concurrent.futures
 import os
 
 from .._checks import integer
+from ..exceptions import MissingExtra
 from .worker import _warm, init_worker
 
 __all__ = ["SerialExecutor", "make_executor", "import_distributed"]
@@ -55,7 +56,7 @@ def import_distributed():
     try:
         import distributed
     except ImportError as exc:
-        raise ImportError(f"{DASK_HINT}; importing it failed: {exc}") from None
+        raise MissingExtra(f"{DASK_HINT}; importing it failed: {exc}") from None
     return distributed
 
 
