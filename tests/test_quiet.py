@@ -40,15 +40,20 @@ def _foreign(caught):
             and not issubclass(w.category, PontryaginCovWarning)]
 
 
-def test_an_overflowing_boundary_arc_solve_is_quiet_and_the_slice_still_verified():
+def _solved_quietly_past_a_failed_boundary_arc(problem):
+    """``solve_slice`` (cold cross-check) with no foreign warning; its boundary-arc
+    solve from the lateral seed failed, and its attempts say so."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = solve_slice(SEED_8_SLICE, cross_check="cold")
+        res = solve_slice(problem, cross_check="cold")
     assert _foreign(caught) == []
-    # the solve that overflowed failed, and says so; the next stage verified
-    stages = dict(res.attempts)
-    assert stages["boundary arc from the lateral seed"].startswith(
+    assert dict(res.attempts)["boundary arc from the lateral seed"].startswith(
         "solve_bvp: A singular Jacobian encountered")
+    return res
+
+
+def test_an_overflowing_boundary_arc_solve_is_quiet_and_the_slice_still_verified():
+    res = _solved_quietly_past_a_failed_boundary_arc(SEED_8_SLICE)
     assert res.attempts[-1] == ("exact solve from the lateral seed", f"verified: {res.message}")
     assert res.success and res.method == "indirect"
     assert [a.kind for a in res.arcs] == ["free", "touch", "free"]
@@ -69,13 +74,7 @@ def test_a_failed_boundary_arc_solve_is_measured_quietly():
     """The failed solve is measured (its verdict says it failed) without numpy's
     warnings; the touch-point extremal on the corridor's edge then verifies, as an
     independent direct solve confirms."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = solve_slice(TURN_SLICE, cross_check="cold")
-    assert _foreign(caught) == []
-    stages = dict(res.attempts)
-    assert stages["boundary arc from the lateral seed"].startswith(
-        "solve_bvp: A singular Jacobian encountered")
+    res = _solved_quietly_past_a_failed_boundary_arc(TURN_SLICE)
     assert res.attempts[-1] == ("exact solve from the free seed", f"verified: {res.message}")
     assert res.success and [a.constraint for a in res.arcs] == [None, "corridor hi", None]
     assert res.cross_check.agree
