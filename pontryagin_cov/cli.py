@@ -584,7 +584,11 @@ def _print_plan(plan, out, files):
     if plan.cross_check:
         bad, failed = plan.cross_check_disagree, plan.get("cross_check_failed", [])
         checked = plan.n_solved - len(failed)
-        print(f"cross-check        {plan.cross_check}: {checked - len(bad)} of {checked} agree"
+        # the modes the checks were made in: under --method direct every check is cold
+        made = sorted({str(r.cross_check.mode) for r in plan.slices
+                       if r.get("cross_check") is not None and r.cross_check.mode} or
+                      {str(plan.cross_check)})
+        print(f"cross-check        {' and '.join(made)}: {checked - len(bad)} of {checked} agree"
               + (f"; disagree on slices {bad}" if bad else "")
               + (f"; the other method failed on slices {failed}" if failed else ""))
     else:

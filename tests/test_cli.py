@@ -142,7 +142,9 @@ def test_plan_method_direct_writes_every_file(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["plan", "--method", "direct", "--field", str(tmp_path / "field.json"),
                  "--obstacles", str(tmp_path / "discs.json"), "--out", str(out)]) == 0
-    capsys.readouterr()
+    summary = capsys.readouterr().out
+    # the default warm check cannot be warm here: the indirect solve checks each direct one
+    assert "cross-check        cold: " in summary and "cross-check        warm" not in summary
     assert {"plan.json", "metrics.csv", "timings.json", "trajectory.csv", "coverage.png",
             "cumulative.png", "states_controls.png", "costates_hamiltonian.png",
             "modes.png"} <= set(os.listdir(out))
