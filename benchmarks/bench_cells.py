@@ -39,6 +39,21 @@ R = 0.25
 RADII = [round(0.1 * k, 1) for k in range(1, 21)]
 
 
+def _sweeps_penetration(field, obstacles, plan):
+    """The dense check of a plan's solved sweeps against the field and its discs (a plan
+    by cells carries its own, ``plan.penetration``)."""
+    from pontryagin_cov.coverage.metrics import penetration
+
+    worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
+    for sl, res in zip(plan.geometry, plan.slices):
+        if res.success:
+            t = np.linspace(0.0, float(res.tf), 4001)
+            xy = sl.frame.to_field(np.asarray(res.sol(t), dtype=float)[:2])
+            for key, val in penetration(field, obstacles, xy).items():
+                worst[key] = max(worst[key], val)
+    return worst
+
+
 def _plan(field, obstacles, mode):
     import pontryagin_cov as pc
 
@@ -53,9 +68,7 @@ def _plan(field, obstacles, mode):
         tot.setdefault(f"transfer_{key}", 0.0)
     pen = plan.get("penetration")
     if pen is None:  # a plan without cells: its sweeps' dense check here
-        from pontryagin_cov.coverage.planner import _dense_penetration
-
-        pen = _dense_penetration(field, obstacles, plan.geometry, plan.slices, {})
+        pen = _sweeps_penetration(field, obstacles, plan)
     failed_tr = [k for k, tr in (plan.get("transfers") or {}).items() if not tr.success]
     return {
         "mode": mode, "by_cells": plan.get("layout") is not None, "wall": wall,

@@ -109,13 +109,14 @@ class StageTimes:
     The planner records wall times only (``plan.solve_time``, the turns'
     ``solve_time``), and on a shared machine a wall time is mostly the other
     processes' load. So the stage functions are wrapped for the run (module
-    attributes, looked up at each call) with `time.process_time`: the sweeps
-    (``_solve_slices``), the turns (``_turns``), the transfers between cells,
-    the metrics (``_metrics``, called again after the repairs), the geometry
-    (``_geometry``: slices, windows, the layout by cells) and the repair tour,
-    split into its segments' own solves (the ``run`` it is given), its
-    residue overlays (``residue_of``) and the rest (the route search, the
-    pass lines). Each stage's time is its own: less that of the timed stages
+    attributes, looked up at each call) with `time.process_time`: the pipeline's
+    stages, the layout (``layout.lay_out``: slices, windows, the layout by
+    cells), the sweeps (``solves.solve_sweeps``), the turns (``joins._turns``),
+    the transfers between cells (``cells.cell_transfers``), the metrics
+    (``metrics.plan_metrics``, called again after the repairs) and the repair
+    tour, split into its segments' own solves (the ``solver`` it is given), its
+    residue overlays (its spec's ``residue_of``) and the rest (the route
+    search, the pass lines). Each stage's time is its own: less that of the timed stages
     it calls. ``other`` is what no stage holds.
     """
 
@@ -123,22 +124,23 @@ class StageTimes:
               "repair residue", "repair route")
 
     def __init__(self):
-        from pontryagin_cov.coverage import cell_repair, cells, planner, repair
+        from pontryagin_cov.coverage import (cell_repair, cells, joins, layout, metrics, repair,
+                                             solves)
 
         self.times = dict.fromkeys(self.STAGES, 0.0)
-        self._patches = [(planner, "_geometry", "geometry", None),
-                         (planner, "_solve_slices", "sweeps", None),
-                         (planner, "_turns", "turns", None),
+        self._patches = [(layout, "lay_out", "geometry", None),
+                         (solves, "solve_sweeps", "sweeps", None),
+                         (joins, "_turns", "turns", None),
                          (cells, "cell_transfers", "transfers", None),
-                         (planner, "_metrics", "metrics", None),
-                         (repair, "plan_repairs", "repair route", 7),
-                         (cell_repair, "cell_repair_tour", "repair route", 7)]
+                         (metrics, "plan_metrics", "metrics", None),
+                         (repair, "plan_repairs", "repair route", 2),
+                         (cell_repair, "cell_repair_tour", "repair route", 2)]
         self._saved = []
         self._stack = []
 
     def _timed(self, fn, stage):
         """``fn`` with its CPU time added to ``stage``, less that of the timed stages it calls
-        (a plan by cells runs inside ``_geometry``; the tour's solves inside the tour)."""
+        (the tour's solves run inside the tour)."""
         def wrapped(*args, **kwargs):
             self._stack.append([time.process_time(), 0.0])
             try:
@@ -152,12 +154,15 @@ class StageTimes:
         return wrapped
 
     def _tour(self, fn, at):
-        """The repair tour with its ``run`` and ``residue_of`` timed on their own."""
+        """The repair tour with its ``solver`` and ``residue_of`` timed on their own."""
+        import dataclasses
+
         timed = self._timed(fn, "repair route")
 
         def wrapped(*args, **kwargs):
             args = list(args)
-            args[1] = self._timed(args[1], "repair residue")
+            args[1] = dataclasses.replace(
+                args[1], residue_of=self._timed(args[1].residue_of, "repair residue"))
             args[at] = self._timed(args[at], "repair solves")
             return timed(*args, **kwargs)
         return wrapped

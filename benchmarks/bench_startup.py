@@ -104,7 +104,7 @@ def main():
     print(f"  ratios to no cross-check: warm {rows['warm'][0] / base:.2f}, cold {rows['cold'][0] / base:.2f}")
     if not args.no_threads_study:
         from pontryagin_cov.coverage.field import Field, random_obstacles
-        from pontryagin_cov.coverage.planner import make_slices
+        from pontryagin_cov.coverage.sweeps import make_slices
         from pontryagin_cov.ocp.crosscheck import solve_slice
 
         field = Field.rectangle(10.0, 10.0)

@@ -122,22 +122,75 @@ def test_the_graph_sees_lazy_imports():
     assert "pontryagin_cov.viz.plan" in graph["pontryagin_cov.coverage.plan"]
 
 
-def test_no_function_is_too_long_to_hold_in_ones_head():
-    """Orchestrators are split into named stages: at most 80 lines of code per
-    function (its docstring not counted)."""
-    too_long = []
-    for name, path in _modules().items():
+#: Most lines of code of one function (its docstring not counted), and most parameters of a
+#: function that is not the package's public API (``self`` not counted).
+MAX_LINES, MAX_PARAMETERS = 60, 6
+
+
+def _functions():
+    """``(qualified name, node, public)`` of every function of the package; public: a name
+    `pontryagin_cov.__all__` exports, or a public method (or ``__init__``) of one."""
+    api = set(pontryagin_cov.__all__)
+    out = []
+
+    def visit(node, module, owner):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.ClassDef):
+                visit(child, module, child.name if owner is None else f"{owner}.{child.name}")
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                if owner is None:
+                    public = child.name in api
+                else:
+                    public = owner in api and (not child.name.startswith("_")
+                                               or child.name == "__init__")
+                name = child.name if owner is None else f"{owner}.{child.name}"
+                out.append((f"{module}.{name}", child, public))
+                visit(child, module, f"{name}.<locals>")
+
+    for module, path in _modules().items():
         with open(path, encoding="utf-8") as fh:
-            tree = ast.parse(fh.read(), path)
-        for node in ast.walk(tree):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                first = node.body[0]
-                has_doc = (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
-                           and isinstance(first.value.value, str))
-                start = first.end_lineno + 1 if has_doc else node.lineno
-                if node.end_lineno - start + 1 > 80:
-                    too_long.append(f"{name}.{node.name}")
+            visit(ast.parse(fh.read(), path), module, None)
+    return out
+
+
+def _code_lines(node):
+    first = node.body[0]
+    has_doc = (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+               and isinstance(first.value.value, str))
+    start = first.end_lineno + 1 if has_doc else node.lineno
+    return node.end_lineno - start + 1
+
+
+def _parameters(node):
+    a = node.args
+    names = [p.arg for p in a.posonlyargs + a.args + a.kwonlyargs]
+    return len(names) - (1 if names[:1] in (["self"], ["cls"]) else 0)
+
+
+def test_no_function_is_too_long_to_hold_in_ones_head():
+    """Orchestrators are split into named stages: at most `MAX_LINES` lines of code per
+    function (its docstring not counted)."""
+    too_long = [f"{name} ({_code_lines(node)} lines)" for name, node, _ in _functions()
+                if _code_lines(node) > MAX_LINES]
     assert not too_long, too_long
+
+
+def test_no_internal_function_takes_a_long_list_of_arguments():
+    """Arguments that travel together travel as one object (the plan's `CoverageProblem`,
+    a stage's product, a `SliceSolver`): at most `MAX_PARAMETERS` parameters for every
+    function but the public API's, whose keywords are its documented options."""
+    long_lists = [f"{name} ({_parameters(node)} parameters)" for name, node, public
+                  in _functions() if not public and _parameters(node) > MAX_PARAMETERS]
+    assert not long_lists, long_lists
+
+
+def test_the_rules_checker_sees_what_it_checks():
+    """The checker itself: methods and nested functions are seen, public ones known."""
+    found = {name: public for name, _, public in _functions()}
+    assert found["pontryagin_cov.coverage.planner.plan_coverage"] is True
+    assert found["pontryagin_cov.ocp.solvers.SliceSolver.__call__"] is False
+    assert found["pontryagin_cov.ocp.solvers.SliceSolver.exact"] is True
+    assert "pontryagin_cov.coverage.cell_repair.repair_by_cells.<locals>.residue_of" in found
 
 
 def test_the_library_logs_but_never_prints(capsys):

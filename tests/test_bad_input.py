@@ -32,12 +32,12 @@ def _solver_codes():
     import scipy.integrate
     import scipy.optimize
 
-    from pontryagin_cov.coverage import planner
+    from pontryagin_cov.coverage import solves
     from pontryagin_cov.ocp import (budget, collocation, crosscheck, direct, indirect, multiarc,
                                     penalty)
 
     functions = [indirect.solve_indirect, direct.solve_direct, crosscheck.solve_slice,
-                 planner._solve_slices, budget.solve_bvp_within, multiarc.solve_structures,
+                 solves.solve_sweeps, budget.solve_bvp_within, multiarc.solve_structures,
                  penalty.penalty_continuation, collocation.solve_bvp_blocks,
                  scipy.integrate.solve_bvp, scipy.optimize.minimize]
     return {f.__code__: f"{f.__module__}.{f.__qualname__}" for f in functions}
@@ -51,14 +51,14 @@ def no_solving(monkeypatch):
     """Refusals come before solving: every solver replaced by one that fails the
     test, and every call into a solver's code recorded by a profile hook (in
     this thread and any thread started meanwhile) and failed at the end."""
-    from pontryagin_cov.coverage import planner
+    from pontryagin_cov.coverage import solves
     from pontryagin_cov.ocp import crosscheck, direct, indirect
 
     def solver(*args, **kwargs):
         raise AssertionError("a solver ran on bad input")
 
     for module, name in ((indirect, "solve_indirect"), (direct, "solve_direct"),
-                         (crosscheck, "solve_slice"), (planner, "_solve_slices"),
+                         (crosscheck, "solve_slice"), (solves, "solve_sweeps"),
                          (crosscheck, "solve_indirect"), (crosscheck, "solve_direct")):
         monkeypatch.setattr(module, name, solver)
     entered = []

@@ -12,8 +12,8 @@ import pytest
 
 import pontryagin_cov as pc
 from pontryagin_cov.coverage.plan import _pieces
-from pontryagin_cov.coverage.transfers import rest_to_rest_time, solve_transfer
-from pontryagin_cov.ocp.indirect import solve_indirect
+from pontryagin_cov.coverage.transfers import Passage, rest_to_rest_time, solve_transfer
+from pontryagin_cov.ocp.solvers import SliceSolver
 from pontryagin_cov.ocp.problem import Circle
 from conftest import reintegrated
 
@@ -23,8 +23,7 @@ SQUARE = [(0, 0), (10, 0), (10, 10), (0, 10)]
 HOLE = [(3.5, 3.5), (6.5, 3.5), (6.5, 6.5), (3.5, 6.5)]
 
 
-def run(problem, guess, options):
-    return solve_indirect(problem, guess=guess, **options)
+SOLVER = SliceSolver("indirect")
 
 
 # --------------------------------------------------------------------------- fields
@@ -79,7 +78,7 @@ def test_report_mode_refuses_a_non_convex_field():
 
 def test_transfer_without_discs_is_the_closed_form():
     w, L = 0.5, 3.0
-    res = solve_transfer([1, 1, 0, 0], [1 + L * 0.6, 1 + L * 0.8, 0, 0], w, (), run, {})
+    res = solve_transfer([1, 1, 0, 0], [1 + L * 0.6, 1 + L * 0.8, 0, 0], w, (), SOLVER)
     T = rest_to_rest_time(L, w)
     assert res.success and len(res.legs) == 1
     assert res.tf == pytest.approx(T, rel=1e-8)
@@ -89,8 +88,8 @@ def test_transfer_without_discs_is_the_closed_form():
 def test_transfer_around_a_disc_is_exact_and_outside_it():
     w = 0.5
     disc = Circle(2.0, 0.05, 0.4)
-    res = solve_transfer([0, 0, 0, 0], [4, 0, 0, 0], w, (disc,), run, {"formulation": "exact"},
-                         field=pc.Field.rectangle(10, 10, origin=(-3, -5)))
+    res = solve_transfer([0, 0, 0, 0], [4, 0, 0, 0], w, (disc,), SOLVER.exact(),
+                         Passage(field=pc.Field.rectangle(10, 10, origin=(-3, -5))))
     assert res.success and res.legs[0]["result"].method == "indirect"
     assert res.penetration["discs"] <= 1e-6
     assert res.tf > rest_to_rest_time(4.0, w)

@@ -8,7 +8,8 @@ import pytest
 from scipy.optimize import brentq
 
 from pontryagin_cov.coverage.field import Field, random_obstacles
-from pontryagin_cov.coverage.planner import _MappedGuess, plan_coverage
+from pontryagin_cov.coverage.planner import plan_coverage
+from pontryagin_cov.coverage.solves import _MappedGuess
 from pontryagin_cov.coverage.sweeps import make_slices
 from pontryagin_cov.exceptions import INFEASIBLE, PLAN_SLICE_INFEASIBLE
 from pontryagin_cov.ocp.problem import Circle

@@ -16,7 +16,8 @@ from pontryagin_cov.coverage.metrics import swath
 from pontryagin_cov.coverage.transfers import (ROUTE_SIDES, DiscRoutes, shortest_polyline,
                                                waypoint_states)
 from pontryagin_cov.ocp.guess import FreeExtremal, free_times
-from pontryagin_cov.ocp.indirect import solve_indirect
+from pontryagin_cov.coverage.problem import CoverageProblem
+from pontryagin_cov.ocp.solvers import SliceSolver
 
 #: The radius of the circle a grown disc's polygon holds, per unit of grown radius.
 INSCRIBED = math.cos(math.pi / ROUTE_SIDES)
@@ -240,14 +241,14 @@ def test_a_repair_transfer_round_a_disc_is_solved_and_keeps_out_of_it():
             out = out.difference(swath(q, r))
         return out
 
-    def run(problem, guess, options):
-        return solve_indirect(problem, guess=guess, **options)
-
     start = np.array([0.0, 0.5, 1.0, 0.0])
     ext = FreeExtremal(start, np.array([2.6 + 0.12, 0.5, 1.0, 0.0]), 0.5)
     xy = ext(np.linspace(0.0, ext.tf, 200))[:2]
     assert np.min(np.hypot(xy[0] - disc.x, xy[1] - disc.y)) < disc.r   # straight: blocked
-    res = repair.plan_repairs(start, residue_of, 10.0, r, [disc], 0.0, 0.5, run)
+    problem = CoverageProblem(Field.rectangle(6.0, 2.0, origin=(-1.0, -0.5)), r, [disc],
+                              headland=math.inf, boundary_speed=1.0)
+    res = repair.plan_repairs(problem, repair.TourSpec(start, residue_of, 10.0), SliceSolver(),
+                              0.0)
     assert res.success and res.n_passes == 1 and res.failed == 0 and res.blocked == 0
     kinds = [s.kind for s in res.segments]
     assert kinds[-1] == "pass" and kinds.count("transfer") >= 2   # through a corner

@@ -148,8 +148,8 @@ def test_a_failed_repair_segment_is_named_in_the_plan(monkeypatch):
     from pontryagin_cov.coverage import repair
     from pontryagin_cov.exceptions import PlanWarning
 
-    def failing(run, problem, frame, region, options):
-        kept, res = problem, run(problem, None, options)
+    def failing(solver, problem, frame, region):
+        kept, res = problem, solver(problem)
         res["success"], res["status"], res["message"] = False, 2, "made to fail"
         return kept, res
     monkeypatch.setattr(repair, "_run_kept", failing)

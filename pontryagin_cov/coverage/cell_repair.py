@@ -53,16 +53,17 @@ a disc, leaves some), up to `~pontryagin_cov.coverage.repair.MAX_ROUNDS` tours.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import _progress
 from ..ocp.problem import Circle, SliceProblem
-from .repair import (MAX_ROUNDS, MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
+from .repair import (MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
                      pass_lines, tour_result)
 from .residue import residue_pieces
 from .sweeps import SliceFrame
-from .transfers import N_CHECK, rest_to_rest_time, solve_transfer
+from .transfers import N_CHECK, Passage, rest_to_rest_time, solve_transfer
 
 __all__ = ["pass_corridor", "cell_passes", "cell_repair_tour", "repair_by_cells"]
 
@@ -222,39 +223,42 @@ def _dense(frame, res):
     return frame.to_field(np.asarray(res.sol(t), dtype=float)[:2])
 
 
-def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, directions, w, run,
-                     field, region, inner, *, budget=None, floor=None,
-                     min_area=MIN_REPAIR_AREA, max_rounds=MAX_ROUNDS, options=None):
+class _Where(NamedTuple):
+    """Where a tour by cells goes: ``region`` (the free region the transfers are routed
+    through), ``inner`` (the field minus its holes, shrunk by ``WALL_INSET r``), ``walls``
+    (the field's boundary) and ``directions`` (``directions(piece)`` -> the pass
+    direction of a residue piece, radians)."""
+
+    region: object
+    inner: object
+    walls: object
+    directions: object
+
+
+class _Context(NamedTuple):
+    """The plan's problem, the slice solver and where the tour goes (`_Where`)."""
+
+    problem: object
+    solver: object
+    where: _Where
+
+
+def cell_repair_tour(problem, spec, solver, where):
     """The repair tour of a plan by cells (see the module notes).
 
     Parameters
     ----------
-    start : array_like, shape (4,)
-        The route's state where the tour begins (the last sweep's end state).
-    residue_of : callable
-        ``residue_of(paths)`` -> shapely geometry: the coverable area that the
-        sweeps and the repair paths ``paths`` (list of (2, m)) leave uncovered.
-    coverable_area : float
-        The coverable area (the ``floor`` is a fraction of it).
-    radius : float
-    obstacles : sequence of Circle
-        Every disc (field frame).
-    directions : callable
-        ``directions(piece)`` -> pass direction (radians) of a residue piece.
-    w : float
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult.
-    field : Field
-        For the dense check of the boundary and holes.
-    region : shapely geometry
-        The free region the transfers are routed through.
-    inner : shapely geometry
-        The field minus its holes, shrunk by ``WALL_INSET r``.
-    budget, floor : float or None
-        As `~pontryagin_cov.coverage.repair.plan_repairs` (``budget`` a time).
-    min_area : float
-    max_rounds : int
-    options : dict, optional
+    problem : CoverageProblem
+        The plan's problem (radius, discs, time weight; its field for the dense
+        check of the boundary and holes).
+    spec : TourSpec
+        The start, the residue of the coverable area, the coverable area (the
+        ``floor`` is a fraction of it) and the limits
+        (`~pontryagin_cov.coverage.repair.TourSpec`; ``budget`` a time).
+    solver : SliceSolver
+        The slice solver of every segment.
+    where : _Where
+        The free region, the inset field, the walls and the pass directions.
 
     Returns
     -------
@@ -262,16 +266,15 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         As `~pontryagin_cov.coverage.repair.plan_repairs`, with ``penetration``
         (the worst of the kept segments, ``{'boundary', 'holes', 'discs'}``).
     """
-    r = float(radius)
-    walls = field.polygon().boundary
-    options = dict(options or {})
-    state = np.asarray(start, dtype=float)
+    ctx = _Context(problem, solver, where)
+    state = np.asarray(spec.start, dtype=float)
     segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
     worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
     notes = []
-    residue = residue_of([])
-    for n_round in range(max_rounds):
-        todo = cell_passes(residue, r, directions, inner, obstacles, min_area)
+    residue = spec.residue_of([])
+    for n_round in range(spec.max_rounds):
+        todo = cell_passes(residue, problem.radius, where.directions, where.inner,
+                           problem.obstacles, spec.min_area)
         if not todo:
             break
         rounds = n_round + 1
@@ -280,15 +283,14 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         while todo:
             _progress.stage("repair", n_todo - len(todo), n_todo)
             here = state[:2]
-            j, a, b = _next_pass(here, todo, w)
+            j, a, b = _next_pass(here, todo, problem.w)
             piece, area = todo.pop(j)[:2]
-            below_floor = floor is not None and 1.0 - left / coverable_area < floor
-            estimate = _estimate(here, a, b, w)
-            if budget is not None and spent + estimate > budget and not below_floor:
+            below_floor = spec.floor is not None and 1.0 - left / spec.area < spec.floor
+            estimate = _estimate(here, a, b, problem.w)
+            if spec.budget is not None and spent + estimate > spec.budget and not below_floor:
                 over += 1
                 continue
-            got = _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options,
-                         field, region)
+            got = _serve(ctx, state, (a, b, piece), n_round)
             if isinstance(got, str):
                 blocked += got == "blocked"
                 failed += got != "blocked"
@@ -307,28 +309,31 @@ def cell_repair_tour(start, residue_of, coverable_area, radius, obstacles, direc
         _progress.stage("repair", n_todo, n_todo)
         if not added:
             break
-        residue = residue_of([s.path for s in segments])
+        residue = spec.residue_of([s.path for s in segments])
     return tour_result(segments, rounds, over,
                        (failed, "a segment was not solved or left the field"),
-                       (blocked, "walled off by discs in the pass corridor"), budget=budget,
-                       floor=floor, penetration=worst, notes=notes,
+                       (blocked, "walled off by discs in the pass corridor"), budget=spec.budget,
+                       floor=spec.floor, penetration=worst, notes=notes,
                        residue_area=float(residue.area),
-                       coverage=1.0 - float(residue.area) / coverable_area)
+                       coverage=1.0 - float(residue.area) / spec.area)
 
 
-def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, field, region):
-    """The transfer from ``state`` to the rest state at ``a`` and the pass ``a -> b``, solved and
-    densely checked: ``(segments, penetration)``, or ``'blocked'``, or a note of what failed."""
+def _serve(ctx, state, pass_ends, n_round):
+    """The transfer from ``state`` to the rest state at ``a`` and the pass ``a -> b``
+    (``pass_ends = (a, b, piece)``), solved and densely checked: ``(segments,
+    penetration)``, or ``'blocked'``, or a note of what failed."""
     from .metrics import penetration
 
-    frame, pp = _pass_problem(a, b, w, r, obstacles, walls)
+    a, b, piece = pass_ends
+    p, solver = ctx.problem, ctx.solver
+    frame, pp = _pass_problem(a, b, p.w, p.radius, p.obstacles, ctx.where.walls)
     if pp.blocking_obstacles():
         return "blocked"
     worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
     legs = []
     if float(np.hypot(*(a - state[:2]))) > 1e-9 or np.any(state[2:]):
-        tr = solve_transfer(state, np.concatenate([a, [0.0, 0.0]]), w, obstacles, run, options,
-                            region=region, field=field, clearance=0.5 * r)
+        tr = solve_transfer(state, np.concatenate([a, [0.0, 0.0]]), p.w, p.obstacles, solver,
+                            Passage(ctx.where.region, (), 0.5 * p.radius, p.field))
         if not tr.success:
             return f"transfer to piece {piece}: {tr.message}"
         if max(tr.penetration["boundary"], tr.penetration["holes"]) > WALL_TOL:
@@ -336,10 +341,10 @@ def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, fi
                     f"{max(tr.penetration['boundary'], tr.penetration['holes']):.3g}")
         worst = dict(tr.penetration)
         legs = tr.legs
-    p_res = run(pp, None, options)
+    p_res = solver(pp)
     if not p_res.success:
         return f"pass of piece {piece}: status {p_res.status}: {p_res.message}"
-    pen = penetration(field, obstacles, _dense(frame, p_res))
+    pen = penetration(p.field, p.obstacles, _dense(frame, p_res))
     if max(pen["boundary"], pen["holes"]) > WALL_TOL:
         return (f"pass of piece {piece} leaves the field by "
                 f"{max(pen['boundary'], pen['holes']):.3g}")
@@ -352,31 +357,20 @@ def _serve(state, a, b, piece, n_round, w, r, obstacles, walls, run, options, fi
     return out, {key: max(worst[key], pen[key]) for key in pen}
 
 
-def repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, run, method,
-                    field, options=None, *, floor=None, budget=0.0):
-    """The repair tour of a solved plan by cells (`plan_coverage`'s stage after the transfers).
+def repair_by_cells(problem, layout, start, metrics, solver):
+    """The repair tour of a solved plan by cells (the pipeline's repair stage).
 
     Parameters
     ----------
+    problem : CoverageProblem
+        The plan's problem (its ``repair_floor`` and ``repair_budget``).
     layout : CellLayout
-    geometry : list of SweepSlice
-    results : list of SliceResult
-        The sweeps' solutions; the tour starts at the last solved sweep's end state.
+    start : ndarray, shape (4,)
+        The last solved sweep's end state (field frame), where the tour starts.
     metrics : CoverageMetrics
         The sweeps' metrics (covered region, time).
-    radius : float
-    obstacles : sequence of Circle
-    w : float
-    run : callable
-        The planner's slice solver (a ValueError inside it is a failed result).
-    method : str
-        ``'indirect'`` asks for the exact extremal (``formulation='exact'``).
-    field : Field
-    options : dict, optional
-    floor : float or None
-        Coverable fraction below which passes are added whatever they cost.
-    budget : float or None
-        Further time as a fraction of the sweeps' time (None: every piece).
+    solver : SliceSolver
+        The slice solver of every segment (the exact extremal only).
 
     Returns
     -------
@@ -386,8 +380,9 @@ def repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, ru
     import shapely
 
     from .metrics import swath
+    from .repair import TourSpec, tour_limits
 
-    r = float(radius)
+    r = problem.radius
     target = layout.coverable.region
     covered = metrics.covered_region
 
@@ -405,13 +400,8 @@ def repair_by_cells(layout, geometry, results, metrics, radius, obstacles, w, ru
         best = max(cells, key=lambda ct: ct[0].intersection(piece).area, default=None)
         return theta0 if best is None or best[0].intersection(piece).area <= 0 else best[1]
 
-    last = [(sl, res) for sl, res in zip(geometry, results) if res.success][-1]
-    start = last[0].frame.state_to_field(np.asarray(last[1].x)[:4, -1])[:, 0]
-    opts = dict(options or {})
-    if method == "indirect":
-        opts.setdefault("formulation", "exact")
-    inner = layout.free.field.buffer(-WALL_INSET * r)
-    return cell_repair_tour(start, residue_of, float(layout.coverable.area), r, obstacles,
-                            directions, w, run, field, layout.free.region, inner,
-                            floor=floor, budget=None if budget is None else float(budget) * metrics.time,
-                            options=opts)
+    where = _Where(layout.free.region, layout.free.field.buffer(-WALL_INSET * r),
+                   problem.field.polygon().boundary, directions)
+    spec = TourSpec(start, residue_of, float(layout.coverable.area),
+                    **tour_limits(problem, metrics))
+    return cell_repair_tour(problem, spec, solver, where)

@@ -451,14 +451,17 @@ def walk_segments(dec, walk):
     return segs
 
 
-def cell_transfers(layout, results, obstacles, w, run, options, field, radius):
+def cell_transfers(problem, layout, solver):
     """The transfers between consecutive covered cells (`~pontryagin_cov.coverage.transfers`).
+
+    ``problem`` is the plan's `~pontryagin_cov.coverage.problem.CoverageProblem`,
+    ``layout`` its `CellLayout`, ``solver`` the slice solver of the legs.
 
     Returns a dict: the index of the last sweep of a cell -> `TransferResult`
     to the first sweep of the next cell. A transfer whose end sweep has no
     solution is not solved (its cell's sweeps say why).
     """
-    from .transfers import solve_transfer
+    from .transfers import Passage, solve_transfer
 
     geometry = layout.geometry
     out = {}
@@ -473,9 +476,9 @@ def cell_transfers(layout, results, obstacles, w, run, options, field, radius):
             continue
         xa = sa.frame.state_to_field(sa.problem.xf)[:, 0]
         xb = sb.frame.state_to_field(sb.problem.x0)[:, 0]
-        res = solve_transfer(xa, xb, w, obstacles, run, options, region=region,
-                             segments=walk_segments(layout.decomposition, walk), field=field,
-                             clearance=0.5 * float(radius))
+        passage = Passage(region, walk_segments(layout.decomposition, walk),
+                          0.5 * problem.radius, problem.field)
+        res = solve_transfer(xa, xb, problem.w, problem.obstacles, solver, passage)
         res["walk"] = list(walk)
         res["from_sweep"], res["to_sweep"] = ka, kb
         out[ka] = res

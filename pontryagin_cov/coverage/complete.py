@@ -59,7 +59,7 @@ from ..ocp.numeric import optimal_control
 from ..ocp.results import SliceResult, Trajectory, prefixed_attempts, with_reason
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "BLOCKED_CORRIDOR", "reference_state",
-           "sweep_windows", "sweep_segments", "solve_complete_sweep", "complete_runner",
+           "sweep_windows", "sweep_segments", "solve_complete_sweep", "solve_sweep",
            "extend_ends", "reopen_blocked", "close_far_side", "complete_geometry", "price_of_completeness"]
 
 #: Half-width of a window beyond a disc, in coverage radii (a = 4r).
@@ -280,18 +280,16 @@ def _combine(problem, results, windows, n_widened):
     return out
 
 
-def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
-                         max_widenings=MAX_WIDENINGS):
+def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_WIDENINGS):
     """Solve one sweep of the complete mode (see the module notes).
 
     Parameters
     ----------
     problem : SliceProblem
         The sweep's slice in its own frame, as `make_slices` builds it.
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
-    options : dict, optional
-        Solver options passed to ``run`` for every segment.
+    solver : SliceSolver
+        The plan's slice solver (`~pontryagin_cov.ocp.solvers.SliceSolver`), called
+        on every segment.
     half_width : float
         Window half-width ``a`` beyond each disc (default mode: ``WINDOW * r``).
     max_widenings : int
@@ -306,7 +304,6 @@ def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
         the times of the interior points, ``n_widened`` how often a window was
         widened.
     """
-    options = dict(options or {})
     half = {i: float(half_width) for i in _crossing(problem)}
     cache = {}
     n_widened = 0
@@ -316,7 +313,7 @@ def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
         for sp, window in segments:
             key = (tuple(sp.x0), tuple(sp.xf), tuple(sp.obstacles))
             if key not in cache:
-                cache[key] = run(sp, None, options)
+                cache[key] = solver(sp)
             results.append(cache[key])
         bad = [j for j, r in enumerate(results) if not _accepted(r) and segments[j][1]]
         if not bad or n_widened >= max_widenings:
@@ -327,45 +324,37 @@ def solve_complete_sweep(problem, run, options=None, half_width=0.5, *,
         n_widened += 1
 
 
-def complete_runner(run, radius, method):
-    """The planner's slice solver ``run`` turned into the complete mode's sweep solver.
+def solve_sweep(problem, solver, radius, seed=None):
+    """One sweep of the complete mode, by its windows where a disc crosses its line.
 
-    The indirect solver is asked for the exact extremal only
-    (``formulation='exact'``): a window without a verified exact extremal fails
-    fast and is widened, never replaced by a penalty solution.
+    With no disc on the sweep line the straight optimum is feasible: the sweep
+    is one segment, the report's slice itself, solved by ``solver`` (with
+    ``seed``). Otherwise each window is solved by `solve_complete_sweep` with
+    the exact extremal only (`SliceSolver.exact`): a window without a verified
+    exact extremal fails fast and is widened, never replaced by a penalty
+    solution.
 
     Parameters
     ----------
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
+    problem : SliceProblem
+        The sweep's slice in its own frame.
+    solver : SliceSolver
+        The plan's slice solver.
     radius : float
         Coverage radius ``r``; the window half-width is ``WINDOW * r``.
-    method : str
-        The planner's solver method; ``'indirect'`` sets ``formulation='exact'``
-        in the options unless given.
+    seed : object with ``sol(t)`` and ``tf``, optional
+        Seed of a sweep solved whole (the previous sweep's solution).
 
     Returns
     -------
-    callable
-        ``run_complete(problem, guess, options)`` -> SliceResult: the sweep
-        solved alone when no disc crosses its line, by `solve_complete_sweep`
-        otherwise.
+    SliceResult
+        With ``windows`` and ``n_widened`` (empty and 0 for a sweep solved whole).
     """
-    half_width = WINDOW * float(radius)
-
-    def run_complete(problem, guess, options):
-        if not _crossing(problem):
-            # No disc on the sweep line: the straight optimum is feasible, the
-            # sweep is one segment, the report's slice itself (guess and all).
-            res = run(problem, guess, options)
-            res["windows"], res["n_widened"] = [], 0
-            return res
-        opts = dict(options or {})
-        if method == "indirect":
-            opts.setdefault("formulation", "exact")
-        return solve_complete_sweep(problem, run, opts, half_width)
-
-    return run_complete
+    if not _crossing(problem):
+        res = solver(problem, seed)
+        res["windows"], res["n_widened"] = [], 0
+        return res
+    return solve_complete_sweep(problem, solver.exact(), WINDOW * float(radius))
 
 
 def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,

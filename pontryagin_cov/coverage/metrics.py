@@ -31,6 +31,7 @@ default ``quad_segs = 64``. Straight swaths clipped to a polygon are exact.
 """
 
 import logging
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import OptimizeResult
@@ -39,7 +40,7 @@ from .field import as_obstacles, field_and_radius
 from .residue import residue_metrics
 
 __all__ = ["CoverageMetrics", "coverage_metrics", "path_length", "max_penetration", "penetration",
-           "swath"]
+           "swath", "plan_metrics"]
 
 logger = logging.getLogger(__name__)
 
@@ -325,71 +326,125 @@ def coverage_metrics(
     radius = field_and_radius(field, radius)
     obstacles = as_obstacles(obstacles)
     paths = [None if p is None else _path(f"paths[{i}]", p) for i, p in enumerate(paths)]
-    connectors = [_path(f"connectors[{i}]", c) for i, c in enumerate(connectors)]
     k = len(paths)
-    tf_k = _per_slice("tf", tf, k)
-    en_k = _per_slice("energy", energy, k)
-    cost_k = _per_slice("cost", cost, k)
+    pieces = _Pieces(
+        paths=paths,
+        connectors=[_path(f"connectors[{i}]", c) for i, c in enumerate(connectors)],
+        per_slice=tuple(_per_slice(name, v, k) for name, v in
+                        (("tf", tf), ("energy", energy), ("cost", cost))),
+        repairs=[(_path(f"repairs[{i}]", q), float(t), float(e), float(c))
+                 for i, (q, t, e, c) in enumerate(repairs)],
+        reference_path_length=reference_path_length)
+    return _measure(field, radius, obstacles, pieces, bool(include_connectors), quad_segs)
 
+
+class _Pieces(NamedTuple):
+    """What a plan's metrics measure, checked: the sweep paths (None where a sweep has
+    none), the connectors, the per-slice ``(tf, energy, cost)`` arrays, the repair
+    segments ``(path, tf, energy, cost)`` and the reference path length (or None)."""
+
+    paths: list
+    connectors: list
+    per_slice: tuple
+    repairs: list
+    reference_path_length: object
+
+
+def _measure(field, radius, obstacles, pieces, include_connectors, quad_segs=64):
+    """`coverage_metrics` of checked inputs (`_Pieces`)."""
+    paths, connectors, repairs = pieces.paths, pieces.connectors, pieces.repairs
     fpoly = field.polygon()
     free = _free_area(fpoly, obstacles, quad_segs)
     free_area = float(free.area)
-    repairs = [(_path(f"repairs[{i}]", q), float(t), float(e), float(c))
-               for i, (q, t, e, c) in enumerate(repairs)]
     slice_area, cum_area, area_covered, overlap, union = _covered(
         free, paths, (connectors if include_connectors else []) + [q for q, *_ in repairs],
         radius, quad_segs)
-    rep_time, rep_energy, rep_cost = (float(sum(x[i] for x in repairs)) for i in (1, 2, 3))
+    rep = tuple(float(sum(x[i] for x in repairs)) for i in (1, 2, 3))
     rep_length = float(sum(path_length(q) for q, *_ in repairs))
-
     lengths = np.array([0.0 if p is None else path_length(p) for p in paths])
     has = np.array([p is not None for p in paths], dtype=bool)
-
-    def total(arr):
-        return np.where(has & np.isfinite(arr), arr, 0.0)
-
+    tf_k, en_k, cost_k = (np.where(has & np.isfinite(a), a, 0.0) for a in pieces.per_slice)
     pen = max([max_penetration(p, obstacles) for p in paths if p is not None]
               + [max_penetration(q, obstacles) for q, *_ in repairs] or [0.0])
     plen = float(lengths.sum()) + rep_length
-    ratio = (
-        plen / float(reference_path_length)
-        if reference_path_length is not None and reference_path_length > 0
-        else float("nan")
-    )
+    ref = pieces.reference_path_length
     return CoverageMetrics(
-        field_area=float(fpoly.area),
-        obstacle_area=float(fpoly.area) - free_area,
-        free_area=free_area,
-        area_covered=area_covered,
+        field_area=float(fpoly.area), obstacle_area=float(fpoly.area) - free_area,
+        free_area=free_area, area_covered=area_covered,
         coverage_fraction=area_covered / free_area if free_area > 0 else float("nan"),
-        overlap=overlap,
-        time=float(total(tf_k).sum()) + rep_time,
-        energy=float(total(en_k).sum()) + rep_energy,
-        cost=float(total(cost_k).sum()) + rep_cost,
-        repair_time=rep_time,
-        repair_energy=rep_energy,
-        repair_cost=rep_cost,
-        repair_length=rep_length,
-        n_repairs=len(repairs),
-        path_length=plen,
-        connector_length=float(sum(path_length(c) for c in connectors)),
+        overlap=overlap, time=float(tf_k.sum()) + rep[0], energy=float(en_k.sum()) + rep[1],
+        cost=float(cost_k.sum()) + rep[2], repair_time=rep[0], repair_energy=rep[1],
+        repair_cost=rep[2], repair_length=rep_length, n_repairs=len(repairs),
+        path_length=plen, connector_length=float(sum(path_length(c) for c in connectors)),
         n_turns=len(connectors),
-        path_ratio=ratio,
-        max_penetration=pen,
-        n_slices=k,
-        n_covered=int(has.sum()),
+        path_ratio=plen / float(ref) if ref is not None and ref > 0 else float("nan"),
+        max_penetration=pen, n_slices=len(paths), n_covered=int(has.sum()),
         slice_area=slice_area,
         cumulative={
             "area": cum_area,
             "coverage_fraction": cum_area / free_area if free_area > 0 else cum_area * np.nan,
-            "time": np.cumsum(total(tf_k)),
-            "energy": np.cumsum(total(en_k)),
-            "cost": np.cumsum(total(cost_k)),
+            "time": np.cumsum(tf_k), "energy": np.cumsum(en_k), "cost": np.cumsum(cost_k),
             "path_length": np.cumsum(lengths),
         },
-        include_connectors=bool(include_connectors),
-        radius=radius,
-        free_region=free,
-        covered_region=union,
-        **residue_metrics(free, union),
+        include_connectors=include_connectors, radius=radius, free_region=free,
+        covered_region=union, **residue_metrics(free, union),
     )
+
+
+def plan_metrics(problem, layout, sweeps, joins, repairs=None):
+    """Stage 4 of a plan: the coverage metrics of its solved sweeps, its joins and (after
+    the repair stage) the repair tour's segments; by cells, with the transfers' totals,
+    the coverable area and the walled-off pockets (`_add_cell_metrics`).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    layout : Layout
+    sweeps : Sweeps
+    joins : Joins
+    repairs : OptimizeResult, optional
+        The repair tour (`~pontryagin_cov.coverage.repair.repair_stage`).
+
+    Returns
+    -------
+    CoverageMetrics
+    """
+    from .. import _progress
+
+    _progress.stage("metrics")
+    results = sweeps.results
+    segments = repairs.segments if repairs is not None else ()
+    values = [np.array([float(r[key]) if r.success else np.nan for r in results])
+              for key in ("tf", "energy", "cost")]
+    pieces = _Pieces(
+        paths=sweeps.paths(layout), connectors=[np.asarray(c, float) for c in joins.connectors],
+        per_slice=tuple(values),
+        repairs=[(s.path, float(s.result.tf), float(s.result.energy), float(s.result.cost))
+                 for s in segments],
+        reference_path_length=sum(sl.length for sl, r in zip(layout.geometry, results)
+                                  if r.success))
+    metrics = _measure(problem.field, problem.radius, problem.obstacles, pieces,
+                       bool(problem.include_connectors))
+    if layout.by_cells:
+        _add_cell_metrics(metrics, layout.cells, joins.transfers)
+    return metrics
+
+
+def _add_cell_metrics(metrics, cells, transfers):
+    """Transfers into the totals; the coverable area, its covered fraction, the pockets."""
+    solved = [tr for tr in transfers.values() if tr.success]
+    # the metrics stay the sweeps' (the report's figures); `CoveragePlan.totals` adds these
+    for key in ("time", "energy", "cost"):
+        metrics["transfer_" + key] = float(sum(tr[key if key != "time" else "tf"]
+                                               for tr in solved))
+    cov = cells.coverable
+    got = 0.0
+    if metrics.covered_region is not None:
+        got = float(metrics.covered_region.intersection(cov.region).area)
+    metrics["coverable_area"] = float(cov.area)
+    metrics["coverable_covered"] = got
+    metrics["coverable_fraction"] = got / cov.area if cov.area > 0 else float("nan")
+    # the free area no footprint from the start reaches, and the walled-off regions
+    metrics["pocket_area"] = max(float(cov.free_area - cov.area), 0.0)
+    metrics["pockets"] = cells.pockets
+    metrics["n_transfers"] = len(transfers)

@@ -4,6 +4,7 @@ import csv
 import io
 import json
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import OptimizeResult
@@ -541,3 +542,62 @@ class CoveragePlan(OptimizeResult):
         from ..viz.plan import save_figures
 
         return save_figures(self, out_dir, formats=formats, **kwargs)
+
+
+class Products(NamedTuple):
+    """The products of a plan's stages, in order (`~pontryagin_cov.coverage.planner`):
+    `Layout`, `Sweeps`, `Joins`, `CoverageMetrics`, the repair tour (None: none) and,
+    with ``compare``, the report-mode plan (None: none)."""
+
+    layout: object
+    sweeps: object
+    joins: object
+    metrics: object
+    repairs: object
+    report: object
+
+
+def assemble_plan(problem, products, wall_time):
+    """The `CoveragePlan` of ``problem`` from its stages' ``products``, built once: its
+    counts, status and message (`plan_status`), the cross-check's summary, the plan's
+    exit from the field and its timings."""
+    from .plan_status import cross_check_summary, field_exit, plan_status
+
+    layout, sweeps, joins, metrics, repairs, report = products
+    counts, status, message = plan_status(problem, products)
+    by_cells = layout.by_cells
+    solve_time = sweeps.solve_time + joins.solve_time
+    solve_time += repairs.solve_time if repairs is not None else 0.0
+    price = None
+    if report is not None:
+        from .complete import price_of_completeness
+
+        from types import SimpleNamespace
+
+        price = price_of_completeness(SimpleNamespace(metrics=metrics, solve_time=solve_time),
+                                      report)
+    exit_, pen = field_exit(problem, products)
+    return CoveragePlan(
+        field=problem.field, radius=problem.radius, w=problem.w, obstacles=problem.obstacles,
+        boundary_speed=problem.boundary_speed, preset=problem.preset, method=problem.method,
+        theta=float(layout.theta), msa=layout.msa, geometry=layout.geometry,
+        slices=sweeps.results, connectors=joins.connectors, metrics=metrics, **counts,
+        status=status, message=message, cross_check=problem.solver.cross_check,
+        warm_start=problem.warm_start, alternate=problem.alternate or by_cells,
+        solve_time=solve_time, field_exit=exit_, **cross_check_summary(sweeps.results),
+        turns=joins.turns, turn_totals=joins.turn_totals, wall_time=wall_time,
+        mode=problem.mode, turn_mode=problem.turns,
+        headland=None if by_cells and problem.turns != "optimal" else problem.headland,
+        repairs=repairs, transfers=joins.transfers, layout=layout.cells,
+        cells=_cell_rows(layout, metrics), penetration=pen, blocking=layout.blocking,
+        report_plan=report, price_of_completeness=price,
+    )
+
+
+def _cell_rows(layout, metrics):
+    """Per-cell numbers of a plan by cells (`~pontryagin_cov.coverage.cells.cell_report`)."""
+    if not layout.by_cells:
+        return None
+    from .cells import cell_report
+
+    return cell_report(layout.cells, metrics.covered_region)

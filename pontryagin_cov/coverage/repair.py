@@ -66,6 +66,7 @@ and 31,743 free extremals, 84 of its 100 s, for passes the budget then left
 out.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -79,7 +80,8 @@ from .residue import residue_pieces
 from .sweeps import SliceFrame
 
 __all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "WALL_INSET", "pass_lines",
-           "clip_segment", "RepairSegment", "plan_repairs", "tour_result", "repair_tour"]
+           "clip_segment", "RepairSegment", "plan_repairs", "tour_result", "repair_tour",
+           "TourSpec", "tour_limits", "repair_stage"]
 
 #: Default coverage floor of the complete mode: below it repair passes are
 #: added whatever they cost (the issue's bar for the default plan).
@@ -237,7 +239,7 @@ def _kept(problem, frame, region, every=False):
                         halfplanes=hp)
 
 
-def _run_kept(run, problem, frame, region, options):
+def _run_kept(solver, problem, frame, region):
     """``(problem, result)``: a segment solved inside ``region`` (None: as it is).
 
     First with the edges its free extremal comes near; a solution that still
@@ -248,7 +250,7 @@ def _run_kept(run, problem, frame, region, options):
     from .turns import HEADLAND_TOL
 
     if region is None:
-        return problem, run(problem, None, options)
+        return problem, solver(problem)
     for every in (False, True):
         try:
             kept = _kept(problem, frame, region, every)
@@ -260,7 +262,7 @@ def _run_kept(run, problem, frame, region, options):
                                     stage="headland segment")
             res.update(status=CONSTRAINT_VIOLATED, success=False)
             return problem, res
-        res = run(kept, None, options)
+        res = solver(kept)
         if not res.success:
             return kept, res
         t = np.linspace(0.0, float(res.tf), 2001)
@@ -557,9 +559,9 @@ class _Ranking:
 class _Tour:
     """The repair tour's state and tallies as it goes (see `plan_repairs`)."""
 
-    def __init__(self, start, run, options, region, discs, w):
+    def __init__(self, start, solver, region, discs, w):
         self.state = np.asarray(start, dtype=float)
-        self.run, self.options, self.region, self.discs, self.w = run, options, region, discs, w
+        self.solver, self.region, self.discs, self.w = solver, region, discs, w
         self.radius = discs.radius
         self.segments, self.failed, self.over, self.blocked, self.spent = [], 0, 0, 0, 0.0
 
@@ -606,7 +608,7 @@ class _Tour:
         """A transfer leg solved in the region; one whose path enters a disc its problem
         left out (not near its chord) is stated again with that disc."""
         for _ in range(3):
-            kept, res = _run_kept(self.run, problem, _FIELD, self.region, self.options)
+            kept, res = _run_kept(self.solver, problem, _FIELD, self.region)
             if not res.success:
                 return kept, res
             t = np.linspace(0.0, float(res.tf), 2001)
@@ -633,7 +635,7 @@ class _Tour:
                 break
         p_res = None
         if all(r.success for _, r in legs):
-            pp, p_res = _run_kept(self.run, pp, frame, self.region, self.options)
+            pp, p_res = _run_kept(self.solver, pp, frame, self.region)
         if p_res is None or not p_res.success:
             self.failed += 1
             return False
@@ -648,33 +650,21 @@ class _Tour:
         return True
 
 
-def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run, *,
-                 speed=1.0, budget=None, floor=None, min_area=MIN_REPAIR_AREA,
-                 max_rounds=MAX_ROUNDS, options=None, region=None):
-    """The repair tour after the last sweep (see the module notes).
+@dataclasses.dataclass(frozen=True)
+class TourSpec:
+    """What a repair tour works on: where it starts, what is left, and its limits.
 
-    Parameters
+    Attributes
     ----------
-    start : array_like, shape (4,)
+    start : ndarray, shape (4,)
         The route's state where the tour begins (the last sweep's end state,
         field frame).
     residue_of : callable
         ``residue_of(paths)`` -> shapely geometry: the residue of the plan
         with the repair paths ``paths`` (list of (2, m)) added to its sweeps.
-    free_area : float
-        The field's free area (for the coverage ``floor``).
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The discs (field frame), keep-out regions of every segment.
-    theta : float
-        Sweep direction in radians; the passes run along it.
-    w : float
-        Time weight of the running cost.
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
-    speed : float
-        Speed along a pass at both its ends (the sweeps' ``boundary_speed``).
+    area : float
+        The area the coverage ``floor`` is a fraction of (the field's free area;
+        a plan by cells: the coverable area).
     budget : float or None
         Time the tour may take (None: no limit). A pass whose transfer and
         pass would go beyond it is left out, unless the coverage is still
@@ -685,13 +675,35 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         Pieces of at most this area are not repaired.
     max_rounds : int
         Tours at most.
-    options : dict, optional
-        Solver options passed to ``run``.
-    region : TurnRegion, optional
-        Where the tour may go (`~pontryagin_cov.coverage.turns.TurnRegion`:
-        the field grown by the headland): each transfer and pass is
-        constrained by the half-planes of its edges (`_run_kept`). None: no
-        keep-in.
+    """
+
+    start: np.ndarray
+    residue_of: object
+    area: float
+    budget: object = None
+    floor: object = None
+    min_area: float = MIN_REPAIR_AREA
+    max_rounds: int = MAX_ROUNDS
+
+
+def plan_repairs(problem, spec, solver, theta):
+    """The repair tour after the last sweep (see the module notes).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+        The plan's problem: its radius, discs (keep-out regions of every
+        segment), time weight, boundary speed (a pass's speed at both its
+        ends) and headland (the tour is kept to the field grown by it, the
+        turns' region `~pontryagin_cov.coverage.turns.TurnRegion`; each
+        transfer and pass is constrained by the half-planes of its edges,
+        `_run_kept`; ``inf``: no keep-in).
+    spec : TourSpec
+        The start, the residue, the area and the limits.
+    solver : SliceSolver
+        The slice solver of every segment.
+    theta : float
+        Sweep direction in radians; the passes run along it.
 
     Returns
     -------
@@ -701,27 +713,29 @@ def plan_repairs(start, residue_of, free_area, radius, obstacles, theta, w, run,
         ``failed`` (passes left out because a segment failed),
         ``over_budget`` (passes left out for the budget), ``blocked``
         (passes of the last tour that no disc-free transfer reaches),
-        ``coverage`` (the fraction of ``free_area`` covered after the tour),
+        ``coverage`` (the fraction of ``spec.area`` covered after the tour),
         ``success`` (no segment failed), ``message`` (`tour_message`: whether
         the coverage floor is met, and which passes were left out and why).
     """
+    radius, obstacles = problem.radius, problem.obstacles
+    region = _keep_in_region(problem.field, problem.headland)
     keep = _keep_polygon(region, radius)
-    tour = _Tour(start, run, dict(options or {}), region, _Discs(obstacles, radius, keep), w)
-    limits = {"speed": float(speed), "theta": float(theta), "budget": budget, "floor": floor,
-              "free_area": float(free_area)}
+    tour = _Tour(spec.start, solver, region, _Discs(obstacles, radius, keep), problem.w)
+    limits = {"speed": float(problem.boundary_speed), "theta": float(theta),
+              "budget": spec.budget, "floor": spec.floor, "free_area": float(spec.area)}
     rounds = 0
-    residue = residue_of([])
-    for n_round in range(max_rounds):
-        todo = _passes(residue, radius, theta, min_area, obstacles, keep)
+    residue = spec.residue_of([])
+    for n_round in range(spec.max_rounds):
+        todo = _passes(residue, radius, theta, spec.min_area, obstacles, keep)
         if not todo:
             break
         rounds = n_round + 1
         if not tour.tour(todo, n_round, float(residue.area), limits):
             break
-        residue = residue_of([s.path for s in tour.segments])
+        residue = spec.residue_of([s.path for s in tour.segments])
     return tour_result(tour.segments, rounds, tour.over, (tour.failed, "a segment was not solved"),
-                       (tour.blocked, "no transfer clears the discs"), budget=budget,
-                       floor=floor, coverage=1.0 - float(residue.area) / free_area)
+                       (tour.blocked, "no transfer clears the discs"), budget=spec.budget,
+                       floor=spec.floor, coverage=1.0 - float(residue.area) / spec.area)
 
 
 def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
@@ -785,44 +799,23 @@ def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **ext
     )
 
 
-def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, options=None,
-                *, theta, speed=1.0, floor=None, budget=0.0, field=None, headland=math.inf):
-    """The complete mode's repair tour for a solved plan (`plan_coverage` stage 5).
+def repair_tour(problem, start, metrics, solver, theta):
+    """The complete mode's repair tour for a solved plan (the pipeline's repair stage).
 
     Parameters
     ----------
-    geometry : list of SweepSlice
-        The sweeps.
-    results : list of SliceResult
-        Their solutions; the tour starts at the last solved sweep's end state.
+    problem : CoverageProblem
+        The plan's problem (its ``repair_floor`` and ``repair_budget``: see
+        `~pontryagin_cov.coverage.planner.plan_coverage`).
+    start : ndarray, shape (4,)
+        The last solved sweep's end state (field frame), where the tour starts.
     metrics : CoverageMetrics
         The sweeps' metrics (free region, covered region, time).
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The discs (field frame).
-    w : float
-        Time weight of the running cost.
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
-    method : str
-        The planner's solver method; ``'indirect'`` asks for the exact
-        extremal only (``formulation='exact'``), as the windowed sweeps do.
-    options : dict, optional
-        Solver options.
+    solver : SliceSolver
+        The slice solver of every segment (the exact extremal only, as the
+        windowed sweeps: `SliceSolver.exact`).
     theta : float
         Sweep direction in radians.
-    speed : float
-        The sweeps' end speed (``boundary_speed``), the passes' speed at their ends.
-    floor : float or None
-        Coverage fraction below which passes are added whatever they cost.
-    budget : float or None
-        Further time, as a fraction of the sweeps' time (None: every piece).
-    field : Field, optional
-        With ``headland``: the tour is kept to the field grown by the headland
-        (the turns' region, `~pontryagin_cov.coverage.turns.TurnRegion`).
-    headland : float
-        Width beyond the field edges (``inf``: no keep-in).
 
     Returns
     -------
@@ -834,7 +827,7 @@ def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, o
     from .metrics import swath
 
     free, covered = metrics.free_region, metrics.covered_region
-    r = float(radius)
+    r = problem.radius
 
     def residue_of(paths):
         union = covered
@@ -844,12 +837,44 @@ def repair_tour(geometry, results, metrics, radius, obstacles, w, run, method, o
                 + [swath(q, r).intersection(free) for q in paths])
         return free if union is None else free.difference(union)
 
-    last = [(sl, res) for sl, res in zip(geometry, results) if res.success][-1]
-    start = last[0].frame.state_to_field(np.asarray(last[1].x)[:4, -1])[:, 0]
-    opts = dict(options or {})
-    if method == "indirect":
-        opts.setdefault("formulation", "exact")
-    return plan_repairs(start, residue_of, metrics.free_area, r, obstacles, theta, w, run,
-                        speed=speed, floor=floor, region=_keep_in_region(field, headland),
-                        budget=None if budget is None else float(budget) * metrics.time,
-                        options=opts)
+    spec = TourSpec(start, residue_of, metrics.free_area, **tour_limits(problem, metrics))
+    return plan_repairs(problem, spec, solver, theta)
+
+
+def tour_limits(problem, metrics):
+    """The tour's ``floor`` and its time ``budget`` (the problem's ``repair_budget``, a
+    fraction of the sweeps' time; None: no limit)."""
+    budget = problem.repair_budget
+    return {"floor": REPAIR_FLOOR if problem.repair_floor is None else problem.repair_floor,
+            "budget": None if budget is None else float(budget) * metrics.time}
+
+
+def repair_stage(problem, layout, sweeps, metrics):
+    """Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue,
+    from the last solved sweep's end state, each segment solved for its exact extremal
+    (`repair_tour`, or by cells `~pontryagin_cov.coverage.cell_repair.repair_by_cells`).
+    None in the report's mode, or when no sweep was solved. The tour's ``solve_time``
+    is its wall time (s)."""
+    import time
+    import warnings
+
+    from ..exceptions import PontryaginCovWarning
+
+    if problem.mode != "complete" or not sweeps.any_solved:
+        return None
+    t0 = time.perf_counter()
+    _progress.stage("repair")
+    sl, res = [(sl, res) for sl, res in zip(layout.geometry, sweeps.results) if res.success][-1]
+    start = sl.frame.state_to_field(np.asarray(res.x)[:4, -1])[:, 0]
+    solver = problem.solver.exact()
+    with warnings.catch_warnings():
+        # a failed segment is left out and counted by the tour itself (its message)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        if layout.by_cells:
+            from .cell_repair import repair_by_cells
+
+            tour = repair_by_cells(problem, layout.cells, start, metrics, solver)
+        else:
+            tour = repair_tour(problem, start, metrics, solver, layout.theta)
+    tour["solve_time"] = time.perf_counter() - t0
+    return tour

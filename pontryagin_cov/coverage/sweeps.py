@@ -31,17 +31,16 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 
 from .. import _progress
-from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real, weight
+from .._checks import MAX_OBSTACLES, MAX_SLICES
 from ..ocp.problem import Circle, SliceProblem, disc_chains
-from .field import check_obstacles, field_and_radius, msa_direction
+from .field import msa_direction
 
-__all__ = ["SliceFrame", "SweepSlice", "make_slices", "check_feasible", "connectors", "PRESETS",
-           "MAX_SLICES", "MAX_OBSTACLES"]
+__all__ = ["SliceFrame", "SweepSlice", "make_slices", "check_feasible", "connectors",
+           "MAX_SLICES", "MAX_OBSTACLES", "sweep_slices"]
 
 logger = logging.getLogger(__name__)
 
 #: Values of ``preset``: None, or ``'report'`` (the original code's corridor and directions).
-PRESETS = (None, "report")
 _REPORT_LOWER_LIFT = 0.01
 
 
@@ -263,62 +262,53 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
     msa : MSAResult or None
         None when `theta` was given.
     """
-    r = field_and_radius(field, radius)
-    if not field.convex:
+    from .field import Field
+    from .problem import CoverageProblem
+
+    if isinstance(field, Field) and not field.convex:
         raise ValueError("`field` is not convex or has holes: its sweeps come from its cells "
                          "(plan_coverage, mode='complete').")
-    if preset not in PRESETS:
-        raise ValueError(f"`preset` must be one of {PRESETS}, got {preset!r}.")
-    v = real("boundary_speed", boundary_speed, low=0.0)
-    w = weight(w)
-    if theta is not None:
-        theta = real("theta", theta)
-    if alternate is not None and not isinstance(alternate, (bool, np.bool_)):
-        raise TypeError(f"`alternate` must be a bool or None, got {alternate!r}.")
-    obstacles = _check_counts(field, obstacles, max_slices, max_obstacles)
-    msa = None
+    problem = CoverageProblem(field, radius, obstacles, w=w, theta=theta,
+                              boundary_speed=boundary_speed, preset=preset,
+                              alternate=alternate, x1_bounds=x1_bounds, mode="report",
+                              turns="straight", max_slices=max_slices,
+                              max_obstacles=max_obstacles)
+    return sweep_slices(problem)
+
+
+def sweep_slices(problem):
+    """`make_slices` of a checked `~pontryagin_cov.coverage.problem.CoverageProblem`
+    (a convex field): ``(slices, msa)``, the sweeps of the problem's direction (MSA's
+    when it gives none), each built and marked infeasible where no passage is left."""
+    field, r, obstacles, v = problem.field, problem.radius, problem.obstacles, problem.boundary_speed
+    msa, theta = None, problem.theta
     if theta is None:
         msa = msa_direction(field, obstacles)
         theta = msa.theta
-    if alternate is None:
-        alternate = preset != "report"
     lines = _SweepLines(field, r, theta, obstacles)
-    if lines.n_sweeps > max_slices:
+    if lines.n_sweeps > problem.max_slices:
         raise ValueError(
             f"`radius` {r:g} gives {lines.n_sweeps} sweeps across this field, more than "
-            f"`max_slices` = {max_slices} (raise `max_slices`, --max-slices on the command "
-            "line, to plan it anyway).")
-    lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
+            f"`max_slices` = {problem.max_slices} (raise `max_slices`, --max-slices on the "
+            "command line, to plan it anyway).")
+    lift = _REPORT_LOWER_LIFT if problem.preset == "report" else 0.0
     slices = []
     for k in range(lines.n_sweeps):  # every input checked: the geometry stage begins
         _progress.stage("geometry", k, lines.n_sweeps)
-        sl, local = lines.sweep(k, forward=(k % 2 == 0) or not alternate, lift=lift)
+        sl, local = lines.sweep(k, forward=(k % 2 == 0) or not problem.alternate, lift=lift)
         check_feasible(sl, local, obstacles)
         if sl.infeasible is None:
             sl.problem = SliceProblem(
-                [0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], w,
+                [0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], problem.w,
                 corridor=sl.corridor,
                 obstacles=[Circle(*c) for c in local],
-                x1_bounds=(0.0, sl.length) if x1_bounds else None,
+                x1_bounds=(0.0, sl.length) if problem.x1_bounds else None,
             )
         else:
             logger.warning("%s; the slice is marked infeasible and skipped", sl.infeasible)
         slices.append(sl)
     _progress.stage("geometry", lines.n_sweeps, lines.n_sweeps)
     return slices, msa
-
-
-def _check_counts(field, obstacles, max_slices, max_obstacles):
-    """The size limits, then the obstacles against the field (refused before any solve)."""
-    max_slices = integer("max_slices", max_slices, low=1)
-    max_obstacles = integer("max_obstacles", max_obstacles, low=0)
-    if obstacles is not None and hasattr(obstacles, "__len__") and \
-            len(obstacles) > max_obstacles:
-        raise ValueError(
-            f"`obstacles` holds {len(obstacles)} discs, more than `max_obstacles` = "
-            f"{max_obstacles} (raise `max_obstacles`, --max-obstacles on the command line, "
-            "to plan them anyway).")
-    return check_obstacles(field, obstacles)
 
 
 class _SweepLines:

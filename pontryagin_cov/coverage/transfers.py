@@ -28,6 +28,7 @@ failed says so in its result.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import OptimizeResult
@@ -35,7 +36,7 @@ from scipy.optimize import OptimizeResult
 from ..ocp.problem import Circle, SliceProblem
 from .sweeps import SliceFrame
 
-__all__ = ["TransferResult", "route", "rest_to_rest_time", "leg_problem", "solve_transfer",
+__all__ = ["TransferResult", "route", "rest_to_rest_time", "leg_problem", "solve_transfer", "Passage",
            "shortest_polyline", "waypoint_states", "segment_distances", "DiscRoutes",
            "ROUTE_SIDES"]
 
@@ -540,22 +541,17 @@ def leg_problem(xa, xb, w, obstacles, reach):
     return frame, SliceProblem(x0, xf, w, obstacles=local), tuple(ids)
 
 
-def _solve_leg(run, problem, options):
-    """The leg solved by the planner's solver; where that fails (or raises on a
-    degenerate seed), by the direct solver alone, marked ``method='direct'``."""
+def _solve_leg(solver, problem):
+    """The leg solved by the planner's solver; where that fails, by the direct solver
+    alone, marked ``method='direct'``."""
     from ..ocp.direct import solve_direct
     from ..ocp.results import with_reason
     from ..ocp.verify import infeasible_result
 
-    first, tried = None, []
-    try:
-        res = run(problem, None, dict(options or {}))
-        if res.success:
-            return res
-        first, tried = f"status {res.status}: {res.message}", list(res.get("attempts", ()))
-    except ValueError as exc:  # a degenerate seed inside the exact solver
-        first = f"{type(exc).__name__}: {exc}"
-        tried = [("leg solver", f"raised {first}")]
+    res = solver(problem)
+    if res.success:
+        return res
+    first, tried = f"status {res.status}: {res.message}", list(res.get("attempts", ()))
     try:
         res = solve_direct(problem)
     except ValueError as exc:
@@ -571,7 +567,7 @@ def _solve_leg(run, problem, options):
     return res
 
 
-def _solve_legs(states, w, obstacles, run, options, clearance, reach):
+def _solve_legs(states, w, obstacles, solver, clearance, reach):
     """Each leg between consecutive states solved; ``(legs, dense path, ok, messages)``."""
     legs, paths, ok, messages = [], [], True, []
     for k, (sa, sb) in enumerate(zip(states[:-1], states[1:])):
@@ -583,7 +579,7 @@ def _solve_legs(states, w, obstacles, run, options, clearance, reach):
             ok = False
             messages.append(f"leg {k} not posed: {exc}")
             continue
-        res = _solve_leg(run, problem, options)
+        res = _solve_leg(solver, problem)
         legs.append({"frame": frame, "problem": problem, "result": res, "obstacle_ids": ids})
         if not res.success:
             ok = False
@@ -597,8 +593,32 @@ def _solve_legs(states, w, obstacles, run, options, clearance, reach):
 from shapely.geometry import Point  # noqa: E402  (shapely is a core dependency)
 
 
-def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segments=(),
-                   field=None, clearance=0.1, reach=None):
+class Passage(NamedTuple):
+    """Where a transfer may go (`solve_transfer`).
+
+    Attributes
+    ----------
+    region : shapely geometry, optional
+        The free region the legs must stay in (`route`); None: one straight leg.
+    segments : sequence of shapely LineString
+        Shared cut segments of the walk, in order (`route`).
+    clearance : float
+        Corner clearance of `route`.
+    field : Field, optional
+        For the dense check of the boundary and holes.
+    reach : float, optional
+        Discs within this distance of a straight leg are its constraints
+        (default: half the leg's length plus the clearance).
+    """
+
+    region: object = None
+    segments: tuple = ()
+    clearance: float = 0.1
+    field: object = None
+    reach: object = None
+
+
+def solve_transfer(xa, xb, w, obstacles, solver, passage=Passage()):
     """A transfer from state `xa` to state `xb`, each leg an exact optimal-control problem.
 
     Parameters
@@ -609,20 +629,10 @@ def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segm
         Time weight of the running cost.
     obstacles : sequence of Circle
         Every disc of the field (keep-out).
-    run : callable
-        ``run(problem, guess, options)`` -> SliceResult: the planner's slice solver.
-    options : dict, optional
-    region : shapely geometry, optional
-        The free region the legs must stay in (`route`); None: one straight leg.
-    segments : sequence of shapely LineString
-        Shared cut segments of the walk, in order (`route`).
-    field : Field, optional
-        For the dense check of the boundary and holes.
-    clearance : float
-        Corner clearance of `route`.
-    reach : float, optional
-        Discs within this distance of a straight leg are its constraints
-        (default: half the leg's length plus the clearance).
+    solver : SliceSolver
+        The planner's slice solver (`~pontryagin_cov.ocp.solvers.SliceSolver`).
+    passage : Passage
+        Where the transfer may go (default: one straight leg, no dense check).
 
     Returns
     -------
@@ -631,13 +641,14 @@ def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segm
     from .metrics import penetration
 
     xa, xb = np.asarray(xa, float), np.asarray(xb, float)
+    region, clearance, field = passage.region, passage.clearance, passage.field
     if region is None:
         points, kind = [xa[:2], xb[:2]], "straight"
     else:
         import shapely
 
         discs = [Point(o.x, o.y).buffer(o.r * 1.001 + 1e-9) for o in obstacles]
-        points, kind = route(region, xa[:2], xb[:2], segments, clearance,
+        points, kind = route(region, xa[:2], xb[:2], passage.segments, clearance,
                              keep_out=shapely.union_all(discs) if discs else None)
     # Drop repeated points (a waypoint on the end itself).
     pts = [points[0]]
@@ -649,8 +660,8 @@ def solve_transfer(xa, xb, w, obstacles, run, options=None, *, region=None, segm
     at_rest = False
     while True:
         states = waypoint_states(xa, xb, pts, w, at_rest)
-        legs, path, ok, messages = _solve_legs(states, w, obstacles, run, options, clearance,
-                                               reach)
+        legs, path, ok, messages = _solve_legs(states, w, obstacles, solver, clearance,
+                                               passage.reach)
         pen = (penetration(field, obstacles, path) if field is not None and path.size
                else {"boundary": 0.0, "holes": 0.0, "discs": 0.0})
         # A moving waypoint bends its legs, which know no walls: where that leaves

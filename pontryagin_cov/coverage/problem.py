@@ -1,0 +1,196 @@
+"""`CoverageProblem`: what a coverage plan is asked for, validated once.
+
+`plan_coverage` builds one from its arguments and solves it; every stage of the
+pipeline (`~pontryagin_cov.coverage.planner`) reads its inputs from it, never
+from loose arguments, and checks nothing again. Making one refuses every bad
+argument, naming it, before any geometry is built or any slice solved.
+"""
+
+import dataclasses
+import math
+from typing import Optional
+
+from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real, weight
+from ..ocp import SLICE_WARM_STARTS
+from ..ocp.solvers import SliceSolver
+from . import MODES
+
+__all__ = ["CoverageProblem", "PLAN_WARM_STARTS", "TURNS", "PRESETS", "HEADLAND_RADII"]
+
+#: Values of ``warm_start``: the seeds of one slice (None is ``'analytic'``) and those of a
+#: plan, the previous slice's solution (``'previous'``, or ``'auto'``: where the two slices
+#: share an obstacle).
+PLAN_WARM_STARTS = (None, *SLICE_WARM_STARTS, "previous", "auto")
+TURNS = ("straight", "optimal")
+#: Values of ``preset``: ``'report'``, the original code's corridor and sweep order.
+PRESETS = (None, "report")
+
+#: Default headland width, in coverage radii: one swath (``2r``) beyond the
+#: field edge. Measured on Case 2 (the README, "Turns"): the turns between
+#: the report's speed-1 sweeps touch its edge (the constraint is active) and
+#: cost 27 % more than unconstrained ones, while a width ``r`` doubles their
+#: cost and their planning time is five times as long.
+HEADLAND_RADII = 2.0
+
+
+@dataclasses.dataclass(frozen=True)
+class CoverageProblem:
+    """A coverage plan's inputs, checked and with every default resolved.
+
+    Parameters are those of `~pontryagin_cov.coverage.planner.plan_coverage`
+    (which documents them), less its run-time hooks (``progress``,
+    ``on_stage``): ``method``, ``cross_check`` and ``solver_options`` become
+    `solver`, a `~pontryagin_cov.ocp.solvers.SliceSolver`. After
+    construction:
+
+    - ``turns`` is ``'optimal'`` or ``'straight'`` (the default: optimal with
+      alternating sweeps), ``alternate`` a bool, ``mode`` ``'complete'`` or
+      ``'report'``;
+    - ``headland`` is a float (``2 r`` by default; ``math.inf`` unbounded),
+      ``boundary_speed`` a float (1, or 0 for optimal turns with no headland);
+    - ``obstacles`` is a tuple of `Circle`, each inside the field;
+    - ``theta`` is the given sweep direction or None (MSA's, in the layout).
+
+    Examples
+    --------
+    >>> from pontryagin_cov import Field
+    >>> p = CoverageProblem(Field.rectangle(4, 4), 1.0)
+    >>> p.mode, p.turns, p.headland, p.boundary_speed, p.solver.method
+    ('complete', 'optimal', 2.0, 1.0, 'indirect')
+    >>> p.report_mode().mode
+    'report'
+    """
+
+    field: object
+    radius: float
+    obstacles: tuple = ()
+    w: float = 0.5
+    boundary_speed: Optional[float] = None
+    preset: Optional[str] = None
+    method: str = "indirect"
+    cross_check: Optional[str] = None
+    warm_start: Optional[str] = None
+    theta: Optional[float] = None
+    alternate: Optional[bool] = None
+    include_connectors: bool = False
+    solver_options: Optional[dict] = None
+    x1_bounds: bool = True
+    turns: Optional[str] = None
+    headland: Optional[float] = None
+    mode: Optional[str] = None
+    compare: bool = False
+    max_slices: int = MAX_SLICES
+    max_obstacles: int = MAX_OBSTACLES
+    repair_floor: Optional[float] = None
+    repair_budget: Optional[float] = 0.0
+    solver: SliceSolver = dataclasses.field(init=False, repr=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__.__get__(self)
+        set_("turns", _turns(self.turns, self.alternate, self.preset))
+        _check_names(self)
+        set_("solver", SliceSolver(
+            self.method, cross_check=self.cross_check,
+            warm_start="direct" if self.warm_start == "direct" else "analytic",
+            options=self.solver_options, options_name="solver_options"))
+        set_("cross_check", self.solver.cross_check)
+        set_("solver_options", dict(self.solver.options))
+        _check_field(self, set_)
+        _check_plan(self, set_)
+
+    def report_mode(self):
+        """The same problem in ``mode='report'`` (``compare``'s plan), without ``compare``."""
+        return dataclasses.replace(self, mode="report", compare=False,
+                                   solver_options=dict(self.solver_options))
+
+    @property
+    def by_cells(self):
+        """Whether the field itself asks for cells (not convex, or with holes)."""
+        return not self.field.convex
+
+
+def _turns(turns, alternate, preset):
+    """``turns`` given, or its default: straight for sweeps all in one direction."""
+    if turns is not None:
+        return turns
+    one_way = alternate is False or (alternate is None and preset == "report")
+    return "straight" if one_way else "optimal"
+
+
+def _check_names(p):
+    """The option values `plan_coverage` knows, each refused by name otherwise."""
+    if not isinstance(p.method, str):
+        raise ValueError(f"`method` must be one of ('indirect', 'direct'), got {p.method!r}.")
+    if p.turns not in TURNS:
+        raise ValueError(f"`turns` must be 'straight' or 'optimal', got {p.turns!r}.")
+    if isinstance(p.warm_start, bool) or p.warm_start not in PLAN_WARM_STARTS:
+        raise ValueError(f"`warm_start` must be one of {PLAN_WARM_STARTS}, "
+                         f"got {p.warm_start!r}.")
+
+
+def _check_field(p, set_):
+    """The field, the radius, the headland and the boundary speed (in that order)."""
+    from .field import field_and_radius
+
+    set_("radius", field_and_radius(p.field, p.radius))
+    if p.headland is None:
+        set_("headland", HEADLAND_RADII * p.radius)
+    elif not (isinstance(p.headland, float) and p.headland == math.inf):
+        set_("headland", real("headland", p.headland, low=0.0))
+    optimal_inside = p.turns == "optimal" and p.headland == 0.0
+    if p.boundary_speed is None:
+        set_("boundary_speed", 0.0 if optimal_inside else 1.0)
+        return
+    set_("boundary_speed", real("boundary_speed", p.boundary_speed, low=0.0))
+    if optimal_inside and p.boundary_speed > 0.0:
+        raise ValueError(
+            f"`boundary_speed` {p.boundary_speed:g} with `headland` 0: a sweep that reaches "
+            "the field edge moving outwards cannot turn inside the field; leave "
+            "`boundary_speed` out (0, rest to rest) or give a positive `headland`.")
+
+
+def _check_plan(p, set_):
+    """The mode, the obstacles and the limits, the weight, the preset and the direction."""
+    mode = p.mode
+    if mode is None:
+        mode = "report" if p.preset == "report" else "complete"
+    elif mode not in MODES:
+        raise ValueError(f"`mode` must be one of {MODES}, got {mode!r}.")
+    set_("mode", mode)
+    set_("obstacles", _check_counts(p.field, p.obstacles, p.max_slices, p.max_obstacles))
+    set_("max_slices", integer("max_slices", p.max_slices, low=1))
+    set_("max_obstacles", integer("max_obstacles", p.max_obstacles, low=0))
+    set_("w", weight(p.w))
+    if p.preset not in PRESETS:
+        raise ValueError(f"`preset` must be one of {PRESETS}, got {p.preset!r}.")
+    if p.theta is not None:
+        set_("theta", real("theta", p.theta))
+    if p.alternate is not None and not isinstance(p.alternate, bool):
+        import numpy as np
+
+        if not isinstance(p.alternate, np.bool_):
+            raise TypeError(f"`alternate` must be a bool or None, got {p.alternate!r}.")
+    set_("alternate", bool(p.alternate) if p.alternate is not None else p.preset != "report")
+    if p.by_cells and (mode != "complete" or p.preset is not None):
+        raise ValueError(
+            "`field` is not convex or has holes: only mode='complete' (the default, without "
+            "a preset) covers it, by cells.")
+    if p.repair_floor is not None:
+        set_("repair_floor", real("repair_floor", p.repair_floor, low=0.0, high=1.0))
+    if p.repair_budget is not None:
+        set_("repair_budget", real("repair_budget", p.repair_budget, low=0.0))
+
+
+def _check_counts(field, obstacles, max_slices, max_obstacles):
+    """The size limits, then the obstacles against the field (refused before any solve)."""
+    max_slices = integer("max_slices", max_slices, low=1)
+    max_obstacles = integer("max_obstacles", max_obstacles, low=0)
+    if obstacles is not None and hasattr(obstacles, "__len__") and \
+            len(obstacles) > max_obstacles:
+        raise ValueError(
+            f"`obstacles` holds {len(obstacles)} discs, more than `max_obstacles` = "
+            f"{max_obstacles} (raise `max_obstacles`, --max-obstacles on the command line, "
+            "to plan them anyway).")
+    from .field import check_obstacles
+
+    return check_obstacles(field, obstacles)
