@@ -268,8 +268,6 @@ def _cmd_derive(args):
 
 
 def _add_plan_parser(sub):
-    from ._checks import MAX_OBSTACLES, MAX_SLICES
-
     p = _subparser(
         sub, "plan",
         help="plan the coverage of a field (default: the report's Case 2)",
@@ -281,6 +279,13 @@ def _add_plan_parser(sub):
         "plan.json and metrics.csv (byte-identical for the same inputs), timings.json "
         "(the wall times) and the figures into --out.",
     )
+    _add_plan_field_options(p)
+    _add_plan_solver_options(p)
+    _add_plan_output_options(p)
+
+
+def _add_plan_field_options(p):
+    """The field and its obstacles: ``--field``, ``--obstacles`` or random ones."""
     p.add_argument("--field", metavar="FILE",
                    help='JSON field {"vertices": [[x, y], ...], "holes": [[[x, y], ...], ...]} '
                    'or GeoJSON Polygon geometry (default: the 10 x 10 square)')
@@ -289,6 +294,10 @@ def _add_plan_parser(sub):
     p.add_argument("--n-obstacles", type=int, default=10,
                    help="number of random obstacles when no file is given (default 10)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random obstacles (default 0)")
+
+
+def _add_plan_solver_options(p):
+    """The robot, the slice solver and its cross-check, the mode and the turns."""
     p.add_argument("--w", type=float, default=0.5, help="time weight, 0 < w < 1 (default 0.5)")
     p.add_argument("--radius", type=float, default=0.125,
                    help="coverage radius r of the robot (default 0.125)")
@@ -321,6 +330,12 @@ def _add_plan_parser(sub):
                    help="width of the headland beyond the field edges that the optimal turns "
                    "may use (default 2 r; 0: the turns stay inside the field and the sweeps "
                    "end at rest; inf: unbounded)")
+
+
+def _add_plan_output_options(p):
+    """The trajectory's time step, the animation, the size limits and the output files."""
+    from ._checks import MAX_OBSTACLES, MAX_SLICES
+
     p.add_argument("--dt", type=float, default=0.05,
                    help="time step of trajectory.csv and of the trajectory in plan.json "
                    "(default 0.05)")
