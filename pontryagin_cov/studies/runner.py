@@ -174,9 +174,10 @@ def _prepare_out(spec, out, resume, force):
     return out, [r for r in rows if r["run"] in keys and r["status"] != "error"]
 
 
-def _write_study_json(spec, out, executor, done, total, partial=None, counts=None):
-    data = {"study": spec.to_dict(), "executor": executor, "finished": done, "runs": total,
-            "counts": counts or {}}
+def _write_study_json(spec, out, executor, rows, total, partial=None):
+    """study.json: the spec, the executor, the finished `rows` of `total` and their counts."""
+    data = {"study": spec.to_dict(), "executor": executor, "finished": len(rows), "runs": total,
+            "counts": _counts(rows)}
     if partial is not None:
         data["partial"] = partial
     atomic_write_text(os.path.join(out, "study.json"), json.dumps(jsonable(data), indent=2) + "\n")
@@ -251,7 +252,7 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, executor=
     os.makedirs(out, exist_ok=True)
     with _signals_held():
         atomic_write_text(os.path.join(out, "runs.csv"), _csv_text(COLUMNS, _in_order(spec, kept)))
-        _write_study_json(spec, out, desc, len(rows), total, {"missing": len(todo)}, _counts(rows))
+        _write_study_json(spec, out, desc, rows, total, {"missing": len(todo)})
     try:
         # a few runs queued per worker keep it busy; a serial executor runs one at submit
         window = 1 if type(executor).__name__ == "SerialExecutor" else 2 * slots
@@ -269,9 +270,9 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, executor=
         if isinstance(exc, KeyboardInterrupt):
             with _signals_held():
                 _write_tables(spec, out, rows)
-                _write_study_json(spec, out, desc, len(rows), total,
+                _write_study_json(spec, out, desc, rows, total,
                                   {"interrupted_by": type(exc).__name__,
-                                   "missing": total - len(rows)}, _counts(rows))
+                                   "missing": total - len(rows)})
         raise
     close()
     with _signals_held():
@@ -281,7 +282,7 @@ def run_study(spec, out, *, workers=None, scheduler=None, client=None, executor=
 
         files += plot_study(spec, summarize(spec, rows), os.path.join(out, _FIGURE), formats)
     with _signals_held():
-        _write_study_json(spec, out, desc, len(rows), total, None, _counts(rows))
+        _write_study_json(spec, out, desc, rows, total)
     return StudyResult(spec=spec, runs=_in_order(spec, rows), summary=summarize(spec, rows),
                        counts=_counts(rows), executor=desc, skipped=len(kept),
                        elapsed=time.perf_counter() - t0, out=out,
