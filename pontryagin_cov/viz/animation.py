@@ -46,6 +46,28 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
     ValueError
         A bad ``frames``, ``fps``, ``size`` or ``dpi``, or an ``.mp4`` without ffmpeg.
     """
+    frames, size, dpi, path, writer = _checked(frames, fps, size, dpi, path)
+    from matplotlib import animation
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    tr = plan.trajectory(samples=101)
+    fig = Figure(figsize=(size, size), dpi=dpi)
+    FigureCanvasAgg(fig)  # no pyplot: Agg-safe, like every figure of `pontryagin_cov.viz`
+    ax = fig.add_subplot()
+    try:
+        _draw_field(ax, plan)
+        fig.tight_layout()
+        draw = _frame_updater(ax, plan.radius, tr, np.linspace(0.0, float(tr.t[-1]), frames))
+        anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+        anim.save(path, writer=writer, dpi=dpi)
+    finally:
+        fig.clear()
+    return path
+
+
+def _checked(frames, fps, size, dpi, path):
+    """`animate`'s checked ``frames``, ``size``, ``dpi`` and ``path``, and the writer for its suffix."""
     import os
 
     from .._checks import integer, real
@@ -59,10 +81,6 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"`path` {path!r} must end in .gif or .mp4.")
     from matplotlib import animation
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Circle as DiscPatch, Polygon as PolygonPatch
 
     if suffix == ".mp4":
         if not animation.writers.is_available("ffmpeg"):
@@ -71,56 +89,63 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
         writer = animation.FFMpegWriter(fps=fps)
     else:
         writer = animation.PillowWriter(fps=fps)
+    return frames, size, dpi, path, writer
 
-    tr = plan.trajectory(samples=101)
-    times = np.linspace(0.0, float(tr.t[-1]), frames)
+
+def _draw_field(ax, plan):
+    """The still part of every frame: the field's edge, the discs, the limits (headland too)."""
+    from matplotlib.patches import Circle as DiscPatch, Polygon as PolygonPatch
+
     r = plan.radius
-    fig = Figure(figsize=(size, size), dpi=dpi)
-    FigureCanvasAgg(fig)  # no pyplot: Agg-safe, like every figure of `pontryagin_cov.viz`
-    ax = fig.add_subplot()
-    try:
-        ax.add_patch(PolygonPatch(plan.field.vertices, closed=True, fill=False, lw=1.0,
-                                  color="black"))
-        for ob in plan.obstacles:
-            ax.add_patch(DiscPatch((ob.x, ob.y), ob.r, color="0.35", zorder=2))
-        xmin, ymin, xmax, ymax = plan.field.bounds
-        pad = max(3 * r, 0.02 * max(xmax - xmin, ymax - ymin))
-        pad += min(float(plan.get("headland") or 0.0), 10 * r) if math.isfinite(
-            float(plan.get("headland") or 0.0)) else 0.0
-        ax.set_xlim(xmin - pad, xmax + pad)
-        ax.set_ylim(ymin - pad, ymax + pad)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        fig.tight_layout()
-        # a stroke 2r wide in data units: points per data unit from the axes
-        fig.canvas.draw()
-        bbox = ax.get_window_extent()
-        width_pts = 2 * r * bbox.width / (ax.get_xlim()[1] - ax.get_xlim()[0]) * 72.0 / dpi
-        covered = LineCollection([], linewidths=width_pts, colors="#9ecae1",
-                                 capstyle="round", joinstyle="round", zorder=1)
-        ax.add_collection(covered)
-        foot = DiscPatch((tr.x[0], tr.y[0]), r, color="#d62728", zorder=3)
-        ax.add_patch(foot)
-        clock = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
-                        fontsize=8, family="monospace")
-        pts = np.column_stack([tr.x, tr.y])
-        # the samples up to each frame's time, and the position at that time
-        upto = np.searchsorted(tr.t, times, side="right")
+    ax.add_patch(PolygonPatch(plan.field.vertices, closed=True, fill=False, lw=1.0,
+                              color="black"))
+    for ob in plan.obstacles:
+        ax.add_patch(DiscPatch((ob.x, ob.y), ob.r, color="0.35", zorder=2))
+    xmin, ymin, xmax, ymax = plan.field.bounds
+    pad = max(3 * r, 0.02 * max(xmax - xmin, ymax - ymin))
+    pad += min(float(plan.get("headland") or 0.0), 10 * r) if math.isfinite(
+        float(plan.get("headland") or 0.0)) else 0.0
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
 
-        def draw(i):
-            k = max(int(upto[i]), 1)
-            x = float(np.interp(times[i], tr.t, tr.x))
-            y = float(np.interp(times[i], tr.t, tr.y))
-            path_xy = np.vstack([pts[:k], [[x, y]]])
-            covered.set_segments([path_xy])
-            foot.center = (x, y)
-            piece = tr.kind[min(k - 1, tr.kind.size - 1)]
-            clock.set_text(f"t = {times[i]:7.2f} s  {piece}")
-            return covered, foot, clock
 
-        anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-        anim.save(path, writer=writer, dpi=dpi)
-    finally:
-        fig.clear()
-    return path
+def _frame_updater(ax, r, tr, times):
+    """The moving artists on `ax` and ``draw(i)``, which puts them at ``times[i]``.
+
+    Call it once the axes are laid out: the covered area is a stroke ``2 r``
+    wide in data units, converted to points from the axes' size on the canvas.
+    """
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle as DiscPatch
+
+    fig = ax.figure
+    # a stroke 2r wide in data units: points per data unit from the axes
+    fig.canvas.draw()
+    bbox = ax.get_window_extent()
+    width_pts = 2 * r * bbox.width / (ax.get_xlim()[1] - ax.get_xlim()[0]) * 72.0 / fig.dpi
+    covered = LineCollection([], linewidths=width_pts, colors="#9ecae1",
+                             capstyle="round", joinstyle="round", zorder=1)
+    ax.add_collection(covered)
+    foot = DiscPatch((tr.x[0], tr.y[0]), r, color="#d62728", zorder=3)
+    ax.add_patch(foot)
+    clock = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
+                    fontsize=8, family="monospace")
+    pts = np.column_stack([tr.x, tr.y])
+    # the samples up to each frame's time, and the position at that time
+    upto = np.searchsorted(tr.t, times, side="right")
+
+    def draw(i):
+        k = max(int(upto[i]), 1)
+        x = float(np.interp(times[i], tr.t, tr.x))
+        y = float(np.interp(times[i], tr.t, tr.y))
+        path_xy = np.vstack([pts[:k], [[x, y]]])
+        covered.set_segments([path_xy])
+        foot.center = (x, y)
+        piece = tr.kind[min(k - 1, tr.kind.size - 1)]
+        clock.set_text(f"t = {times[i]:7.2f} s  {piece}")
+        return covered, foot, clock
+
+    return draw
