@@ -91,27 +91,50 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
-
     if ax is None:
         fig = new_figure(figsize=(7, 7.6))
         fig.subplots_adjust(left=0.09, right=0.97, bottom=0.14, top=0.95)
         ax = fig.add_subplot()
     else:
         fig = ax.figure
-    field = plan.field
     paths = plan.paths()
+    if shade:
+        _draw_covered(ax, plan)
+    _draw_field_and_discs(ax, plan)
+    _draw_paths(ax, paths)
+    _draw_connectors(ax, plan)
+    _draw_failed(ax, plan)
+    _frame_field(ax, plan.field)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    m = plan.metrics
+    ax.set_title(title or (f"{plural(len(plan.slices), 'sweep')}, "
+                           f"{plural(len(plan.obstacles), 'obstacle')}: "
+                           f"coverage {m.coverage_fraction:.4f}, time {m.time:.2f}"))
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize="small")
+    return fig
+
+
+def _draw_covered(ax, plan):
+    """The covered area the metrics measured, and the residue left uncovered (its slivers not)."""
     covered = plan.metrics.get("covered_region")
-    if shade and covered is not None and not covered.is_empty:
+    if covered is not None and not covered.is_empty:
         # the union the metrics measured, not a second overlay
         _add_polygon(ax, covered, facecolor="0.85", edgecolor="none", label="covered", zorder=1)
     residue = plan.metrics.get("residue")
-    if shade and residue is not None and not residue.is_empty:
+    if residue is not None and not residue.is_empty:
         from ..coverage.residue import RESIDUE_STYLE, residue_pieces
 
         for i, piece in enumerate(residue_pieces(residue)):  # slivers are not drawn
             _add_polygon(ax, piece, label=None if i else "uncovered (residue)",
                          **RESIDUE_STYLE)
+
+
+def _draw_field_and_discs(ax, plan):
+    """The field's edge, its holes and the disc obstacles."""
+    from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
+
+    field = plan.field
     ax.add_patch(PolygonPatch(field.vertices, closed=True, fill=False, edgecolor="k", lw=1.5,
                               zorder=3))
     for i, h in enumerate(getattr(field, "holes", ())):
@@ -119,12 +142,20 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
                                   zorder=3, label=None if i else "holes"))
     for o in plan.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k", edgecolor="k", zorder=4))
+
+
+def _draw_paths(ax, paths):
+    """The solved sweeps' paths (`CoveragePlan.paths`: ``None`` for an unsolved one)."""
     first = True
     for p in paths:
         if p is not None:
             ax.plot(p[0], p[1], color="tab:blue", lw=0.9, zorder=5,
                     label="sweep paths" if first else None)
             first = False
+
+
+def _draw_connectors(ax, plan):
+    """The connectors: solved transfers between cells solid, the turns dashed."""
     turn_label = "optimal turns" if plan.get("turns") else "turns (not optimised)"
     transfers = plan.get("transfers") or {}
     first_turn = first_transfer = True
@@ -138,6 +169,10 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
         ax.plot(c[0], c[1], color="tab:orange", lw=0.9, ls="--", zorder=5,
                 label=turn_label if first_turn else None)
         first_turn = False
+
+
+def _draw_failed(ax, plan):
+    """Each infeasible or failed sweep as a dotted red line along its sweep line."""
     first = True
     for sl, res in zip(plan.geometry, plan.slices):
         if not res.success:
@@ -145,15 +180,6 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
                     lw=1.2, ls=":", zorder=6,
                     label="infeasible / failed sweep" if first else None)
             first = False
-    _frame_field(ax, field)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    m = plan.metrics
-    ax.set_title(title or (f"{plural(len(plan.slices), 'sweep')}, "
-                           f"{plural(len(plan.obstacles), 'obstacle')}: "
-                           f"coverage {m.coverage_fraction:.4f}, time {m.time:.2f}"))
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize="small")
-    return fig
 
 
 def plot_cumulative(plan):
