@@ -67,7 +67,7 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
 
 
 def _checked(frames, fps, size, dpi, path):
-    """`animate`'s checked ``frames``, ``size``, ``dpi`` and ``path``, and the writer for its suffix."""
+    """`animate`'s checked arguments, and the writer (at ``fps``) for the suffix of ``path``."""
     import os
 
     from .._checks import integer, real
