@@ -266,6 +266,7 @@ class FreeSpace:
         Indices into `discs` (all blocking when no radius was given).
     theta : float
     quad_segs : int
+        `QUAD_SEGS`: each disc polygon has ``4 quad_segs`` edges.
     disc_area_excess : float
         Area of the disc polygons beyond ``sum pi rho^2`` (free area given up).
     """
@@ -282,8 +283,7 @@ class FreeSpace:
     disc_area_excess: float
 
 
-def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None, theta=0.0,
-               min_gap=0.0):
+def free_space(exterior, holes=(), discs=(), *, radius=None, theta=0.0, min_gap=0.0):
     """The free space of a field with polygonal holes and circular discs.
 
     Parameters
@@ -292,8 +292,7 @@ def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None
         A simple polygon, convex or not.
     holes : sequence of array_like, shape (m, 2)
     discs : sequence of Circle or (x, y, r)
-    quad_segs : int
-        Disc polygons have ``4 quad_segs`` edges (module notes).
+        Each one's polygon has ``4 QUAD_SEGS`` edges (module notes).
     radius : float, optional
         Coverage radius, to tell blocking from small discs (`classify_discs`);
         without it every disc is blocking.
@@ -324,7 +323,7 @@ def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None
     check_polygon(ext, hole_arrays, "exterior", [f"holes[{i}]" for i in range(len(hole_arrays))])
     fld = orient(Polygon(ext, hole_arrays), 1.0)
     discs = _as_discs(discs)
-    polys = [circle_polygon(d.x, d.y, d.r, quad_segs, theta) for d in discs]
+    polys = [circle_polygon(d.x, d.y, d.r, QUAD_SEGS, theta) for d in discs]
     if radius is None:
         blocking, small = tuple(range(len(discs))), ()
     else:
@@ -335,7 +334,7 @@ def free_space(exterior, holes=(), discs=(), quad_segs=QUAD_SEGS, *, radius=None
     return FreeSpace(
         polygon=_orient_all(fld.difference(union)), region=_orient_all(fld.difference(block)),
         field=fld, discs=discs, disc_polygons=polys, blocking=blocking, small=small,
-        theta=float(theta), quad_segs=int(quad_segs), disc_area_excess=float(excess))
+        theta=float(theta), quad_segs=QUAD_SEGS, disc_area_excess=float(excess))
 
 
 def _orient_all(geom):
