@@ -17,7 +17,7 @@ import sympy as sp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
 from pontryagin_cov.ocp.conditions import penalty, penalty_d1, penalty_d2
-from pontryagin_cov.teaching import (Indicator, augmented_state, document, fmt,
+from pontryagin_cov.teaching import (Indicator, Reference, augmented_state, document, fmt,
                                      junction_display, one_minus_w, penalty_path, report_eq5,
                                      transcription)
 
@@ -478,12 +478,12 @@ blk1 = solve_bvp_blocks(bvp1.fun, bvp1.bc, tau1, Y1, p1_, fun_jac=bvp1.fun_jac_b
                         tol=1e-8, max_nodes=300)
 assert ref1.success and blk1.success and np.array_equal(ref1.x, blk1.x)
 assert ref1.niter == blk1.niter
-doc.check("nodes of the final mesh of the block collocation", blk1.x.size, ref1.x.size,
-          kind="solve_bvp's value")
+doc.check("nodes of the final mesh of the block collocation", blk1.x.size,
+          Reference(ref1.x.size, "solve_bvp's value"))
 doc.check("t_f = T_0 + T_1 by the block collocation", blk1.p[0] + blk1.p[1],
-          ref1.p[0] + ref1.p[1], atol=1e-12, digits=12, kind="solve_bvp's value")
-doc.check("nu by the block collocation", blk1.p[2], ref1.p[2], atol=1e-12, digits=10,
-          kind="solve_bvp's value")
+          Reference(ref1.p[0] + ref1.p[1], "solve_bvp's value"), atol=1e-12, digits=12)
+doc.check("nu by the block collocation", blk1.p[2],
+          Reference(ref1.p[2], "solve_bvp's value"), atol=1e-12, digits=10)
 doc.check("and against the closed form, t_f", blk1.p[0] + blk1.p[1], tf_touch, rtol=1e-8)
 
 # %% [markdown]
@@ -605,14 +605,15 @@ assert all(a["violation"] > b["violation"] for a, b in zip(rows, rows[1:]))
 
 # %%
 slope = np.log10(rows[-1]["violation"] / rows[-2]["violation"])
-doc.check("slope of log10(violation) per decade of mu", slope, -0.4, atol=2e-3, digits=4,
-          kind="expected value")
+doc.check("slope of log10(violation) per decade of mu", slope,
+          Reference(-0.4, "expected value"), atol=2e-3, digits=4)
 doc.check("(J_exact - J) / (nu * violation) at mu = 1e7", (J_touch - rows[-1]["cost"])
-          / (nu_touch * rows[-1]["violation"]), 1.0, atol=1e-2, digits=3, kind="expected value")
+          / (nu_touch * rows[-1]["violation"]), Reference(1.0, "expected value"), atol=1e-2,
+          digits=3)
 doc.check("lambda_2 jump of the penalty solution at mu = 1e7 (limit: nu)",
-          rows[-1]["lam2_jump"], nu_touch, rtol=1e-2, digits=4, kind="expected value")
+          rows[-1]["lam2_jump"], Reference(nu_touch, "expected value"), rtol=1e-2, digits=4)
 doc.check("J of the penalty solution at mu = 1e7 (limit: the exact J)", rows[-1]["cost"],
-          J_touch, rtol=2e-5, digits=8, kind="expected value")
+          Reference(J_touch, "expected value"), rtol=2e-5, digits=8)
 
 # %% [markdown]
 # The costate $\lambda_2$ of the exact solution jumps at the touch point;

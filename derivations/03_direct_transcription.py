@@ -19,7 +19,7 @@ from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_ind
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.lgl import LGL
 from pontryagin_cov.ocp.crosscheck import CROSS_CHECK_TOLERANCES, compare_solutions
-from pontryagin_cov.teaching import document, fmt, one_minus_w, transcription
+from pontryagin_cov.teaching import Reference, document, fmt, one_minus_w, transcription
 
 doc = document()
 nc = necessary_conditions()
@@ -337,7 +337,7 @@ doc.check("sum of the obstacle multipliers kappa_c (estimate of nu)",
 doc.check("largest violation of the direct path (dense check)", direct_o.max_violation, 0.0,
           atol=1e-6, digits=2)
 doc.check("cross-check: largest costate difference / nu (about 1/2)",
-          cc_o.max_costate_diff / nu_touch, 0.5, atol=0.05, digits=2, kind="expected value")
+          cc_o.max_costate_diff / nu_touch, Reference(0.5, "expected value"), atol=0.05, digits=2)
 assert cc_o.agree
 
 # %% [markdown]

@@ -18,7 +18,7 @@ from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_ind
 from pontryagin_cov.coverage.complete import (reference_state, solve_complete_sweep,
                                               sweep_segments)
 from pontryagin_cov.ocp.guess import FreeExtremal
-from pontryagin_cov.teaching import document, fmt, one_minus_w
+from pontryagin_cov.teaching import Reference, document, fmt, one_minus_w
 
 doc = document()
 nc = necessary_conditions()
@@ -125,8 +125,8 @@ uu = ext(tt)[6:8] / (-2 * (1 - 0.5))
 cost_ref = 0.5 * (tb - ta) + 0.5 * float(np.trapezoid(np.sum(uu**2, axis=0), tt))
 doc.check("waypoint speed v*(3)", a_state[2], ext(ta)[2, 0], rtol=1e-12)
 doc.check("segment duration", seg.tf, tb - ta, rtol=1e-9)
-doc.check("segment cost (quadrature of the closed form)", seg.cost, cost_ref, rtol=1e-8,
-          kind="expected value")
+doc.check("segment cost (quadrature of the closed form)", seg.cost,
+          Reference(cost_ref, "expected value"), rtol=1e-8)
 
 # %% [markdown]
 # ## A windowed sweep
@@ -239,10 +239,10 @@ doc.table(["segment", "kind", "from", "to", "t_f", "J", "method"],
 pp = tour.segments[1]
 doc.check("the pass's duration (the closed-form free extremal, document 1)",
           pp.result.tf, FreeExtremal(pp.problem.x0, pp.problem.xf, 0.5).tf, rtol=1e-9)
-doc.check("the pass's mid-line y", pp.frame.state_to_field(pp.problem.x0)[1, 0], 0.475,
-          atol=2e-3, kind="expected value")
-doc.check("residue after the tour (shapely, area units)", one.metrics.residue_area, 0.0,
-          atol=1e-6, kind="expected value")
+doc.check("the pass's mid-line y", pp.frame.state_to_field(pp.problem.x0)[1, 0],
+          Reference(0.475, "expected value"), atol=2e-3)
+doc.check("residue after the tour (shapely, area units)", one.metrics.residue_area,
+          Reference(0.0, "expected value"), atol=1e-6)
 doc.md(f"The tour adds {fmt(tour.time, 6)} to the sweeps' "
        f"{fmt(one.metrics.time - tour.time, 6)} (+{fmt(100 * tour.time / (one.metrics.time - tour.time), 3)} %): "
        "a strip parallel to the sweeps needs a pass along it and a way there, "

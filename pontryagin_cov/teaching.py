@@ -5,7 +5,8 @@ Three jobs, each small:
 * `Document`: collects the Markdown of a derivation (text, equations printed
   by `sympy.latex`, tables, checked numbers, figures). A derivation script
   asks for the active one with `document`; run on its own, the script gets a
-  document that prints its checks as it goes.
+  document that prints its checks as it goes. A number is checked against a
+  closed form, or against a `Reference` that says what else it is.
 * The source report's augmented-state formulation, rebuilt in SymPy so that
   its flaws can be shown rather than asserted: `report_eq5` (its eq. (5): a
   constant multiplier ``lam5`` times indicator-weighted squared violations)
@@ -17,6 +18,7 @@ Three jobs, each small:
 """
 
 import math
+from typing import NamedTuple
 
 import sympy as sp
 
@@ -24,6 +26,7 @@ from .ocp.conditions import necessary_conditions
 
 __all__ = [
     "Document",
+    "Reference",
     "document",
     "Indicator",
     "report_eq5",
@@ -101,6 +104,23 @@ def fmt(value, digits=10, floor=NOISE):
 
 
 # -------------------------------------------------------------------- document
+class Reference(NamedTuple):
+    """A value `Document.check` compares with that is not a closed form, and what it is.
+
+    Parameters
+    ----------
+    value : float
+        The value.
+    kind : str
+        What it is, as the checked line names it: ``'expected value'`` (an
+        asymptotic or heuristic one), ``"solve_bvp's value"``, ... (a plain
+        number is a ``'closed form'``: an exact value).
+    """
+
+    value: float
+    kind: str
+
+
 class Document:
     """The Markdown of one derivation, built cell by cell.
 
@@ -148,18 +168,21 @@ class Document:
         lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
         self.parts.append("\n".join(lines))
 
-    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=8,
-              kind="closed form"):
+    def check(self, name, value, expected, *, rtol=0.0, atol=0.0, digits=8):
         """Assert ``|value - expected| <= atol + rtol |expected|`` and record it.
 
         The line written shows the computed value and the value it is checked
         against, both to ``digits`` significant digits; a residual (``expected``
         0) shows as ``< 1e-10`` (or ``< tolerance``, if smaller) when it is
         rounding noise, and to `RESIDUAL_DIGITS` digits above it, so that the
-        document is the same on every CPU. ``kind`` names that
-        value: ``'closed form'`` (an exact value) or ``'expected value'`` (an
-        asymptotic or heuristic one).
+        document is the same on every CPU. The line names what ``expected``
+        is: a closed form (an exact value) when it is a number, else the
+        ``kind`` of its `Reference` (such as an expected value: an asymptotic
+        or heuristic one).
         """
+        kind = expected.kind if isinstance(expected, Reference) else "closed form"
+        if isinstance(expected, Reference):
+            expected = expected.value
         value, expected = float(value), float(expected)
         err = abs(value - expected)
         ok = err <= atol + rtol * abs(expected)
