@@ -14,7 +14,7 @@
 import numpy as np
 import sympy as sp
 
-from pontryagin_cov import Circle, SliceProblem, necessary_conditions, solve_indirect
+from pontryagin_cov import Circle, SliceProblem, SliceSolver, necessary_conditions, solve_indirect
 from pontryagin_cov.coverage.complete import (reference_state, solve_complete_sweep,
                                               sweep_segments)
 from pontryagin_cov.ocp.guess import FreeExtremal
@@ -141,11 +141,7 @@ p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5, corridor=(-0.25, 0.25),
                  obstacles=[Circle(5.0, 0.05, 0.2)], x1_bounds=(0, 10))
 
 
-def run(problem, guess, options):
-    return solve_indirect(problem, guess=guess, **options)
-
-
-sweep = solve_complete_sweep(p, run, {"formulation": "exact"}, half_width=0.5)
+sweep = solve_complete_sweep(p, SliceSolver().exact(), half_width=0.5)
 report = solve_indirect(p)
 segs = sweep_segments(p, {0: 0.5})
 doc.table(["segment", "x1 from", "x1 to", "t_f", "J", "arcs"],

@@ -403,7 +403,7 @@ def plan_metrics(problem, layout, sweeps, joins, repairs=None):
     sweeps : Sweeps
     joins : Joins
     repairs : OptimizeResult, optional
-        The repair tour (`~pontryagin_cov.coverage.repair.repair_stage`).
+        The repair tour (`~pontryagin_cov.coverage.repair_stage.repair_stage`).
 
     Returns
     -------

@@ -17,7 +17,7 @@ before it:
 4. the metrics (`~pontryagin_cov.coverage.metrics.plan_metrics` ->
    `CoverageMetrics`);
 5. the repair tour of the complete mode
-   (`~pontryagin_cov.coverage.repair.repair_stage`), after which the metrics
+   (`~pontryagin_cov.coverage.repair_stage.repair_stage`), after which the metrics
    are counted again;
 6. the plan (`~pontryagin_cov.coverage.plan.assemble_plan` -> `CoveragePlan`),
    built once from the products, with its status and message.
@@ -212,7 +212,7 @@ def solve_coverage(problem, progress=None):
     from .layout import lay_out
     from .metrics import plan_metrics
     from .plan import Products, assemble_plan
-    from .repair import repair_stage
+    from .repair_stage import repair_stage
     from .solves import solve_sweeps
 
     wall0 = time.perf_counter()

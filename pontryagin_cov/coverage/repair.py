@@ -81,7 +81,7 @@ from .sweeps import SliceFrame
 
 __all__ = ["REPAIR_FLOOR", "MIN_REPAIR_AREA", "MAX_ROUNDS", "BAND", "WALL_INSET", "pass_lines",
            "clip_segment", "RepairSegment", "plan_repairs", "tour_result", "repair_tour",
-           "TourSpec", "tour_limits", "repair_stage"]
+           "TourSpec", "tour_limits"]
 
 #: Default coverage floor of the complete mode: below it repair passes are
 #: added whatever they cost (the issue's bar for the default plan).
@@ -848,33 +848,3 @@ def tour_limits(problem, metrics):
     return {"floor": REPAIR_FLOOR if problem.repair_floor is None else problem.repair_floor,
             "budget": None if budget is None else float(budget) * metrics.time}
 
-
-def repair_stage(problem, layout, sweeps, metrics):
-    """Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue,
-    from the last solved sweep's end state, each segment solved for its exact extremal
-    (`repair_tour`, or by cells `~pontryagin_cov.coverage.cell_repair.repair_by_cells`).
-    None in the report's mode, or when no sweep was solved. The tour's ``solve_time``
-    is its wall time (s)."""
-    import time
-    import warnings
-
-    from ..exceptions import PontryaginCovWarning
-
-    if problem.mode != "complete" or not sweeps.any_solved:
-        return None
-    t0 = time.perf_counter()
-    _progress.stage("repair")
-    sl, res = [(sl, res) for sl, res in zip(layout.geometry, sweeps.results) if res.success][-1]
-    start = sl.frame.state_to_field(np.asarray(res.x)[:4, -1])[:, 0]
-    solver = problem.solver.exact()
-    with warnings.catch_warnings():
-        # a failed segment is left out and counted by the tour itself (its message)
-        warnings.simplefilter("ignore", PontryaginCovWarning)
-        if layout.by_cells:
-            from .cell_repair import repair_by_cells
-
-            tour = repair_by_cells(problem, layout.cells, start, metrics, solver)
-        else:
-            tour = repair_tour(problem, start, metrics, solver, layout.theta)
-    tour["solve_time"] = time.perf_counter() - t0
-    return tour

@@ -277,9 +277,20 @@ def make_slices(field, radius, obstacles=(), *, w=0.5, theta=None, boundary_spee
 
 
 def sweep_slices(problem):
-    """`make_slices` of a checked `~pontryagin_cov.coverage.problem.CoverageProblem`
-    (a convex field): ``(slices, msa)``, the sweeps of the problem's direction (MSA's
-    when it gives none), each built and marked infeasible where no passage is left."""
+    """`make_slices` of a checked problem: the sweeps of its direction (MSA's when it gives
+    none), each built and marked infeasible where no passage is left.
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+        A convex field's plan (`~pontryagin_cov.coverage.problem.CoverageProblem`).
+
+    Returns
+    -------
+    slices : list of SweepSlice
+    msa : MSAResult or None
+        None when the problem gives the direction.
+    """
     field, r, obstacles, v = problem.field, problem.radius, problem.obstacles, problem.boundary_speed
     msa, theta = None, problem.theta
     if theta is None:

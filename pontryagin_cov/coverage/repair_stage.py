@@ -1,0 +1,46 @@
+"""Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue.
+
+The tour itself is `~pontryagin_cov.coverage.repair` (a field as one cell) or
+`~pontryagin_cov.coverage.cell_repair` (a plan by cells); this stage starts it
+at the last solved sweep's end state, with the problem's slice solver asked
+for the exact extremal only.
+"""
+
+import numpy as np
+
+from .. import _progress
+
+__all__ = ["repair_stage"]
+
+
+def repair_stage(problem, layout, sweeps, metrics):
+    """Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue,
+    from the last solved sweep's end state, each segment solved for its exact extremal
+    (`repair_tour`, or by cells `~pontryagin_cov.coverage.cell_repair.repair_by_cells`).
+    None in the report's mode, or when no sweep was solved. The tour's ``solve_time``
+    is its wall time (s)."""
+    import time
+    import warnings
+
+    from ..exceptions import PontryaginCovWarning
+
+    if problem.mode != "complete" or not sweeps.any_solved:
+        return None
+    t0 = time.perf_counter()
+    _progress.stage("repair")
+    sl, res = [(sl, res) for sl, res in zip(layout.geometry, sweeps.results) if res.success][-1]
+    start = sl.frame.state_to_field(np.asarray(res.x)[:4, -1])[:, 0]
+    solver = problem.solver.exact()
+    with warnings.catch_warnings():
+        # a failed segment is left out and counted by the tour itself (its message)
+        warnings.simplefilter("ignore", PontryaginCovWarning)
+        if layout.by_cells:
+            from .cell_repair import repair_by_cells
+
+            tour = repair_by_cells(problem, layout.cells, start, metrics, solver)
+        else:
+            from .repair import repair_tour
+
+            tour = repair_tour(problem, start, metrics, solver, layout.theta)
+    tour["solve_time"] = time.perf_counter() - t0
+    return tour
