@@ -118,8 +118,9 @@ def test_blocking_obstacles_are_reported_and_the_plan_goes_on():
     # clipped to the field (complete.reopen_blocked): the discs leave a passage there.
     # (Not solved here: those wide detours take the exact solver ~30 s each.)
     from pontryagin_cov.coverage.complete import reopen_blocked
+    from pontryagin_cov.coverage.problem import CoverageProblem
 
-    reopened = reopen_blocked(slices, field, 0.125, obs, 0.5)
+    reopened = reopen_blocked(slices, CoverageProblem(field, 0.125, obs, w=0.5))
     assert [sl.problem is not None for sl in reopened] == [True] * 4
     assert "obstacle 0" in reopened[1].reopened and "obstacle 1" in reopened[2].reopened
     assert reopened[1].corridor == pytest.approx((-0.5, 0.375), abs=1e-12)

@@ -255,30 +255,23 @@ class CellLayout:
     pockets: list
 
 
-def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bounds=True,
-                 start=None, max_slices=None, min_gap=0.0, rest_at_walls=False):
+def layout_cells(problem, theta, start=None, min_gap=0.0):
     """Steps 1-3 of the module notes: cells, order, sweeps (no solve).
 
     Parameters
     ----------
-    field : Field
-    radius : float
-    obstacles : tuple of Circle
+    problem : CoverageProblem
+        The plan's problem: field, radius, discs, the sweeps' time weight,
+        boundary speed and ``x1_bounds``, ``max_slices`` (refused before any
+        solve), and its turns (optimal: a sweep that ends on a hole or a disc
+        ends there at rest, ``walls`` of `cell_sweeps`).
     theta : float
         Global sweep direction.
-    w, boundary_speed : float
-    x1_bounds : bool
     start : (float, float), optional
         Where the robot starts; default the lowest cell of the largest free region.
-    max_slices : int, optional
-        Most sweeps accepted (refused before any solve).
     min_gap : float
         Narrowest passage beside a disc group that keeps it small
         (`~pontryagin_cov.coverage.decomposition.classify_discs`).
-    rest_at_walls : bool
-        Sweeps that end on a hole or a disc end there at rest (``walls`` of
-        `cell_sweeps`; the plan's turns are optimal).
-
     Returns
     -------
     CellLayout
@@ -286,7 +279,9 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     from .cell_order import order_cells
     from .decomposition import cell_direction, coverable_area, decompose, free_space
 
-    r = float(radius)
+    field, r, obstacles = problem.field, problem.radius, problem.obstacles
+    w, boundary_speed, x1_bounds = problem.w, problem.boundary_speed, problem.x1_bounds
+    max_slices = problem.max_slices
     _progress.stage("decomposition")
     fs = free_space(field.vertices, [np.asarray(h) for h in field.holes], obstacles,
                     radius=r, theta=theta, min_gap=min_gap)
@@ -305,7 +300,7 @@ def layout_cells(field, radius, obstacles, theta, *, w, boundary_speed, x1_bound
     order = [i for i in route.order if i not in route.unreachable]
     pocket_cells = [i for i in range(len(dec.cells)) if i not in order]
     pieces = _walk_pieces(route)
-    walls = _walls(field, obstacles) if rest_at_walls else None
+    walls = _walls(field, obstacles) if problem.turns == "optimal" else None
     cells, geometry, walks, last_pos = [], [], [], None
     here = None if start is None else np.asarray(start, float)
     for pos, ci in enumerate(order):

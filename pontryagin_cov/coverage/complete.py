@@ -357,8 +357,7 @@ def solve_sweep(problem, solver, radius, seed=None):
     return solve_complete_sweep(problem, solver.exact(), WINDOW * float(radius))
 
 
-def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
-                x1_bounds=True, lift=0.0, reach=math.inf):
+def extend_ends(geometry, problem, theta):
     """Every sweep run over its band's extent, so that its swath reaches the band's corners.
 
     Sweep ``k`` covers the band ``|b - b_k| <= r``. Where a field edge is
@@ -378,24 +377,13 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
     ----------
     geometry : list of SweepSlice
         The sweeps, as `make_slices` builds them.
-    field : Field
-        The field swept.
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The field's discs (field frame).
+    problem : CoverageProblem
+        The plan's problem: field, radius, discs, the slices' time weight,
+        boundary speed and ``x1_bounds``, the preset (the report's lifts the
+        corridor's lower edge) and the headland (half of it is the greatest
+        distance of a sweep end outside the field).
     theta : float
         Sweep-line direction in radians.
-    w : float
-        Time weight of the slices, ``0 < w < 1``.
-    boundary_speed : float
-        Speed along the sweep at both ends.
-    x1_bounds : bool
-        Bound ``x1`` by the sweep's ends, as `make_slices` does.
-    lift : float
-        Raise of the corridor's lower edge (the report's preset).
-    reach : float
-        Greatest distance of a sweep end outside the field (the headland).
 
     Returns
     -------
@@ -403,28 +391,23 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
         The geometry with the extended sweeps (``extended`` holds the added
         length at the start and at the end).
     """
-    from ..ocp.problem import Circle
     from .sweeps import _SweepLines, check_feasible
 
-    lines = _SweepLines(field, float(radius), float(theta), obstacles)
+    lines = _SweepLines(problem.field, problem.radius, float(theta), problem.obstacles)
     out = []
     for sl in geometry:
-        new, local = lines.sweep(sl.index, forward=sl.forward, lift=lift, extend=True,
-                                 reach=reach)
+        new, local = lines.sweep(sl.index, forward=sl.forward, lift=_lift(problem),
+                                 extend=True, reach=0.5 * problem.headland)
         grow = new.length - sl.length
         if grow <= 1e-12 * max(1.0, sl.length):
             out.append(sl)
             continue
-        check_feasible(new, local, obstacles)
+        check_feasible(new, local, problem.obstacles)
         if new.infeasible is not None and sl.infeasible is None:
             out.append(sl)
             continue
         if new.infeasible is None:
-            v = float(boundary_speed)
-            new.problem = SliceProblem([0.0, 0.0, v, 0.0], [new.length, 0.0, v, 0.0], w,
-                                       corridor=new.corridor,
-                                       obstacles=[Circle(*c) for c in local],
-                                       x1_bounds=(0.0, new.length) if x1_bounds else None)
+            new.problem = _sweep_problem(new, local, problem)
         d = sl.frame.rotation[:, 0]
         new.extended = (float(np.dot(sl.start - new.start, d)),
                         float(np.dot(new.end - sl.end, d)))
@@ -432,7 +415,26 @@ def extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0
     return out
 
 
-def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1_bounds=True):
+def _lift(problem):
+    """Raise of the corridor's lower edge: the report's preset's, else none."""
+    from .sweeps import _REPORT_LOWER_LIFT
+
+    return _REPORT_LOWER_LIFT if problem.preset == "report" else 0.0
+
+
+def _sweep_problem(sl, local, problem):
+    """The `SliceProblem` of sweep ``sl`` (its corridor, the discs ``local`` in its frame),
+    as `make_slices` builds it: end speeds ``boundary_speed``, ``x1`` bounded by its ends
+    where the problem asks."""
+    from ..ocp.problem import Circle
+
+    v = float(problem.boundary_speed)
+    return SliceProblem([0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], problem.w,
+                        corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
+                        x1_bounds=(0.0, sl.length) if problem.x1_bounds else None)
+
+
+def reopen_blocked(geometry, problem):
     """Sweeps walled off by discs in their +-2r corridor, re-stated with a +-4r corridor.
 
     A chain of discs across a sweep's corridor leaves no passage, and the
@@ -447,18 +449,9 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
     ----------
     geometry : list of SweepSlice
         The sweeps, as `make_slices` builds them.
-    field : Field
-        The field; its vertices clip the widened corridor.
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The field's discs (field frame).
-    w : float
-        Time weight of the re-stated slices, ``0 < w < 1``.
-    boundary_speed : float
-        Speed along the sweep at both ends.
-    x1_bounds : bool
-        Bound ``x1`` by the sweep's ends, as `make_slices` does.
+    problem : CoverageProblem
+        The plan's problem: its field's vertices clip the widened corridor;
+        radius, discs, time weight, boundary speed, ``x1_bounds``.
 
     Returns
     -------
@@ -467,20 +460,18 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
     """
     from dataclasses import replace
 
-    from ..ocp.problem import Circle
     from .sweeps import check_feasible
 
     out = []
-    r = float(radius)
+    h = BLOCKED_CORRIDOR * problem.radius
     for sl in geometry:
         if sl.problem is not None or sl.reason == "end in disc":
             out.append(sl)
             continue
-        across = sl.frame.to_local(np.asarray(field.vertices, dtype=float).T)[1]
-        h = BLOCKED_CORRIDOR * r
+        across = sl.frame.to_local(np.asarray(problem.field.vertices, dtype=float).T)[1]
         corridor = (max(-h, float(across.min())), min(h, float(across.max())))
         ids, local = [], []
-        for j, ob in enumerate(obstacles):
+        for j, ob in enumerate(problem.obstacles):
             c = sl.frame.to_local([[ob.x], [ob.y]])[:, 0]
             if (c[1] + ob.r > corridor[0] and c[1] - ob.r < corridor[1]
                     and c[0] + ob.r > 0 and c[0] - ob.r < sl.length):
@@ -488,22 +479,21 @@ def reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed=1.0, x1
                 local.append((float(c[0]), float(c[1]), ob.r))
         new = replace(sl, corridor=corridor, obstacle_ids=tuple(ids), infeasible=None,
                       blocking=(), reason=None)
-        check_feasible(new, local, obstacles)
+        check_feasible(new, local, problem.obstacles)
         if new.infeasible is not None:
             out.append(sl)
             continue
-        v = float(boundary_speed)
-        new.problem = SliceProblem([0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], w,
-                                   corridor=corridor, obstacles=[Circle(*c) for c in local],
-                                   x1_bounds=(0.0, sl.length) if x1_bounds else None)
+        new.problem = _sweep_problem(new, local, problem)
         new.reopened = sl.infeasible
         out.append(new)
     return out
 
 
-def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=1.0,
-                   x1_bounds=True, alternate=True, lift=0.0, tol=1e-9, extend=False,
-                   reach=math.inf):
+#: Relative gap below which `close_far_side` adds no sweep.
+FAR_SIDE_TOL = 1e-9
+
+
+def close_far_side(geometry, problem, theta):
     """One more sweep at ``b_max - r`` where the sweeps ``2r`` apart stop short of the field.
 
     Sweeps run at ``b_k = b_min + r + 2 r k`` while ``b_k <= b_max - r``: where
@@ -511,36 +501,18 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
     of width up to ``2r`` along the far side is never swept (a random convex
     field: 0.60 of its 1.17 residue). The complete mode adds the sweep at
     ``b_max - r``, closer than ``2r`` to the last one, built and checked as
-    `make_slices` builds the others. Returns the geometry, extended or not.
+    `make_slices` builds the others, over its band's extent (`extend_ends`);
+    back and forth, its direction follows the last one's. Returns the
+    geometry, extended or not (not when the gap is below `FAR_SIDE_TOL`).
 
     Parameters
     ----------
     geometry : list of SweepSlice
         The sweeps so far (unchanged when empty).
-    field : Field
-        The field swept.
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The field's discs (field frame).
+    problem : CoverageProblem
+        The plan's problem (as for `extend_ends`; ``alternate`` too).
     theta : float
         Sweep-line direction in radians.
-    w : float
-        Time weight of the added slice, ``0 < w < 1``.
-    boundary_speed : float
-        Speed along the sweep at both ends.
-    x1_bounds : bool
-        Bound ``x1`` by the sweep's ends, as `make_slices` does.
-    alternate : bool
-        Back and forth: the added sweep's direction follows the last one's.
-    lift : float
-        Raise of the corridor's lower edge (the report's preset).
-    tol : float
-        Relative gap below which no sweep is added.
-    extend : bool
-        Run the added sweep over its band's extent (`extend_ends`).
-    reach : float
-        Greatest distance of its ends outside the field (`extend_ends`).
 
     Returns
     -------
@@ -549,76 +521,49 @@ def close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed=
     """
     from dataclasses import replace
 
-    from ..ocp.problem import Circle
     from .sweeps import _SweepLines, check_feasible
 
-    r = float(radius)
-    lines = _SweepLines(field, r, float(theta), obstacles)
+    r = problem.radius
+    lines = _SweepLines(problem.field, r, float(theta), problem.obstacles)
     if not geometry:
         return geometry
     last = geometry[-1].offset
     gap = (lines.b_max - r) - last
-    if gap <= tol * max(1.0, lines.b_max - lines.b_min):
+    if gap <= FAR_SIDE_TOL * max(1.0, lines.b_max - lines.b_min):
         return geometry
     n = len(geometry)
     k = (lines.b_max - lines.b_min - 2 * r) / (2 * r)  # b_k = b_max - r
-    forward = (n % 2 == 0) or not alternate
-    sl, local = lines.sweep(k, forward=forward, lift=lift, extend=extend, reach=reach)
+    forward = (n % 2 == 0) or not problem.alternate
+    sl, local = lines.sweep(k, forward=forward, lift=_lift(problem), extend=True,
+                            reach=0.5 * problem.headland)
     sl = replace(sl, index=n)
-    check_feasible(sl, local, obstacles)
+    check_feasible(sl, local, problem.obstacles)
     if sl.infeasible is None:
-        v = float(boundary_speed)
-        sl.problem = SliceProblem([0.0, 0.0, v, 0.0], [sl.length, 0.0, v, 0.0], w,
-                                  corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
-                                  x1_bounds=(0.0, sl.length) if x1_bounds else None)
+        sl.problem = _sweep_problem(sl, local, problem)
     sl.added = f"far-side sweep at b_max - r, {gap:.6g} beyond the last one"
     return list(geometry) + [sl]
 
 
-def complete_geometry(geometry, field, radius, obstacles, *, w, theta, boundary_speed=1.0,
-                      x1_bounds=True, alternate=True, preset=None, reach=math.inf):
+def complete_geometry(geometry, problem, theta):
     """The sweeps of the complete mode: `extend_ends`, `reopen_blocked`, then `close_far_side`.
 
     Parameters
     ----------
     geometry : list of SweepSlice
         The sweeps, as `make_slices` builds them.
-    field : Field
-        The field swept.
-    radius : float
-        Coverage radius ``r``.
-    obstacles : sequence of Circle
-        The field's discs (field frame).
-    w : float
-        Time weight of the slices, ``0 < w < 1``.
+    problem : CoverageProblem
+        The plan's problem (see `extend_ends`).
     theta : float
         Sweep-line direction in radians.
-    boundary_speed : float
-        Speed along the sweep at both ends.
-    x1_bounds : bool
-        Bound ``x1`` by the sweep's ends.
-    alternate : bool
-        Back and forth, or all in the same direction.
-    preset : {None, 'report'}
-        ``'report'`` lifts the lower corridor edge of the added sweep as
-        `make_slices` does.
-    reach : float
-        Greatest distance of a sweep end outside the field: the headland
-        (`extend_ends`).
 
     Returns
     -------
     list of SweepSlice
         The geometry with blocked sweeps reopened and the far-side sweep added.
     """
-    from .sweeps import _REPORT_LOWER_LIFT
-
-    lift = _REPORT_LOWER_LIFT if preset == "report" else 0.0
-    geometry = extend_ends(geometry, field, radius, obstacles, theta, w, boundary_speed,
-                           x1_bounds, lift, reach)
-    geometry = reopen_blocked(geometry, field, radius, obstacles, w, boundary_speed, x1_bounds)
-    return close_far_side(geometry, field, radius, obstacles, theta, w, boundary_speed,
-                          x1_bounds, alternate, lift, extend=True, reach=reach)
+    geometry = extend_ends(geometry, problem, theta)
+    geometry = reopen_blocked(geometry, problem)
+    return close_far_side(geometry, problem, theta)
 
 
 def price_of_completeness(complete, report):

@@ -103,10 +103,7 @@ def _complete_geometry(problem, geometry, theta):
     most half the headland outside the field."""
     from .complete import complete_geometry
 
-    return complete_geometry(geometry, problem.field, problem.radius, problem.obstacles,
-                             w=problem.w, theta=theta, boundary_speed=problem.boundary_speed,
-                             x1_bounds=problem.x1_bounds, alternate=problem.alternate,
-                             preset=problem.preset, reach=0.5 * problem.headland)
+    return complete_geometry(geometry, problem, theta)
 
 
 def _by_cells(problem, theta, msa, blocking):
@@ -114,10 +111,7 @@ def _by_cells(problem, theta, msa, blocking):
     a disc ends there at rest."""
     from .cells import layout_cells
 
-    cells = layout_cells(problem.field, problem.radius, problem.obstacles, theta,
-                         w=problem.w, boundary_speed=problem.boundary_speed,
-                         x1_bounds=problem.x1_bounds, max_slices=problem.max_slices,
-                         rest_at_walls=problem.turns == "optimal")
+    cells = layout_cells(problem, theta)
     return Layout(cells.geometry, float(theta), msa, cells, tuple(blocking))
 
 
