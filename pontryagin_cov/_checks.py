@@ -26,8 +26,7 @@ MAX_OBSTACLES = 1000
 MAX_MAGNITUDE = 1e6
 
 
-def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
-         limit=MAX_MAGNITUDE):
+def real(name, value, *, low=None, high=None, low_open=False, high_open=False):
     """``value`` as a float, refused unless it is a finite real number in range.
 
     Parameters
@@ -41,8 +40,6 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
         Bounds of the accepted interval.
     low_open, high_open : bool
         Whether the bounds themselves are excluded.
-    limit : float or None
-        Largest accepted ``|value|`` (default `MAX_MAGNITUDE`); None: no limit.
 
     Returns
     -------
@@ -53,7 +50,7 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
     TypeError
         ``value`` is not a real number.
     ValueError
-        Not finite, out of ``[low, high]``, or above ``limit`` in magnitude.
+        Not finite, out of ``[low, high]``, or above `MAX_MAGNITUDE` in magnitude.
     """
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
@@ -71,8 +68,8 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False,
         raise ValueError(f"`{name}` must be {'>' if low_open else '>='} {low}, got {v!r}.")
     if high is not None and (v > high or (high_open and v == high)):
         raise ValueError(f"`{name}` must be {'<' if high_open else '<='} {high}, got {v!r}.")
-    if limit is not None and abs(v) > limit:
-        raise ValueError(f"`{name}` = {v!r} is beyond the supported magnitude {limit:g}.")
+    if abs(v) > MAX_MAGNITUDE:
+        raise ValueError(f"`{name}` = {v!r} is beyond the supported magnitude {MAX_MAGNITUDE:g}.")
     return v
 
 
