@@ -12,7 +12,7 @@ from conftest import StepClock
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
 from pontryagin_cov._text import plural
 from pontryagin_cov.ocp.boundary import solve_boundary_arc
-from pontryagin_cov.ocp.budget import BUDGET_STATUS, solve_bvp_within
+from pontryagin_cov.ocp.budget import BUDGET_STATUS, BVP, solve_bvp_within
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.guess import guess_trajectory
@@ -51,7 +51,7 @@ def _bvp():
 
 def test_within_budget_the_solve_is_solve_bvps_own():
     fun, jac, bc, x, y = _bvp()
-    res = solve_bvp_within(fun, bc, x, y, fun_jac=jac, tol=1e-8)
+    res = solve_bvp_within(BVP(fun, bc, jac), (x, y, None), tol=1e-8)
     ref = solve_bvp(fun, bc, x, y, fun_jac=jac, tol=1e-8)
     assert res.success and res.status == 0
     np.testing.assert_array_equal(res.x, ref.x)
@@ -61,7 +61,7 @@ def test_within_budget_the_solve_is_solve_bvps_own():
 
 def test_a_spent_budget_is_a_named_failure_holding_the_guess():
     fun, jac, bc, x, y = _bvp()
-    res = solve_bvp_within(fun, bc, x, y, fun_jac=jac, tol=1e-8, work=10.0)
+    res = solve_bvp_within(BVP(fun, bc, jac), (x, y, None), tol=1e-8, work=10.0)
     assert not res.success and res.status == BUDGET_STATUS
     assert res.message.startswith("work budget ran out")
     np.testing.assert_array_equal(res.x, x)

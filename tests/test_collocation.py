@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from pontryagin_cov import Circle, SliceProblem
-from pontryagin_cov.ocp.collocation import solve_bvp_blocks
+from pontryagin_cov.ocp.collocation import BVP, solve_bvp_blocks
 from pontryagin_cov.ocp.indirect import solve_indirect
 from pontryagin_cov.ocp.multiarc import MultiArcBVP
 
@@ -64,8 +64,8 @@ def _bratu_pair():
 def test_nonlinear_arcs_take_solve_bvps_steps_mesh_refinement_included():
     fun, jac_dense, jac_blocks, bc, bc_jac, tau, Y, p = _bratu_pair()
     ref = solve_bvp(fun, bc, tau, Y, p, fun_jac=jac_dense, bc_jac=bc_jac, tol=1e-8)
-    res = solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac,
-                           block_size=2, block_params=(0, 1), tol=1e-8)
+    res = solve_bvp_blocks(BVP(fun, bc, jac_blocks, bc_jac, (0, 1)), (tau, Y, p),
+                           block_size=2, tol=1e-8)
     assert ref.success and res.success
     assert ref.x.size > tau.size  # the mesh was refined
     np.testing.assert_array_equal(res.x, ref.x)
@@ -82,8 +82,8 @@ def test_a_spent_mesh_is_solve_bvps_status_1():
     fun, jac_dense, jac_blocks, bc, bc_jac, tau, Y, p = _bratu_pair()
     ref = solve_bvp(fun, bc, tau, Y, p, fun_jac=jac_dense, bc_jac=bc_jac, tol=1e-10,
                     max_nodes=8)
-    res = solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac,
-                           block_size=2, block_params=(0, 1), tol=1e-10, max_nodes=8)
+    res = solve_bvp_blocks(BVP(fun, bc, jac_blocks, bc_jac, (0, 1)), (tau, Y, p),
+                           block_size=2, tol=1e-10, max_nodes=8)
     assert ref.status == res.status == 1 and not res.success
     assert res.message == ref.message
     np.testing.assert_array_equal(res.x, ref.x)
@@ -104,9 +104,8 @@ def compare_with_solve_bvp(bvp, tau, Y, p, tol):
         np.testing.assert_array_equal(blocks_p[i], dense_p[s, i])
     ref = solve_bvp(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac, bc_jac=bvp.bc_jac, tol=tol,
                     max_nodes=300)
-    res = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, fun_jac=bvp.fun_jac_blocks,
-                           bc_jac=bvp.bc_jac, block_size=8, block_params=bvp.block_params,
-                           tol=tol, max_nodes=300)
+    res = solve_bvp_blocks(BVP(bvp.fun, bvp.bc, bvp.fun_jac_blocks, bvp.bc_jac, bvp.block_params),
+                           (tau, Y, p), block_size=8, tol=tol, max_nodes=300)
     assert ref.success and res.success
     np.testing.assert_array_equal(res.x, ref.x)
     assert res.niter == ref.niter
@@ -130,11 +129,9 @@ def test_multiarc_blocks_are_the_dense_jacobian_and_the_solve_is_solve_bvps():
 def test_bad_blocks_are_refused_naming_the_argument():
     fun, _, jac_blocks, bc, bc_jac, tau, Y, p = _bratu_pair()
     with pytest.raises(ValueError, match="block_params"):
-        solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac, block_size=2,
-                         block_params=(0,))
+        solve_bvp_blocks(BVP(fun, bc, jac_blocks, bc_jac, (0,)), (tau, Y, p), block_size=2)
     with pytest.raises(ValueError, match="block_params"):
-        solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac, block_size=2,
-                         block_params=(0, 2))
+        solve_bvp_blocks(BVP(fun, bc, jac_blocks, bc_jac, (0, 2)), (tau, Y, p), block_size=2)
 
 
 def test_a_kept_mesh_gives_the_same_extremal_and_fails_by_name_where_cubics_do_not_fit():
@@ -144,17 +141,17 @@ def test_a_kept_mesh_gives_the_same_extremal_and_fails_by_name_where_cubics_do_n
     bvp = MultiArcBVP(OBSTACLE, [0])
     tau, Y, p = bvp.initial_guess(lambda t: sol.sol(t) * 1.05, sol.tf * 0.9,
                                   np.array([touch.t_start * 0.95]), [0.0])
-    kw = dict(fun_jac=bvp.fun_jac_blocks, bc_jac=bvp.bc_jac, block_size=8,
-              block_params=bvp.block_params, tol=1e-8, max_nodes=300)
-    refined = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, **kw)
-    kept = solve_bvp_blocks(bvp.fun, bvp.bc, tau, Y, p, refine=False, **kw)
+    blocks = BVP(bvp.fun, bvp.bc, bvp.fun_jac_blocks, bvp.bc_jac, bvp.block_params)
+    kw = dict(block_size=8, tol=1e-8, max_nodes=300)
+    refined = solve_bvp_blocks(blocks, (tau, Y, p), **kw)
+    kept = solve_bvp_blocks(blocks, (tau, Y, p), refine=False, **kw)
     assert refined.success and kept.success and kept.x.size == tau.size
     np.testing.assert_allclose(kept.p, refined.p, rtol=0, atol=1e-10)
     np.testing.assert_allclose(kept.p[0] + kept.p[1], sol.tf, rtol=1e-10)
     # Bratu's arcs are not cubics: on a kept mesh of 4 nodes the residual stays above tol
     fun, _, jac_blocks, bc, bc_jac, tau, Y, p = _bratu_pair()
-    res = solve_bvp_blocks(fun, bc, tau, Y, p, fun_jac=jac_blocks, bc_jac=bc_jac, block_size=2,
-                           block_params=(0, 1), tol=1e-8, refine=False)
+    res = solve_bvp_blocks(BVP(fun, bc, jac_blocks, bc_jac, (0, 1)), (tau, Y, p), block_size=2,
+                           tol=1e-8, refine=False)
     assert not res.success and res.status == 1 and res.x.size == tau.size
     assert "fixed mesh of 4 nodes after 10 Newton solves" in res.message
 
@@ -182,9 +179,9 @@ def test_log_durations_are_the_same_problem_with_positive_durations():
         np.testing.assert_allclose(dq[:, j], fd_bc, atol=1e-7)
         if j < bvp.n_arcs:  # arc j's right-hand side depends on log T_j only
             np.testing.assert_allclose(fd_f[8 * j:8 * j + 8], dfdq[j], atol=1e-7)
-    kw = dict(block_size=8, block_params=logs.block_params, tol=1e-8, max_nodes=300, refine=False)
-    res = solve_bvp_blocks(logs.fun, logs.bc, tau, Y, q, fun_jac=logs.fun_jac_blocks,
-                           bc_jac=logs.bc_jac, **kw)
+    kw = dict(block_size=8, tol=1e-8, max_nodes=300, refine=False)
+    res = solve_bvp_blocks(BVP(logs.fun, logs.bc, logs.fun_jac_blocks, logs.bc_jac,
+                               logs.block_params), (tau, Y, q), **kw)
     assert res.success
     p_res = logs.params(res.p)
     np.testing.assert_allclose(p_res[0] + p_res[1], sol.tf, rtol=1e-10)

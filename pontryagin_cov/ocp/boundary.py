@@ -43,7 +43,7 @@ import time
 import numpy as np
 import sympy as sp
 
-from .budget import quiet_iterates, solve_bvp_within
+from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
 from .results import Arc, Trajectory, reasons_phrase
@@ -594,9 +594,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
     # durations as logarithms with a free final time, as in the multi-arc solve
     logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
-    res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p), fun_jac=logs.fun_jac_blocks,
-                           bc_jac=logs.bc_jac, tol=tol, max_nodes=max_nodes,
-                           block_params=logs.block_params)
+    res = solve_bvp_within(BVP(logs.fun, logs.bc, logs.fun_jac_blocks, logs.bc_jac,
+                               logs.block_params), (tau, Y, logs.logs(p)), tol=tol,
+                           max_nodes=max_nodes)
     res.p = logs.params(res.p)
     # A failed solve may end on overflowed values: measuring it is as quiet as its
     # iterations were (`quiet_iterates`), and it is reported as failed all the same.

@@ -38,7 +38,9 @@ import scipy.interpolate
 import scipy.optimize
 from scipy.integrate import solve_bvp
 
-__all__ = ["solve_bvp_within", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime",
+from .collocation import BVP, solve_bvp_blocks
+
+__all__ = ["solve_bvp_within", "BVP", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime",
            "quiet_iterates", "finite_or_failed", "NONFINITE_STATUS"]
 
 #: Default budget, in Jacobian entries (``nodes * n_states^2`` summed over the
@@ -114,28 +116,50 @@ def finite_or_failed(res):
     return res
 
 
-def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
-                     max_nodes=1000, work=BVP_WORK, block_params=None, refine=True):
+def solve_bvp_within(bvp, start, *, tol=1e-3, max_nodes=1000, work=BVP_WORK, refine=True):
     """`scipy.integrate.solve_bvp`, stopped once its Jacobian work exceeds ``work``.
 
-    With ``block_params`` (a stack of arcs of equal size, arc ``i`` depending
-    on ``p[block_params[i]]`` only) the solve is
-    `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`, the same method at a
-    cost linear in the number of arcs, and ``fun_jac`` gives the per-arc
-    blocks; the work counted is then the entries of those blocks,
-    ``nodes * n_states * block_size`` per evaluation, and ``refine`` is
-    passed on (False: the mesh is kept; see `solve_bvp_blocks`).
+    Parameters
+    ----------
+    bvp : BVP
+        The problem (`~pontryagin_cov.ocp.collocation.BVP`: ``fun``, ``bc``,
+        ``fun_jac``, ``bc_jac``, ``block_params``). With ``block_params`` (a
+        stack of arcs of equal size, arc ``i`` depending on
+        ``p[block_params[i]]`` only) the solve is
+        `~pontryagin_cov.ocp.collocation.solve_bvp_blocks`, the same method
+        at a cost linear in the number of arcs, and ``fun_jac`` gives the
+        per-arc blocks; the work counted is then the entries of those
+        blocks, ``nodes * n_states * block_size`` per evaluation.
+    start : tuple
+        ``(x, y, p)``: the initial mesh, guess and parameters (``p`` may be
+        None without parameters), as for `solve_bvp`.
+    tol, max_nodes
+        As for `solve_bvp`.
+    work : float
+        The budget, in Jacobian entries (default `BVP_WORK`).
+    refine : bool
+        With ``block_params``: passed on (False: the mesh is kept; see
+        `solve_bvp_blocks`).
 
-    Returns `solve_bvp`'s result, or, when the budget ran out, a failed result
-    of the same shape (``success=False``, ``status=3``, a message that names
-    the budget) holding the initial guess, with ``sol`` its linear
-    interpolant, so that callers measure and report it as any failed solve.
-    A result that is not finite is failed too (`finite_or_failed`). numpy's
-    floating-point warnings are off inside the solve (`quiet_iterates`).
-    Raises `OutOfTime` when the time budget (`time_budget`) runs out.
+    Returns
+    -------
+    OptimizeResult
+        `solve_bvp`'s result, or, when the budget ran out, a failed result
+        of the same shape (``success=False``, ``status=3``, a message that
+        names the budget) holding the initial guess, with ``sol`` its linear
+        interpolant, so that callers measure and report it as any failed
+        solve. A result that is not finite is failed too
+        (`finite_or_failed`). numpy's floating-point warnings are off inside
+        the solve (`quiet_iterates`).
+
+    Raises
+    ------
+    OutOfTime
+        The time budget (`time_budget`) ran out.
     """
+    x, y, p = start
     n = np.asarray(y).shape[0]
-    width = n if block_params is None else n // len(block_params)
+    width = n if bvp.block_params is None else n // len(bvp.block_params)
     spent = [0.0]
 
     def counted_jac(*args):
@@ -143,19 +167,16 @@ def solve_bvp_within(fun, bc, x, y, p=None, *, fun_jac, bc_jac=None, tol=1e-3,
         if spent[0] > work:
             raise _OutOfWork
         check_budget()
-        return fun_jac(*args)
+        return bvp.fun_jac(*args)
 
     try:
         with quiet_iterates():
-            if block_params is not None:
-                from .collocation import solve_bvp_blocks
-
-                res = solve_bvp_blocks(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac,
-                                       block_size=width, block_params=block_params, tol=tol,
-                                       max_nodes=max_nodes, refine=refine)
+            if bvp.block_params is not None:
+                res = solve_bvp_blocks(bvp._replace(fun_jac=counted_jac), start, block_size=width,
+                                       tol=tol, max_nodes=max_nodes, refine=refine)
             else:
-                res = solve_bvp(fun, bc, x, y, p, fun_jac=counted_jac, bc_jac=bc_jac, tol=tol,
-                                max_nodes=max_nodes)
+                res = solve_bvp(bvp.fun, bvp.bc, x, y, p, fun_jac=counted_jac, bc_jac=bvp.bc_jac,
+                                tol=tol, max_nodes=max_nodes)
         return finite_or_failed(res)
     except _OutOfWork:
         res = scipy.optimize.OptimizeResult(

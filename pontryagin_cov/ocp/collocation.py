@@ -40,13 +40,14 @@ answers.
 """
 
 import functools
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.optimize import OptimizeResult
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
-__all__ = ["solve_bvp_blocks"]
+__all__ = ["solve_bvp_blocks", "BVP"]
 
 EPS = np.finfo(float).eps
 
@@ -58,8 +59,61 @@ TERMINATION_MESSAGES = {  # as solve_bvp's
 }
 
 
+class BVP(NamedTuple):
+    """A boundary-value problem as `scipy.integrate.solve_bvp` takes it.
+
+    Attributes
+    ----------
+    fun, bc : callable
+        The right-hand side ``fun(x, y, p)`` and the boundary conditions
+        ``bc(ya, yb, p)``.
+    fun_jac : callable
+        ``fun``'s Jacobian: dense as for `solve_bvp`, or, with
+        ``block_params``, the per-arc blocks of `solve_bvp_blocks`.
+    bc_jac : callable, optional
+        ``bc``'s Jacobian (None: finite differences, `solve_bvp` only).
+    block_params : sequence of int, optional
+        For a stack of arcs of equal size: the one parameter each arc's
+        right-hand side depends on (None: no block structure).
+    """
+
+    fun: Callable
+    bc: Callable
+    fun_jac: Callable
+    bc_jac: Callable = None
+    block_params: tuple = None
+
+
+class _Layout(NamedTuple):
+    """The shape of a stacked system: ``nb`` arcs of ``b`` states, ``m`` nodes,
+    ``k`` parameters, and the parameter of each arc."""
+
+    nb: int
+    b: int
+    m: int
+    k: int
+    block_params: tuple
+
+
+class _Mesh(NamedTuple):
+    """A mesh: its nodes ``x`` and interval lengths ``h = diff(x)``."""
+
+    x: np.ndarray
+    h: np.ndarray
+
+
+class _MeshSystem(NamedTuple):
+    """The collocation system on one mesh: its interval lengths ``h``,
+    ``col_fun(y, p)`` (`_collocation`), ``bc`` and ``jac(y, p, y_middle)``."""
+
+    h: np.ndarray
+    col_fun: Callable
+    bc: Callable
+    jac: Callable
+
+
 @functools.lru_cache(maxsize=64)
-def _indices(nb, b, m, k, block_params):
+def _indices(layout):
     """Row and column indices of the collocation part of the global Jacobian.
 
     Rows: the collocation residual of interval ``j`` and state ``s`` is row
@@ -69,6 +123,7 @@ def _indices(nb, b, m, k, block_params):
     the interval's left node), of the same blocks shifted to its right node,
     and of the parameter column of each block.
     """
+    nb, b, m, _, block_params = layout
     n = nb * b
     j = np.arange(m - 1)[:, None, None, None]
     i = np.arange(nb)[None, :, None, None]
@@ -94,20 +149,22 @@ def _collocation(fun, y, p, x, h):
     return col_res, y_middle, f, f_middle
 
 
-def _global_jac(nb, b, m, k, block_params, h, dfdy, dfdy_mid, dfdp, dfdp_mid, dbc):
+def _global_jac(layout, h, at_nodes, at_middle, dbc):
     """The collocation system's Jacobian from the per-arc blocks (scipy's
     ``construct_global_jac``, block by block).
 
-    ``dfdy``: (nb, b, b, m) at the nodes, ``dfdy_mid``: (nb, b, b, m - 1) at
-    the midpoints; ``dfdp``, ``dfdp_mid``: (nb, b, m) and (nb, b, m - 1), the
-    derivative of each block with respect to its parameter; ``dbc``: the
-    boundary conditions' ``(dya, dyb, dp)``.
+    ``at_nodes``: ``(dfdy, dfdp)`` at the nodes, of shapes (nb, b, b, m) and
+    (nb, b, m), the derivative of each block with respect to its own states
+    and its parameter; ``at_middle``: the same at the midpoints (``m - 1``
+    points); ``dbc``: the boundary conditions' ``(dya, dyb, dp)``.
     """
-    n = nb * b
+    dfdy, dfdp = at_nodes
+    dfdy_mid, dfdp_mid = at_middle
+    n, m, k = layout.nb * layout.b, layout.m, layout.k
     A = np.moveaxis(dfdy, 3, 0)  # (m, nb, b, b)
     M = np.moveaxis(dfdy_mid, 3, 0)  # (m - 1, nb, b, b)
     hh = h[:, None, None, None]
-    eye = np.identity(b)
+    eye = np.identity(layout.b)
     MA0 = np.einsum("qiab,qibc->qiac", M, A[:-1])
     MA1 = np.einsum("qiab,qibc->qiac", M, A[1:])
     d0 = -eye - hh / 6 * (A[:-1] + 2 * M) - hh**2 / 12 * MA0
@@ -118,7 +175,7 @@ def _global_jac(nb, b, m, k, block_params, h, dfdy, dfdy_mid, dfdp, dfdp_mid, db
     Pm = Pm + 0.125 * hp * np.einsum("qiab,qib->qia", M, P[:-1] - P[1:])
     dPhi_dp = -hp / 6 * (P[:-1] + P[1:] + 4 * Pm)
 
-    rows, cols, prow, pcol = _indices(nb, b, m, k, block_params)
+    rows, cols, prow, pcol = _indices(layout)
     dya, dyb, dp = dbc
     r0 = (m - 1) * n
     ia, ja = np.nonzero(dya)
@@ -132,8 +189,10 @@ def _global_jac(nb, b, m, k, block_params, h, dfdy, dfdy_mid, dfdp, dfdp_mid, db
     return csc_matrix((data, (row, col)), shape=(size, size))
 
 
-def _newton(n, m, h, col_fun, bc, jac, y, p, bvp_tol, bc_tol):
+def _newton(system, y, p, bvp_tol, bc_tol):
     """scipy's ``solve_newton``: damped Newton with the affine-invariant criterion."""
+    n, m = y.shape
+    h, col_fun, bc, jac = system
     tol_r = 2 / 3 * h * 5e-2 * bvp_tol
     max_njev, max_iter, sigma, tau, n_trial = 4, 8, 0.2, 0.5, 4
     col_res, y_middle, f, f_middle = col_fun(y, p)
@@ -182,8 +241,9 @@ def _newton(n, m, h, col_fun, bc, jac, y, p, bvp_tol, bc_tol):
     return y, p, singular
 
 
-def _rms_residuals(fun, sol, x, h, p, r_middle, f_middle):
+def _rms_residuals(fun, sol, mesh, p, r_middle, f_middle):
     """scipy's ``estimate_rms_residuals``: rms relative residual per interval."""
+    x, h = mesh
     x_middle = x[:-1] + 0.5 * h
     s = 0.5 * h * (3 / 7) ** 0.5
     x1, x2 = x_middle + s, x_middle - s
@@ -221,8 +281,10 @@ def _refine(x, insert_1, insert_2):
                               (x[insert_2] + 2 * x[insert_2 + 1]) / 3)))
 
 
-def _checked(x, y, p, bc, block_size, block_params):
-    """The arguments of `solve_bvp_blocks` as arrays, or a ValueError naming the bad one."""
+def _checked(bc, start, block_size, block_params):
+    """The arguments of `solve_bvp_blocks` as arrays, ``(x, h, y, p, b, block_params)``,
+    or a ValueError naming the bad one."""
+    x, y, p = start
     x = np.asarray(x, dtype=float)
     if x.ndim != 1:
         raise ValueError("`x` must be 1 dimensional.")
@@ -248,24 +310,58 @@ def _checked(x, y, p, bc, block_size, block_params):
     return x, h, y, p, b, block_params
 
 
-def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_params, tol=1e-3,
-                     max_nodes=1000, bc_tol=None, refine=True):
+def _mesh_system(bvp, layout, mesh):
+    """The collocation system of ``bvp`` on ``mesh`` (`_MeshSystem`)."""
+    x, h = mesh
+    x_middle = x[:-1] + 0.5 * h
+
+    def col_fun(y, p):
+        return _collocation(bvp.fun, y, p, x, h)
+
+    def jac(y, p, y_middle):
+        at_nodes = bvp.fun_jac(x, y, p)
+        at_middle = bvp.fun_jac(x_middle, y_middle, p)
+        dbc = bvp.bc_jac(y[:, 0], y[:, -1], p)
+        return _global_jac(layout, h, at_nodes, at_middle, dbc)
+    return _MeshSystem(h, col_fun, bvp.bc, jac)
+
+
+def _solve_on_mesh(bvp, layout, mesh, start, tol):
+    """One Newton solve on ``mesh`` from ``start = (y, p)``, and its residuals.
+
+    Returns ``(y, p, singular, f, sol, rms_res, max_bc_res)``: the iterate,
+    whether the Jacobian was singular, ``f`` at the nodes, the cubic spline,
+    the rms residual of each interval and the largest boundary residual.
+    """
+    x, h = mesh
+    y, p, singular = _newton(_mesh_system(bvp, layout, mesh), *start, tol, tol)
+    col_res, y_middle, f, f_middle = _collocation(bvp.fun, y, p, x, h)
+    max_bc_res = np.max(np.abs(bvp.bc(y[:, 0], y[:, -1], p)))
+    sol = _spline(y, f, x, h)
+    rms_res = _rms_residuals(bvp.fun, sol, mesh, p, 1.5 * col_res / h, f_middle)
+    return y, p, singular, f, sol, rms_res, max_bc_res
+
+
+def solve_bvp_blocks(bvp, start, *, block_size, tol=1e-3, max_nodes=1000, refine=True):
     """Solve a stacked multi-arc BVP as `scipy.integrate.solve_bvp` does, at linear cost.
 
     Parameters
     ----------
-    fun, bc, x, y, p, bc_jac, tol, max_nodes, bc_tol
-        As for `solve_bvp` (``p`` is required: the arcs' durations are in it;
-        real values only).
-    fun_jac : callable
-        ``fun_jac(x, y, p)`` returns ``(dfdy, dfdp)``: ``dfdy`` of shape
-        ``(nb, b, b, m)``, the Jacobian of arc ``i``'s right-hand side with
-        respect to its own states, and ``dfdp`` of shape ``(nb, b, m)``, its
-        derivative with respect to its parameter ``p[block_params[i]]``.
+    bvp : BVP
+        ``fun``, ``bc``, ``bc_jac`` as for `solve_bvp` (real values only; the
+        boundary conditions are met to ``tol``); ``fun_jac(x, y, p)``
+        returns ``(dfdy, dfdp)``: ``dfdy`` of shape ``(nb, b, b, m)``, the
+        Jacobian of arc ``i``'s right-hand side with respect to its own
+        states, and ``dfdp`` of shape ``(nb, b, m)``, its derivative with
+        respect to its parameter ``p[block_params[i]]``; ``block_params``:
+        the one parameter each arc's right-hand side depends on.
+    start : tuple
+        ``(x, y, p)``: the initial mesh, guess and parameters, as for
+        `solve_bvp` (``p`` is required: the arcs' durations are in it).
     block_size : int
         ``b``, the states per arc; ``y`` has ``nb b`` rows.
-    block_params : sequence of int
-        The one parameter each arc's right-hand side depends on.
+    tol, max_nodes
+        As for `solve_bvp`.
     refine : bool
         True: solve_bvp's mesh refinement. False: the mesh is kept, and an
         interval whose residual is above ``tol`` gets another Newton solve
@@ -282,37 +378,15 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
         ``p``, ``x``, ``y``, ``yp``, ``rms_residuals``, ``niter``, ``status``
         (its codes 0-3), ``message``, ``success``.
     """
-    x, h, y, p, b, block_params = _checked(x, y, p, bc, block_size, block_params)
-    n, k, nb = y.shape[0], p.size, len(block_params)
+    x, h, y, p, b, block_params = _checked(bvp.bc, start, block_size, bvp.block_params)
     tol = max(tol, 100 * EPS)
-    bc_tol = tol if bc_tol is None else bc_tol
-
-    def jacobian(x, h):
-        x_middle = x[:-1] + 0.5 * h
-        m = x.size
-
-        def jac(y, p, y_middle):
-            dfdy, dfdp = fun_jac(x, y, p)
-            dfdy_mid, dfdp_mid = fun_jac(x_middle, y_middle, p)
-            dbc = bc_jac(y[:, 0], y[:, -1], p)
-            return _global_jac(nb, b, m, k, block_params, h, dfdy, dfdy_mid, dfdp, dfdp_mid,
-                               dbc)
-        return jac
-
     status, iteration, max_iteration = 0, 0, 10
     while True:
         m = x.size
-
-        def col_fun(y, p, x=x, h=h):
-            return _collocation(fun, y, p, x, h)
-        y, p, singular = _newton(n, m, h, col_fun, bc, jacobian(x, h), y, p, tol, bc_tol)
+        layout = _Layout(len(block_params), b, m, p.size, block_params)
+        y, p, singular, f, sol, rms_res, max_bc_res = _solve_on_mesh(bvp, layout, _Mesh(x, h),
+                                                                     (y, p), tol)
         iteration += 1
-        col_res, y_middle, f, f_middle = _collocation(fun, y, p, x, h)
-        bc_res = bc(y[:, 0], y[:, -1], p)
-        max_bc_res = np.max(np.abs(bc_res))
-        r_middle = 1.5 * col_res / h
-        sol = _spline(y, f, x, h)
-        rms_res = _rms_residuals(fun, sol, x, h, p, r_middle, f_middle)
         if singular:
             status = 2
             break
@@ -331,16 +405,20 @@ def solve_bvp_blocks(fun, bc, x, y, p, *, fun_jac, bc_jac, block_size, block_par
             x = _refine(x, insert_1, insert_2)
             h = np.diff(x)
             y = sol(x)
-        elif max_bc_res <= bc_tol:
+        elif max_bc_res <= tol:
             status = 0
             break
         elif iteration >= max_iteration:
             status = 3
             break
-    message = TERMINATION_MESSAGES[status]
-    if status == 1 and not refine:
-        message = (f"The residuals stayed above tol on the fixed mesh of {x.size} nodes "
-                   f"after {iteration} Newton solves.")
     return OptimizeResult(sol=sol, p=p, x=x, y=y, yp=f, rms_residuals=rms_res, niter=iteration,
-                          status=status, message=message,
+                          status=status, message=_message(status, refine, x.size, iteration),
                           success=status == 0)
+
+
+def _message(status, refine, n_nodes, iteration):
+    """The result's message: solve_bvp's for ``status``, or that of a kept mesh that ran out."""
+    if status == 1 and not refine:
+        return (f"The residuals stayed above tol on the fixed mesh of {n_nodes} nodes "
+                f"after {iteration} Newton solves.")
+    return TERMINATION_MESSAGES[status]

@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 import scipy.interpolate  # noqa: F401  (solve_bvp imports it lazily: keep that out of solve times)
 
-from .budget import solve_bvp_within
+from .budget import BVP, solve_bvp_within
 from .conditions import necessary_conditions
 from .guess import FreeExtremal, free_extremal
 from .problem import Circle, disc_chains
@@ -862,10 +862,10 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         budget = {}
         if max_jacobians is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
             budget["work"] = (max_jacobians - jacobians) * (2 * tau.size - 1) * Y.shape[0] * 8
-        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p,
-                               fun_jac=counted, bc_jac=bvp.bc_jac, tol=tol,
+        res = solve_bvp_within(BVP(bvp.fun, bvp.bc, counted, bvp.bc_jac, bvp.block_params),
+                               (tau, Y, p), tol=tol,
                                max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=bvp.block_params, refine=REFINE, **budget)
+                               refine=REFINE, **budget)
         jacobians = calls[0] // 2
         niter += res.niter
         T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]

@@ -9,7 +9,7 @@ problem (`~pontryagin_cov.ocp.multiarc`), and returns it, marked
 import logging
 
 import numpy as np
-from .budget import solve_bvp_within
+from .budget import BVP, solve_bvp_within
 from .conditions import necessary_conditions
 from .results import bvp_trajectory
 from .verify import dense_violation
@@ -82,8 +82,8 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
            "history": [], "reached": False, "stop": "mu_max"}
     while mu <= mu_max:
         num = nc.numeric(problem, mu=mu)
-        res = solve_bvp_within(num.fun, num.bc, tau, y, p, fun_jac=num.fun_jac,
-                               bc_jac=num.bc_jac, tol=tol, max_nodes=max_nodes, work=np.inf)
+        res = solve_bvp_within(BVP(num.fun, num.bc, num.fun_jac, num.bc_jac), (tau, y, p),
+                               tol=tol, max_nodes=max_nodes, work=np.inf)
         out["niter"] += res.niter
         ok = res.success and res.p[0] > 0
         if not ok:
