@@ -483,14 +483,15 @@ def penalty_path(problem, mus, *, tol=1e-6, max_nodes=20000):
         ``J`` without the penalty term) and ``trajectory`` of each step.
     """
     from .ocp.guess import initial_mesh
-    from .ocp.penalty import penalty_continuation
+    from .ocp.penalty import MuSchedule, penalty_continuation
     from .ocp.results import Trajectory
     from .ocp.verify import measure
 
     start = initial_mesh(problem, None, n=41)
     rows = []
     for mu in mus:
-        out = penalty_continuation(problem, start, target=0.0, mu0=float(mu), mu_max=float(mu),
+        out = penalty_continuation(problem, start, target=0.0,
+                                   schedule=MuSchedule(mu0=float(mu), mu_max=float(mu)),
                                    tol=tol, max_nodes=max_nodes)
         if out["res"] is None:
             raise RuntimeError(f"penalty solve failed at mu = {mu:g}")

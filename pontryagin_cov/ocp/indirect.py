@@ -57,7 +57,7 @@ from .conditions import necessary_conditions
 from .contacts import detect_contacts
 from .guess import free_extremal, guess_trajectory, initial_mesh
 from .multiarc import MultiArcBVP, solve_structures
-from .penalty import penalty_continuation
+from .penalty import MuSchedule, penalty_continuation
 from .problem import SliceProblem
 from .results import Trajectory, bvp_trajectory, with_reason
 from .verify import (Tolerances, attempt_outcome, build_result, dense_violation,
@@ -529,7 +529,8 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
                                     tol=PENALTY_STEP_TOL, max_nodes=max_nodes)
     else:
         cont = penalty_continuation(problem, (res.x, res.y, res.p), target=SEED_VIOLATION,
-                                    tol=1e-4, max_nodes=min(max_nodes, 5000), mu_max=1e6)
+                                    tol=1e-4, max_nodes=min(max_nodes, 5000),
+                                    schedule=MuSchedule(mu_max=1e6))
     route.niter += cont["niter"]
     if cont["res"] is None:
         return route.result(free, method="penalty", converged=False, n_nodes=res.x.size,
@@ -581,7 +582,7 @@ def _continue_penalty(route, cont, pen, penalty_tol):
     """
     route.stage = "penalty fallback"
     more = penalty_continuation(route.problem, (cont["res"].x, cont["res"].y, cont["res"].p),
-                                target=penalty_tol, mu0=cont["mu"] * 10,
+                                target=penalty_tol, schedule=MuSchedule(mu0=cont["mu"] * 10),
                                 max_nodes=min(route.max_nodes, PENALTY_MAX_NODES))
     route.niter += more["niter"]
     if more["res"] is None:

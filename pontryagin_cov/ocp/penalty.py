@@ -7,14 +7,16 @@ problem (`~pontryagin_cov.ocp.multiarc`), and returns it, marked
 """
 
 import logging
+from typing import NamedTuple
 
 import numpy as np
+
 from .budget import BVP, solve_bvp_within
 from .conditions import necessary_conditions
 from .results import bvp_trajectory
 from .verify import dense_violation
 
-__all__ = ["penalty_continuation"]
+__all__ = ["penalty_continuation", "MuSchedule"]
 
 logger = logging.getLogger(__name__)
 
@@ -22,6 +24,27 @@ logger = logging.getLogger(__name__)
 #: Smallest fall of the violation over a hundredfold growth of ``mu`` that
 #: does not count as a stall (see `penalty_continuation`).
 STALL = 2.0
+
+
+class MuSchedule(NamedTuple):
+    """How `penalty_continuation` grows the penalty weight ``mu``.
+
+    Attributes
+    ----------
+    mu0, mu_max : float
+        First and largest penalty weight.
+    factor, min_factor : float
+        Growth factor of ``mu`` per step, and the smallest one tried after failures.
+    stall : float
+        Smallest fall of the violation over a hundredfold growth of ``mu``
+        that does not stop the continuation (default `STALL`).
+    """
+
+    mu0: float = 1e2
+    mu_max: float = 1e12
+    factor: float = 10.0
+    min_factor: float = 1.2
+    stall: float = STALL
 
 
 def _stalled(history, ratio):
@@ -33,15 +56,15 @@ def _stalled(history, ratio):
     return False
 
 
-def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor=10.0,
-                         min_factor=1.2, tol=1e-6, max_nodes=50000, stall=STALL):
+def penalty_continuation(problem, start, *, target, schedule=MuSchedule(), tol=1e-6,
+                         max_nodes=50000):
     """Solve the penalty problem for growing ``mu`` until the violation is below ``target``.
 
     Each step is warm-started from the last accepted one. A failed step is
     retried with the square root of the growth factor; the continuation gives
-    up when the factor falls below ``min_factor``, when ``mu`` exceeds
-    ``mu_max``, or when it stalls: the violation fell by less than a factor
-    ``stall`` while ``mu`` grew a hundredfold. A converging continuation
+    up when the factor falls below ``schedule.min_factor``, when ``mu`` exceeds
+    ``schedule.mu_max``, or when it stalls: the violation fell by less than a
+    factor ``schedule.stall`` while ``mu`` grew a hundredfold. A converging continuation
     falls like ``mu^(-2/5)`` (derivation 2), by a factor 6.3 per hundredfold;
     one that falls by less is held inside a group of discs, between penalty
     forces that balance (measured: 0.0475 at ``mu = 1e2``, 0.0314 at
@@ -54,15 +77,11 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         ``(tau, y, p)`` to start from (e.g. the free extremal's mesh).
     target : float
         Violation (a distance) at which to stop.
-    mu0, mu_max : float
-        First and largest penalty weight.
-    factor, min_factor : float
-        Growth factor of ``mu`` per step, and the smallest one tried after failures.
+    schedule : MuSchedule
+        The first and largest ``mu``, its growth factors and the stall ratio
+        (default: ``mu`` from 1e2 to 1e12, tenfold per step).
     tol, max_nodes : float, int
         `solve_bvp` tolerance and mesh limit of each step.
-    stall : float
-        Smallest fall of the violation over a hundredfold growth of ``mu``
-        that does not stop the continuation (default `STALL`).
 
     Returns
     -------
@@ -71,11 +90,12 @@ def penalty_continuation(problem, start, *, target, mu0=1e2, mu_max=1e12, factor
         `NumericConditions`), ``violation``, ``steps``, ``niter``,
         ``history`` (list of ``(mu, violation, n_nodes)``), ``reached``, and
         ``stop``, why it ended: ``'target'``, ``'stalled'``, ``'mu_max'``,
-        ``'step failed'`` (the growth factor fell below ``min_factor``) or
+        ``'step failed'`` (the growth factor fell below ``schedule.min_factor``) or
         ``'first step failed'``.
     """
     nc = necessary_conditions()
     tau, y, p = start
+    mu0, mu_max, factor, min_factor, stall = schedule
     mu = mu0
     factor0 = factor
     out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
