@@ -24,7 +24,7 @@ from pontryagin_cov.ocp.guess import initial_mesh
 from pontryagin_cov.ocp.multiarc import solve_structures
 from pontryagin_cov.ocp.penalty import penalty_continuation
 from pontryagin_cov.ocp.results import bvp_trajectory
-from pontryagin_cov.ocp.verify import Tolerances, build_result
+from pontryagin_cov.ocp.verify import FailureReport, SolverOutput, Tolerances, build_result
 
 UTURN = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5, obstacles=[Circle(0.3, 1, 0.9)])
 MIXED = SliceProblem([0, 0, 1, 0], [0, 2, -1, 0], 0.5,
@@ -83,8 +83,9 @@ def main():
         t = time.perf_counter()
         cont = penalty_continuation(UTURN, (res.x, res.y, res.p), target=target, tol=1e-6,
                                     max_nodes=50000)
-        pen = build_result(UTURN, bvp_trajectory(cont["res"]), method="penalty",
-                           converged=True, message="", warn=False)
+        pen = build_result(UTURN, SolverOutput(bvp_trajectory(cont["res"]), "penalty",
+                                               converged=True, message=""),
+                           report=FailureReport(warn=False))
         gap = exact.cost - pen.cost
         print(f"  mu = {cont['mu']:9.3g}: J = {pen.cost:.9f}, violation {cont['violation']:.3g}, "
               f"J_exact - J = {gap:.3g} ({gap / cont['violation']:.3f}), "

@@ -14,7 +14,7 @@ from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.guess import initial_mesh
 from pontryagin_cov.ocp.penalty import penalty_continuation
 from pontryagin_cov.ocp.results import bvp_trajectory
-from pontryagin_cov.ocp.verify import build_result
+from pontryagin_cov.ocp.verify import FailureReport, SolverOutput, build_result
 from conftest import no_package_warning
 
 W = 0.5
@@ -45,8 +45,8 @@ def penalty_seed(problem, target=5e-3, tol=1e-4):
 
 
 def cost_of(problem, traj):
-    return build_result(problem, traj, method="penalty", converged=True, message="",
-                        warn=False).cost
+    return build_result(problem, SolverOutput(traj, "penalty", converged=True, message=""),
+                        report=FailureReport(warn=False)).cost
 
 
 @pytest.fixture(scope="module")

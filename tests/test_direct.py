@@ -282,12 +282,13 @@ def test_corridor_rows_include_the_fixed_end_nodes():
     # the eliminated end nodes x(0), x(tf), making rows next to the ends up to
     # 0.011 wrong, so the exact path looked infeasible.)
     from pontryagin_cov.ocp.direct import DirectTranscription
+    from pontryagin_cov.ocp.transcription import Mesh
 
     T, J = boundary_arc_closed_form()
     p = boundary_arc_slice((0.125, 0.6))
     hi = [c for c in p.constraints if c.name == "corridor hi"][0]
     h = np.diff([0.0, 3 * ELL, T - 3 * ELL, T])
-    tr = DirectTranscription(p, [6, 31, 6], 1, fractions=h / T, free_breaks=True,
+    tr = DirectTranscription(p, Mesh([6, 31, 6], h / T, free_breaks=True), 1,
                              touches=[(1, hi), (2, hi)])
     z = tr.guess_from(lambda t: boundary_arc_exact(T, t)[0],
                       lambda t: boundary_arc_exact(T, t)[1], h)
@@ -362,12 +363,12 @@ def test_failed_segments_fall_back_to_one_full_interval(monkeypatch):
 def test_with_fractions_keeps_the_transcription_but_the_mesh():
     """`_polish_breaks` re-solves at fixed breaks through `with_fractions`: the same
     nodes, check points, extra check points and touches, on the given segment durations."""
-    from pontryagin_cov.ocp.transcription import DirectTranscription
+    from pontryagin_cov.ocp.transcription import DirectTranscription, Mesh
 
     p = make_obstacle_slice()
     c = p.constraints[-1]
-    tr = DirectTranscription(p, [8, 10], 3, [np.array([0.25]), np.array([-0.5, 0.5])],
-                             fractions=[0.5, 0.5], free_breaks=True, touches=[(1, c)])
+    tr = DirectTranscription(p, Mesh([8, 10], [0.5, 0.5], free_breaks=True), 3,
+                             [np.array([0.25]), np.array([-0.5, 0.5])], touches=[(1, c)])
     fixed = tr.with_fractions([0.3, 0.9])
     assert fixed.nodes == [8, 10] and fixed.check_points == 3
     assert fixed.touches == tr.touches and not fixed.free_breaks

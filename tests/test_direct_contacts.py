@@ -8,7 +8,7 @@ from pontryagin_cov.ocp import direct
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.indirect import solve_indirect
 from pontryagin_cov.ocp.problem import Circle, SliceProblem
-from pontryagin_cov.ocp.transcription import DirectTranscription
+from pontryagin_cov.ocp.transcription import DirectTranscription, Mesh
 
 
 def disc_slice(k):
@@ -76,8 +76,8 @@ def test_rows_of_a_disc_only_near_the_path():
     others are dropped from the inequalities and their Jacobian alike."""
     p = SliceProblem([0, 0, 1, 0], [10, 0, 1, 0], 0.5,
                      obstacles=[Circle(5.0, 0.05, 0.3), Circle(8.0, 3.0, 0.2)])
-    full = DirectTranscription(p, [10, 12], 1, fractions=[0.4, 0.6], free_breaks=True)
-    part = DirectTranscription(p, [10, 12], 1, fractions=[0.4, 0.6], free_breaks=True,
+    full = DirectTranscription(p, Mesh([10, 12], [0.4, 0.6], free_breaks=True), 1)
+    part = DirectTranscription(p, Mesh([10, 12], [0.4, 0.6], free_breaks=True), 1,
                                near=[[(0.3, 0.5)], np.zeros((0, 2))])
     sigma = full.row_times(full.fractions)
     inside = (sigma >= 0.3) & (sigma <= 0.5)
@@ -88,7 +88,7 @@ def test_rows_of_a_disc_only_near_the_path():
     np.testing.assert_allclose(part.keepout(z), full.keepout(z)[:sigma.size][inside])
     np.testing.assert_allclose(part.keepout_jac(z), full.keepout_jac(z)[:sigma.size][inside])
     with pytest.raises(ValueError, match="`near`"):
-        DirectTranscription(p, [10, 12], 1, near=[[(0.3, 0.5)]])
+        DirectTranscription(p, Mesh([10, 12]), 1, near=[[(0.3, 0.5)]])
 
 
 def test_near_path_holds_every_disc_the_guess_enters_or_passes():

@@ -8,7 +8,7 @@ from scipy.optimize import brentq
 from pontryagin_cov import Circle, SliceFailure, SliceProblem, Trajectory, solve_indirect
 from pontryagin_cov.ocp.conditions import necessary_conditions
 from pontryagin_cov.ocp.guess import FreeExtremal
-from pontryagin_cov.ocp.verify import build_result
+from pontryagin_cov.ocp.verify import SolverOutput, build_result
 from conftest import make_obstacle_slice, no_package_warning
 
 REL = 1e-8
@@ -184,8 +184,9 @@ def test_time_reversed_extremal_is_a_failure():
     assert bvp.success and bvp.p[0] < 0  # solve_bvp itself accepts it
     traj = Trajectory([bvp.sol], [bvp.p[0]], knots=[bvp.x])
     with pytest.warns(RuntimeWarning, match="time-reversed"):
-        res = build_result(SliceProblem(x0, xf, w), traj, method="indirect", converged=True,
-                           message="test", H_of_y=num.H)
+        res = build_result(SliceProblem(x0, xf, w),
+                           SolverOutput(traj, "indirect", converged=True, message="test",
+                                        H_of_y=num.H))
     assert not res.success and res.status == 3
 
     class Reversed:

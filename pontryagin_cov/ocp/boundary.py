@@ -47,7 +47,7 @@ from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
 from .results import Arc, Trajectory, reasons_phrase
-from .verify import Tolerances, build_result, dense_violation
+from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
            "solve_boundary_arc", "arc_structure"]
@@ -641,10 +641,11 @@ def _judged(problem, bvp, res, tols, report, started):
                f"{kinds.count('touch')} touch point(s)" if converged else reasons_phrase(why, shown=2))
     # H is arc-wise (H_b on a boundary arc): judged as a function of time.
     H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
-    result = build_result(problem, traj, method="indirect", converged=converged,
-                          message=message, tolerances=tols, violation=violation, H_of_t=H_of_t,
-                          raise_on_failure=report["raise_on_failure"], warn=report["warn"],
-                          warning="boundary-arc solve failed", stage="boundary-arc solve",
+    result = build_result(problem, SolverOutput(traj, "indirect", converged, message,
+                                                violation=violation, H_of_t=H_of_t,
+                                                stage="boundary-arc solve"), tolerances=tols,
+                          report=FailureReport(report["raise_on_failure"], report["warn"],
+                                               "boundary-arc solve failed"),
                           niter=res.niter, n_nodes=res.x.size, continuation_steps=0,
                           arcs=arcs, seed=report["seed"], H_jumps=jumps)
     result["solve_time"] = time.perf_counter() - started

@@ -102,6 +102,8 @@ References
 
 import logging
 import time
+from dataclasses import dataclass, replace
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.optimize import minimize
@@ -114,8 +116,8 @@ from .contacts import guess_contacts, merge_contacts, path_contacts
 from .guess import free_extremal, guess_functions
 from .sampling import N_DENSE, parabolic_minima
 from .results import Trajectory
-from .transcription import DirectTranscription, trajectory_of
-from .verify import Tolerances, build_result, no_passage_message
+from .transcription import DirectTranscription, Mesh, trajectory_of
+from .verify import FailureReport, SolverOutput, Tolerances, build_result, no_passage_message
 
 __all__ = ["solve_direct", "DirectTranscription"]
 
@@ -161,9 +163,29 @@ ACTIVE_G = 1e-7
 ARC_G = 1e-5
 
 
+class _Start(NamedTuple):
+    """Where an NLP solve starts: the segment durations ``h`` and the guess's
+    ``y_of_t`` and ``u_of_t`` (states and controls in physical time)."""
+
+    h: np.ndarray
+    y_of_t: Callable
+    u_of_t: Callable
 
 
-def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments):
+class _FinalSolve(NamedTuple):
+    """What the stages of `solve_direct` produced: the final ``transcription``
+    and its SLSQP result ``res``, whether its contacts ``settled``
+    (`_mesh_loop`), and the SLSQP iterations and refinement rounds of all stages."""
+
+    transcription: DirectTranscription
+    res: object
+    settled: bool
+    niter: int
+    refinements: int
+
+
+def _stages(n_nodes):
+    """The node counts of the stages of `solve_direct` (``n_nodes``), or a ValueError."""
     try:
         stages = [int(n_nodes)] if np.ndim(n_nodes) == 0 else [int(k) for k in n_nodes]
     except (TypeError, ValueError) as exc:
@@ -173,6 +195,11 @@ def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, 
             f"`n_nodes` must be an integer in [4, 400] or an increasing sequence of them, "
             f"got {n_nodes!r}."
         )
+    return stages
+
+
+def _check_numbers(tol, max_iter, check_points, max_refine, blas_threads):
+    """Refuse bad numeric options of `solve_direct`, naming them."""
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"`tol` must be positive and finite, got {tol!r}.")
     if int(max_iter) < 1:
@@ -183,21 +210,25 @@ def _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, 
         raise ValueError(f"`max_refine` must be a non-negative integer, got {max_refine!r}.")
     if blas_threads is not None and int(blas_threads) < 1:
         raise ValueError(f"`blas_threads` must be None or a positive integer, got {blas_threads!r}.")
+
+
+def _check_segments(segments, n_first):
+    """Refuse a bad ``segments`` of `solve_direct` (``n_first``: the first stage's nodes)."""
     if isinstance(segments, str):
         if segments != "auto":
             raise ValueError(f"`segments` must be 'auto' or a positive integer, got {segments!r}.")
     elif (isinstance(segments, bool) or not isinstance(segments, (int, np.integer))
-          or segments < 1 or 4 * segments > stages[0]):
+          or segments < 1 or 4 * segments > n_first):
         raise ValueError(
             f"`segments` must be 'auto' or a positive integer with at least 4 nodes per "
-            f"segment (n_nodes = {stages[0]}), got {segments!r}."
+            f"segment (n_nodes = {n_first}), got {segments!r}."
         )
-    return stages
 
 
-def _solve_from(tr, y_of_t, u_of_t, h, tol, max_iter, scaled):
-    """One NLP solve of transcription ``tr`` from a guess: ``(res, X, U, h, trajectory)``."""
-    z0 = tr.guess_from(y_of_t, u_of_t, h)
+def _solve_from(tr, start, tol, max_iter, scaled):
+    """One NLP solve of transcription ``tr`` from ``start`` (a `_Start`):
+    ``(res, X, U, h, trajectory)``."""
+    z0 = tr.guess_from(start.y_of_t, start.u_of_t, start.h)
     res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
     X, U, h = tr.unpack(res.x)
     return res, X, U, h, trajectory_of(tr, X, U, h)
@@ -519,7 +550,9 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
     7.745967
     """
-    stages = _check_args(n_nodes, tol, max_iter, check_points, max_refine, blas_threads, segments)
+    stages = _stages(n_nodes)
+    _check_numbers(tol, max_iter, check_points, max_refine, blas_threads)
+    _check_segments(segments, stages[0])
     if contacts not in ("coarse", "guess"):
         raise ValueError(f"`contacts` must be 'coarse' or 'guess', got {contacts!r}.")
     if contacts == "guess" and guess is None:
@@ -539,12 +572,11 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     else:
         h = np.full(int(segments), tf0 / int(segments))
     with _blas_threads(blas_threads):
-        tr, res, settled, niter, refinements = _solve_stages(
-            opts, stages, h, y_of_t, u_of_t, auto, segments,
-            guess if contacts == "guess" else None)
-    return _direct_result(problem, tr, res, settled=settled, niter=niter, refinements=refinements,
-                          started=started, hamiltonian_tol=hamiltonian_tol,
-                          constraint_tol=constraint_tol, raise_on_failure=raise_on_failure)
+        final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
+                              guess if contacts == "guess" else None)
+    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
+                      constraint=constraint_tol)
+    return _direct_result(problem, final, tols, started, raise_on_failure)
 
 
 def _walled_off(problem, raise_on_failure):
@@ -554,35 +586,44 @@ def _walled_off(problem, raise_on_failure):
     NLP is solved (it could only report a violated or unconverged path).
     """
     ext = free_extremal(problem)
-    return build_result(problem, Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]),
-                        method="direct", converged=False, status=INFEASIBLE,
-                        message=no_passage_message(problem, problem.blocking_obstacles()),
-                        stage="passage check", raise_on_failure=raise_on_failure)
+    output = SolverOutput(Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]), "direct",
+                          converged=False, status=INFEASIBLE,
+                          message=no_passage_message(problem, problem.blocking_obstacles()),
+                          stage="passage check")
+    return build_result(problem, output, report=FailureReport(raise_on_failure))
 
 
+@dataclass(frozen=True)
 class _Settings:
-    """The options of one `solve_direct` call that every stage reads."""
+    """The options of one `solve_direct` call that every stage reads.
 
-    def __init__(self, problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled):
-        self.problem = problem
-        self.tol, self.max_iter, self.scaled = tol, max_iter, scaled
-        self.check_points, self.max_refine = check_points, max_refine
-        self.constraint_tol = constraint_tol
-        self.gap = BREAK_GAP  # least gap between contacts, a fraction of tf
+    ``gap``: the least gap between contacts, a fraction of tf (`BREAK_GAP`,
+    or `GUESS_GAP` for contacts read off a guess).
+    """
 
-    def solve(self, tr, y_of_t, u_of_t, h):
-        """One NLP solve of ``tr`` from a guess: ``(res, X, U, h, trajectory)``."""
-        return _solve_from(tr, y_of_t, u_of_t, h, self.tol, self.max_iter, self.scaled)
+    problem: object
+    tol: float
+    max_iter: int
+    check_points: int
+    max_refine: int
+    constraint_tol: float
+    scaled: bool
+    gap: float = BREAK_GAP
+
+    def solve(self, tr, start):
+        """One NLP solve of ``tr`` from ``start`` (a `_Start`): ``(res, X, U, h, trajectory)``."""
+        return _solve_from(tr, start, self.tol, self.max_iter, self.scaled)
 
 
-def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess=None):
+def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
     """The coarse solve (``auto``), the segments at its contacts, or one interval.
 
-    With ``contact_guess`` (``contacts='guess'``) the guess's own contacts
-    place the breaks and there is no coarse solve. Returns ``(transcription,
-    SLSQP result, settled, niter, refinements)`` of the final solve (``settled``
-    as `_segment_trials` gives it; True on one interval).
+    ``start``: the guess (a `_Start`). With ``contact_guess`` (``contacts='guess'``)
+    the guess's own contacts place the breaks and there is no coarse solve.
+    Returns the final solve, a `_FinalSolve` (``settled`` as `_segment_trials`
+    gives it; True on one interval).
     """
+    h, y_of_t, u_of_t = start
     niter = refinements = 0
     contacts = []
     settled = True
@@ -590,7 +631,7 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
         tf0 = float(np.sum(h))
         contacts = merge_contacts(guess_contacts(opts.problem, contact_guess, y_of_t, tf0,
                                                  ARC_MIN * tf0), tf0, GUESS_GAP * tf0)
-        opts.gap = GUESS_GAP
+        opts = replace(opts, gap=GUESS_GAP)
         h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf0]]))
         if len(stages) > 1:
             stages = stages[1:]
@@ -601,7 +642,8 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
             n_coarse, stages = stages[0], stages[1:]
         else:
             n_coarse = min(COARSE_NODES, stages[0])
-        tr, res, traj, h, niter, refinements = _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t)
+        tr, res, traj, h, niter, refinements = _coarse_solve(opts, n_coarse,
+                                                             _Start(h, y_of_t, u_of_t))
         tf = traj.tf
         contacts = merge_contacts(path_contacts(opts.problem, traj, CONTACT_EPS, ARC_MIN * tf,
                                                 tr.state_times(h)), tf, BREAK_GAP * tf)
@@ -609,7 +651,7 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
                      [(round(t, 6), c.name) for t, c in contacts])
         h = np.diff(np.concatenate([[0.0], [t for t, _ in contacts], [tf]]))
         y_of_t, u_of_t = traj, traj.control
-    coarse = (h, y_of_t, u_of_t)
+    coarse = _Start(h, y_of_t, u_of_t)
     if auto:
         tr, res, auto, settled, nit, nref = _segment_trials(opts, stages, coarse, contacts)
         niter, refinements = niter + nit, refinements + nref
@@ -624,10 +666,10 @@ def _solve_stages(opts, stages, h, y_of_t, u_of_t, auto, segments, contact_guess
         h, y_of_t, u_of_t = coarse
         if segments == "auto":
             h = np.array([np.sum(h)])
-        tr, res, t_dip, nit, nref, contacts, _ = _mesh_loop(opts, stages, h, [], False,
-                                                            y_of_t, u_of_t)
+        tr, res, t_dip, nit, nref, contacts, _ = _mesh_loop(opts, stages,
+                                                            _Start(h, y_of_t, u_of_t), [], False)
         niter, refinements = niter + nit, refinements + nref
-    return tr, res, settled, niter, refinements
+    return _FinalSolve(tr, res, settled, niter, refinements)
 
 
 def _segment_trials(opts, stages, coarse, contacts):
@@ -649,8 +691,8 @@ def _segment_trials(opts, stages, coarse, contacts):
         if trial is None:
             continue
         h = np.diff(np.concatenate([[0.0], [t for t, _ in trial], [tf]]))
-        tr, res, t_dip, nit, nref, found, settled = _mesh_loop(opts, stages, h, trial, True,
-                                                               y_of_t, u_of_t)
+        tr, res, t_dip, nit, nref, found, settled = _mesh_loop(
+            opts, stages, _Start(h, y_of_t, u_of_t), trial, True)
         niter, refinements = niter + nit, refinements + nref
         if res.success and t_dip.size == 0:
             if settled:
@@ -732,7 +774,8 @@ def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
     def solve_at(breaks):
         h = np.diff(np.concatenate([[0.0], breaks, [problem.tf]]))
         fixed = tr.with_fractions(h / h.sum())
-        out = _solve_from(fixed, traj, traj.control, h, POLISH_TOL, opts.max_iter, opts.scaled)
+        out = _solve_from(fixed, _Start(h, traj, traj.control), POLISH_TOL, opts.max_iter,
+                          opts.scaled)
         return (fixed, out[0]), int(out[0].nit)
 
     best, niter = solve_at(b)
@@ -801,8 +844,9 @@ def _touches_for_arcs(contacts):
     return out if merged else None
 
 
-def _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t):
-    """The single-interval solve that locates the contacts, with rows at its dips.
+def _coarse_solve(opts, n_coarse, start):
+    """The single-interval solve that locates the contacts, with rows at its dips,
+    from ``start`` (a `_Start`).
 
     A path through a disc smaller than the coarse row spacing is feasible at
     the rows: rows at the dips deeper than CONTACT_EPS, and solve again, so
@@ -810,11 +854,12 @@ def _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t):
     random slice #14 of the benchmark, 0.066 deep in its disc at 16 nodes; the
     segment solve from there did not converge).
     """
+    h, y_of_t, u_of_t = start
     niter = refinements = 0
     extra = np.zeros(0)
     for _ in range(int(opts.max_refine) + 1):
-        tr = DirectTranscription(opts.problem, n_coarse, opts.check_points, extra)
-        res, X, U, h, traj = opts.solve(tr, y_of_t, u_of_t, h)
+        tr = DirectTranscription(opts.problem, Mesh(n_coarse), opts.check_points, extra)
+        res, X, U, h, traj = opts.solve(tr, _Start(h, y_of_t, u_of_t))
         niter += int(res.nit)
         y_of_t, u_of_t = traj, traj.control
         t_dip, _ = _dipping_points(tr, traj, CONTACT_EPS)
@@ -825,8 +870,8 @@ def _coarse_solve(opts, n_coarse, h, y_of_t, u_of_t):
     return tr, res, traj, h, niter, refinements
 
 
-def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
-    """The NLP solves of every stage with their refinement rounds.
+def _mesh_loop(opts, stages, start, contacts, auto):
+    """The NLP solves of every stage with their refinement rounds, from ``start`` (a `_Start`).
 
     Returns ``(transcription, result, dips, niter, refinements, contacts,
     settled)``; ``settled``: the last solve converged, and (``auto``) its
@@ -834,6 +879,7 @@ def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
     of its window (else the rounds ran out first: the NLP's breaks are not
     free at its solution, so it is no optimum of the direct problem).
     """
+    h, y_of_t, u_of_t = start
     nit = refinements = 0
     free_breaks = auto
     extra_sigma = np.zeros(0)
@@ -855,12 +901,11 @@ def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
             # close to the solution; one interval (`segments=1`, the fallback)
             # keeps them all: it starts from a guess far from its solution
             near = _near_path(opts.problem, y_of_t, np.sum(h)) if free_breaks else None
-            tr = DirectTranscription(opts.problem, nodes, opts.check_points,
-                                     _to_segments(extra_sigma, h), fractions=h / h.sum(),
-                                     free_breaks=free_breaks,
+            tr = DirectTranscription(opts.problem, Mesh(nodes, h / h.sum(), free_breaks, win),
+                                     opts.check_points, _to_segments(extra_sigma, h),
                                      touches=[(j + 1, c) for j, (_, c) in enumerate(contacts)],
-                                     windows=win, near=near)
-            res, X, U, h, traj = opts.solve(tr, y_of_t, u_of_t, h)
+                                     near=near)
+            res, X, U, h, traj = opts.solve(tr, _Start(h, y_of_t, u_of_t))
             nit += int(res.nit)
             y_of_t, u_of_t = traj, traj.control
             t_dip, c_dip = _dipping_points(tr, traj, 0.1 * opts.constraint_tol)
@@ -894,29 +939,29 @@ def _mesh_loop(opts, stages, h, contacts, auto, y_of_t, u_of_t):
     return tr, res, t_dip, nit, refinements, contacts, settled
 
 
-def _direct_result(problem, tr, res, *, niter, refinements, started, hamiltonian_tol,
-                   constraint_tol, raise_on_failure, settled=True):
-    """The final solve measured and judged (`build_result`), with the costate estimates.
+def _direct_result(problem, final, tols, started, raise_on_failure):
+    """The final solve (a `_FinalSolve`) measured and judged (`build_result`) at
+    tolerances ``tols``, with the costate estimates.
 
-    ``settled=False``: the segments' contacts did not settle within
+    ``final.settled=False``: the segments' contacts did not settle within
     ``max_refine`` rounds; the result is then not converged, whatever SLSQP says.
     """
+    tr, res, settled, niter, refinements = final
     X, U, h = tr.unpack(res.x)
     lam, mu = _costates(tr, res)
     multipliers = {name: {"t": t_c, "mu": mu_c, "total": float(np.sum(mu_c))}
                    for name, (t_c, mu_c) in mu.items()}
     traj = trajectory_of(tr, X, U, h, lam)
     X_seg = np.hstack([tr.segment(k, X, U)[0] for k in range(tr.K)])
-    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
-                      constraint=constraint_tol)
     num0 = necessary_conditions().numeric(problem, mu=0.0)
     message = f"SLSQP (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
     if not settled:
         message += ("; but the contacts did not settle on their junctions within max_refine "
                     "rounds (a break at its window's edge, or contacts re-placed)")
     return build_result(
-        problem, traj, method="direct", converged=bool(res.success) and settled, message=message,
-        tolerances=tols, H_of_y=num0.H, raise_on_failure=raise_on_failure,
+        problem, SolverOutput(traj, "direct", bool(res.success) and settled, message,
+                              H_of_y=num0.H),
+        tolerances=tols, report=FailureReport(raise_on_failure),
         niter=niter, n_nodes=tr.n_ctrl, refinements=refinements,
         solve_time=time.perf_counter() - started,
         t_nodes=tr.control_times(h), x_nodes=X_seg, u_nodes=U, lam_nodes=np.hstack(lam),

@@ -46,6 +46,7 @@ one sentence (what was found, or what failed and why), ``attempts`` the log.
 import logging
 import time
 import warnings
+from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_bvp
@@ -60,8 +61,8 @@ from .multiarc import MultiArcBVP, solve_structures
 from .penalty import MuSchedule, penalty_continuation
 from .problem import SliceProblem
 from .results import Trajectory, bvp_trajectory, with_reason
-from .verify import (Tolerances, attempt_outcome, build_result, dense_violation,
-                     no_passage_message, report_failure)
+from .verify import (FailureReport, SolverOutput, Tolerances, attempt_outcome, build_result,
+                     dense_violation, no_passage_message, report_failure)
 
 __all__ = ["solve_indirect", "MultiArcBVP", "penalty_continuation", "FORMULATIONS"]
 
@@ -169,8 +170,9 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
     >>> round(res.tf, 6)   # (36 (1 - w) L^2 / w)^(1/4) = 60^(1/2)
     7.745967
     """
-    _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonian_tol,
-                penalty_tol, time_budget)
+    _check_args(problem, formulation, {"tol": tol, "constraint_tol": constraint_tol,
+                                       "hamiltonian_tol": hamiltonian_tol,
+                                       "penalty_tol": penalty_tol}, max_nodes, time_budget)
     route = _Route(problem, tol, max_nodes, Tolerances(hamiltonian=hamiltonian_tol,
                                                        constraint=constraint_tol),
                    raise_on_failure)
@@ -180,10 +182,10 @@ def solve_indirect(problem, guess=None, *, formulation="auto", tol=1e-8, max_nod
                                 hamiltonian_tol)
         except budget.OutOfTime:
             pass
-    return route.result(_closed_form_trajectory(problem), converged=False, n_nodes=0,
-                        message=f"time budget of {time_budget:g} s (CPU) ran out in the "
-                        f"{route.stage}{route.after_attempts()}",
-                        outcome="the time budget ran out")
+    message = (f"time budget of {time_budget:g} s (CPU) ran out in the "
+               f"{route.stage}{route.after_attempts()}")
+    return route.result(SolverOutput(_closed_form_trajectory(problem), "indirect", False, message),
+                        _Bookkeeping(n_nodes=0), outcome="the time budget ran out")
 
 
 def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_tol):
@@ -191,21 +193,23 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
     blocking = problem.blocking_obstacles()
     if blocking:
         route.stage = "passage check"
-        return route.result(_closed_form_trajectory(problem), converged=False,
-                            status=INFEASIBLE, n_nodes=0, H_of_y=None,
-                            message=no_passage_message(problem, blocking))
+        return route.result(SolverOutput(_closed_form_trajectory(problem), "indirect", False,
+                                         no_passage_message(problem, blocking), INFEASIBLE),
+                            _Bookkeeping(n_nodes=0))
     # The free extremal always starts from its closed form: the free problem's
     # H = 0 condition has several roots (tf < 0 among them), and the closed
     # form picks the optimal one. A guess seeds the constrained solve instead.
     seed_guess = guess_trajectory(guess) if guess is not None else None
     res, free = route.free_extremal()
     if not res.success or res.p[0] <= 0:
-        return route.result(free, converged=res.success, message=f"free extremal: {res.message}",
-                            n_nodes=res.x.size)
+        return route.result(SolverOutput(free, "indirect", res.success,
+                                         f"free extremal: {res.message}"),
+                            _Bookkeeping(n_nodes=res.x.size))
     checked = dense_violation(problem, free, free.tf)
     if checked[0] <= route.tolerances.constraint and formulation != "penalty":
-        return route.result(free, message="free extremal: no constraint active",
-                            violation=checked, n_nodes=res.x.size)
+        return route.result(SolverOutput(free, "indirect", True,
+                                         "free extremal: no constraint active", violation=checked),
+                            _Bookkeeping(n_nodes=res.x.size))
     route.tried(_violated(checked))
     if formulation != "penalty":
         if seed_guess is not None:
@@ -233,15 +237,14 @@ def _violated(checked):
     return f"violates {bad[0][1]} by {-bad[0][0]:.3g}{more}"
 
 
-def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonian_tol,
-                penalty_tol, time_budget):
-    """Refuse bad arguments of `solve_indirect`, naming them."""
+def _check_args(problem, formulation, tolerances, max_nodes, time_budget):
+    """Refuse bad arguments of `solve_indirect`, naming them (``tolerances``: name -> value,
+    each a positive finite number)."""
     if not isinstance(problem, SliceProblem):
         raise TypeError(f"`problem` must be a SliceProblem, got {type(problem).__name__}.")
     if formulation not in FORMULATIONS:
         raise ValueError(f"`formulation` must be one of {FORMULATIONS}, got {formulation!r}.")
-    for name, v in (("tol", tol), ("constraint_tol", constraint_tol),
-                    ("hamiltonian_tol", hamiltonian_tol), ("penalty_tol", penalty_tol)):
+    for name, v in tolerances.items():
         if not isinstance(v, (int, float, np.floating, np.integer)) or isinstance(v, bool):
             raise TypeError(f"`{name}` must be a number, got {v!r}.")
         if not (np.isfinite(v) and v > 0):
@@ -256,6 +259,18 @@ def _check_args(problem, formulation, tol, max_nodes, constraint_tol, hamiltonia
             raise TypeError(f"`time_budget` must be a number or None, got {time_budget!r}.")
         if not (np.isfinite(time_budget) and time_budget > 0):
             raise ValueError(f"`time_budget` must be positive and finite, got {time_budget!r}.")
+
+
+class _Bookkeeping(NamedTuple):
+    """The fields every result of a `_Route` records: the final mesh's ``n_nodes``,
+    ``niter`` (None: the route's count so far), ``continuation_steps``,
+    the ``arcs`` of an exact extremal, and its ``seed``."""
+
+    n_nodes: int
+    niter: int = None
+    continuation_steps: int = 0
+    arcs: tuple = ()
+    seed: str = "none"
 
 
 class _Route:
@@ -289,19 +304,20 @@ class _Route:
         n = len(self.attempts)
         return f", after {plural(n, 'attempt')} without a verified extremal" if n else ""
 
-    def result(self, traj, *, message, n_nodes, method="indirect", converged=True,
-               H_of_y="free", niter=None, continuation_steps=0, arcs=(), seed="none",
-               tolerances=None, outcome=None, log=True, **extra):
-        """`build_result` with the route's shared fields (H of the free problem by
-        default), finished by `finish` (``outcome``, ``log``: see there)."""
+    def result(self, output, kept, *, tolerances=None, outcome=None, log=True, **extra):
+        """`build_result` of ``output`` (a `SolverOutput`; one without a Hamiltonian of
+        its own is judged by the free problem's) with the route's shared fields
+        (``kept``, a `_Bookkeeping`), at the route's tolerances unless
+        ``tolerances``; finished by `finish` (``outcome``, ``log``: see there)."""
+        if output.H_of_y is None:
+            output = output._replace(H_of_y=self.num0.H)
         res = build_result(
-            self.problem, traj, method=method, converged=converged, message=message,
-            tolerances=tolerances or self.tolerances,
-            H_of_y=self.num0.H if H_of_y == "free" else H_of_y,
-            niter=self.niter if niter is None else niter, n_nodes=n_nodes,
-            continuation_steps=continuation_steps, arcs=list(arcs), seed=seed,
-            solve_time=time.perf_counter() - self.started, warn=False, attempts=[], **extra)
-        return self.finish(res, message, outcome, log)
+            self.problem, output, tolerances=tolerances or self.tolerances,
+            report=FailureReport(warn=False),
+            niter=self.niter if kept.niter is None else kept.niter, n_nodes=kept.n_nodes,
+            continuation_steps=kept.continuation_steps, arcs=list(kept.arcs), seed=kept.seed,
+            solve_time=time.perf_counter() - self.started, attempts=[], **extra)
+        return self.finish(res, output.message, outcome, log)
 
     def finish(self, res, note, outcome=None, log=True):
         """A result of the route: the stage in progress logged (``log``) with ``outcome``
@@ -375,9 +391,8 @@ class _Route:
                 self.stage = stage
             why = with_reason(why, f"its touch points of {dipped} stand in for a boundary arc: "
                               f"the path dips {depth:.2g} into it, within constraint_tol")
-        return self.result(traj, message=why, violation=checked_exact,
-                           niter=self.niter + n_exact, n_nodes=r.x.size,
-                           continuation_steps=steps, arcs=bvp.arcs(r), seed=name)
+        return self.result(SolverOutput(traj, "indirect", True, why, violation=checked_exact),
+                           _Bookkeeping(r.x.size, self.niter + n_exact, steps, bvp.arcs(r), name))
 
     def exact_from_lateral(self):
         """Stage 2b: the exact extremal seeded by the lateral seed (`pontryagin_cov.ocp.lateral`), or None."""
@@ -533,8 +548,9 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
                                     schedule=MuSchedule(mu_max=1e6))
     route.niter += cont["niter"]
     if cont["res"] is None:
-        return route.result(free, method="penalty", converged=False, n_nodes=res.x.size,
-                            message="penalty continuation failed at its first step")
+        return route.result(SolverOutput(free, "penalty", False,
+                                         "penalty continuation failed at its first step"),
+                            _Bookkeeping(n_nodes=res.x.size))
     pen = bvp_trajectory(cont["res"])
     if formulation != "penalty":
         route.tried(f"a seed at {_penalty_state(cont)}")
@@ -543,11 +559,11 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
             return found
         if formulation == "exact":
             stage, why = route.attempts[-1]
-            return route.result(pen, method="penalty", converged=False, log=False,
-                                message=with_reason("exact solve failed: no stage verified an "
-                                                    "extremal", f"the last, {stage}: {why}"),
-                                H_of_y=cont["num"].H, n_nodes=cont["res"].x.size,
-                                continuation_steps=cont["steps"], seed="penalty")
+            message = with_reason("exact solve failed: no stage verified an extremal",
+                                  f"the last, {stage}: {why}")
+            return route.result(SolverOutput(pen, "penalty", False, message, H_of_y=cont["num"].H),
+                                _Bookkeeping(cont["res"].x.size, continuation_steps=cont["steps"],
+                                             seed="penalty"), log=False)
         route.stage = "penalty fallback"
         if cont["violation"] > penalty_tol:
             cont, pen = _continue_penalty(route, cont, pen, penalty_tol)
@@ -558,11 +574,11 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     # accuracy, penalty_tol; as the fallback of 'auto' it stands for the exact
     # extremal and is judged as one, at constraint_tol: a fallback at 1e-4 is status 2.
     accepted = penalty_tol if formulation == "penalty" else route.tolerances.constraint
-    return route.result(pen, method="penalty", converged=cont["res"] is not None, message=note,
-                        tolerances=Tolerances(hamiltonian=hamiltonian_tol,
-                                              constraint=accepted),
-                        H_of_y=cont["num"].H, n_nodes=pen.breaks.size,
-                        continuation_steps=cont["steps"], seed="penalty",
+    return route.result(SolverOutput(pen, "penalty", cont["res"] is not None, note,
+                                     H_of_y=cont["num"].H),
+                        _Bookkeeping(pen.breaks.size, continuation_steps=cont["steps"],
+                                     seed="penalty"),
+                        tolerances=Tolerances(hamiltonian=hamiltonian_tol, constraint=accepted),
                         penalty_weight=cont.get("mu"), penalty_history=cont["history"],
                         violation_tol=accepted)
 

@@ -9,15 +9,42 @@ Jacobian; `trajectory_of` turns a solution into a
 `~pontryagin_cov.ocp.direct.solve_direct`, whose module notes give the NLP.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .lgl import LGL
 from .results import Trajectory
 
-__all__ = ["DirectTranscription", "trajectory_of", "JUNCTION_ROWS"]
+__all__ = ["DirectTranscription", "Mesh", "trajectory_of", "JUNCTION_ROWS"]
 
 #: Check rows clustered on each side of a contact junction.
 JUNCTION_ROWS = 10
+
+
+class Mesh(NamedTuple):
+    """The segments of a `DirectTranscription`: their nodes and durations.
+
+    Attributes
+    ----------
+    nodes : int or sequence of int
+        LGL nodes of each segment (an int: one segment, the single-interval
+        transcription).
+    fractions : array_like, shape (K,), optional
+        Segment durations as fractions of ``tf`` (default: equal), the fixed
+        mesh when ``free_breaks`` is false and the initial one otherwise.
+    free_breaks : bool
+        Make the segment durations ``h_k`` decision variables (``tf = sum h_k``)
+        instead of fixed fractions of one ``tf``.
+    windows : sequence of (float, float), optional
+        With ``free_breaks``: bounds on each interior break time (one pair per
+        junction), keeping a contact junction near the contact it was placed at.
+    """
+
+    nodes: object
+    fractions: object = None
+    free_breaks: bool = False
+    windows: object = None
 
 
 class DirectTranscription:
@@ -26,28 +53,19 @@ class DirectTranscription:
     Parameters
     ----------
     problem : SliceProblem
-    n_nodes : int or sequence of int
-        LGL nodes of each segment (an int: one segment, the single-interval
-        transcription).
+    mesh : Mesh
+        The segments: their nodes, durations (``fractions``), whether the
+        breaks are free, and the windows of free breaks.
     check_points : int
         Keep-out (and corridor) check points between consecutive nodes.
     extra_tau : array_like or sequence of array_like, optional
         Further check points in the local ``tau`` (``[-1, 1]``) of each segment
         (one array per segment; a single array for one segment), e.g. where an
         earlier solution's interpolant dipped into a constraint.
-    fractions : array_like, shape (K,), optional
-        Segment durations as fractions of ``tf`` (default: equal), the fixed
-        mesh when ``free_breaks`` is false and the initial one otherwise.
-    free_breaks : bool
-        Make the segment durations ``h_k`` decision variables (``tf = sum h_k``)
-        instead of fixed fractions of one ``tf``.
     touches : sequence of (int, Constraint)
         Contacts placed at segment junctions: ``(j, c)`` makes ``g_c = 0`` an
         equality at the junction of segments ``j - 1`` and ``j`` (an interior
         point constraint; its inequality row or bound there is dropped).
-    windows : sequence of (float, float), optional
-        With ``free_breaks``: bounds on each interior break time (one pair per
-        junction), keeping a contact junction near the contact it was placed at.
     near : sequence of array_like, optional
         One array of ``(lo, hi)`` intervals of ``sigma = t / tf`` per disc
         (the problem's circles in order): the disc's keep-out rows are kept
@@ -70,8 +88,8 @@ class DirectTranscription:
         Length of the free decision vector ``z``.
     """
 
-    def __init__(self, problem, n_nodes, check_points, extra_tau=(), *, fractions=None,
-                 free_breaks=False, touches=(), windows=None, near=None):
+    def __init__(self, problem, mesh, check_points, extra_tau=(), *, touches=(), near=None):
+        n_nodes, fractions, free_breaks, windows = mesh
         self.problem = problem
         self.near = None if near is None else [np.asarray(w, dtype=float).reshape(-1, 2)
                                                 for w in near]
@@ -99,8 +117,8 @@ class DirectTranscription:
     def with_fractions(self, fractions):
         """The same transcription (nodes, check points, extra check points, touches)
         on fixed segment durations, `fractions` of ``tf`` (no free breaks, no windows)."""
-        return DirectTranscription(self.problem, self.nodes, self.check_points, self.extra_tau,
-                                   fractions=fractions, touches=self.touches, near=self.near)
+        return DirectTranscription(self.problem, Mesh(self.nodes, fractions), self.check_points,
+                                   self.extra_tau, touches=self.touches, near=self.near)
 
     def _layout(self):
         """The decision vector: X (4, M) state-major, U (2, n_ctrl), then h (K) or tf."""

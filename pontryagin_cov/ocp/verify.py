@@ -16,6 +16,7 @@ and returns the `~pontryagin_cov.ocp.results.SliceResult`:
 import contextlib
 import logging
 import warnings
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -27,7 +28,7 @@ from .numeric import optimal_control
 from .results import SliceResult
 from .sampling import N_DENSE, dense_times, local_minima
 
-__all__ = ["measure", "build_result", "infeasible_result", "no_passage_message", "report_failure", "attempt_outcome",
+__all__ = ["measure", "build_result", "SolverOutput", "FailureReport", "infeasible_result", "no_passage_message", "report_failure", "attempt_outcome",
            "dense_violation", "cost_and_energy", "Tolerances"]
 
 logger = logging.getLogger(__name__)
@@ -52,6 +53,66 @@ class Tolerances:
     def __init__(self, hamiltonian=1e-6, constraint=1e-6):
         self.hamiltonian = float(hamiltonian)
         self.constraint = float(constraint)
+
+
+class SolverOutput(NamedTuple):
+    """What a solver produced, for `build_result` to measure and judge.
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+        The solution, callable in physical time.
+    method : str
+        ``'indirect'``, ``'penalty'`` or ``'direct'``.
+    converged : bool
+        Whether the solver itself reported convergence.
+    message : str
+        The solver's account, kept in the result's message.
+    status : int, optional
+        The status of a solution that did not converge, if not ``NOT_CONVERGED``
+        (e.g. `~pontryagin_cov.exceptions.INFEASIBLE`).
+    violation : tuple, optional
+        A `dense_violation` result the solver has already computed.
+    H_of_y : callable, optional
+        Hamiltonian of the solved formulation; without it (and ``H_of_t``)
+        ``max |H|`` is not judged.
+    H_of_t : callable, optional
+        The Hamiltonian as a function of time instead (see `measure`).
+    stage : str, optional
+        The name of the solve in the result's ``attempts``, its one entry
+        (default ``'{method} solve'``; a solver of several stages passes its
+        own ``attempts`` to `build_result` instead).
+    """
+
+    trajectory: object
+    method: str
+    converged: bool
+    message: str
+    status: int = None
+    violation: tuple = None
+    H_of_y: Callable = None
+    H_of_t: Callable = None
+    stage: str = None
+
+
+class FailureReport(NamedTuple):
+    """How a failed result is reported (`report_failure`).
+
+    Attributes
+    ----------
+    raise_on_failure : bool
+        Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning a
+        failed result.
+    warn : bool
+        Warn (`~pontryagin_cov.exceptions.ConvergenceWarning`) on failure.
+    warning : str, optional
+        The warning's text before the message (default ``'slice not solved
+        (method)'``).
+    """
+
+    raise_on_failure: bool = False
+    warn: bool = True
+    warning: str = None
 
 
 def _quadrature_nodes(breaks, min_intervals=256):
@@ -276,9 +337,7 @@ def _verdict(data, converged, status, message, tol, judge_H):
     return SUCCESS, message
 
 
-def build_result(problem, trajectory, *, method, converged, message, tolerances=None,
-                 H_of_y=None, H_of_t=None, raise_on_failure=False, warn=True, violation=None,
-                 status=None, warning=None, stage=None, **extra):
+def build_result(problem, output, *, tolerances=None, report=FailureReport(), **extra):
     """Measure a solution and judge it: the `SliceResult` every solver returns.
 
     The verdict, in order: a positive final time (``TIME_REVERSED``: a
@@ -290,45 +349,21 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
     Parameters
     ----------
     problem : SliceProblem
-    trajectory : Trajectory
-        The solution, callable in physical time.
-    method : str
-        ``'indirect'``, ``'penalty'`` or ``'direct'``.
-    converged : bool
-        Whether the solver itself reported convergence.
-    message : str
-        The solver's account, kept in the result's message.
+    output : SolverOutput
+        The solution and the solver's account of it.
     tolerances : Tolerances, optional
-    H_of_y : callable, optional
-        Hamiltonian of the solved formulation; without it (and ``H_of_t``)
-        ``max |H|`` is not judged.
-    H_of_t : callable, optional
-        The Hamiltonian as a function of time instead (see `measure`).
-    raise_on_failure : bool
-        Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning a
-        failed result.
-    warn : bool
-        Warn (`~pontryagin_cov.exceptions.ConvergenceWarning`) on failure.
-    violation : tuple, optional
-        A `dense_violation` result the caller has already computed.
-    status : int, optional
-        The status of a solution that did not converge, if not ``NOT_CONVERGED``
-        (e.g. `~pontryagin_cov.exceptions.INFEASIBLE`).
-    warning : str, optional
-        The warning's text before the message (default ``'slice not solved
-        (method)'``).
-    stage : str, optional
-        The name of the solve in the result's ``attempts``, its one entry
-        (default ``'{method} solve'``; a solver of several stages passes its
-        own ``attempts`` in ``extra`` instead).
+    report : FailureReport
+        How a failure is reported (default: warned of, not raised).
     **extra
-        Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...).
+        Further result fields (``niter``, ``n_nodes``, ``solve_time``, ...;
+        ``attempts`` replaces the one entry of ``output.stage``).
 
     Returns
     -------
     SliceResult
     """
     tol = tolerances or Tolerances()
+    trajectory, method, converged, message, status = output[:5]
     tf = float(trajectory.tf)
     if status == INFEASIBLE:
         data, msg = _unmeasured(np.nan), message
@@ -339,16 +374,17 @@ def build_result(problem, trajectory, *, method, converged, message, tolerances=
         # a solve that did not converge may end on overflowed values: measured
         # quietly (`quiet_iterates`), its verdict is a failure whatever they are
         with contextlib.nullcontext() if converged else quiet_iterates():
-            data = measure(problem, trajectory, H_of_y=H_of_y, violation=violation,
-                           H_of_t=H_of_t)
+            data = measure(problem, trajectory, H_of_y=output.H_of_y, violation=output.violation,
+                           H_of_t=output.H_of_t)
         status, msg = _verdict(data, converged, status, message, tol,
-                               H_of_y is not None or H_of_t is not None)
+                               output.H_of_y is not None or output.H_of_t is not None)
     if "attempts" not in extra:
-        extra["attempts"] = [(stage or f"{method} solve", attempt_outcome(status, message, msg))]
+        extra["attempts"] = [(output.stage or f"{method} solve",
+                              attempt_outcome(status, message, msg))]
     result = SliceResult(success=status == SUCCESS, status=status, message=msg, method=method,
                          sol=trajectory, **data, **extra)
-    return report_failure(result, raise_on_failure=raise_on_failure, warn=warn,
-                          warning=warning, stacklevel=4)
+    return report_failure(result, raise_on_failure=report.raise_on_failure, warn=report.warn,
+                          warning=report.warning, stacklevel=4)
 
 
 def attempt_outcome(status, note, message):
