@@ -28,6 +28,10 @@ __all__ = ["Contact", "detect_contacts", "path_contacts", "guess_contacts", "mer
 #: extremal's x1(0) = -1.7e-34 against x1 >= 0, which made the start a contact at t = 0 and
 #: sent 3 of the 20 x 20 field's slices to the direct seeds, 7 of its 11 s).
 END_ROUNDOFF = 1e-12
+#: A run within the band longer than ``BOUNDARY_FRACTION * tf`` whose deepest violation is
+#: at most ``SHALLOW`` is a boundary arc (`detect_contacts`); any other run is a touch point.
+BOUNDARY_FRACTION = 0.02
+SHALLOW = 5e-3
 
 
 @dataclass
@@ -57,9 +61,7 @@ class Contact:
     depth: float
 
 
-def detect_contacts(
-    problem, sol, tf, *, band=1e-6, boundary_fraction=0.02, shallow=5e-3, n=N_DENSE
-):
+def detect_contacts(problem, sol, tf, *, band=1e-6, n=N_DENSE):
     """Contacts of a seed solution with the problem's constraints.
 
     Parameters
@@ -71,11 +73,10 @@ def detect_contacts(
         Final time of the seed.
     band : float
         A constraint counts as active where its distance is below ``band``
-        (violations count always).
-    boundary_fraction, shallow : float
-        A run within the band longer than ``boundary_fraction * tf`` whose
-        deepest violation is at most ``shallow`` is a boundary arc; anything
-        else is a touch point at the deepest time of the run.
+        (violations count always). A run within the band longer than
+        ``BOUNDARY_FRACTION * tf`` whose deepest violation is at most
+        `SHALLOW` is a boundary arc; anything else is a touch point at the
+        deepest time of the run.
     n : int
         Least number of grid points (more for small obstacles, as in
         `~pontryagin_cov.ocp.sampling.dense_times`).
@@ -107,8 +108,8 @@ def detect_contacts(
                     continue
             k = a + int(np.argmin(d[a : b + 1]))
             span = t[b] - t[a]
-            flat = -d[k] <= shallow
-            kind = "boundary" if span > boundary_fraction * tf and flat else "touch"
+            flat = -d[k] <= SHALLOW
+            kind = "boundary" if span > BOUNDARY_FRACTION * tf and flat else "touch"
             contacts.append(Contact(i, c.name, kind, float(t[k]), float(t[a]), float(t[b]), float(d[k])))
     contacts.sort(key=lambda c: c.t)
     return contacts
