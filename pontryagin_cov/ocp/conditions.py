@@ -161,16 +161,29 @@ class NecessaryConditions:
 
     def __init__(self):
         start = time.perf_counter()
-        x1, x2, x3, x4 = self.x = sp.symbols("x1:5", real=True)
-        l1, l2, l3, l4 = self.lam = sp.symbols("lambda1:5", real=True)
-        u1, u2 = self.u = sp.symbols("u1:3", real=True)
+        self._declare_symbols()
+        H = self._hamiltonian()
+        self._control_law(H)
+        self._extremal_equations(H)
+        self._constraints()
+        self._junction_conditions()
+        self._lambdify()
+        self.derivation_time = time.perf_counter() - start
+
+    def _declare_symbols(self):
+        """States, costates, controls, and the symbols ``w, mu, tf, nu, tau``."""
+        self.x = sp.symbols("x1:5", real=True)
+        self.lam = sp.symbols("lambda1:5", real=True)
+        self.u = sp.symbols("u1:3", real=True)
         self.w, self.mu, self.tf, self.nu = sp.symbols("w mu t_f nu", positive=True)
         self.tau = sp.Symbol("tau", nonnegative=True)
-        w, mu = self.w, self.mu
-        x = sp.Matrix(self.x)
-        lam = sp.Matrix(self.lam)
-        u = sp.Matrix(self.u)
 
+    def _hamiltonian(self):
+        """``L``, ``f`` and ``H`` with the generic penalised constraint; returns ``H``."""
+        x1, x2, x3, x4 = self.x
+        u1, u2 = self.u
+        w, mu = self.w, self.mu
+        lam = sp.Matrix(self.lam)
         # Constraint g(x1, x2) >= 0 with an exterior penalty P: generic here,
         # made concrete only when lambdified.
         self.P = Penalty
@@ -181,7 +194,14 @@ class NecessaryConditions:
         self.dynamics = sp.Matrix([x3, x4, u1, u2])
         H = self.running_cost + (lam.T * self.dynamics)[0] + mu * self.P(g)
         self.hamiltonian = H
+        return H
 
+    def _control_law(self, H):
+        """``d2H/du2`` and ``u*`` from ``dH/du = 0``, checked against its textbook form."""
+        u1, u2 = self.u
+        _, _, l3, l4 = self.lam
+        w = self.w
+        u = sp.Matrix(self.u)
         dH_du = sp.Matrix([H.diff(ui) for ui in u])
         self.control_hessian = sp.hessian(H, u)
         solution = sp.solve(list(dH_du), list(u), dict=True)
@@ -194,10 +214,16 @@ class NecessaryConditions:
             raise RuntimeError("control law does not match dH/du = 0")
         self.control_law = u_star
 
-        self.state_equations = sp.Matrix([H.diff(li) for li in lam]).subs(u_star)
-        self.costate_equations = sp.Matrix([-H.diff(xi) for xi in x]).subs(u_star)
+    def _extremal_equations(self, H):
+        """The state and costate equations at ``u*``, ``H*``, ``H(tf) = 0``, ``dH/dt``
+        and the equations on ``tau``."""
+        x1, x2, x3, x4 = self.x
+        l1, l2, l3, l4 = self.lam
+        w, mu, u_star = self.w, self.mu, self.control_law
+        self.state_equations = sp.Matrix([H.diff(li) for li in self.lam]).subs(u_star)
+        self.costate_equations = sp.Matrix([-H.diff(xi) for xi in self.x]).subs(u_star)
         H_star = (
-            w + l1 * x3 + l2 * x4 - (l3**2 + l4**2) / (4 * (1 - w)) + mu * self.P(g)
+            w + l1 * x3 + l2 * x4 - (l3**2 + l4**2) / (4 * (1 - w)) + mu * self.P(self.g(x1, x2))
         )
         if sp.simplify(H.subs(u_star) - H_star) != 0:
             raise RuntimeError("optimal Hamiltonian does not match H(u*)")
@@ -208,6 +234,9 @@ class NecessaryConditions:
             self.state_equations, self.costate_equations
         )
 
+    def _constraints(self):
+        """The concrete constraint functions ``g`` of each kind, and their parameters."""
+        x1, x2 = self.x[:2]
         a, b, rho, n1, n2, c = sp.symbols("a b rho n1 n2 c", real=True)
         self.constraint_params = {"circle": (a, b, rho), "halfplane": (n1, n2, c)}
         self.constraint_kinds = {
@@ -215,10 +244,14 @@ class NecessaryConditions:
             "halfplane": n1 * x1 + n2 * x2 - c,
         }
 
+    def _junction_conditions(self):
+        """The touch-point conditions (`junction_conditions`)."""
+        x1, x2, x3, x4 = self.x
+        g = self.g(x1, x2)
         lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
         lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
-        grad_g = sp.Matrix([g.diff(xi) for xi in x])
-        H_exact = self.optimal_hamiltonian.subs(mu, 0)  # exact conditions: no penalty
+        grad_g = sp.Matrix([g.diff(xi) for xi in self.x])
+        H_exact = self.optimal_hamiltonian.subs(self.mu, 0)  # exact conditions: no penalty
         H_of = lambda lm: H_exact.subs(dict(zip(self.lam, lm)))  # noqa: E731
         self.junction_conditions = {
             "state": sp.Eq(sp.Function("x")(sp.Symbol("t_1^+")),
@@ -230,9 +263,6 @@ class NecessaryConditions:
             "tangency": sp.Eq(grad_g[0] * x3 + grad_g[1] * x4, 0),
             "multiplier_sign": sp.GreaterThan(self.nu, 0, evaluate=False),
         }
-
-        self._lambdify()
-        self.derivation_time = time.perf_counter() - start
 
     def _hamiltonian_rate(self, H):
         """``dH/dt = H_t + H_x . x' + H_lam . lam' + H_u . u'`` on an extremal, derived.
