@@ -62,7 +62,7 @@ TERMINATION_MESSAGES = {  # as solve_bvp's
 class BVP(NamedTuple):
     """A boundary-value problem as `scipy.integrate.solve_bvp` takes it.
 
-    Attributes
+    Parameters
     ----------
     fun, bc : callable
         The right-hand side ``fun(x, y, p)`` and the boundary conditions

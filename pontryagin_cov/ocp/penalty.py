@@ -29,7 +29,7 @@ STALL = 2.0
 class MuSchedule(NamedTuple):
     """How `penalty_continuation` grows the penalty weight ``mu``.
 
-    Attributes
+    Parameters
     ----------
     mu0, mu_max : float
         First and largest penalty weight.

@@ -25,7 +25,7 @@ JUNCTION_ROWS = 10
 class Mesh(NamedTuple):
     """The segments of a `DirectTranscription`: their nodes and durations.
 
-    Attributes
+    Parameters
     ----------
     nodes : int or sequence of int
         LGL nodes of each segment (an int: one segment, the single-interval

@@ -58,7 +58,7 @@ class Tolerances:
 class SolverOutput(NamedTuple):
     """What a solver produced, for `build_result` to measure and judge.
 
-    Attributes
+    Parameters
     ----------
     trajectory : Trajectory
         The solution, callable in physical time.
@@ -98,7 +98,7 @@ class SolverOutput(NamedTuple):
 class FailureReport(NamedTuple):
     """How a failed result is reported (`report_failure`).
 
-    Attributes
+    Parameters
     ----------
     raise_on_failure : bool
         Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning a
