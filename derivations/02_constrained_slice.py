@@ -436,7 +436,7 @@ doc.md("The package's solver, started from its default guess, converges to the "
 # %%
 from scipy.integrate import solve_bvp
 
-from pontryagin_cov.ocp.collocation import _global_jac, solve_bvp_blocks
+from pontryagin_cov.ocp.collocation import BVP, _global_jac, _Layout, solve_bvp_blocks
 from pontryagin_cov.ocp.multiarc import MultiArcBVP
 
 rows = []
@@ -454,8 +454,8 @@ for K in (1, 2, 4, 8, 16):
     h_K = np.diff(tau_K)
     blk, blk_p = bvp_K.fun_jac_blocks(tau_K, Y_K, p_K)
     blk_m, blk_pm = bvp_K.fun_jac_blocks(tau_K[:-1] + h_K / 2, Y_K[:, :-1], p_K)
-    J_K = _global_jac(K + 1, 8, m_K, k_K, bvp_K.block_params, h_K, blk, blk_m, blk_p, blk_pm,
-                      bvp_K.bc_jac(Y_K[:, 0], Y_K[:, -1], p_K))
+    J_K = _global_jac(_Layout(K + 1, 8, m_K, k_K, bvp_K.block_params), h_K, (blk, blk_p),
+                      (blk_m, blk_pm), bvp_K.bc_jac(Y_K[:, 0], Y_K[:, -1], p_K))
     rows.append([str(K), str(n_K), str(dense), str(J_K.nnz)])
 doc.table(["touch points K", "states n", "entries given to the LU by solve_bvp",
            "by solve_bvp_blocks"], rows)
@@ -473,8 +473,8 @@ tau1, Y1, p1_ = bvp1.initial_guess(exact.sol, exact.tf * 1.03, np.array([touch[0
                                    [touch[0].multiplier])
 ref1 = solve_bvp(bvp1.fun, bvp1.bc, tau1, Y1, p1_, fun_jac=bvp1.fun_jac, bc_jac=bvp1.bc_jac,
                  tol=1e-8, max_nodes=300)
-blk1 = solve_bvp_blocks(bvp1.fun, bvp1.bc, tau1, Y1, p1_, fun_jac=bvp1.fun_jac_blocks,
-                        bc_jac=bvp1.bc_jac, block_size=8, block_params=bvp1.block_params,
+blk1 = solve_bvp_blocks(BVP(bvp1.fun, bvp1.bc, bvp1.fun_jac_blocks, bvp1.bc_jac,
+                            bvp1.block_params), (tau1, Y1, p1_), block_size=8,
                         tol=1e-8, max_nodes=300)
 assert ref1.success and blk1.success and np.array_equal(ref1.x, blk1.x)
 assert ref1.niter == blk1.niter
