@@ -43,11 +43,11 @@ import time
 import numpy as np
 import sympy as sp
 
-from .budget import quiet_iterates, solve_bvp_within
+from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
 from .results import Arc, Trajectory, reasons_phrase
-from .verify import Tolerances, build_result, dense_violation
+from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
            "solve_boundary_arc", "arc_structure"]
@@ -594,9 +594,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
     # durations as logarithms with a free final time, as in the multi-arc solve
     logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
-    res = solve_bvp_within(logs.fun, logs.bc, tau, Y, logs.logs(p), fun_jac=logs.fun_jac_blocks,
-                           bc_jac=logs.bc_jac, tol=tol, max_nodes=max_nodes,
-                           block_params=logs.block_params)
+    res = solve_bvp_within(BVP(logs.fun, logs.bc, logs.fun_jac_blocks, logs.bc_jac,
+                               logs.block_params), (tau, Y, logs.logs(p)), tol=tol,
+                           max_nodes=max_nodes)
     res.p = logs.params(res.p)
     # A failed solve may end on overflowed values: measuring it is as quiet as its
     # iterations were (`quiet_iterates`), and it is reported as failed all the same.
@@ -641,10 +641,11 @@ def _judged(problem, bvp, res, tols, report, started):
                f"{kinds.count('touch')} touch point(s)" if converged else reasons_phrase(why, shown=2))
     # H is arc-wise (H_b on a boundary arc): judged as a function of time.
     H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
-    result = build_result(problem, traj, method="indirect", converged=converged,
-                          message=message, tolerances=tols, violation=violation, H_of_t=H_of_t,
-                          raise_on_failure=report["raise_on_failure"], warn=report["warn"],
-                          warning="boundary-arc solve failed", stage="boundary-arc solve",
+    result = build_result(problem, SolverOutput(traj, "indirect", converged, message,
+                                                violation=violation, H_of_t=H_of_t,
+                                                stage="boundary-arc solve"), tolerances=tols,
+                          report=FailureReport(report["raise_on_failure"], report["warn"],
+                                               "boundary-arc solve failed"),
                           niter=res.niter, n_nodes=res.x.size, continuation_steps=0,
                           arcs=arcs, seed=report["seed"], H_jumps=jumps)
     result["solve_time"] = time.perf_counter() - started
