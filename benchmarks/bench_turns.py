@@ -21,7 +21,7 @@ import time
 import warnings
 
 from pontryagin_cov import Field, plan_coverage, random_obstacles
-from pontryagin_cov.coverage.turns import optimal_turns
+from pontryagin_cov.coverage.turns import optimal_turns, turn_space
 from pontryagin_cov.exceptions import PontryaginCovWarning
 
 
@@ -45,7 +45,7 @@ def main():
             best = math.inf
             for _ in range(args.repeat):
                 t0 = time.perf_counter()
-                turns, _ = optimal_turns(plan.geometry, 0.5, field, obs, h)
+                turns, _ = optimal_turns(plan.geometry, turn_space(field, 0.5, obs, h))
                 best = min(best, time.perf_counter() - t0)
             assert all(t.success for t in turns)
             T = sum(t.tf for t in turns)

@@ -20,7 +20,7 @@ import sympy as sp
 from scipy.optimize import brentq
 
 from pontryagin_cov import Field
-from pontryagin_cov.coverage.turns import solve_turn
+from pontryagin_cov.coverage.turns import solve_turn, turn_space
 from pontryagin_cov import teaching_bryson_denham as bd
 from pontryagin_cov.teaching import document, fmt
 
@@ -96,7 +96,7 @@ values = {r: R, w: W, v: V}
 rows = []
 for width, regime, J_T in ((math.inf, "free", J_free), (2 * R, "touch", J_touch),
                            (R, "arc", J_arc)):
-    res = solve_turn(xa, xb, W, field, [], headland=width)
+    res = solve_turn(xa, xb, turn_space(field, W, [], width))
     J_h = J_T.subs(values).subs(h, width if math.isfinite(width) else 1.0)
     T_opt = brentq(sp.lambdify(T, sp.diff(J_h, T)), 0.5, 3.0, xtol=1e-15)   # dJ/dT = 0
     if math.isfinite(width):   # the regime's formula holds at its own optimum
@@ -109,7 +109,7 @@ for width, regime, J_T in ((math.inf, "free", J_free), (2 * R, "touch", J_touch)
     rows.append([name, regime, fmt(T_opt, 10), fmt(float(J_h.subs(T, T_opt)), 10),
                  ", ".join(fmt(t_, 6) for t_ in touches) or "-"])
 doc.table(["headland", "regime", "T", "J", "touch times of solve_turn"], rows)
-res = solve_turn(xa, xb, W, field, [], headland=R)
+res = solve_turn(xa, xb, turn_space(field, W, [], R))
 doc.check("h = r: T = (144 (1 - w) r^2 / w)^(1/4)", res.tf,
           float(T_arc.subs(values)), rtol=1e-8)
 doc.check("h = r: entry of the boundary arc, 3h/v", min(x.t_start for x in res.arcs
@@ -124,8 +124,8 @@ doc.check("h = r: entry of the boundary arc, 3h/v", min(x.t_start for x in res.a
 # is the rest-to-rest move along the edge, $T = (36 (1 - w) (2r)^2 / w)^{1/4}$.
 
 # %%
-rest = solve_turn(np.array([10.0, R, 0.0, 0.0]), np.array([10.0, 3 * R, 0.0, 0.0]), W, field, [],
-                  headland=0.0)
+rest = solve_turn(np.array([10.0, R, 0.0, 0.0]), np.array([10.0, 3 * R, 0.0, 0.0]),
+                  turn_space(field, W, [], 0.0))
 doc.check("h = 0: tf of the rest-to-rest turn", rest.tf, (36 * (1 - W) * (2 * R) ** 2 / W) ** 0.25,
           rtol=1e-9)
 doc.check("h = 0: largest excursion beyond the edge", max(rest.headland_excess, 0.0), 0.0,

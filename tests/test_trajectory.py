@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import pontryagin_cov as pc
-from pontryagin_cov.coverage.turns import headland_excess, solve_turn
+from pontryagin_cov.coverage.turns import headland_excess, solve_turn, turn_space
 from conftest import reintegrated
 
 ONE_DISC = pc.Circle(2.0, 0.33, 0.05)
@@ -84,7 +84,7 @@ def test_headland_turn_of_width_r_runs_along_its_edge():
     from pontryagin_cov.ocp.direct import solve_direct
 
     xa, xb = np.array([4.0, 0.125, 1.0, 0.0]), np.array([4.0, 0.375, -1.0, 0.0])
-    res = solve_turn(xa, xb, 0.5, FIELD, [], headland=R)
+    res = solve_turn(xa, xb, turn_space(FIELD, 0.5, [], R))
     assert res.success and res.method == "indirect"
     T, J = _headland_turn_cost(R, R, 1.0, 0.5)
     # in the boundary-arc regime T^4 = 3 (1 - w) 48 r^2 / w: T = sqrt(12 r)
@@ -211,8 +211,8 @@ def test_turn_around_a_disc_in_the_headland():
     xa, xb = np.array([10.0, 0.125, 1.0, 0.0]), np.array([10.0, 0.375, -1.0, 0.0])
     field = pc.Field.rectangle(10.0, 1.0)
     disc = pc.Circle(10.53, 0.25, 0.05)
-    free = solve_turn(xa, xb, 0.5, field, [], headland=math.inf)
-    res = solve_turn(xa, xb, 0.5, field, [disc], headland=math.inf)
+    free = solve_turn(xa, xb, turn_space(field, 0.5, [], math.inf))
+    res = solve_turn(xa, xb, turn_space(field, 0.5, [disc], math.inf))
     assert res.success and res.discs == [0]
     touch = [a for a in res.arcs if a.kind == "touch"]
     assert [a.constraint for a in touch] == ["obstacle 0"] and touch[0].multiplier > 0
@@ -365,9 +365,8 @@ def test_a_failed_turn_is_reported_and_leaves_the_trajectory_not_executable(monk
 
     original = turns.solve_turn
 
-    def starved(*args, **kw):
-        kw["options"] = {"hamiltonian_tol": 1e-30}
-        return original(*args, **kw)
+    def starved(xa, xb, space, *args, **kw):
+        return original(xa, xb, space._replace(options={"hamiltonian_tol": 1e-30}), *args, **kw)
 
     monkeypatch.setattr(turns, "solve_turn", starved)
     with warnings.catch_warnings(record=True) as caught:

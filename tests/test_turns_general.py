@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pontryagin_cov as pc
-from pontryagin_cov.coverage.turns import headland_excess, solve_turn
+from pontryagin_cov.coverage.turns import headland_excess, solve_turn, turn_space
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.indirect import solve_indirect
 
@@ -77,7 +77,7 @@ def test_a_turn_at_a_slanted_corner_touches_both_edges_and_agrees_with_direct():
                    -0.2623638651731588])
     xb = np.array([2.159863797956167, 1.5633811753270621, 0.9649690162131636,
                    0.26236386517315896])
-    res = solve_turn(xa, xb, 0.5, SLANTED, (), headland=2 * R)
+    res = solve_turn(xa, xb, turn_space(SLANTED, 0.5, (), 2 * R))
     assert res.success, res.message
     assert len(res.problem.halfplanes) == 1
     touched = {a.constraint for a in res.arcs if a.kind != "free"}
@@ -123,7 +123,7 @@ def test_a_turn_round_a_holes_tip_is_two_legs_through_a_waypoint():
     region = TurnRegion(field, 2 * R)
     xa = np.array([5.3, 5.7, 0.0, 0.0])                 # on the edge (5, 6) - (6, 5)
     xb = np.array([4.6, 5.6, 0.0, 0.0])                 # on the edge (4, 5) - (5, 6)
-    res = solve_turn(xa, xb, 0.5, region, (), headland=2 * R)
+    res = solve_turn(xa, xb, turn_space(region, 0.5, (), 2 * R))
     assert res.success, res.message
     one, two = res.legs
     assert res.tf == pytest.approx(one.tf + two.tf, rel=1e-15)

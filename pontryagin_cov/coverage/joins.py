@@ -92,15 +92,14 @@ def _transfers(problem, layout):
 def _turns(problem, layout):
     """The optimal turns, their paths and their totals (solve time included); by cells,
     only between sweeps of one cell."""
-    from .turns import optimal_turns, totals_of_turns
+    from .turns import optimal_turns, totals_of_turns, turn_space
 
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         # the planner reports failed turns itself, once (its message)
         warnings.simplefilter("ignore", PontryaginCovWarning)
-        turns, paths = optimal_turns(layout.geometry, problem.w, problem.field,
-                                     problem.obstacles, problem.headland,
-                                     cell_of=layout.cell_of())
+        space = turn_space(problem.field, problem.w, problem.obstacles, problem.headland)
+        turns, paths = optimal_turns(layout.geometry, space, cell_of=layout.cell_of())
     totals = totals_of_turns(turns, paths)
     totals["solve_time"] = time.perf_counter() - t0
     for res in turns:

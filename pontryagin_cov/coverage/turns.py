@@ -39,6 +39,7 @@ feasible turn: the sweeps then end at rest (`plan_coverage` sets
 """
 
 import math
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -50,7 +51,8 @@ from ..ocp.verify import infeasible_result
 from .metrics import path_length
 from .transfers import segment_distances as _segment_distance
 
-__all__ = ["TurnFrame", "TurnRegion", "turn_problem", "solve_turn", "plan_turns", "optimal_turns",
+__all__ = ["TurnFrame", "TurnRegion", "TurnSpace", "turn_space", "turn_problem", "solve_turn",
+           "plan_turns", "optimal_turns",
            "totals_of_turns", "headland_excess"]
 
 #: Accepted excess of a turn over the headland (a distance).
@@ -259,6 +261,33 @@ def _region(field, headland):
     return field if isinstance(field, TurnRegion) else TurnRegion(field, headland)
 
 
+class TurnSpace(NamedTuple):
+    """What the turns of a plan share (`turn_space`).
+
+    Attributes
+    ----------
+    w : float
+        Time weight of the running cost.
+    region : TurnRegion
+        Where a turn may go: the field grown by the headland, out of its holes.
+    obstacles : tuple of Circle
+        The plan's discs (field frame).
+    options : dict
+        Keyword options of `~pontryagin_cov.ocp.indirect.solve_indirect`.
+    """
+
+    w: float
+    region: TurnRegion
+    obstacles: tuple = ()
+    options: Optional[dict] = None
+
+
+def turn_space(field, w, obstacles=(), headland=math.inf, options=None):
+    """The `TurnSpace` of a field (or of a `TurnRegion`, passed through) with a headland of
+    width ``headland`` (``inf``: none), its discs and the solver's options."""
+    return TurnSpace(float(w), _region(field, headland), tuple(obstacles), dict(options or {}))
+
+
 def headland_excess(field, headland, xy):
     """How far the points ``xy`` go beyond the headland of width ``headland``: on a convex
     field the largest ``n_j . (p - v_j) - h`` over the edges (<= 0 inside; ``-inf`` for an
@@ -316,20 +345,15 @@ def turn_frame(field, xa, xb):
     return TurnFrame(xa[:2], np.column_stack([e, n]))
 
 
-def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, edges=None):
+def turn_problem(xa, xb, space, discs=None, edges=None):
     """The turn from field state ``xa`` to ``xb`` as a `SliceProblem` in its own frame.
 
     Parameters
     ----------
     xa, xb : array_like, shape (4,)
         End state of one piece and start state of the next (field frame).
-    w : float
-    field : Field or TurnRegion
-        The region the turn may use (a `Field` is grown by ``headland``).
-    obstacles : sequence of Circle
-        The plan's discs (field frame).
-    headland : float
-        Width ``h >= 0`` beyond the field edges (``inf``: no headland).
+    space : TurnSpace
+        The time weight, the region the turn may use and the plan's discs.
     discs : sequence of int, optional
         Which obstacles are constraints (default: all).
     edges : sequence of int, optional
@@ -348,7 +372,7 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, 
     """
     xa = np.asarray(xa, dtype=float)
     xb = np.asarray(xb, dtype=float)
-    region = _region(field, headland)
+    region, obstacles = space.region, space.obstacles
     frame = turn_frame(region, xa, xb)
     bounds = {0: [None, None], 1: [None, None]}
     halfplanes = []
@@ -378,13 +402,13 @@ def turn_problem(xa, xb, w, field, obstacles=(), headland=math.inf, discs=None, 
     def pair(b):
         return None if b == [None, None] else tuple(b)
 
-    problem = SliceProblem(frame.state_to_local(xa)[:, 0], frame.state_to_local(xb)[:, 0], w,
-                           corridor=pair(bounds[1]), x1_bounds=pair(bounds[0]),
+    problem = SliceProblem(frame.state_to_local(xa)[:, 0], frame.state_to_local(xb)[:, 0],
+                           space.w, corridor=pair(bounds[1]), x1_bounds=pair(bounds[0]),
                            obstacles=circles, halfplanes=halfplanes)
     return frame, problem, free_edges
 
 
-def _near_discs(field, obstacles, xa, xb, w):
+def _near_discs(obstacles, xa, xb, w):
     """The discs the free turn comes near: within the larger of the turn's chord and
     its reach beyond it (a seed of the keep-out set; `solve_turn` adds any other
     disc the solution enters)."""
@@ -445,23 +469,25 @@ def _same_problem(a, b, tol=1e-12):
             and all(close(p, q) for p, q in zip(a.halfplanes, b.halfplanes)))
 
 
-def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, options=None,
-               solved=None, _corner=True):
+def solve_turn(xa, xb, space, guess=None, solved=None, corner=True):
     """One turn, solved exactly by `~pontryagin_cov.ocp.indirect.solve_indirect`.
 
     Parameters
     ----------
-    xa, xb, w, field, obstacles, headland
+    xa, xb : array_like, shape (4,)
         As for `turn_problem`.
+    space : TurnSpace
+        The time weight, the region, the discs and the solver's options.
     guess : SliceResult, optional
         A solved turn of the same shape in its own frame (the previous turn):
         it seeds the constrained solve, which verifies it like any seed.
-    options : dict, optional
-        Keyword options of `solve_indirect`.
     solved : list of SliceResult, optional
         Turns solved before (`plan_turns`): a turn whose problem has the same
         data to 1e-12 takes that solution instead of solving it again (on a
         rectangle the turns between sweeps are one problem in their frames).
+    corner : bool
+        Whether a turn that needs an edge whose half-plane does not hold both
+        ends may be solved as two legs round the corner (`_around_corner`).
 
     Returns
     -------
@@ -481,33 +507,47 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         (`_around_corner`); the result then has ``legs``, and fails with
         status 2 if they do.
     """
-    from ..ocp.indirect import solve_indirect  # SymPy only when a turn is solved
-
     xa = np.asarray(xa, dtype=float)
     xb = np.asarray(xb, dtype=float)
-    region = _region(field, headland)
-    options = dict(options or {})
-    discs = _near_discs(field, obstacles, xa, xb, w)
-    edges = _near_edges(region, xa, xb, w)
+    region = space.region
+    discs = _near_discs(space.obstacles, xa, xb, space.w)
+    edges = _near_edges(region, xa, xb, space.w)
     if region.convex:
         # an edge at another angle than the frame's axes is a half-plane of its own,
         # added only where the solution crosses it: a turn away from the corners
         # stays one problem with its neighbours' (`plan_turns` reuses it)
         m = np.abs(region.normals @ turn_frame(region, xa, xb).R)
         edges = [j for j in edges if abs(float(m[j].max()) - 1.0) <= 1e-12]
+    got = _solve_constrained(xa, xb, space, (discs, edges), (guess, solved))
+    if got[0] is None:
+        return got[1]
+    res, frame, free_edges, (discs, edges), unposed = got
+    res.update(frame=frame, headland=region.headland, free_edges=free_edges,
+               discs=list(discs), edges=list(edges))
+    excess = (region.excess(frame.to_field(res.sol(_dense(res))[:2]))
+              if res.get("sol") is not None and np.isfinite(res.tf) and res.tf > 0
+              else math.nan)
+    res["headland_excess"] = excess
+    if res.success and excess > HEADLAND_TOL:
+        return _out_of_region(res, (xa, xb), space, (edges, unposed), corner)
+    return res
+
+
+def _solve_constrained(xa, xb, space, constraints, seeds):
+    """The turn solved with the discs and edges ``constraints``, each disc it enters and
+    each edge it crosses added and the turn solved again (at most five solves):
+    ``(result, frame, free_edges, (discs, edges), unposed)``, or ``(None, failed result)``
+    for a turn that cannot be posed."""
+    from ..ocp.indirect import solve_indirect  # SymPy only when a turn is solved
+
+    (discs, edges), (guess, solved) = constraints, seeds
+    region, obstacles = space.region, space.obstacles
     unposed = []
     for _ in range(5):
         try:
-            frame, problem, free_edges = turn_problem(xa, xb, w, region, obstacles, headland,
-                                                      discs, edges)
+            frame, problem, free_edges = turn_problem(xa, xb, space, discs, edges)
         except ValueError as exc:   # an end on a constraint's boundary, moving out of it
-            res = infeasible_result(f"the turn is not posed: {exc}", method="none", sol=None,
-                                    niter=0, n_nodes=0, continuation_steps=0, arcs=[],
-                                    solve_time=0.0, stage="turn problem")
-            res.update(status=CONSTRAINT_VIOLATED, success=False, frame=turn_frame(region, xa, xb),
-                       headland=float(headland), free_edges=[], discs=list(discs),
-                       edges=list(edges), headland_excess=math.nan, reused=False, problem=None)
-            return res
+            return None, _unposed(exc, (xa, xb), region, (discs, edges))
         same = next((r for r in solved or () if _same_problem(r["problem"], problem)), None)
         if same is not None:
             res = SliceResult(same)   # the same problem's solution, its own record
@@ -517,7 +557,7 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
                     np.allclose(guess["problem"].x0, problem.x0, atol=1e-6)
                     and np.allclose(guess["problem"].xf, problem.xf, atol=1e-6)):
                 guess = None
-            res = solve_indirect(problem, guess=guess, **options)
+            res = solve_indirect(problem, guess=guess, **(space.options or {}))
             res["reused"] = False
         res["problem"] = problem
         if not res.success:
@@ -533,31 +573,41 @@ def solve_turn(xa, xb, w, field, obstacles=(), headland=math.inf, guess=None, op
         discs = sorted(discs + missing)
         edges = sorted(edges + crossed)
         guess = None
-    res["frame"] = frame
-    res["headland"] = float(headland)
-    res["free_edges"] = free_edges
-    res["discs"] = list(discs)
-    res["edges"] = list(edges)
-    excess = (region.excess(frame.to_field(res.sol(_dense(res))[:2]))
-              if res.get("sol") is not None and np.isfinite(res.tf) and res.tf > 0
-              else math.nan)
-    res["headland_excess"] = excess
-    if res.success and excess > HEADLAND_TOL:
-        res["success"] = False
-        res["status"] = CONSTRAINT_VIOLATED
-        why = (f"across the edges {unposed}, whose half-planes do not hold both of its ends"
-               if unposed else f"with the edges {edges} as constraints")
-        res["message"] = f"the turn leaves its region by {excess:.3g} {why}"
-        if unposed and _corner:
-            chain = _around_corner(xa, xb, w, region, obstacles, headland, options, unposed)
-            if chain is not None:
-                return chain
-            res["message"] += "; no waypoint off their corners gives two solved legs"
-        res["attempts"] = list(res.get("attempts", ())) + [("region check", res["message"])]
+    return res, frame, free_edges, (discs, edges), unposed
+
+
+def _unposed(exc, ends, region, constraints):
+    """The failed result of a turn that cannot be posed (an end on a constraint's
+    boundary, moving out of it)."""
+    discs, edges = constraints
+    res = infeasible_result(f"the turn is not posed: {exc}", method="none", sol=None,
+                            niter=0, n_nodes=0, continuation_steps=0, arcs=[],
+                            solve_time=0.0, stage="turn problem")
+    res.update(status=CONSTRAINT_VIOLATED, success=False, frame=turn_frame(region, *ends),
+               headland=region.headland, free_edges=[], discs=list(discs),
+               edges=list(edges), headland_excess=math.nan, reused=False, problem=None)
     return res
 
 
-def _around_corner(xa, xb, w, region, obstacles, headland, options, unposed):
+def _out_of_region(res, ends, space, edge_sets, corner):
+    """A solved turn that leaves its region, failed with status 2 and saying so, or the
+    two legs round the corner of edges whose half-planes do not hold both ends."""
+    edges, unposed = edge_sets
+    res["success"] = False
+    res["status"] = CONSTRAINT_VIOLATED
+    why = (f"across the edges {unposed}, whose half-planes do not hold both of its ends"
+           if unposed else f"with the edges {edges} as constraints")
+    res["message"] = f"the turn leaves its region by {res['headland_excess']:.3g} {why}"
+    if unposed and corner:
+        chain = _around_corner(*ends, space, unposed)
+        if chain is not None:
+            return chain
+        res["message"] += "; no waypoint off their corners gives two solved legs"
+    res["attempts"] = list(res.get("attempts", ())) + [("region check", res["message"])]
+    return res
+
+
+def _around_corner(xa, xb, space, unposed):
     """A turn whose ends lie on either side of a corner of the region's boundary, as two
     legs through a waypoint off that corner, or None.
 
@@ -573,6 +623,7 @@ def _around_corner(xa, xb, w, region, obstacles, headland, options, unposed):
     """
     from .transfers import rest_to_rest_time
 
+    region, obstacles, w = space.region, space.obstacles, space.w
     chord = float(np.hypot(*(xb[:2] - xa[:2])))
     for j in unposed:
         for k in region.neighbours[j]:
@@ -593,10 +644,8 @@ def _around_corner(xa, xb, w, region, obstacles, headland, options, unposed):
             short = min(float(np.hypot(*(W - xa[:2]))), float(np.hypot(*(xb[:2] - W))))
             for speed in (short / rest_to_rest_time(short, w), 0.0):
                 xw = np.concatenate([W, speed * tangent])
-                one = solve_turn(xa, xw, w, region, obstacles, headland, options=options,
-                                 _corner=False)
-                two = one.success and solve_turn(xw, xb, w, region, obstacles, headland,
-                                                 options=options, _corner=False)
+                one = solve_turn(xa, xw, space, corner=False)
+                two = one.success and solve_turn(xw, xb, space, corner=False)
                 if two and two.success:
                     return _chain([one, two], (j, k), xw)
     return None
@@ -635,7 +684,7 @@ def _dense(res, n=2001):
     return np.linspace(0.0, float(res.tf), n)
 
 
-def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
+def plan_turns(ends, space):
     """The turns between consecutive pieces.
 
     Parameters
@@ -643,10 +692,8 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
     ends : list of ((kind, index), (kind, index), xa, xb)
         For each pair of consecutive pieces, their names and the end state of
         the first and the start state of the second (field frame).
-    w, field, obstacles, headland
-        As for `turn_problem`.
-    options : dict, optional
-        Keyword options of `solve_indirect`.
+    space : TurnSpace
+        As for `solve_turn`.
 
     Returns
     -------
@@ -665,11 +712,9 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
         passed on).
     """
     out, seed, solved = [], None, []
-    region = _region(field, headland)
     for k, (after, before, xa, xb) in enumerate(ends):
         _progress.stage("turns", k, len(ends))
-        res = solve_turn(xa, xb, w, region, obstacles, headland, guess=seed, options=options,
-                         solved=solved)
+        res = solve_turn(xa, xb, space, guess=seed, solved=solved)
         res["after"], res["before"] = tuple(after), tuple(before)
         if res.success and not res["reused"] and res.get("problem") is not None:
             solved.append(res)
@@ -679,22 +724,17 @@ def plan_turns(ends, w, field, obstacles=(), headland=math.inf, options=None):
     return out
 
 
-def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples=101,
-                  options=None, cell_of=None):
+def optimal_turns(geometry, space, n_samples=101, cell_of=None):
     """The turns between consecutive solved sweeps, and their paths.
 
     Parameters
     ----------
     geometry : list of SweepSlice
         The sweeps, in order, with their problems (None where infeasible).
-    w : float
-        Time weight of the running cost.
-    field : Field
-    obstacles : sequence of Circle
-    headland : float
+    space : TurnSpace
+        As for `solve_turn` (`turn_space`).
     n_samples : int
         Points of each turn path.
-    options : dict, optional
     cell_of : dict, optional
         Sweep index -> cell (a plan by cells): turns only between consecutive
         sweeps of one cell (a transfer joins the cells).
@@ -715,7 +755,7 @@ def optimal_turns(geometry, w, field, obstacles=(), headland=math.inf, n_samples
         xa = a.frame.state_to_field(a.problem.xf)[:, 0]
         xb = b.frame.state_to_field(b.problem.x0)[:, 0]
         ends.append((("sweep", a.index), ("sweep", b.index), xa, xb))
-    turns = plan_turns(ends, w, field, obstacles, headland, options)
+    turns = plan_turns(ends, space)
     paths = []
     for res, (after, before, xa, xb) in zip(turns, ends):
         if res.success:
