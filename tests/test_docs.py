@@ -15,16 +15,23 @@ import pytest
 
 import pontryagin_cov
 
-MODULES = ["ocp.problem", "ocp.conditions", "ocp.numeric", "ocp.guess", "ocp.sampling",
-           "ocp.contacts", "ocp.multiarc", "ocp.boundary", "ocp.penalty", "ocp.indirect",
-           "ocp.lgl", "ocp.transcription", "ocp.direct", "ocp.verify", "ocp.results",
-           "ocp.crosscheck", "coverage.field", "coverage.sweeps", "coverage.planner", "coverage.turns",
-           "coverage.plan", "coverage.metrics", "coverage.decomposition", "coverage.polygons",
-           "coverage.cell_order", "coverage.complete", "coverage.residue", "viz.modes",
-           "_threads", "_progress", "viz.common", "viz.plan", "viz.slice", "teaching",
-           "viz.animation",
-           "exceptions", "_io", "teaching_bryson_denham", "studies.spec", "studies.worker",
-           "studies.executors", "studies.runner", "studies.summary", "viz.study"]
+def _all_modules():
+    """Every module of the package with an ``__all__`` (found, not listed: a new module is
+    checked from the start), as dotted names below ``pontryagin_cov``."""
+    import pkgutil
+
+    import pontryagin_cov
+
+    out = []
+    for info in pkgutil.walk_packages(pontryagin_cov.__path__, "pontryagin_cov."):
+        if info.ispkg or info.name.endswith("__main__"):
+            continue
+        if hasattr(importlib.import_module(info.name), "__all__"):
+            out.append(info.name[len("pontryagin_cov."):])
+    return sorted(out)
+
+
+MODULES = _all_modules()
 
 SECTIONS = {"Parameters", "Returns", "Yields", "Raises", "Warns", "Warnings", "See Also",
             "Notes", "References", "Examples", "Attributes", "Methods", "Other Parameters"}
@@ -89,8 +96,10 @@ def test_every_argument_is_documented(name, obj):
         return  # a class without arguments (a result type, a warning)
     if not args:
         return
-    # A dataclass documents its fields, which are its arguments, as Attributes.
-    is_dataclass = isinstance(obj, type) and hasattr(obj, "__dataclass_fields__")
+    # A dataclass (or a NamedTuple) documents its fields, which are its arguments, as
+    # Attributes.
+    is_dataclass = isinstance(obj, type) and (hasattr(obj, "__dataclass_fields__")
+                                              or hasattr(obj, "_fields"))
     documented = documented_parameters(doc)
     if is_dataclass:
         documented += documented_parameters(doc, "Attributes")

@@ -435,7 +435,19 @@ def _walk(pieces, ma, mb):
 
 
 def walk_segments(dec, walk):
-    """The shared cut segments between consecutive cells of a walk."""
+    """The shared cut segments between consecutive cells of a walk.
+
+    Parameters
+    ----------
+    dec : Decomposition
+        The cells and their cuts.
+    walk : sequence of int
+        The cells walked through, in order.
+
+    Returns
+    -------
+    list of shapely LineString
+    """
     segs = []
     for a, b in zip(walk[:-1], walk[1:]):
         seg = dec.shared.get((min(a, b), max(a, b)))
@@ -449,12 +461,22 @@ def walk_segments(dec, walk):
 def cell_transfers(problem, layout, solver):
     """The transfers between consecutive covered cells (`~pontryagin_cov.coverage.transfers`).
 
-    ``problem`` is the plan's `~pontryagin_cov.coverage.problem.CoverageProblem`,
-    ``layout`` its `CellLayout`, ``solver`` the slice solver of the legs.
+    A transfer whose end sweep is infeasible is not solved (its cell's sweeps
+    say why).
 
-    Returns a dict: the index of the last sweep of a cell -> `TransferResult`
-    to the first sweep of the next cell. A transfer whose end sweep has no
-    solution is not solved (its cell's sweeps say why).
+    Parameters
+    ----------
+    problem : CoverageProblem
+        The plan's problem (its discs, time weight, field and radius).
+    layout : CellLayout
+    solver : SliceSolver
+        The slice solver of the legs.
+
+    Returns
+    -------
+    dict
+        The index of the last sweep of a cell -> `TransferResult` to the first
+        sweep of the next cell.
     """
     from .transfers import Passage, solve_transfer
 
@@ -482,7 +504,19 @@ def cell_transfers(problem, layout, solver):
 
 
 def cell_report(layout, covered_region):
-    """Per-cell numbers: area, direction, sweeps, the covered share of the cell."""
+    """Per-cell numbers: area, direction, sweeps, the covered share of the cell.
+
+    Parameters
+    ----------
+    layout : CellLayout
+    covered_region : shapely geometry or None
+        The plan's covered region (`CoverageMetrics.covered_region`).
+
+    Returns
+    -------
+    list of dict
+        One per cell of ``layout.cells``, with ``covered`` (area) and ``fraction``.
+    """
     rows = []
     for c in layout.cells:
         poly = layout.decomposition.cells[c["cell"]]

@@ -1,4 +1,4 @@
-"""Stage 3 of a plan, the joins: what takes the robot from each sweep to the next.
+"""The joins, a stage of a plan (`~pontryagin_cov.coverage.planner`): what takes the robot from each sweep to the next.
 
 Inside a cell, consecutive sweeps are joined by a turn: with
 ``turns='optimal'`` each is its own minimum time/energy problem between the two
@@ -59,8 +59,18 @@ class Joins:
 
 
 def join_sweeps(problem, layout):
-    """Stage 3: the turns and (by cells) the transfers between the sweeps of ``layout``
-    (from each sweep's end state to the next one's start: a failed sweep is joined too)."""
+    """The turns and (by cells) the transfers between the sweeps of ``layout``, from each
+    sweep's end state to the next one's start (a failed sweep is joined too).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    layout : Layout
+
+    Returns
+    -------
+    Joins
+    """
     from .sweeps import connectors as straight_connectors
 
     transfers, solve_time = {}, 0.0

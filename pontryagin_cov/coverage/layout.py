@@ -1,4 +1,5 @@
-"""Stage 1 of a plan, the layout: the sweep lines, one `SliceProblem` per sweep, no solve.
+"""The layout, a plan's first stage (`~pontryagin_cov.coverage.planner`): the sweep lines,
+one `SliceProblem` per sweep, no solve.
 
 A convex field whose discs the corridor absorbs is one cell: its sweeps are the
 report's (`~pontryagin_cov.coverage.sweeps.sweep_slices`, MSA direction), with,
@@ -57,11 +58,19 @@ class Layout:
 
 
 def lay_out(problem):
-    """The layout of a checked `~pontryagin_cov.coverage.problem.CoverageProblem` (see
-    the module notes)."""
+    """The layout of a plan (see the module notes).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+
+    Returns
+    -------
+    Layout
+    """
     from .sweeps import sweep_slices
 
-    if problem.by_cells:
+    if problem.field_needs_cells:
         msa, theta = _direction(problem)
         return _by_cells(problem, theta, msa, _blocking(problem, theta))
     with _HeldLogs("pontryagin_cov.coverage.sweeps") as held:

@@ -392,7 +392,7 @@ def _measure(field, radius, obstacles, pieces, include_connectors, quad_segs=64)
 
 
 def plan_metrics(problem, layout, sweeps, joins, repairs=None):
-    """Stage 4 of a plan: the coverage metrics of its solved sweeps, its joins and (after
+    """The metrics, a stage of a plan (`~pontryagin_cov.coverage.planner`): the coverage metrics of its solved sweeps, its joins and (after
     the repair stage) the repair tour's segments; by cells, with the transfers' totals,
     the coverable area and the walled-off pockets (`_add_cell_metrics`).
 

@@ -204,8 +204,9 @@ class CoveragePlan(OptimizeResult):
         The solve result of every sweep, in order; an infeasible sweep has
         ``status = 6`` (`INFEASIBLE`), ``infeasible = True`` and the blocking
         obstacles, and is never dropped.
-    connectors : list of ndarray, shape (2, 2)
-        The turns, field frame.
+    connectors : list of ndarray, shape (2, m)
+        The path from each sweep to the next, field frame: a turn, a transfer
+        between cells, or a straight connector.
     metrics : CoverageMetrics
     n_solved, n_failed, n_infeasible : int
     success : bool
@@ -563,7 +564,8 @@ def assemble_plan(problem, products, wall_time):
     exit from the field and its timings."""
     from .plan_status import cross_check_summary, field_exit, plan_status
 
-    layout, sweeps, joins, metrics, repairs, report = products
+    layout, sweeps, joins = products.layout, products.sweeps, products.joins
+    metrics, repairs, report = products.metrics, products.repairs, products.report
     counts, status, message = plan_status(problem, products)
     by_cells = layout.by_cells
     solve_time = sweeps.solve_time + joins.solve_time

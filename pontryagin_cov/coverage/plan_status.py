@@ -24,9 +24,16 @@ _STACKLEVEL = 6
 
 
 def plan_status(problem, products):
-    """``(counts, status, message)`` of a plan (see the module notes)."""
-    layout, sweeps, joins, metrics, repairs, _ = products
-    counts, status, message = _sweeps_status(sweeps.results)
+    """``(counts, status, message)`` of a plan (see the module notes).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    products : Products
+        The stages' products (`~pontryagin_cov.coverage.plan.Products`).
+    """
+    layout, joins, metrics = products.layout, products.joins, products.metrics
+    counts, status, message = _sweeps_status(products.sweeps.results)
     bad = joins.failed_transfers()
     if bad:
         message += (f"; {len(bad)} of {len(joins.transfers)} transfers failed (after sweeps "
@@ -35,7 +42,7 @@ def plan_status(problem, products):
             status = PLAN_SLICE_FAILED
             _warn(message)
     message = _turns_message(message, joins.turns)
-    message = _repairs_message(message, repairs)
+    message = _repairs_message(message, products.repairs)
     if layout.by_cells and layout.cells.pockets:
         pockets = layout.cells.pockets
         message += (f"; {len(pockets)} walled-off pocket(s) of area {sum(pockets):.6g}, "
@@ -102,7 +109,18 @@ def _repairs_message(message, repairs):
 
 
 def cross_check_summary(results):
-    """The slices whose two solutions disagree, and those where the other method failed."""
+    """The slices whose two solutions disagree, and those where the other method failed.
+
+    Parameters
+    ----------
+    results : list of SliceResult
+        The sweeps' results, with their ``cross_check`` records.
+
+    Returns
+    -------
+    dict
+        ``cross_check_disagree`` and ``cross_check_failed``: lists of sweep indices.
+    """
     checks = [(r["index"], r["cross_check"]) for r in results if r.get("cross_check") is not None]
     disagree = [k for k, cc in checks if all(cc.success) and not cc.agree]
     other_failed = [k for k, cc in checks if not all(cc.success)]
@@ -117,12 +135,18 @@ def field_exit(problem, products):
     """``(field_exit, penetration)``: how far the plan leaves the field. By cells, the
     dense check of every solved sweep, transfer and repair segment against the boundary,
     the holes and every disc (`~pontryagin_cov.coverage.metrics.penetration`); one cell:
-    the farthest point of the solved paths outside the field, and no penetration record."""
-    layout, sweeps, joins, _, repairs, _ = products
+    the farthest point of the solved paths outside the field, and no penetration record.
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    products : Products
+    """
+    layout, repairs = products.layout, products.repairs
     if layout.by_cells:
         pen = _dense_penetration(problem, products)
         return pen["boundary"], pen
-    paths = [p for p in sweeps.paths(layout) if p is not None]
+    paths = [p for p in products.sweeps.paths(layout) if p is not None]
     paths += [s.path for s in (repairs.segments if repairs is not None else [])]
     exits = [float(np.max(-problem.field.signed_distance(p[0], p[1]))) for p in paths]
     return max(max(exits, default=0.0), 0.0), None
@@ -131,7 +155,7 @@ def field_exit(problem, products):
 def _dense_penetration(problem, products):
     from .metrics import penetration
 
-    layout, sweeps, joins, _, repairs, _ = products
+    layout, sweeps, repairs = products.layout, products.sweeps, products.repairs
     worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
     pieces = list(zip(layout.geometry, sweeps.results))
     pieces += [(seg, seg.result) for seg in (repairs.segments if repairs is not None else [])]
@@ -142,7 +166,7 @@ def _dense_penetration(problem, products):
         xy = sl.frame.to_field(np.asarray(res.sol(t), dtype=float)[:2])
         for key, val in penetration(problem.field, problem.obstacles, xy).items():
             worst[key] = max(worst[key], val)
-    for tr in joins.transfers.values():
+    for tr in products.joins.transfers.values():
         for key, val in tr.penetration.items():
             worst[key] = max(worst[key], val)
     return worst

@@ -342,7 +342,19 @@ def _passes(residue, radius, theta, min_area, obstacles=(), keep=None):
 
 
 def clip_segment(inner, p, q):
-    """The parts of the segment ``p -> q`` inside ``inner`` (a list of ``(p, q)``)."""
+    """The parts of the segment ``p -> q`` inside ``inner``.
+
+    Parameters
+    ----------
+    inner : shapely geometry
+    p, q : array_like, shape (2,)
+        The segment's ends.
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        The ends of each part inside, in order from ``p``.
+    """
     from shapely.geometry import LineString
 
     part = inner.intersection(LineString([tuple(p), tuple(q)]))
@@ -779,9 +791,22 @@ def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
 def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **extra):
     """The repair tour's `OptimizeResult` (see `plan_repairs`) from its segments.
 
-    ``failed`` and ``blocked`` are ``(count, why)``: the passes left out and
-    the reason the message gives; ``coverage`` the fraction covered after the
-    tour (kept, and said against ``extra['floor']``); ``extra`` is added as it is.
+    Parameters
+    ----------
+    segments : list of RepairSegment
+        In route order.
+    rounds : int
+        The tours made.
+    over : int
+        Passes left out for the time budget.
+    failed, blocked : (int, str)
+        The passes left out because a segment failed, and those no transfer
+        reaches: each count with the reason the message gives.
+    coverage : float, optional
+        The fraction covered after the tour (kept, and said against
+        ``extra['floor']``).
+    **extra
+        Kept as they are (``floor`` and ``budget`` are also said in the message).
     """
     from .metrics import path_length
 
@@ -842,8 +867,16 @@ def repair_tour(problem, start, metrics, solver, theta):
 
 
 def tour_limits(problem, metrics):
-    """The tour's ``floor`` and its time ``budget`` (the problem's ``repair_budget``, a
-    fraction of the sweeps' time; None: no limit)."""
+    """The tour's ``floor`` and its time ``budget``: `TourSpec`'s limits.
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+        Its ``repair_floor`` (None: `REPAIR_FLOOR`) and ``repair_budget`` (a
+        fraction of the sweeps' time; None: no limit).
+    metrics : CoverageMetrics
+        The sweeps' metrics (their time).
+    """
     budget = problem.repair_budget
     return {"floor": REPAIR_FLOOR if problem.repair_floor is None else problem.repair_floor,
             "budget": None if budget is None else float(budget) * metrics.time}

@@ -1,4 +1,5 @@
-"""Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue.
+"""The repair, a stage of a plan in the complete mode (`~pontryagin_cov.coverage.planner`):
+the repair tour over the sweeps' residue.
 
 The tour itself is `~pontryagin_cov.coverage.repair` (a field as one cell) or
 `~pontryagin_cov.coverage.cell_repair` (a plan by cells); this stage starts it
@@ -6,19 +7,26 @@ at the last solved sweep's end state, with the problem's slice solver asked
 for the exact extremal only.
 """
 
-import numpy as np
-
 from .. import _progress
 
 __all__ = ["repair_stage"]
 
 
 def repair_stage(problem, layout, sweeps, metrics):
-    """Stage 5 of a plan in the complete mode: the repair tour over the sweeps' residue,
-    from the last solved sweep's end state, each segment solved for its exact extremal
+    """The repair tour over the sweeps' residue, from the last solved sweep's end state
+    (`Sweeps.end_state`), each segment solved for its exact extremal
     (`repair_tour`, or by cells `~pontryagin_cov.coverage.cell_repair.repair_by_cells`).
     None in the report's mode, or when no sweep was solved. The tour's ``solve_time``
-    is its wall time (s)."""
+    is its wall time (s).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    layout : Layout
+    sweeps : Sweeps
+    metrics : CoverageMetrics
+        The sweeps' metrics (their covered region and time).
+    """
     import time
     import warnings
 
@@ -28,8 +36,7 @@ def repair_stage(problem, layout, sweeps, metrics):
         return None
     t0 = time.perf_counter()
     _progress.stage("repair")
-    sl, res = [(sl, res) for sl, res in zip(layout.geometry, sweeps.results) if res.success][-1]
-    start = sl.frame.state_to_field(np.asarray(res.x)[:4, -1])[:, 0]
+    start = sweeps.end_state(layout)
     solver = problem.solver.exact()
     with warnings.catch_warnings():
         # a failed segment is left out and counted by the tour itself (its message)

@@ -1,4 +1,4 @@
-"""Stage 2 of a plan: every sweep solved, in order, by the problem's slice solver.
+"""The sweeps, a stage of a plan (`~pontryagin_cov.coverage.planner`): every sweep solved, in order, by the problem's slice solver.
 
 Each sweep is one call of the plan's `~pontryagin_cov.ocp.solvers.SliceSolver`;
 in the complete mode a sweep that a disc crosses is a chain of windows, each
@@ -50,6 +50,16 @@ class Sweeps:
         return [sl.frame.to_field(res.x[:2]) if res.success else None
                 for sl, res in zip(layout.geometry, self.results)]
 
+    def end_state(self, layout):
+        """Where the route stands after the sweeps: the last solved sweep's end state
+        ``(x, y, vx, vy)``, field frame (None: no sweep solved). What follows the sweeps
+        (the repair tour) starts here."""
+        solved = [(sl, res) for sl, res in zip(layout.geometry, self.results) if res.success]
+        if not solved:
+            return None
+        sl, res = solved[-1]
+        return sl.frame.state_to_field(np.asarray(res.x)[:4, -1])[:, 0]
+
     @property
     def any_solved(self):
         """Whether some sweep was solved."""
@@ -57,10 +67,21 @@ class Sweeps:
 
 
 def solve_sweeps(problem, layout, progress=None):
-    """Stage 2: every sweep of ``layout`` solved in order (see the module notes).
+    """Every sweep of ``layout`` solved in order (see the module notes).
 
-    ``progress(k, n, result)`` is called after each sweep. A failed sweep is
-    logged here once; its result says why.
+    A failed sweep is logged here once; its result says why.
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+        Its slice solver, mode, radius and ``warm_start``.
+    layout : Layout
+    progress : callable, optional
+        ``progress(k, n, result)``, called after each sweep.
+
+    Returns
+    -------
+    Sweeps
     """
     results, prev, solve_time = [], None, 0.0
     geometry = layout.geometry

@@ -308,6 +308,13 @@ def segment_distances(a, b, q):
 
     Every pair at once (the visibility tests of `DiscRoutes`, the turns'
     nearest edges): the foot of each point on each segment, clipped to it.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (m, 2)
+        The segments' ends.
+    q : ndarray, shape (2, k)
+        The points.
     """
     d = b - a                                               # (m, 2)
     L2 = np.maximum(np.sum(d * d, axis=1), 1e-300)[:, None]

@@ -283,8 +283,21 @@ class TurnSpace(NamedTuple):
 
 
 def turn_space(field, w, obstacles=(), headland=math.inf, options=None):
-    """The `TurnSpace` of a field (or of a `TurnRegion`, passed through) with a headland of
-    width ``headland`` (``inf``: none), its discs and the solver's options."""
+    """The `TurnSpace` of a field.
+
+    Parameters
+    ----------
+    field : Field or TurnRegion
+        The field (grown by ``headland``), or a region (passed through).
+    w : float
+        Time weight of the running cost.
+    obstacles : sequence of Circle
+        The plan's discs (field frame).
+    headland : float
+        Width ``h >= 0`` beyond the field edges (``inf``: no headland).
+    options : dict, optional
+        Keyword options of `~pontryagin_cov.ocp.indirect.solve_indirect`.
+    """
     return TurnSpace(float(w), _region(field, headland), tuple(obstacles), dict(options or {}))
 
 

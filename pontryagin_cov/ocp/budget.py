@@ -67,7 +67,13 @@ _BUDGET = contextvars.ContextVar("pontryagin_cov_time_budget", default=None)
 @contextlib.contextmanager
 def time_budget(seconds):
     """Within this block, `budget_expired` is true once ``seconds`` of CPU time
-    (of the process) have passed; ``None``: no budget. Yields the start time."""
+    (of the process) have passed. Yields the start time.
+
+    Parameters
+    ----------
+    seconds : float or None
+        The budget; None: no budget.
+    """
     start = time.process_time()
     token = _BUDGET.set(None if seconds is None else (start, float(seconds)))
     try:
