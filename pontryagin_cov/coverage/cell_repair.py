@@ -144,8 +144,11 @@ def _out_of_discs(p, q, obstacles, margin):
     return p + lo * u, p + hi * u
 
 
-def cell_passes(residue, radius, directions, inner, obstacles, min_area=MIN_REPAIR_AREA,
-                min_length=None):
+#: Passes shorter than this many coverage radii are dropped (`cell_passes`).
+MIN_PASS_RADII = 0.01
+
+
+def cell_passes(residue, radius, directions, inner, obstacles, min_area=MIN_REPAIR_AREA):
     """``[(piece index, area, p, q)]``: the passes of every residue piece above ``min_area``.
 
     Parameters
@@ -159,8 +162,6 @@ def cell_passes(residue, radius, directions, inner, obstacles, min_area=MIN_REPA
         The field minus its holes shrunk by ``WALL_INSET r``: passes are clipped to it.
     obstacles : sequence of Circle
     min_area : float
-    min_length : float, optional
-        Shorter passes are dropped (default ``0.01 r``).
 
     Returns
     -------
@@ -168,7 +169,7 @@ def cell_passes(residue, radius, directions, inner, obstacles, min_area=MIN_REPA
         The piece's area is shared by its passes.
     """
     r = float(radius)
-    min_length = 0.01 * r if min_length is None else float(min_length)
+    min_length = MIN_PASS_RADII * r
     out = []
     for i, piece in enumerate(residue_pieces(residue, min_area)):
         lines = []

@@ -40,6 +40,7 @@ has holes, or has discs the corridor cannot absorb
 import logging
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,7 +48,7 @@ from .. import _progress
 from ..ocp.problem import Circle, SliceProblem
 from .sweeps import SliceFrame, SweepSlice, _clip_line, _rotate_points
 
-__all__ = ["needs_cells", "cell_sweeps", "CellLayout", "layout_cells", "walk_segments",
+__all__ = ["needs_cells", "cell_sweeps", "CellEntry", "CellLayout", "layout_cells", "walk_segments",
            "cell_transfers", "cell_report"]
 
 logger = logging.getLogger(__name__)
@@ -96,31 +97,55 @@ def _offsets(b_min, b_max, r, tol=1e-9):
     return out
 
 
-def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=False,
-                first_forward=True, start_rest=True, end_rest=True, x1_bounds=True,
-                first_index=0, outer=None, walls=None):
+class CellEntry(NamedTuple):
+    """How the sweeps of a cell are entered (`cell_sweeps`).
+
+    Attributes
+    ----------
+    from_top : bool
+        Start at the cell's far side across the sweeps.
+    first_forward : bool
+        Direction of the first sweep (along ``+theta`` or against it); they alternate.
+    first_index : int
+        Index of the first sweep in the plan.
+    start_rest, end_rest : bool
+        The first sweep starts, the last one ends, at rest.
+    """
+
+    from_top: bool = False
+    first_forward: bool = True
+    first_index: int = 0
+    start_rest: bool = True
+    end_rest: bool = True
+
+
+class _CellFrame(NamedTuple):
+    """A cell in its sweep direction ``theta``: its vertices ``ab`` in the rotated frame,
+    the direction ``d`` and normal ``nrm`` of its sweeps, the end ``inset`` and the extent
+    ``(b_min, b_max)`` across them."""
+
+    theta: float
+    ab: np.ndarray
+    d: np.ndarray
+    nrm: np.ndarray
+    inset: float
+    extent: tuple
+
+
+def cell_sweeps(cell, problem, theta, entry=CellEntry(), outer=None, walls=None):
     """The sweeps of one cell as `SweepSlice`s with their problems (infeasible ones marked).
 
     Parameters
     ----------
     cell : shapely Polygon
         Monotone across sweeps of direction `theta` (each sweep line meets it in one interval).
-    radius : float
+    problem : CoverageProblem
+        The plan's problem: radius, every disc of the field (field frame), the
+        time weight, the boundary speed and ``x1_bounds``.
     theta : float
         The cell's sweep direction.
-    obstacles : sequence of Circle
-        Every disc of the field (field frame).
-    w, boundary_speed : float
-    from_top : bool
-        Start at the cell's far side across the sweeps.
-    first_forward : bool
-        Direction of the first sweep (along ``+theta`` or against it); they alternate.
-    start_rest, end_rest : bool
-        The first sweep starts, the last one ends, at rest.
-    x1_bounds : bool
-        Bound ``x1`` by the sweep's ends.
-    first_index : int
-        Index of the first sweep in the plan.
+    entry : CellEntry
+        Where the sweeps start, their first direction and index, and the rests.
     outer : (float, float), optional
         The field's extent ``(b_min, b_max)`` across sweeps of direction `theta`:
         where discs wall off a sweep's corridor clipped to the cell, it is
@@ -135,76 +160,104 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
     -------
     list of SweepSlice
     """
-    r = float(radius)
-    ab = _rotate_points(np.asarray(cell.exterior.coords)[:-1].T, theta)
-    b_min, b_max = float(ab[1].min()), float(ab[1].max())
-    offsets = _offsets(b_min, b_max, r)
-    if from_top:
+    r, obstacles = problem.radius, problem.obstacles
+    cf = _cell_frame(cell, theta, r, obstacles)
+    offsets = _offsets(*cf.extent, r)
+    if entry.from_top:
         offsets = offsets[::-1]
-    d = np.array([math.cos(theta), math.sin(theta)])
-    nrm = np.array([-math.sin(theta), math.cos(theta)])
+    v = float(problem.boundary_speed)
+    # how near a wall an end lies: its inset along the sweep, or a disc's DISC_INSET
+    wall_tol = 4.0 * cf.inset + 1.5 * DISC_INSET * r
+    out = []
+    for k, bk in enumerate(offsets):
+        span = _sweep_span(cf, bk, r, obstacles)
+        if span is None:
+            continue
+        forward = entry.first_forward if k % 2 == 0 else not entry.first_forward
+        sl, local = _corridor_sweep(cf, (bk, span, forward), problem, outer,
+                                    entry.first_index + len(out))
+        v0 = 0.0 if (entry.start_rest and not out) or _on_wall(walls, sl.start, wall_tol) \
+            else v
+        vf = 0.0 if _on_wall(walls, sl.end, wall_tol) else v
+        sl.problem = None if sl.infeasible is not None else (v0, vf, local)
+        out.append(sl)
+    return _posed(out, problem, entry.end_rest)
+
+
+def _cell_frame(cell, theta, r, obstacles):
+    """The cell in its sweep direction (`_CellFrame`)."""
+    ab = _rotate_points(np.asarray(cell.exterior.coords)[:-1].T, theta)
     # Off the cell's boundary by more than the disc polygons lie off their circles
     # (7.5e-5 rho): a sweep ending on a disc is not walled off by it.
     inset = (_END_INSET * max(1.0, float(np.ptp(ab[0]))) + 1e-3 * r
              + 2e-4 * max([ob.r for ob in obstacles], default=0.0))
-    v = float(boundary_speed)
-    # how near a wall an end lies: its inset along the sweep, or a disc's DISC_INSET
-    wall_tol = 4.0 * inset + 1.5 * DISC_INSET * r
-    out = []
-    for k, bk in enumerate(offsets):
-        hit = _clip_line(ab, bk)
-        if hit is None or hit[1] - hit[0] <= 2 * inset:
-            continue
-        a_lo, a_hi = hit[0] + inset, hit[1] - inset
-        # An end on a disc is kept a little off it (DISC_INSET r): the sweep then does not
-        # arrive touching the disc, where the exact solver finds its contact at t = tf.
-        for sign in (1.0, -1.0):
-            a_end = a_lo if sign > 0 else a_hi
-            p_end = a_end * d + bk * nrm
-            if any(math.hypot(p_end[0] - ob.x, p_end[1] - ob.y) - ob.r < 1e-2 * r
-                   for ob in obstacles):
-                if sign > 0:
-                    a_lo += DISC_INSET * r
-                else:
-                    a_hi -= DISC_INSET * r
-        if a_hi - a_lo <= 2 * inset:
-            continue
-        forward = first_forward if k % 2 == 0 else not first_forward
-        p_lo, p_hi = a_lo * d + bk * nrm, a_hi * d + bk * nrm
-        start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
-        frame = SliceFrame(origin=start, angle=theta if forward else theta + math.pi)
-        length = a_hi - a_lo
-        # The corridor +-2r clipped to the cell; where discs wall that off, +-2r and
-        # then +-4r clipped to the field (the neighbouring cells are free space too).
-        bands = [(max(bk - 2 * r, b_min), min(bk + 2 * r, b_max))]
-        if outer is not None:
-            bands += [(max(bk - h * r, outer[0]), min(bk + h * r, outer[1])) for h in (2.0, 4.0)]
-        for lo_b, hi_b in bands:
-            corridor = (lo_b - bk, hi_b - bk) if forward else (bk - hi_b, bk - lo_b)
-            ids, local = [], []
-            for j, ob in enumerate(obstacles):
-                c = frame.to_local([[ob.x], [ob.y]])[:, 0]
-                if (c[1] + ob.r > corridor[0] and c[1] - ob.r < corridor[1]
-                        and c[0] + ob.r > 0 and c[0] - ob.r < length):
-                    ids.append(j)
-                    local.append((float(c[0]), float(c[1]), ob.r))
-            sl = SweepSlice(index=first_index + len(out), offset=bk, frame=frame, start=start,
-                            end=end, length=length, forward=forward, corridor=corridor,
-                            obstacle_ids=tuple(ids))
-            _check_exact(sl, local, obstacles, w)
-            if sl.reason != "walled off":
-                break
-        v0 = 0.0 if (start_rest and not out) or _on_wall(walls, start, wall_tol) else v
-        vf = 0.0 if _on_wall(walls, end, wall_tol) else v
-        sl.problem = None
-        if sl.infeasible is None:
-            sl.problem = (v0, vf, local, x1_bounds)
-        out.append(sl)
-    # the last sweep's end speed is known only now
+    return _CellFrame(theta, ab, np.array([math.cos(theta), math.sin(theta)]),
+                      np.array([-math.sin(theta), math.cos(theta)]), inset,
+                      (float(ab[1].min()), float(ab[1].max())))
+
+
+def _sweep_span(cf, bk, r, obstacles):
+    """``(a_lo, a_hi)``: where the sweep line ``b = bk`` runs in the cell, inset from its
+    boundary and a little off any disc its ends lie on; None if too short."""
+    hit = _clip_line(cf.ab, bk)
+    if hit is None or hit[1] - hit[0] <= 2 * cf.inset:
+        return None
+    a_lo, a_hi = hit[0] + cf.inset, hit[1] - cf.inset
+    # An end on a disc is kept a little off it (DISC_INSET r): the sweep then does not
+    # arrive touching the disc, where the exact solver finds its contact at t = tf.
+    for sign in (1.0, -1.0):
+        a_end = a_lo if sign > 0 else a_hi
+        p_end = a_end * cf.d + bk * cf.nrm
+        if any(math.hypot(p_end[0] - ob.x, p_end[1] - ob.y) - ob.r < 1e-2 * r
+               for ob in obstacles):
+            if sign > 0:
+                a_lo += DISC_INSET * r
+            else:
+                a_hi -= DISC_INSET * r
+    if a_hi - a_lo <= 2 * cf.inset:
+        return None
+    return a_lo, a_hi
+
+
+def _corridor_sweep(cf, line, problem, outer, index):
+    """The sweep on ``line = (bk, (a_lo, a_hi), forward)`` and its discs in its frame: the
+    corridor +-2r clipped to the cell; where discs wall that off, +-2r and then +-4r clipped
+    to the field (the neighbouring cells are free space too)."""
+    bk, (a_lo, a_hi), forward = line
+    r, obstacles = problem.radius, problem.obstacles
+    p_lo, p_hi = a_lo * cf.d + bk * cf.nrm, a_hi * cf.d + bk * cf.nrm
+    start, end = (p_lo, p_hi) if forward else (p_hi, p_lo)
+    frame = SliceFrame(origin=start, angle=cf.theta if forward else cf.theta + math.pi)
+    length = a_hi - a_lo
+    b_min, b_max = cf.extent
+    bands = [(max(bk - 2 * r, b_min), min(bk + 2 * r, b_max))]
+    if outer is not None:
+        bands += [(max(bk - h * r, outer[0]), min(bk + h * r, outer[1])) for h in (2.0, 4.0)]
+    for lo_b, hi_b in bands:
+        corridor = (lo_b - bk, hi_b - bk) if forward else (bk - hi_b, bk - lo_b)
+        ids, local = [], []
+        for j, ob in enumerate(obstacles):
+            c = frame.to_local([[ob.x], [ob.y]])[:, 0]
+            if (c[1] + ob.r > corridor[0] and c[1] - ob.r < corridor[1]
+                    and c[0] + ob.r > 0 and c[0] - ob.r < length):
+                ids.append(j)
+                local.append((float(c[0]), float(c[1]), ob.r))
+        sl = SweepSlice(index=index, offset=bk, frame=frame, start=start, end=end,
+                        length=length, forward=forward, corridor=corridor,
+                        obstacle_ids=tuple(ids))
+        _check_exact(sl, local, obstacles, problem.w)
+        if sl.reason != "walled off":
+            break
+    return sl, local
+
+
+def _posed(out, problem, end_rest):
+    """Each feasible sweep's `SliceProblem`, once the last sweep's end speed is known."""
+    w = problem.w
     for i, sl in enumerate(out):
         if sl.problem is None:
             continue
-        v0, vf, local, xb = sl.problem
+        v0, vf, local = sl.problem
         if end_rest and i == len(out) - 1:
             vf = 0.0
         if v0 != vf and _runs_up(sl.length, v0, vf, w):
@@ -213,7 +266,7 @@ def cell_sweeps(cell, radius, theta, obstacles, *, w, boundary_speed, from_top=F
             v0 = vf = 0.0
         sl.problem = SliceProblem([0.0, 0.0, v0, 0.0], [sl.length, 0.0, vf, 0.0], w,
                                   corridor=sl.corridor, obstacles=[Circle(*c) for c in local],
-                                  x1_bounds=(0.0, sl.length) if xb else None)
+                                  x1_bounds=(0.0, sl.length) if problem.x1_bounds else None)
     return out
 
 
@@ -277,11 +330,9 @@ def layout_cells(problem, theta, start=None, min_gap=0.0):
     CellLayout
     """
     from .cell_order import order_cells
-    from .decomposition import cell_direction, coverable_area, decompose, free_space
+    from .decomposition import coverable_area, decompose, free_space
 
     field, r, obstacles = problem.field, problem.radius, problem.obstacles
-    w, boundary_speed, x1_bounds = problem.w, problem.boundary_speed, problem.x1_bounds
-    max_slices = problem.max_slices
     _progress.stage("decomposition")
     fs = free_space(field.vertices, [np.asarray(h) for h in field.holes], obstacles,
                     radius=r, theta=theta, min_gap=min_gap)
@@ -298,34 +349,39 @@ def layout_cells(problem, theta, start=None, min_gap=0.0):
     first = inside[0] if start is None else start
     route = order_cells(dec, start=first)
     order = [i for i in route.order if i not in route.unreachable]
-    pocket_cells = [i for i in range(len(dec.cells)) if i not in order]
-    pieces = _walk_pieces(route)
     walls = _walls(field, obstacles) if problem.turns == "optimal" else None
+    cells, geometry, walks = _cells_in_order(problem, dec, (route, order), walls, start)
+    from .decomposition import _polygons
+
+    seed = dec.cells[first].intersection(fs.polygon).representative_point()
+    pockets = sorted((float(g.area) for g in _polygons(fs.polygon)
+                      if g.distance(seed) > 1e-9 and g.area > 1e-12 * fs.polygon.area),
+                     reverse=True)
+    return CellLayout(free=fs, decomposition=dec, order=route, coverable=cov, cells=cells,
+                      geometry=geometry,
+                      pocket_cells=[i for i in range(len(dec.cells)) if i not in order],
+                      walks=walks, pockets=pockets)
+
+
+def _cells_in_order(problem, dec, visit, walls, start):
+    """The sweeps of each cell in the order ``visit = (route, order)``, each cell entered
+    where it starts nearest the previous one's end: ``(cells, geometry, walks)``."""
+    from .decomposition import cell_direction
+
+    route, order = visit
+    pieces = _walk_pieces(route)
     cells, geometry, walks, last_pos = [], [], [], None
     here = None if start is None else np.asarray(start, float)
     for pos, ci in enumerate(order):
         _progress.stage("cells", pos, len(order))
         cell = dec.cells[ci]
-        cd = cell_direction(cell, r, dec.theta)
-        best = None
-        for from_top in (False, True):
-            for forward in (True, False):
-                sweeps = cell_sweeps(cell, r, cd.theta, obstacles, w=w,
-                                     boundary_speed=boundary_speed, from_top=from_top,
-                                     first_forward=forward, x1_bounds=x1_bounds,
-                                     first_index=len(geometry),
-                                     outer=_extent(field, cd.theta), walls=walls)
-                if not sweeps:
-                    continue
-                cost = 0.0 if here is None else float(np.hypot(*(sweeps[0].start - here)))
-                if best is None or cost < best[0] - 1e-12:
-                    best = (cost, sweeps)
-        if best is None:
+        cd = cell_direction(cell, problem.radius, dec.theta)
+        sweeps = _nearest_entry(problem, (cell, cd.theta), len(geometry), here, walls)
+        if sweeps is None:
             logger.warning("cell %d holds no sweep line", ci)
             cells.append({"cell": ci, "theta": cd.theta, "source": cd.source, "sweeps": [],
                           "area": float(cell.area)})
             continue
-        sweeps = best[1]
         for sl in sweeps:
             if sl.infeasible is not None:
                 logger.warning("%s; the slice is marked infeasible and skipped", sl.infeasible)
@@ -336,20 +392,30 @@ def layout_cells(problem, theta, start=None, min_gap=0.0):
                       "sweeps": [s.index for s in sweeps], "area": float(cell.area)})
         geometry.extend(sweeps)
         here = sweeps[-1].end
-        if max_slices is not None and len(geometry) > max_slices:
+        if len(geometry) > problem.max_slices:
             raise ValueError(
-                f"`radius` {r:g} gives more than `max_slices` = {max_slices} sweeps over the "
-                "cells of this field (raise `max_slices`, --max-slices on the command line).")
+                f"`radius` {problem.radius:g} gives more than `max_slices` = "
+                f"{problem.max_slices} sweeps over the cells of this field (raise "
+                "`max_slices`, --max-slices on the command line).")
     _progress.stage("cells", len(order), len(order))
-    from .decomposition import _polygons
+    return cells, geometry, walks
 
-    seed = dec.cells[first].intersection(fs.polygon).representative_point()
-    pockets = sorted((float(g.area) for g in _polygons(fs.polygon)
-                      if g.distance(seed) > 1e-9 and g.area > 1e-12 * fs.polygon.area),
-                     reverse=True)
-    return CellLayout(free=fs, decomposition=dec, order=route, coverable=cov, cells=cells,
-                      geometry=geometry, pocket_cells=pocket_cells, walks=walks,
-                      pockets=pockets)
+
+def _nearest_entry(problem, cell_theta, first_index, here, walls):
+    """Of the four ways into a cell (from its bottom or top, first sweep either way), the
+    sweeps of the one starting nearest ``here``; None if the cell holds no sweep line."""
+    cell, theta = cell_theta
+    best = None
+    for from_top in (False, True):
+        for forward in (True, False):
+            sweeps = cell_sweeps(cell, problem, theta, CellEntry(from_top, forward, first_index),
+                                 _extent(problem.field, theta), walls)
+            if not sweeps:
+                continue
+            cost = 0.0 if here is None else float(np.hypot(*(sweeps[0].start - here)))
+            if best is None or cost < best[0] - 1e-12:
+                best = (cost, sweeps)
+    return None if best is None else best[1]
 
 
 def _on_wall(walls, p, tol):

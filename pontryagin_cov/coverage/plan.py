@@ -185,6 +185,37 @@ def _repair_summary(repairs, n_samples):
         "segments": segments}
 
 
+def _slice_entry(sl, res, n_samples):
+    """One sweep of `CoveragePlan.to_dict`: its result, its geometry and, when solved, its
+    trajectory at ``n_samples`` points."""
+    entry = {
+        "index": sl.index,
+        "status": int(res.status),
+        "success": bool(res.success),
+        "infeasible": bool(res.get("infeasible", False)),
+        "message": res.message,
+        "attempts": _attempts(res),
+        "method": res.get("method"),
+        "tf": json_number(res.tf),
+        "cost": json_number(res.cost),
+        "energy": json_number(res.energy),
+        "max_violation": json_number(res.max_violation),
+        "max_hamiltonian": json_number(res.max_hamiltonian),
+        "start": sl.start.tolist(),
+        "end": sl.end.tolist(),
+        "length": sl.length,
+        "obstacles": list(sl.obstacle_ids),
+        "blocking": list(sl.blocking),
+    }
+    if res.get("sol") is not None and np.isfinite(res.tf):
+        t, x, u = _sample(sl, res, n_samples)
+        entry["trajectory"] = {"t": t.tolist(), "x": x.tolist(), "u": u.tolist()}
+    cc = res.get("cross_check")
+    if cc is not None:
+        entry["cross_check"] = {k: jsonable(v) for k, v in vars(cc).items()}
+    return entry
+
+
 class CoveragePlan(OptimizeResult):
     """A coverage plan (attribute access, like `scipy.optimize.OptimizeResult`).
 
@@ -379,34 +410,7 @@ class CoveragePlan(OptimizeResult):
             ``"trajectory"``; None: not included.
         """
         m = self.metrics
-        slices = []
-        for sl, res in zip(self.geometry, self.slices):
-            entry = {
-                "index": sl.index,
-                "status": int(res.status),
-                "success": bool(res.success),
-                "infeasible": bool(res.get("infeasible", False)),
-                "message": res.message,
-                "attempts": _attempts(res),
-                "method": res.get("method"),
-                "tf": json_number(res.tf),
-                "cost": json_number(res.cost),
-                "energy": json_number(res.energy),
-                "max_violation": json_number(res.max_violation),
-                "max_hamiltonian": json_number(res.max_hamiltonian),
-                "start": sl.start.tolist(),
-                "end": sl.end.tolist(),
-                "length": sl.length,
-                "obstacles": list(sl.obstacle_ids),
-                "blocking": list(sl.blocking),
-            }
-            if res.get("sol") is not None and np.isfinite(res.tf):
-                t, x, u = _sample(sl, res, n_samples)
-                entry["trajectory"] = {"t": t.tolist(), "x": x.tolist(), "u": u.tolist()}
-            cc = res.get("cross_check")
-            if cc is not None:
-                entry["cross_check"] = {k: jsonable(v) for k, v in vars(cc).items()}
-            slices.append(entry)
+        slices = [_slice_entry(sl, res, n_samples) for sl, res in zip(self.geometry, self.slices)]
         return {
             "inputs": {
                 "field": self.field.to_dict(),

@@ -191,9 +191,10 @@ def _near(obstacles, pts, reach):
             if lo[0] - o.r < o.x < hi[0] + o.r and lo[1] - o.r < o.y < hi[1] + o.r]
 
 
-def _pass_problem(p, q, c0, c1, radius, w, obstacles):
-    """A pass from ``p`` to ``q`` (field frame) at speeds ``c0``, ``c1`` along it at
-    its ends: its frame and `SliceProblem`."""
+def _pass_problem(ends, speeds, radius, w, obstacles):
+    """A pass from ``p`` to ``q`` (``ends``, field frame) at speeds ``speeds = (c0, c1)``
+    along it at its ends: its frame and `SliceProblem`."""
+    (p, q), (c0, c1) = ends, speeds
     d = np.asarray(q, dtype=float) - np.asarray(p, dtype=float)
     length = float(np.hypot(*d))
     frame = SliceFrame(origin=np.asarray(p, dtype=float), angle=math.atan2(d[1], d[0]))
@@ -638,8 +639,8 @@ class _Tour:
         """The transfer legs and the pass ``(a, b, target, c1)`` solved and added: whether
         they were (a failed segment leaves the pass out, counted ``failed``)."""
         a, b, target, c1 = pass_ends
-        frame, pp = _pass_problem(a, b, float(np.hypot(*target[2:])), c1, self.radius, self.w,
-                                  self.discs.obstacles)
+        frame, pp = _pass_problem((a, b), (float(np.hypot(*target[2:])), c1), self.radius,
+                                  self.w, self.discs.obstacles)
         legs = []
         for tp in problems:
             legs.append(self._leg(tp))
@@ -750,7 +751,7 @@ def plan_repairs(problem, spec, solver, theta):
                        floor=spec.floor, coverage=1.0 - float(residue.area) / spec.area)
 
 
-def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
+def tour_message(made, over, left_out, verdict):
     """What the repair tour did, plainly: whether the coverage floor is met (the tour's
     purpose), by how many passes, and which passes were left out and why.
 
@@ -759,19 +760,17 @@ def tour_message(n_passes, rounds, over, left_out, *, floor, coverage, budget):
 
     Parameters
     ----------
-    n_passes, rounds : int
+    made : (int, int)
         Passes made, and the tours they took.
     over : int
         Passes left out for the time budget (the floor met).
     left_out : sequence of (int, str)
         Further passes left out, each count with its reason.
-    floor : float or None
-        The coverage floor.
-    coverage : float or None
-        The fraction covered after the tour (None: not known).
-    budget : float or None
-        The tour's time budget.
+    verdict : (float or None, float or None, float or None)
+        The coverage floor, the fraction covered after the tour (None: not
+        known) and the tour's time budget.
     """
+    (n_passes, rounds), (floor, coverage, budget) = made, verdict
     passes = "no repair pass" if not n_passes else (
         f"{plural(n_passes, 'repair pass', 'repair passes')} in {plural(rounds, 'tour')}")
     if floor is None or coverage is None:
@@ -812,8 +811,8 @@ def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **ext
 
     res = [s.result for s in segments]
     n_passes = sum(1 for s in segments if s.kind == "pass")
-    message = tour_message(n_passes, rounds, over, (failed, blocked), floor=extra.get("floor"),
-                           coverage=coverage, budget=extra.get("budget"))
+    message = tour_message((n_passes, rounds), over, (failed, blocked),
+                           (extra.get("floor"), coverage, extra.get("budget")))
     return OptimizeResult(
         segments=segments, time=float(sum(r.tf for r in res)),
         energy=float(sum(r.energy for r in res)), cost=float(sum(r.cost for r in res)),
