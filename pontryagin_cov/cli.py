@@ -516,8 +516,8 @@ def _write_plan(plan, out, args, stage_line=lambda name: None):
     """
     from ._io import StagedFolder
 
-    names = [n for n in _PLAN_FIGURES if (n != "modes" or plan.get("report_plan") is not None)
-             and (n != "cells" or plan.get("layout") is not None)]
+    names = [n for n in _PLAN_FIGURES if (n != "modes" or plan.report_plan is not None)
+             and (n != "cells" or plan.layout is not None)]
     expected = ["metrics.csv", "timings.json", "trajectory.csv"] + [
         f"{name}.{f}" for name in names for f in args.formats]
     if args.animate:
@@ -535,7 +535,7 @@ def _write_plan(plan, out, args, stage_line=lambda name: None):
         plan.trajectory_csv(stage.path("trajectory.csv"), dt=args.dt)
         stage_line("figures")
         plan.plot(stage.stage, formats=args.formats)
-        if plan.get("report_plan") is not None:
+        if plan.report_plan is not None:
             from .viz.modes import save_modes_figure
 
             save_modes_figure(plan, stage.stage, formats=args.formats)
@@ -597,7 +597,7 @@ def _print_plan(plan, out, files):
     print(f"slices             {len(plan.slices)} (solved {plan.n_solved}, failed "
           f"{plan.n_failed}, infeasible {plan.n_infeasible}); turns {t['n_turns']}")
     if plan.cross_check:
-        bad, failed = plan.cross_check_disagree, plan.get("cross_check_failed", [])
+        bad, failed = plan.cross_check_disagree, plan.cross_check_failed
         checked = plan.n_solved - len(failed)
         # the modes the checks were made in: under --method direct every check is cold
         made = sorted({str(r.cross_check.mode) for r in plan.slices
@@ -612,11 +612,11 @@ def _print_plan(plan, out, files):
                 "path_length", "path_ratio", "max_penetration"):
         print(f"{key:<18} {t[key]:.10g}")
     _print_residue_and_price(plan, t)
-    if plan.get("layout") is not None:
+    if plan.layout is not None:
         _print_cells(plan, t)
-    if plan.get("turn_totals"):
+    if plan.turn_totals:
         tt, whole = plan.turn_totals, plan.totals()
-        head = plan.get("headland")
+        head = plan.headland
         print(f"turns (optimal)    {tt['n_solved']} solved"
               + (f", {tt['n_failed']} FAILED (straight connectors)" if tt["n_failed"] else "")
               + f" in a headland of {head:.6g}: time {tt['time']:.10g}, "
@@ -630,7 +630,7 @@ def _print_plan(plan, out, files):
     print(f"solve time         {plan.solve_time:.3f} s: the solves of the sweeps, transfers "
           "and repair passes (timings.json solve_time)")
     print(f"planning time      {plan.wall_time:.3f} s: all of plan_coverage, geometry to "
-          "repair" + (", the report plan too" if plan.get("report_plan") is not None else "")
+          "repair" + (", the report plan too" if plan.report_plan is not None else "")
           + " (timings.json wall_time)")
     print(f"wrote              {os.path.join(out, 'plan.json')}, "
           f"{os.path.join(out, 'metrics.csv')}, {os.path.join(out, 'timings.json')}, "
@@ -639,17 +639,17 @@ def _print_plan(plan, out, files):
 
 def _print_residue_and_price(plan, t):
     """The residue (named, never hidden) and, in complete mode, the price against 'report'."""
-    rep = plan.get("repairs")
+    rep = plan.repairs
     if rep is not None and (rep.segments or rep.over_budget or rep.failed or rep.blocked):
         print(f"repair tour        {rep.message}"
               + (f"; time {rep.time:.6g}, energy {rep.energy:.6g}" if rep.segments else ""))
-    print(f"mode               {plan.get('mode')}")
+    print(f"mode               {plan.mode}")
     if t["residue_pieces"]:
         print(f"residue            {t['residue_area']:.6g} uncovered in "
               f"{plural(t['residue_pieces'], 'piece')} (largest {t['residue_largest']:.6g})")
     else:
         print(f"residue            none ({t['residue_area']:.3g})")
-    price = plan.get("price_of_completeness")
+    price = plan.price_of_completeness
     if price:
         print("price of completeness (complete / report):")
         for key in ("time", "energy", "cost", "path_length", "overlap", "coverage_fraction",

@@ -29,7 +29,7 @@ def _pieces(plan):
     """
     solved = [(k, sl, res) for k, (sl, res) in enumerate(zip(plan.geometry, plan.slices))
               if res.success]
-    turns = {tuple(t["after"]): t for t in plan.get("turns") or []
+    turns = {tuple(t["after"]): t for t in plan.turns or []
              if t is not None and t.get("after") is not None}
     out = []
     for n, (k, sl, res) in enumerate(solved):
@@ -40,7 +40,7 @@ def _pieces(plan):
         if n + 1 == len(solved):
             break
         turn = turns.get(("sweep", k))
-        transfer = (plan.get("transfers") or {}).get(k)
+        transfer = (plan.transfers or {}).get(k)
         if transfer is not None and transfer.success and solved[n + 1][0] == k + 1:
             for leg in transfer.legs:
                 out.append(("transfer", k, float(leg["result"].tf),
@@ -59,7 +59,7 @@ def _pieces(plan):
             out.append(("connector", k) + _connector(a, b) + ((),))
     # the repair tour after the last sweep (complete mode): it starts at the
     # last sweep's end state, each segment at the previous one's end state
-    repairs = plan.get("repairs")
+    repairs = plan.repairs
     for i, seg in enumerate(repairs.segments if repairs is not None else []):
         out.append(("repair", i, float(seg.result.tf), _sweep_states(seg, seg.result),
                     _knots(seg.result)))
@@ -263,6 +263,38 @@ class CoveragePlan(OptimizeResult):
         Wall time of the whole `plan_coverage` call (s): geometry, solves,
         turns, metrics, repair tour and, with ``compare``, the report-mode
         plan (`timings`; the CLI prints it as its planning time).
+    warm_start : str or None
+        The plan's ``warm_start``.
+    alternate : bool
+        Back and forth.
+    mode : {'complete', 'report'}
+    turn_mode : {'optimal', 'straight'}
+        The plan's ``turns``.
+    headland : float or None
+        The headland width (None: a plan by cells with straight turns).
+    turns : list of SliceResult
+        The optimal turns (empty with straight turns).
+    turn_totals : dict or None
+        Their time, energy, cost and counts (`~pontryagin_cov.coverage.joins.Joins`).
+    transfers : dict
+        A plan by cells: the last sweep of a cell -> its `TransferResult` (else empty).
+    repairs : OptimizeResult or None
+        The complete mode's repair tour (`~pontryagin_cov.coverage.repair.plan_repairs`).
+    layout : CellLayout or None
+        A plan by cells: its cells and their sweeps (None: one cell).
+    cells : list of dict or None
+        A plan by cells: per-cell numbers (`~pontryagin_cov.coverage.cells.cell_report`).
+    penetration : dict or None
+        A plan by cells: the dense check's worst ``boundary``, ``holes`` and ``discs``.
+    blocking : tuple of int
+        The discs the corridor could not absorb (a plan by cells).
+    report_plan : CoveragePlan or None
+        With ``compare``: the same problem in the report's mode.
+    price_of_completeness : dict or None
+        With ``compare``: `~pontryagin_cov.coverage.complete.price_of_completeness`.
+
+    Every attribute is set when the plan is built (`assemble_plan`), None where it
+    does not apply, and never changed after.
     """
 
     def paths(self):
@@ -359,7 +391,7 @@ class CoveragePlan(OptimizeResult):
         connectors, which are not solved and count nothing) and the complete
         mode's repair tour's (``repair_time``, ...), all three in the total."""
         out = dict(self.metrics.totals())
-        tt = self.get("turn_totals") or {}
+        tt = self.turn_totals or {}
         for key in ("time", "energy", "cost"):
             out[f"sweep_{key}"] = out[key] - out.get(f"repair_{key}", 0.0)
             out[f"turn_{key}"] = float(tt.get(key, 0.0))
@@ -423,7 +455,7 @@ class CoveragePlan(OptimizeResult):
                 "warm_start": self.warm_start,
                 "obstacles": [{"x": o.x, "y": o.y, "r": o.r} for o in self.obstacles],
                 "theta": self.theta,
-                "mode": self.get("mode"),
+                "mode": self.mode,
             },
             "sweep_direction_deg": math.degrees(self.theta),
             "msa_ties_deg": None if self.msa is None else np.degrees(self.msa.ties).tolist(),
@@ -434,17 +466,17 @@ class CoveragePlan(OptimizeResult):
             "success": bool(self.success),
             "message": self.message,
             "cross_check_disagree": list(self.cross_check_disagree),
-            "cross_check_failed": list(self.get("cross_check_failed", [])),
+            "cross_check_failed": list(self.cross_check_failed),
             "field_exit": self.field_exit,
             "cumulative": {k: v.tolist() for k, v in m.cumulative.items()},
             "connectors": [c.tolist() for c in self.connectors],
-            "turns": self.get("turn_mode"),
-            "headland": json_number(self.get("headland")),
-            "turn_totals": _without_times(self.get("turn_totals")),
-            "turn_results": [_turn_entry(t) for t in self.get("turns") or []],
+            "turns": self.turn_mode,
+            "headland": json_number(self.headland),
+            "turn_totals": _without_times(self.turn_totals),
+            "turn_results": [_turn_entry(t) for t in self.turns or []],
             "trajectory": None if dt is None else self._trajectory_dict(dt),
-            "repairs": _repair_summary(self.get("repairs"), n_samples),
-            "price_of_completeness": _without_times(self.get("price_of_completeness")),
+            "repairs": _repair_summary(self.repairs, n_samples),
+            "price_of_completeness": _without_times(self.price_of_completeness),
             "partial": partial,
             "slices": slices,
             **self._cells_dict(),
@@ -452,7 +484,7 @@ class CoveragePlan(OptimizeResult):
 
     def _cells_dict(self):
         """The cells, transfers, pockets and dense checks of a plan by cells ({} otherwise)."""
-        layout = self.get("layout")
+        layout = self.layout
         if layout is None:
             return {}
         m = self.metrics
@@ -503,11 +535,11 @@ class CoveragePlan(OptimizeResult):
     def timings(self):
         """The wall times of the run (s), which differ from run to run: kept out of
         `to_dict` and `metrics_csv` so that those are reproducible."""
-        price = self.get("price_of_completeness") or {}
-        turns = self.get("turn_totals") or {}
+        price = self.price_of_completeness or {}
+        turns = self.turn_totals or {}
         return {"solve_time": json_number(self.solve_time),
                 "turns_solve_time": json_number(turns.get("solve_time")),
-                "wall_time": json_number(self.get("wall_time")),
+                "wall_time": json_number(self.wall_time),
                 "price_of_completeness": {k: jsonable(v) for k, v in price.items()
                                           if k in _TIMES},
                 "slices": [{"index": int(res["index"]),

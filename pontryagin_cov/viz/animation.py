@@ -103,8 +103,8 @@ def _draw_field(ax, plan):
         ax.add_patch(DiscPatch((ob.x, ob.y), ob.r, color="0.35", zorder=2))
     xmin, ymin, xmax, ymax = plan.field.bounds
     pad = max(3 * r, 0.02 * max(xmax - xmin, ymax - ymin))
-    pad += min(float(plan.get("headland") or 0.0), 10 * r) if math.isfinite(
-        float(plan.get("headland") or 0.0)) else 0.0
+    pad += min(float(plan.headland or 0.0), 10 * r) if math.isfinite(
+        float(plan.headland or 0.0)) else 0.0
     ax.set_xlim(xmin - pad, xmax + pad)
     ax.set_ylim(ymin - pad, ymax + pad)
     ax.set_aspect("equal")

@@ -40,7 +40,7 @@ def plot_modes(complete, report=None):
     """
     from .plan import plot_coverage
 
-    report = report if report is not None else complete.get("report_plan")
+    report = report if report is not None else complete.report_plan
     if report is None:
         raise ValueError("`report` is missing: plan with compare=True or pass the report's plan.")
     fig = new_figure(figsize=(16, 6.2))

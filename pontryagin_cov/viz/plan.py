@@ -156,8 +156,8 @@ def _draw_paths(ax, paths):
 
 def _draw_connectors(ax, plan):
     """The connectors: solved transfers between cells solid, the turns dashed."""
-    turn_label = "optimal turns" if plan.get("turns") else "turns (not optimised)"
-    transfers = plan.get("transfers") or {}
+    turn_label = "optimal turns" if plan.turns else "turns (not optimised)"
+    transfers = plan.transfers or {}
     first_turn = first_transfer = True
     for i, c in enumerate(plan.connectors):
         tr = transfers.get(i)
@@ -384,7 +384,7 @@ def _transfer_lines(plan):
     """The transfers' paths as one shapely geometry (None without any)."""
     from shapely.geometry import LineString, MultiLineString
 
-    paths = [tr.path[:2].T for tr in (plan.get("transfers") or {}).values()
+    paths = [tr.path[:2].T for tr in (plan.transfers or {}).values()
              if tr.path.size and tr.path.shape[1] > 1]
     return MultiLineString([LineString(p) for p in paths]) if paths else None
 
@@ -438,7 +438,7 @@ def plot_cells(plan, ax=None):
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k" if blocking else "0.5",
                                  edgecolor="k", zorder=4))
     first = True
-    for tr in (plan.get("transfers") or {}).values():
+    for tr in (plan.transfers or {}).values():
         if tr.path.size:
             ax.plot(tr.path[0], tr.path[1], color="tab:green", lw=1.6, zorder=6,
                     label="transfers" if first else None)
@@ -450,7 +450,7 @@ def plot_cells(plan, ax=None):
     _frame_field(ax, field)
     m = plan.metrics
     ax.set_title(f"{plural(len(plan.cells), 'cell')} ({layout.order.method} order), "
-                 f"{plural(len(plan.get('transfers') or {}), 'transfer')}: coverable "
+                 f"{plural(len(plan.transfers or {}), 'transfer')}: coverable "
                  f"{m.coverable_fraction:.4f}")
     if not first or layout.coverable.pockets:
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize="small")
@@ -487,7 +487,7 @@ def save_figures(plan, out_dir, formats=("png",), dpi=150, slices=None):
         "states_controls": plot_states_controls(plan, slices),
         "costates_hamiltonian": plot_costates_hamiltonian(plan, slices),
     }
-    if plan.get("layout") is not None:
+    if plan.layout is not None:
         figures["cells"] = plot_cells(plan)
     written = []
     for name, fig in figures.items():
