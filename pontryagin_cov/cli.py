@@ -32,6 +32,8 @@ import time
 import warnings
 
 from ._text import plural
+from .coverage import MODES, TURNS
+from .ocp import CROSS_CHECKS, METHODS
 from .exceptions import (MissingExtra, PLAN_SLICE_FAILED, PLAN_SLICE_INFEASIBLE, PLAN_SOLVED,
                          PontryaginCovWarning)
 
@@ -304,9 +306,9 @@ def _add_plan_solver_options(p):
     p.add_argument("--boundary-speed", type=float, default=None,
                    help="speed along the sweep at both ends of a slice, 0 = rest to rest "
                    "(default 1; 0 with --headland 0, where a sweep must stop at the field edge)")
-    p.add_argument("--method", choices=("indirect", "direct"), default="indirect",
+    p.add_argument("--method", choices=METHODS, default="indirect",
                    help="slice solver (default indirect)")
-    p.add_argument("--cross-check", dest="cross_check", choices=("warm", "cold"),
+    p.add_argument("--cross-check", dest="cross_check", choices=CROSS_CHECKS[:2],
                    default="warm",
                    help="cross-check every slice by the other method: 'warm' (default), the "
                    "direct solve starts from the indirect solution with its breaks at the "
@@ -316,12 +318,12 @@ def _add_plan_solver_options(p):
     p.add_argument("--preset", choices=("report",),
                    help="'report': the original code's corridors and every sweep in the "
                    "same direction")
-    p.add_argument("--mode", choices=("complete", "report"), default=None,
+    p.add_argument("--mode", choices=MODES, default=None,
                    help="'complete' (default): detours kept in windows around the discs, "
                    "so no band opens between sweeps, with the price against 'report' in "
                    "the summary; 'report': each sweep optimised alone (implied by "
                    "--preset report)")
-    p.add_argument("--turns", choices=("straight", "optimal"), default=None,
+    p.add_argument("--turns", choices=TURNS, default=None,
                    help="each turn solved as its own minimum time/energy problem inside the "
                    "headland and outside the discs ('optimal', the default), or straight "
                    "connectors, which no robot can follow ('straight', the report; the "
@@ -688,11 +690,11 @@ def _add_study_parser(sub):
                    help="squared disc radius rad_scale * U(0, 1) when the radius is not varied")
     p.add_argument("--field-size", nargs=2, type=float, metavar=("W", "H"),
                    help="the rectangular field (default 10 10)")
-    p.add_argument("--cross-check", dest="cross_check", choices=("warm", "cold"),
+    p.add_argument("--cross-check", dest="cross_check", choices=CROSS_CHECKS[:2],
                    default="warm", help="cross-check every slice (default warm, as plan)")
     p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
                    help="skip the cross-check")
-    p.add_argument("--turns", choices=("straight", "optimal"), default="straight",
+    p.add_argument("--turns", choices=TURNS, default="straight",
                    help="turns between sweeps: straight connectors (default, as the report's "
                    "studies) or each solved as its own problem (totals count the sweeps)")
     p.add_argument("--workers", type=int,

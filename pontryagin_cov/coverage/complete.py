@@ -53,6 +53,7 @@ import math
 
 import numpy as np
 
+from ..ocp import METHODS
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import SliceProblem, disc_chains
 from ..ocp.numeric import optimal_control
@@ -225,7 +226,7 @@ def _chain(results, w):
 
 
 def _accepted(res):
-    return bool(res.success) and res.get("method") in ("indirect", "direct")
+    return bool(res.success) and res.get("method") in METHODS
 
 
 def _combine(problem, results, windows, n_widened):

@@ -13,7 +13,7 @@ from typing import Optional
 from .._checks import MAX_OBSTACLES, MAX_SLICES, integer, real, weight
 from ..ocp import SLICE_WARM_STARTS
 from ..ocp.solvers import SliceSolver
-from . import MODES
+from . import MODES, TURNS
 
 __all__ = ["CoverageProblem", "PLAN_WARM_STARTS", "TURNS", "PRESETS", "HEADLAND_RADII"]
 
@@ -21,7 +21,6 @@ __all__ = ["CoverageProblem", "PLAN_WARM_STARTS", "TURNS", "PRESETS", "HEADLAND_
 #: plan, the previous slice's solution (``'previous'``, or ``'auto'``: where the two slices
 #: share an obstacle).
 PLAN_WARM_STARTS = (None, *SLICE_WARM_STARTS, "previous", "auto")
-TURNS = ("straight", "optimal")
 #: Values of ``preset``: ``'report'``, the original code's corridor and sweep order.
 PRESETS = (None, "report")
 

@@ -21,6 +21,7 @@ same draw as the field of n + 2.
 import dataclasses
 
 from .._checks import integer, real, weight
+from ..coverage import TURNS
 from ..ocp import CROSS_CHECKS
 from . import KINDS, MODES
 
@@ -220,7 +221,7 @@ def _checked(spec):
         raise ValueError(f"`values` must be distinct, got {list(values)!r}.")
     width, height = (real(f"field_size[{i}]", v, low=0.0, low_open=True)
                      for i, v in enumerate(_pair("field_size", spec.field_size)))
-    if spec.turns not in ("straight", "optimal"):
+    if spec.turns not in TURNS:
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {spec.turns!r}.")
     if spec.cross_check not in CROSS_CHECKS:
         raise ValueError(f"`cross_check` must be one of {CROSS_CHECKS}, got {spec.cross_check!r}.")
