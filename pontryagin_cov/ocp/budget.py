@@ -40,8 +40,8 @@ from scipy.integrate import solve_bvp
 
 from .collocation import BVP, solve_bvp_blocks
 
-__all__ = ["solve_bvp_within", "BVP", "BVP_WORK", "time_budget", "budget_expired", "OutOfTime",
-           "quiet_iterates", "finite_or_failed", "NONFINITE_STATUS"]
+__all__ = ["solve_bvp_within", "BVP", "BVP_WORK", "time_budget", "budget_expired", "budget_left",
+           "OutOfTime", "quiet_iterates", "finite_or_failed", "NONFINITE_STATUS"]
 
 #: Default budget, in Jacobian entries (``nodes * n_states^2`` summed over the
 #: evaluations of ``fun_jac``): about 1-2 s on the reference machine, where the
@@ -86,6 +86,14 @@ def budget_expired():
     """Whether the time budget of the enclosing `time_budget` block has run out."""
     b = _BUDGET.get()
     return b is not None and time.process_time() - b[0] > b[1]
+
+
+def budget_left():
+    """Seconds of the enclosing `time_budget` left (at least 0), or None without a budget."""
+    b = _BUDGET.get()
+    if b is None:
+        return None
+    return max(0.0, b[1] - (time.process_time() - b[0]))
 
 
 def check_budget():
