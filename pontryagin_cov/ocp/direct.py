@@ -106,7 +106,6 @@ from dataclasses import dataclass, replace
 from typing import Callable, NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .._threads import blas_threads as _blas_threads
 from .budget import check_budget
@@ -114,6 +113,7 @@ from ..exceptions import INFEASIBLE
 from .conditions import necessary_conditions
 from .contacts import guess_contacts, merge_contacts, path_contacts
 from .guess import free_extremal, guess_functions
+from .nlp import NLPSettings, resolve_nlp, solve_nlp
 from .sampling import N_DENSE, parabolic_minima
 from .results import Trajectory
 from .transcription import DirectTranscription, Mesh, trajectory_of
@@ -161,6 +161,9 @@ ACTIVE_G = 1e-7
 # (measured: nodes up to 7e-8 inside the edge with tol=1e-10), so the test
 # is looser than ACTIVE_G.
 ARC_G = 1e-5
+
+
+_NLP_NAMES = {"slsqp": "SLSQP", "ipopt": "IPOPT"}
 
 
 class _Start(NamedTuple):
@@ -225,34 +228,13 @@ def _check_segments(segments, n_first):
         )
 
 
-def _solve_from(tr, start, tol, max_iter, scaled):
-    """One NLP solve of transcription ``tr`` from ``start`` (a `_Start`):
-    ``(res, X, U, h, trajectory)``."""
+def _solve_from(tr, start, settings, scaled):
+    """One NLP solve of transcription ``tr`` from ``start`` (a `_Start`) with
+    ``settings`` (an `~pontryagin_cov.ocp.nlp.NLPSettings`): ``(res, X, U, h, trajectory)``."""
     z0 = tr.guess_from(start.y_of_t, start.u_of_t, start.h)
-    res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+    res = solve_nlp(tr, z0, settings, tr.scale(z0) if scaled else None)
     X, U, h = tr.unpack(res.x)
     return res, X, U, h, trajectory_of(tr, X, U, h)
-
-
-def _solve_nlp(tr, z0, tol, max_iter, scale=None):
-    """SLSQP on the scaled variables ``z = scale * zs`` (multipliers are unaffected)."""
-    sc = np.ones(tr.n_free) if scale is None else np.asarray(scale, dtype=float)
-    cons = [{"type": "eq", "fun": lambda zs: tr.equalities(sc * zs),
-             "jac": lambda zs: tr.equalities_jac(sc * zs) * sc}]
-    if tr.n_inequalities:
-        cons.append({"type": "ineq", "fun": lambda zs: tr.inequalities(sc * zs),
-                     "jac": lambda zs: tr.inequalities_jac(sc * zs) * sc})
-    bounds = [(lo / s, hi / s) for (lo, hi), s in zip(tr.bounds(), sc)]
-    res = minimize(lambda zs: tr.cost(sc * zs), z0 / sc, jac=lambda zs: tr.cost_grad(sc * zs) * sc,
-                   method="SLSQP", bounds=bounds, constraints=cons,
-                   options={"maxiter": int(max_iter), "ftol": tol}, callback=_check_time)
-    res.x = sc * res.x
-    return res
-
-
-def _check_time(xk):
-    """SLSQP's callback: stop the enclosing solve when its time budget has run out."""
-    check_budget()
 
 
 def _dipping_points(tr, traj, depth):
@@ -439,8 +421,9 @@ def _costates(tr, res):
 
 def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="coarse",
                  tol=1e-10, max_iter=500, check_points=1, max_refine=6, constraint_tol=1e-6,
-                 scaled=True, hamiltonian_tol=None, blas_threads=1, raise_on_failure=False):
-    """Solve one slice by the direct LGL pseudospectral method (SLSQP).
+                 scaled=True, hamiltonian_tol=None, blas_threads=1, raise_on_failure=False,
+                 nlp="auto", nlp_options=None):
+    """Solve one slice by the direct LGL pseudospectral method.
 
     Parameters
     ----------
@@ -565,18 +548,20 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     if problem.blocking_obstacles():
         return _walled_off(problem, raise_on_failure)
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
-    opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled)
+    opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled,
+                     nlp=resolve_nlp(nlp), nlp_options=tuple(dict(nlp_options or {}).items()))
     auto = segments == "auto" and problem.has_constraints
     if segments == "auto":
         h = np.array([tf0])
     else:
         h = np.full(int(segments), tf0 / int(segments))
+    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
+                      constraint=constraint_tol)
+    # the verdict's dense checks are small matrix products too (see the module notes)
     with _blas_threads(blas_threads):
         final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
                               guess if contacts == "guess" else None)
-    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
-                      constraint=constraint_tol)
-    return _direct_result(problem, final, tols, started, raise_on_failure)
+        return _direct_result(problem, final, tols, started, raise_on_failure)
 
 
 def _walled_off(problem, raise_on_failure):
@@ -598,7 +583,8 @@ class _Settings:
     """The options of one `solve_direct` call that every stage reads.
 
     ``gap``: the least gap between contacts, a fraction of tf (`BREAK_GAP`,
-    or `GUESS_GAP` for contacts read off a guess).
+    or `GUESS_GAP` for contacts read off a guess); ``nlp``: the NLP solver,
+    resolved (`~pontryagin_cov.ocp.nlp.resolve_nlp`), with its ``nlp_options``.
     """
 
     problem: object
@@ -609,10 +595,17 @@ class _Settings:
     constraint_tol: float
     scaled: bool
     gap: float = BREAK_GAP
+    nlp: str = "slsqp"
+    nlp_options: tuple = ()
+
+    def settings(self, tol=None):
+        """The `~pontryagin_cov.ocp.nlp.NLPSettings` of a solve (at ``tol``, default `tol`)."""
+        return NLPSettings(self.nlp, self.tol if tol is None else tol, self.max_iter,
+                           self.nlp_options)
 
     def solve(self, tr, start):
         """One NLP solve of ``tr`` from ``start`` (a `_Start`): ``(res, X, U, h, trajectory)``."""
-        return _solve_from(tr, start, self.tol, self.max_iter, self.scaled)
+        return _solve_from(tr, start, self.settings(), self.scaled)
 
 
 def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
@@ -774,7 +767,7 @@ def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
     def solve_at(breaks):
         h = np.diff(np.concatenate([[0.0], breaks, [problem.tf]]))
         fixed = tr.with_fractions(h / h.sum())
-        out = _solve_from(fixed, _Start(h, traj, traj.control), POLISH_TOL, opts.max_iter,
+        out = _solve_from(fixed, _Start(h, traj, traj.control), opts.settings(POLISH_TOL),
                           opts.scaled)
         return (fixed, out[0]), int(out[0].nit)
 
@@ -954,7 +947,7 @@ def _direct_result(problem, final, tols, started, raise_on_failure):
     traj = trajectory_of(tr, X, U, h, lam)
     X_seg = np.hstack([tr.segment(k, X, U)[0] for k in range(tr.K)])
     num0 = necessary_conditions().numeric(problem, mu=0.0)
-    message = f"SLSQP (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
+    message = f"{_NLP_NAMES.get(getattr(res, 'method', ''), 'NLP')} (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
     if not settled:
         message += ("; but the contacts did not settle on their junctions within max_refine "
                     "rounds (a break at its window's edge, or contacts re-placed)")

@@ -486,6 +486,65 @@ class DirectTranscription:
         sc[4 * M:4 * M + 2 * Nc] = np.tile(1.0 / np.sqrt(h[self._cseg] * (1.0 - self.w) * self._wq), 2)
         return sc[self.free]
 
+    # --- the same rows for a sparse NLP solver (CasADi) --------------------------
+    def linear_map(self):
+        """``(S, y0)``: the linear part of the rows, ``y = S z + y0``, as a sparse matrix.
+
+        ``y`` stacks the full vector ``f`` (end nodes included), the
+        differentiation rows ``D_k X`` of the defects (``J0 f``), the positions
+        ``P X1``, ``P X2`` at every keep-out row and the linear rows
+        ``A z - b``: every dense linear map of the transcription, so that each
+        row of `nonlinear_rows` depends on a few entries of ``y`` only and its
+        derivatives are cheap to form (`~pontryagin_cov.ocp.nlp`, IPOPT).
+        """
+        import scipy.sparse as sp
+
+        M = self.M
+        E = sp.csr_matrix((np.ones(self.n_free), (self.free, np.arange(self.n_free))),
+                          shape=(self.n_full, self.n_free))
+        P = sp.csr_matrix(self.P_keepout)
+        pick = [sp.csr_matrix((np.ones(M), (np.arange(M), s * M + np.arange(M))),
+                              shape=(M, self.n_full)) for s in (0, 1)]
+        T = sp.vstack([sp.identity(self.n_full, format="csr"), sp.csr_matrix(self._J0),
+                       P @ pick[0], P @ pick[1]], format="csr")
+        S = sp.vstack([T @ E, sp.csr_matrix(self._A_lin)], format="csc")
+        return S, np.concatenate([T @ self.template, -self._b_lin])
+
+    def nonlinear_rows(self, y):
+        """``(cost, equalities, inequalities)`` as CasADi expressions of ``y`` (`linear_map`).
+
+        The rows of `cost`, `equalities` and `inequalities`, in the same order
+        and with the same formulas, each on the few entries of ``y`` it needs:
+        ``y = S z + y0`` gives them as functions of ``z``, and CasADi's
+        automatic differentiation gives their exact sparse Jacobians and the
+        Hessian of the Lagrangian. ``y``: a CasADi SX column.
+        """
+        import casadi as ca
+
+        def take(v, idx):  # v[idx] as a column (CasADi indexes a 1 x 1 into a row)
+            return ca.reshape(v[np.asarray(idx).tolist()], -1, 1)
+
+        M, Nc, nf, R = self.M, self.n_ctrl, self.n_full, self.P_keepout.shape[0]
+        f, Df = y[:nf], y[nf:nf + self.n_defects]
+        p1, p2 = y[nf + self.n_defects:nf + self.n_defects + R], y[nf + self.n_defects + R:]
+        p2, lin = p2[:R], p2[R:]
+        h = (f[self.iT:self.iT + self.K] if self.free_breaks
+             else ca.DM(self.fractions) * f[self.iT])
+        U1, U2 = f[4 * M:4 * M + Nc], f[4 * M + Nc:4 * M + 2 * Nc]
+        running = self.w + (1.0 - self.w) * (U1**2 + U2**2)
+        cost = 0.5 * ca.sum1(take(h, self._cseg) * ca.DM(self._wq) * running)
+        defects = Df - 0.5 * take(h, self._fseg) * take(f, self._fcol)
+        X = [f[s * M:(s + 1) * M] for s in range(4)]
+        touch = []
+        for (_, c), n in zip(self.touches, self.touch_nodes.tolist()):
+            g1, g2 = _grad_expr(c, X[0][n], X[1][n])
+            touch += [_g_expr(c, X[0][n], X[1][n]), g1 * X[2][n] + g2 * X[3][n]]
+        time_row = [ca.sum1(h) - self.problem.tf] if self.problem.tf is not None else []
+        keepout = [_g_expr(c, take(p1, np.flatnonzero(k)), take(p2, np.flatnonzero(k)))
+                   for c, k in zip(self.circles, self._ko_keep)]
+        return (cost, ca.vertcat(defects, *touch, *time_row),
+                ca.vertcat(*keepout, lin) if self.n_inequalities else ca.SX(0, 1))
+
     # --- guesses -------------------------------------------------------------
     def guess_from(self, y_of_t, u_of_t, h):
         """Free vector from state and control functions of physical time.
@@ -503,6 +562,25 @@ class DirectTranscription:
                                   dtype=float)
                        for k, q in enumerate(self.rules)])
         return self.pack(X, U, h)
+
+
+def _g_expr(c, x1, x2):
+    """`Constraint.g` of ``c`` on CasADi expressions (the same formulas)."""
+    if c.kind == "circle":
+        a, b, rho = c.params
+        return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
+    c._halfplane_only()
+    n1, n2, cc = c.params
+    return n1 * x1 + n2 * x2 - cc
+
+
+def _grad_expr(c, x1, x2):
+    """`Constraint.grad` of ``c`` on CasADi expressions."""
+    if c.kind == "circle":
+        a, b, rho = c.params
+        return (x1 - a) / rho, (x2 - b) / rho
+    c._halfplane_only()
+    return c.params[0], c.params[1]
 
 
 class _DirectPiece:
