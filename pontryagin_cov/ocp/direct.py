@@ -1,8 +1,9 @@
 """The direct Legendre-Gauss-Lobatto (LGL) pseudospectral solver of a slice.
 
 The slice is transcribed on LGL nodes ``tau_k`` of ``[-1, 1]`` into a
-nonlinear program, solved by SLSQP (`scipy.optimize.minimize`) with analytic
-gradients and Jacobians. It serves two purposes: a warm start for the
+nonlinear program, solved with exact derivatives by SLSQP
+(`scipy.optimize.minimize`, dense) or IPOPT (through CasADi, sparse), each
+NLP by the one that is faster at its size (`~pontryagin_cov.ocp.nlp`). It serves two purposes: a warm start for the
 indirect solver and an independent check of it.
 
 By default (``segments='auto'``) the time interval is split into LGL
@@ -45,7 +46,8 @@ spacing.
 
 Costates (covector mapping). With the Lagrangian of the NLP written
 ``L = J^N - sum_k nu_k . c_k - sum_c mu_c g_c`` (the convention of SLSQP's
-``multipliers``, ``mu_c >= 0``), the summation-by-parts identity
+``multipliers``, ``mu_c >= 0``; IPOPT's ``lam_g`` are the same negated,
+`~pontryagin_cov.ocp.nlp`), the summation-by-parts identity
 ``w_i D_ij + w_j D_ji = B_ij`` of the LGL rule turns the KKT conditions into
 the discrete costate equations for
 
@@ -83,13 +85,16 @@ arc), and ``n_nodes`` is spread over the segments in proportion to their
 durations, so ``n`` grows like ``max(n_nodes, 4 K)``. The number of contacts
 is not limited. Beyond ``n_nodes / 4`` segments an iteration still costs
 about ``K^3`` (dense SLSQP; measured: the warm check at k = 16, 17 segments,
-353 unknowns, 110 ms per iteration, against 16 ms at k = 8); a solver on the
-sparse KKT system would make it linear.
+353 unknowns, 110 ms per iteration, against 16 ms at k = 8); IPOPT, on the
+sparse KKT system, takes those large NLPs when CasADi is installed
+(``nlp='auto'``, `~pontryagin_cov.ocp.nlp`).
 
 BLAS threads. SLSQP works with dense matrices of a few hundred rows through
-BLAS/LAPACK calls; on such small problems a multi-threaded BLAS spends more
-time synchronising threads than computing. `solve_direct` therefore limits
-BLAS to one thread for the duration of the solve (``blas_threads=1``, the
+BLAS/LAPACK calls, IPOPT's MUMPS with small dense blocks, and the verdict's
+dense checks with small matrix products; on such small problems a
+multi-threaded BLAS spends more time synchronising threads than computing.
+`solve_direct` therefore limits BLAS (numpy's and CasADi's) to one thread
+for the duration of the solve and its verdict (``blas_threads=1``, the
 default; ``None`` leaves BLAS alone), through `threadpoolctl`, a core
 dependency: no environment variable is needed.
 
@@ -154,7 +159,8 @@ NEAR_TIME = 0.02
 NEAR_SAMPLES = 2001
 POLISH_TOL = 1e-12  # SLSQP ftol of the fixed-break solves of `_polish_breaks`
 POLISH_COST = 1e-9  # largest relative cost increase `_polish_breaks` accepts
-# Active rows of an SLSQP solution.
+# Active rows of an NLP solution (SLSQP meets them to rounding; IPOPT, at its
+# tol of 1e-12, to about 1e-6 on a boundary arc, where ARC_G tells them).
 ACTIVE_G = 1e-7
 # A segment with every node within ARC_G of a half-plane lies on a boundary
 # arc: on it the NLP optimum is degenerate in x2 to the SLSQP tolerance
@@ -177,8 +183,8 @@ class _Start(NamedTuple):
 
 class _FinalSolve(NamedTuple):
     """What the stages of `solve_direct` produced: the final ``transcription``
-    and its SLSQP result ``res``, whether its contacts ``settled``
-    (`_mesh_loop`), and the SLSQP iterations and refinement rounds of all stages."""
+    and its NLP result ``res``, whether its contacts ``settled``
+    (`_mesh_loop`), and the NLP iterations and refinement rounds of all stages."""
 
     transcription: DirectTranscription
     res: object
@@ -467,9 +473,10 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         `~pontryagin_cov.ocp.guess.FreeExtremal`) is accepted too. Default: the
         closed-form free extremal (constraints ignored).
     tol : float
-        SLSQP accuracy goal (``ftol``).
+        NLP accuracy goal: SLSQP's ``ftol``; IPOPT's ``tol`` is a hundredth
+        of it (`~pontryagin_cov.ocp.nlp`).
     max_iter : int
-        SLSQP iteration limit per stage.
+        NLP iteration limit per solve.
     check_points : int
         Keep-out and corridor check points between consecutive nodes, on the
         interpolating polynomial.
@@ -494,6 +501,18 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     raise_on_failure : bool
         Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning
         ``success=False``.
+    nlp : {'auto', 'slsqp', 'ipopt'}
+        The NLP solver behind the transcription (`~pontryagin_cov.ocp.nlp`):
+        ``'slsqp'``, scipy's dense SLSQP; ``'ipopt'``, IPOPT through CasADi
+        with exact sparse derivatives (the optional extra ``ipopt``:
+        ``pip install "pontryagin_cov[ipopt]"``;
+        `~pontryagin_cov.exceptions.MissingExtra` without it); ``'auto'``
+        (default): SLSQP on small NLPs (the coarse solve, a free slice) and
+        IPOPT on large ones when CasADi is installed, SLSQP everywhere when it
+        is not. Either way the result is judged by the same verdict.
+    nlp_options : dict, optional
+        Further options of IPOPT, by name (e.g.
+        ``{'hessian_approximation': 'limited-memory'}``); SLSQP takes none.
 
     Returns
     -------
@@ -523,7 +542,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         ``refinements`` : int
             Check-point refinement rounds taken (summed over stages).
         ``nlp`` : OptimizeResult
-            The SLSQP result of the final stage.
+            The NLP result of the final stage (``nlp.method``: the solver
+            that ran, ``'slsqp'`` or ``'ipopt'``).
 
     Examples
     --------
@@ -544,12 +564,14 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
+    nlp = resolve_nlp(nlp)
+    nlp_options = _nlp_options(nlp_options)
     started = time.perf_counter()
     if problem.blocking_obstacles():
         return _walled_off(problem, raise_on_failure)
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
     opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled,
-                     nlp=resolve_nlp(nlp), nlp_options=tuple(dict(nlp_options or {}).items()))
+                     nlp=nlp, nlp_options=nlp_options)
     auto = segments == "auto" and problem.has_constraints
     if segments == "auto":
         h = np.array([tf0])
@@ -562,6 +584,16 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
                               guess if contacts == "guess" else None)
         return _direct_result(problem, final, tols, started, raise_on_failure)
+
+
+def _nlp_options(nlp_options):
+    """``nlp_options`` of `solve_direct` as ``(name, value)`` pairs, or a ValueError."""
+    if nlp_options is None:
+        return ()
+    if not isinstance(nlp_options, dict) or not all(isinstance(k, str) for k in nlp_options):
+        raise ValueError(f"`nlp_options` must be a dict of IPOPT options by name, "
+                         f"got {nlp_options!r}.")
+    return tuple(nlp_options.items())
 
 
 def _walled_off(problem, raise_on_failure):

@@ -200,8 +200,8 @@ def _ipopt(tr, z0, settings, sc):
                  ubg=np.concatenate([np.zeros(n_eq), np.full(n_in, np.inf)]))
     check_budget()
     stats = solver.stats()
-    x = sc * np.asarray(sol["x"], dtype=float).ravel()
-    lam = -np.asarray(sol["lam_g"], dtype=float).ravel()
+    x = sc * sol["x"].full().ravel()
+    lam = -sol["lam_g"].full().ravel()
     ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
     return OptimizeResult(x=x, fun=float(sol["f"]), success=ok,
                           status=0 if ok else 1, message=str(stats.get("return_status", "")),
