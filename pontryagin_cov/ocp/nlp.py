@@ -78,9 +78,19 @@ IPOPT_OPTIONS = {"mu_init": 1e-5, "bound_push": 1e-6, "bound_frac": 1e-6}
 
 
 class NLPSettings(NamedTuple):
-    """How to solve one NLP: the ``method`` (``'slsqp'``, ``'ipopt'`` or ``'auto'``, resolved),
-    the accuracy ``tol``, the iteration limit ``max_iter``, and further solver
-    ``options`` (IPOPT's by name, as ``(name, value)`` pairs)."""
+    """How to solve one NLP.
+
+    Parameters
+    ----------
+    method : {'slsqp', 'ipopt', 'auto'}
+        The solver (`resolve_nlp` gives it; ``'auto'``: chosen per NLP by size).
+    tol : float
+        The accuracy goal: SLSQP's ``ftol``; IPOPT's ``tol`` is `IPOPT_TOL_SHARE` of it.
+    max_iter : int
+        The iteration limit.
+    options : tuple of (str, object)
+        Further IPOPT options by name (after `IPOPT_OPTIONS`).
+    """
 
     method: str
     tol: float
@@ -106,11 +116,28 @@ def ipopt_available():
 
 
 def resolve_nlp(nlp):
-    """The NLP solver that ``nlp`` names: ``'auto'`` stays ``'auto'`` (chosen per
-    NLP by `solve_nlp`) when CasADi imports (`ipopt_available`), else it is ``'slsqp'``; ``'ipopt'`` without CasADi
-    raises `~pontryagin_cov.exceptions.MissingExtra`. Checking loads CasADi's
-    IPOPT plugin, and with it its BLAS, which `~pontryagin_cov._threads.blas_threads`
-    can then limit."""
+    """The NLP solver that ``nlp`` names, checked.
+
+    Checking loads CasADi's IPOPT plugin, and with it its BLAS, which
+    `~pontryagin_cov._threads.blas_threads` can then limit.
+
+    Parameters
+    ----------
+    nlp : {'auto', 'slsqp', 'ipopt'}
+        ``'auto'`` stays ``'auto'`` (chosen per NLP by `solve_nlp`) when CasADi
+        imports (`ipopt_available`), else it is ``'slsqp'``.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+    MissingExtra
+        ``'ipopt'`` without CasADi (or without its IPOPT plugin).
+    """
     if nlp not in NLP_METHODS:
         raise ValueError(f"`nlp` must be one of {NLP_METHODS}, got {nlp!r}.")
     if nlp == "auto":
