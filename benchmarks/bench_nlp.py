@@ -260,6 +260,8 @@ def main(argv=None):
     problems = report_slices()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
+        # scipy's BFGS update on the linear rows says so once per NLP
+        warnings.filterwarnings("ignore", "delta_grad == 0.0", UserWarning)
         J_exact = np.array([solve_indirect(p).cost for p in problems])
         solve_direct(problems[0], nlp="slsqp")  # imports and derivations, counted nowhere
         if nlp_module.ipopt_available():
@@ -276,7 +278,7 @@ def main(argv=None):
                 print(f"{cand:<18s} {why}")
         rows = run(problems, candidates)
     print(f"{'candidate':<18s} {'total s':>8s} {'median':>7s} {'max s':>6s} {'slice':>5s} "
-          f"{'iter':>6s} {'failed':>6s} {'capped':>6s} {'max rel dJ':>10s}")
+          f"{'iter':>6s} {'failed':>6s} {'capped':>6s} {'max rel dJ':>10s} {'median':>8s}")
     totals = {}
     for cand in candidates:
         t, nit, J, ok = (np.array(c) for c in zip(*rows[cand]))
@@ -285,8 +287,9 @@ def main(argv=None):
         print(f"{cand:<18s} {t.sum():8.2f} {np.median(t):7.3f} {t.max():6.2f} "
               f"{int(np.argmax(t)):5d} {int(nit[nit >= 0].sum()):6d} "
               f"{int((~ok.astype(bool)).sum()):6d} {int((nit < 0).sum()):6d} "
-              f"{np.nanmax(dJ) if np.any(np.isfinite(dJ)) else np.nan:10.1e}")
-    print("\nper slice, s (discs near the sweep in brackets):")
+              f"{np.nanmax(dJ) if np.any(np.isfinite(dJ)) else np.nan:10.1e} "
+              f"{np.nanmedian(dJ) if np.any(np.isfinite(dJ)) else np.nan:8.1e}")
+    print("\nper slice, s (the slice's discs in brackets):")
     print("slice  " + " ".join(f"{c:>17s}" for c in candidates))
     for i, problem in enumerate(problems):
         print(f"{i:3d}({len(problem.obstacles)}) "

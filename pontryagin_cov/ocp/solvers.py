@@ -34,7 +34,8 @@ SOLVERS = MappingProxyType({
                   "penalty_tol", "time_budget")),
     "direct": (("direct", "solve_direct"),
                ("n_nodes", "segments", "contacts", "tol", "max_iter", "check_points",
-                "max_refine", "constraint_tol", "scaled", "hamiltonian_tol", "blas_threads")),
+                "max_refine", "constraint_tol", "scaled", "hamiltonian_tol", "blas_threads",
+                "nlp", "nlp_options")),
 })
 
 
