@@ -34,15 +34,19 @@ unknowns, 1.5e4) and 20-25 ms on the segment NLPs next to discs (230-250
 unknowns, 1e5-1.8e5), where SLSQP takes 16-160 iterations and IPOPT 20-60 at
 3-8 ms; an IPOPT solve never takes fewer than about 8 iterations (its barrier
 starts away from the bounds), where SLSQP finishes the free slices' segment
-NLP (233 unknowns, 7.4e4), which starts at its solution, in 1-2. SLSQP
-everywhere: 11-12 s for the 40 slices; IPOPT everywhere: 7.7 s; ``'auto'``:
-2.7-2.9 s, the same J (2e-11 of the indirect one) and no failure.
+NLP (233 unknowns, 7.4e4), which starts at its solution, in 1-2. In the
+recorded run: SLSQP everywhere 8.2 s for the 40 slices, IPOPT everywhere
+6.8 s, ``'auto'`` 3.7 s (0.40x the peer's CasADi collocation), the same J
+(2e-11 of the indirect one) and no failure. scipy's ``trust-constr`` with the
+same exact sparse derivatives took 109 s (5 slices over a 5 s cap), IPOPT
+with its L-BFGS Hessian 27 s.
 
 IPOPT starts with a small barrier parameter (`IPOPT_OPTIONS`): every NLP of
 the direct solver starts from a guess close to its solution (the free
 extremal, the coarse solution, the previous round), which IPOPT's default
-``mu_init = 0.1`` pushes away from its active rows first (measured: 13.5 s
-with IPOPT's defaults on every NLP, 7.7 s with these).
+``mu_init = 0.1`` pushes away from its active rows first (measured with
+IPOPT's tol at 1e-10, IPOPT on every NLP: 13.5 s with its defaults, 7.7 s
+with these; ``'auto'``: 3.3 s and 2.7 s).
 """
 
 import logging
