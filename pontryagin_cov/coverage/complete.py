@@ -56,8 +56,6 @@ import numpy as np
 from ..ocp import METHODS
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import SliceProblem, disc_chains
-from ..ocp.numeric import optimal_control
-from ..ocp.results import SliceResult, Trajectory, prefixed_attempts, with_reason
 
 __all__ = ["WINDOW", "MAX_WIDENINGS", "BLOCKED_CORRIDOR", "reference_state",
            "sweep_windows", "sweep_segments", "solve_complete_sweep", "solve_sweep",
@@ -199,86 +197,20 @@ def sweep_segments(problem, half_widths):
     return segments
 
 
-def _chain(results, w):
-    """The `Trajectory` of a sweep made of segments solved one after another.
-
-    Each segment's solution is a piece (``sol`` of its own time); the control
-    is each segment's own, or the optimal control law of its costates.
-    """
-    def piece(res):
-        return lambda tau: np.asarray(res.sol(tau * float(res.tf)), dtype=float)
-
-    def control(t):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        idx = chain.piece_index(t)
-        out = np.empty((2, t.size))
-        for k in np.unique(idx):
-            sel = idx == k
-            tk = np.clip(t[sel] - chain.starts[k], 0.0, chain.durations[k])
-            sol = results[k].sol
-            ctrl = getattr(sol, "control", None)
-            out[:, sel] = ctrl(tk) if ctrl is not None else optimal_control(sol(tk), w)
-        return out
-
-    chain = Trajectory([piece(r) for r in results], [float(r.tf) for r in results],
-                       control=control)
-    return chain
-
-
 def _accepted(res):
     return bool(res.success) and res.get("method") in METHODS
 
 
 def _combine(problem, results, windows, n_widened):
-    """One `SliceResult` of the whole sweep from its segments' results."""
-    from dataclasses import replace
+    """One `SliceResult` of the whole sweep from its segments' results
+    (`~pontryagin_cov.ocp.chain.chain_results`), with its windows."""
+    from ..ocp.chain import chain_results
 
-    chain = _chain(results, problem.w)
-    t, x, u, lam, H, arcs = [], [], [], [], [], []
-    for start, res in zip(chain.starts, results):
-        t.append(np.asarray(res.t) + start)
-        x.append(res.x)
-        u.append(res.u)
-        lam.append(res.lam)
-        H.append(np.atleast_1d(res.hamiltonian))
-        arcs += [replace(a, t_start=a.t_start + start, t_end=a.t_end + start)
-                 for a in res.get("arcs", [])]
-    bad = [k for k, r in enumerate(results) if not _accepted(r)]
-    checks = [r.get("cross_check") for r in results if r.get("cross_check") is not None]
-    failed_cc = [c for c in checks if not all(c.success)]
-    disagree = [c for c in checks if all(c.success) and not c.agree]
     n_det = sum(1 for w in windows if w)
-    message = (f"windowed sweep: {len(results)} segments, {n_det} detour windows"
-               + (f" ({n_widened} widened)" if n_widened else ""))
-    if bad:
-        message = with_reason(f"{message}; segment {bad[0]} failed", results[bad[0]].message)
-    methods = {r.get("method") for r in results}
-    out = SliceResult(
-        success=not bad, status=0 if not bad else (int(results[bad[0]].status) or 1),
-        message=message, method=methods.pop() if len(methods) == 1 else "mixed",
-        t=np.concatenate(t), x=np.hstack(x), u=np.hstack(u), lam=np.hstack(lam),
-        tf=chain.tf, cost=float(sum(r.cost for r in results)),
-        energy=float(sum(r.energy for r in results)),
-        hamiltonian=np.concatenate(H),
-        max_hamiltonian=float(max(r.max_hamiltonian for r in results)),
-        max_violation=float(max(r.max_violation for r in results)),
-        niter=int(sum(r.get("niter", 0) for r in results)),
-        n_nodes=int(sum(r.get("n_nodes", 0) for r in results)),
-        continuation_steps=int(sum(r.get("continuation_steps", 0) for r in results)),
-        arcs=arcs, sol=chain,
-        solve_time=float(sum(r.get("solve_time", 0.0) for r in results)),
-        segments=results, waypoint_times=chain.starts[1:].copy(),
-        attempts=prefixed_attempts(results, [f"segment {k}" for k in range(len(results))])
-        + [("windowed sweep", message if bad else f"verified: {message}")],
-        windows=[w for w in windows if w], n_widened=n_widened,
-    )
-    seeds = {r.get("warm_start") for r in results}
-    if len(seeds) == 1:
-        out["warm_start"] = seeds.pop()
-    if checks:
-        out["cross_check"] = (failed_cc or disagree or checks)[0]
-        out["segment_cross_checks"] = checks
-    return out
+    detail = (f"{len(results)} segments, {n_det} detour windows"
+              + (f" ({n_widened} widened)" if n_widened else ""))
+    return chain_results(results, problem.w, "windowed sweep", detail,
+                         windows=[w for w in windows if w], n_widened=n_widened)
 
 
 def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_WIDENINGS):
