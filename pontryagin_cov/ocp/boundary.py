@@ -55,6 +55,7 @@ __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
 COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
 NU_TOL = 1e-9
+RIDE_GAP = 1e-2  # a seed this close to a circle (in radii) between two of its boundary contacts rides it
 
 
 def _lambdify_list(args, exprs):
@@ -587,10 +588,23 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     tols = tolerances or Tolerances()
     sol = seed.sol if hasattr(seed, "sol") and callable(seed.sol) else seed
     tf = float(seed.tf)
-    structure = arc_structure(problem, contacts)
+    structure = _refine_boundary_times(problem, sol, tf, arc_structure(problem, contacts))
+    ridden = _merged_rides(problem, sol, structure)
+    report = {"raise_on_failure": raise_on_failure, "warn": warn, "seed": seed_name}
+    if ridden != structure:
+        # One ride on a circle that the seed's ripples split (see `_merged_rides`): solved
+        # as one boundary arc first, as the seed read it when that does not verify.
+        res = _solve_structure(problem, sol, tf, ridden, tol, max_nodes, tols,
+                               dict(report, raise_on_failure=False, warn=False), started)
+        if res.success:
+            return res
+    return _solve_structure(problem, sol, tf, structure, tol, max_nodes, tols, report, started)
+
+
+def _solve_structure(problem, sol, tf, structure, tol, max_nodes, tols, report, started):
+    """`solve_boundary_arc` of one arc structure (refined times): its judged result."""
     bvp = BoundaryArcBVP(problem, structure)
     bvp.check_square()
-    structure = _refine_boundary_times(problem, sol, tf, structure)
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
     # durations as logarithms with a free final time, as in the multi-arc solve
     logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
@@ -601,9 +615,7 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     # A failed solve may end on overflowed values: measuring it is as quiet as its
     # iterations were (`quiet_iterates`), and it is reported as failed all the same.
     with contextlib.nullcontext() if res.success else quiet_iterates():
-        return _judged(problem, bvp, res, tols, {"raise_on_failure": raise_on_failure,
-                                                 "warn": warn, "seed": seed_name},
-                       started)
+        return _judged(problem, bvp, res, tols, report, started)
 
 
 def _judged(problem, bvp, res, tols, report, started):
@@ -667,6 +679,35 @@ def _arc_H(bvp, i, y):
     if kind == "free":
         return float(bvp.num.H(y[:, None])[0])
     return float(bvp.eqs[index]("H_b", y[:, None])[0, 0])
+
+
+def _merged_rides(problem, sol, structure, n=401):
+    """The structure with each run of boundary arcs on one circle that the seed rides as one.
+
+    A coarse direct seed rides a circle with ripples between its collocation
+    nodes: where it bulges out by a little more than the detection band, one
+    ride reads as two boundary contacts of the circle, and the structure of
+    two boundary arcs with a free arc between them does not solve (measured on
+    the 20 x 20 field, seed 3, sweep 26: a 16-node seed 1.4e-4 off the circle
+    between its two contacts, against the band's 1e-4; the solve failed, and
+    so did that of a 40-node seed, 1.0e-4 off; the segmented seed's single
+    contact verified at the same J to 4e-5). Two consecutive boundary arcs
+    of one circle, nothing between them, whose seed stays within
+    `RIDE_GAP` radii of the circle in the gap are joined. It is a structure
+    to try: the seed's own comes after it (`solve_boundary_arc`).
+    """
+    out = []
+    for item in structure:
+        prev = out[-1] if out else None
+        if (item[0] == "boundary" and prev is not None and prev[0] == "boundary"
+                and prev[1] == item[1] and item[2] > prev[3]):
+            c = problem.constraints[item[1]]
+            pos = np.asarray(sol(np.linspace(prev[3], item[2], n)), dtype=float)[:2]
+            if np.max(np.abs(c.distance(pos[0], pos[1]))) <= RIDE_GAP * c.params[2]:
+                out[-1] = ("boundary", item[1], prev[2], item[3])
+                continue
+        out.append(item)
+    return out
 
 
 def _refine_boundary_times(problem, sol, tf, structure, n=8001):
