@@ -278,6 +278,7 @@ class _Route:
         self.niter = 0
         self.attempts = []
         self.free = None  # the free extremal's trajectory, once solved
+        self.lateral = None  # the lateral seed, once found (`exact_from_lateral`)
         self.stage = "free extremal"
 
     def tried(self, outcome):
@@ -395,6 +396,7 @@ class _Route:
             self.tried(f"no seed: {why}")
             return None
         self.tried(why)
+        self.lateral = seed
         return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
 
     def exact_from_direct(self, steps=0):
@@ -423,17 +425,16 @@ class _Route:
             return found
         for kw in DIRECT_SEEDS:
             label = self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
-            with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
-                warnings.simplefilter("ignore", ConvergenceWarning)
-                seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
-                                    max_iter=DIRECT_SEED_ITER, **kw)
-            self.niter += int(seed.get("niter", 0))
-            if seed.sol is None or not np.isfinite(seed.tf):
-                self.tried(f"no seed: {seed.message}")
-                continue
-            runaway = _runaway(self.problem, seed)
-            if runaway:
-                self.tried(f"no seed: a runaway iterate ({runaway})")
+            seed = self._direct_seed(solve_direct, kw)
+            if seed is None and self.lateral is not None:
+                # Started from the free extremal, where it runs through a disc near the
+                # disc's centre, the SLSQP iterates ran away (measured on the 20 x 20
+                # field, seed 0, sweep 32's window: tf = 6e-8, 1e-8, then J = 3e14, 3.7 s;
+                # the window was widened): the same seed from the lateral seed, a path
+                # round the discs (there: J 15.70, its boundary arc verified in 0.3 s).
+                label = self.stage = label[:-1] + ", from the lateral seed)"
+                seed = self._direct_seed(solve_direct, kw, guess=self.lateral)
+            if seed is None:
                 continue
             self.tried(f"a seed with J = {seed.cost:.6g}, tf = {seed.tf:.6g}"
                        + ("" if seed.success else f" ({SLICE_MESSAGES[seed.status]})"))
@@ -442,6 +443,23 @@ class _Route:
             if found is not None:
                 return found
         return None
+
+    def _direct_seed(self, solve_direct, kw, guess=None):
+        """One direct seed of `exact_from_direct` (``kw``: one of `DIRECT_SEEDS`), started
+        from ``guess`` (None: the free extremal's closed form); None, logged, if it is no seed."""
+        with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            seed = solve_direct(self.problem, guess=guess, max_refine=DIRECT_SEED_REFINE,
+                                max_iter=DIRECT_SEED_ITER, **kw)
+        self.niter += int(seed.get("niter", 0))
+        if seed.sol is None or not np.isfinite(seed.tf):
+            self.tried(f"no seed: {seed.message}")
+            return None
+        runaway = _runaway(self.problem, seed)
+        if runaway:
+            self.tried(f"no seed: a runaway iterate ({runaway})")
+            return None
+        return seed
 
     def _exact_from_windows(self, solve_direct, steps):
         """Stage 3, first on a long slice: the direct seed solved on windows only
