@@ -335,3 +335,80 @@ def test_a_collapsed_arc_is_a_failure_not_a_boundary_arc(monkeypatch, uturn):
     monkeypatch.setattr(B, "solve_bvp_within", collapsing)
     res = solve_boundary_arc(UTURN, seed, contacts, warn=False)
     assert not res.success and "a collapsed arc" in res.message
+
+
+# ------------------------------------------- one ride read as two contacts
+# Window segments of the complete mode's default plans (bench_scaling's fields,
+# r = 0.125): a disc across the sweep line that the exact extremal rides.
+RIDE = SliceProblem([16.603012719338658, 0.0, 2.2565140797430736, 0.0],
+                    [17.997539435416492, 0.0, 1.920437043857528, 0.0], W,
+                    corridor=(-0.25, 0.25), x1_bounds=(0.0, 20.0),
+                    obstacles=[Circle(17.300276077377575, -0.07778138001933677, 0.19726335803891584),
+                               Circle(17.575364396262604, 0.14941956827001057, 0.13725581999339848)])
+CENTRED = SliceProblem([11.101554759787517, 0.0, 2.8025957180183605, 0.0],
+                       [12.590768807612607, 0.0, 2.7397147658236656, 0.0], W,
+                       corridor=(-0.25, 0.25), x1_bounds=(0.0, 20.0),
+                       obstacles=[Circle(11.846161783700062, 0.01384086819013497, 0.2446070239125456)])
+
+
+def test_a_coarse_seeds_ripple_does_not_split_its_ride_on_a_circle():
+    """A 16-node direct seed rides the disc with ripples between its nodes: it reads as two
+    boundary contacts of the disc, and the structure of one boundary arc verifies from it."""
+    from pontryagin_cov.ocp.boundary import _merged_rides, _refine_boundary_times
+    from pontryagin_cov.ocp.guess import guess_trajectory
+
+    from pontryagin_cov.exceptions import ConvergenceWarning
+
+    with pytest.warns(ConvergenceWarning):  # it violates the disc by 8e-5: a seed, no solution
+        seed = guess_trajectory(solve_direct(RIDE, n_nodes=16, segments=1, max_refine=2,
+                                             max_iter=150))
+    contacts = detect_contacts(RIDE, seed, seed.tf, band=1e-4)
+    structure = _refine_boundary_times(RIDE, seed, seed.tf, arc_structure(RIDE, contacts))
+    assert [item[0] for item in structure] == ["boundary", "boundary", "touch"]
+    merged = _merged_rides(RIDE, seed, structure)
+    assert [item[0] for item in merged] == ["boundary", "touch"]
+    assert merged[0][2:] == (structure[0][2], structure[1][3])
+    res = solve_boundary_arc(RIDE, seed, contacts, max_nodes=600, warn=False)
+    assert res.success, res.message
+    kinds = [a.kind for a in res.arcs]
+    assert kinds.count("boundary") == 1 and kinds.count("touch") == 1
+    assert res.cost == pytest.approx(6.434282767753, rel=1e-9)
+
+
+def test_a_path_that_leaves_the_circle_between_two_arcs_is_not_merged():
+    """Two boundary items of one circle stay two where the seed runs along their chord
+    between them, and are joined where it stays on the circle (1e-3 r off)."""
+    from pontryagin_cov.ocp.boundary import _merged_rides
+
+    c = DISC
+    gap = lambda t: (t > 1) & (t < 2)  # noqa: E731
+
+    def on_circle(t, lift=0.0):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        rr = c.r * (1 + lift * gap(t))
+        return np.array([c.x + rr * np.cos(t), c.y + rr * np.sin(t)])
+
+    def chord(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = on_circle(t)
+        p1, p2 = on_circle(1.0)[:, 0], on_circle(2.0)[:, 0]
+        out[:, gap(t)] = p1[:, None] + np.outer(p2 - p1, t[gap(t)] - 1)
+        return out
+
+    structure = [("boundary", 0, 0.5, 1.0), ("boundary", 0, 2.0, 2.5)]
+    assert UTURN.constraints[0].kind == "circle"
+    assert _merged_rides(UTURN, chord, structure) == structure
+    assert _merged_rides(UTURN, lambda t: on_circle(t, 1e-3), structure) == [
+        ("boundary", 0, 0.5, 2.5)]
+
+
+def test_a_window_through_a_disc_near_its_centre_verifies_without_widening():
+    """Every direct seed from the free extremal, which runs through the disc near its centre,
+    runs away (tf -> 0); the same seed from the lateral seed leads to the boundary arc."""
+    from pontryagin_cov import solve_indirect
+
+    res = solve_indirect(CENTRED, formulation="exact")
+    assert res.success, res.message
+    assert [a.kind for a in res.arcs].count("boundary") == 1
+    assert any("from the lateral seed" in stage for stage, _ in res.attempts)
+    assert res.cost == pytest.approx(15.7073155827, rel=1e-8)

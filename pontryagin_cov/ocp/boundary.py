@@ -55,7 +55,8 @@ __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
 COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
 NU_TOL = 1e-9
-RIDE_GAP = 1e-2  # a seed this close to a circle (in radii) between two of its boundary contacts rides it
+RIDE_GAP = 0.25  # a seed this close to a circle between two of its boundary contacts (a fraction of
+# their chord's sagitta) rides it (`_merged_rides`)
 
 
 def _lambdify_list(args, exprs):
@@ -590,19 +591,25 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     tf = float(seed.tf)
     structure = _refine_boundary_times(problem, sol, tf, arc_structure(problem, contacts))
     ridden = _merged_rides(problem, sol, structure)
+    solve = {"tol": tol, "max_nodes": max_nodes, "tolerances": tols, "started": started}
     report = {"raise_on_failure": raise_on_failure, "warn": warn, "seed": seed_name}
     if ridden != structure:
         # One ride on a circle that the seed's ripples split (see `_merged_rides`): solved
         # as one boundary arc first, as the seed read it when that does not verify.
-        res = _solve_structure(problem, sol, tf, ridden, tol, max_nodes, tols,
-                               dict(report, raise_on_failure=False, warn=False), started)
+        res = _solve_structure(problem, (sol, tf), ridden, solve,
+                               dict(report, raise_on_failure=False, warn=False))
         if res.success:
             return res
-    return _solve_structure(problem, sol, tf, structure, tol, max_nodes, tols, report, started)
+    return _solve_structure(problem, (sol, tf), structure, solve, report)
 
 
-def _solve_structure(problem, sol, tf, structure, tol, max_nodes, tols, report, started):
-    """`solve_boundary_arc` of one arc structure (refined times): its judged result."""
+def _solve_structure(problem, seed, structure, solve, report):
+    """`solve_boundary_arc` of one arc structure (its times refined) from ``seed``, ``(sol,
+    tf)``: the judged result. ``solve``: ``tol``, ``max_nodes``, ``tolerances`` and the time
+    the solve ``started``; ``report``: `_judged`'s."""
+    sol, tf = seed
+    tol, max_nodes, tols, started = (solve[k] for k in ("tol", "max_nodes", "tolerances",
+                                                        "started"))
     bvp = BoundaryArcBVP(problem, structure)
     bvp.check_square()
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
@@ -685,16 +692,18 @@ def _merged_rides(problem, sol, structure, n=401):
     """The structure with each run of boundary arcs on one circle that the seed rides as one.
 
     A coarse direct seed rides a circle with ripples between its collocation
-    nodes: where it bulges out by a little more than the detection band, one
-    ride reads as two boundary contacts of the circle, and the structure of
-    two boundary arcs with a free arc between them does not solve (measured on
+    nodes: where it bulges out by more than the detection band, one ride
+    reads as two boundary contacts of the circle, and the structure of two
+    boundary arcs with a free arc between them does not solve (measured on
     the 20 x 20 field, seed 3, sweep 26: a 16-node seed 1.4e-4 off the circle
     between its two contacts, against the band's 1e-4; the solve failed, and
     so did that of a 40-node seed, 1.0e-4 off; the segmented seed's single
-    contact verified at the same J to 4e-5). Two consecutive boundary arcs
-    of one circle, nothing between them, whose seed stays within
-    `RIDE_GAP` radii of the circle in the gap are joined. It is a structure
-    to try: the seed's own comes after it (`solve_boundary_arc`).
+    contact verified at the same J to 4e-5). A path that leaves a circle and
+    comes back to it runs outside the chord between the two points, which
+    lies the chord's sagitta off the circle at its middle; two consecutive
+    boundary arcs of one circle, nothing between them, whose seed stays
+    within `RIDE_GAP` of that sagitta of the circle in the gap are joined.
+    It is a structure to try: the seed's own comes after it (`solve_boundary_arc`).
     """
     out = []
     for item in structure:
@@ -702,8 +711,11 @@ def _merged_rides(problem, sol, structure, n=401):
         if (item[0] == "boundary" and prev is not None and prev[0] == "boundary"
                 and prev[1] == item[1] and item[2] > prev[3]):
             c = problem.constraints[item[1]]
+            rho = c.params[2]
             pos = np.asarray(sol(np.linspace(prev[3], item[2], n)), dtype=float)[:2]
-            if np.max(np.abs(c.distance(pos[0], pos[1]))) <= RIDE_GAP * c.params[2]:
+            half = 0.5 * float(np.hypot(*(pos[:, -1] - pos[:, 0])))
+            sagitta = rho - np.sqrt(max(rho**2 - half**2, 0.0))
+            if np.max(np.abs(c.distance(pos[0], pos[1]))) <= RIDE_GAP * sagitta:
                 out[-1] = ("boundary", item[1], prev[2], item[3])
                 continue
         out.append(item)
