@@ -362,14 +362,14 @@ def test_flips_from_the_base_extremal_are_the_flips_from_the_free_seed(monkeypat
     kw = {key: v for key, v in kw.items() if key != "quick"}
     structure = multiarc._structures(contacts, tf)[0]
     groups = multiarc._circle_groups(p)
-    base, _ = multiarc._solve_exact(p, seed, tf, structure, **kw)
+    base, _ = multiarc._solve_exact(p, seed, tf, structure, kw)
     sides = multiarc._group_passes(p, base[2], groups)
     costs = [multiarc._extremal_cost(p, base)]
     agree = 0
     for g in sorted({groups[c.index] for c in structure if c.index in groups}):
         wanted = {**sides, g: "down" if sides[g] == "up" else "up"}
         warm, _ = multiarc._solve_flip(p, base, g, groups, kw)
-        cold, _ = multiarc._solve_exact(p, seed, tf, structure, flips=(g,), **kw)
+        cold, _ = multiarc._solve_exact(p, seed, tf, structure, dict(kw, flips=(g,)))
         passes = [None if f is None else multiarc._group_passes(p, f[2], groups)
                   for f in (warm, cold)]
         costs += [multiarc._extremal_cost(p, f) for f in (warm, cold) if f is not None]

@@ -128,11 +128,13 @@ def _box_qp(ab, lb, ub, max_iter, tol):
         if release is None:
             return x, fixed, np.where(fixed, _hess_dot(ab, x), 0.0), True
         fixed[release] = False
-    return _primal_active_set(ab, lb, ub, np.clip(x, lb, ub), pinned, max_iter, tol)
+    return _primal_active_set(ab, (lb, ub), np.clip(x, lb, ub), pinned, max_iter, tol)
 
 
-def _primal_active_set(ab, lb, ub, x, pinned, max_iter, tol):
-    """`box_qp` from a feasible ``x``: the working set holds the bounds ``x`` is on."""
+def _primal_active_set(ab, bounds, x, pinned, max_iter, tol):
+    """`box_qp` from a feasible ``x`` (``bounds``: ``(lb, ub)``): the working set holds the
+    bounds ``x`` is on."""
+    lb, ub = bounds
     at_lo, at_hi = x <= lb, x >= ub
     fixed = at_lo | at_hi
     released = None

@@ -657,7 +657,7 @@ def _lateral_choice(problem, groups):
     path = _lateral_programme(T, Y, V, ok, (lo, hi, cl, ch))
     if path is None:
         return None
-    return _lateral_touches(problem, stages, (t, pos, vel), T, Y, V, hi, path)
+    return _lateral_touches(problem, stages, (t, pos, vel), (T, Y, V), hi, path)
 
 
 def _lateral_programme(T, Y, V, ok, bounds):
@@ -707,9 +707,12 @@ def _lateral_programme(T, Y, V, ok, bounds):
     return path[::-1]
 
 
-def _lateral_touches(problem, stages, samples, T, Y, V, hi, path):
-    """``(sides, junctions)`` of `_lateral_choice` from the programme's chain ``path``."""
+def _lateral_touches(problem, stages, samples, states, hi, path):
+    """``(sides, junctions)`` of `_lateral_choice` from the programme's chain ``path``
+    (``samples``: ``(t, pos, vel)`` of the free extremal; ``states``: the programme's
+    ``(T, Y, V)``, see `_lateral_programme`)."""
     t, pos, vel = samples
+    T, Y, V = states
     G = len(stages)
     sides, junctions, (j, sj) = {}, [], (0, 0)
 
@@ -786,7 +789,7 @@ def _solve_lateral(problem, choice, kw):
     seed = _cubic_seed(problem, edges, x, v)
     current = _seed_multipliers(problem, seed, [(jn[0], jn[1], 0.0) for jn in junctions],
                                 range(len(junctions)))
-    return _solve_exact(problem, seed, tf, [], _current=current, **kw)
+    return _solve_exact(problem, seed, tf, [], kw, current)
 
 
 def _cubic_seed(problem, edges, x, v):
@@ -818,86 +821,55 @@ def _nu_estimate(problem, seed, contact, nc):
     return max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
 
 
-def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max_updates=6,
-                 flips=(), max_jacobians=None, _current=None, _prune=True):
+def _solve_exact(problem, seed, tf, contacts, kw, current=None):
     """Active-set loop on the touch points.
 
-    ``max_jacobians``: a work budget of the whole loop, in collocation
-    Jacobians (default: `~pontryagin_cov.ocp.budget.BVP_WORK` per BVP solve).
-    ``_current``: the junctions ``(index, t, nu)`` of a seed already on its
-    contacts (used as it is, no lifting); ``_prune``: solve once more without
-    the junctions whose multiplier is zero.
+    ``kw``: the solve's ``tol``, ``max_nodes`` and ``tolerances``, and optionally
+    ``max_updates`` (active-set updates, default 6), ``flips`` (the groups
+    `_lift_seed` passes on their other side), ``max_jacobians`` (a work budget
+    of the whole loop, in collocation Jacobians; default:
+    `~pontryagin_cov.ocp.budget.BVP_WORK` per BVP solve) and ``prune``
+    (default True: solve once more without the junctions whose multiplier is
+    zero). ``current``: the junctions ``(index, t, nu)`` of a seed already on
+    its contacts (used as it is, no lifting).
 
     Returns ``((res, bvp, trajectory, niter, dense_violation), message)``, or
     ``(None, why)``.
     """
-    nc = necessary_conditions()
-    pruned = None if _prune else ()
-    if _current is not None:
-        current, guess_seed = list(_current), seed
+    if current is not None:
+        current, guess_seed = list(current), seed
     else:
-        guess_seed, contacts = _lift_seed(problem, seed, tf, contacts, flips)
+        guess_seed, contacts = _lift_seed(problem, seed, tf, contacts, kw.get("flips", ()))
         if guess_seed is None:
             return None, "no other side to pass on"
+        nc = necessary_conditions()
         current = [(c.index, c.t, _nu_estimate(problem, seed, c, nc)) for c in contacts]
-    niter = jacobians = 0
-    guess_tf = tf
-    calls = [0]
-
-    def counted(*args):
-        calls[0] += 1
-        return bvp.fun_jac_blocks(*args)
-
-    for _ in range(max_updates):
+    loop = {"niter": 0, "calls": 0, "jacobians": 0, "seed": guess_seed, "tf": tf}
+    for _ in range(kw.get("max_updates", 6)):
         current.sort(key=lambda c: c[1])
         times = np.array([c[1] for c in current])
-        if np.any(np.diff(np.concatenate([[0.0], times, [guess_tf]])) <= 0):
+        if np.any(np.diff(np.concatenate([[0.0], times, [loop["tf"]]])) <= 0):
             return None, "contact times are not strictly inside (0, tf)"
         bvp = MultiArcBVP(problem, [c[0] for c in current])
-        tau, Y, p = bvp.initial_guess(guess_seed, guess_tf, times, [c[2] for c in current])
-        # Every arc of an exact extremal is a cubic, which the collocation
-        # solves exactly on a coarse mesh: a solve that needs many nodes is
-        # diverging, so it is cut short.
-        # On T itself, not log T (measured: see `LogDurations`).
-        budget = {}
-        if max_jacobians is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
-            budget["work"] = (max_jacobians - jacobians) * (2 * tau.size - 1) * Y.shape[0] * 8
-        res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p,
-                               fun_jac=counted, bc_jac=bvp.bc_jac, tol=tol,
-                               max_nodes=min(max_nodes, EXACT_MAX_NODES),
-                               block_params=bvp.block_params, refine=REFINE, **budget)
-        jacobians = calls[0] // 2
-        niter += res.niter
-        T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs :]
+        res = _exact_step(bvp, current, times, kw, loop)
+        T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs:]
         if not res.success or np.any(T <= 0):
             return None, _failed_solve(res, T)
         traj = bvp.trajectory(res)
+        loop["seed"], loop["tf"] = traj, traj.tf
         # Wrong-sign multiplier: that contact is not active; drop the worst one.
         if np.any(nus < -NU_TOL * max(1.0, float(np.max(np.abs(nus))))):
             k = int(np.argmin(nus))
             current.pop(k)
-            guess_seed, guess_tf = traj, traj.tf
             current = [(i, t_, max(nu, 0.0)) for (i, _, _), t_, nu in
                        zip(current, _junction_times(T, k), np.delete(nus, k))]
             if not current:
                 return None, "every multiplier had the wrong sign"
             continue
         worst, per = dense_violation(problem, traj, traj.tf)
-        if worst <= tolerances.constraint:
-            if pruned is None and len(current) > 1 and np.any(nus <= tolerances.constraint):
-                # Junctions with nu = 0 are inactive: solve once more without them.
-                keep = nus > tolerances.constraint
-                edges = np.cumsum(T)[:-1]
-                pruned = [(i, float(t_), float(nu)) for (i, _, _), t_, nu, k in
-                          zip(current, edges, nus, keep) if k]
-                found, _ = _solve_exact(problem, traj, traj.tf, [], tol=tol,
-                                        max_nodes=max_nodes, tolerances=tolerances,
-                                        max_updates=1, max_jacobians=None if max_jacobians
-                                        is None else max_jacobians - jacobians,
-                                        _current=pruned, _prune=False)
-                if found is not None:
-                    return found, "exact multi-arc extremal"
-            return (res, bvp, traj, niter, (worst, per)), "exact multi-arc extremal"
+        if worst <= kw["tolerances"].constraint:
+            found = (res, bvp, traj, loop["niter"], (worst, per))
+            return _pruned(problem, found, current, kw, loop), "exact multi-arc extremal"
         # An unlisted violation: add it as a contact and solve again.
         name, (dmin, tmin) = min(per.items(), key=lambda kv: kv[1][0])
         index = next(i for i, c in enumerate(problem.constraints) if c.name == name)
@@ -906,8 +878,53 @@ def _solve_exact(problem, seed, tf, contacts, *, tol, max_nodes, tolerances, max
         if any(i == index and abs(t_ - tmin) < 1e-6 * traj.tf for i, t_, _ in current):
             return None, f"{name} violated by {-dmin:.3g} at a listed contact"
         current.append((index, tmin, 0.0))
-        guess_seed, guess_tf = traj, traj.tf
     return None, "active-set updates did not settle"
+
+
+def _exact_step(bvp, current, times, kw, loop):
+    """One BVP solve of `_solve_exact`'s loop, from ``loop``'s seed, its work counted there."""
+    tau, Y, p = bvp.initial_guess(loop["seed"], loop["tf"], times, [c[2] for c in current])
+    calls = [0]
+
+    def counted(*args):
+        calls[0] += 1
+        return bvp.fun_jac_blocks(*args)
+
+    # Every arc of an exact extremal is a cubic, which the collocation
+    # solves exactly on a coarse mesh: a solve that needs many nodes is
+    # diverging, so it is cut short.
+    # On T itself, not log T (measured: see `LogDurations`).
+    budget = {}
+    if kw.get("max_jacobians") is not None:  # one Jacobian: nodes and midpoints, 8 states per arc
+        budget["work"] = ((kw["max_jacobians"] - loop["jacobians"]) * (2 * tau.size - 1)
+                          * Y.shape[0] * 8)
+    res = solve_bvp_within(bvp.fun, bvp.bc, tau, Y, p,
+                           fun_jac=counted, bc_jac=bvp.bc_jac, tol=kw["tol"],
+                           max_nodes=min(kw["max_nodes"], EXACT_MAX_NODES),
+                           block_params=bvp.block_params, refine=REFINE, **budget)
+    loop["calls"] += calls[0]
+    loop["jacobians"] = loop["calls"] // 2
+    loop["niter"] += res.niter
+    return res
+
+
+def _pruned(problem, found, current, kw, loop):
+    """A verified extremal of `_solve_exact` solved once more without its junctions of
+    ``nu = 0`` (inactive), where it has some and ``kw`` asks for it (``prune``); else itself."""
+    res, bvp, traj = found[:3]
+    T, nus = res.p[: bvp.n_arcs], res.p[bvp.n_arcs:]
+    tol_c = kw["tolerances"].constraint
+    if not kw.get("prune", True) or len(current) <= 1 or not np.any(nus <= tol_c):
+        return found
+    keep = nus > tol_c
+    edges = np.cumsum(T)[:-1]
+    pruned = [(i, float(t_), float(nu)) for (i, _, _), t_, nu, k in
+              zip(current, edges, nus, keep) if k]
+    budget = kw.get("max_jacobians")
+    again, _ = _solve_exact(problem, traj, traj.tf, [], dict(
+        kw, max_updates=1, prune=False,
+        max_jacobians=None if budget is None else budget - loop["jacobians"]), pruned)
+    return found if again is None else again
 
 
 def _structures(contacts, tf, long_fraction=0.05):
@@ -980,66 +997,10 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
     message : str
         What was found, or why nothing verified.
     """
-    whys = []
-    groups = _circle_groups(problem)
+    search = _SideSearch(problem, seed, tf, dict(kw, max_updates=2) if quick else kw, kw)
     structures = _structures(contacts, tf)
-    lateral_kw = kw
-    if quick:
-        structures = structures[:1]
-        kw = dict(kw, max_updates=2)
-    for n_structure, structure in enumerate(structures):
-        touched = sorted({groups[c.index] for c in structure if c.index in groups})
-        one_by_one = len(touched) <= SMALL_GROUPS or quick  # a guess's own sides: flipped as before
-        flips = [()] + ([(g,) for g in touched] if one_by_one else [])
-        # The sides of the lateral relaxation (`_lateral_choice`) are solved
-        # once, after the flips, unless they are the base's or one flip of it.
-        # With flips, only when some side choice verified: where none does,
-        # the route goes on to its other seeds, as before (measured on tail
-        # case 217: the lateral sides verified at J = 2.0655 and stopped the
-        # route, whose direct seed leads to 1.9857).
-        lateral = n_structure == 0 and bool(touched)
-        base = base_sides = lateral_solved = None
-        verified = []
-        for flip in flips + ["lateral"]:
-            if flip == "lateral":
-                if not lateral or (one_by_one and not verified):
-                    continue
-                choice = _lateral_choice(problem, groups)
-                if choice is None:
-                    whys.append("lateral sides: the relaxation has no feasible path")
-                elif base_sides is None or not _solved_already(choice[0], base_sides,
-                                                                touched if one_by_one else ()):
-                    found, why = _solve_lateral(problem, choice, lateral_kw)
-                    lateral_solved = found is not None
-                    if found is None:
-                        whys.append(f"lateral sides: {why}")
-                    else:
-                        verified.append(found)
-                continue
-            candidates, why, in_class = [], None, False
-            if flip and base is not None:
-                # From the base extremal: a Newton solve or two. When it lands
-                # elsewhere than the base with this group on its other side (a
-                # neighbour cleared by the move passed on its other side too),
-                # it is one more verified candidate, and the flip from the
-                # free seed is solved as before.
-                found, why = _solve_flip(problem, base, flip[0], groups, kw)
-                if found is not None:
-                    candidates.append(found)
-                    wanted = dict(base_sides)
-                    wanted[flip[0]] = "down" if wanted[flip[0]] == "up" else "up"
-                    in_class = _group_passes(problem, found[2], groups) == wanted
-            if not in_class:
-                found, why_cold = _solve_exact(problem, seed, tf, structure, flips=flip, **kw)
-                if found is not None:
-                    candidates.append(found)
-                why = why_cold  # the one from the free seed, the flip's last word
-            if flip == () and candidates:
-                base = candidates[0]
-                base_sides = _group_passes(problem, base[2], groups)
-            if not candidates:
-                whys.append(why)
-            verified += candidates
+    for n_structure, structure in enumerate(structures[:1] if quick else structures):
+        verified, flipped, lateral_solved = search.structure(structure, n_structure == 0, quick)
         best, best_cost = None, np.inf
         for found in verified:
             cost = _extremal_cost(problem, found)
@@ -1048,9 +1009,87 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
             if best is None or cost < best_cost - COST_TIE * max(1.0, abs(best_cost)):
                 best, best_cost = found, cost
         if best is not None:
-            return best, _side_note(len(verified), one_by_one and len(touched) > 0,
-                                    lateral_solved)
-    return None, _none_verified(whys)
+            return best, _side_note(len(verified), flipped, lateral_solved)
+    return None, _none_verified(search.whys)
+
+
+class _SideSearch:
+    """The side choices of `solve_structures`, solved structure by structure.
+
+    ``kw``: `_solve_exact`'s settings of the flips, ``lateral_kw`` those of the
+    lateral relaxation's sides; ``whys`` collects why each choice failed.
+    """
+
+    def __init__(self, problem, seed, tf, kw, lateral_kw):
+        self.problem, self.seed, self.tf = problem, seed, tf
+        self.kw, self.lateral_kw = kw, lateral_kw
+        self.groups = _circle_groups(problem)
+        self.whys = []
+
+    def structure(self, structure, first, quick):
+        """The verified extremals of one structure: ``(verified, flipped, lateral_solved)``
+        (``first``: the first structure, the one the lateral sides are solved for)."""
+        groups = self.groups
+        touched = sorted({groups[c.index] for c in structure if c.index in groups})
+        one_by_one = len(touched) <= SMALL_GROUPS or quick  # a guess's own sides: flipped as before
+        base = base_sides = lateral_solved = None
+        verified = []
+        for flip in [()] + ([(g,) for g in touched] if one_by_one else []):
+            candidates, why = self.flip(structure, flip, base, base_sides)
+            if flip == () and candidates:
+                base = candidates[0]
+                base_sides = _group_passes(self.problem, base[2], groups)
+            if not candidates:
+                self.whys.append(why)
+            verified += candidates
+        # The sides of the lateral relaxation (`_lateral_choice`) are solved
+        # once, after the flips, unless they are the base's or one flip of it.
+        # With flips, only when some side choice verified: where none does,
+        # the route goes on to its other seeds, as before (measured on tail
+        # case 217: the lateral sides verified at J = 2.0655 and stopped the
+        # route, whose direct seed leads to 1.9857).
+        if first and touched and not (one_by_one and not verified):
+            lateral_solved = self.lateral(base_sides, touched if one_by_one else (), verified)
+        return verified, one_by_one and len(touched) > 0, lateral_solved
+
+    def flip(self, structure, flip, base, base_sides):
+        """The verified extremals of the sides ``flip`` (groups on their other side):
+        ``(candidates, why)``."""
+        candidates, why, in_class = [], None, False
+        if flip and base is not None:
+            # From the base extremal: a Newton solve or two. When it lands
+            # elsewhere than the base with this group on its other side (a
+            # neighbour cleared by the move passed on its other side too),
+            # it is one more verified candidate, and the flip from the
+            # free seed is solved as before.
+            found, why = _solve_flip(self.problem, base, flip[0], self.groups, self.kw)
+            if found is not None:
+                candidates.append(found)
+                wanted = dict(base_sides)
+                wanted[flip[0]] = "down" if wanted[flip[0]] == "up" else "up"
+                in_class = _group_passes(self.problem, found[2], self.groups) == wanted
+        if not in_class:
+            found, why = _solve_exact(self.problem, self.seed, self.tf, structure,
+                                      dict(self.kw, flips=flip))
+            if found is not None:
+                candidates.append(found)
+        return candidates, why  # the one from the free seed, the flip's last word
+
+    def lateral(self, base_sides, flipped, verified):
+        """The lateral relaxation's sides solved, unless they were (appended to ``verified``):
+        True if they verified, False if not, None if not solved."""
+        choice = _lateral_choice(self.problem, self.groups)
+        if choice is None:
+            self.whys.append("lateral sides: the relaxation has no feasible path")
+            return None
+        if base_sides is not None and _solved_already(choice[0], base_sides, flipped):
+            return None
+        found, why = _solve_lateral(self.problem, choice, self.lateral_kw)
+        if found is None:
+            self.whys.append(f"lateral sides: {why}")
+            return False
+        verified.append(found)
+        return True
 
 
 def _failed_solve(res, T):
@@ -1092,7 +1131,7 @@ def _solve_flip(problem, base, group, groups, kw):
         return None, "no other side to pass on"
     kw = dict(kw, max_updates=min(kw.get("max_updates", 6), WARM_UPDATES),
               max_jacobians=WARM_JACOBIANS)
-    return _solve_exact(problem, lifted, base[2].tf, [], _current=current, **kw)
+    return _solve_exact(problem, lifted, base[2].tf, [], kw, current)
 
 
 def _extremal_cost(problem, found):
