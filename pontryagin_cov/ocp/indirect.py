@@ -24,7 +24,9 @@ The route, for a slice with constraints:
    rides on a circle over an interval, the boundary-arc problem of
    `pontryagin_cov.ocp.boundary` (`_Route.exact_from_direct`); on a long
    slice whose discs lie in short stretches, first a direct solve on those
-   stretches only (`~pontryagin_cov.ocp.windows`);
+   stretches only (`~pontryagin_cov.ocp.windows`); a direct seed whose
+   iterates run away from the free extremal is solved again from the
+   lateral seed, where there is one;
 4. if that fails, the penalty formulation (`NumericConditions` with
    ``mu > 0``) is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`,
    stopped when it stalls); its solution seeds the exact problem again;
@@ -416,7 +418,9 @@ class _Route:
         0.1-2 s; the segmented solve at the contacts, whose SLSQP iterations
         cost ~13 ms each at 250 unknowns, took 7-38 s on large discs (tail
         benchmark cases 102, 179, 189, 211, 273), so it comes last, with its
-        iterations capped at `DIRECT_SEED_ITER` per NLP.
+        iterations capped at `DIRECT_SEED_ITER` per NLP. Each starts from the
+        free extremal; one that gives no seed from there (its iterates ran
+        away) is solved again from the lateral seed, if the route has one.
         """
         from .direct import solve_direct
 
