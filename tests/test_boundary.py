@@ -8,8 +8,8 @@ from scipy.integrate import solve_bvp
 
 from pontryagin_cov import Circle, SliceProblem, necessary_conditions
 from pontryagin_cov.ocp.contacts import detect_contacts
-from pontryagin_cov.ocp.boundary import (BoundaryArcBVP, arc_structure, boundary_arc_equations,
-                                     solve_boundary_arc)
+from pontryagin_cov.ocp.boundary import (BoundaryArcBVP, BoundarySettings, arc_structure,
+                                     boundary_arc_equations, solve_boundary_arc)
 from pontryagin_cov.ocp.direct import solve_direct
 from pontryagin_cov.ocp.guess import initial_mesh
 from pontryagin_cov.ocp.penalty import penalty_continuation
@@ -333,7 +333,7 @@ def test_a_collapsed_arc_is_a_failure_not_a_boundary_arc(monkeypatch, uturn):
         return res
 
     monkeypatch.setattr(B, "solve_bvp_within", collapsing)
-    res = solve_boundary_arc(UTURN, seed, contacts, warn=False)
+    res = solve_boundary_arc(UTURN, seed, contacts, BoundarySettings(warn=False))
     assert not res.success and "a collapsed arc" in res.message
 
 
@@ -368,7 +368,7 @@ def test_a_coarse_seeds_ripple_does_not_split_its_ride_on_a_circle():
     merged = _merged_rides(RIDE, seed, structure)
     assert [item[0] for item in merged] == ["boundary", "touch"]
     assert merged[0][2:] == (structure[0][2], structure[1][3])
-    res = solve_boundary_arc(RIDE, seed, contacts, max_nodes=600, warn=False)
+    res = solve_boundary_arc(RIDE, seed, contacts, BoundarySettings(max_nodes=600, warn=False))
     assert res.success, res.message
     kinds = [a.kind for a in res.arcs]
     assert kinds.count("boundary") == 1 and kinds.count("touch") == 1

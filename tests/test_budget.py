@@ -11,7 +11,7 @@ from conftest import StepClock
 
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
 from pontryagin_cov._text import plural
-from pontryagin_cov.ocp.boundary import solve_boundary_arc
+from pontryagin_cov.ocp.boundary import BoundarySettings, solve_boundary_arc
 from pontryagin_cov.ocp.budget import BUDGET_STATUS, BVP, solve_bvp_within
 from pontryagin_cov.ocp.contacts import detect_contacts
 from pontryagin_cov.ocp.direct import solve_direct
@@ -78,7 +78,7 @@ def test_boundary_arc_bvp_stops_on_its_work_budget_not_on_memory():
     assert any(c.kind == "boundary" for c in contacts)
     tracemalloc.start()
     try:
-        res = solve_boundary_arc(HARD, seed, contacts, max_nodes=20000, warn=False)
+        res = solve_boundary_arc(HARD, seed, contacts, BoundarySettings(max_nodes=20000, warn=False))
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

@@ -37,6 +37,7 @@ solution.
 """
 
 import contextlib
+from typing import NamedTuple
 import functools
 import time
 
@@ -50,7 +51,7 @@ from .results import Arc, Trajectory, reasons_phrase
 from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
-           "solve_boundary_arc", "arc_structure"]
+           "solve_boundary_arc", "BoundarySettings", "arc_structure"]
 
 COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
@@ -549,8 +550,27 @@ class BoundaryArcBVP:
         return out
 
 
-def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
-                       tolerances=None, raise_on_failure=False, warn=True, seed_name="penalty"):
+class BoundarySettings(NamedTuple):
+    """How `solve_boundary_arc` solves and reports.
+
+    Attributes
+    ----------
+    tol, max_nodes : float, int
+        `solve_bvp` tolerance and mesh limit.
+    tolerances : Tolerances, optional
+        Accepted violation and ``max |H|`` (default ``1e-6`` each).
+    raise_on_failure, warn : bool
+        As in `pontryagin_cov.ocp.verify.build_result`.
+    """
+
+    tol: float = 1e-8
+    max_nodes: int = 5000
+    tolerances: object = None
+    raise_on_failure: bool = False
+    warn: bool = True
+
+
+def solve_boundary_arc(problem, seed, contacts, settings=BoundarySettings(), seed_name="penalty"):
     """The exact extremal with boundary arcs on circles (and touch points).
 
     Parameters
@@ -564,12 +584,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         From `pontryagin_cov.ocp.contacts.detect_contacts` on the seed; circle
         contacts of kind ``'boundary'`` become boundary arcs from
         ``t_start`` to ``t_end`` (see `arc_structure`).
-    tol, max_nodes : float, int
-        `solve_bvp` tolerance and mesh limit.
-    tolerances : Tolerances, optional
-        Accepted violation and ``max |H|`` (default ``1e-6`` each).
-    raise_on_failure, warn : bool
-        As in `pontryagin_cov.ocp.verify.build_result`.
+    settings : BoundarySettings
+        The solve's tolerance and mesh limit, the accepted violation and
+        ``max |H|``, and how a failure is reported.
     seed_name : str
         Kept as the result's ``seed``.
 
@@ -586,13 +603,15 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         ``tolerances``.
     """
     started = time.perf_counter()
-    tols = tolerances or Tolerances()
+    tol, max_nodes = settings.tol, settings.max_nodes
+    tols = settings.tolerances or Tolerances()
     sol = seed.sol if hasattr(seed, "sol") and callable(seed.sol) else seed
     tf = float(seed.tf)
     structure = _refine_boundary_times(problem, sol, tf, arc_structure(problem, contacts))
     ridden = _merged_rides(problem, sol, structure)
     solve = {"tol": tol, "max_nodes": max_nodes, "tolerances": tols, "started": started}
-    report = {"raise_on_failure": raise_on_failure, "warn": warn, "seed": seed_name}
+    report = {"raise_on_failure": settings.raise_on_failure, "warn": settings.warn,
+              "seed": seed_name}
     if ridden != structure:
         # One ride on a circle that the seed's ripples split (see `_merged_rides`): solved
         # as one boundary arc first, as the seed read it when that does not verify.

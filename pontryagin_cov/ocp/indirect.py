@@ -502,7 +502,7 @@ class _Route:
     def _boundary_arc(self, name, seed, contacts, steps, stage):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`),
         logged as ``stage``; the verified result, or None."""
-        from .boundary import junction_times_valid, solve_boundary_arc
+        from .boundary import BoundarySettings, junction_times_valid, solve_boundary_arc
 
         self.stage = stage
         if not junction_times_valid(self.problem, seed, contacts):
@@ -511,9 +511,9 @@ class _Route:
             # inside a half-plane contact is ordered right by `arc_structure` since)
             self.tried("its junction times are not increasing")
             return None
-        res_b = solve_boundary_arc(self.problem, seed, contacts, tol=self.tol,
-                                   max_nodes=min(self.max_nodes, BOUNDARY_MAX_NODES), tolerances=self.tolerances,
-                                   warn=False, seed_name=name)
+        settings = BoundarySettings(self.tol, min(self.max_nodes, BOUNDARY_MAX_NODES),
+                                    self.tolerances, warn=False)
+        res_b = solve_boundary_arc(self.problem, seed, contacts, settings, seed_name=name)
         if res_b.success:
             res_b["niter"] = res_b.get("niter", 0) + self.niter
             res_b["continuation_steps"] = steps
