@@ -159,8 +159,13 @@ def max_penetration(xy, obstacles):
     """
     worst = 0.0
     xy = np.asarray(xy, dtype=float)
+    if not len(obstacles) or not xy.size:
+        return worst
+    lo, hi = xy.min(axis=1), xy.max(axis=1)
     for ob in obstacles:
-        worst = max(worst, float(np.max(ob.r - np.hypot(xy[0] - ob.x, xy[1] - ob.y))))
+        # a disc whose centre lies beyond r of the points' bounding box is not entered
+        if lo[0] - ob.r <= ob.x <= hi[0] + ob.r and lo[1] - ob.r <= ob.y <= hi[1] + ob.r:
+            worst = max(worst, float(np.max(ob.r - np.hypot(xy[0] - ob.x, xy[1] - ob.y))))
     return worst
 
 

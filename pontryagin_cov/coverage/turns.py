@@ -435,10 +435,25 @@ def _near_discs(obstacles, xa, xb, w):
     reach = float(np.max(np.hypot(xy[0] - xa[0], xy[1] - xa[1])))
     margin = max(chord, reach, 1e-3)
     out = []
-    for i, ob in enumerate(obstacles):
+    for i in _in_reach(obstacles, xy, margin):
+        ob = obstacles[i]
         if float(np.min(np.hypot(xy[0] - ob.x, xy[1] - ob.y))) - ob.r < margin:
             out.append(i)
     return out
+
+
+def _in_reach(obstacles, xy, margin):
+    """The discs that may come within ``margin`` of the points ``xy`` (2, m): those whose
+    centre lies within ``r + margin`` of the points' bounding box (the others cannot), in
+    order; an exact pre-filter of the distance tests."""
+    if not obstacles:
+        return []
+    lo, hi = xy.min(axis=1), xy.max(axis=1)
+    c = np.array([[o.x, o.y, o.r] for o in obstacles])
+    reach = c[:, 2] + margin
+    near = ((c[:, 0] >= lo[0] - reach) & (c[:, 0] <= hi[0] + reach)
+            & (c[:, 1] >= lo[1] - reach) & (c[:, 1] <= hi[1] + reach))
+    return [int(i) for i in np.flatnonzero(near)]
 
 
 def _near_edges(region, xa, xb, w):
@@ -576,7 +591,7 @@ def _solve_constrained(xa, xb, space, constraints, seeds):
         if not res.success:
             break
         xy = frame.to_field(res.sol(_dense(res))[:2])
-        missing = [i for i in range(len(obstacles)) if i not in discs and float(
+        missing = [i for i in _in_reach(obstacles, xy, 0.0) if i not in discs and float(
             np.min(np.hypot(xy[0] - obstacles[i].x, xy[1] - obstacles[i].y))) < obstacles[i].r]
         crossed = [j for j in region.crossed(xy, xa, xb) if j not in edges]
         unposed = [j for j in crossed if not region.contains_ends(j, xa, xb)]
