@@ -588,6 +588,11 @@ class _Tour:
         self.blocked, added, ranking = 0, 0, None
         while alive.any():
             _progress.stage("repair", len(todo) - int(alive.sum()), len(todo))
+            if self._budget_spent(left, limits):
+                # the floor met and the budget spent: every pass left is over it (each
+                # takes time), with no ranking of the transfers to them
+                self.over += int(alive.sum())
+                break
             if ranking is None or ranking.state is not self.state:
                 ranking = _Ranking(self.state, cands, alive, self.discs, self.w)
             got = ranking.best(alive)
@@ -616,6 +621,12 @@ class _Tour:
                 added += 1
         _progress.stage("repair", len(todo), len(todo))
         return added
+
+    def _budget_spent(self, left, limits):
+        """Whether the coverage floor is met and the time budget already spent."""
+        floor, budget = limits["floor"], limits["budget"]
+        below_floor = floor is not None and 1.0 - left / limits["free_area"] < floor
+        return budget is not None and not below_floor and self.spent >= budget
 
     def _leg(self, problem):
         """A transfer leg solved in the region; one whose path enters a disc its problem
