@@ -1,26 +1,28 @@
-# %% [markdown]
-# # The Bryson-Denham problem: x(t) for several bounds a
-#
-# **Objective**: reproduce the book's figure of the optimal x(t) of
-#
-#     min 1/2 int_0^1 u^2 dt,  x'' = u,  x(0) = 0, x'(0) = 1,  x(1) = 0, x'(1) = -1,  x <= a
-#
-# (Bryson & Ho, "Applied Optimal Control", sec. 3.11) for several a: the free
-# parabola for a >= 1/4, one touch point at t = 1/2 for 1/6 <= a <= 1/4, a
-# boundary arc on [3a, 1 - 3a] for a < 1/6.
-#
-# **States**: the slice's x = (x1, x2, x3, x4); x2 is the book's x, x4 its
-# velocity, x1 rests at 0.
-#
-# **Inputs**: u = (u1, u2), the acceleration (u1 = 0).
-#
-# **Known parameters**: a fixed final time tf = 1 (`SliceProblem(..., tf=1)`),
-# the one-sided corridor x2 <= a, w = 0.5 (the slice's cost is
-# w + 2 (1 - w) J and its costates 2 (1 - w) times the book's).
-#
-# Each bound is solved by the indirect method (`solve_indirect`, the exact
-# multi-arc extremal) and compared with the closed form of
-# `pontryagin_cov.teaching_bryson_denham`.
+r"""
+The Bryson-Denham problem: x(t) for several bounds a
+====================================================
+
+**Objective**: reproduce the book's figure of the optimal x(t) of::
+
+    min 1/2 int_0^1 u^2 dt,  x'' = u,  x(0) = 0, x'(0) = 1,  x(1) = 0, x'(1) = -1,  x <= a
+
+(Bryson & Ho, "Applied Optimal Control", sec. 3.11) for several a: the free
+parabola for a >= 1/4, one touch point at t = 1/2 for 1/6 <= a <= 1/4, a
+boundary arc on [3a, 1 - 3a] for a < 1/6.
+
+**States**: the slice's x = (x1, x2, x3, x4); x2 is the book's x, x4 its
+velocity, x1 rests at 0.
+
+**Inputs**: u = (u1, u2), the acceleration (u1 = 0).
+
+**Known parameters**: a fixed final time tf = 1 (``SliceProblem(..., tf=1)``),
+the one-sided corridor x2 <= a, w = 0.5 (the slice's cost is
+w + 2 (1 - w) J and its costates 2 (1 - w) times the book's).
+
+Each bound is solved by the indirect method (``solve_indirect``, the exact
+multi-arc extremal) and compared with the closed form of
+``pontryagin_cov.teaching_bryson_denham``.
+"""
 
 # %%
 import os

@@ -1,28 +1,30 @@
-# %% [markdown]
-# # A free slice against its closed form
-#
-# **Objective**: min J = int_0^tf w + (1 - w)(u1^2 + u2^2) dt, tf free.
-#
-# **States**: x = (x1, x2, x3, x4), position then velocity.
-#
-# **Inputs**: u = (u1, u2), the acceleration.
-#
-# **Known parameters**: one sweep of the report's field, from (0, 0.375) to
-# (10, 0.375) at speed 1 along the sweep at both ends, no constraint active.
-#
-# Without an active constraint the two axes separate. Across the sweep nothing
-# moves (x2 = 0.375, u2 = 0). Along it, for a fixed final time T, the
-# minimum-energy double integrator with x1(0) = 0, x1(T) = L, x3 = 1 at both
-# ends is the cubic x1(t) = t + 3 R t^2 / T^2 - 2 R t^3 / T^3 with R = L - T,
-# of energy E(T) = 12 R^2 / T^3. The free final time minimises
-# J(T) = w T + (1 - w) E(T): dJ/dT = 0 is the quartic
-#
-#     w T^4 = 12 (1 - w) (L - T) (3 L - T),
-#
-# which is the transversality condition H(tf) = 0. This example solves the
-# slice by the indirect method (`solve_indirect`: SymPy's necessary
-# conditions, `scipy.integrate.solve_bvp`) and compares it with that closed
-# form, written here from scratch, for several weights.
+r"""
+A free slice against its closed form
+====================================
+
+**Objective**: min J = int_0^tf w + (1 - w)(u1^2 + u2^2) dt, tf free.
+
+**States**: x = (x1, x2, x3, x4), position then velocity.
+
+**Inputs**: u = (u1, u2), the acceleration.
+
+**Known parameters**: one sweep of the report's field, from (0, 0.375) to
+(10, 0.375) at speed 1 along the sweep at both ends, no constraint active.
+
+Without an active constraint the two axes separate. Across the sweep nothing
+moves (x2 = 0.375, u2 = 0). Along it, for a fixed final time T, the
+minimum-energy double integrator with x1(0) = 0, x1(T) = L, x3 = 1 at both
+ends is the cubic x1(t) = t + 3 R t^2 / T^2 - 2 R t^3 / T^3 with R = L - T,
+of energy E(T) = 12 R^2 / T^3. The free final time minimises
+J(T) = w T + (1 - w) E(T): dJ/dT = 0 is the quartic::
+
+    w T^4 = 12 (1 - w) (L - T) (3 L - T),
+
+which is the transversality condition H(tf) = 0. This example solves the
+slice by the indirect method (``solve_indirect``: SymPy's necessary
+conditions, ``scipy.integrate.solve_bvp``) and compares it with that closed
+form, written here from scratch, for several weights.
+"""
 
 # %%
 import os

@@ -1,25 +1,27 @@
-# %% [markdown]
-# # The obstacle slice: indirect against direct
-#
-# **Objective**: min J = int_0^tf w + (1 - w)(u1^2 + u2^2) dt, tf free, w = 0.5.
-#
-# **States**: x = (x1, x2, x3, x4), position then velocity.
-#
-# **Inputs**: u = (u1, u2), the acceleration.
-#
-# **Known parameters**: the sweep from (0, 0.375) to (10, 0.375) at speed 1
-# along it at both ends, in the corridor 0.125 <= x2 <= 0.625, with a disc of
-# radius 0.15 centred at (5, 0.30) under the sweep line.
-#
-# The free extremal (the straight sweep) runs through the disc, so the
-# constraint g = (x1 - 5)^2 + (x2 - 0.3)^2 - 0.15^2 >= 0 is active. The
-# indirect method solves the exact constrained extremal: two free arcs joined
-# at a touch point t1, where the state is continuous, g = 0, the path is
-# tangent to the disc and the costate jumps, lam(t1+) = lam(t1-) + nu grad g
-# with nu >= 0. The direct method transcribes the same problem on
-# Legendre-Gauss-Lobatto nodes (one segment per arc, free break times) and
-# solves the NLP with SLSQP; its KKT multipliers estimate the costates and
-# the jump. Two independent methods, one answer.
+r"""
+The obstacle slice: indirect against direct
+===========================================
+
+**Objective**: min J = int_0^tf w + (1 - w)(u1^2 + u2^2) dt, tf free, w = 0.5.
+
+**States**: x = (x1, x2, x3, x4), position then velocity.
+
+**Inputs**: u = (u1, u2), the acceleration.
+
+**Known parameters**: the sweep from (0, 0.375) to (10, 0.375) at speed 1
+along it at both ends, in the corridor 0.125 <= x2 <= 0.625, with a disc of
+radius 0.15 centred at (5, 0.30) under the sweep line.
+
+The free extremal (the straight sweep) runs through the disc, so the
+constraint g = (x1 - 5)^2 + (x2 - 0.3)^2 - 0.15^2 >= 0 is active. The
+indirect method solves the exact constrained extremal: two free arcs joined
+at a touch point t1, where the state is continuous, g = 0, the path is
+tangent to the disc and the costate jumps, lam(t1+) = lam(t1-) + nu grad g
+with nu >= 0. The direct method transcribes the same problem on
+Legendre-Gauss-Lobatto nodes (one segment per arc, free break times) and
+solves the NLP with SLSQP; its KKT multipliers estimate the costates and
+the jump. Two independent methods, one answer.
+"""
 
 # %%
 import os

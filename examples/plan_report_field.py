@@ -1,15 +1,17 @@
-# %% [markdown]
-# # Coverage of the report's field with 10 obstacles (Case 2)
-#
-# **Objective**: cover a 10 x 10 field with a robot of coverage radius r by
-# back-and-forth sweeps, each sweep minimising J = int w + (1 - w)|u|^2 dt.
-#
-# **States**: x = (x1, x2, x3, x4), position then velocity, in each slice's frame.
-#
-# **Inputs**: u = (u1, u2), the acceleration.
-#
-# **Known parameters**: r = 0.125 (40 sweeps), w = 0.5, speed 1 along the sweep at
-# both ends, 10 circular obstacles drawn as in the original experiment (seed 0).
+r"""
+Coverage of the report's field with 10 obstacles (Case 2)
+=========================================================
+
+**Objective**: cover a 10 x 10 field with a robot of coverage radius r by
+back-and-forth sweeps, each sweep minimising J = int w + (1 - w)\|u\|^2 dt.
+
+**States**: x = (x1, x2, x3, x4), position then velocity, in each slice's frame.
+
+**Inputs**: u = (u1, u2), the acceleration.
+
+**Known parameters**: r = 0.125 (40 sweeps), w = 0.5, speed 1 along the sweep at
+both ends, 10 circular obstacles drawn as in the original experiment (seed 0).
+"""
 
 # %%
 import logging

@@ -1,22 +1,24 @@
-# %% [markdown]
-# # A small parameter study: the weight w over several random fields
-#
-# **Objective**: for each weight w in the running cost w + (1 - w)|u|^2 and
-# each random field, plan the coverage and record the total time, energy and
-# area covered: the report's Fig. 15, with statistics over the fields.
-#
-# **States**: x = (x1, x2, x3, x4) of every sweep, position then velocity.
-#
-# **Inputs**: u = (u1, u2), the acceleration.
-#
-# **Known parameters**: the report's weight study (7 discs of squared radius
-# 0.06 U(0, 1), r = 0.125, speed 1 along the sweep at both ends), here on
-# fewer weights and seeds; `pontryagin-cov study w` runs the full one.
-#
-# Each run is a whole plan, sent to a local process pool (one worker per
-# core; each worker derives the necessary conditions once). Seed s is the
-# same field at every w, so the runs of one seed trace how that field's plan
-# moves along its time/energy trade-off.
+r"""
+A small parameter study: the weight w over several random fields
+================================================================
+
+**Objective**: for each weight w in the running cost w + (1 - w)\|u\|^2 and
+each random field, plan the coverage and record the total time, energy and
+area covered: the report's Fig. 15, with statistics over the fields.
+
+**States**: x = (x1, x2, x3, x4) of every sweep, position then velocity.
+
+**Inputs**: u = (u1, u2), the acceleration.
+
+**Known parameters**: the report's weight study (7 discs of squared radius
+0.06 U(0, 1), r = 0.125, speed 1 along the sweep at both ends), here on
+fewer weights and seeds; ``pontryagin-cov study w`` runs the full one.
+
+Each run is a whole plan, sent to a local process pool (one worker per
+core; each worker derives the necessary conditions once). Seed s is the
+same field at every w, so the runs of one seed trace how that field's plan
+moves along its time/energy trade-off.
+"""
 
 # %%
 import os

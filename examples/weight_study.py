@@ -1,22 +1,24 @@
-# %% [markdown]
-# # The report's weight study: time against energy as w varies
-#
-# **Objective**: for each weight w in the running cost w + (1 - w)|u|^2, plan
-# the coverage of the 10 x 10 field and record the total time, the total energy
-# (the integral of |u|^2) and the area covered (the report's Fig. 15).
-#
-# **States**: x = (x1, x2, x3, x4), position then velocity, in each slice's frame.
-#
-# **Inputs**: u = (u1, u2), the acceleration.
-#
-# **Known parameters** (facts of the original experiment): r = 0.125 (40
-# sweeps), 7 obstacles with squared radius 0.06 U(0, 1) (seed 0 here), speed 1
-# along the sweep at both ends, w = 0.10, 0.15, ..., 0.90.
-#
-# Each slice trades time against energy along its own Pareto front, so as w
-# grows the optimal time of every slice falls and its energy rises: the totals
-# are monotone in w (the report's "additive" effect), which the test of this
-# example checks.
+r"""
+The report's weight study: time against energy as w varies
+==========================================================
+
+**Objective**: for each weight w in the running cost w + (1 - w)\|u\|^2, plan
+the coverage of the 10 x 10 field and record the total time, the total energy
+(the integral of \|u\|^2) and the area covered (the report's Fig. 15).
+
+**States**: x = (x1, x2, x3, x4), position then velocity, in each slice's frame.
+
+**Inputs**: u = (u1, u2), the acceleration.
+
+**Known parameters** (facts of the original experiment): r = 0.125 (40
+sweeps), 7 obstacles with squared radius 0.06 U(0, 1) (seed 0 here), speed 1
+along the sweep at both ends, w = 0.10, 0.15, ..., 0.90.
+
+Each slice trades time against energy along its own Pareto front, so as w
+grows the optimal time of every slice falls and its energy rises: the totals
+are monotone in w (the report's "additive" effect), which the test of this
+example checks.
+"""
 
 # %%
 import logging

@@ -524,6 +524,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
             Node times, segment by segment (a junction appears twice: the
             end of one segment and the start of the next).
         ``x_nodes``, ``u_nodes`` : ndarray, shape (4, n), (2, n)
+            States and controls at the nodes.
         ``lam_nodes`` : ndarray, shape (4, n)
             Costates ``nu_k / w_k`` from the dynamics multipliers (per
             segment, so the jump at a contact junction is resolved).
