@@ -1,6 +1,9 @@
-"""The README's code blocks run as written, in order, and say what they print.
+"""The code blocks of the README and of the docs' pages run as written, in order, and say what they print.
 
-Every ```python block runs in one namespace, in the README's order, in a fresh
+The documents: the README, and the pages of the user guide, the learning path
+and the benchmarks (``docs/guide/*.md``, ``docs/learn/*.md``,
+``docs/benchmarks.md``), where the README's long sections went. In each,
+every ```python block runs in one namespace, in the document's order, in a fresh
 folder beside the checkout's ``examples/`` (as a user in a checkout runs them).
 An expression whose comment starts with a literal (``res.tf, res.cost  # 5.88, 3.44
 (...)``) must evaluate to it, to the digits shown. Every ```bash line runs too:
@@ -22,13 +25,17 @@ import pytest
 from pontryagin_cov.cli import main
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as _fh:
-    README = _fh.read()
-BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, flags=re.S | re.M)
+DOCUMENTS = ["README.md"] + sorted(
+    os.path.relpath(os.path.join(d, n), ROOT)
+    for folder in ("docs/guide", "docs/learn") for d, _, names in os.walk(os.path.join(ROOT, folder))
+    for n in names if n.endswith(".md")) + ["docs/benchmarks.md"]
 
 
-def _blocks(language):
-    return [text for lang, text in BLOCKS if lang == language]
+def _blocks(language, document="README.md"):
+    with open(os.path.join(ROOT, document), encoding="utf-8") as fh:
+        text = fh.read()
+    blocks = re.findall(r"^```(\w*)\n(.*?)^```", text, flags=re.S | re.M)
+    return [body for lang, body in blocks if lang == language]
 
 
 def _commands(text):
@@ -66,6 +73,8 @@ def _agrees(value, shown):
         return all(_agrees(value[k], v) for k, v in shown.items())
     if isinstance(shown, (tuple, list)):
         return len(value) == len(shown) and all(map(_agrees, value, shown))
+    if isinstance(shown, str):
+        return value == shown
     exponent = decimal.Decimal(repr(shown)).as_tuple().exponent
     half_unit = 0.5 * 10.0 ** exponent
     return abs(float(value) - shown) <= half_unit * (1 + 1e-9)
@@ -78,19 +87,20 @@ def _comment_of(source_line):
     return ""
 
 
-def _run_python(text, namespace):
+def _run_python(text, namespace, document="README.md"):
     """Run one block statement by statement; check each claimed value. Returns the claims."""
     lines, claims = text.splitlines(), []
     for stmt in ast.parse(text).body:
-        code = compile(ast.Module([stmt], type_ignores=[]), "<README>", "exec")
+        code = compile(ast.Module([stmt], type_ignores=[]), f"<{document}>", "exec")
         if not isinstance(stmt, ast.Expr):
             exec(code, namespace)
             continue
-        value = eval(compile(ast.Expression(stmt.value), "<README>", "eval"), namespace)
+        value = eval(compile(ast.Expression(stmt.value), f"<{document}>", "eval"), namespace)
         shown = _claimed(_comment_of(lines[stmt.end_lineno - 1]))
         if shown is not None:
             claims.append(ast.unparse(stmt))
-            assert _agrees(value, shown), f"README: {ast.unparse(stmt)} is {value!r}, not {shown!r}"
+            assert _agrees(value, shown), \
+                f"{document}: {ast.unparse(stmt)} is {value!r}, not {shown!r}"
     return claims
 
 
@@ -113,13 +123,28 @@ def beside_the_checkout(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_python_blocks_run_in_order_and_print_what_they_say(beside_the_checkout):
+# claims each document must make (a block that lost one is caught)
+CLAIMS = {
+    "README.md": {"(res.tf, res.cost)", "res.max_violation",
+                  "(plan.metrics.coverage_fraction, plan.totals()['time'])"},
+    "docs/guide/one_slice.md": {"(res.tf, res.cost)", "res.max_violation"},
+    "docs/guide/complete_coverage.md": {"plan.price_of_completeness['time']"},
+    "docs/learn/index.md": {"(res.tf, res.cost)", "touch.multiplier", "res.cost",
+                            "d.lam_nodes[:, 0]", "ind.lam[:, 0]"},
+}
+
+
+def test_the_documents_are_found():
+    assert {"docs/guide/one_slice.md", "docs/learn/index.md"} <= set(DOCUMENTS)
+    assert set(CLAIMS) <= set(DOCUMENTS)
+
+
+@pytest.mark.parametrize("document", [d for d in DOCUMENTS if _blocks("python", d)])
+def test_python_blocks_run_in_order_and_print_what_they_say(document, beside_the_checkout):
     namespace, claims = {"__name__": "__readme__"}, []
-    for text in _blocks("python"):
-        claims += _run_python(text, namespace)
-    # the claims checked: the slice's tf and J, its violation, and the price of completeness
-    assert "(res.tf, res.cost)" in claims and "res.max_violation" in claims
-    assert "plan.price_of_completeness['time']" in claims
+    for text in _blocks("python", document):
+        claims += _run_python(text, namespace, document)
+    assert CLAIMS.get(document, set()) <= set(claims)
 
 
 # ------------------------------------------------------------------- bash blocks
@@ -137,17 +162,31 @@ def _check_offline(argv):
 PYTEST_OPTIONS = {"--hypothesis-show-statistics"}
 
 
-def test_bash_blocks_run_as_written(beside_the_checkout):
+# commands each document must run, and a file each must leave
+RUNS = {
+    "README.md": ({"slice", "compare", "derive"}, "jumps.png"),
+    "docs/guide/one_slice.md": ({"slice", "compare", "derive"}, "jumps.png"),
+    "docs/guide/studies.md": ({"study"}, "study-w-small/summary.csv"),
+}
+
+
+@pytest.mark.parametrize("document", [d for d in DOCUMENTS if _blocks("bash", d)])
+def test_bash_blocks_run_as_written(document, beside_the_checkout):
     ran = []
-    for text in _blocks("bash")[1:]:
+    blocks = _blocks("bash", document)
+    for text in blocks[1:] if document == "README.md" else blocks:
         for argv in _commands(text):
             if argv[0] == "pontryagin-cov":
                 assert main(argv[1:]) == 0, " ".join(argv)
                 ran.append(argv[1])
+            elif "sphinx" in argv:  # the docs' build: tests/test_site.py runs it
+                assert argv[:4] == ["python", "-m", "pip", "install"] and ".[docs]" in argv
+                assert {"-W", "--keep-going", "docs"} <= set(argv)
             elif "python" in argv:
                 _check_offline(argv)
             else:
-                pytest.fail(f"README: a command this test does not know: {' '.join(argv)}")
-    assert {"slice", "compare", "derive", "study"} <= set(ran)
-    assert (beside_the_checkout / "jumps.png").stat().st_size > 0
-    assert (beside_the_checkout / "study-w-small" / "summary.csv").exists()
+                pytest.fail(f"{document}: a command this test does not know: {' '.join(argv)}")
+    commands, leaves = RUNS.get(document, (set(), None))
+    assert commands <= set(ran)
+    if leaves:
+        assert (beside_the_checkout / leaves).stat().st_size > 0
