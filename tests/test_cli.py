@@ -212,3 +212,16 @@ def test_a_missing_optional_extra_is_named_before_any_solving(monkeypatch, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert err[-1].startswith("pontryagin-cov study: error: Dask is an optional extra")
+
+
+def test_python_dash_m_runs_the_command_line():
+    """``python -m pontryagin_cov`` is `pontryagin-cov`: its help and its exit status."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "pontryagin_cov", "--help"], capture_output=True,
+                         text=True, check=False)
+    assert out.returncode == 0 and out.stdout.startswith("usage: pontryagin-cov")
+    bad = subprocess.run([sys.executable, "-m", "pontryagin_cov", "plan", "--radius", "-1"],
+                         capture_output=True, text=True, check=False)
+    assert bad.returncode == 2 and "radius" in bad.stderr
