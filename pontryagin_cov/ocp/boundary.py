@@ -37,6 +37,7 @@ solution.
 """
 
 import contextlib
+from typing import NamedTuple
 import functools
 import time
 
@@ -50,11 +51,13 @@ from .results import Arc, Trajectory, reasons_phrase
 from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
 __all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
-           "solve_boundary_arc", "arc_structure"]
+           "solve_boundary_arc", "BoundarySettings", "arc_structure"]
 
 COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
 NU_TOL = 1e-9
+RIDE_GAP = 0.25  # a seed this close to a circle between two of its boundary contacts (a fraction of
+# their chord's sagitta) rides it (`_merged_rides`)
 
 
 def _lambdify_list(args, exprs):
@@ -547,8 +550,27 @@ class BoundaryArcBVP:
         return out
 
 
-def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
-                       tolerances=None, raise_on_failure=False, warn=True, seed_name="penalty"):
+class BoundarySettings(NamedTuple):
+    """How `solve_boundary_arc` solves and reports.
+
+    Attributes
+    ----------
+    tol, max_nodes : float, int
+        `solve_bvp` tolerance and mesh limit.
+    tolerances : Tolerances, optional
+        Accepted violation and ``max |H|`` (default ``1e-6`` each).
+    raise_on_failure, warn : bool
+        As in `pontryagin_cov.ocp.verify.build_result`.
+    """
+
+    tol: float = 1e-8
+    max_nodes: int = 5000
+    tolerances: object = None
+    raise_on_failure: bool = False
+    warn: bool = True
+
+
+def solve_boundary_arc(problem, seed, contacts, settings=BoundarySettings(), seed_name="penalty"):
     """The exact extremal with boundary arcs on circles (and touch points).
 
     Parameters
@@ -562,12 +584,9 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         From `pontryagin_cov.ocp.contacts.detect_contacts` on the seed; circle
         contacts of kind ``'boundary'`` become boundary arcs from
         ``t_start`` to ``t_end`` (see `arc_structure`).
-    tol, max_nodes : float, int
-        `solve_bvp` tolerance and mesh limit.
-    tolerances : Tolerances, optional
-        Accepted violation and ``max |H|`` (default ``1e-6`` each).
-    raise_on_failure, warn : bool
-        As in `pontryagin_cov.ocp.verify.build_result`.
+    settings : BoundarySettings
+        The solve's tolerance and mesh limit, the accepted violation and
+        ``max |H|``, and how a failure is reported.
     seed_name : str
         Kept as the result's ``seed``.
 
@@ -584,13 +603,34 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
         ``tolerances``.
     """
     started = time.perf_counter()
-    tols = tolerances or Tolerances()
+    tol, max_nodes = settings.tol, settings.max_nodes
+    tols = settings.tolerances or Tolerances()
     sol = seed.sol if hasattr(seed, "sol") and callable(seed.sol) else seed
     tf = float(seed.tf)
-    structure = arc_structure(problem, contacts)
+    structure = _refine_boundary_times(problem, sol, tf, arc_structure(problem, contacts))
+    ridden = _merged_rides(problem, sol, structure)
+    solve = {"tol": tol, "max_nodes": max_nodes, "tolerances": tols, "started": started}
+    report = {"raise_on_failure": settings.raise_on_failure, "warn": settings.warn,
+              "seed": seed_name}
+    if ridden != structure:
+        # One ride on a circle that the seed's ripples split (see `_merged_rides`): solved
+        # as one boundary arc first, as the seed read it when that does not verify.
+        res = _solve_structure(problem, (sol, tf), ridden, solve,
+                               dict(report, raise_on_failure=False, warn=False))
+        if res.success:
+            return res
+    return _solve_structure(problem, (sol, tf), structure, solve, report)
+
+
+def _solve_structure(problem, seed, structure, solve, report):
+    """`solve_boundary_arc` of one arc structure (its times refined) from ``seed``, ``(sol,
+    tf)``: the judged result. ``solve``: ``tol``, ``max_nodes``, ``tolerances`` and the time
+    the solve ``started``; ``report``: `_judged`'s."""
+    sol, tf = seed
+    tol, max_nodes, tols, started = (solve[k] for k in ("tol", "max_nodes", "tolerances",
+                                                        "started"))
     bvp = BoundaryArcBVP(problem, structure)
     bvp.check_square()
-    structure = _refine_boundary_times(problem, sol, tf, structure)
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
     # durations as logarithms with a free final time, as in the multi-arc solve
     logs = LogDurations(bvp) if problem.tf is None else LogDurations.identity(bvp)
@@ -601,9 +641,7 @@ def solve_boundary_arc(problem, seed, contacts, *, tol=1e-8, max_nodes=5000,
     # A failed solve may end on overflowed values: measuring it is as quiet as its
     # iterations were (`quiet_iterates`), and it is reported as failed all the same.
     with contextlib.nullcontext() if res.success else quiet_iterates():
-        return _judged(problem, bvp, res, tols, {"raise_on_failure": raise_on_failure,
-                                                 "warn": warn, "seed": seed_name},
-                       started)
+        return _judged(problem, bvp, res, tols, report, started)
 
 
 def _judged(problem, bvp, res, tols, report, started):
@@ -668,6 +706,40 @@ def _arc_H(bvp, i, y):
     if kind == "free":
         return float(bvp.num.H(y[:, None])[0])
     return float(bvp.eqs[index]("H_b", y[:, None])[0, 0])
+
+
+def _merged_rides(problem, sol, structure, n=401):
+    """The structure with each run of boundary arcs on one circle that the seed rides as one.
+
+    A coarse direct seed rides a circle with ripples between its collocation
+    nodes: where it bulges out by more than the detection band, one ride
+    reads as two boundary contacts of the circle, and the structure of two
+    boundary arcs with a free arc between them does not solve (measured on
+    the 20 x 20 field, seed 3, sweep 26: a 16-node seed 1.4e-4 off the circle
+    between its two contacts, against the band's 1e-4; the solve failed, and
+    so did that of a 40-node seed, 1.0e-4 off; the segmented seed's single
+    contact verified at the same J to 4e-5). A path that leaves a circle and
+    comes back to it runs outside the chord between the two points, which
+    lies the chord's sagitta off the circle at its middle; two consecutive
+    boundary arcs of one circle, nothing between them, whose seed stays
+    within `RIDE_GAP` of that sagitta of the circle in the gap are joined.
+    It is a structure to try: the seed's own comes after it (`solve_boundary_arc`).
+    """
+    out = []
+    for item in structure:
+        prev = out[-1] if out else None
+        if (item[0] == "boundary" and prev is not None and prev[0] == "boundary"
+                and prev[1] == item[1] and item[2] > prev[3]):
+            c = problem.constraints[item[1]]
+            rho = c.params[2]
+            pos = np.asarray(sol(np.linspace(prev[3], item[2], n)), dtype=float)[:2]
+            half = 0.5 * float(np.hypot(*(pos[:, -1] - pos[:, 0])))
+            sagitta = rho - np.sqrt(max(rho**2 - half**2, 0.0))
+            if np.max(np.abs(c.distance(pos[0], pos[1]))) <= RIDE_GAP * sagitta:
+                out[-1] = ("boundary", item[1], prev[2], item[3])
+                continue
+        out.append(item)
+    return out
 
 
 def _refine_boundary_times(problem, sol, tf, structure, n=8001):

@@ -24,7 +24,9 @@ The route, for a slice with constraints:
    rides on a circle over an interval, the boundary-arc problem of
    `pontryagin_cov.ocp.boundary` (`_Route.exact_from_direct`); on a long
    slice whose discs lie in short stretches, first a direct solve on those
-   stretches only (`~pontryagin_cov.ocp.windows`);
+   stretches only (`~pontryagin_cov.ocp.windows`); a direct seed whose
+   iterates run away from the free extremal is solved again from the
+   lateral seed, where there is one;
 4. if that fails, the penalty formulation (`NumericConditions` with
    ``mu > 0``) is solved by continuation on ``mu`` (`~pontryagin_cov.ocp.penalty`,
    stopped when it stalls); its solution seeds the exact problem again;
@@ -293,6 +295,7 @@ class _Route:
         self.niter = 0
         self.attempts = []
         self.free = None  # the free extremal's trajectory, once solved
+        self.lateral = None  # the lateral seed, once found (`exact_from_lateral`)
         self.stage = "free extremal"
 
     def tried(self, outcome):
@@ -410,6 +413,7 @@ class _Route:
             self.tried(f"no seed: {why}")
             return None
         self.tried(why)
+        self.lateral = seed
         return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
 
     def exact_from_direct(self, steps=0):
@@ -429,7 +433,9 @@ class _Route:
         0.1-2 s; the segmented solve at the contacts, whose SLSQP iterations
         cost ~13 ms each at 250 unknowns, took 7-38 s on large discs (tail
         benchmark cases 102, 179, 189, 211, 273), so it comes last, with its
-        iterations capped at `DIRECT_SEED_ITER` per NLP.
+        iterations capped at `DIRECT_SEED_ITER` per NLP. Each starts from the
+        free extremal; one that gives no seed from there (its iterates ran
+        away) is solved again from the lateral seed, if the route has one.
         """
         from .direct import solve_direct
 
@@ -438,17 +444,16 @@ class _Route:
             return found
         for kw in DIRECT_SEEDS:
             label = self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
-            with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
-                warnings.simplefilter("ignore", ConvergenceWarning)
-                seed = solve_direct(self.problem, max_refine=DIRECT_SEED_REFINE,
-                                    max_iter=DIRECT_SEED_ITER, **kw)
-            self.niter += int(seed.get("niter", 0))
-            if seed.sol is None or not np.isfinite(seed.tf):
-                self.tried(f"no seed: {seed.message}")
-                continue
-            runaway = _runaway(self.problem, seed)
-            if runaway:
-                self.tried(f"no seed: a runaway iterate ({runaway})")
+            seed = self._direct_seed(solve_direct, kw)
+            if seed is None and self.lateral is not None:
+                # Started from the free extremal, where it runs through a disc near the
+                # disc's centre, the SLSQP iterates ran away (measured on the 20 x 20
+                # field, seed 0, sweep 32's window: tf = 6e-8, 1e-8, then J = 3e14, 3.7 s;
+                # the window was widened): the same seed from the lateral seed, a path
+                # round the discs (there: J 15.70, its boundary arc verified in 0.3 s).
+                label = self.stage = label[:-1] + ", from the lateral seed)"
+                seed = self._direct_seed(solve_direct, kw, guess=self.lateral)
+            if seed is None:
                 continue
             self.tried(f"a seed with J = {seed.cost:.6g}, tf = {seed.tf:.6g}"
                        + ("" if seed.success else f" ({SLICE_MESSAGES[seed.status]})"))
@@ -457,6 +462,23 @@ class _Route:
             if found is not None:
                 return found
         return None
+
+    def _direct_seed(self, solve_direct, kw, guess=None):
+        """One direct seed of `exact_from_direct` (``kw``: one of `DIRECT_SEEDS`), started
+        from ``guess`` (None: the free extremal's closed form); None, logged, if it is no seed."""
+        with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            seed = solve_direct(self.problem, guess=guess, max_refine=DIRECT_SEED_REFINE,
+                                max_iter=DIRECT_SEED_ITER, **kw)
+        self.niter += int(seed.get("niter", 0))
+        if seed.sol is None or not np.isfinite(seed.tf):
+            self.tried(f"no seed: {seed.message}")
+            return None
+        runaway = _runaway(self.problem, seed)
+        if runaway:
+            self.tried(f"no seed: a runaway iterate ({runaway})")
+            return None
+        return seed
 
     def _exact_from_windows(self, solve_direct, steps):
         """Stage 3, first on a long slice: the direct seed solved on windows only
@@ -480,7 +502,7 @@ class _Route:
     def _boundary_arc(self, name, seed, contacts, steps, stage):
         """A curved boundary arc: its own stacked BVP (`pontryagin_cov.ocp.boundary`),
         logged as ``stage``; the verified result, or None."""
-        from .boundary import junction_times_valid, solve_boundary_arc
+        from .boundary import BoundarySettings, junction_times_valid, solve_boundary_arc
 
         self.stage = stage
         if not junction_times_valid(self.problem, seed, contacts):
@@ -489,9 +511,9 @@ class _Route:
             # inside a half-plane contact is ordered right by `arc_structure` since)
             self.tried("its junction times are not increasing")
             return None
-        res_b = solve_boundary_arc(self.problem, seed, contacts, tol=self.tol,
-                                   max_nodes=min(self.max_nodes, BOUNDARY_MAX_NODES), tolerances=self.tolerances,
-                                   warn=False, seed_name=name)
+        settings = BoundarySettings(self.tol, min(self.max_nodes, BOUNDARY_MAX_NODES),
+                                    self.tolerances, warn=False)
+        res_b = solve_boundary_arc(self.problem, seed, contacts, settings, seed_name=name)
         if res_b.success:
             res_b["niter"] = res_b.get("niter", 0) + self.niter
             res_b["continuation_steps"] = steps
