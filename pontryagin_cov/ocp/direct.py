@@ -1,8 +1,9 @@
 """The direct Legendre-Gauss-Lobatto (LGL) pseudospectral solver of a slice.
 
 The slice is transcribed on LGL nodes ``tau_k`` of ``[-1, 1]`` into a
-nonlinear program, solved by SLSQP (`scipy.optimize.minimize`) with analytic
-gradients and Jacobians. It serves two purposes: a warm start for the
+nonlinear program, solved with exact derivatives by SLSQP
+(`scipy.optimize.minimize`, dense) or IPOPT (through CasADi, sparse), each
+NLP by the one that is faster at its size (`~pontryagin_cov.ocp.nlp`). It serves two purposes: a warm start for the
 indirect solver and an independent check of it.
 
 By default (``segments='auto'``) the time interval is split into LGL
@@ -45,7 +46,8 @@ spacing.
 
 Costates (covector mapping). With the Lagrangian of the NLP written
 ``L = J^N - sum_k nu_k . c_k - sum_c mu_c g_c`` (the convention of SLSQP's
-``multipliers``, ``mu_c >= 0``), the summation-by-parts identity
+``multipliers``, ``mu_c >= 0``; IPOPT's ``lam_g`` are the same negated,
+`~pontryagin_cov.ocp.nlp`), the summation-by-parts identity
 ``w_i D_ij + w_j D_ji = B_ij`` of the LGL rule turns the KKT conditions into
 the discrete costate equations for
 
@@ -83,13 +85,16 @@ arc), and ``n_nodes`` is spread over the segments in proportion to their
 durations, so ``n`` grows like ``max(n_nodes, 4 K)``. The number of contacts
 is not limited. Beyond ``n_nodes / 4`` segments an iteration still costs
 about ``K^3`` (dense SLSQP; measured: the warm check at k = 16, 17 segments,
-353 unknowns, 110 ms per iteration, against 16 ms at k = 8); a solver on the
-sparse KKT system would make it linear.
+353 unknowns, 110 ms per iteration, against 16 ms at k = 8); IPOPT, on the
+sparse KKT system, takes those large NLPs when CasADi is installed
+(``nlp='auto'``, `~pontryagin_cov.ocp.nlp`).
 
 BLAS threads. SLSQP works with dense matrices of a few hundred rows through
-BLAS/LAPACK calls; on such small problems a multi-threaded BLAS spends more
-time synchronising threads than computing. `solve_direct` therefore limits
-BLAS to one thread for the duration of the solve (``blas_threads=1``, the
+BLAS/LAPACK calls, IPOPT's MUMPS with small dense blocks, and the verdict's
+dense checks with small matrix products; on such small problems a
+multi-threaded BLAS spends more time synchronising threads than computing.
+`solve_direct` therefore limits BLAS (numpy's and CasADi's) to one thread
+for the duration of the solve and its verdict (``blas_threads=1``, the
 default; ``None`` leaves BLAS alone), through `threadpoolctl`, a core
 dependency: no environment variable is needed.
 
@@ -106,7 +111,6 @@ from dataclasses import dataclass, replace
 from typing import Callable, NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .._threads import blas_threads as _blas_threads
 from .budget import check_budget
@@ -114,6 +118,7 @@ from ..exceptions import INFEASIBLE
 from .conditions import necessary_conditions
 from .contacts import guess_contacts, merge_contacts, path_contacts
 from .guess import free_extremal, guess_functions
+from .nlp import NLPSettings, resolve_nlp, solve_nlp
 from .sampling import N_DENSE, parabolic_minima
 from .results import Trajectory
 from .transcription import DirectTranscription, Mesh, trajectory_of
@@ -154,13 +159,17 @@ NEAR_TIME = 0.02
 NEAR_SAMPLES = 2001
 POLISH_TOL = 1e-12  # SLSQP ftol of the fixed-break solves of `_polish_breaks`
 POLISH_COST = 1e-9  # largest relative cost increase `_polish_breaks` accepts
-# Active rows of an SLSQP solution.
+# Active rows of an NLP solution (SLSQP meets them to rounding; IPOPT, at its
+# tol of 1e-12, to about 1e-6 on a boundary arc, where ARC_G tells them).
 ACTIVE_G = 1e-7
 # A segment with every node within ARC_G of a half-plane lies on a boundary
 # arc: on it the NLP optimum is degenerate in x2 to the SLSQP tolerance
 # (measured: nodes up to 7e-8 inside the edge with tol=1e-10), so the test
 # is looser than ACTIVE_G.
 ARC_G = 1e-5
+
+
+_NLP_NAMES = {"slsqp": "SLSQP", "ipopt": "IPOPT"}
 
 
 class _Start(NamedTuple):
@@ -174,8 +183,8 @@ class _Start(NamedTuple):
 
 class _FinalSolve(NamedTuple):
     """What the stages of `solve_direct` produced: the final ``transcription``
-    and its SLSQP result ``res``, whether its contacts ``settled``
-    (`_mesh_loop`), and the SLSQP iterations and refinement rounds of all stages."""
+    and its NLP result ``res``, whether its contacts ``settled``
+    (`_mesh_loop`), and the NLP iterations and refinement rounds of all stages."""
 
     transcription: DirectTranscription
     res: object
@@ -225,34 +234,13 @@ def _check_segments(segments, n_first):
         )
 
 
-def _solve_from(tr, start, tol, max_iter, scaled):
-    """One NLP solve of transcription ``tr`` from ``start`` (a `_Start`):
-    ``(res, X, U, h, trajectory)``."""
+def _solve_from(tr, start, settings, scaled):
+    """One NLP solve of transcription ``tr`` from ``start`` (a `_Start`) with
+    ``settings`` (an `~pontryagin_cov.ocp.nlp.NLPSettings`): ``(res, X, U, h, trajectory)``."""
     z0 = tr.guess_from(start.y_of_t, start.u_of_t, start.h)
-    res = _solve_nlp(tr, z0, tol, max_iter, tr.scale(z0) if scaled else None)
+    res = solve_nlp(tr, z0, settings, tr.scale(z0) if scaled else None)
     X, U, h = tr.unpack(res.x)
     return res, X, U, h, trajectory_of(tr, X, U, h)
-
-
-def _solve_nlp(tr, z0, tol, max_iter, scale=None):
-    """SLSQP on the scaled variables ``z = scale * zs`` (multipliers are unaffected)."""
-    sc = np.ones(tr.n_free) if scale is None else np.asarray(scale, dtype=float)
-    cons = [{"type": "eq", "fun": lambda zs: tr.equalities(sc * zs),
-             "jac": lambda zs: tr.equalities_jac(sc * zs) * sc}]
-    if tr.n_inequalities:
-        cons.append({"type": "ineq", "fun": lambda zs: tr.inequalities(sc * zs),
-                     "jac": lambda zs: tr.inequalities_jac(sc * zs) * sc})
-    bounds = [(lo / s, hi / s) for (lo, hi), s in zip(tr.bounds(), sc)]
-    res = minimize(lambda zs: tr.cost(sc * zs), z0 / sc, jac=lambda zs: tr.cost_grad(sc * zs) * sc,
-                   method="SLSQP", bounds=bounds, constraints=cons,
-                   options={"maxiter": int(max_iter), "ftol": tol}, callback=_check_time)
-    res.x = sc * res.x
-    return res
-
-
-def _check_time(xk):
-    """SLSQP's callback: stop the enclosing solve when its time budget has run out."""
-    check_budget()
 
 
 def _dipping_points(tr, traj, depth):
@@ -439,8 +427,9 @@ def _costates(tr, res):
 
 def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="coarse",
                  tol=1e-10, max_iter=500, check_points=1, max_refine=6, constraint_tol=1e-6,
-                 scaled=True, hamiltonian_tol=None, blas_threads=1, raise_on_failure=False):
-    """Solve one slice by the direct LGL pseudospectral method (SLSQP).
+                 scaled=True, hamiltonian_tol=None, blas_threads=1, raise_on_failure=False,
+                 nlp="auto", nlp_options=None):
+    """Solve one slice by the direct LGL pseudospectral method.
 
     Parameters
     ----------
@@ -484,9 +473,10 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         `~pontryagin_cov.ocp.guess.FreeExtremal`) is accepted too. Default: the
         closed-form free extremal (constraints ignored).
     tol : float
-        SLSQP accuracy goal (``ftol``).
+        NLP accuracy goal: SLSQP's ``ftol``; IPOPT's ``tol`` is a hundredth
+        of it (`~pontryagin_cov.ocp.nlp`).
     max_iter : int
-        SLSQP iteration limit per stage.
+        NLP iteration limit per solve.
     check_points : int
         Keep-out and corridor check points between consecutive nodes, on the
         interpolating polynomial.
@@ -511,6 +501,18 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     raise_on_failure : bool
         Raise `~pontryagin_cov.exceptions.SliceFailure` instead of returning
         ``success=False``.
+    nlp : {'auto', 'slsqp', 'ipopt'}
+        The NLP solver behind the transcription (`~pontryagin_cov.ocp.nlp`):
+        ``'slsqp'``, scipy's dense SLSQP; ``'ipopt'``, IPOPT through CasADi
+        with exact sparse derivatives (the optional extra ``ipopt``:
+        ``pip install "pontryagin_cov[ipopt]"``;
+        `~pontryagin_cov.exceptions.MissingExtra` without it); ``'auto'``
+        (default): SLSQP on small NLPs (the coarse solve, a free slice) and
+        IPOPT on large ones when CasADi is installed, SLSQP everywhere when it
+        is not. Either way the result is judged by the same verdict.
+    nlp_options : dict, optional
+        Further options of IPOPT, by name (e.g.
+        ``{'hessian_approximation': 'limited-memory'}``); SLSQP takes none.
 
     Returns
     -------
@@ -541,7 +543,8 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         ``refinements`` : int
             Check-point refinement rounds taken (summed over stages).
         ``nlp`` : OptimizeResult
-            The SLSQP result of the final stage.
+            The NLP result of the final stage (``nlp.method``: the solver
+            that ran, ``'slsqp'`` or ``'ipopt'``).
 
     Examples
     --------
@@ -562,22 +565,36 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
+    nlp = resolve_nlp(nlp)
+    nlp_options = _nlp_options(nlp_options)
     started = time.perf_counter()
     if problem.blocking_obstacles():
         return _walled_off(problem, raise_on_failure)
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
-    opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled)
+    opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled,
+                     nlp=nlp, nlp_options=nlp_options)
     auto = segments == "auto" and problem.has_constraints
     if segments == "auto":
         h = np.array([tf0])
     else:
         h = np.full(int(segments), tf0 / int(segments))
+    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
+                      constraint=constraint_tol)
+    # the verdict's dense checks are small matrix products too (see the module notes)
     with _blas_threads(blas_threads):
         final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
                               guess if contacts == "guess" else None)
-    tols = Tolerances(hamiltonian=np.inf if hamiltonian_tol is None else hamiltonian_tol,
-                      constraint=constraint_tol)
-    return _direct_result(problem, final, tols, started, raise_on_failure)
+        return _direct_result(problem, final, tols, started, raise_on_failure)
+
+
+def _nlp_options(nlp_options):
+    """``nlp_options`` of `solve_direct` as ``(name, value)`` pairs, or a ValueError."""
+    if nlp_options is None:
+        return ()
+    if not isinstance(nlp_options, dict) or not all(isinstance(k, str) for k in nlp_options):
+        raise ValueError(f"`nlp_options` must be a dict of IPOPT options by name, "
+                         f"got {nlp_options!r}.")
+    return tuple(nlp_options.items())
 
 
 def _walled_off(problem, raise_on_failure):
@@ -599,7 +616,8 @@ class _Settings:
     """The options of one `solve_direct` call that every stage reads.
 
     ``gap``: the least gap between contacts, a fraction of tf (`BREAK_GAP`,
-    or `GUESS_GAP` for contacts read off a guess).
+    or `GUESS_GAP` for contacts read off a guess); ``nlp``: the NLP solver,
+    resolved (`~pontryagin_cov.ocp.nlp.resolve_nlp`), with its ``nlp_options``.
     """
 
     problem: object
@@ -610,10 +628,17 @@ class _Settings:
     constraint_tol: float
     scaled: bool
     gap: float = BREAK_GAP
+    nlp: str = "slsqp"
+    nlp_options: tuple = ()
+
+    def settings(self, tol=None):
+        """The `~pontryagin_cov.ocp.nlp.NLPSettings` of a solve (at ``tol``, default `tol`)."""
+        return NLPSettings(self.nlp, self.tol if tol is None else tol, self.max_iter,
+                           self.nlp_options)
 
     def solve(self, tr, start):
         """One NLP solve of ``tr`` from ``start`` (a `_Start`): ``(res, X, U, h, trajectory)``."""
-        return _solve_from(tr, start, self.tol, self.max_iter, self.scaled)
+        return _solve_from(tr, start, self.settings(), self.scaled)
 
 
 def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
@@ -775,7 +800,7 @@ def _polish_breaks(opts, tr, res, max_steps=8, eps=1e-5):
     def solve_at(breaks):
         h = np.diff(np.concatenate([[0.0], breaks, [problem.tf]]))
         fixed = tr.with_fractions(h / h.sum())
-        out = _solve_from(fixed, _Start(h, traj, traj.control), POLISH_TOL, opts.max_iter,
+        out = _solve_from(fixed, _Start(h, traj, traj.control), opts.settings(POLISH_TOL),
                           opts.scaled)
         return (fixed, out[0]), int(out[0].nit)
 
@@ -955,7 +980,7 @@ def _direct_result(problem, final, tols, started, raise_on_failure):
     traj = trajectory_of(tr, X, U, h, lam)
     X_seg = np.hstack([tr.segment(k, X, U)[0] for k in range(tr.K)])
     num0 = necessary_conditions().numeric(problem, mu=0.0)
-    message = f"SLSQP (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
+    message = f"{_NLP_NAMES.get(getattr(res, 'method', ''), 'NLP')} (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
     if not settled:
         message += ("; but the contacts did not settle on their junctions within max_refine "
                     "rounds (a break at its window's edge, or contacts re-placed)")
