@@ -1,5 +1,5 @@
 """The repair tour's routes (issue 25): a visibility graph round the discs grown by a
-clearance (`transfers.DiscRoutes`, Dijkstra), the vectorised free times that rank the
+clearance (`ocp.routes.DiscRoutes`, Dijkstra), the vectorised free times that rank the
 tour's candidates (`guess.free_times`), the lazy ranking, and a tour whose transfer is
 routed round a disc and solved exactly."""
 
@@ -13,8 +13,8 @@ from pontryagin_cov import Circle, random_obstacles
 from pontryagin_cov.coverage import repair
 from pontryagin_cov.coverage.field import Field
 from pontryagin_cov.coverage.metrics import swath
-from pontryagin_cov.coverage.transfers import (ROUTE_SIDES, DiscRoutes, shortest_polyline,
-                                               waypoint_states)
+from pontryagin_cov.coverage.transfers import waypoint_states
+from pontryagin_cov.ocp.routes import ROUTE_SIDES, DiscRoutes, shortest_polyline
 from pontryagin_cov.ocp.guess import FreeExtremal, free_times
 from pontryagin_cov.coverage.problem import CoverageProblem
 from pontryagin_cov.ocp.solvers import SliceSolver

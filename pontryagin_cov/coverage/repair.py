@@ -46,7 +46,7 @@ refined into its transfer (`_Ranking`): the free extremal itself where it
 clears every disc (a feasible unconstrained optimum is the constrained one),
 else a chain of legs through the corners of the shortest path round the
 discs grown by `ROUTE_CLEARANCE` ``r`` (a visibility graph and Dijkstra,
-`~pontryagin_cov.coverage.transfers.DiscRoutes`), pulled taut to half that
+`~pontryagin_cov.ocp.routes.DiscRoutes`), pulled taut to half that
 clearance (a corner per disc passed, not per corner of its polygon), each
 corner a fixed state along the path at the speed the straight move as long
 as the route would have there (`_unrolled_speeds`). Such a candidate is
@@ -303,7 +303,7 @@ def _outside(p, q, obstacles, margin=1e-3):
     if obstacles:
         # only a disc the segment meets (within the margin) can hold an end: those
         # are found at once, and looped over in their order
-        from .transfers import segment_distances
+        from ..ocp.routes import segment_distances
 
         centres = np.array([[o.x for o in obstacles], [o.y for o in obstacles]], dtype=float)
         dist = segment_distances(p[None, :], q[None, :], centres)[0]
@@ -381,7 +381,7 @@ def _keep_polygon(region, radius):
 
 
 #: The repair transfers' clearance from the discs, in coverage radii: the
-#: corners of their routes (`~pontryagin_cov.coverage.transfers.DiscRoutes`)
+#: corners of their routes (`~pontryagin_cov.ocp.routes.DiscRoutes`)
 #: lie this far beyond a disc's edge.
 ROUTE_CLEARANCE = 1.0
 #: The end speeds ``(c0, c1)`` of a pass a candidate may take, as fractions
@@ -398,7 +398,7 @@ class _Discs:
     """
 
     def __init__(self, obstacles, radius, keep):
-        from .transfers import DiscRoutes
+        from ..ocp.routes import DiscRoutes
 
         self.obstacles, self.radius = list(obstacles), float(radius)
         self.centres = np.array([[o.x, o.y] for o in self.obstacles], dtype=float).reshape(-1, 2)
@@ -470,7 +470,7 @@ def _transfer_states(state, target, w, discs):
     Where the closed-form free extremal clears every disc it is the optimum:
     the two end states, its time the free one. Else the transfer runs
     through the corners of the shortest path round the discs grown by
-    `ROUTE_CLEARANCE` ``r`` (`~pontryagin_cov.coverage.transfers.DiscRoutes`),
+    `ROUTE_CLEARANCE` ``r`` (`~pontryagin_cov.ocp.routes.DiscRoutes`),
     each corner a fixed state moving along the path
     (`~pontryagin_cov.coverage.transfers.waypoint_states`) at the speed of
     `_unrolled_speeds`; its time is the sum of the legs' free times (and at

@@ -49,7 +49,7 @@ from ..ocp.problem import Circle, SliceProblem
 from ..ocp.results import SliceResult, prefixed_attempts
 from ..ocp.verify import infeasible_result
 from .metrics import path_length
-from .transfers import segment_distances as _segment_distance
+from ..ocp.routes import segment_distances as _segment_distance
 
 __all__ = ["TurnFrame", "TurnRegion", "TurnSpace", "turn_space", "turn_problem", "solve_turn",
            "plan_turns", "optimal_turns",
