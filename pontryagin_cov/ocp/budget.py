@@ -40,7 +40,8 @@ from scipy.integrate import solve_bvp
 
 from .collocation import BVP, solve_bvp_blocks
 
-__all__ = ["solve_bvp_within", "BVP", "BVP_WORK", "time_budget", "budget_expired", "budget_left",
+__all__ = ["solve_bvp_within", "BVP", "BVP_WORK", "time_budget", "stage_budget", "budget_expired",
+           "budget_left",
            "OutOfTime", "quiet_iterates", "finite_or_failed", "NONFINITE_STATUS"]
 
 #: Default budget, in Jacobian entries (``nodes * n_states^2`` summed over the
@@ -80,6 +81,24 @@ def time_budget(seconds):
         yield start
     finally:
         _BUDGET.reset(token)
+
+
+@contextlib.contextmanager
+def stage_budget(seconds):
+    """A budget of its own for one stage of a budgeted solve: within this block the
+    budget is ``seconds`` or what the enclosing budget has left, whichever is less.
+
+    A stage that runs out of it raises `OutOfTime` out of the block; the caller
+    catches it, and goes on to its next stage unless `budget_expired` (now the
+    enclosing budget's again) says the whole solve is out of time.
+
+    Parameters
+    ----------
+    seconds : float
+    """
+    left = budget_left()
+    with time_budget(float(seconds) if left is None else min(float(seconds), left)) as start:
+        yield start
 
 
 def budget_expired():

@@ -86,6 +86,10 @@ DIRECT_SEED_REFINE = 2  # contact refinement rounds of the direct seed (`_Route.
 DIRECT_SEEDS = ({"n_nodes": 16, "segments": 1}, {"n_nodes": 40, "segments": 1},
                 {"n_nodes": 40, "segments": "auto"})
 DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
+#: The direct seeds of `_Route.exact_from_geometric`, each started from the geometric seed.
+GEOMETRIC_SEEDS = ({"n_nodes": 24, "segments": 1}, {"n_nodes": 40, "segments": "auto"},
+                   {"n_nodes": 40, "segments": 1})
+GEOMETRIC_BUDGET = 3.0  # CPU seconds of `_Route.exact_from_geometric`, within the solve's own
 SEED_COST_RATIO = 100.0  # a direct seed's J above this times the free extremal's: a runaway iterate
 SEED_TF_RATIO = 20.0  # a direct seed's tf off the free extremal's by more than this factor: the same
 EXACT_DIP = 1e-9  # a touch-point extremal entering a touched circle deeper than this needs a boundary arc
@@ -416,6 +420,54 @@ class _Route:
         self.lateral = seed
         return self.exact_from("lateral", seed, GUESS_BAND, contacts=contacts)
 
+    def exact_from_geometric(self):
+        """Stage 2c: the exact extremal seeded by a direct solve from the geometric
+        seed (`pontryagin_cov.ocp.geometric`), or None.
+
+        The free extremal of a hard slice runs deep through large or
+        overlapping discs, or turns back along its chord, and a direct solve
+        started there must push the path out of them (measured on the hard
+        slices of ``benchmarks/bench_tail.py --cases hard``: its iterates
+        stalled inside, ran away, or spent the 8 s budget). Started from the
+        shortest path round the grown discs, timed by free extremals between
+        its corners, the same direct solve needs 0.2-1.5 s there. The stage
+        has a budget of its own (`GEOMETRIC_BUDGET`, `~pontryagin_cov.ocp.budget.stage_budget`),
+        so that a seed that does not help leaves the later stages their time.
+        """
+        from .direct import solve_direct
+        from .geometric import geometric_seed
+
+        if self.free is None:
+            return None
+        self.stage = "geometric seed"
+        seed, why = geometric_seed(self.problem)
+        if seed is None:
+            self.tried(f"no seed: {why}")
+            return None
+        self.tried(why)
+        try:
+            with budget.stage_budget(GEOMETRIC_BUDGET):
+                return self._from_geometric(solve_direct, seed)
+        except budget.OutOfTime:
+            budget.check_budget()  # the whole solve's budget: out of the route
+            self.tried(f"its budget of {GEOMETRIC_BUDGET:g} s (CPU) ran out")
+        return None
+
+    def _from_geometric(self, solve_direct, geometric):
+        """The direct seeds of `exact_from_geometric`, each seeding the exact solve."""
+        for kw in GEOMETRIC_SEEDS:
+            label = self.stage = ("direct seed ({n_nodes} nodes, segments {segments}, "
+                                  "from the geometric seed)").format(**kw)
+            seed = self._direct_seed(solve_direct, kw, guess=geometric)
+            if seed is None:
+                continue
+            self.tried(f"a seed with J = {seed.cost:.6g}, tf = {seed.tf:.6g}"
+                       + ("" if seed.success else f" ({SLICE_MESSAGES[seed.status]})"))
+            found = self.exact_from("direct", guess_trajectory(seed), GUESS_BAND, label=label)
+            if found is not None:
+                return found
+        return None
+
     def exact_from_direct(self, steps=0):
         """Stage 3: the exact extremal seeded by a cold direct solve, or None.
 
@@ -442,7 +494,14 @@ class _Route:
         found = self._exact_from_windows(solve_direct, steps)
         if found is not None:
             return found
-        for kw in DIRECT_SEEDS:
+        for n_seed, kw in enumerate(DIRECT_SEEDS):
+            if n_seed == 1:
+                # after the cheapest direct seed: measured on the hard slices, where it
+                # verifies, its extremal is as cheap as the geometric seed's or cheaper
+                # (there: J 4.2505 against 5.1433 on case 117, the same elsewhere)
+                found = self.exact_from_geometric()
+                if found is not None:
+                    return found
             label = self.stage = "direct seed ({n_nodes} nodes, segments {segments})".format(**kw)
             seed = self._direct_seed(solve_direct, kw)
             if seed is None and self.lateral is not None:
