@@ -436,3 +436,32 @@ def test_the_lateral_relaxation_cost_is_exact_at_the_free_final_time():
         y0 + v0 * tau + a2 * tau**2 + a3 * tau**3, abs=1e-14)
     assert multiarc._hermite_energy(h, y0, v0, y1, v1) == pytest.approx(
         np.sum(wt * (2 * a2 + 6 * a3 * tau) ** 2), rel=1e-12)
+
+
+# Case 135 of ``benchmarks/bench_tail.py --cases hard``: in a corridor 0.16 wide
+# the path touches the upper edge once; a seed stays within 1e-4 of the edge for
+# 0.03 s around the touch, which reads as a short boundary arc.
+NARROW_TOUCH = SliceProblem(
+    x0=[5.334206335656618, 9.601142485405513, -0.8067923936125035, -0.18930105279089204],
+    xf=[4.035772655735114, 9.693216017259436, 0.04373578194516133, -0.2701209705082463],
+    w=0.8463370255008502, corridor=(9.568462571756976, 9.727238491015019),
+    obstacles=[Circle(4.577409159402746, 9.955336595822436, 0.2997759383214413),
+               Circle(4.938020671165937, 9.820589888354013, 0.1908740952432691)])
+
+
+def test_a_short_boundary_run_is_also_tried_as_a_touch_point():
+    seed = solve_direct(NARROW_TOUCH, n_nodes=40, segments="auto")
+    assert seed.success
+    contacts = detect_contacts(NARROW_TOUCH, seed.sol, seed.tf, band=indirect.GUESS_BAND)
+    assert [(c.name, c.kind) for c in contacts] == [("corridor hi", "boundary")]
+    structures = multiarc._structures(contacts, seed.tf)
+    # entry and exit of the short arc first, then the one touch point
+    assert [[c.kind for c in s] for s in structures] == [["touch", "touch"], ["touch"]]
+    assert structures[1][0].t == contacts[0].t
+    res = solve_indirect(NARROW_TOUCH)
+    assert res.success
+    touches = [a for a in res.arcs if a.kind == "touch"]
+    assert [a.constraint for a in touches] == ["corridor hi"]
+    assert touches[0].t_start == pytest.approx(contacts[0].t, abs=1e-3)
+    # the independent direct solve (segments at the contact) agrees in J
+    assert res.cost == pytest.approx(seed.cost, rel=1e-6)

@@ -938,20 +938,39 @@ def _structures(contacts, tf, long_fraction=0.05):
        zero normal velocity, the free arc is the boundary arc itself (x2
        constant, u2 = 0), so a boundary arc of a half-plane needs no extra
        conditions beyond its entry and exit junctions.
+    3. If some contact classified as a boundary arc is no longer than
+       ``long_fraction * tf``: that contact as one touch point at its deepest
+       time. A touch of a corridor edge stays within the seed's band of it
+       for a while (``x2 = hi - a (t - t1)^2 / 2`` is within 1e-4 of it for
+       ``|t - t1| < sqrt(2e-4 / a)``, 0.02 s at ``a = 0.4``), and reads as a
+       short boundary arc, whose structure then asks for an arc of zero length
+       (measured on case 135 of ``bench_tail.py --cases hard``: the two
+       junctions' solve never converged, the touch point's verified).
     """
     def split(c):
         return [replace(c, t=c.t_start, kind="touch"), replace(c, t=c.t_end, kind="touch")]
+
+    def long(c):
+        return c.t_end - c.t_start > long_fraction * tf
 
     first = []
     for c in contacts:
         first += split(c) if c.kind == "boundary" else [c]
     out = [first]
-    if any(c.t_end - c.t_start > long_fraction * tf for c in contacts):
+    if any(long(c) for c in contacts):
         second = []
         for c in contacts:
-            second += split(c) if c.t_end - c.t_start > long_fraction * tf else [c]
+            second += split(c) if long(c) else [c]
         if second != first:
             out.append(second)
+    if any(c.kind == "boundary" and not long(c) for c in contacts):
+        touches = [replace(c, kind="touch") if c.kind == "boundary" and not long(c) else c
+                   for c in contacts]
+        third = []
+        for c in touches:
+            third += split(c) if c.kind == "boundary" else [c]
+        if all(third != o for o in out):
+            out.append(third)
     return out
 
 
