@@ -20,7 +20,12 @@ attempts (``result.attempts``) of a case, and the slowest cases.
 
 Run::
 
-    python benchmarks/bench_tail.py [--n 300] [--seed 0] [--cap 10]
+    python benchmarks/bench_tail.py [--n 300] [--seed 0] [--cap 10] [--cases tail|hard]
+
+``--cases hard`` draws `random_slices.hard_slices` instead (ends anywhere in
+the box, velocities in any direction); the direct solver's benchmark is
+``--cases hard --n 400``. ``--json F`` writes each case's outcome to ``F``
+(``compare_tail.py`` compares two such files case by case).
 """
 
 import argparse
@@ -145,14 +150,17 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cap", type=float, default=10.0, help="seconds per case (default 10)")
     ap.add_argument("--slowest", type=int, default=10)
+    ap.add_argument("--cases", choices=("tail", "hard"), default="tail",
+                    help="random_slices (the tail, default) or hard_slices (ends anywhere)")
+    ap.add_argument("--json", help="write each case's outcome (kind, time, J) to this file")
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                     help="time and cap each case by its CPU time (default) or wall time")
     args = ap.parse_args()
-    from random_slices import random_slices
+    from random_slices import CASES
 
-    cases = random_slices(args.n, args.seed)
+    cases = CASES[args.cases](args.n, args.seed)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
-          f"{len(cases)} cases, seed {args.seed}, cap {args.cap:g} s of {args.clock} time")
+          f"{len(cases)} {args.cases} cases, seed {args.seed}, cap {args.cap:g} s of {args.clock} time")
     t0 = time.perf_counter()
     results, derivations = run(cases, args.cap, args.clock)
     wall = time.perf_counter() - t0
@@ -176,6 +184,12 @@ def main():
         o = results[int(k)]
         print(f"  {o['time']:7.3f} s  {o['kind']:<13} {o['label']}"
               + (f"  [{o.get('message', '')[:90]}]" if o["kind"] != "success" else ""))
+    if args.json:
+        import json
+
+        with open(args.json, "w") as fh:
+            json.dump({str(k): {key: o.get(key) for key in ("kind", "time", "cost", "label")}
+                       for k, o in results.items()}, fh, indent=0)
     bad = [o for o in results.values() if o["kind"] in ("wrong success", "exception")]
     for o in bad:
         print(f"  !! {o['kind']}: {o['label']}: {o}")

@@ -16,7 +16,15 @@ the distribution the tail benchmark is stated on:
 Ends inside a disc are redrawn (the problem would be refused), so every
 case is a valid `SliceProblem`; some are walled off (status 6 expected).
 
-Run ``python benchmarks/random_slices.py 5`` to print five cases.
+``hard_slices(n, seed)`` draws harder ones, for the direct solver's seed:
+
+* ends anywhere in the 10 x 10 box (in any order, near or far apart),
+  speeds in [0, 1.5] in any direction;
+* the same ``w``, corridor kinds (a corridor's band holds both ends) and disc
+  kinds, each disc placed along the segment between the ends, wherever it
+  points.
+
+Run ``python benchmarks/random_slices.py 5 [hard]`` to print five cases.
 """
 
 import math
@@ -120,7 +128,86 @@ def random_slices(n=300, seed=0):
     return out
 
 
+def _hard_band(rng, kind):
+    """The corridor and the ends' ``x2`` for a hard case."""
+    if kind in ("none", "one-sided"):
+        ys = rng.uniform(0.0, 10.0, 2)
+        if kind == "none":
+            return None, ys
+        gap = rng.uniform(0.1, 0.6)
+        return ((ys.min() - gap, None) if rng.random() < 0.5 else (None, ys.max() + gap)), ys
+    width = rng.uniform(0.4, 1.2) if kind == "two-sided" else rng.uniform(0.08, 0.3)
+    lo = rng.uniform(0.0, 10.0 - width)
+    return (lo, lo + width), rng.uniform(lo + 0.1 * width, lo + 0.9 * width, 2)
+
+
+def _hard_disc(rng, kind, x0, xf, prev):
+    """A disc of ``kind`` along the segment from ``x0`` to ``xf`` (any direction)."""
+    p0, p1 = np.asarray(x0[:2]), np.asarray(xf[:2])
+    chord = p1 - p0
+    length = max(float(np.hypot(*chord)), 1e-9)
+    normal = np.array([-chord[1], chord[0]]) / length
+    at = p0 + rng.uniform(0.15, 0.85) * chord
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    if kind == "overlapping" and prev is not None:
+        ang, r = rng.uniform(0, 2 * math.pi), rng.uniform(0.05, 0.3)
+        d = rng.uniform(0.5, 1.0) * (prev.r + r)
+        return Circle(prev.x + d * math.cos(ang), prev.y + d * math.sin(ang), r)
+    if kind == "near-end":
+        end, r, ang = (p0 if rng.random() < 0.5 else p1), rng.uniform(0.05, 0.2), rng.uniform(0, 2 * math.pi)
+        d = r + rng.uniform(0.02, 0.3)
+        return Circle(end[0] + d * math.cos(ang), end[1] + d * math.sin(ang), r)
+    r, offset = {"tiny": (rng.uniform(0.001, 0.01), rng.uniform(-0.2, 0.2)),
+                 "small": (rng.uniform(0.05, 0.25), rng.uniform(-0.3, 0.3))}.get(kind, (None, None))
+    if r is None:
+        if kind == "large":
+            r = rng.uniform(0.5, 3.0)
+            offset = side * (r + rng.uniform(-0.3, 0.1))
+        else:  # tangent to the chord (or overlapping without a previous disc)
+            r = rng.uniform(0.05, 0.3)
+            offset = side * r
+    c = at + offset * normal
+    return Circle(float(c[0]), float(c[1]), float(r))
+
+
+def hard_slices(n=400, seed=0):
+    """``n`` hard pairs ``(label, SliceProblem)`` (the module docstring's second kind)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        ckind = CORRIDORS[len(out) % len(CORRIDORS)]
+        corridor, ys = _hard_band(rng, ckind)
+        ends = []
+        for y in ys:
+            speed, ang = rng.uniform(0.0, 1.5), rng.uniform(0, 2 * math.pi)
+            ends.append([float(rng.uniform(0.0, 10.0)), float(y), speed * math.cos(ang),
+                         speed * math.sin(ang)])
+        x0, xf = ends
+        if math.hypot(xf[0] - x0[0], xf[1] - x0[1]) < 1e-3:
+            continue
+        discs, kinds, prev = [], [], None
+        for _ in range(int(rng.integers(0, 6))):
+            kind = DISC_KINDS[int(rng.integers(len(DISC_KINDS)))]
+            d = _hard_disc(rng, kind, x0, xf, prev)
+            if min(math.hypot(e[0] - d.x, e[1] - d.y) - d.r for e in (x0, xf)) <= 1e-3:
+                continue  # an end inside (or on) the disc: the problem would be refused
+            discs.append(d)
+            kinds.append(kind)
+            prev = d
+        try:
+            p = SliceProblem(x0, xf, float(rng.uniform(0.05, 0.95)), corridor=corridor,
+                             obstacles=discs)
+        except ValueError:
+            continue
+        out.append((f"{len(out)}: {ckind}, {len(discs)} discs ({', '.join(kinds) or '-'})", p))
+    return out
+
+
+CASES = {"tail": random_slices, "hard": hard_slices}
+
+
 if __name__ == "__main__":
-    for label, p in random_slices(int(sys.argv[1]) if len(sys.argv) > 1 else 5):
+    make = CASES[sys.argv[2]] if len(sys.argv) > 2 else random_slices
+    for label, p in make(int(sys.argv[1]) if len(sys.argv) > 1 else 5):
         print(label)
         print("   ", p)
