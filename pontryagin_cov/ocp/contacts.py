@@ -98,7 +98,7 @@ def detect_contacts(problem, sol, tf, *, band=1e-6, n=N_DENSE):
     t, pos, _ = dense_times(problem, sol, tf, n)
     contacts = []
     for i, c in enumerate(problem.constraints):
-        d = c.distance(pos[0], pos[1])
+        d = c.distance(pos[0], pos[1], t)  # a moving disc where it is at each sample's time
         for a, b in runs(d < band):
             if (a == 0 or b == t.size - 1) and d[a if a == 0 else b] >= -max(band, END_ROUNDOFF):
                 # A run that only grazes a (feasible) end state on its boundary,
@@ -146,7 +146,7 @@ def path_contacts(problem, traj, eps, arc_min, t_nodes=None):
         pos_nodes = traj(t_nodes)
     found = []
     for c in problem.constraints:
-        d = c.distance(pos[0], pos[1])
+        d = c.distance(pos[0], pos[1], t)
         near = d < eps
         if c.kind == "halfplane" and t_nodes is not None:
             on = c.distance(pos_nodes[0], pos_nodes[1]) < eps

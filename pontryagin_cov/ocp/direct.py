@@ -570,6 +570,12 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
     started = time.perf_counter()
     if problem.blocking_obstacles():
         return _walled_off(problem, raise_on_failure)
+    if problem.moving:
+        ext = free_extremal(problem)
+        output = SolverOutput(Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]), "direct",
+                              converged=False, message="not solved: the direct transcription "
+                              "has no keep-out rows of a moving disc", stage="transcription")
+        return build_result(problem, output, report=FailureReport(raise_on_failure))
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
     opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled,
                      nlp=nlp, nlp_options=nlp_options)

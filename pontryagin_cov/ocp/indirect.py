@@ -213,6 +213,12 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
                                          "free extremal: no constraint active", violation=checked),
                             _Bookkeeping(n_nodes=res.x.size))
     route.tried(_violated(checked))
+    if problem.moving:
+        route.stage = "exact solve"
+        return route.result(SolverOutput(free, "indirect", False,
+                                         "not solved: no constrained solve of a slice with a "
+                                         "moving disc is available"),
+                            _Bookkeeping(n_nodes=res.x.size))
     if formulation != "penalty":
         if seed_guess is not None:
             found = route.exact_from("guess", seed_guess, GUESS_BAND, label="guess")

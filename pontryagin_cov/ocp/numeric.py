@@ -53,6 +53,10 @@ class NumericConditions:
         self.A = np.array(nc._A(problem.w), dtype=float)
         self._nc = nc
         self._groups = []
+        unknown = sorted({c.kind for c in problem.constraints} - set(nc.constraint_kinds))
+        if unknown and self.mu:
+            # a penalty that left a constraint out would solve another problem
+            raise NotImplementedError(f"no penalty term of the constraint kind(s) {unknown}")
         for kind in nc.constraint_kinds:
             cons = [c for c in problem.constraints if c.kind == kind]
             if cons:

@@ -65,21 +65,34 @@ def _finite(name, value):
     return real(name, value)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Circle:
-    """A circular obstacle (keep-out disc) with centre ``(x, y)`` and radius ``r``.
+    """A circular obstacle (keep-out disc) of radius ``r``, at rest or moving.
+
+    Its centre at absolute time ``tau`` is ``(x + vx tau, y + vy tau)``: a disc
+    at rest (``velocity=(0, 0)``, the default) or in uniform straight motion.
+    No other centre path is supported yet (piecewise-linear waypoints or a
+    SymPy expression of ``t`` would be further ``Constraint`` kinds).
 
     Attributes
     ----------
     x, y : float
-        Centre.
+        Centre at absolute time 0.
     r : float
         Radius, ``> 0``.
+    velocity : (float, float)
+        Velocity ``(vx, vy)`` of the centre, default ``(0.0, 0.0)``.
+
+    Examples
+    --------
+    >>> Circle(5, 0.3, 0.15, velocity=(1, 0)).centre(2.0)
+    (7.0, 0.3)
     """
 
     x: float
     y: float
     r: float
+    velocity: tuple = (0.0, 0.0)
 
     def __post_init__(self):
         for name in ("x", "y", "r"):
@@ -89,21 +102,55 @@ class Circle:
         if math.hypot(self.x, self.y) + self.r > _MAX_EXTENT:
             raise ValueError(f"`Circle` ({self.x}, {self.y}, r = {self.r}) reaches beyond the "
                              f"supported magnitude {_MAX_EXTENT:g}.")
+        vx, vy = (float(v) for v in reals("Circle.velocity", self.velocity, shape=(2,)))
+        object.__setattr__(self, "velocity", (vx, vy))
 
-    def distance(self, x1, x2):
-        """Signed distance from the points ``(x1, x2)`` to the circle (negative inside)."""
-        return np.hypot(np.asarray(x1) - self.x, np.asarray(x2) - self.y) - self.r
+    @property
+    def moving(self):
+        """Whether the disc moves (a nonzero ``velocity``)."""
+        return self.velocity != (0.0, 0.0)
+
+    def centre(self, tau):
+        """The centre ``(x + vx tau, y + vy tau)`` at absolute time ``tau``.
+
+        Parameters
+        ----------
+        tau : float or ndarray
+            Absolute time.
+
+        Returns
+        -------
+        (float, float) or (ndarray, ndarray)
+        """
+        vx, vy = self.velocity
+        if not self.moving:
+            return self.x, self.y
+        return self.x + vx * tau, self.y + vy * tau
+
+    def distance(self, x1, x2, tau=0.0):
+        """Signed distance from the points ``(x1, x2)`` to the circle at absolute time
+        ``tau`` (negative inside)."""
+        a, b = self.centre(np.asarray(tau, dtype=float))
+        return np.hypot(np.asarray(x1) - a, np.asarray(x2) - b) - self.r
+
+    def __repr__(self):
+        # a disc at rest prints as before (plans and logs record it)
+        tail = f", velocity={self.velocity}" if self.moving else ""
+        return f"Circle(x={self.x!r}, y={self.y!r}, r={self.r!r}{tail})"
 
 
 @dataclass(frozen=True)
 class Constraint:
-    """One state constraint ``g(x1, x2) >= 0`` of a slice.
+    """One state constraint ``g(x1, x2, t) >= 0`` of a slice, ``t`` the slice's own time.
 
     Attributes
     ----------
-    kind : {'circle', 'halfplane'}
+    kind : {'circle', 'moving circle', 'halfplane'}
     params : tuple of float
-        ``(a, b, rho)`` for a circle, ``(n1, n2, c)`` for a half-plane.
+        ``(a, b, rho)`` for a circle, ``(n1, n2, c)`` for a half-plane, and
+        ``(a, b, rho, va, vb)`` for a moving circle: its centre at slice time
+        ``t`` is ``(a + va t, b + vb t)`` (``(a, b)`` is the disc's centre at
+        the slice's absolute start time ``t0``).
     name : str
         Human-readable label, e.g. ``'obstacle 0'`` or ``'corridor hi'``.
     """
@@ -112,33 +159,65 @@ class Constraint:
     params: tuple
     name: str
 
-    def g(self, x1, x2):
-        """Constraint value ``g`` (>= 0 is feasible) at the points ``(x1, x2)``."""
+    @property
+    def moving(self):
+        """Whether ``g`` depends on time (a moving circle)."""
+        return self.kind == "moving circle"
+
+    def centre(self, t):
+        """Centre ``(a + va t, b + vb t)`` of a (moving) circle at slice time ``t``."""
+        if self.kind == "circle":
+            return self.params[0], self.params[1]
+        if not self.moving:
+            raise ValueError(f"{self.name} is a {self.kind}, which has no centre.")
+        if t is None:
+            raise ValueError(f"`t` (the slice time of each point) is required for the moving "
+                             f"disc {self.name}.")
+        a, b, _, va, vb = self.params
+        t = np.asarray(t, dtype=float)
+        return a + va * t, b + vb * t
+
+    def g(self, x1, x2, t=None):
+        """Constraint value ``g`` (>= 0 is feasible) at the points ``(x1, x2)`` and slice
+        times ``t`` (required for a moving circle, ignored otherwise)."""
         x1 = np.asarray(x1, dtype=float)
         x2 = np.asarray(x2, dtype=float)
-        if self.kind == "circle":
-            a, b, rho = self.params
+        if self.kind in ("circle", "moving circle"):
+            a, b = self.centre(t)
+            rho = self.params[2]
             return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
         self._halfplane_only()
         n1, n2, c = self.params
         return n1 * x1 + n2 * x2 - c
 
-    def grad(self, x1, x2):
-        """Gradient ``(dg/dx1, dg/dx2)`` at the points, shape (2, ...)."""
+    def grad(self, x1, x2, t=None):
+        """Gradient ``(dg/dx1, dg/dx2)`` at the points (and slice times ``t``), shape (2, ...)."""
         x1 = np.asarray(x1, dtype=float)
         x2 = np.asarray(x2, dtype=float)
-        if self.kind == "circle":
-            a, b, rho = self.params
+        if self.kind in ("circle", "moving circle"):
+            a, b = self.centre(t)
+            rho = self.params[2]
             return np.array([(x1 - a) / rho, (x2 - b) / rho])
         self._halfplane_only()
         n1, n2, _ = self.params
         return np.array([np.full_like(x1, n1), np.full_like(x2, n2)])
 
-    def distance(self, x1, x2):
-        """Signed Euclidean distance to the constraint boundary (negative = violated)."""
-        if self.kind == "circle":
-            a, b, rho = self.params
-            return np.hypot(np.asarray(x1) - a, np.asarray(x2) - b) - rho
+    def g_t(self, x1, x2, t=None):
+        """Explicit time derivative ``dg/dt`` (partial) at the points: 0 unless moving.
+
+        For a moving circle ``dg/dt = -grad g . (va, vb)``.
+        """
+        if not self.moving:
+            return np.zeros(np.broadcast(np.asarray(x1), np.asarray(x2)).shape)
+        g1, g2 = self.grad(x1, x2, t)
+        return -(g1 * self.params[3] + g2 * self.params[4])
+
+    def distance(self, x1, x2, t=None):
+        """Signed Euclidean distance to the constraint boundary (negative = violated), at
+        slice times ``t`` (required for a moving circle)."""
+        if self.kind in ("circle", "moving circle"):
+            a, b = self.centre(t)
+            return np.hypot(np.asarray(x1) - a, np.asarray(x2) - b) - self.params[2]
         return self.g(x1, x2)
 
     def _halfplane_only(self):
@@ -232,6 +311,10 @@ class SliceProblem:
         and optimised (the condition ``H(tf) = 0``); a fixed ``tf`` replaces
         that condition (``H`` is then constant, at a value of its own). With a
         fixed ``tf`` the end states may be the same state at rest.
+    t0 : float, optional
+        The absolute time at the slice's start (default 0): a moving disc is
+        where it is at absolute time ``t0 + t`` at the slice's time ``t``.
+        Discs at rest do not depend on it.
 
     Raises
     ------
@@ -245,8 +328,9 @@ class SliceProblem:
     """
 
     def __init__(self, x0, xf, w, corridor=None, obstacles=(), x1_bounds=None, tf=None,
-                 halfplanes=()):
+                 halfplanes=(), t0=0.0):
         self.x0 = _state("x0", x0)
+        self.t0 = _finite("t0", t0)
         self.tf = None if tf is None else _final_time(tf)
         self.xf = _state("xf", xf)
         self.w = weight(w)
@@ -265,29 +349,42 @@ class SliceProblem:
         self.obstacles = obstacles
         self.halfplanes = _halfplanes(halfplanes)
         self.constraints = self._build_constraints()
-        for name, x, sign in (("x0", self.x0, 1.0), ("xf", self.xf, -1.0)):
-            for c in self.constraints:
-                d = c.distance(x[0], x[1])
-                if d < -1e-12:
-                    where = "inside" if c.kind == "circle" else "outside"
-                    raise ValueError(
-                        f"`{name}` position ({x[0]}, {x[1]}) lies {where} {c.name}."
-                    )
-                # On the boundary, the velocity must not point out of the
-                # feasible set (leaving it at the start, arriving from outside).
-                rate = float(c.grad(x[0], x[1]) @ x[2:4])
-                if abs(d) <= 1e-12 and sign * rate < -1e-12:
-                    motion = ("moves out of" if sign > 0 else "arrives from outside")
-                    raise ValueError(
-                        f"`{name}` lies on the boundary of {c.name} and its velocity "
-                        f"({x[2]}, {x[3]}) {motion} the feasible set: no feasible path."
-                    )
+        self._check_ends()
         if self.tf is None and np.allclose(self.x0[:2], self.xf[:2], rtol=0, atol=1e-12) and not (
             np.any(self.x0[2:]) or np.any(self.xf[2:])
         ):
             raise ValueError(
                 "`x0` and `xf` are the same state at rest: the optimum is tf = 0."
             )
+
+    def _check_ends(self):
+        """Refuse end states inside a constraint or leaving it on its boundary.
+
+        A moving disc is checked where it is at the end's time: at ``t = 0``
+        for ``x0``, at a fixed ``tf`` for ``xf`` (with a free ``tf`` the time
+        of arrival is not known beforehand; the solution's dense check covers it).
+        """
+        for name, x, sign, t in (("x0", self.x0, 1.0, 0.0), ("xf", self.xf, -1.0, self.tf)):
+            for c in self.constraints:
+                if c.moving and t is None:
+                    continue
+                d = c.distance(x[0], x[1], t)
+                if d < -1e-12:
+                    where = "inside" if c.kind != "halfplane" else "outside"
+                    when = f" at t = {t:g}" if c.moving else ""
+                    raise ValueError(
+                        f"`{name}` position ({x[0]}, {x[1]}) lies {where} {c.name}{when}."
+                    )
+                # On the boundary, the velocity must not point out of the
+                # feasible set (leaving it at the start, arriving from outside);
+                # for a moving disc, the velocity relative to it.
+                rate = float(c.grad(x[0], x[1], t) @ x[2:4] + c.g_t(x[0], x[1], t))
+                if abs(d) <= 1e-12 and sign * rate < -1e-12:
+                    motion = ("moves out of" if sign > 0 else "arrives from outside")
+                    raise ValueError(
+                        f"`{name}` lies on the boundary of {c.name} and its velocity "
+                        f"({x[2]}, {x[3]}) {motion} the feasible set: no feasible path."
+                    )
 
     def _build_constraints(self):
         cons = []
@@ -303,7 +400,12 @@ class SliceProblem:
         for i, hp in enumerate(self.halfplanes):
             cons.append(Constraint("halfplane", hp, f"half-plane {i}"))
         for i, ob in enumerate(self.obstacles):
-            cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
+            if ob.moving:
+                a, b = ob.centre(self.t0)
+                cons.append(Constraint("moving circle", (a, b, ob.r) + ob.velocity,
+                                       f"obstacle {i}"))
+            else:
+                cons.append(Constraint("circle", (ob.x, ob.y, ob.r), f"obstacle {i}"))
         return tuple(cons)
 
     def blocking_obstacles(self):
@@ -320,14 +422,17 @@ class SliceProblem:
         (parity). The test is exact for any chain, also one that reaches past
         the slice's ends or bends back. Returns the indices (into
         ``obstacles``) of the first such chain, sorted, or an empty tuple.
-        Without a two-sided corridor nothing blocks.
+        Without a two-sided corridor nothing blocks. Moving discs never count
+        here (a wall they form is one of an instant): a slice they block is
+        left to the solvers, whose verdict checks every instant.
         """
         if self.corridor is None or None in self.corridor or not self.obstacles:
             return ()
         lo, hi = self.corridor
         obs = self.obstacles
         # discs that reach into the corridor's open strip
-        inside = [i for i, o in enumerate(obs) if o.y - o.r < hi and o.y + o.r > lo]
+        inside = [i for i, o in enumerate(obs)
+                  if not o.moving and o.y - o.r < hi and o.y + o.r > lo]
         for members in disc_chains([obs[i] for i in inside]):
             members = [inside[k] for k in members]
             bottom = [i for i in members if obs[i].y - obs[i].r <= lo]
@@ -345,18 +450,36 @@ class SliceProblem:
     def has_constraints(self):
         return bool(self.constraints)
 
-    def violation(self, x1, x2):
-        """Largest constraint violation (a distance, >= 0) over the points."""
+    @property
+    def moving(self):
+        """Whether a constraint depends on time (a moving disc)."""
+        return any(c.moving for c in self.constraints)
+
+    def violation(self, x1, x2, t=None):
+        """Largest constraint violation (a distance, >= 0) over the points.
+
+        Parameters
+        ----------
+        x1, x2 : array_like
+            Positions.
+        t : array_like, optional
+            The slice time of each point, required with a moving disc (each
+            point is checked against the disc where it is at that time).
+        """
         if not self.constraints:
             return 0.0
-        worst = max(float(np.max(-c.distance(x1, x2))) for c in self.constraints)
+        if t is None and self.moving:
+            raise ValueError("`t` (the slice time of each point) is required: the slice has "
+                             "a moving disc.")
+        worst = max(float(np.max(-c.distance(x1, x2, t))) for c in self.constraints)
         return max(worst, 0.0)
 
     def __repr__(self):
         return (
             f"SliceProblem(x0={self.x0.tolist()}, xf={self.xf.tolist()}, w={self.w}, "
             f"corridor={self.corridor}, obstacles={list(self.obstacles)}, "
-            f"x1_bounds={self.x1_bounds}, halfplanes={list(self.halfplanes)}, tf={self.tf})"
+            f"x1_bounds={self.x1_bounds}, halfplanes={list(self.halfplanes)}, tf={self.tf}"
+            + (f", t0={self.t0}" if self.t0 else "") + ")"
         )
 
     @property

@@ -24,7 +24,8 @@ def dense_times(problem, x_of_t, tf, n=N_DENSE):
     At least ``n`` points, and more where the path is fast or an obstacle
     small: the spacing keeps ``speed * h`` below a quarter of the smallest
     circle radius, so that no disc fits between two samples (up to
-    `MAX_DENSE` points).
+    `MAX_DENSE` points); with moving discs, ``speed`` is the path's plus the
+    fastest disc's (the largest speed of the path relative to a disc).
 
     Parameters
     ----------
@@ -42,19 +43,31 @@ def dense_times(problem, x_of_t, tf, n=N_DENSE):
     pos : ndarray, shape (>= 2, m)
         ``x_of_t(t)``.
     h_speed : float
-        The largest distance travelled between two samples.
+        The largest distance travelled between two samples (plus the
+        fastest moving disc's, if any).
     """
     t = np.linspace(0.0, tf, max(int(n), 2000))
     pos = x_of_t(t)
-    step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1])))) if t.size > 1 else 0.0
-    radii = [c.params[2] for c in problem.constraints if c.kind == "circle"]
+    step = _step(pos, t, problem)
+    radii = [c.params[2] for c in problem.constraints if c.kind in ("circle", "moving circle")]
     if radii and step > 0:
         needed = int(np.ceil(t.size * step / (0.25 * min(radii))))
         if needed > t.size:
             t = np.linspace(0.0, tf, min(needed, MAX_DENSE))
             pos = x_of_t(t)
-            step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
+            step = _step(pos, t, problem)
     return t, pos, step
+
+
+def _step(pos, t, problem):
+    """The largest distance travelled between two samples, relative to the fastest disc."""
+    if t.size <= 1:
+        return 0.0
+    step = float(np.max(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
+    speeds = [float(np.hypot(*c.params[3:5])) for c in problem.constraints if c.moving]
+    if speeds:  # a moving disc closes in by at most its speed times the spacing
+        step += max(speeds) * float(t[1] - t[0])
+    return step
 
 
 def runs(mask):

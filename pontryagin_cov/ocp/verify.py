@@ -151,13 +151,19 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
     worst : float
     per_constraint : dict
         ``name -> (min distance, time of the minimum)``.
+
+    Notes
+    -----
+    A moving disc is measured at each sample's own slice time ``t`` (the
+    disc where it is at the absolute time ``problem.t0 + t``).
     """
     t, pos, step = dense_times(problem, x_of_t, tf, n)
     per = {}
     worst = 0.0
     reach = max(REFINE_BELOW, 2.0 * step)
     for c in problem.constraints:
-        d = c.distance(pos[0], pos[1])
+        # a moving disc is measured where it is at each sample's own time
+        d = c.distance(pos[0], pos[1], t)
         k0 = int(np.argmin(d))
         dmin, tmin = float(d[k0]), float(t[k0])
         # Interior local minima near the boundary; a minimum at a (validated,
@@ -165,7 +171,7 @@ def dense_violation(problem, x_of_t, tf, n=N_DENSE):
         inner = local_minima(d, reach)
         for k in inner[np.argsort(d[inner])][:MAX_REFINED]:
             res = minimize_scalar(
-                lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0])),
+                lambda s: float(c.distance(*x_of_t(np.array([s]))[:2, 0], s)),
                 bounds=(t[k - 1], t[k + 1]),
                 method="bounded",
                 options={"xatol": 1e-12 * max(tf, 1.0)},
