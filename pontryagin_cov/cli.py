@@ -256,6 +256,9 @@ def _add_derive_parser(sub):
     p.add_argument("--fixed-tf", action="store_true",
                    help="the conditions of a fixed final time (H constant) instead of a "
                         "free one (H(tf) = 0)")
+    p.add_argument("--moving", action="store_true",
+                   help="the conditions of a moving disc, g(x1, x2, t): H depends on t and "
+                        "jumps at a touch point (not with --obstacles)")
 
 
 def _cmd_derive(args):
@@ -264,8 +267,11 @@ def _cmd_derive(args):
 
     if args.obstacles is not None:
         integer("--obstacles", args.obstacles, low=0, high=MAX_DERIVE_OBSTACLES)
+        if args.moving:
+            raise ValueError("`--moving` prints one generic constraint g(x1, x2, t): "
+                             "leave out `--obstacles`.")
     print(format_conditions("latex" if args.latex else args.format, args.obstacles,
-                            fixed_tf=args.fixed_tf))
+                            fixed_tf=args.fixed_tf, moving=args.moving))
     return 0
 
 

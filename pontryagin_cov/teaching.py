@@ -376,7 +376,7 @@ def conditions_with_constraints(n=None, fixed_tf=False):
     return eqs
 
 
-def format_conditions(fmt_="pretty", n=None, fixed_tf=False):
+def format_conditions(fmt_="pretty", n=None, fixed_tf=False, moving=False):
     """The necessary conditions as text.
 
     Parameters
@@ -389,15 +389,28 @@ def format_conditions(fmt_="pretty", n=None, fixed_tf=False):
     fixed_tf : bool
         The conditions of a fixed final time (the CLI's ``--fixed-tf``): which
         condition on H holds, and why, is printed either way.
+    moving : bool
+        The conditions of a time-dependent constraint ``g(x1, x2, t)``, a
+        moving disc (the CLI's ``--moving``;
+        `~pontryagin_cov.ocp.moving.MovingConditions`): ``H`` depends on
+        ``t``, ``dH/dt`` is its explicit part, ``H`` jumps at a touch point.
+        Not with ``n``.
     """
     if fmt_ not in ("pretty", "latex", "markdown"):
         raise ValueError(f"`format` must be 'pretty', 'latex' or 'markdown', got {fmt_!r}.")
-    eqs = dict(conditions_with_constraints(n, fixed_tf))
-    eqs["touch-point junction"] = list(junction_display().values())
+    if moving and n is not None:
+        raise ValueError("`moving` prints one generic constraint g(x1, x2, t): `n` must be None.")
+    if moving:
+        from .ocp.moving import moving_conditions
+
+        eqs = moving_conditions().equations(fixed_tf)
+    else:
+        eqs = dict(conditions_with_constraints(n, fixed_tf))
+        eqs["touch-point junction"] = list(junction_display().values())
     lines = []
     if fmt_ == "markdown":
-        what = ("a generic constraint g" if n is None
-                else f"{n} constraint{'s' if n != 1 else ''} g_i")
+        what = ("a moving constraint g(x1, x2, t)" if moving else "a generic constraint g"
+                if n is None else f"{n} constraint{'s' if n != 1 else ''} g_i")
         when = "fixed" if fixed_tf else "free"
         lines.append(f"# Necessary conditions of a slice ({what}, {when} final time)")
     for name, eq in eqs.items():

@@ -432,6 +432,10 @@ class NecessaryConditions:
         Returns
         -------
         NumericConditions
+            Without the terms of a moving disc, which need the time: with a
+            penalty (``mu > 0``) and a moving disc it raises
+            `NotImplementedError`; build
+            `~pontryagin_cov.ocp.moving.numeric_conditions` instead.
         """
         return NumericConditions(self, problem, mu)
 

@@ -46,6 +46,9 @@ class NumericConditions:
         Penalty weight (0: the exact, unpenalised conditions).
     """
 
+    #: Constraint kinds a subclass adds its own terms of (`~pontryagin_cov.ocp.moving`).
+    handled_kinds = ()
+
     def __init__(self, nc, problem, mu):
         self.problem = problem
         self.w = problem.w
@@ -53,7 +56,8 @@ class NumericConditions:
         self.A = np.array(nc._A(problem.w), dtype=float)
         self._nc = nc
         self._groups = []
-        unknown = sorted({c.kind for c in problem.constraints} - set(nc.constraint_kinds))
+        unknown = sorted({c.kind for c in problem.constraints} - set(nc.constraint_kinds)
+                         - set(self.handled_kinds))
         if unknown and self.mu:
             # a penalty that left a constraint out would solve another problem
             raise NotImplementedError(f"no penalty term of the constraint kind(s) {unknown}")
@@ -134,13 +138,15 @@ class NumericConditions:
             return float(self.H(y_end[:, None])[0])
         return float(duration) - self.problem.tf
 
-    def final_time_jac(self, y_end):
+    def final_time_jac(self, y_end, duration=None):
         """``(d/dy_end, d/dduration)`` of `final_time_condition`: ``(grad H, 0)`` or ``(0, 1)``.
 
         Parameters
         ----------
         y_end : ndarray, shape (8,)
             ``y`` at the final time.
+        duration : float, optional
+            The final time (where ``H`` depends on it: moving discs).
 
         Returns
         -------
@@ -160,5 +166,5 @@ class NumericConditions:
         dp = np.zeros((9, 1))
         dya[:4, :4] = np.eye(4)
         dyb[4:8, :4] = np.eye(4)
-        dyb[8], dp[8, 0] = self.final_time_jac(yb)
+        dyb[8], dp[8, 0] = self.final_time_jac(yb, p[0])
         return dya, dyb, dp

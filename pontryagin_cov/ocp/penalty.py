@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .budget import BVP, solve_bvp_within
-from .conditions import necessary_conditions
+from .moving import numeric_conditions
 from .results import bvp_trajectory
 from .verify import dense_violation
 
@@ -93,7 +93,6 @@ def penalty_continuation(problem, start, *, target, schedule=MuSchedule(), tol=1
         ``'step failed'`` (the growth factor fell below ``schedule.min_factor``) or
         ``'first step failed'``.
     """
-    nc = necessary_conditions()
     tau, y, p = start
     mu0, mu_max, factor, min_factor, stall = schedule
     mu = mu0
@@ -101,7 +100,7 @@ def penalty_continuation(problem, start, *, target, schedule=MuSchedule(), tol=1
     out = {"res": None, "num": None, "violation": np.inf, "steps": 0, "niter": 0,
            "history": [], "reached": False, "stop": "mu_max"}
     while mu <= mu_max:
-        num = nc.numeric(problem, mu=mu)
+        num = numeric_conditions(problem, mu=mu)
         res = solve_bvp_within(BVP(num.fun, num.bc, num.fun_jac, num.bc_jac), (tau, y, p),
                                tol=tol, max_nodes=max_nodes, work=np.inf)
         out["niter"] += res.niter
