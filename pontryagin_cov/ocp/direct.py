@@ -252,8 +252,9 @@ def _dipping_points(tr, traj, depth):
     for k in range(tr.K):
         tau = np.linspace(-1.0, 1.0, max(201, int(N_DENSE * traj.durations[k] / traj.tf)))
         pos = traj.pieces[k]((tau + 1.0) / 2.0)
+        t = traj.starts[k] + traj.durations[k] * (tau + 1.0) / 2.0
         for c in tr.problem.constraints:
-            found = parabolic_minima(tau, c.distance(pos[0], pos[1]), -depth)
+            found = parabolic_minima(tau, c.distance(pos[0], pos[1], t), -depth)
             times.extend((traj.starts[k] + traj.durations[k] * (found + 1.0) / 2.0).tolist())
             which.extend([c] * found.size)
     order = np.argsort(times)
@@ -303,7 +304,7 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
     def split(j, c):
         beside = (np.abs(t_rows - breaks[j - 1]) < BREAK_GAP * tf) & (np.arange(t_rows.size)
                                                                       != tr.off[j])
-        return bool(np.any(c.g(p1[beside], p2[beside]) < ACTIVE_G))
+        return bool(np.any(c.g(p1[beside], p2[beside], t_rows[beside]) < ACTIVE_G))
 
     kept = [(float(breaks[j - 1]), c) for (j, c), e in zip(tr.touches, eta)
             if (not e < -1e-9 or split(j, c))
@@ -313,7 +314,7 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
     junction[tr.off[1:]] = True
     new = list(zip(*dips)) if len(dips[0]) else []
     for c in tr.problem.constraints:
-        active = c.g(p1, p2) < ACTIVE_G
+        active = c.g(p1, p2, t_rows) < ACTIVE_G
         for t_k, c_k in kept:
             if c_k is c:  # rows next to a junction contact belong to it
                 active &= np.abs(t_rows - t_k) > BREAK_GAP * tf
@@ -327,7 +328,7 @@ def _next_contacts(tr, res, dips, gap=BREAK_GAP):
             if c.kind == "halfplane" and tb - ta > ARC_MIN * tf:
                 new.extend([(float(ta), c), (float(tb), c)])
             else:
-                new.append((float(t_rows[grp[int(np.argmin(c.g(p1[grp], p2[grp])))]]), c))
+                new.append((float(t_rows[grp[np.argmin(c.g(p1[grp], p2[grp], t_rows[grp]))]]), c))
     # a new contact replaces a kept one of the same constraint close by: the
     # kept junction is then not where the path meets the boundary
     near = BREAK_GAP * tf
@@ -353,9 +354,10 @@ def _near_path(problem, y_of_t, tf):
     length = float(np.sum(np.hypot(np.diff(pos[0]), np.diff(pos[1]))))
     out = []
     for c in problem.constraints:
-        if c.kind != "circle":
+        if c.kind not in ("circle", "moving circle"):
             continue
-        near = c.distance(pos[0], pos[1]) < NEAR_RADII * c.params[2] + NEAR_LENGTH * length
+        near = (c.distance(pos[0], pos[1], sigma * tf)
+                < NEAR_RADII * c.params[2] + NEAR_LENGTH * length)
         idx = np.flatnonzero(near)
         if idx.size == 0:
             out.append(np.zeros((0, 2)))
@@ -565,17 +567,11 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
-    nlp = resolve_nlp(nlp)
+    nlp = _moving_nlp(problem, resolve_nlp(nlp))
     nlp_options = _nlp_options(nlp_options)
     started = time.perf_counter()
     if problem.blocking_obstacles():
         return _walled_off(problem, raise_on_failure)
-    if problem.moving:
-        ext = free_extremal(problem)
-        output = SolverOutput(Trajectory([lambda tau: ext(tau * ext.tf)], [ext.tf]), "direct",
-                              converged=False, message="not solved: the direct transcription "
-                              "has no keep-out rows of a moving disc", stage="transcription")
-        return build_result(problem, output, report=FailureReport(raise_on_failure))
     y_of_t, u_of_t, tf0 = guess_functions(problem, guess)
     opts = _Settings(problem, tol, max_iter, check_points, max_refine, constraint_tol, scaled,
                      nlp=nlp, nlp_options=nlp_options)
@@ -591,6 +587,16 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
                               guess if contacts == "guess" else None)
         return _direct_result(problem, final, tols, started, raise_on_failure)
+
+
+def _moving_nlp(problem, nlp):
+    """SLSQP for a slice with a moving disc (the CasADi rows of IPOPT take none:
+    ``nlp='ipopt'`` is refused by name), else ``nlp`` as it is."""
+    if not problem.moving:
+        return nlp
+    if nlp == "ipopt":
+        raise ValueError("`nlp='ipopt'` takes no moving disc: use nlp='slsqp' or 'auto'.")
+    return "slsqp"
 
 
 def _nlp_options(nlp_options):

@@ -213,12 +213,6 @@ def _solve_route(route, problem, guess, formulation, penalty_tol, hamiltonian_to
                                          "free extremal: no constraint active", violation=checked),
                             _Bookkeeping(n_nodes=res.x.size))
     route.tried(_violated(checked))
-    if problem.moving:
-        route.stage = "exact solve"
-        return route.result(SolverOutput(free, "indirect", False,
-                                         "not solved: no constrained solve of a slice with a "
-                                         "moving disc is available"),
-                            _Bookkeeping(n_nodes=res.x.size))
     if formulation != "penalty":
         if seed_guess is not None:
             found = route.exact_from("guess", seed_guess, GUESS_BAND, label="guess")
@@ -400,7 +394,8 @@ class _Route:
                 self.stage = stage
             why = with_reason(why, f"its touch points of {dipped} stand in for a boundary arc: "
                               f"the path dips {depth:.2g} into it, within constraint_tol")
-        return self.result(SolverOutput(traj, "indirect", True, why, violation=checked_exact),
+        return self.result(SolverOutput(traj, "indirect", True, why, violation=checked_exact,
+                                        H_reference=bvp.hamiltonian_reference(r)),
                            _Bookkeeping(r.x.size, self.niter + n_exact, steps, bvp.arcs(r), name))
 
     def exact_from_lateral(self):
@@ -410,6 +405,9 @@ class _Route:
         if self.free is None:
             return None
         self.stage = "lateral seed"
+        if self.problem.moving:  # its spline QP keeps discs at rest only
+            self.tried("no seed: the lateral seed takes no moving disc")
+            return None
         try:
             seed, contacts, why = lateral_seed(self.problem, self.free)
         except (ValueError, np.linalg.LinAlgError) as exc:  # a seed never stops the route
@@ -495,6 +493,9 @@ class _Route:
         if free is None:
             return None
         self.stage = "windowed direct seed"
+        if self.problem.moving:  # windows are cut round discs at rest only
+            self.tried("no seed: windows take no moving disc")
+            return None
         with warnings.catch_warnings():  # a seed is judged by the exact solve it seeds
             warnings.simplefilter("ignore", ConvergenceWarning)
             seed, why = windowed_seed(self.problem, free, solve_direct, max_iter=DIRECT_SEED_ITER)
@@ -566,12 +567,13 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     """Stages 4 and 5: penalty continuation, the exact solve from it, or the penalty result."""
     problem, max_nodes = route.problem, route.max_nodes
     route.stage = "penalty continuation"
+    start = _penalty_start(problem, res)
     # As a seed the penalty solution needs the contact structure only, not accuracy.
     if formulation == "penalty":
-        cont = penalty_continuation(problem, (res.x, res.y, res.p), target=penalty_tol,
+        cont = penalty_continuation(problem, start, target=penalty_tol,
                                     tol=PENALTY_STEP_TOL, max_nodes=max_nodes)
     else:
-        cont = penalty_continuation(problem, (res.x, res.y, res.p), target=SEED_VIOLATION,
+        cont = penalty_continuation(problem, start, target=SEED_VIOLATION,
                                     tol=1e-4, max_nodes=min(max_nodes, 5000),
                                     schedule=MuSchedule(mu_max=1e6))
     route.niter += cont["niter"]
@@ -589,7 +591,8 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
             stage, why = route.attempts[-1]
             message = with_reason("exact solve failed: no stage verified an extremal",
                                   f"the last, {stage}: {why}")
-            return route.result(SolverOutput(pen, "penalty", False, message, H_of_y=cont["num"].H),
+            return route.result(SolverOutput(pen, "penalty", False, message,
+                                             **_penalty_hamiltonian(cont, pen)),
                                 _Bookkeeping(cont["res"].x.size, continuation_steps=cont["steps"],
                                              seed="penalty"), log=False)
         route.stage = "penalty fallback"
@@ -603,12 +606,47 @@ def _penalty_route(route, res, free, formulation, penalty_tol, hamiltonian_tol):
     # extremal and is judged as one, at constraint_tol: a fallback at 1e-4 is status 2.
     accepted = penalty_tol if formulation == "penalty" else route.tolerances.constraint
     return route.result(SolverOutput(pen, "penalty", cont["res"] is not None, note,
-                                     H_of_y=cont["num"].H),
+                                     **_penalty_hamiltonian(cont, pen)),
                         _Bookkeeping(pen.breaks.size, continuation_steps=cont["steps"],
                                      seed="penalty"),
                         tolerances=Tolerances(hamiltonian=hamiltonian_tol, constraint=accepted),
                         penalty_weight=cont.get("mu"), penalty_history=cont["history"],
                         violation_tol=accepted)
+
+
+def _penalty_start(problem, res):
+    """The mesh the penalty continuation starts from: the free extremal's own, or, with
+    a moving disc, the free extremal resampled so that no disc passes between nodes.
+
+    A moving disc's penalty acts only while the path and the disc overlap, a
+    short time (the chord over the relative speed: 0.05 s on a slice of 5.9 s,
+    measured): on the free extremal's 11 nodes no collocation point saw it, and
+    every step returned the free extremal. The spacing keeps the relative
+    motion between nodes below a quarter of the smallest radius (at most
+    `PENALTY_MAX_NODES` nodes).
+    """
+    if not problem.moving:
+        return res.x, res.y, res.p
+    tf = float(res.p[0])
+    speed = float(np.max(np.hypot(res.y[2], res.y[3])))
+    speed += max(float(np.hypot(*c.params[3:5])) for c in problem.constraints if c.moving)
+    rho = min(c.params[2] for c in problem.constraints if c.kind in ("circle", "moving circle"))
+    n = int(np.clip(np.ceil(tf * speed / (0.25 * rho)), 41, PENALTY_MAX_NODES))
+    tau = np.linspace(0.0, 1.0, n)
+    return tau, res.sol(tau), res.p
+
+
+def _penalty_hamiltonian(cont, pen):
+    """The Hamiltonian fields of a penalty result's `SolverOutput`: ``H_of_y`` of its
+    formulation, or with moving discs (``H`` depends on t) ``H_of_t`` and the
+    ``H_reference`` that ``dH/dt = dH/dt|explicit`` predicts
+    (`~pontryagin_cov.ocp.moving.penalty_hamiltonian`)."""
+    if not cont["num"].problem.moving:
+        return {"H_of_y": cont["num"].H}
+    from .moving import penalty_hamiltonian
+
+    H_of_t, reference = penalty_hamiltonian(cont["num"], pen)
+    return {"H_of_t": H_of_t, "H_reference": reference}
 
 
 def _penalty_state(cont):

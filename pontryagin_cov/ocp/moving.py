@@ -418,3 +418,47 @@ def numeric_conditions(problem, mu=0.0):
     if problem.moving:
         return MovingNumericConditions(nc, problem, mu)
     return nc.numeric(problem, mu)
+
+
+#: Intervals of the quadrature of `penalty_hamiltonian`'s reference (4 Gauss nodes each).
+RATE_INTERVALS = 4000
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(4)
+
+
+def penalty_hamiltonian(num, trajectory):
+    """``(H_of_t, H_reference)`` of a penalty solution with moving discs, for the verdict.
+
+    ``H`` is not constant: ``dH/dt = dH/dt|explicit`` along the extremal, so
+    the conditions predict ``H(t) - H(tf) = -int_t^tf dH/dt|explicit ds``,
+    integrated by Gauss-Legendre quadrature (4 nodes on each of
+    `RATE_INTERVALS` intervals, and on the part interval up to ``t``).
+
+    Parameters
+    ----------
+    num : MovingNumericConditions
+        The penalty problem solved.
+    trajectory : Trajectory
+        Its solution, in physical time.
+
+    Returns
+    -------
+    H_of_t, H_reference : callable
+        ``H`` and the predicted ``H(t) - H(tf)`` at the times ``t``, shape (m,).
+    """
+    tf = float(trajectory.tf)
+    edges = np.linspace(0.0, tf, RATE_INTERVALS + 1)
+
+    def integral(a, b):  # int_a^b dH/dt|explicit, a and b of one shape (m,)
+        s = (a[:, None] + (b - a)[:, None] * (_GL_X[None, :] + 1.0) / 2.0).ravel()
+        rate = num.H_t(trajectory(s), s).reshape(a.size, _GL_X.size)
+        return (b - a) / 2.0 * (rate @ _GL_W)
+
+    cum = np.concatenate([[0.0], np.cumsum(integral(edges[:-1], edges[1:]))])
+
+    def reference(t):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, tf)
+        k = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, RATE_INTERVALS - 1)
+        upto = cum[k] + integral(edges[k], t)
+        return upto - cum[-1]
+
+    return (lambda t: num.H(trajectory(np.atleast_1d(t)), np.atleast_1d(t))), reference

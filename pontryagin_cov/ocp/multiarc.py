@@ -81,7 +81,16 @@ class MultiArcBVP:
         self.indices = list(constraint_indices)
         self.K = len(self.indices)
         self.n_arcs = self.K + 1
-        self.funcs = [self.nc.constraint_functions(problem.constraints[i]) for i in self.indices]
+        self.funcs = [self._functions(problem.constraints[i]) for i in self.indices]
+
+    def _functions(self, constraint):
+        """``(g, grad g, hess g)`` of a static constraint; the six functions of
+        `~pontryagin_cov.ocp.moving.MovingConditions.junction_functions` of a moving one."""
+        if constraint.moving:
+            from .moving import moving_conditions
+
+            return moving_conditions().junction_functions(constraint)
+        return self.nc.constraint_functions(constraint)
 
     # --- right-hand side -------------------------------------------------
     def fun(self, tau, Y, p):
@@ -121,6 +130,9 @@ class MultiArcBVP:
         for j in range(1, K + 1):
             left = yb[8 * (j - 1) : 8 * j]
             right = ya[8 * j : 8 * j + 8]
+            if len(self.funcs[j - 1]) == 6:
+                r += self._moving_rows(j, left, right, p)
+                continue
             g, grad_g, _ = self.funcs[j - 1]
             nu = p[self.n_arcs + j - 1]
             jump = np.zeros(4)
@@ -141,6 +153,11 @@ class MultiArcBVP:
         for j in range(1, K + 1):
             L, R = slice(8 * (j - 1), 8 * j), slice(8 * j, 8 * j + 8)
             left = yb[L]
+            if len(self.funcs[j - 1]) == 6:
+                self._moving_jac(j, left, p, (dya[row : row + 10, R], dyb[row : row + 10, L],
+                                              dp[row : row + 10]))
+                row += 10
+                continue
             _, grad_g, hess_g = self.funcs[j - 1]
             nu = p[self.n_arcs + j - 1]
             gg = grad_g(left[0], left[1])
@@ -167,6 +184,80 @@ class MultiArcBVP:
             dyb[row + 9, L] = blk
             row += 10
         return dya, dyb, dp
+
+    def junction_time(self, j, p):
+        """The slice time ``t_j = T_0 + ... + T_{j-1}`` of junction ``j`` (1-based)."""
+        return float(np.sum(p[:j]))
+
+    def _moving_rows(self, j, left, right, p):
+        """The ten conditions of junction ``j`` on a moving disc, at ``t_j`` (`junction_time`):
+        ``x`` continuous, ``lam+ = lam- + nu grad_x g``, ``g = 0``, ``grad_x g . v + g_t = 0``."""
+        g, grad_g, _, g_t, _, _ = self.funcs[j - 1]
+        t, nu = self.junction_time(j, p), p[self.n_arcs + j - 1]
+        gg = grad_g(left[0], left[1], t)
+        jump = np.concatenate([nu * gg, np.zeros(2)])
+        return [right[:4] - left[:4], right[4:] - left[4:] - jump, [g(left[0], left[1], t)],
+                [gg @ left[2:4] + g_t(left[0], left[1], t)]]
+
+    def _moving_jac(self, j, left, p, blocks):
+        """`_moving_rows`' derivatives, written into ``blocks = (dya, dyb, dp)``, the
+        rows of junction ``j`` (the ``dya``, ``dyb`` columns of its right and left arcs).
+        ``t_j`` depends on the durations before it: their columns get ``d/dt``."""
+        dya, dyb, dp = blocks
+        _, grad_g, hess_g, g_t, grad_g_t, g_tt = self.funcs[j - 1]
+        t, k = self.junction_time(j, p), self.n_arcs + j - 1
+        nu, x1, x2 = p[k], left[0], left[1]
+        gg, hh, gtx = grad_g(x1, x2, t), hess_g(x1, x2, t), grad_g_t(x1, x2, t)
+        dya[0:4, 0:4] = np.eye(4)
+        dyb[0:4, 0:4] = -np.eye(4)
+        dya[4:8, 4:8] = np.eye(4)
+        dyb[4:8, 4:8] = -np.eye(4)
+        dyb[4:6, 0:2] = -nu * hh
+        dp[4:6, k] = -gg
+        dyb[8, 0:2] = gg
+        dyb[9, 0:2] = hh @ left[2:4] + gtx
+        dyb[9, 2:4] = gg
+        # d/dt_j of the jump, of g and of the tangency (mixed partials: d(grad g)/dt = grad g_t)
+        dp[4:6, :j] = (-nu * gtx)[:, None]
+        dp[8, :j] = g_t(x1, x2, t)
+        dp[9, :j] = gtx @ left[2:4] + g_tt(x1, x2, t)
+
+    def hamiltonian_reference(self, res):
+        """``H(t)`` the conditions predict along a solution, or None without moving discs.
+
+        ``H`` is constant on each free arc, ``H(tf) = 0`` (free ``tf``; fixed:
+        ``H(tf)`` itself), and at a touch of a moving disc it jumps by
+        ``H(t_j+) - H(t_j-) = -nu_j g_t`` (`~pontryagin_cov.ocp.moving`): so
+        ``H(t) = H(tf) + sum_{t_j > t} nu_j g_t(x(t_j), t_j)``, returned as
+        the offset from ``H(tf)`` (`~pontryagin_cov.ocp.verify.SolverOutput`'s
+        ``H_reference``).
+        """
+        moving = [j for j in range(1, self.K + 1) if len(self.funcs[j - 1]) == 6]
+        if not moving:
+            return None
+        times, jumps = [], []
+        for j in moving:
+            left = res.sol(np.array([1.0]))[8 * (j - 1) : 8 * j, 0]
+            t = self.junction_time(j, res.p)
+            times.append(t)
+            jumps.append(-res.p[self.n_arcs + j - 1] * self.funcs[j - 1][3](left[0], left[1], t))
+        times, jumps = np.array(times), np.array(jumps)
+        return lambda t: -np.sum(jumps[None, :] * (times[None, :] > np.asarray(t)[:, None]),
+                                 axis=1)
+
+    def hamiltonian_jumps(self, res):
+        """``[(t_j, H(t_j+) - H(t_j-), -nu_j g_t)]`` at every junction: the jump of the
+        solution's ``H`` and the one the conditions predict (0 at a static constraint)."""
+        out = []
+        for j in range(1, self.K + 1):
+            left = res.sol(np.array([1.0]))[8 * (j - 1) : 8 * j, 0]
+            right = res.sol(np.array([0.0]))[8 * j : 8 * j + 8, 0]
+            t, nu = self.junction_time(j, res.p), res.p[self.n_arcs + j - 1]
+            predicted = (-nu * self.funcs[j - 1][3](left[0], left[1], t)
+                         if len(self.funcs[j - 1]) == 6 else 0.0)
+            H = self.num.H(np.column_stack([left, right]))
+            out.append((t, float(H[1] - H[0]), float(predicted)))
+        return out
 
     # --- guess and solution ------------------------------------------------
     def initial_guess(self, seed, tf, times, nus, n=11):
@@ -350,7 +441,7 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
     offsets, placed, envelope = [], [], {}
     for c, x in zip(contacts, points):
         con = problem.constraints[c.index]
-        d = float(con.distance(x[0], x[1]))
+        d = float(con.distance(x[0], x[1], c.t))
         if con.kind == "circle" and groups[c.index] in direction:
             sides = _circle_sides(problem, c.index, x)
             side = direction[groups[c.index]]
@@ -374,8 +465,10 @@ def _lift_seed(problem, seed, tf, contacts, flips=()):
         elif d < 0 and con.kind == "halfplane":
             offsets.append(-d * np.array(con.params[:2]))
             placed.append(c)
-        elif d < 0 and con.kind == "circle":  # a disc of no group (not passed by side)
-            r = x - np.array(con.params[:2])
+        elif d < 0 and con.kind in ("circle", "moving circle"):
+            # a disc of no group (not passed by side), or a moving disc: out along
+            # its radius, from where its centre is at the contact's time
+            r = x - np.array(con.centre(c.t), dtype=float)
             offsets.append((con.params[2] - np.hypot(*r)) * r / max(np.hypot(*r), 1e-12))
             placed.append(c)
         elif d < 0:
@@ -530,8 +623,9 @@ def _seed_multipliers(problem, seed, current, which):
     current = list(current)
     for j in which:
         left, right = seed.limits(j)
-        _, grad_g, _ = nc.constraint_functions(problem.constraints[current[j][0]])
-        gg = grad_g(right[0], right[1])
+        c = problem.constraints[current[j][0]]
+        gg = (c.grad(right[0], right[1], current[j][1]) if c.moving
+              else nc.constraint_functions(c)[1](right[0], right[1]))
         current[j] = (current[j][0], current[j][1],
                       max(float((right[4:6] - left[4:6]) @ gg / (gg @ gg)), 0.0))
     return current
@@ -812,12 +906,14 @@ def _cubic_seed(problem, edges, x, v):
 def _nu_estimate(problem, seed, contact, nc):
     """Jump multiplier suggested by a seed: the costate change across the contact."""
     c = problem.constraints[contact.index]
-    _, grad_g, _ = nc.constraint_functions(c)
     a, b = contact.t_start, contact.t_end
     width = max(b - a, 1e-9)
     ya, yb = seed(np.array([max(a - width, 0.0), b + width])).T
     ym = seed(np.array([contact.t]))[:, 0]
-    gg = grad_g(ym[0], ym[1])
+    if c.moving:  # the gradient where the disc is at the contact's time
+        gg = c.grad(ym[0], ym[1], contact.t)
+    else:
+        gg = nc.constraint_functions(c)[1](ym[0], ym[1])
     return max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
 
 

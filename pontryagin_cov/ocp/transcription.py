@@ -219,7 +219,8 @@ class DirectTranscription:
 
     def _keepout_masks(self):
         """The inequality rows of each disc: all rows but the junctions where it is an equality."""
-        self.circles = [c for c in self.problem.constraints if c.kind == "circle"]
+        self.circles = [c for c in self.problem.constraints
+                        if c.kind in ("circle", "moving circle")]
         if self.near is not None and len(self.near) != len(self.circles):
             raise ValueError(f"`near` must hold one array of intervals per disc "
                              f"({len(self.circles)}), got {len(self.near)}.")
@@ -383,26 +384,47 @@ class DirectTranscription:
 
     # --- inequality rows -----------------------------------------------------
     def keepout(self, z):
-        """Keep-out values ``g`` (length units), disc-major, shape (n_keepout,)."""
-        X, _, _ = self.unpack(z)
+        """Keep-out values ``g`` (length units), disc-major, shape (n_keepout,); a moving
+        disc's rows at each row's own time (`row_times`)."""
+        X, _, h = self.unpack(z)
         p1, p2 = self.P_keepout @ X[0], self.P_keepout @ X[1]
         if not self.circles:
             return np.zeros(0)
-        return np.concatenate([c.g(p1[k], p2[k]) for c, k in zip(self.circles, self._ko_keep)])
+        t = self.row_times(h)
+        return np.concatenate([c.g(p1[k], p2[k], t[k]) for c, k in zip(self.circles, self._ko_keep)])
 
     def keepout_jac(self, z):
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         M = self.M
         P = self.P_keepout
         p1, p2 = P @ X[0], P @ X[1]
+        t = self.row_times(h)
         blocks = []
         for c, k in zip(self.circles, self._ko_keep):
-            g1, g2 = c.grad(p1[k], p2[k])
+            g1, g2 = c.grad(p1[k], p2[k], t[k])
             B = np.zeros((int(k.sum()), self.n_full))
             B[:, 0:M] = g1[:, None] * P[k]
             B[:, M:2 * M] = g2[:, None] * P[k]
+            if c.moving:  # the row's time moves with the durations
+                B[:, self.iT:self.iT + self.n_time] = (c.g_t(p1[k], p2[k], t[k])[:, None]
+                                                       * self.row_time_jac()[k])
             blocks.append(B[:, self.free])
         return np.vstack(blocks) if blocks else np.zeros((0, self.n_free))
+
+    def row_time_jac(self):
+        """``d t_row / d(h or tf)``, shape (rows, n_time): each keep-out row's time is
+        ``sum_{i<k} h_i + h_k (tau + 1) / 2`` (free breaks) or ``sigma tf`` (one tf)."""
+        if not self.free_breaks:
+            return self.row_times(self.fractions)[:, None]
+        J = (np.arange(self.K)[None, :] < self.row_seg[:, None]).astype(float)
+        J[np.arange(self.row_seg.size), self.row_seg] = (self.row_tau + 1.0) / 2.0
+        return J
+
+    def _junction_time_jac(self, j):
+        """``d t_j / d(h or tf)`` of the junction of segments ``j - 1`` and ``j``, shape (n_time,)."""
+        if not self.free_breaks:
+            return np.array([float(np.sum(self.fractions[:j]))])
+        return (np.arange(self.K) < j).astype(float)
 
     def keepout_rows(self, i):
         """Row indices (into `row_times`) of the inequality rows of disc ``i``."""
@@ -411,24 +433,35 @@ class DirectTranscription:
     # --- interior point constraints at the contact junctions -----------------
     def touch_values(self, z):
         """``g`` and ``dg/dt = grad g . v`` at each contact junction (touch and tangency)."""
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         out = []
-        for (_, c), n in zip(self.touches, self.touch_nodes):
-            g1, g2 = c.grad(X[0, n], X[1, n])
-            out.extend([float(c.g(X[0, n], X[1, n])), float(g1 * X[2, n] + g2 * X[3, n])])
+        for (j, c), n in zip(self.touches, self.touch_nodes):
+            t = float(np.sum(h[:j]))  # a moving disc where it is at the junction
+            g1, g2 = c.grad(X[0, n], X[1, n], t)
+            out.extend([float(c.g(X[0, n], X[1, n], t)),
+                        float(g1 * X[2, n] + g2 * X[3, n] + c.g_t(X[0, n], X[1, n], t))])
         return np.asarray(out)
 
     def touch_jac(self, z):
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         M = self.M
         J = np.zeros((2 * len(self.touches), self.n_full))
-        for r, ((_, c), n) in enumerate(zip(self.touches, self.touch_nodes)):
-            g1, g2 = c.grad(X[0, n], X[1, n])
+        for r, ((j, c), n) in enumerate(zip(self.touches, self.touch_nodes)):
+            t = float(np.sum(h[:j]))
+            g1, g2 = c.grad(X[0, n], X[1, n], t)
             J[2 * r, n], J[2 * r, M + n] = g1, g2
             J[2 * r + 1, 2 * M + n], J[2 * r + 1, 3 * M + n] = g1, g2
             if c.kind == "circle":  # grad g = (p - centre) / rho
                 rho = c.params[2]
                 J[2 * r + 1, n], J[2 * r + 1, M + n] = X[2, n] / rho, X[3, n] / rho
+            elif c.moving:  # relative velocity; g_t = -grad g . v_disc, d/dt of both rows
+                rho, va, vb = c.params[2:]
+                J[2 * r + 1, n], J[2 * r + 1, M + n] = (X[2, n] - va) / rho, (X[3, n] - vb) / rho
+                dt = self._junction_time_jac(j)
+                J[2 * r, self.iT:self.iT + self.n_time] = c.g_t(X[0, n], X[1, n], t) * dt
+                # d/dt (grad g . (v - v_disc)) = -(v_disc . (v - v_disc)) / rho
+                rate = -(va * (X[2, n] - va) + vb * (X[3, n] - vb)) / rho
+                J[2 * r + 1, self.iT:self.iT + self.n_time] = rate * dt
         return J[:, self.free]
 
     # --- a fixed final time ----------------------------------------------------
@@ -520,6 +553,10 @@ class DirectTranscription:
         Hessian of the Lagrangian. ``y``: a CasADi SX column.
         """
         import casadi as ca
+
+        if any(c.moving for c in self.problem.constraints):
+            raise NotImplementedError("the CasADi rows take no moving disc: solve_direct "
+                                      "uses SLSQP for a slice with one")
 
         def take(v, idx):  # v[idx] as a column (CasADi indexes a 1 x 1 into a row)
             return ca.reshape(v[np.asarray(idx).tolist()], -1, 1)

@@ -82,6 +82,10 @@ class SolverOutput(NamedTuple):
         The name of the solve in the result's ``attempts``, its one entry
         (default ``'{method} solve'``; a solver of several stages passes its
         own ``attempts`` to `build_result` instead).
+    H_reference : callable, optional
+        Where ``H`` is not constant (moving discs): ``H(t) - H(tf)`` as the
+        necessary conditions predict it, ``H_reference(t)`` -> (m,);
+        ``max_hamiltonian`` then measures ``H`` against it (see `measure`).
     """
 
     trajectory: object
@@ -93,6 +97,7 @@ class SolverOutput(NamedTuple):
     H_of_y: Callable = None
     H_of_t: Callable = None
     stage: str = None
+    H_reference: Callable = None
 
 
 class FailureReport(NamedTuple):
@@ -252,22 +257,27 @@ def measure(problem, trajectory, H_of_y=None, n_out=None, violation=None, H_of_t
     u = u_of(t, y)
     out = {"t": t, "x": y[:4], "lam": y[4:], "u": u, "tf": tf, "cost": cost, "energy": energy}
 
-    out.update(_hamiltonian_measures(problem, trajectory, t, y, H_of_y, H_of_t))
+    out.update(_hamiltonian_measures(problem, trajectory, (t, y), (H_of_y, H_of_t)))
     worst, per = violation if violation is not None else dense_violation(problem, trajectory, tf)
     out["max_violation"] = worst
     out["constraint_distance"] = per
     return out
 
 
-def _hamiltonian_measures(problem, trajectory, t, y, H_of_y, H_of_t):
+def _hamiltonian_measures(problem, trajectory, at, H_of, H_reference=None):
     """``hamiltonian`` (at ``t``), ``hamiltonian_level`` and ``max_hamiltonian``.
 
     Free ``tf``: ``max_hamiltonian = max |H|``, as ``H = 0`` along the optimum
     (``H(tf) = 0`` by transversality, constant as ``H`` does not depend on t).
     Fixed ``tf``: no condition holds on the value of ``H``, only its
     constancy, so ``max_hamiltonian = max |H(t) - H(tf)|``; ``hamiltonian_level``
-    is ``H(tf)`` in both cases.
+    is ``H(tf)`` in both cases. ``H_reference``: ``H(t) - H(tf)`` predicted
+    by the conditions where ``H`` is not constant (moving discs:
+    ``dH/dt = dH/dt|explicit``, jumps at touch points); ``max_hamiltonian`` is
+    then ``max |H(t) - H(tf) - H_reference(t)|`` (fixed ``tf``), ``max |H(t) -
+    H_reference(t)|`` (free ``tf``: ``H(tf) = 0``).
     """
+    (t, y), (H_of_y, H_of_t) = at, H_of
     tf = trajectory.tf
     if H_of_t is None and H_of_y is None:
         return {"hamiltonian": np.full(t.shape, np.nan), "max_hamiltonian": float("nan"),
@@ -279,6 +289,8 @@ def _hamiltonian_measures(problem, trajectory, t, y, H_of_y, H_of_t):
         H_t, H_dense = H_of_y(y), H_of_y(trajectory(t_dense))
     level = float(np.asarray(H_dense)[-1])
     ref = level if problem.tf is not None else 0.0
+    if H_reference is not None:
+        ref = ref + np.asarray(H_reference(t_dense), dtype=float)
     return {"hamiltonian": H_t, "hamiltonian_level": level,
             "max_hamiltonian": float(np.max(np.abs(np.asarray(H_dense) - ref)))}
 
@@ -382,6 +394,11 @@ def build_result(problem, output, *, tolerances=None, report=FailureReport(), **
         with contextlib.nullcontext() if converged else quiet_iterates():
             data = measure(problem, trajectory, H_of_y=output.H_of_y, violation=output.violation,
                            H_of_t=output.H_of_t)
+            if output.H_reference is not None:  # H not constant: judged against its prediction
+                y = np.vstack([data["x"], data["lam"]])
+                data.update(_hamiltonian_measures(problem, trajectory, (data["t"], y),
+                                                  (output.H_of_y, output.H_of_t),
+                                                  output.H_reference))
         status, msg = _verdict(data, converged, status, message, tol,
                                output.H_of_y is not None or output.H_of_t is not None)
     if "attempts" not in extra:
