@@ -20,6 +20,12 @@ units so that penalties and multipliers of different constraints compare:
   x1 bounds and the ``halfplanes`` of a problem);
 * a circle ``g = ((x1 - a)^2 + (x2 - b)^2 - rho^2) / (2 rho)``, which equals the
   signed distance to the circle to first order at its boundary.
+* a moving circle (kind ``'moving circle'``), the same ``g`` with the centre
+  ``(a + va t, b + vb t)`` at the slice's time ``t``: ``g(x1, x2, t)``, whose
+  conditions are derived in `~pontryagin_cov.ocp.moving`. Every check of it
+  needs the time of each point; the code paths that take it test
+  ``Constraint.moving`` (or ``kind == 'moving circle'``), the others never
+  see one (the indirect route skips them and says so).
 
 Adding an obstacle shape
 ------------------------
