@@ -81,18 +81,25 @@ def test_hard_report_slice_by_ipopt():
     assert d.nlp.method == "ipopt"
 
 
-def _transcription(tf=None):
-    """A two-segment transcription with a touch, free breaks, discs and corridor rows."""
+def _transcription(tf=None, moving=False, free_breaks=True):
+    """A two-segment transcription with a touch, free breaks, discs and corridor rows;
+    ``moving``: both discs move (their rows at each row's own time)."""
+    v = [(-1.0, 0.0), (0.1, -0.05)] if moving else [(0, 0), (0, 0)]
     p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.125, 0.625),
-                     obstacles=[Circle(5, 0.30, 0.15), Circle(7, 0.5, 0.05)], tf=tf)
+                     obstacles=[Circle(9 if moving else 5, 0.30, 0.15, velocity=v[0]),
+                                Circle(7, 0.5, 0.05, velocity=v[1])], tf=tf, t0=1.0)
     disc = [c for c in p.constraints if c.name == "obstacle 0"][0]
-    return DirectTranscription(p, Mesh([8, 9], (0.45, 0.55), free_breaks=True), 1,
+    return DirectTranscription(p, Mesh([8, 9], (0.45, 0.55), free_breaks=free_breaks), 1,
                                touches=[(1, disc)])
 
 
-@pytest.mark.parametrize("tf", [None, 6.0])
-def test_ipopt_rows_and_derivatives_are_the_transcriptions(tf):
-    tr = _transcription(tf)
+@pytest.mark.parametrize("tf, moving, free_breaks", [
+    (None, False, True), (6.0, False, True),
+    (None, True, True), (6.0, True, True), (None, True, False),  # rows depend on h (or tf)
+])
+def test_ipopt_rows_and_derivatives_are_the_transcriptions(tf, moving, free_breaks):
+    tr = _transcription(tf, moving, free_breaks)
+    assert tr.problem.moving == moving
     rng = np.random.default_rng(1)
     z = tr.guess_from(free_extremal(tr.problem), lambda t: free_extremal(tr.problem)(t)[6:] * -1.0,
                       np.array([2.7, 3.2])) + 0.01 * rng.standard_normal(tr.n_free)
@@ -121,6 +128,34 @@ def test_ipopt_rows_and_derivatives_are_the_transcriptions(tf):
     fd = np.column_stack([(grad_L(zs + eps * e) - grad_L(zs - eps * e)) / (2 * eps)
                           for e in np.eye(zs.size)])
     np.testing.assert_allclose(H, fd, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def oncoming_exact():
+    """A disc coming head-on at speed 1, touched near t = 3.29 (`tests/test_moving.py`)."""
+    p = SliceProblem([0, 0.375, 1, 0], [10, 0.375, 1, 0], w=0.5, corridor=(0.125, 0.625),
+                     obstacles=[Circle(9, 0.30, 0.15, velocity=(-1, 0))])
+    res = solve_indirect(p)
+    assert res.success and res.method == "indirect"
+    return p, res
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_moving_disc_slice_by_each_nlp_against_the_indirect_solution(solver, oncoming_exact):
+    p, e = oncoming_exact
+    d = solve_direct(p, nlp=solver)
+    assert d.success and d.n_segments == 2
+    assert d.nlp.method == ("slsqp" if solver == "auto" else solver)  # 40 nodes: a small NLP
+    assert d.cost == pytest.approx(e.cost, rel=1e-6)
+    (touch,) = [a for a in e.arcs if a.kind == "touch"]
+    assert d.breaks == pytest.approx([touch.t_start], abs=1e-5)
+    assert d.constraint_multipliers["obstacle 0"]["total"] == pytest.approx(touch.multiplier,
+                                                                            rel=1e-4)
+    # every node clears the disc where it is at that node's own time
+    a, b, rho = 9.0 - d.t_nodes, 0.30, 0.15
+    gap = np.hypot(d.x_nodes[0] - a, d.x_nodes[1] - b) - rho
+    assert gap.min() > -1e-9
+    assert gap.min() < 1e-6  # the touch node sits on the disc
 
 
 def test_unconverged_ipopt_is_reported_by_the_verdict():

@@ -567,7 +567,7 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         raise ValueError(f"`hamiltonian_tol` must be None or positive, got {hamiltonian_tol!r}.")
     if not (np.isfinite(constraint_tol) and constraint_tol > 0):
         raise ValueError(f"`constraint_tol` must be positive and finite, got {constraint_tol!r}.")
-    nlp = _moving_nlp(problem, resolve_nlp(nlp))
+    nlp = resolve_nlp(nlp)
     nlp_options = _nlp_options(nlp_options)
     started = time.perf_counter()
     if problem.blocking_obstacles():
@@ -587,16 +587,6 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         final = _solve_stages(opts, stages, _Start(h, y_of_t, u_of_t), auto, segments,
                               guess if contacts == "guess" else None)
         return _direct_result(problem, final, tols, started, raise_on_failure)
-
-
-def _moving_nlp(problem, nlp):
-    """SLSQP for a slice with a moving disc (the CasADi rows of IPOPT take none:
-    ``nlp='ipopt'`` is refused by name), else ``nlp`` as it is."""
-    if not problem.moving:
-        return nlp
-    if nlp == "ipopt":
-        raise ValueError("`nlp='ipopt'` takes no moving disc: use nlp='slsqp' or 'auto'.")
-    return "slsqp"
 
 
 def _nlp_options(nlp_options):

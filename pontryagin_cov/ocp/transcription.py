@@ -550,13 +550,11 @@ class DirectTranscription:
         and with the same formulas, each on the few entries of ``y`` it needs:
         ``y = S z + y0`` gives them as functions of ``z``, and CasADi's
         automatic differentiation gives their exact sparse Jacobians and the
-        Hessian of the Lagrangian. ``y``: a CasADi SX column.
+        Hessian of the Lagrangian. ``y``: a CasADi SX column. A moving disc's
+        rows are written at their own times, linear in the durations
+        (`row_time_jac`), so that their derivatives in ``h`` (or ``tf``) are exact.
         """
         import casadi as ca
-
-        if any(c.moving for c in self.problem.constraints):
-            raise NotImplementedError("the CasADi rows take no moving disc: solve_direct "
-                                      "uses SLSQP for a slice with one")
 
         def take(v, idx):  # v[idx] as a column (CasADi indexes a 1 x 1 into a row)
             return ca.reshape(v[np.asarray(idx).tolist()], -1, 1)
@@ -572,12 +570,20 @@ class DirectTranscription:
         cost = 0.5 * ca.sum1(take(h, self._cseg) * ca.DM(self._wq) * running)
         defects = Df - 0.5 * take(h, self._fseg) * take(f, self._fcol)
         X = [f[s * M:(s + 1) * M] for s in range(4)]
+        times = f[self.iT:self.iT + self.n_time]
         touch = []
-        for (_, c), n in zip(self.touches, self.touch_nodes.tolist()):
-            g1, g2 = _grad_expr(c, X[0][n], X[1][n])
-            touch += [_g_expr(c, X[0][n], X[1][n]), g1 * X[2][n] + g2 * X[3][n]]
+        for (j, c), n in zip(self.touches, self.touch_nodes.tolist()):
+            t = ca.dot(ca.DM(self._junction_time_jac(j)), times) if c.moving else None
+            g1, g2 = _grad_expr(c, X[0][n], X[1][n], t)
+            # d/dt g along the path: grad g . v, relative to a moving disc's velocity
+            v1, v2 = (X[2][n] - c.params[3], X[3][n] - c.params[4]) if c.moving else \
+                (X[2][n], X[3][n])
+            touch += [_g_expr(c, X[0][n], X[1][n], t), g1 * v1 + g2 * v2]
         time_row = [ca.sum1(h) - self.problem.tf] if self.problem.tf is not None else []
-        keepout = [_g_expr(c, take(p1, np.flatnonzero(k)), take(p2, np.flatnonzero(k)))
+        t_rows = (ca.mtimes(ca.DM(self.row_time_jac()), times)
+                  if any(c.moving for c in self.circles) else None)
+        keepout = [_g_expr(c, take(p1, np.flatnonzero(k)), take(p2, np.flatnonzero(k)),
+                           take(t_rows, np.flatnonzero(k)) if c.moving else None)
                    for c, k in zip(self.circles, self._ko_keep)]
         return (cost, ca.vertcat(defects, *touch, *time_row),
                 ca.vertcat(*keepout, lin) if self.n_inequalities else ca.SX(0, 1))
@@ -601,20 +607,29 @@ class DirectTranscription:
         return self.pack(X, U, h)
 
 
-def _g_expr(c, x1, x2):
-    """`Constraint.g` of ``c`` on CasADi expressions (the same formulas)."""
+def _centre_expr(c, t):
+    """The centre of a (moving) circle ``c`` at the slice time ``t`` (a CasADi expression)."""
     if c.kind == "circle":
-        a, b, rho = c.params
+        return c.params[0], c.params[1]
+    a, b, _, va, vb = c.params
+    return a + va * t, b + vb * t
+
+
+def _g_expr(c, x1, x2, t=None):
+    """`Constraint.g` of ``c`` on CasADi expressions (the same formulas); ``t``: the slice
+    time of each point, for a moving circle."""
+    if c.kind in ("circle", "moving circle"):
+        (a, b), rho = _centre_expr(c, t), c.params[2]
         return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
     c._halfplane_only()
     n1, n2, cc = c.params
     return n1 * x1 + n2 * x2 - cc
 
 
-def _grad_expr(c, x1, x2):
+def _grad_expr(c, x1, x2, t=None):
     """`Constraint.grad` of ``c`` on CasADi expressions."""
-    if c.kind == "circle":
-        a, b, rho = c.params
+    if c.kind in ("circle", "moving circle"):
+        (a, b), rho = _centre_expr(c, t), c.params[2]
         return (x1 - a) / rho, (x2 - b) / rho
     c._halfplane_only()
     return c.params[0], c.params[1]
