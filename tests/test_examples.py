@@ -143,3 +143,24 @@ def test_small_study_trades_time_for_energy_on_every_field(tmp_path, monkeypatch
         J = r["w"] * T + (1 - r["w"]) * 12 * (4 - T) ** 2 / T**3
         assert r["cost"] >= 4 * J * (1 - 1e-12)
     assert (out / "study.png").exists()
+
+
+def test_moving_disc_indirect_and_direct_agree(tmp_path, monkeypatch):
+    """A disc crossing the sweep: one touch, H jumps by -nu dg/dt there and is 0 at tf; a
+    cold direct solve finds the same J, touch and nu, every node clear of the disc where
+    it is at that node's time (checked here, apart from the package's verdict)."""
+    ns, out = run_example("moving_disc.py", tmp_path, monkeypatch)
+    ind, dct, touch = ns["ind"], ns["dct"], ns["touch"]
+    assert ind.success and ind.method == "indirect" and dct.success
+    assert touch.t_start == pytest.approx(2.9554737, abs=1e-6)  # derivations/07_moving_disc.md
+    assert touch.multiplier == pytest.approx(0.124318, abs=1e-6)
+    # the jump of H: nu times grad g . v_disc, grad g = (p - c(t1)) / rho, v_disc = (0, -0.2)
+    left = ns["left"]
+    grad = (left[:2] - np.array([5.0, 0.95 - 0.2 * touch.t_start])) / 0.15
+    assert ns["H_jump"] == pytest.approx(touch.multiplier * grad @ np.array([0.0, -0.2]), abs=1e-8)
+    assert dct.cost == pytest.approx(ind.cost, rel=1e-6)
+    assert dct.breaks[0] == pytest.approx(touch.t_start, abs=1e-5)
+    assert ns["nu_direct"] == pytest.approx(touch.multiplier, rel=1e-4)
+    cx, cy = 5.0, 0.95 - 0.2 * dct.t_nodes
+    assert np.min(np.hypot(dct.x_nodes[0] - cx, dct.x_nodes[1] - cy)) >= 0.15 - 1e-9
+    assert (out / "moving_disc.png").exists()
