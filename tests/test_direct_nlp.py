@@ -158,6 +158,15 @@ def test_moving_disc_slice_by_each_nlp_against_the_indirect_solution(solver, onc
     assert gap.min() < 1e-6  # the touch node sits on the disc
 
 
+def test_auto_sends_a_large_moving_disc_nlp_to_ipopt(oncoming_exact):
+    p, e = oncoming_exact
+    d = solve_direct(p, n_nodes=60, nlp="auto")
+    assert d.success and d.nlp.method == "ipopt"
+    assert d.cost == pytest.approx(e.cost, rel=1e-6)
+    (touch,) = [a for a in e.arcs if a.kind == "touch"]
+    assert d.breaks == pytest.approx([touch.t_start], abs=1e-5)
+
+
 def test_unconverged_ipopt_is_reported_by_the_verdict():
     with pytest.warns(RuntimeWarning, match="direct"):
         res = solve_direct(make_obstacle_slice(), nlp="ipopt", max_iter=3, max_refine=0)
