@@ -27,6 +27,8 @@ _EXPORTS = {
     "SliceProblem": "ocp.problem",
     "NecessaryConditions": "ocp.conditions",
     "necessary_conditions": "ocp.conditions",
+    "MovingConditions": "ocp.moving",
+    "moving_conditions": "ocp.moving",
     "FreeExtremal": "ocp.guess",
     "free_extremal": "ocp.guess",
     "solve_indirect": "ocp.indirect",
