@@ -264,6 +264,9 @@ free_problem = SliceProblem(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5,
                             corridor=(0.125, 0.625))
 ext = free_extremal(free_problem)
 top = 1 + 1.5 * (10 - ext.tf) / ext.tf
+ts = np.linspace(0.0, ext.tf, 20001)
+doc.check("the free extremal's top speed (20001 samples)", np.max(np.hypot(*ext(ts)[2:4])), top,
+          rtol=1e-12, digits=10)
 ahead = Circle(1.0, 0.375, 0.15, velocity=(top + 0.05, 0.0))
 res_ahead = solve_indirect(SliceProblem(x0=[0, 0.375, 1, 0], xf=[10, 0.375, 1, 0], w=0.5,
                                         corridor=(0.125, 0.625), obstacles=[ahead]))
