@@ -219,7 +219,8 @@ class DirectTranscription:
 
     def _keepout_masks(self):
         """The inequality rows of each disc: all rows but the junctions where it is an equality."""
-        self.circles = [c for c in self.problem.constraints if c.kind == "circle"]
+        self.circles = [c for c in self.problem.constraints
+                        if c.kind in ("circle", "moving circle")]
         if self.near is not None and len(self.near) != len(self.circles):
             raise ValueError(f"`near` must hold one array of intervals per disc "
                              f"({len(self.circles)}), got {len(self.near)}.")
@@ -383,26 +384,47 @@ class DirectTranscription:
 
     # --- inequality rows -----------------------------------------------------
     def keepout(self, z):
-        """Keep-out values ``g`` (length units), disc-major, shape (n_keepout,)."""
-        X, _, _ = self.unpack(z)
+        """Keep-out values ``g`` (length units), disc-major, shape (n_keepout,); a moving
+        disc's rows at each row's own time (`row_times`)."""
+        X, _, h = self.unpack(z)
         p1, p2 = self.P_keepout @ X[0], self.P_keepout @ X[1]
         if not self.circles:
             return np.zeros(0)
-        return np.concatenate([c.g(p1[k], p2[k]) for c, k in zip(self.circles, self._ko_keep)])
+        t = self.row_times(h)
+        return np.concatenate([c.g(p1[k], p2[k], t[k]) for c, k in zip(self.circles, self._ko_keep)])
 
     def keepout_jac(self, z):
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         M = self.M
         P = self.P_keepout
         p1, p2 = P @ X[0], P @ X[1]
+        t = self.row_times(h)
         blocks = []
         for c, k in zip(self.circles, self._ko_keep):
-            g1, g2 = c.grad(p1[k], p2[k])
+            g1, g2 = c.grad(p1[k], p2[k], t[k])
             B = np.zeros((int(k.sum()), self.n_full))
             B[:, 0:M] = g1[:, None] * P[k]
             B[:, M:2 * M] = g2[:, None] * P[k]
+            if c.moving:  # the row's time moves with the durations
+                B[:, self.iT:self.iT + self.n_time] = (c.g_t(p1[k], p2[k], t[k])[:, None]
+                                                       * self.row_time_jac()[k])
             blocks.append(B[:, self.free])
         return np.vstack(blocks) if blocks else np.zeros((0, self.n_free))
+
+    def row_time_jac(self):
+        """``d t_row / d(h or tf)``, shape (rows, n_time): each keep-out row's time is
+        ``sum_{i<k} h_i + h_k (tau + 1) / 2`` (free breaks) or ``sigma tf`` (one tf)."""
+        if not self.free_breaks:
+            return self.row_times(self.fractions)[:, None]
+        J = (np.arange(self.K)[None, :] < self.row_seg[:, None]).astype(float)
+        J[np.arange(self.row_seg.size), self.row_seg] = (self.row_tau + 1.0) / 2.0
+        return J
+
+    def _junction_time_jac(self, j):
+        """``d t_j / d(h or tf)`` of the junction of segments ``j - 1`` and ``j``, shape (n_time,)."""
+        if not self.free_breaks:
+            return np.array([float(np.sum(self.fractions[:j]))])
+        return (np.arange(self.K) < j).astype(float)
 
     def keepout_rows(self, i):
         """Row indices (into `row_times`) of the inequality rows of disc ``i``."""
@@ -411,24 +433,35 @@ class DirectTranscription:
     # --- interior point constraints at the contact junctions -----------------
     def touch_values(self, z):
         """``g`` and ``dg/dt = grad g . v`` at each contact junction (touch and tangency)."""
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         out = []
-        for (_, c), n in zip(self.touches, self.touch_nodes):
-            g1, g2 = c.grad(X[0, n], X[1, n])
-            out.extend([float(c.g(X[0, n], X[1, n])), float(g1 * X[2, n] + g2 * X[3, n])])
+        for (j, c), n in zip(self.touches, self.touch_nodes):
+            t = float(np.sum(h[:j]))  # a moving disc where it is at the junction
+            g1, g2 = c.grad(X[0, n], X[1, n], t)
+            out.extend([float(c.g(X[0, n], X[1, n], t)),
+                        float(g1 * X[2, n] + g2 * X[3, n] + c.g_t(X[0, n], X[1, n], t))])
         return np.asarray(out)
 
     def touch_jac(self, z):
-        X, _, _ = self.unpack(z)
+        X, _, h = self.unpack(z)
         M = self.M
         J = np.zeros((2 * len(self.touches), self.n_full))
-        for r, ((_, c), n) in enumerate(zip(self.touches, self.touch_nodes)):
-            g1, g2 = c.grad(X[0, n], X[1, n])
+        for r, ((j, c), n) in enumerate(zip(self.touches, self.touch_nodes)):
+            t = float(np.sum(h[:j]))
+            g1, g2 = c.grad(X[0, n], X[1, n], t)
             J[2 * r, n], J[2 * r, M + n] = g1, g2
             J[2 * r + 1, 2 * M + n], J[2 * r + 1, 3 * M + n] = g1, g2
             if c.kind == "circle":  # grad g = (p - centre) / rho
                 rho = c.params[2]
                 J[2 * r + 1, n], J[2 * r + 1, M + n] = X[2, n] / rho, X[3, n] / rho
+            elif c.moving:  # relative velocity; g_t = -grad g . v_disc, d/dt of both rows
+                rho, va, vb = c.params[2:]
+                J[2 * r + 1, n], J[2 * r + 1, M + n] = (X[2, n] - va) / rho, (X[3, n] - vb) / rho
+                dt = self._junction_time_jac(j)
+                J[2 * r, self.iT:self.iT + self.n_time] = c.g_t(X[0, n], X[1, n], t) * dt
+                # d/dt (grad g . (v - v_disc)) = -(v_disc . (v - v_disc)) / rho
+                rate = -(va * (X[2, n] - va) + vb * (X[3, n] - vb)) / rho
+                J[2 * r + 1, self.iT:self.iT + self.n_time] = rate * dt
         return J[:, self.free]
 
     # --- a fixed final time ----------------------------------------------------
@@ -517,7 +550,9 @@ class DirectTranscription:
         and with the same formulas, each on the few entries of ``y`` it needs:
         ``y = S z + y0`` gives them as functions of ``z``, and CasADi's
         automatic differentiation gives their exact sparse Jacobians and the
-        Hessian of the Lagrangian. ``y``: a CasADi SX column.
+        Hessian of the Lagrangian. ``y``: a CasADi SX column. A moving disc's
+        rows are written at their own times, linear in the durations
+        (`row_time_jac`), so that their derivatives in ``h`` (or ``tf``) are exact.
         """
         import casadi as ca
 
@@ -535,12 +570,20 @@ class DirectTranscription:
         cost = 0.5 * ca.sum1(take(h, self._cseg) * ca.DM(self._wq) * running)
         defects = Df - 0.5 * take(h, self._fseg) * take(f, self._fcol)
         X = [f[s * M:(s + 1) * M] for s in range(4)]
+        times = f[self.iT:self.iT + self.n_time]
         touch = []
-        for (_, c), n in zip(self.touches, self.touch_nodes.tolist()):
-            g1, g2 = _grad_expr(c, X[0][n], X[1][n])
-            touch += [_g_expr(c, X[0][n], X[1][n]), g1 * X[2][n] + g2 * X[3][n]]
+        for (j, c), n in zip(self.touches, self.touch_nodes.tolist()):
+            t = ca.dot(ca.DM(self._junction_time_jac(j)), times) if c.moving else None
+            g1, g2 = _grad_expr(c, X[0][n], X[1][n], t)
+            # d/dt g along the path: grad g . v, relative to a moving disc's velocity
+            v1, v2 = (X[2][n] - c.params[3], X[3][n] - c.params[4]) if c.moving else \
+                (X[2][n], X[3][n])
+            touch += [_g_expr(c, X[0][n], X[1][n], t), g1 * v1 + g2 * v2]
         time_row = [ca.sum1(h) - self.problem.tf] if self.problem.tf is not None else []
-        keepout = [_g_expr(c, take(p1, np.flatnonzero(k)), take(p2, np.flatnonzero(k)))
+        t_rows = (ca.mtimes(ca.DM(self.row_time_jac()), times)
+                  if any(c.moving for c in self.circles) else None)
+        keepout = [_g_expr(c, take(p1, np.flatnonzero(k)), take(p2, np.flatnonzero(k)),
+                           take(t_rows, np.flatnonzero(k)) if c.moving else None)
                    for c, k in zip(self.circles, self._ko_keep)]
         return (cost, ca.vertcat(defects, *touch, *time_row),
                 ca.vertcat(*keepout, lin) if self.n_inequalities else ca.SX(0, 1))
@@ -564,20 +607,29 @@ class DirectTranscription:
         return self.pack(X, U, h)
 
 
-def _g_expr(c, x1, x2):
-    """`Constraint.g` of ``c`` on CasADi expressions (the same formulas)."""
+def _centre_expr(c, t):
+    """The centre of a (moving) circle ``c`` at the slice time ``t`` (a CasADi expression)."""
     if c.kind == "circle":
-        a, b, rho = c.params
+        return c.params[0], c.params[1]
+    a, b, _, va, vb = c.params
+    return a + va * t, b + vb * t
+
+
+def _g_expr(c, x1, x2, t=None):
+    """`Constraint.g` of ``c`` on CasADi expressions (the same formulas); ``t``: the slice
+    time of each point, for a moving circle."""
+    if c.kind in ("circle", "moving circle"):
+        (a, b), rho = _centre_expr(c, t), c.params[2]
         return ((x1 - a) ** 2 + (x2 - b) ** 2 - rho**2) / (2 * rho)
     c._halfplane_only()
     n1, n2, cc = c.params
     return n1 * x1 + n2 * x2 - cc
 
 
-def _grad_expr(c, x1, x2):
+def _grad_expr(c, x1, x2, t=None):
     """`Constraint.grad` of ``c`` on CasADi expressions."""
-    if c.kind == "circle":
-        a, b, rho = c.params
+    if c.kind in ("circle", "moving circle"):
+        (a, b), rho = _centre_expr(c, t), c.params[2]
         return (x1 - a) / rho, (x2 - b) / rho
     c._halfplane_only()
     return c.params[0], c.params[1]
