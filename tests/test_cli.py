@@ -214,14 +214,17 @@ def test_a_missing_optional_extra_is_named_before_any_solving(monkeypatch, capsy
     assert err[-1].startswith("pontryagin-cov study: error: Dask is an optional extra")
 
 
-def test_python_dash_m_runs_the_command_line():
-    """``python -m pontryagin_cov`` is `pontryagin-cov`: its help and its exit status."""
+def test_python_dash_m_runs_the_command_line(tmp_path):
+    """``python -m pontryagin_cov`` is `pontryagin-cov`: its help and its exit status.
+
+    Run in an empty directory: where the README's first command has run, the
+    default ``--out`` already holds a plan, which is refused first."""
     import subprocess
     import sys
 
     out = subprocess.run([sys.executable, "-m", "pontryagin_cov", "--help"], capture_output=True,
-                         text=True, check=False)
+                         text=True, check=False, cwd=tmp_path)
     assert out.returncode == 0 and out.stdout.startswith("usage: pontryagin-cov")
     bad = subprocess.run([sys.executable, "-m", "pontryagin_cov", "plan", "--radius", "-1"],
-                         capture_output=True, text=True, check=False)
+                         capture_output=True, text=True, check=False, cwd=tmp_path)
     assert bad.returncode == 2 and "radius" in bad.stderr
