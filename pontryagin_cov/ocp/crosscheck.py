@@ -46,7 +46,8 @@ from .direct import solve_direct
 from .indirect import solve_indirect
 from .results import CrossCheck
 
-__all__ = ["solve_slice", "compare_solutions", "CROSS_CHECK_TOLERANCES"]
+__all__ = ["solve_slice", "compare_solutions", "exact_costates_at_nodes",
+           "CROSS_CHECK_TOLERANCES"]
 
 logger = logging.getLogger(__name__)
 
@@ -144,6 +145,52 @@ def compare_solutions(a, b, *, n=1001, tolerances=None):
         tolerances=tol,
         success=success,
     )
+
+
+def exact_costates_at_nodes(direct, exact):
+    """The costates of ``exact`` at the nodes of a direct solution, side by side with its estimates.
+
+    Parameters
+    ----------
+    direct : SliceResult
+        A `~pontryagin_cov.ocp.direct.solve_direct` result (``t_nodes``,
+        ``segment_nodes``, ``lam_nodes``).
+    exact : SliceResult
+        The reference, e.g. `~pontryagin_cov.ocp.indirect.solve_indirect`'s
+        exact solution, whose ``sol`` is a `~pontryagin_cov.ocp.results.Trajectory`
+        with one piece per arc between contacts.
+
+    Returns
+    -------
+    ndarray, shape (4, n)
+        ``lam`` of ``exact`` at the times ``t_k tf_exact / tf_direct`` of the
+        ``n`` nodes (the same phase ``s = t / tf`` of the sweep, as in
+        `compare_solutions`), to compare with ``direct.lam_nodes``.
+
+    Notes
+    -----
+    The costates jump at a contact, where a segmented direct solution has
+    two nodes, the end of one segment and the start of the next. When the
+    direct solution has as many segments as ``exact`` has pieces (the same
+    contacts), the nodes of segment ``k`` are read on piece ``k`` of
+    ``exact``, clipped to it: the end node of a segment gets the left limit,
+    the start node of the next the right one, even if the direct break and
+    the exact contact differ by a little. Otherwise (one interval, say) each
+    node is read where its time falls, the right limit at a junction.
+    """
+    s = np.asarray(direct.t_nodes, dtype=float) / float(direct.tf)
+    t = s * float(exact.tf)
+    sol = exact.sol
+    nodes = list(direct.get("segment_nodes", [s.size]))
+    pieces = getattr(sol, "pieces", None)
+    if pieces is None or len(nodes) != len(pieces) or len(nodes) == 1:
+        return np.asarray(sol(t), dtype=float)[4:]
+    seg = np.repeat(np.arange(len(nodes)), nodes)
+    tau = np.clip((t - sol.starts[seg]) / sol.durations[seg], 0.0, 1.0)
+    out = np.empty((4, s.size))
+    for k, piece in enumerate(pieces):
+        out[:, seg == k] = np.asarray(piece(tau[seg == k]), dtype=float)[4:]
+    return out
 
 
 def solve_slice(problem, method="indirect", *, warm_start="analytic", cross_check="warm",
