@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_direct.py [--repeat 7] [--no-figure]
+    python benchmarks/bench_direct.py [--repeat 7]
 
 Prints the median wall time of `solve_direct` on the free slice and on the
 obstacle slice (target: obstacle slice under 0.3 s at 40 nodes), the same with
@@ -15,8 +15,9 @@ and how fast), for both transcriptions; the boundary-arc slice (a corridor edge,
 two-sided and one-sided, against its closed form) with 'auto', one interval
 and four fixed segments; and the error in J against the number
 of nodes on the obstacle slice against its closed form, for one interval, four
-fixed segments and segments at the contact, saved as
-``benchmarks/direct_convergence.png``.
+fixed segments and segments at the contact (a table; the figure of the
+convergence, J and the costate estimates on this slice and on the boundary
+arc, is ``benchmarks/bench_convergence.py``'s ``direct_convergence.png``).
 """
 
 import argparse
@@ -141,7 +142,6 @@ def boundary_arc_slice():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
-    ap.add_argument("--no-figure", action="store_true")
     ap.add_argument("--warm-start", type=int, default=20, metavar="COUNT",
                     help="random obstacle slices of the warm-start study (0: skip)")
     args = ap.parse_args(argv)
@@ -189,25 +189,6 @@ def main(argv=None):
             print(f"fitted rate ({k}): rel err J ~ N^{slopes[k]:.2f} (N >= {Ns[1]})")
         else:
             print(f"{k}: rel err J at the NLP tolerance for every N >= {Ns[1]} (max {e[1:].max():.1e})")
-
-    if not args.no_figure:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(5.5, 3.8))
-        for (k, (e, _)), mark in zip(curves.items(), "osd"):
-            lab = f"{k} (N^{slopes[k]:.1f})" if k in slopes else k
-            ax.loglog(Ns, np.maximum(e, 1e-16), mark + "-", label=lab)
-        ax.set_xlabel("number of LGL nodes N (all segments)")
-        ax.set_ylabel("|J_N - J| / J")
-        ax.set_title("Obstacle slice: error in J (touch point)")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        out = HERE / "direct_convergence.png"
-        fig.savefig(out, dpi=120)
-        print(f"saved {out}")
 
 
 if __name__ == "__main__":
