@@ -168,7 +168,7 @@ def main(argv=None):
         warm_start_study(args.warm_start, 1)
 
     # Convergence in N on the obstacle slice, against its closed form.
-    J_exact = 3.4436284742  # derivations/02 (closed form of the touch extremal)
+    J_exact = 3.443628474247708  # derivations/02: the closed form, the root of dJ/dT to double precision
     Ns = [16, 20, 24, 32, 40, 48, 64, 80]
     curves = {}
     with warnings.catch_warnings():
