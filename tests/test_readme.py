@@ -130,7 +130,8 @@ CLAIMS = {
     "docs/guide/one_slice.md": {"(res.tf, res.cost)", "res.max_violation"},
     "docs/guide/complete_coverage.md": {"plan.price_of_completeness['time']"},
     "docs/learn/index.md": {"(res.tf, res.cost)", "touch.multiplier", "res.cost",
-                            "d.lam_nodes[:, 0]", "ind.lam[:, 0]"},
+                            "d.lam_nodes[:, 0]", "ind.lam[:, 0]",
+                            "[round(costate_error(d), 3) for d in one]"},
 }
 
 

@@ -17,7 +17,8 @@ edge between them (``x2`` constant, ``u2 = 0``, as in the exact structure of
 represents exactly, so the solution converges to the exact one at any node
 count; on one interval (``segments=1``, the source report's transcription,
 described below) the touch point lies between nodes and ``J`` converges only
-algebraically (about ``N^-3.2``).
+algebraically (about ``N^-3.3``), the costate estimates, one polynomial
+through the jump, like ``N^-0.56`` (``benchmarks/bench_convergence.py``).
 
 Notes
 -----
