@@ -213,7 +213,8 @@ def _combine(problem, results, windows, n_widened):
                          windows=[w for w in windows if w], n_widened=n_widened)
 
 
-def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_WIDENINGS):
+def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_WIDENINGS,
+                         clock=None):
     """Solve one sweep of the complete mode (see the module notes).
 
     Parameters
@@ -228,6 +229,10 @@ def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_W
     max_widenings : int
         How often the windows of failed segments are doubled before the sweep
         is returned as it stands.
+    clock : Clock, optional
+        A plan with moving discs (`~pontryagin_cov.coverage.clock`): the sweep's
+        start time and frame; each segment is solved against the moving discs
+        from the time the segments before it end.
 
     Returns
     -------
@@ -242,12 +247,7 @@ def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_W
     n_widened = 0
     while True:
         segments = sweep_segments(problem, half)
-        results = []
-        for sp, window in segments:
-            key = (tuple(sp.x0), tuple(sp.xf), tuple(sp.obstacles))
-            if key not in cache:
-                cache[key] = solver(sp)
-            results.append(cache[key])
+        results = _solve_segments(segments, solver, cache, clock)
         bad = [j for j, r in enumerate(results) if not _accepted(r) and segments[j][1]]
         if not bad or n_widened >= max_widenings:
             return _combine(problem, results, [w for _, w in segments], n_widened)
@@ -257,7 +257,22 @@ def solve_complete_sweep(problem, solver, half_width=0.5, *, max_widenings=MAX_W
         n_widened += 1
 
 
-def solve_sweep(problem, solver, radius, seed=None):
+def _solve_segments(segments, solver, cache, clock):
+    """Each segment solved in order (a solved one kept in ``cache`` across widenings);
+    with a ``clock``, each from the time the segments before it end."""
+    results = []
+    for sp, _ in segments:
+        key = (tuple(sp.x0), tuple(sp.xf), tuple(sp.obstacles),
+               None if clock is None else clock.t)
+        if key not in cache:
+            cache[key] = solver(sp) if clock is None else clock.solve(solver, sp)
+        results.append(cache[key])
+        if clock is not None and results[-1].success:
+            clock = clock.later(results[-1].tf)
+    return results
+
+
+def solve_sweep(problem, solver, radius, seed=None, clock=None):
     """One sweep of the complete mode, by its windows where a disc crosses its line.
 
     With no disc on the sweep line the straight optimum is feasible: the sweep
@@ -277,6 +292,10 @@ def solve_sweep(problem, solver, radius, seed=None):
         Coverage radius ``r``; the window half-width is ``WINDOW * r``.
     seed : object with ``sol(t)`` and ``tf``, optional
         Seed of a sweep solved whole (the previous sweep's solution).
+    clock : Clock, optional
+        A plan with moving discs: the sweep's start time and frame
+        (`~pontryagin_cov.coverage.clock`). The windows are those of the discs
+        at rest (``problem``'s); every segment also avoids the moving discs.
 
     Returns
     -------
@@ -284,10 +303,10 @@ def solve_sweep(problem, solver, radius, seed=None):
         With ``windows`` and ``n_widened`` (empty and 0 for a sweep solved whole).
     """
     if not _crossing(problem):
-        res = solver(problem, seed)
+        res = solver(problem, seed) if clock is None else clock.solve(solver, problem, seed)
         res["windows"], res["n_widened"] = [], 0
         return res
-    return solve_complete_sweep(problem, solver.exact(), WINDOW * float(radius))
+    return solve_complete_sweep(problem, solver.exact(), WINDOW * float(radius), clock=clock)
 
 
 def extend_ends(geometry, problem, theta):

@@ -392,20 +392,32 @@ def _circle(name, item):
             missing = {"x", "y", "r"} - set(item)
             if missing:
                 raise ValueError(f"`{name}` lacks the key(s) {sorted(missing)}.")
-            return Circle(item["x"], item["y"], item["r"])
+            return Circle(item["x"], item["y"], item["r"], velocity=_velocity(name, item))
         x, y, r = item
         return Circle(x, y, r)
     except ValueError as exc:
         msg = str(exc)
-        if not msg.startswith(f"`{name}`"):
+        if not msg.startswith(f"`{name}"):
             msg = f"`{name}`: {msg}"
         raise ValueError(msg) from None
     except TypeError as exc:
+        if str(exc).startswith(f"`{name}"):
+            raise
         if str(exc).startswith("`Circle."):  # a circle of strings: say which entry
             raise TypeError(f"`{name}`: {exc}") from None
         raise ValueError(
             f"`{name}` must be a Circle, a dict with x, y, r, or an (x, y, r) triple."
         ) from None
+
+
+def _velocity(name, item):
+    """The ``velocity`` of an obstacle's dict, ``[vx, vy]`` (default at rest), checked by name."""
+    from .._checks import reals
+
+    v = item.get("velocity", (0.0, 0.0))
+    if isinstance(v, (str, bytes, dict)) or not hasattr(v, "__len__") or len(v) != 2:
+        raise ValueError(f"`{name}['velocity']` must be a pair [vx, vy] of numbers, got {v!r}.")
+    return tuple(float(c) for c in reals(f"{name}['velocity']", v, shape=(2,)))
 
 
 def as_obstacles(obstacles, name="obstacles"):
@@ -414,6 +426,7 @@ def as_obstacles(obstacles, name="obstacles"):
     Parameters
     ----------
     obstacles : sequence of Circle, dict or (x, y, r), or None
+        A dict may carry ``"velocity": [vx, vy]``, a moving disc (`Circle`).
     name : str
         Argument name used in error messages.
 
@@ -462,7 +475,9 @@ def _read_json(path):
 def load_obstacles(path):
     """Read circular obstacles from a JSON file ``[{"x": .., "y": .., "r": ..}, ...]``.
 
-    A top-level object with an ``"obstacles"`` key is accepted as well.
+    A top-level object with an ``"obstacles"`` key is accepted as well. An
+    entry with ``"velocity": [vx, vy]`` is a moving disc, its centre
+    ``(x + vx t, y + vy t)`` at the plan's time ``t`` (`Circle`).
 
     Parameters
     ----------
@@ -551,11 +566,15 @@ def check_obstacles(field, obstacles, tol=1e-9):
     Raises
     ------
     ValueError
-        Naming ``obstacles[i]`` when a disc is not entirely inside the field
-        (touching the boundary is allowed, as in the report's assumption).
+        Naming ``obstacles[i]`` when a disc at rest is not entirely inside the
+        field (touching the boundary is allowed, as in the report's
+        assumption). A moving disc may start anywhere (it may cross the field
+        from outside it): it is not checked against the field.
     """
     obstacles = as_obstacles(obstacles)
     for i, ob in enumerate(obstacles):
+        if ob.moving:
+            continue
         d = float(field.signed_distance(ob.x, ob.y))
         if d < 0:
             raise ValueError(

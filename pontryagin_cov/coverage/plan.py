@@ -224,6 +224,16 @@ class CoveragePlan(OptimizeResult):
     field : Field
     radius, w, boundary_speed : float
     obstacles : tuple of Circle
+        The discs at rest.
+    moving_obstacles : tuple of Circle
+        The moving discs (empty: none).
+    timeline : Timeline or None
+        With moving discs: each solved sweep's and turn's absolute start and end
+        times (`~pontryagin_cov.coverage.timeline.Timeline`).
+    moving_clearance : dict or None
+        With moving discs: the least clearance of `trajectory` sampled every
+        0.01 s from the moving discs, each where it is at the sample's time
+        (``clearance``, ``t``, ``disc``); a negative one fails the plan.
     preset : str or None
     method : str
     theta : float
@@ -342,7 +352,11 @@ class CoveragePlan(OptimizeResult):
             ``executable``, whether the state is continuous to 1e-9 at every
             break and no piece is a connector; ``time``, ``energy``
             (``int |u|^2 dt``) and ``cost`` of the executable pieces (sweeps
-            and turns).
+            and turns). A plan with moving discs adds ``clearance``: the
+            least distance of a sample from a moving disc's edge, each disc
+            where it is at the sample's time ``t`` (the plan starts at
+            ``t = 0``), with when and which disc
+            (`~pontryagin_cov.coverage.clock.clearance`; negative: inside it).
         """
         if dt is not None and not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
                                    and math.isfinite(dt) and dt > 0):
@@ -381,7 +395,17 @@ class CoveragePlan(OptimizeResult):
                     for p, a, b in zip(pieces, starts[:-1], starts[1:])],
             breaks=starts[1:-1], jumps=jumps, control_jumps=control_jumps,
             executable=bool(np.all(jumps <= 1e-9) and all(p[0] != "connector" for p in pieces)),
-            time=totals["time"], energy=totals["energy"], cost=totals["cost"])
+            time=totals["time"], energy=totals["energy"], cost=totals["cost"],
+            **self._clearance(np.concatenate(ts) if ts else np.zeros(0), x))
+
+    def _clearance(self, t, x):
+        """``{'clearance': ...}`` of a trajectory among moving discs (`trajectory`), else {}."""
+        moving = self.get("moving_obstacles") or ()
+        if not moving:
+            return {}
+        from .clock import clearance
+
+        return {"clearance": clearance(t, x[0], x[1], moving)}
 
     def totals(self):
         """The metrics' totals with the turns included: ``time``, ``energy`` and
@@ -456,6 +480,7 @@ class CoveragePlan(OptimizeResult):
                 "obstacles": [{"x": o.x, "y": o.y, "r": o.r} for o in self.obstacles],
                 "theta": self.theta,
                 "mode": self.mode,
+                **self._moving_dict(),
             },
             "sweep_direction_deg": math.degrees(self.theta),
             "msa_ties_deg": None if self.msa is None else np.degrees(self.msa.ties).tolist(),
@@ -481,6 +506,16 @@ class CoveragePlan(OptimizeResult):
             "slices": slices,
             **self._cells_dict(),
         }
+
+    def _moving_dict(self):
+        """The moving discs, the pieces' times and the dense clearance ({} without them)."""
+        moving = self.get("moving_obstacles") or ()
+        if not moving:
+            return {}
+        return {"moving_obstacles": [{"x": o.x, "y": o.y, "r": o.r,
+                                      "velocity": list(o.velocity)} for o in moving],
+                "timeline": [list(p) for p in self.timeline.pieces],
+                "moving_clearance": self.moving_clearance}
 
     def _cells_dict(self):
         """The cells, transfers, pockets and dense checks of a plan by cells ({} otherwise)."""
@@ -583,8 +618,9 @@ class CoveragePlan(OptimizeResult):
 
 class Products(NamedTuple):
     """The products of a plan's stages, in order (`~pontryagin_cov.coverage.planner`):
-    `Layout`, `Sweeps`, `Joins`, `CoverageMetrics`, the repair tour (None: none) and,
-    with ``compare``, the report-mode plan (None: none)."""
+    `Layout`, `Sweeps`, `Joins`, `CoverageMetrics`, the repair tour (None: none),
+    with ``compare`` the report-mode plan (None: none) and, with moving discs, the
+    `~pontryagin_cov.coverage.timeline.Timeline` of the sweeps and turns (None: none)."""
 
     layout: object
     sweeps: object
@@ -592,6 +628,7 @@ class Products(NamedTuple):
     metrics: object
     repairs: object
     report: object
+    timeline: object = None
 
 
 def assemble_plan(problem, products, wall_time):
@@ -615,7 +652,7 @@ def assemble_plan(problem, products, wall_time):
         price = price_of_completeness(SimpleNamespace(metrics=metrics, solve_time=solve_time),
                                       report)
     exit_, pen = field_exit(problem, products)
-    return CoveragePlan(
+    plan = CoveragePlan(
         field=problem.field, radius=problem.radius, w=problem.w, obstacles=problem.obstacles,
         boundary_speed=problem.boundary_speed, preset=problem.preset, method=problem.method,
         theta=float(layout.theta), msa=layout.msa, geometry=layout.geometry,
@@ -629,7 +666,30 @@ def assemble_plan(problem, products, wall_time):
         repairs=repairs, transfers=joins.transfers, layout=layout.cells,
         cells=_cell_rows(layout, metrics), penetration=pen, blocking=layout.blocking,
         report_plan=report, price_of_completeness=price,
+        moving_obstacles=problem.moving_obstacles, timeline=products.timeline,
+        moving_clearance=None,
     )
+    if problem.moving:
+        _check_clearance(plan)
+    return plan
+
+
+def _check_clearance(plan):
+    """A plan among moving discs checked densely (`trajectory` at
+    `~pontryagin_cov.coverage.clock.CHECK_DT`): its ``moving_clearance``; a sample
+    inside a disc fails the plan, saying so."""
+    import warnings
+
+    from ..exceptions import PLAN_SLICE_FAILED, PlanWarning
+    from .clock import CHECK_DT, CLEARANCE_TOL
+
+    got = plan.trajectory(dt=CHECK_DT).clearance
+    plan["moving_clearance"] = got
+    if got is not None and got["clearance"] < -CLEARANCE_TOL:
+        plan["message"] += (f"; the trajectory enters moving disc {got['disc']} by "
+                            f"{-got['clearance']:.3g} at t = {got['t']:.6g}")
+        plan["status"], plan["success"] = PLAN_SLICE_FAILED, False
+        warnings.warn(plan.message, PlanWarning, stacklevel=5)
 
 
 def _cell_rows(layout, metrics):

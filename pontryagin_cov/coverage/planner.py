@@ -13,12 +13,16 @@ before it:
    (`~pontryagin_cov.ocp.solvers.SliceSolver`), seeded as ``warm_start`` says;
 3. the joins (`~pontryagin_cov.coverage.joins.join_sweeps` -> `Joins`): the
    turns inside each cell (optimal, or the report's straight connectors) and
-   the transfers between cells;
+   the transfers between cells; with moving discs (``problem.moving``) stages
+   2 and 3 are one, `~pontryagin_cov.coverage.timeline.solve_in_order` ->
+   ``(Sweeps, Joins, Timeline)``: every sweep and turn solved in execution
+   order, each from the absolute time the piece before it ends;
 4. the metrics (`~pontryagin_cov.coverage.metrics.plan_metrics` ->
    `CoverageMetrics`);
 5. the repair tour of the complete mode
    (`~pontryagin_cov.coverage.repair_stage.repair_stage`), after which the metrics
-   are counted again;
+   are counted again (with moving discs it starts at ``Timeline.end``, each of
+   its segments from the time the one before it ends);
 6. the plan (`~pontryagin_cov.coverage.plan.assemble_plan` -> `CoveragePlan`),
    built once from the products, with its status and message.
 
@@ -127,15 +131,20 @@ def solve_coverage(problem, progress=None):
 
     wall0 = time.perf_counter()
     layout = lay_out(problem)
-    sweeps = solve_sweeps(problem, layout, progress)
-    joins = join_sweeps(problem, layout)
+    if problem.moving:
+        from .timeline import solve_in_order
+
+        sweeps, joins, timeline = solve_in_order(problem, layout, progress)
+    else:
+        sweeps, timeline = solve_sweeps(problem, layout, progress), None
+        joins = join_sweeps(problem, layout)
     metrics = plan_metrics(problem, layout, sweeps, joins)
-    repairs = repair_stage(problem, layout, sweeps, metrics)
+    repairs = repair_stage(problem, layout, sweeps, metrics, timeline)
     if repairs is not None and repairs.segments:
         metrics = plan_metrics(problem, layout, sweeps, joins, repairs)
     report = _report_plan(problem)
-    return assemble_plan(problem, Products(layout, sweeps, joins, metrics, repairs, report),
-                         time.perf_counter() - wall0)
+    return assemble_plan(problem, Products(layout, sweeps, joins, metrics, repairs, report,
+                                           timeline), time.perf_counter() - wall0)
 
 
 def _report_plan(problem):

@@ -39,7 +39,13 @@ PARAMETERS_DOC = """\
     radius : float
         Coverage radius ``r`` of the robot.
     obstacles : sequence of Circle (or dicts / triples)
-        Circular obstacles inside the field.
+        Circular obstacles: discs at rest inside the field, and moving discs
+        (``Circle(..., velocity=(vx, vy))``, anywhere), whose centre at the
+        plan's time ``t`` is ``(x + vx t, y + vy t)``. The sweep lines, the
+        cells and the coverage see the discs at rest only; each piece of the
+        plan (sweep, turn, repair segment) is solved in execution order,
+        starting at its own time, against every moving disc where it is then.
+        A plan by cells, or with straight turns, refuses moving discs.
     w : float
         Time weight of the running cost ``w + (1 - w)|u|^2``, ``0 < w < 1``.
     boundary_speed : float, optional
@@ -145,7 +151,9 @@ class CoverageProblem:
       ``'report'``;
     - ``headland`` is a float (``2 r`` by default; ``math.inf`` unbounded),
       ``boundary_speed`` a float (1, or 0 for optimal turns with no headland);
-    - ``obstacles`` is a tuple of `Circle`, each inside the field;
+    - ``obstacles`` is a tuple of the discs at rest (`Circle`), each inside
+      the field, and ``moving_obstacles`` the tuple of the moving ones (taken
+      out of ``obstacles``; `moving` says whether there are any);
     - ``theta`` is the given sweep direction or None (MSA's, in the layout).
 
     Parameters
@@ -184,6 +192,7 @@ class CoverageProblem:
     max_obstacles: int = MAX_OBSTACLES
     repair_floor: Optional[float] = None
     repair_budget: Optional[float] = 0.0
+    moving_obstacles: tuple = ()
     solver: SliceSolver = dataclasses.field(init=False, repr=False)
 
     __doc__ = __doc__.replace("{parameters}\n", PARAMETERS_DOC)
@@ -205,6 +214,12 @@ class CoverageProblem:
         """The same problem in ``mode='report'`` (``compare``'s plan), without ``compare``."""
         return dataclasses.replace(self, mode="report", compare=False,
                                    solver_options=dict(self.solver_options))
+
+    @property
+    def moving(self):
+        """Whether the plan has moving discs (its pieces are then solved in execution
+        order, each at its own start time: `~pontryagin_cov.coverage.timeline`)."""
+        return bool(self.moving_obstacles)
 
     @property
     def field_needs_cells(self):
@@ -261,7 +276,14 @@ def _check_plan(p, set_):
     elif mode not in MODES:
         raise ValueError(f"`mode` must be one of {MODES}, got {mode!r}.")
     set_("mode", mode)
-    set_("obstacles", _check_counts(p.field, p.obstacles, p.max_slices, p.max_obstacles))
+    obstacles = p.obstacles
+    if p.moving_obstacles:
+        from .field import as_obstacles
+
+        obstacles = as_obstacles(obstacles) + _moving(p.moving_obstacles)
+    obstacles = _check_counts(p.field, obstacles, p.max_slices, p.max_obstacles)
+    set_("obstacles", tuple(ob for ob in obstacles if not ob.moving))
+    set_("moving_obstacles", tuple(ob for ob in obstacles if ob.moving))
     set_("max_slices", integer("max_slices", p.max_slices, low=1))
     set_("max_obstacles", integer("max_obstacles", p.max_obstacles, low=0))
     set_("w", weight(p.w))
@@ -279,10 +301,30 @@ def _check_plan(p, set_):
         raise ValueError(
             "`field` is not convex or has holes: only mode='complete' (the default, without "
             "a preset) covers it, by cells.")
+    if p.moving_obstacles and p.turns != "optimal":
+        raise ValueError("`turns` 'straight' with moving discs in `obstacles`: a straight "
+                         "connector takes no time a disc could be dodged in; use "
+                         "turns='optimal' (the default with alternating sweeps).")
+    if p.moving_obstacles and p.field_needs_cells:
+        raise ValueError("`obstacles` holds moving discs and `field` is not convex or has "
+                         "holes: a plan by cells does not take moving discs yet.")
     if p.repair_floor is not None:
         set_("repair_floor", real("repair_floor", p.repair_floor, low=0.0, high=1.0))
     if p.repair_budget is not None:
         set_("repair_budget", real("repair_budget", p.repair_budget, low=0.0))
+
+
+def _moving(discs):
+    """``moving_obstacles`` checked: a tuple of moving `Circle` (those `_check_plan` took
+    out of ``obstacles``, as `CoverageProblem.report_mode` passes them back)."""
+    from ..ocp.problem import Circle
+
+    discs = tuple(discs or ())
+    for i, ob in enumerate(discs):
+        if not (isinstance(ob, Circle) and ob.moving):
+            raise TypeError(f"`moving_obstacles[{i}]` must be a moving Circle (a nonzero "
+                            f"velocity), got {ob!r:.80}.")
+    return discs
 
 
 def _check_counts(field, obstacles, max_slices, max_obstacles):

@@ -76,6 +76,7 @@ from .. import _progress
 from .._text import plural
 from ..ocp.guess import FreeExtremal
 from ..ocp.problem import Circle, SliceProblem
+from .clock import Clock
 from .residue import residue_pieces
 from .sweeps import SliceFrame
 
@@ -572,9 +573,12 @@ class _Ranking:
 class _Tour:
     """The repair tour's state and tallies as it goes (see `plan_repairs`)."""
 
-    def __init__(self, start, solver, region, discs, w):
+    def __init__(self, start, solver, region, discs, w, clock):
         self.state = np.asarray(start, dtype=float)
         self.solver, self.region, self.discs, self.w = solver, region, discs, w
+        # the moving discs and the tour's start time: each segment is solved from
+        # the time the segments before it end (`self.spent` after the start)
+        self.clock = clock
         self.radius = discs.radius
         self.segments, self.failed, self.over, self.blocked, self.spent = [], 0, 0, 0, 0.0
 
@@ -628,11 +632,13 @@ class _Tour:
         below_floor = floor is not None and 1.0 - left / limits["free_area"] < floor
         return budget is not None and not below_floor and self.spent >= budget
 
-    def _leg(self, problem):
-        """A transfer leg solved in the region; one whose path enters a disc its problem
-        left out (not near its chord) is stated again with that disc."""
+    def _leg(self, problem, clock):
+        """A transfer leg solved in the region (from the ``clock``'s time); one whose path
+        enters a disc its problem left out (not near its chord) is stated again with that
+        disc."""
         for _ in range(3):
-            kept, res = _run_kept(self.solver, problem, _FIELD, self.region)
+            kept, res = _run_kept(clock.in_frame(_FIELD).bind(self.solver), problem, _FIELD,
+                                  self.region)
             if not res.success:
                 return kept, res
             t = np.linspace(0.0, float(res.tf), 2001)
@@ -652,14 +658,16 @@ class _Tour:
         a, b, target, c1 = pass_ends
         frame, pp = _pass_problem((a, b), (float(np.hypot(*target[2:])), c1), self.radius,
                                   self.w, self.discs.obstacles)
-        legs = []
+        legs, clock = [], self.clock.later(self.spent)
         for tp in problems:
-            legs.append(self._leg(tp))
+            legs.append(self._leg(tp, clock))
             if not legs[-1][1].success:
                 break
+            clock = clock.later(legs[-1][1].tf)
         p_res = None
         if all(r.success for _, r in legs):
-            pp, p_res = _run_kept(self.solver, pp, frame, self.region)
+            pp, p_res = _run_kept(clock.in_frame(frame).bind(self.solver), pp, frame,
+                                  self.region)
         if p_res is None or not p_res.success:
             self.failed += 1
             return False
@@ -699,6 +707,11 @@ class TourSpec:
         Pieces of at most this area are not repaired.
     max_rounds : int
         Tours at most.
+    start_time : float
+        The absolute time the tour starts at (the end of the last piece
+        before it): with moving discs (``problem.moving_obstacles``) each
+        segment is solved from the time the segments before it end
+        (`~pontryagin_cov.coverage.clock`).
     """
 
     start: np.ndarray
@@ -708,6 +721,7 @@ class TourSpec:
     floor: object = None
     min_area: float = MIN_REPAIR_AREA
     max_rounds: int = MAX_ROUNDS
+    start_time: float = 0.0
 
 
 def plan_repairs(problem, spec, solver, theta):
@@ -744,7 +758,8 @@ def plan_repairs(problem, spec, solver, theta):
     radius, obstacles = problem.radius, problem.obstacles
     region = _keep_in_region(problem.field, problem.headland)
     keep = _keep_polygon(region, radius)
-    tour = _Tour(spec.start, solver, region, _Discs(obstacles, radius, keep), problem.w)
+    tour = _Tour(spec.start, solver, region, _Discs(obstacles, radius, keep), problem.w,
+                 Clock(tuple(problem.moving_obstacles), float(spec.start_time)))
     limits = {"speed": float(problem.boundary_speed), "theta": float(theta),
               "budget": spec.budget, "floor": spec.floor, "free_area": float(spec.area)}
     rounds = 0
@@ -834,7 +849,7 @@ def tour_result(segments, rounds, over, failed, blocked, *, coverage=None, **ext
     )
 
 
-def repair_tour(problem, start, metrics, solver, theta):
+def repair_tour(problem, start, metrics, solver, theta, start_time=0.0):
     """The complete mode's repair tour for a solved plan (the pipeline's repair stage).
 
     Parameters
@@ -851,6 +866,8 @@ def repair_tour(problem, start, metrics, solver, theta):
         windowed sweeps: `SliceSolver.exact`).
     theta : float
         Sweep direction in radians.
+    start_time : float
+        The absolute time the tour starts at (`TourSpec.start_time`).
 
     Returns
     -------
@@ -872,7 +889,8 @@ def repair_tour(problem, start, metrics, solver, theta):
                 + [swath(q, r).intersection(free) for q in paths])
         return free if union is None else free.difference(union)
 
-    spec = TourSpec(start, residue_of, metrics.free_area, **tour_limits(problem, metrics))
+    spec = TourSpec(start, residue_of, metrics.free_area, **tour_limits(problem, metrics),
+                    start_time=float(start_time))
     return plan_repairs(problem, spec, solver, theta)
 
 

@@ -12,7 +12,7 @@ from .. import _progress
 __all__ = ["repair_stage"]
 
 
-def repair_stage(problem, layout, sweeps, metrics):
+def repair_stage(problem, layout, sweeps, metrics, timeline=None):
     """The repair tour over the sweeps' residue, from the last solved sweep's end state
     (`Sweeps.end_state`), each segment solved for its exact extremal
     (`repair_tour`, or by cells `~pontryagin_cov.coverage.cell_repair.repair_by_cells`).
@@ -26,6 +26,9 @@ def repair_stage(problem, layout, sweeps, metrics):
     sweeps : Sweeps
     metrics : CoverageMetrics
         The sweeps' metrics (their covered region and time).
+    timeline : Timeline, optional
+        A plan with moving discs (`~pontryagin_cov.coverage.timeline`): the tour
+        starts at its ``end``, the time the sweeps and turns end.
     """
     import time
     import warnings
@@ -48,6 +51,7 @@ def repair_stage(problem, layout, sweeps, metrics):
         else:
             from .repair import repair_tour
 
-            tour = repair_tour(problem, start, metrics, solver, layout.theta)
+            tour = repair_tour(problem, start, metrics, solver, layout.theta,
+                               0.0 if timeline is None else timeline.end)
     tour["solve_time"] = time.perf_counter() - t0
     return tour

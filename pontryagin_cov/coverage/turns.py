@@ -274,12 +274,19 @@ class TurnSpace(NamedTuple):
         The plan's discs (field frame).
     options : dict
         Keyword options of `~pontryagin_cov.ocp.indirect.solve_indirect`.
+    moving : tuple of Circle
+        The plan's moving discs (field frame, `~pontryagin_cov.coverage.clock`):
+        every turn avoids them all, where they are from its start time.
+    t0 : float
+        The absolute time the turn starts at (moving discs only).
     """
 
     w: float
     region: TurnRegion
     obstacles: tuple = ()
     options: Optional[dict] = None
+    moving: tuple = ()
+    t0: float = 0.0
 
 
 def turn_space(field, w, obstacles=(), headland=math.inf, options=None):
@@ -415,9 +422,13 @@ def turn_problem(xa, xb, space, discs=None, edges=None):
     def pair(b):
         return None if b == [None, None] else tuple(b)
 
+    if space.moving:
+        from .clock import Clock
+
+        circles += Clock(space.moving, space.t0, frame).local_discs()
     problem = SliceProblem(frame.state_to_local(xa)[:, 0], frame.state_to_local(xb)[:, 0],
                            space.w, corridor=pair(bounds[1]), x1_bounds=pair(bounds[0]),
-                           obstacles=circles, halfplanes=halfplanes)
+                           obstacles=circles, halfplanes=halfplanes, t0=space.t0)
     return frame, problem, free_edges
 
 
@@ -576,7 +587,9 @@ def _solve_constrained(xa, xb, space, constraints, seeds):
             frame, problem, free_edges = turn_problem(xa, xb, space, discs, edges)
         except ValueError as exc:   # an end on a constraint's boundary, moving out of it
             return None, _unposed(exc, (xa, xb), region, (discs, edges))
-        same = next((r for r in solved or () if _same_problem(r["problem"], problem)), None)
+        # a turn among moving discs is a problem of its own time: never reused
+        same = None if space.moving else next(
+            (r for r in solved or () if _same_problem(r["problem"], problem)), None)
         if same is not None:
             res = SliceResult(same)   # the same problem's solution, its own record
             res["reused"] = True
@@ -673,7 +686,8 @@ def _around_corner(xa, xb, space, unposed):
             for speed in (short / rest_to_rest_time(short, w), 0.0):
                 xw = np.concatenate([W, speed * tangent])
                 one = solve_turn(xa, xw, space, corner=False)
-                two = one.success and solve_turn(xw, xb, space, corner=False)
+                two = one.success and solve_turn(xw, xb, space._replace(
+                    t0=space.t0 + float(one.tf)), corner=False)
                 if two and two.success:
                     return _chain([one, two], (j, k), xw)
     return None
