@@ -298,7 +298,8 @@ def _add_plan_field_options(p):
                    help='JSON field {"vertices": [[x, y], ...], "holes": [[[x, y], ...], ...]} '
                    'or GeoJSON Polygon geometry (default: the 10 x 10 square)')
     p.add_argument("--obstacles", metavar="FILE",
-                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random)')
+                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random); '
+                        'an entry with "velocity": [vx, vy] is a moving disc')
     p.add_argument("--n-obstacles", type=int, default=10,
                    help="number of random obstacles when no file is given (default 10)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random obstacles (default 0)")
@@ -622,6 +623,10 @@ def _print_plan(plan, out, files):
     _print_residue_and_price(plan, t)
     if plan.layout is not None:
         _print_cells(plan, t)
+    if plan.get("moving_obstacles"):
+        c = plan.moving_clearance
+        print(f"moving discs       {len(plan.moving_obstacles)}: least clearance "
+              f"{c['clearance']:.3g} (disc {c['disc']}, t = {c['t']:.6g}; every 0.01 s)")
     if plan.turn_totals:
         tt, whole = plan.turn_totals, plan.totals()
         head = plan.headland

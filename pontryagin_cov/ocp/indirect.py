@@ -512,6 +512,10 @@ class _Route:
         from .boundary import BoundarySettings, junction_times_valid, solve_boundary_arc
 
         self.stage = stage
+        if any(self.problem.constraints[c.index].moving for c in contacts):
+            # the boundary-arc BVP knows discs at rest only (its junctions' equations)
+            self.tried("one of its contacts is on a moving disc")
+            return None
         if not junction_times_valid(self.problem, seed, contacts):
             # measured: a 16-node direct seed of tail case 179 gave two junctions
             # at one time, which `initial_guess` refuses with a ValueError (a touch

@@ -58,7 +58,8 @@ def animate(plan, path, *, frames=240, fps=24, size=4.0, dpi=60):
     try:
         _draw_field(ax, plan)
         fig.tight_layout()
-        draw = _frame_updater(ax, plan.radius, tr, np.linspace(0.0, float(tr.t[-1]), frames))
+        draw = _frame_updater(ax, plan.radius, tr, np.linspace(0.0, float(tr.t[-1]), frames),
+                              plan.get("moving_obstacles") or ())
         anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
         anim.save(path, writer=writer, dpi=dpi)
     finally:
@@ -112,8 +113,10 @@ def _draw_field(ax, plan):
     ax.set_yticks([])
 
 
-def _frame_updater(ax, r, tr, times):
-    """The moving artists on `ax` and ``draw(i)``, which puts them at ``times[i]``.
+def _frame_updater(ax, r, tr, times, moving=()):
+    """The moving artists on `ax` and ``draw(i)``, which puts them at ``times[i]``:
+    the covered area, the footprint, the clock and each moving disc (``moving``) where
+    it is at that time.
 
     Call it once the axes are laid out: the covered area is a stroke ``2 r``
     wide in data units, converted to points from the axes' size on the canvas.
@@ -133,6 +136,9 @@ def _frame_updater(ax, r, tr, times):
     ax.add_patch(foot)
     clock = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
                     fontsize=8, family="monospace")
+    discs = [DiscPatch(ob.centre(0.0), ob.r, color="tab:purple", zorder=2) for ob in moving]
+    for patch in discs:
+        ax.add_patch(patch)
     pts = np.column_stack([tr.x, tr.y])
     # the samples up to each frame's time, and the position at that time
     upto = np.searchsorted(tr.t, times, side="right")
@@ -144,8 +150,10 @@ def _frame_updater(ax, r, tr, times):
         path_xy = np.vstack([pts[:k], [[x, y]]])
         covered.set_segments([path_xy])
         foot.center = (x, y)
+        for ob, patch in zip(moving, discs):
+            patch.center = tuple(float(c) for c in ob.centre(times[i]))
         piece = tr.kind[min(k - 1, tr.kind.size - 1)]
         clock.set_text(f"t = {times[i]:7.2f} s  {piece}")
-        return covered, foot, clock
+        return (covered, foot, clock, *discs)
 
     return draw

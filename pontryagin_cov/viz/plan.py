@@ -101,6 +101,7 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     if shade:
         _draw_covered(ax, plan)
     _draw_field_and_discs(ax, plan)
+    _draw_moving(ax, plan)
     _draw_paths(ax, paths)
     _draw_connectors(ax, plan)
     _draw_failed(ax, plan)
@@ -108,8 +109,10 @@ def plot_coverage(plan, ax=None, shade=True, title=None):
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     m = plan.metrics
+    moving = plan.get("moving_obstacles") or ()
     ax.set_title(title or (f"{plural(len(plan.slices), 'sweep')}, "
-                           f"{plural(len(plan.obstacles), 'obstacle')}: "
+                           f"{plural(len(plan.obstacles), 'obstacle')}"
+                           + (f" and {len(moving)} moving" if moving else "") + ": "
                            f"coverage {m.coverage_fraction:.4f}, time {m.time:.2f}"))
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize="small")
     return fig
@@ -142,6 +145,36 @@ def _draw_field_and_discs(ax, plan):
                                   zorder=3, label=None if i else "holes"))
     for o in plan.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="k", edgecolor="k", zorder=4))
+
+
+def _draw_moving(ax, plan):
+    """Each moving disc where it is over the plan: its track (dashed, from ``t = 0`` to the
+    plan's end), its outline at both ends, and the disc, filled, where it is when the
+    robot passes closest to it (the time written beside it)."""
+    from matplotlib.patches import Circle as CirclePatch
+
+    moving = plan.get("moving_obstacles") or ()
+    if not moving:
+        return
+    tr = plan.trajectory(dt=0.05)
+    if not tr.t.size:
+        return
+    t_end = float(tr.t[-1])
+    for i, o in enumerate(moving):
+        (x0, y0), (x1, y1) = o.centre(0.0), o.centre(t_end)
+        ax.plot([x0, x1], [y0, y1], ls="--", lw=0.8, color="tab:purple", zorder=4,
+                label=None if i else "moving disc track")
+        for x, y in ((x0, y0), (x1, y1)):
+            ax.add_patch(CirclePatch((x, y), o.r, fill=False, edgecolor="tab:purple",
+                                     lw=0.8, ls=":", zorder=4))
+        cx, cy = o.centre(tr.t)
+        k = int(np.argmin(np.hypot(tr.x - cx, tr.y - cy)))
+        ax.add_patch(CirclePatch((cx[k], cy[k]), o.r, facecolor="tab:purple",
+                                 edgecolor="k", zorder=5,
+                                 label=None if i else "moving disc at closest approach"))
+        ax.annotate(f"t = {tr.t[k]:.1f}", (cx[k], cy[k]), xytext=(4, 4),
+                    textcoords="offset points", fontsize="x-small", color="tab:purple",
+                    zorder=6)
 
 
 def _draw_paths(ax, paths):
