@@ -586,7 +586,7 @@ def _flipped_seed(problem, found, group, groups):
     x, v = Y[:2], Y[2:4]
     k = current.index(moved)
     q = x[:, k] + offset
-    a, b, _ = problem.constraints[moved[0]].params
+    a, b = problem.constraints[moved[0]].centre(times[k])
     tangent = np.array([-(q[1] - b), q[0] - a])
     tangent *= np.sign(tangent @ v[:, k]) / np.hypot(*tangent)
     x[:, k], v[:, k] = q, np.hypot(*v[:, k]) * tangent
@@ -601,8 +601,10 @@ def _flipped_seed(problem, found, group, groups):
         if 1 <= j <= len(current):
             lo, hi = sorted((k + 1, 2 * j - k - 1))
             arc = _cubic_seed(problem, edges[[lo, hi]], x[:, [lo, hi]], v[:, [lo, hi]])
-            y = arc(np.linspace(edges[lo], edges[hi], 41))
-            keep[j] = np.min(problem.constraints[current[j - 1][0]].distance(y[0], y[1])) <= 0.0
+            ts = np.linspace(edges[lo], edges[hi], 41)
+            y = arc(ts)
+            keep[j] = np.min(problem.constraints[current[j - 1][0]].distance(y[0], y[1],
+                                                                            ts)) <= 0.0
     current = [c for c, kept in zip(current, keep[1:-1]) if kept]
     k = current.index(moved)
     edges, x, v = edges[keep], x[:, keep], v[:, keep]

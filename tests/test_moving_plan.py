@@ -1,0 +1,164 @@
+"""Coverage plans among moving discs: every piece solved in execution order, each at its own
+absolute start time, checked independently against the discs where they are at each sample's
+time."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, Point, box
+
+from pontryagin_cov import Field
+from pontryagin_cov.coverage.clock import Clock, clearance
+from pontryagin_cov.coverage.field import load_obstacles, random_obstacles
+from pontryagin_cov.coverage.planner import plan_coverage
+from pontryagin_cov.coverage.problem import CoverageProblem
+from pontryagin_cov.coverage.sweeps import SliceFrame
+from pontryagin_cov.coverage.turns import TurnFrame
+from pontryagin_cov.ocp.problem import Circle, SliceProblem
+
+R = 0.125
+FIELD = Field.rectangle(10.0, 10.0)
+STATIC = random_obstacles(FIELD, 10, seed=0)   # the CLI's default field
+#: Three discs crossing the field, each on the path of the plan without them (the
+#: robot's position there at t = 60, 150, 250 s less the disc's velocity times that).
+MOVING = (Circle(-0.862, -0.875, 0.25, velocity=(0.08, 0.05)),
+          Circle(18.995, -5.375, 0.25, velocity=(-0.06, 0.07)),
+          Circle(-0.153, 31.125, 0.25, velocity=(0.03, -0.09)))
+
+
+def _depth(tr, disc):
+    """The least ``|p(t) - c(t)| - r`` over the samples, the centre computed here."""
+    cx = disc.x + disc.velocity[0] * tr.t
+    cy = disc.y + disc.velocity[1] * tr.t
+    return float(np.min(np.hypot(tr.x - cx, tr.y - cy) - disc.r))
+
+
+@pytest.fixture(scope="module")
+def plans():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        still = plan_coverage(FIELD, R, STATIC)
+        moving = plan_coverage(FIELD, R, list(STATIC) + list(MOVING))
+    return still, moving
+
+
+def test_every_piece_is_solved_and_clears_every_moving_disc(plans):
+    still, plan = plans
+    assert plan.success and plan.n_solved == 40 and plan.n_failed == 0
+    assert plan.turns and all(t.success for t in plan.turns)
+    assert plan.repairs.segments and all(s.result.success for s in plan.repairs.segments)
+    tr = plan.trajectory(dt=0.01)
+    assert tr.executable
+    assert np.all(np.diff(tr.t) >= 0.0) and float(np.max(np.diff(tr.t))) <= 0.01 + 1e-12
+    depths = [_depth(tr, d) for d in MOVING]
+    # no sample inside a disc (a touch point is exact to rounding) ...
+    assert min(depths) >= -1e-9, depths
+    # ... though the plan without them runs straight through each one
+    assert all(_depth(still.trajectory(dt=0.01), d) < -0.2 for d in MOVING)
+    assert plan.moving_clearance["clearance"] == pytest.approx(min(depths), abs=1e-12)
+    # the discs at rest are kept out as before (touched, to rounding)
+    assert plan.metrics.max_penetration <= 1e-9
+
+
+def test_each_piece_starts_when_the_one_before_it_ends(plans):
+    _, plan = plans
+    pieces = plan.timeline.pieces
+    assert pieces[0][:3] == ("sweep", 0, 0.0)
+    assert all(a[3] == b[2] for a, b in zip(pieces[:-1], pieces[1:]))
+    assert [p[0] for p in pieces] == ["sweep", "turn"] * 39 + ["sweep"]
+    # the trajectory runs the pieces at those very times, and each was solved from its own
+    tr = plan.trajectory(dt=0.01)
+    run = [p for p in tr.pieces if p[0] in ("sweep", "turn")]
+    sweeps = {k: (a, b) for kind, k, a, b in pieces if kind == "sweep"}
+    for kind, k, a, b in pieces:
+        mine = [p for p in run if p[:2] == (kind, k)]
+        assert mine[0][2] == pytest.approx(a, abs=1e-9)
+        assert mine[-1][3] == pytest.approx(b, abs=1e-9)
+    for res in plan.slices:
+        assert res["t0"] == sweeps[res["index"]][0]
+        assert res.tf == pytest.approx(np.diff(sweeps[res["index"]])[0], abs=1e-12)
+    for turn in plan.turns:
+        assert turn["t0"] == sweeps[turn["after"][1]][1]
+    # the repair tour starts where the last turn and sweep end, segment after segment
+    t = plan.timeline.end
+    for seg, piece in zip(plan.repairs.segments, [p for p in tr.pieces if p[0] == "repair"]):
+        assert seg.result["t0"] == pytest.approx(t, abs=1e-9) == pytest.approx(piece[2])
+        t += float(seg.result.tf)
+
+
+def test_coverage_of_the_field_less_the_discs_at_rest(plans):
+    _, plan = plans
+    tr = plan.trajectory(dt=0.01)
+    free = box(0.0, 0.0, 10.0, 10.0).difference(
+        shapely.union_all([Point(o.x, o.y).buffer(o.r, 256) for o in STATIC]))
+    covered = LineString(np.column_stack([tr.x, tr.y])).buffer(R, 64).intersection(free)
+    assert covered.area / free.area >= 0.99
+    # the metrics measure the same region: the moving discs block no ground for good
+    assert plan.metrics.free_area == pytest.approx(free.area, rel=1e-4)
+    assert plan.metrics.coverage_fraction == pytest.approx(covered.area / free.area, abs=2e-3)
+
+
+def test_a_moving_disc_in_a_piece_frame_is_the_same_disc():
+    """`Clock.pose`: the local disc's distance at slice time t is the field disc's at t0 + t."""
+    rng = np.random.default_rng(3)
+    disc = Circle(2.0, -1.0, 0.4, velocity=(0.3, -0.2))
+    frames = [SliceFrame(origin=np.array([1.0, 2.0]), angle=2.1),
+              TurnFrame([0.5, -0.5], [[0.0, 1.0], [1.0, 0.0]])]   # a reflection
+    for frame in frames:
+        clock = Clock((disc,), 4.0, frame)
+        sp = clock.pose(SliceProblem([0, 0, 0, 0], [3, 0, 0, 0], 0.5))
+        assert sp.t0 == 4.0 and len(sp.constraints) == 1
+        q = rng.uniform(-3, 3, (2, 50))
+        t = rng.uniform(0, 5, 50)
+        rot = frame.rotation if isinstance(frame, SliceFrame) else frame.R
+        p = rot @ q + np.asarray(frame.origin)[:, None]
+        want = np.hypot(p[0] - 2.0 - 0.3 * (4.0 + t), p[1] + 1.0 + 0.2 * (4.0 + t)) - 0.4
+        assert np.allclose(sp.constraints[0].distance(q[0], q[1], t), want, atol=1e-12)
+
+
+def test_clearance_and_a_piece_not_posed():
+    disc = Circle(0.0, 0.0, 1.0, velocity=(1.0, 0.0))
+    got = clearance(np.array([0.0, 1.0, 2.0]), np.array([3.0, 3.0, 2.5]), np.zeros(3), [disc])
+    assert got == {"clearance": -0.5, "t": 2.0, "disc": 0}
+    # a start inside the disc at the piece's start time: a failed result that says so
+    res = Clock((disc,), 2.0).solve(None, SliceProblem([2, 0, 0, 0], [5, 0, 0, 0], 0.5))
+    assert not res.success and res["t0"] == 2.0 and "not posed" in res.message
+
+
+def test_the_problem_keeps_the_moving_discs_apart():
+    p = CoverageProblem(FIELD, R, [Circle(5, 5, 0.3), MOVING[1]])
+    assert p.obstacles == (Circle(5, 5, 0.3),) and p.moving_obstacles == (MOVING[1],)
+    assert p.moving and p.report_mode().moving_obstacles == (MOVING[1],)
+    # velocity 0 is a disc at rest: the same plan, to the byte
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = plan_coverage(Field.rectangle(4, 4), 0.5, [Circle(2.0, 2.0, 0.3)])
+        b = plan_coverage(Field.rectangle(4, 4), 0.5, [Circle(2.0, 2.0, 0.3, velocity=(0, 0))])
+    assert json.dumps(a.to_dict(dt=0.05)) == json.dumps(b.to_dict(dt=0.05))
+    assert "moving_obstacles" not in a.to_dict()["inputs"] and a.timeline is None
+
+
+def test_bad_moving_input_is_refused_by_name(tmp_path):
+    with pytest.raises(ValueError, match=r"`obstacles\[1\]\['velocity'\]`"):
+        plan_coverage(FIELD, R, [{"x": 1, "y": 1, "r": 0.2},
+                                 {"x": 2, "y": 2, "r": 0.2, "velocity": [1.0]}])
+    with pytest.raises(TypeError, match=r"`obstacles\[0\]\['velocity'\]`"):
+        plan_coverage(FIELD, R, [{"x": 2, "y": 2, "r": 0.2, "velocity": ["a", 0]}])
+    with pytest.raises(ValueError, match="`turns`"):
+        plan_coverage(FIELD, R, MOVING, turns="straight")
+    with pytest.raises(ValueError, match="by cells"):
+        plan_coverage(Field([(0, 0), (4, 0), (4, 4), (2, 2), (0, 4)]), 0.25, MOVING[:1])
+    with pytest.raises(TypeError, match=r"`moving_obstacles\[0\]`"):
+        CoverageProblem(FIELD, R, moving_obstacles=[Circle(1, 1, 0.2)])
+    path = tmp_path / "discs.json"
+    path.write_text(json.dumps([{"x": 1, "y": 2, "r": 0.3, "velocity": [0.5, -0.25]},
+                                {"x": 3, "y": 4, "r": 0.2}]))
+    assert load_obstacles(path) == (Circle(1, 2, 0.3, velocity=(0.5, -0.25)),
+                                    Circle(3, 4, 0.2))
+    # a moving disc may start outside the field; one at rest may not
+    assert CoverageProblem(FIELD, R, [Circle(-3, 5, 0.2, velocity=(1, 0))]).moving
+    with pytest.raises(ValueError, match=r"`obstacles\[0\]`"):
+        CoverageProblem(FIELD, R, [Circle(-3, 5, 0.2)])
