@@ -685,7 +685,9 @@ def _add_study_parser(sub):
         "random fields (seeds 0, 1, ...), each a whole coverage plan, in parallel. Defaults "
         "are the report's: 'w' 0.10..0.90 step 0.05, 7 discs, r = 0.125; 'n-obstacles' "
         "2..20 step 2, r = 0.25; 'obstacle-radius' 10 equal discs of radius 0.1..2.0, "
-        "r = 0.25, in modes report and complete. Writes runs.csv (appended as each run "
+        "r = 0.25, in modes report and complete; 'obstacle-speed' the 10 discs moving at "
+        "0..1 step 0.1, each in a direction drawn from the seed, r = 0.25, optimal turns. "
+        "Writes runs.csv (appended as each run "
         "finishes), summary.csv, study.json and study.png into --out. " + _STUDY_EXIT + ".")
     p.add_argument("kind", choices=KINDS, help="the varied quantity")
     p.add_argument("--values", nargs="+", type=float, metavar="V",
@@ -705,9 +707,10 @@ def _add_study_parser(sub):
                    default="warm", help="cross-check every slice (default warm, as plan)")
     p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
                    help="skip the cross-check")
-    p.add_argument("--turns", choices=TURNS, default="straight",
+    p.add_argument("--turns", choices=TURNS,
                    help="turns between sweeps: straight connectors (default, as the report's "
-                   "studies) or each solved as its own problem (totals count the sweeps)")
+                   "studies; optimal for obstacle-speed) or each solved as its own problem "
+                   "(totals count the sweeps)")
     p.add_argument("--workers", type=int,
                    help="local worker processes (default: one per core; 1: serial)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -728,7 +731,8 @@ def _study_spec_from(args):
         raise ValueError("`--resume` and `--force` exclude each other: continue the study or "
                          "replace it.")
     varied = {"w": ("--w", args.w), "n-obstacles": ("--n-obstacles", args.n_obstacles),
-              "obstacle-radius": ("--rad-scale", args.rad_scale)}[args.kind]
+              "obstacle-radius": ("--rad-scale", args.rad_scale),
+              "obstacle-speed": ("", None)}[args.kind]
     if varied[1] is not None:
         raise ValueError(f"`{varied[0]}` is what study {args.kind!r} varies; give its points "
                          "with --values.")

@@ -199,7 +199,58 @@ def test_the_report_settings_are_the_defaults():
     assert r.values == tuple(round(0.1 * k, 1) for k in range(1, 21))
     assert (r.radius, r.n_obstacles, r.modes) == (0.25, 10, ("report", "complete"))
     assert len(r.runs()) == 20 * 2 * 10
-    assert set(DEFAULTS) == {"w", "n-obstacles", "obstacle-radius"}
+    s = study_spec("obstacle-speed")
+    assert s.values == tuple(round(0.1 * k, 1) for k in range(11))
+    assert (s.radius, s.n_obstacles, s.rad_scale, s.turns, s.modes) == (
+        0.25, 10, 0.06, "optimal", ("complete",))
+    assert set(DEFAULTS) == {"w", "n-obstacles", "obstacle-radius", "obstacle-speed"}
+
+
+def test_the_speed_study_moves_the_same_discs_the_same_ways():
+    """Every speed of a seed: the field's draw at rest, each disc moving at that speed in its
+    own direction, the same at every speed; at speed 0 the discs are at rest."""
+    from pontryagin_cov.coverage.field import Field, random_obstacles
+    from pontryagin_cov.studies.spec import RunKey, run_inputs
+
+    spec = study_spec("obstacle-speed", values=(0.0, 0.2, 0.6), seeds=2)
+    still = random_obstacles(Field.rectangle(10, 10), 10, seed=1, rad_scale=0.06)
+    runs = [run_inputs(spec, RunKey(i, v, "complete", 1)) for i, v in enumerate(spec.values)]
+    assert runs[0]["obstacles"] == still and not any(o.moving for o in runs[0]["obstacles"])
+    assert runs[0]["turns"] == "optimal"
+    for inputs, speed in zip(runs[1:], spec.values[1:]):
+        for disc, at_rest, slow in zip(inputs["obstacles"], still, runs[1]["obstacles"]):
+            assert (disc.x, disc.y, disc.r) == (at_rest.x, at_rest.y, at_rest.r)
+            assert math.hypot(*disc.velocity) == pytest.approx(speed, rel=1e-12)
+            assert np.allclose(np.array(disc.velocity) / speed,
+                               np.array(slow.velocity) / 0.2, atol=1e-12)
+    other = run_inputs(spec, RunKey(1, 0.2, "complete", 0))["obstacles"]
+    assert [o.velocity for o in other] != [o.velocity for o in runs[1]["obstacles"]]
+    with pytest.raises(ValueError, match=r"`turns` must be 'optimal' in study 'obstacle-speed'"):
+        study_spec("obstacle-speed", turns="straight")
+    with pytest.raises(ValueError, match=r"`values\[1\]` must be >= 0"):
+        study_spec("obstacle-speed", values=(0.0, -0.5))
+
+
+def test_a_speed_study_runs_and_records_its_speeds(tmp_path):
+    """A tiny speed study: every plan solved; at speed 0 the discs at rest are kept out of
+    the free area, moving discs block none of it."""
+    spec = study_spec("obstacle-speed", values=(0.0, 0.3), seeds=1, n_obstacles=2, **TINY)
+    res = run_study(spec, tmp_path / "s", workers=1, figure=False)
+    rows = read_runs(tmp_path / "s" / "runs.csv")
+    assert [r["status"] for r in rows] == ["solved", "solved"]
+    assert math.isnan(rows[0]["obstacle_radius"]) and rows[1]["obstacle_speed"] == 0.3
+    assert rows[0]["obstacle_speed"] == 0.0
+    assert res.summary[1]["value"] == 0.3
+    free = [r["area_covered"] / r["coverage_fraction"] for r in rows]
+    discs = run_inputs_of(spec, 0)
+    assert free[0] == pytest.approx(16.0 - sum(math.pi * d.r ** 2 for d in discs), rel=1e-3)
+    assert free[1] == pytest.approx(16.0, rel=1e-12)
+
+
+def run_inputs_of(spec, point):
+    from pontryagin_cov.studies.spec import RunKey, run_inputs
+
+    return run_inputs(spec, RunKey(point, spec.values[point], "complete", 0))["obstacles"]
 
 
 @pytest.mark.parametrize("kwargs, error, match", [

@@ -26,4 +26,4 @@ from ..coverage import MODES
 __all__ = ["KINDS", "MODES"]
 
 #: The study kinds, as `pontryagin-cov study` names them.
-KINDS = ("w", "n-obstacles", "obstacle-radius")
+KINDS = ("w", "n-obstacles", "obstacle-radius", "obstacle-speed")

@@ -11,6 +11,11 @@ The report's three studies (the facts of the original experiment,
 * ``'obstacle-radius'``: 10 equal discs of radius 0.1, 0.2, ..., 2.0,
   r = 0.25, w = 0.5, in ``mode='report'`` and in the default mode (Fig. 17).
 
+Beyond the report, ``'obstacle-speed'``: the 10 discs of each field (squared
+radius 0.06 U(0, 1), r = 0.25, w = 0.5, optimal turns) moving at the speeds
+0, 0.1, ..., 1.0, each in a direction drawn once per disc from the seed
+(`run_inputs`): the same fields and directions at every speed, at rest at 0.
+
 Every point runs the same seeds 0, 1, ..., seeds - 1: seed ``s`` is the field
 `~pontryagin_cov.coverage.field.random_obstacles` draws with that seed, so
 the weight study compares every w on the same fields, and in the
@@ -44,10 +49,13 @@ DEFAULTS = {
                         rad_scale=0.22, w=0.5),
     "obstacle-radius": dict(values=_grid(0.1, 2.0, 0.1, 1), modes=("report", "complete"),
                             radius=0.25, n_obstacles=10, w=0.5),
+    "obstacle-speed": dict(values=_grid(0.0, 1.0, 0.1, 1), modes=("complete",), radius=0.25,
+                           n_obstacles=10, rad_scale=0.06, w=0.5, turns="optimal"),
 }
 
 #: The name of each kind's varied quantity (the x axis, a column of the runs CSV).
-VARIED = {"w": "w", "n-obstacles": "n_obstacles", "obstacle-radius": "obstacle_radius"}
+VARIED = {"w": "w", "n-obstacles": "n_obstacles", "obstacle-radius": "obstacle_radius",
+          "obstacle-speed": "obstacle_speed"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,10 +91,10 @@ class StudySpec:
 
     Parameters
     ----------
-    kind : {'w', 'n-obstacles', 'obstacle-radius'}
+    kind : {'w', 'n-obstacles', 'obstacle-radius', 'obstacle-speed'}
         The varied quantity.
     values : tuple
-        Its points (weights, disc counts or disc radii).
+        Its points (weights, disc counts, disc radii or disc speeds).
     modes : tuple of str
         The planner modes each point runs in (`MODES`).
     seeds : int
@@ -108,7 +116,8 @@ class StudySpec:
     turns : {'straight', 'optimal'}
         The turns between sweeps (`plan_coverage`'s ``turns``): straight
         connectors by default, as in the report, whose studies count the
-        sweeps alone (the totals of a plan never include its turns).
+        sweeps alone (the totals of a plan never include its turns);
+        ``'optimal'`` for ``'obstacle-speed'`` (moving discs need them).
     """
 
     kind: str
@@ -167,7 +176,7 @@ def study_spec(kind, *, values=None, modes=None, seeds=10, **settings):
 
     Parameters
     ----------
-    kind : {'w', 'n-obstacles', 'obstacle-radius'}
+    kind : {'w', 'n-obstacles', 'obstacle-radius', 'obstacle-speed'}
         The study.
     values : sequence, optional
         Its points (default: the report's range).
@@ -215,7 +224,8 @@ def _checked(spec):
         raise ValueError(f"`values` must be a non-empty sequence, got {spec.values!r}.")
     check = {"w": lambda k, v: weight(v, name=k),
              "n-obstacles": lambda k, v: integer(k, v, low=0, high=1000),
-             "obstacle-radius": lambda k, v: real(k, v, low=0.0, low_open=True)}[spec.kind]
+             "obstacle-radius": lambda k, v: real(k, v, low=0.0, low_open=True),
+             "obstacle-speed": lambda k, v: real(k, v, low=0.0)}[spec.kind]
     values = tuple(check(f"values[{i}]", v) for i, v in enumerate(spec.values))
     if len(set(values)) != len(values):
         raise ValueError(f"`values` must be distinct, got {list(values)!r}.")
@@ -223,6 +233,9 @@ def _checked(spec):
                      for i, v in enumerate(_pair("field_size", spec.field_size)))
     if spec.turns not in TURNS:
         raise ValueError(f"`turns` must be 'straight' or 'optimal', got {spec.turns!r}.")
+    if spec.kind == "obstacle-speed" and spec.turns != "optimal":
+        raise ValueError(f"`turns` must be 'optimal' in study 'obstacle-speed' (moving discs "
+                         f"take no straight connectors), got {spec.turns!r}.")
     if spec.cross_check not in CROSS_CHECKS:
         raise ValueError(f"`cross_check` must be one of {CROSS_CHECKS}, got {spec.cross_check!r}.")
     out = dataclasses.replace(
@@ -242,6 +255,37 @@ def _pair(name, value):
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
         raise ValueError(f"`{name}` must be (width, height), got {value!r}.")
     return value
+
+
+def moving_discs(discs, speed, seed):
+    """The discs moving at ``speed``, each in its own direction, drawn from ``seed``.
+
+    The directions are uniform on the circle, one per disc, from the generator
+    ``numpy.random.default_rng([seed, 1])`` (a stream apart from the field's
+    draw): the same field has the same directions at every speed, and at
+    speed 0 its discs are at rest.
+
+    Parameters
+    ----------
+    discs : sequence of Circle
+        At rest (the field's draw).
+    speed : float
+        ``>= 0``.
+    seed : int
+
+    Returns
+    -------
+    tuple of Circle
+    """
+    import math
+
+    import numpy as np
+
+    from ..ocp.problem import Circle
+
+    angles = np.random.default_rng([int(seed), 1]).uniform(0.0, 2 * math.pi, len(discs))
+    return tuple(Circle(d.x, d.y, d.r, velocity=(speed * math.cos(a), speed * math.sin(a)))
+                 for d, a in zip(discs, angles))
 
 
 def run_inputs(spec, key):
@@ -273,12 +317,14 @@ def run_inputs(spec, key):
         w = key.value
     elif spec.kind == "n-obstacles":
         n = key.value
-    else:
+    elif spec.kind == "obstacle-radius":
         draw = {"radius": key.value}
     try:
         obstacles = random_obstacles(field, n, seed=key.seed, **draw)
     except ValueError as exc:
         raise ValueError(f"`values[{key.point}]` = {key.value!r}, seed {key.seed}: {exc}") from None
+    if spec.kind == "obstacle-speed":
+        obstacles = moving_discs(obstacles, key.value, key.seed)
     return {"field": field, "radius": spec.radius, "obstacles": obstacles, "w": w,
             "mode": key.mode, "cross_check": spec.cross_check,
             "boundary_speed": spec.boundary_speed, "turns": spec.turns}

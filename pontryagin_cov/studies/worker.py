@@ -33,7 +33,8 @@ TOTALS = ("time", "energy", "cost", "area_covered", "coverage_fraction", "path_l
 TIMING_COLUMNS = ("wall_time", "worker", "derived")
 #: Every column of the runs CSV, in order: the key, the inputs, the totals,
 #: the counts and status, then `TIMING_COLUMNS`.
-COLUMNS = ("run", "point", "mode", "seed", "w", "n_obstacles", "obstacle_radius", "radius",
+COLUMNS = ("run", "point", "mode", "seed", "w", "n_obstacles", "obstacle_radius",
+           "obstacle_speed", "radius",
            *TOTALS, "n_slices", "n_solved", "n_failed", "n_infeasible", "status", "plan_status",
            "message", *TIMING_COLUMNS)
 #: A run's ``status``: every slice solved; some slice infeasible (none failed);
@@ -129,6 +130,7 @@ def run_plan(spec, key):
     row = {"run": key.id, "point": key.point, "mode": key.mode, "seed": key.seed,
            "w": inputs["w"], "n_obstacles": len(inputs["obstacles"]),
            "obstacle_radius": key.value if spec.kind == "obstacle-radius" else math.nan,
+           "obstacle_speed": key.value if spec.kind == "obstacle-speed" else math.nan,
            "radius": spec.radius}
     try:
         with warnings.catch_warnings():

@@ -23,8 +23,9 @@ PANELS = {
     "n-obstacles": (("time", "total time"), ("energy", "total energy"),
                     ("path_ratio", "path ratio A_rel"), ("coverage_fraction", "coverage fraction")),
 }
-PANELS["obstacle-radius"] = PANELS["n-obstacles"]
-_XLABEL = {"w": "weight w", "n-obstacles": "number of discs", "obstacle-radius": "disc radius"}
+PANELS["obstacle-radius"] = PANELS["obstacle-speed"] = PANELS["n-obstacles"]
+_XLABEL = {"w": "weight w", "n-obstacles": "number of discs", "obstacle-radius": "disc radius",
+           "obstacle-speed": "disc speed"}
 
 
 def plot_study(spec, summary, path, formats=("png",), dpi=130):
@@ -134,8 +135,9 @@ def _title(spec):
     fixed = {"w": f"{plural(spec.n_obstacles, 'disc')} (squared radius {spec.rad_scale:g} "
                   "U(0,1))",
              "n-obstacles": f"w = {spec.w:g}, squared disc radius {spec.rad_scale:g} U(0,1)",
-             "obstacle-radius": f"{plural(spec.n_obstacles, 'equal disc')}, w = {spec.w:g}"
-             }[spec.kind]
+             "obstacle-radius": f"{plural(spec.n_obstacles, 'equal disc')}, w = {spec.w:g}",
+             "obstacle-speed": f"{plural(spec.n_obstacles, 'moving disc')} (squared radius "
+                               f"{spec.rad_scale:g} U(0,1)), w = {spec.w:g}"}[spec.kind]
     return (f"study '{spec.kind}': {fixed}, r = {spec.radius:g}, "
             f"{spec.field_size[0]:g} x {spec.field_size[1]:g} field, "
             f"{plural(spec.seeds, 'seed')} per point; line: mean, bands: +-1 s.d. and min-max")
