@@ -298,8 +298,9 @@ def _add_plan_field_options(p):
                    help='JSON field {"vertices": [[x, y], ...], "holes": [[[x, y], ...], ...]} '
                    'or GeoJSON Polygon geometry (default: the 10 x 10 square)')
     p.add_argument("--obstacles", metavar="FILE",
-                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random); '
-                        'an entry with "velocity": [vx, vy] is a moving disc')
+                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] or a GeoJSON '
+                        'FeatureCollection of Points with properties r (default: random); '
+                        '"velocity": [vx, vy] makes a disc a moving one')
     p.add_argument("--n-obstacles", type=int, default=10,
                    help="number of random obstacles when no file is given (default 10)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random obstacles (default 0)")

@@ -162,3 +162,44 @@ def test_bad_moving_input_is_refused_by_name(tmp_path):
     assert CoverageProblem(FIELD, R, [Circle(-3, 5, 0.2, velocity=(1, 0))]).moving
     with pytest.raises(ValueError, match=r"`obstacles\[0\]`"):
         CoverageProblem(FIELD, R, [Circle(-3, 5, 0.2)])
+
+
+def test_geojson_discs_carry_their_velocity(tmp_path):
+    feature = lambda xy, props: {"type": "Feature", "properties": props,  # noqa: E731
+                                 "geometry": {"type": "Point", "coordinates": xy}}
+    path = tmp_path / "discs.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        feature([3, 4], {"r": 0.3, "velocity": [0.05, 0]}), feature([6, 6], {"r": 0.2})]}))
+    assert load_obstacles(path) == (Circle(3, 4, 0.3, velocity=(0.05, 0)), Circle(6, 6, 0.2))
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        feature([3, 4], {"r": 0.3, "velocity": "east"})]}))
+    with pytest.raises(ValueError, match=r"`obstacles\['features'\]\[0\]\['properties'\]"
+                                         r"\['velocity'\]` must be a pair"):
+        load_obstacles(path)
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        feature([3, 4], {"radius": 0.3})]}))
+    with pytest.raises(ValueError, match=r"must hold 'r'"):
+        load_obstacles(path)
+
+
+def test_the_command_line_plans_among_moving_discs(tmp_path, capsys):
+    from pontryagin_cov.cli import main
+
+    field, discs = tmp_path / "field.json", tmp_path / "discs.json"
+    field.write_text(json.dumps({"vertices": [[0, 0], [4, 0], [4, 4], [0, 4]]}))
+    # a disc crossing the second sweep's line (y = 1.5) when the robot gets there
+    discs.write_text(json.dumps([{"x": 2.0, "y": -1.0, "r": 0.3, "velocity": [0.0, 0.5]}]))
+    out = tmp_path / "out"
+    code = main(["plan", "--field", str(field), "--obstacles", str(discs), "--radius", "0.5",
+                 "--out", str(out), "--dt", "0.01"])
+    printed = capsys.readouterr().out
+    data = json.loads((out / "plan.json").read_text())
+    assert code == 0 and "moving discs       1: least clearance" in printed
+    assert data["inputs"]["obstacles"] == []
+    assert data["inputs"]["moving_obstacles"] == [{"x": 2.0, "y": -1.0, "r": 0.3,
+                                                   "velocity": [0.0, 0.5]}]
+    tr = data["trajectory"]
+    t, x, y = (np.array(tr[k]) for k in ("t", "x", "y"))
+    depth = float(np.min(np.hypot(x - 2.0, y - (-1.0 + 0.5 * t)) - 0.3))
+    assert depth >= -1e-9
+    assert data["inputs"]["moving_clearance"]["clearance"] == pytest.approx(depth, abs=1e-9)

@@ -477,7 +477,14 @@ def load_obstacles(path):
 
     A top-level object with an ``"obstacles"`` key is accepted as well. An
     entry with ``"velocity": [vx, vy]`` is a moving disc, its centre
-    ``(x + vx t, y + vy t)`` at the plan's time ``t`` (`Circle`).
+    ``(x + vx t, y + vy t)`` at the plan's time ``t`` (`Circle`). So is a
+    GeoJSON FeatureCollection of Point features, each the centre of a disc
+    with the properties ``"r"`` (its radius) and, for a moving disc,
+    ``"velocity"``::
+
+        {"type": "FeatureCollection", "features": [
+          {"type": "Feature", "geometry": {"type": "Point", "coordinates": [3, 4]},
+           "properties": {"r": 0.3, "velocity": [0.05, 0]}}]}
 
     Parameters
     ----------
@@ -488,11 +495,37 @@ def load_obstacles(path):
     tuple of Circle
     """
     data = _read_json(path)
+    if isinstance(data, dict) and data.get("type") == "FeatureCollection":
+        return _geojson_obstacles(data)
     if isinstance(data, dict):
         data = data.get("obstacles")
     if not isinstance(data, list):
         raise ValueError(f"`path` {os.fspath(path)!r} must hold a JSON list of {{x, y, r}} objects.")
     return as_obstacles(data)
+
+
+def _geojson_obstacles(data):
+    """The discs of a GeoJSON FeatureCollection of Point features (`load_obstacles`)."""
+    feats = data.get("features")
+    if not isinstance(feats, list):
+        raise ValueError("`obstacles['features']` must be a list of Point features.")
+    out = []
+    for i, feat in enumerate(feats):
+        name = f"obstacles['features'][{i}]"
+        geom = feat.get("geometry") if isinstance(feat, dict) else None
+        coords = geom.get("coordinates") if isinstance(geom, dict) else None
+        if not (isinstance(geom, dict) and geom.get("type") == "Point"
+                and isinstance(coords, list) and len(coords) in (2, 3)):
+            raise ValueError(f"`{name}` must be a Feature with Point geometry (a disc's "
+                             "centre [x, y]).")
+        props = feat.get("properties") or {}
+        if not isinstance(props, dict) or "r" not in props:
+            raise ValueError(f"`{name}['properties']` must hold 'r', the disc's radius.")
+        item = {"x": coords[0], "y": coords[1], "r": props["r"]}
+        if "velocity" in props:
+            item["velocity"] = props["velocity"]
+        out.append(_circle(f"{name}['properties']", item))
+    return tuple(out)
 
 
 def random_obstacles(field, n, seed=None, *, margin=0.1, rad_scale=0.06, radius=None,

@@ -159,6 +159,9 @@ class CoverageProblem:
     Parameters
     ----------
 {parameters}
+    moving_obstacles : sequence of Circle
+        Further moving discs (`plan_coverage` passes them in ``obstacles``):
+        after construction, every moving disc of ``obstacles`` and these.
 
     Examples
     --------
