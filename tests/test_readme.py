@@ -129,6 +129,8 @@ CLAIMS = {
                   "(plan.metrics.coverage_fraction, plan.totals()['time'])"},
     "docs/guide/one_slice.md": {"(res.tf, res.cost)", "res.max_violation"},
     "docs/guide/complete_coverage.md": {"plan.price_of_completeness['time']"},
+    "docs/guide/moving_discs.md": {"plan.moving_clearance['clearance']",
+                                   "(plan.metrics.coverage_fraction, plan.totals()['time'])"},
     "docs/learn/index.md": {"(res.tf, res.cost)", "touch.multiplier", "res.cost",
                             "d.lam_nodes[:, 0]", "ind.lam[:, 0]"},
 }
@@ -167,6 +169,7 @@ RUNS = {
     "README.md": ({"slice", "compare", "derive"}, "jumps.png"),
     "docs/guide/one_slice.md": ({"slice", "compare", "derive"}, "jumps.png"),
     "docs/guide/studies.md": ({"study"}, "study-w-small/summary.csv"),
+    "docs/guide/moving_discs.md": ({"study"}, "study-speed-small/summary.csv"),
 }
 
 
