@@ -13,10 +13,8 @@ that adds every moving disc to the piece's problem, in the piece's frame, with
 `Timeline` of the pieces' start and end times, whose `Timeline.end` is where the
 repair tour starts (`~pontryagin_cov.coverage.repair_stage`).
 
-A complete-mode sweep whose windows (cut round the discs at rest) fail is
-solved whole, as the report's slice, before it is given up. A piece that fails
-(or cannot be posed: its start inside a disc at its start time) takes no time
-on the clock: the pieces after it start where it would
+A piece that fails (or cannot be posed: its start inside a disc at its start
+time) takes no time on the clock: the pieces after it start where it would
 have started, and the plan's status says it failed. The turns take no seed
 from one another and no solved turn is reused (a turn among moving discs is a
 problem of its own time); the sweeps take no ``warm_start`` from the previous
@@ -94,19 +92,6 @@ def solve_in_order(problem, layout, progress=None):
     return run.products()
 
 
-def _whole(windowed, whole):
-    """A sweep whose windows failed (a moving disc at a window's waypoint when the robot
-    gets there, say) solved whole, as the report's slice: that result, saying so, if it
-    is solved (the repair tour covers what its detours leave), else the windowed one."""
-    if not whole.success:
-        return windowed
-    whole["message"] = (f"solved whole: {whole.message} (the windowed sweep failed: "
-                        f"{windowed.message})")
-    whole["windows"], whole["n_widened"] = [], windowed.get("n_widened", 0)
-    whole["attempts"] = list(windowed.get("attempts", ())) + list(whole.get("attempts", ()))
-    return whole
-
-
 class _Run:
     """The clock and the pieces of `solve_in_order` as it goes."""
 
@@ -133,8 +118,6 @@ class _Run:
             if self.problem.mode == "complete":
                 res = solve_sweep(sl.problem, self.problem.solver, self.problem.radius,
                                   clock=clock)
-                if not res.success and res.get("windows"):
-                    res = _whole(res, clock.solve(self.problem.solver, sl.problem))
             else:
                 res = clock.solve(self.problem.solver, sl.problem)
             self.solve_time += time.perf_counter() - t0
