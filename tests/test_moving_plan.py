@@ -101,6 +101,44 @@ def test_coverage_of_the_field_less_the_discs_at_rest(plans):
     assert plan.metrics.coverage_fraction == pytest.approx(covered.area / free.area, abs=2e-3)
 
 
+def test_a_plan_by_cells_transfers_among_moving_discs():
+    """A non-convex field (by cells): one disc on the path of the plan without it during
+    the first transfer between cells, one during a sweep; each avoided at its own time."""
+    field = Field([(0, 0), (6, 0), (6, 6), (3, 3), (0, 6)])
+    still = [Circle(1.5, 1.5, 0.3), Circle(4.5, 1.2, 0.4)]
+    moving = [Circle(-2.362, 0.856, 0.2, velocity=(0.1, 0.05)),
+              Circle(6.374, -0.75, 0.2, velocity=(-0.05, 0.1))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        base = plan_coverage(field, 0.25, still)
+        plan = plan_coverage(field, 0.25, still + moving)
+    assert plan.layout is not None and len(plan.transfers) == 2
+    assert plan.success and plan.n_failed == 0 and all(t.success for t in plan.turns)
+    assert all(tr.success for tr in plan.transfers.values())
+    tr, tb = plan.trajectory(dt=0.01), base.trajectory(dt=0.01)
+    assert tr.executable
+    assert min(_depth(tr, d) for d in moving) >= -1e-9
+    assert all(_depth(tb, d) < -0.15 for d in moving)
+    pieces = plan.timeline.pieces
+    assert pieces[0][2] == 0.0 and all(a[3] == b[2] for a, b in zip(pieces[:-1], pieces[1:]))
+    first = next(p for p in pieces if p[0] == "transfer")
+    assert plan.transfers[first[1]]["t0"] == first[2]
+    # the disc met during that transfer: its closest approach falls inside it
+    t_near = plan.moving_clearance["t"]
+    assert plan.moving_clearance["disc"] == 0 and first[2] < t_near < first[3]
+    # each leg from the end of the one before it
+    legs = plan.transfers[first[1]].legs
+    starts = first[2] + np.concatenate([[0.0], np.cumsum([leg["result"].tf for leg in legs])])
+    assert [leg["result"]["t0"] for leg in legs] == pytest.approx(starts[:-1], abs=1e-12)
+    assert all(leg["problem"].t0 == leg["result"]["t0"] for leg in legs)
+    # the repair tour by cells: from the end of the last sweep, segment after segment
+    t = plan.timeline.end
+    assert plan.repairs.segments
+    for seg in plan.repairs.segments:
+        assert seg.result["t0"] == pytest.approx(t, abs=1e-9)
+        t += float(seg.result.tf)
+
+
 def test_a_moving_disc_in_a_piece_frame_is_the_same_disc():
     """`Clock.pose`: the local disc's distance at slice time t is the field disc's at t0 + t."""
     rng = np.random.default_rng(3)
@@ -149,8 +187,6 @@ def test_bad_moving_input_is_refused_by_name(tmp_path):
         plan_coverage(FIELD, R, [{"x": 2, "y": 2, "r": 0.2, "velocity": ["a", 0]}])
     with pytest.raises(ValueError, match="`turns`"):
         plan_coverage(FIELD, R, MOVING, turns="straight")
-    with pytest.raises(ValueError, match="by cells"):
-        plan_coverage(Field([(0, 0), (4, 0), (4, 4), (2, 2), (0, 4)]), 0.25, MOVING[:1])
     with pytest.raises(TypeError, match=r"`moving_obstacles\[0\]`"):
         CoverageProblem(FIELD, R, moving_obstacles=[Circle(1, 1, 0.2)])
     path = tmp_path / "discs.json"

@@ -61,6 +61,7 @@ from .. import _progress
 from ..ocp.problem import Circle, SliceProblem
 from .repair import (MIN_REPAIR_AREA, WALL_INSET, RepairSegment, clip_segment,
                      pass_lines, tour_result)
+from .clock import Clock
 from .residue import residue_pieces
 from .sweeps import SliceFrame
 from .transfers import N_CHECK, Passage, rest_to_rest_time, solve_transfer
@@ -268,6 +269,7 @@ def cell_repair_tour(problem, spec, solver, where):
         (the worst of the kept segments, ``{'boundary', 'holes', 'discs'}``).
     """
     ctx = _Context(problem, solver, where)
+    clock = Clock(tuple(problem.moving_obstacles), float(spec.start_time))
     state = np.asarray(spec.start, dtype=float)
     segments, failed, over, spent, rounds, blocked = [], 0, 0, 0.0, 0, 0
     worst = {"boundary": 0.0, "holes": 0.0, "discs": 0.0}
@@ -291,7 +293,7 @@ def cell_repair_tour(problem, spec, solver, where):
             if spec.budget is not None and spent + estimate > spec.budget and not below_floor:
                 over += 1
                 continue
-            got = _serve(ctx, state, (a, b, piece), n_round)
+            got = _serve(ctx, state, (a, b, piece), n_round, clock.later(spent))
             if isinstance(got, str):
                 blocked += got == "blocked"
                 failed += got != "blocked"
@@ -319,10 +321,10 @@ def cell_repair_tour(problem, spec, solver, where):
                        coverage=1.0 - float(residue.area) / spec.area)
 
 
-def _serve(ctx, state, pass_ends, n_round):
+def _serve(ctx, state, pass_ends, n_round, clock):
     """The transfer from ``state`` to the rest state at ``a`` and the pass ``a -> b``
-    (``pass_ends = (a, b, piece)``), solved and densely checked: ``(segments,
-    penetration)``, or ``'blocked'``, or a note of what failed."""
+    (``pass_ends = (a, b, piece)``), solved and densely checked from the ``clock``'s
+    time: ``(segments, penetration)``, or ``'blocked'``, or a note of what failed."""
     from .metrics import penetration
 
     a, b, piece = pass_ends
@@ -334,7 +336,8 @@ def _serve(ctx, state, pass_ends, n_round):
     legs = []
     if float(np.hypot(*(a - state[:2]))) > 1e-9 or np.any(state[2:]):
         tr = solve_transfer(state, np.concatenate([a, [0.0, 0.0]]), p.w, p.obstacles, solver,
-                            Passage(ctx.where.region, (), 0.5 * p.radius, p.field))
+                            Passage(ctx.where.region, (), 0.5 * p.radius, p.field,
+                                    clock=clock if clock.moving else None))
         if not tr.success:
             return f"transfer to piece {piece}: {tr.message}"
         if max(tr.penetration["boundary"], tr.penetration["holes"]) > WALL_TOL:
@@ -342,7 +345,8 @@ def _serve(ctx, state, pass_ends, n_round):
                     f"{max(tr.penetration['boundary'], tr.penetration['holes']):.3g}")
         worst = dict(tr.penetration)
         legs = tr.legs
-    p_res = solver(pp)
+        clock = clock.later(tr.tf)
+    p_res = clock.in_frame(frame).bind(solver)(pp)
     if not p_res.success:
         return f"pass of piece {piece}: status {p_res.status}: {p_res.message}"
     pen = penetration(p.field, p.obstacles, _dense(frame, p_res))
@@ -358,7 +362,7 @@ def _serve(ctx, state, pass_ends, n_round):
     return out, {key: max(worst[key], pen[key]) for key in pen}
 
 
-def repair_by_cells(problem, layout, start, metrics, solver):
+def repair_by_cells(problem, layout, start, metrics, solver, start_time=0.0):
     """The repair tour of a solved plan by cells (the pipeline's repair stage).
 
     Parameters
@@ -372,6 +376,9 @@ def repair_by_cells(problem, layout, start, metrics, solver):
         The sweeps' metrics (covered region, time).
     solver : SliceSolver
         The slice solver of every segment (the exact extremal only).
+    start_time : float
+        The absolute time the tour starts at (with moving discs:
+        `~pontryagin_cov.coverage.repair.TourSpec.start_time`).
 
     Returns
     -------
@@ -404,5 +411,5 @@ def repair_by_cells(problem, layout, start, metrics, solver):
     where = _Where(layout.free.region, layout.free.field.buffer(-WALL_INSET * r),
                    problem.field.polygon().boundary, directions)
     spec = TourSpec(start, residue_of, float(layout.coverable.area),
-                    **tour_limits(problem, metrics))
+                    **tour_limits(problem, metrics), start_time=float(start_time))
     return cell_repair_tour(problem, spec, solver, where)

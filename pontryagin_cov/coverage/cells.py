@@ -544,29 +544,55 @@ def cell_transfers(problem, layout, solver):
         The index of the last sweep of a cell -> `TransferResult` to the first
         sweep of the next cell.
     """
-    from .transfers import Passage, solve_transfer
-
-    geometry = layout.geometry
     out = {}
-    covered = [c for c in layout.cells if c["sweeps"]]
-    region = layout.free.region
-    pairs = list(zip(layout.walks, zip(covered[:-1], covered[1:])))
-    for k, (walk, (ca, cb)) in enumerate(pairs):
+    pairs = transfer_pairs(layout)
+    for k, pair in enumerate(pairs):
         _progress.stage("transfers", k, len(pairs))
-        ka, kb = ca["sweeps"][-1], cb["sweeps"][0]
-        sa, sb = geometry[ka], geometry[kb]
-        if sa.problem is None or sb.problem is None:
-            continue
-        xa = sa.frame.state_to_field(sa.problem.xf)[:, 0]
-        xb = sb.frame.state_to_field(sb.problem.x0)[:, 0]
-        passage = Passage(region, walk_segments(layout.decomposition, walk),
-                          0.5 * problem.radius, problem.field)
-        res = solve_transfer(xa, xb, problem.w, problem.obstacles, solver, passage)
-        res["walk"] = list(walk)
-        res["from_sweep"], res["to_sweep"] = ka, kb
-        out[ka] = res
+        res = cell_transfer(problem, layout, pair, solver)
+        if res is not None:
+            out[pair[1][0]["sweeps"][-1]] = res
     _progress.stage("transfers", len(pairs), len(pairs))
     return out
+
+
+def transfer_pairs(layout):
+    """``(walk, (cell a, cell b))`` of each pair of consecutive covered cells, in order."""
+    covered = [c for c in layout.cells if c["sweeps"]]
+    return list(zip(layout.walks, zip(covered[:-1], covered[1:])))
+
+
+def cell_transfer(problem, layout, pair, solver, clock=None):
+    """The transfer of one pair of `transfer_pairs` from the last sweep of its first cell to
+    the first sweep of the next (None when either sweep is infeasible).
+
+    Parameters
+    ----------
+    problem : CoverageProblem
+    layout : CellLayout
+    pair : (walk, (dict, dict))
+    solver : SliceSolver
+    clock : Clock, optional
+        A plan with moving discs: the transfer's start time (`Passage.clock`).
+
+    Returns
+    -------
+    TransferResult or None
+    """
+    from .transfers import Passage, solve_transfer
+
+    walk, (ca, cb) = pair
+    ka, kb = ca["sweeps"][-1], cb["sweeps"][0]
+    sa, sb = layout.geometry[ka], layout.geometry[kb]
+    if sa.problem is None or sb.problem is None:
+        return None
+    xa = sa.frame.state_to_field(sa.problem.xf)[:, 0]
+    xb = sb.frame.state_to_field(sb.problem.x0)[:, 0]
+    passage = Passage(layout.free.region, walk_segments(layout.decomposition, walk),
+                      0.5 * problem.radius, problem.field, clock=clock)
+    res = solve_transfer(xa, xb, problem.w, problem.obstacles, solver, passage)
+    res["walk"] = list(walk)
+    res["from_sweep"], res["to_sweep"] = ka, kb
+    return res
 
 
 def cell_report(layout, covered_region):

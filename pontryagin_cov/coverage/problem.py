@@ -45,7 +45,7 @@ PARAMETERS_DOC = """\
         cells and the coverage see the discs at rest only; each piece of the
         plan (sweep, turn, repair segment) is solved in execution order,
         starting at its own time, against every moving disc where it is then.
-        A plan by cells, or with straight turns, refuses moving discs.
+        Straight turns refuse moving discs.
     w : float
         Time weight of the running cost ``w + (1 - w)|u|^2``, ``0 < w < 1``.
     boundary_speed : float, optional
@@ -308,9 +308,6 @@ def _check_plan(p, set_):
         raise ValueError("`turns` 'straight' with moving discs in `obstacles`: a straight "
                          "connector takes no time a disc could be dodged in; use "
                          "turns='optimal' (the default with alternating sweeps).")
-    if p.moving_obstacles and p.field_needs_cells:
-        raise ValueError("`obstacles` holds moving discs and `field` is not convex or has "
-                         "holes: a plan by cells does not take moving discs yet.")
     if p.repair_floor is not None:
         set_("repair_floor", real("repair_floor", p.repair_floor, low=0.0, high=1.0))
     if p.repair_budget is not None:

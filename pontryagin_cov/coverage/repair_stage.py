@@ -47,7 +47,8 @@ def repair_stage(problem, layout, sweeps, metrics, timeline=None):
         if layout.by_cells:
             from .cell_repair import repair_by_cells
 
-            tour = repair_by_cells(problem, layout.cells, start, metrics, solver)
+            tour = repair_by_cells(problem, layout.cells, start, metrics, solver,
+                                   0.0 if timeline is None else timeline.end)
         else:
             from .repair import repair_tour
 

@@ -18,7 +18,9 @@ time) takes no time on the clock: the pieces after it start where it would
 have started, and the plan's status says it failed. The turns take no seed
 from one another and no solved turn is reused (a turn among moving discs is a
 problem of its own time); the sweeps take no ``warm_start`` from the previous
-sweep. A plan by cells (transfers) does not take moving discs yet.
+sweep. By cells, the transfer between two cells starts when the last sweep of
+the first ends, each of its legs from the end of the one before it
+(`~pontryagin_cov.coverage.transfers.Passage`'s ``clock``).
 """
 
 import dataclasses
@@ -45,8 +47,9 @@ class Timeline:
     ----------
     pieces : list of (str, int, float, float)
         ``(kind, index, t0, t1)`` of every solved piece in execution order:
-        ``'sweep'`` (its index) or ``'turn'`` (the index of the sweep it
-        leaves), its absolute start and end times.
+        ``'sweep'`` (its index), ``'turn'`` or ``'transfer'`` (between two
+        cells; the index of the sweep it leaves), its absolute start and end
+        times.
     end : float
         The absolute time the last of them ends (the repair tour starts then).
     """
@@ -64,7 +67,8 @@ def solve_in_order(problem, layout, progress=None):
     problem : CoverageProblem
         With moving discs (``problem.moving``).
     layout : Layout
-        A field as one cell.
+        A field as one cell or by cells (the transfer between two cells starts
+        when the last sweep of the first ends).
     progress : callable, optional
         ``progress(k, n, result)`` after each sweep.
 
@@ -73,17 +77,7 @@ def solve_in_order(problem, layout, progress=None):
     sweeps : Sweeps
     joins : Joins
     timeline : Timeline
-
-    Raises
-    ------
-    ValueError
-        For a layout by cells (discs at rest wider than the corridor), before
-        any solve.
     """
-    if layout.by_cells:
-        raise ValueError(
-            "`obstacles` holds moving discs and the discs at rest wall off some sweep (the "
-            "field is planned by cells): a plan by cells does not take moving discs yet.")
     run = _Run(problem, layout, progress)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PontryaginCovWarning)
@@ -96,9 +90,15 @@ class _Run:
     """The clock and the pieces of `solve_in_order` as it goes."""
 
     def __init__(self, problem, layout, progress):
+        from .cells import transfer_pairs
         from .turns import turn_space
 
         self.problem, self.geometry, self.progress = problem, layout.geometry, progress
+        # by cells: turns inside a cell only, a transfer after the last sweep of each
+        self.cells, self.cell_of = layout.cells, layout.cell_of()
+        self.pairs = ({} if layout.cells is None else
+                      {pair[1][0]["sweeps"][-1]: pair for pair in transfer_pairs(layout.cells)})
+        self.transfers, self.transfer_time = {}, 0.0
         self.clock = Clock(tuple(problem.moving_obstacles), 0.0)
         self.space = turn_space(problem.field, problem.w, problem.obstacles,
                                 problem.headland)._replace(moving=self.clock.moving)
@@ -128,9 +128,26 @@ class _Run:
         if self.progress is not None:
             self.progress(sl.index, n, res)
         nxt = next((b for b in self.geometry[k + 1:] if b.problem is not None), None)
-        if sl.problem is not None and nxt is not None:
+        if sl.problem is not None and nxt is not None and (
+                self.cell_of is None or self.cell_of.get(sl.index) == self.cell_of.get(nxt.index)):
             self.turn(sl, nxt)
+        if k in self.pairs:
+            self.transfer(k)
         _progress.stage("sweeps", k + 1, n)
+
+    def transfer(self, k):
+        """The transfer from sweep ``k`` (its cell's last) to the next cell, at the clock's time."""
+        from .cells import cell_transfer
+
+        t0 = time.perf_counter()
+        res = cell_transfer(self.problem, self.cells, self.pairs[k],
+                            self.problem.solver.exact(), clock=self.clock)
+        self.transfer_time += time.perf_counter() - t0
+        if res is None:
+            return
+        res["t0"] = self.clock.t
+        self.transfers[k] = res
+        self._advance(res, "transfer", k, f"transfer after sweep {k}")
 
     def turn(self, a, b):
         """The optimal turn from sweep ``a``'s end to sweep ``b``'s start, at the clock's time."""
@@ -165,8 +182,14 @@ class _Run:
         """``(Sweeps, Joins, Timeline)``."""
         from .turns import totals_of_turns
 
+        from .joins import _connectors
+
         totals = totals_of_turns(self.turns, self.paths)
         totals["solve_time"] = self.turn_time
-        joins = Joins(self.turns, totals, {}, self.paths)
+        connectors = self.paths
+        if self.cells is not None:
+            turn_paths = {res["after"][1]: p for res, p in zip(self.turns, self.paths)}
+            connectors = _connectors(self.geometry, self.transfers, turn_paths)
+        joins = Joins(self.turns, totals, self.transfers, connectors, self.transfer_time)
         return (Sweeps(self.results, self.solve_time), joins,
                 Timeline(self.pieces, float(self.clock.t)))

@@ -574,19 +574,29 @@ def _solve_leg(solver, problem):
     return res
 
 
-def _solve_legs(states, w, obstacles, solver, clearance, reach):
-    """Each leg between consecutive states solved; ``(legs, dense path, ok, messages)``."""
+def _solve_legs(states, w, obstacles, solver, passage):
+    """Each leg between consecutive states solved; ``(legs, dense path, ok, messages)``.
+    With the passage's ``clock`` each leg is posed among the moving discs from the time
+    the legs before it end."""
     legs, paths, ok, messages = [], [], True, []
+    clock = passage.clock
     for k, (sa, sb) in enumerate(zip(states[:-1], states[1:])):
         length = float(np.hypot(*(sb[:2] - sa[:2])))
+        reach = passage.reach
         try:
-            frame, problem, ids = leg_problem(sa, sb, w, obstacles,
-                                              0.5 * length + clearance if reach is None else reach)
+            frame, problem, ids = leg_problem(
+                sa, sb, w, obstacles, 0.5 * length + passage.clearance if reach is None else reach)
+            if clock is not None:
+                problem = clock.in_frame(frame).pose(problem)
         except ValueError as exc:  # a waypoint in a disc: no such leg, reported
             ok = False
             messages.append(f"leg {k} not posed: {exc}")
             continue
         res = _solve_leg(solver, problem)
+        if clock is not None:
+            res["t0"] = clock.t
+            if res.success:
+                clock = clock.later(res.tf)
         legs.append({"frame": frame, "problem": problem, "result": res, "obstacle_ids": ids})
         if not res.success:
             ok = False
@@ -616,6 +626,10 @@ class Passage(NamedTuple):
     reach : float, optional
         Discs within this distance of a straight leg are its constraints
         (default: half the leg's length plus the clearance).
+    clock : Clock, optional
+        When: a plan with moving discs (`~pontryagin_cov.coverage.clock`); the
+        transfer starts at its time, each leg among every moving disc from the
+        time the legs before it end.
     """
 
     region: object = None
@@ -623,6 +637,7 @@ class Passage(NamedTuple):
     clearance: float = 0.1
     field: object = None
     reach: object = None
+    clock: object = None
 
 
 def solve_transfer(xa, xb, w, obstacles, solver, passage=Passage()):
@@ -667,8 +682,7 @@ def solve_transfer(xa, xb, w, obstacles, solver, passage=Passage()):
     at_rest = False
     while True:
         states = waypoint_states(xa, xb, pts, w, at_rest)
-        legs, path, ok, messages = _solve_legs(states, w, obstacles, solver, clearance,
-                                               passage.reach)
+        legs, path, ok, messages = _solve_legs(states, w, obstacles, solver, passage)
         pen = (penetration(field, obstacles, path) if field is not None and path.size
                else {"boundary": 0.0, "holes": 0.0, "discs": 0.0})
         # A moving waypoint bends its legs, which know no walls: where that leaves
