@@ -239,3 +239,33 @@ def test_the_command_line_plans_among_moving_discs(tmp_path, capsys):
     depth = float(np.min(np.hypot(x - 2.0, y - (-1.0 + 0.5 * t)) - 0.3))
     assert depth >= -1e-9
     assert data["inputs"]["moving_clearance"]["clearance"] == pytest.approx(depth, abs=1e-9)
+
+
+def test_the_figures_draw_each_moving_disc_where_it_is():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle as DiscPatch
+
+    from pontryagin_cov.viz.animation import _frame_updater
+    from pontryagin_cov.viz.plan import plot_coverage
+
+    disc = Circle(2.0, -1.0, 0.3, velocity=(0.0, 0.5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plan = plan_coverage(Field.rectangle(4, 4), 0.5, [disc], mode="report")
+    tr = plan.trajectory(samples=101)
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(xlim=(-1, 5), ylim=(-1, 5))
+    times = np.linspace(0.0, float(tr.t[-1]), 7)
+    draw = _frame_updater(ax, plan.radius, tr, times, plan.moving_obstacles)
+    for i, t in enumerate(times):
+        patch = [a for a in draw(i) if isinstance(a, DiscPatch)][-1]
+        assert patch.center == pytest.approx((2.0, -1.0 + 0.5 * t), abs=1e-12)
+    # the still figure: the disc where the robot passes closest to it
+    fig = plot_coverage(plan)
+    tr = plan.trajectory(dt=0.05)
+    k = int(np.argmin(np.hypot(tr.x - 2.0, tr.y - (-1.0 + 0.5 * tr.t))))
+    filled = [p for p in fig.axes[0].patches if isinstance(p, DiscPatch) and p.get_fill()
+              and p.radius == 0.3]
+    assert [p.center for p in filled] == [pytest.approx((2.0, -1.0 + 0.5 * tr.t[k]))]
