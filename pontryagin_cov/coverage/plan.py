@@ -228,8 +228,8 @@ class CoveragePlan(OptimizeResult):
     moving_obstacles : tuple of Circle
         The moving discs (empty: none).
     timeline : Timeline or None
-        With moving discs: each solved sweep's and turn's absolute start and end
-        times (`~pontryagin_cov.coverage.timeline.Timeline`).
+        With moving discs: each solved sweep's, turn's and transfer's absolute
+        start and end times (`~pontryagin_cov.coverage.timeline.Timeline`).
     moving_clearance : dict or None
         With moving discs: the least clearance of `trajectory` sampled every
         0.01 s from the moving discs, each where it is at the sample's time
@@ -620,7 +620,7 @@ class Products(NamedTuple):
     """The products of a plan's stages, in order (`~pontryagin_cov.coverage.planner`):
     `Layout`, `Sweeps`, `Joins`, `CoverageMetrics`, the repair tour (None: none),
     with ``compare`` the report-mode plan (None: none) and, with moving discs, the
-    `~pontryagin_cov.coverage.timeline.Timeline` of the sweeps and turns (None: none)."""
+    `~pontryagin_cov.coverage.timeline.Timeline` of the sweeps and joins (None: none)."""
 
     layout: object
     sweeps: object

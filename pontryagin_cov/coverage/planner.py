@@ -15,8 +15,8 @@ before it:
    turns inside each cell (optimal, or the report's straight connectors) and
    the transfers between cells; with moving discs (``problem.moving``) stages
    2 and 3 are one, `~pontryagin_cov.coverage.timeline.solve_in_order` ->
-   ``(Sweeps, Joins, Timeline)``: every sweep and turn solved in execution
-   order, each from the absolute time the piece before it ends;
+   ``(Sweeps, Joins, Timeline)``: every sweep, turn and transfer solved in
+   execution order, each from the absolute time the piece before it ends;
 4. the metrics (`~pontryagin_cov.coverage.metrics.plan_metrics` ->
    `CoverageMetrics`);
 5. the repair tour of the complete mode

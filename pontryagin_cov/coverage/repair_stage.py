@@ -28,7 +28,7 @@ def repair_stage(problem, layout, sweeps, metrics, timeline=None):
         The sweeps' metrics (their covered region and time).
     timeline : Timeline, optional
         A plan with moving discs (`~pontryagin_cov.coverage.timeline`): the tour
-        starts at its ``end``, the time the sweeps and turns end.
+        starts at its ``end``, the time the sweeps and joins end.
     """
     import time
     import warnings

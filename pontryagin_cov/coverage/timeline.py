@@ -1,4 +1,4 @@
-"""The sweeps and turns of a plan with moving discs, a stage of the pipeline
+"""The sweeps and joins of a plan with moving discs, a stage of the pipeline
 (`~pontryagin_cov.coverage.planner`): every piece solved in execution order, each
 at its own absolute start time.
 
@@ -59,8 +59,8 @@ class Timeline:
 
 
 def solve_in_order(problem, layout, progress=None):
-    """Every sweep and turn of ``layout`` solved in execution order, each from the time the
-    piece before it ends (see the module notes).
+    """Every sweep, turn and transfer of ``layout`` solved in execution order, each from
+    the time the piece before it ends (see the module notes).
 
     Parameters
     ----------
@@ -128,8 +128,9 @@ class _Run:
         if self.progress is not None:
             self.progress(sl.index, n, res)
         nxt = next((b for b in self.geometry[k + 1:] if b.problem is not None), None)
-        if sl.problem is not None and nxt is not None and (
-                self.cell_of is None or self.cell_of.get(sl.index) == self.cell_of.get(nxt.index)):
+        same_cell = self.cell_of is None or (
+            self.cell_of.get(sl.index) == self.cell_of.get(nxt.index) if nxt else False)
+        if sl.problem is not None and nxt is not None and same_cell:
             self.turn(sl, nxt)
         if k in self.pairs:
             self.transfer(k)
