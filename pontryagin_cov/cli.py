@@ -298,7 +298,9 @@ def _add_plan_field_options(p):
                    help='JSON field {"vertices": [[x, y], ...], "holes": [[[x, y], ...], ...]} '
                    'or GeoJSON Polygon geometry (default: the 10 x 10 square)')
     p.add_argument("--obstacles", metavar="FILE",
-                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] (default: random)')
+                   help='JSON obstacles [{"x": .., "y": .., "r": ..}, ...] or a GeoJSON '
+                        'FeatureCollection of Points with properties r (default: random); '
+                        '"velocity": [vx, vy] makes a disc a moving one')
     p.add_argument("--n-obstacles", type=int, default=10,
                    help="number of random obstacles when no file is given (default 10)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random obstacles (default 0)")
@@ -622,6 +624,10 @@ def _print_plan(plan, out, files):
     _print_residue_and_price(plan, t)
     if plan.layout is not None:
         _print_cells(plan, t)
+    if plan.get("moving_obstacles"):
+        c = plan.moving_clearance
+        print(f"moving discs       {len(plan.moving_obstacles)}: least clearance "
+              f"{c['clearance']:.3g} (disc {c['disc']}, t = {c['t']:.6g}; every 0.01 s)")
     if plan.turn_totals:
         tt, whole = plan.turn_totals, plan.totals()
         head = plan.headland
@@ -680,7 +686,9 @@ def _add_study_parser(sub):
         "random fields (seeds 0, 1, ...), each a whole coverage plan, in parallel. Defaults "
         "are the report's: 'w' 0.10..0.90 step 0.05, 7 discs, r = 0.125; 'n-obstacles' "
         "2..20 step 2, r = 0.25; 'obstacle-radius' 10 equal discs of radius 0.1..2.0, "
-        "r = 0.25, in modes report and complete. Writes runs.csv (appended as each run "
+        "r = 0.25, in modes report and complete; 'obstacle-speed' the 10 discs moving at "
+        "0..1 step 0.1, each in a direction drawn from the seed, r = 0.25, optimal turns. "
+        "Writes runs.csv (appended as each run "
         "finishes), summary.csv, study.json and study.png into --out. " + _STUDY_EXIT + ".")
     p.add_argument("kind", choices=KINDS, help="the varied quantity")
     p.add_argument("--values", nargs="+", type=float, metavar="V",
@@ -700,9 +708,10 @@ def _add_study_parser(sub):
                    default="warm", help="cross-check every slice (default warm, as plan)")
     p.add_argument("--no-cross-check", dest="cross_check", action="store_const", const=None,
                    help="skip the cross-check")
-    p.add_argument("--turns", choices=TURNS, default="straight",
+    p.add_argument("--turns", choices=TURNS,
                    help="turns between sweeps: straight connectors (default, as the report's "
-                   "studies) or each solved as its own problem (totals count the sweeps)")
+                   "studies; optimal for obstacle-speed) or each solved as its own problem "
+                   "(totals count the sweeps)")
     p.add_argument("--workers", type=int,
                    help="local worker processes (default: one per core; 1: serial)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -723,7 +732,8 @@ def _study_spec_from(args):
         raise ValueError("`--resume` and `--force` exclude each other: continue the study or "
                          "replace it.")
     varied = {"w": ("--w", args.w), "n-obstacles": ("--n-obstacles", args.n_obstacles),
-              "obstacle-radius": ("--rad-scale", args.rad_scale)}[args.kind]
+              "obstacle-radius": ("--rad-scale", args.rad_scale),
+              "obstacle-speed": ("", None)}[args.kind]
     if varied[1] is not None:
         raise ValueError(f"`{varied[0]}` is what study {args.kind!r} varies; give its points "
                          "with --values.")
