@@ -402,3 +402,14 @@ def test_a_plan_by_cells_reports_its_decomposition_cells_and_transfers():
         ("metrics", 0, None), ("repair", 0, None)]
     with pytest.raises(TypeError, match="`on_stage` must be callable or None, got int"):
         plan_coverage(Field(U), 0.5, on_stage=3)
+
+
+def test_a_plan_prints_in_one_line():
+    """repr(plan) names its status and counts (OptimizeResult's repr failed on the
+    plan's empty dicts)."""
+    plan = plan_coverage(Field.rectangle(4, 4), 0.5, [])
+    text = repr(plan)
+    assert text == (f"CoveragePlan(status=0, mode='complete', slices={len(plan.slices)}, "
+                    f"n_solved={plan.n_solved}, n_failed=0, "
+                    f"coverage_fraction={plan.metrics.coverage_fraction:.6g})")
+    assert plan.n_solved == len(plan.slices) == 4

@@ -304,8 +304,22 @@ class CoveragePlan(OptimizeResult):
         With ``compare``: `~pontryagin_cov.coverage.complete.price_of_completeness`.
 
     Every attribute is set when the plan is built (`assemble_plan`), None where it
-    does not apply, and never changed after.
+    does not apply, and never changed after (but for a plan among moving discs,
+    whose ``moving_clearance``, and status where its trajectory enters a disc,
+    `assemble_plan` sets from its own trajectory right after).
     """
+
+    def __repr__(self):
+        # A short, always-printable form (OptimizeResult's repr would dump every
+        # slice and fails on an empty dict).
+        metrics = self.get("metrics")
+        coverage = getattr(metrics, "coverage_fraction", None)
+        parts = [f"status={self.get('status')!r}", f"mode={self.get('mode')!r}",
+                 f"slices={len(self.get('slices') or ())}",
+                 f"n_solved={self.get('n_solved')!r}", f"n_failed={self.get('n_failed')!r}"]
+        if coverage is not None:
+            parts.append(f"coverage_fraction={float(coverage):.6g}")
+        return "CoveragePlan(" + ", ".join(parts) + ")"
 
     def paths(self):
         """Field-frame positions (2, m) of every solved slice, None elsewhere."""
