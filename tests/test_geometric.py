@@ -118,3 +118,18 @@ def test_the_route_solves_a_hard_slice_from_it():
     ref = solve_direct(HARD, n_nodes=80, segments="auto", guess=seed)
     assert ref.success
     assert res.cost == pytest.approx(ref.cost, rel=1e-6)
+
+
+def test_turns_back():
+    from pontryagin_cov.ocp.geometric import turns_back
+
+    # a sweep at speed along its chord goes on; HARD ends nearly at rest (speed
+    # 1.5e-3), and its free extremal overshoots the end by 8e-7 in the last 2e-3
+    # of its time before it comes back: the lateral seed's scan sees that
+    assert not turns_back(WALL, free_extremal(WALL))
+    assert turns_back(HARD, free_extremal(HARD))
+    # a start with the velocity pointing away from the end turns back at once
+    away = SliceProblem([0, 0, -1, 0], [10, 0, 1, 0], w=0.5)
+    f = free_extremal(away)
+    assert turns_back(away, f)
+    assert f(np.array([0.0, 0.1]))[0][1] < 0.0     # x1 decreases first: a closed-form fact

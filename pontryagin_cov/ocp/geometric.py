@@ -32,7 +32,7 @@ import numpy as np
 from .guess import FreeExtremal, free_extremal
 from .routes import DiscRoutes
 
-__all__ = ["GeometricSeed", "StraightSeed", "geometric_seed", "SEED_CLEARANCES"]
+__all__ = ["GeometricSeed", "StraightSeed", "geometric_seed", "turns_back", "SEED_CLEARANCES"]
 
 #: Clearances of the shortest path from the discs' edges (problem units), tried
 #: in order: a path a little off the discs first, then one that squeezes
@@ -70,6 +70,25 @@ class GeometricSeed:
             at = k == i
             out[:, at] = self.legs[i](t[at] - self.breaks[i])
         return out
+
+
+def turns_back(problem, free, n=4001):
+    """Whether the free extremal ``free`` of ``problem`` turns back along its chord
+    (its projection on the chord from start to end is not increasing at ``n``
+    samples: the lateral seed's scan, `~pontryagin_cov.ocp.lateral.N_SCAN`).
+
+    Such a free extremal is a poor seed for the whole path: it is not a graph
+    over its chord (the lateral seed refuses it for that reason), and a direct
+    solve started there has to undo a loop as well as leave the discs. The
+    route (`~pontryagin_cov.ocp.indirect`) then tries the geometric seed sooner.
+    """
+    chord = problem.xf[:2] - problem.x0[:2]
+    length = float(np.hypot(*chord))
+    if length == 0.0:
+        return True
+    y = np.asarray(free(np.linspace(0.0, free.tf, n)), dtype=float)
+    s = (chord / length) @ (y[:2] - problem.x0[:2, None])
+    return bool(np.any(np.diff(s) <= 0.0))
 
 
 def _region(problem):

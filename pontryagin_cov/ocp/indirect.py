@@ -90,15 +90,18 @@ DIRECT_SEED_ITER = 150  # SLSQP iterations per NLP of a direct seed
 GEOMETRIC_SEEDS = ({"n_nodes": 24, "segments": 1}, {"n_nodes": 40, "segments": "auto"},
                    {"n_nodes": 40, "segments": 1})
 GEOMETRIC_BUDGET = 3.0  # CPU seconds of `_Route.exact_from_geometric`, within the solve's own
-#: How many of the cold `DIRECT_SEEDS` come before the geometric ones. Measured
-#: on the hard and tail slices of ``benchmarks/bench_tail.py`` (the 33 cases
-#: above 0.4 s, one process, CPU time): after the first (16 nodes), 34.6 s in
-#: all and 4 cases above 2 s; after the second, 51.2 s and 10 above 2 s; first,
-#: the geometric seed found dearer extremals where the 16-node seed verifies
-#: (hard case 117: J 5.1433 against 4.2505). The price: where the 40-node cold
-#: seed would have verified, the geometric stage runs first (tail case 273:
-#: 1.7 s -> 4.0 s, the same J).
-GEOMETRIC_AFTER = 1
+#: How many of the cold `DIRECT_SEEDS` come before the geometric ones: fewer
+#: where the free extremal turns back along its chord
+#: (`~pontryagin_cov.ocp.geometric.turns_back`), a poor seed for a whole-path
+#: solve. Measured on the hard and tail slices of ``benchmarks/bench_tail.py``
+#: (the 33 cases above 0.4 s, one process, CPU time): the geometric stage after
+#: the first cold seed (16 nodes) everywhere, 34.6 s in all and 4 cases above
+#: 2 s; after the second everywhere, 51.2 s and 10 above 2 s. Before the first,
+#: it found dearer extremals where the 16-node seed verifies (hard case 117: J
+#: 5.1433 against 4.2505). After the first, where the 40-node cold seed verifies
+#: it ran first and cost more (tail case 273, whose free extremal does not turn
+#: back: 1.7 s -> 6.3 s, the same J).
+GEOMETRIC_AFTER = {"turns back": 1, "goes on": 2}
 SEED_COST_RATIO = 100.0  # a direct seed's J above this times the free extremal's: a runaway iterate
 SEED_TF_RATIO = 20.0  # a direct seed's tf off the free extremal's by more than this factor: the same
 EXACT_DIP = 1e-9  # a touch-point extremal entering a touched circle deeper than this needs a boundary arc
@@ -507,8 +510,13 @@ class _Route:
         found = self._exact_from_windows(solve_direct, steps)
         if found is not None:
             return found
+        after = GEOMETRIC_AFTER["goes on"]
+        if self.free is not None:
+            from .geometric import turns_back
+
+            after = GEOMETRIC_AFTER["turns back" if turns_back(self.problem, self.free) else "goes on"]
         for n_seed, kw in enumerate(DIRECT_SEEDS):
-            if n_seed == GEOMETRIC_AFTER:
+            if n_seed == after:
                 found = self.exact_from_geometric()
                 if found is not None:
                     return found
