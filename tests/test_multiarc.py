@@ -454,7 +454,9 @@ def test_a_short_boundary_run_is_also_tried_as_a_touch_point():
     assert seed.success
     contacts = detect_contacts(NARROW_TOUCH, seed.sol, seed.tf, band=indirect.GUESS_BAND)
     assert [(c.name, c.kind) for c in contacts] == [("corridor hi", "boundary")]
-    structures = multiarc._structures(contacts, seed.tf)
+    flat = {i for i, c in enumerate(NARROW_TOUCH.constraints) if c.kind == "halfplane"}
+    assert multiarc._structures(contacts, seed.tf) == multiarc._structures(contacts, seed.tf)[:1]
+    structures = multiarc._structures(contacts, seed.tf, flat=flat)
     # entry and exit of the short arc first, then the one touch point
     assert [[c.kind for c in s] for s in structures] == [["touch", "touch"], ["touch"]]
     assert structures[1][0].t == contacts[0].t

@@ -1025,7 +1025,7 @@ def _pruned(problem, found, current, kw, loop):
     return found if again is None else again
 
 
-def _structures(contacts, tf, long_fraction=0.05):
+def _structures(contacts, tf, long_fraction=0.05, flat=()):
     """Candidate junction structures of a seed's contacts, most likely first.
 
     1. One touch point per contact at its deepest time, except that a contact
@@ -1036,7 +1036,8 @@ def _structures(contacts, tf, long_fraction=0.05):
        zero normal velocity, the free arc is the boundary arc itself (x2
        constant, u2 = 0), so a boundary arc of a half-plane needs no extra
        conditions beyond its entry and exit junctions.
-    3. If some contact classified as a boundary arc is no longer than
+    3. If some contact with a half-plane (``flat``: the indices of the
+       problem's half-planes) classified as a boundary arc is no longer than
        ``long_fraction * tf``: that contact as one touch point at its deepest
        time. A touch of a corridor edge stays within the seed's band of it
        for a while (``x2 = hi - a (t - t1)^2 / 2`` is within 1e-4 of it for
@@ -1061,9 +1062,11 @@ def _structures(contacts, tf, long_fraction=0.05):
             second += split(c) if long(c) else [c]
         if second != first:
             out.append(second)
-    if any(c.kind == "boundary" and not long(c) for c in contacts):
-        touches = [replace(c, kind="touch") if c.kind == "boundary" and not long(c) else c
-                   for c in contacts]
+    def short_flat(c):
+        return c.kind == "boundary" and not long(c) and c.index in flat
+
+    if any(short_flat(c) for c in contacts):
+        touches = [replace(c, kind="touch") if short_flat(c) else c for c in contacts]
         third = []
         for c in touches:
             third += split(c) if c.kind == "boundary" else [c]
@@ -1115,7 +1118,8 @@ def solve_structures(problem, seed, tf, contacts, *, quick=False, **kw):
         What was found, or why nothing verified.
     """
     search = _SideSearch(problem, seed, tf, dict(kw, max_updates=2) if quick else kw, kw)
-    structures = _structures(contacts, tf)
+    flat = {i for i, c in enumerate(problem.constraints) if c.kind == "halfplane"}
+    structures = _structures(contacts, tf, flat=flat)
     for n_structure, structure in enumerate(structures[:1] if quick else structures):
         verified, flipped, lateral_solved = search.structure(structure, n_structure == 0, quick)
         best, best_cost = None, np.inf
