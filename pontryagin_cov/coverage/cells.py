@@ -403,19 +403,43 @@ def _cells_in_order(problem, dec, visit, walls, start):
 
 def _nearest_entry(problem, cell_theta, first_index, here, walls):
     """Of the four ways into a cell (from its bottom or top, first sweep either way), the
-    sweeps of the one starting nearest ``here``; None if the cell holds no sweep line."""
+    sweeps of the one starting nearest ``here``; None if the cell holds no sweep line.
+
+    The ways are ranked by where their first sweep starts (`_first_start`, the
+    sweep lines' geometry alone), and only the nearest one's sweeps are built:
+    building all four had been 85 % of the layout of a 40 x 40 field
+    (``benchmarks/bench_scaling.py --part fields``, 2.4 of 2.9 s)."""
     cell, theta = cell_theta
     best = None
     for from_top in (False, True):
         for forward in (True, False):
-            sweeps = cell_sweeps(cell, problem, theta, CellEntry(from_top, forward, first_index),
-                                 _extent(problem.field, theta), walls)
-            if not sweeps:
+            entry = CellEntry(from_top, forward, first_index)
+            start = _first_start(cell, problem, theta, entry)
+            if start is None:
                 continue
-            cost = 0.0 if here is None else float(np.hypot(*(sweeps[0].start - here)))
+            cost = 0.0 if here is None else float(np.hypot(*(start - here)))
             if best is None or cost < best[0] - 1e-12:
-                best = (cost, sweeps)
-    return None if best is None else best[1]
+                best = (cost, entry)
+    if best is None:
+        return None
+    return cell_sweeps(cell, problem, theta, best[1], _extent(problem.field, theta), walls)
+
+
+def _first_start(cell, problem, theta, entry):
+    """Where the first sweep of `cell_sweeps` with ``entry`` starts (field frame), or
+    None if the cell holds no sweep line: the same lines, spans and directions."""
+    r, obstacles = problem.radius, problem.obstacles
+    cf = _cell_frame(cell, theta, r, obstacles)
+    offsets = _offsets(*cf.extent, r)
+    if entry.from_top:
+        offsets = offsets[::-1]
+    for k, bk in enumerate(offsets):
+        span = _sweep_span(cf, bk, r, obstacles)
+        if span is None:
+            continue
+        forward = entry.first_forward if k % 2 == 0 else not entry.first_forward
+        return span[0] * cf.d + bk * cf.nrm if forward else span[1] * cf.d + bk * cf.nrm
+    return None
 
 
 def _on_wall(walls, p, tol):
