@@ -47,6 +47,7 @@ import sympy as sp
 from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
 from .multiarc import LogDurations
+from .problem import Constraint
 from .results import Arc, Trajectory, reasons_phrase
 from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
@@ -224,7 +225,7 @@ def arc_structure(problem, contacts):
     out = []
     for c in contacts:
         kind = problem.constraints[c.index].kind
-        if c.kind == "boundary" and kind == "circle":
+        if c.kind == "boundary" and kind in ("circle", "moving circle"):
             out.append(("boundary", c.index, float(c.t_start), float(c.t_end)))
         elif c.kind == "boundary":
             out += [("touch", c.index, float(c.t_start)), ("touch", c.index, float(c.t_end))]
@@ -269,7 +270,7 @@ class BoundaryArcBVP:
                 n_mult += 1
                 self.arc_kinds.append(("free", None))
             elif kind == "boundary":
-                if problem.constraints[index].kind != "circle":
+                if problem.constraints[index].kind not in self.arc_kinds_solved:
                     raise ValueError("boundary arcs are solved here on circles only")
                 self.junctions.append(("entry", index, n_mult))
                 n_mult += 2
@@ -280,8 +281,16 @@ class BoundaryArcBVP:
                 raise ValueError(f"unknown structure item {item!r}")
         self.n_arcs = len(self.arc_kinds)
         self.n_mult = n_mult
-        self.eqs = {i: _ConstraintEq(problem.constraints[i], self.w)
+        self.eqs = {i: self._constraint_eq(problem.constraints[i])
                     for i in {j[1] for j in self.junctions}}
+
+    #: The constraint kinds a boundary arc of this BVP rides (`MovingBoundaryArcBVP` adds
+    #: the moving circle).
+    arc_kinds_solved = ("circle",)
+
+    def _constraint_eq(self, constraint):
+        """The junction and arc functions of ``constraint`` (`_ConstraintEq`)."""
+        return _ConstraintEq(constraint, self.w)
 
     # --- size -------------------------------------------------------------
     @property
@@ -452,16 +461,15 @@ class BoundaryArcBVP:
                 c = self.problem.constraints[index]
                 h = 1e-3 * tf
                 ya, yb = seed(np.array([max(t1 - h, 0.0), min(t1 + h, tf)])).T
-                gg = c.grad(*seed(np.array([t1]))[:2, 0])
+                gg = c.grad(*seed(np.array([t1]))[:2, 0], t1)
                 mult[k] = max(float((yb[4:6] - ya[4:6]) @ gg / max(gg @ gg, 1e-300)), 0.0)
         return tau, np.vstack(blocks), np.concatenate([T, mult])
 
     def _eta_profile(self, seed, tf, index, t, n=20001):
         """``eta(t)`` and ``eta'(t)`` from the seed's multiplier density (see `initial_guess`)."""
-        a, b, rho = self.problem.constraints[index].params
         s = np.linspace(0.0, tf, n)
         y = np.array(seed(s), dtype=float)
-        r = y[:2] - np.array([[a], [b]])
+        r, rho = self._from_centre(index, s, y[:2])
         normal = r / np.hypot(r[0], r[1])
         dlam = np.gradient(y[4:6], s, axis=1)
         nu = np.maximum(np.sum(normal * dlam, axis=0), 0.0)
@@ -475,6 +483,12 @@ class BoundaryArcBVP:
         I1 = np.concatenate([np.cumsum(mids[::-1])[::-1], [0.0]])  # int_t^tf s nu
         eta = np.interp(t, s, I1) - t * np.interp(t, s, I0)
         return np.maximum(eta, 0.0), -np.interp(t, s, I0)
+
+    def _from_centre(self, index, t, pos):
+        """``(pos - centre, rho)`` of circle ``index`` at the positions ``pos`` (2, m)
+        and slice times ``t``."""
+        a, b, rho = self.problem.constraints[index].params
+        return pos - np.array([[a], [b]]), rho
 
     def _indirect_costate(self, seed, tf, index, t, y):
         a, b, rho = self.problem.constraints[index].params
@@ -523,6 +537,14 @@ class BoundaryArcBVP:
         i = [j for j, a in enumerate(self.arc_kinds) if a[0] == "boundary"][k]
         y = traj.pieces[i](np.linspace(0.0, 1.0, n))
         return self.eqs[self.arc_kinds[i][1]]("eta", y)[0]
+
+    def arc_H(self, i, y, t):
+        """``H`` of arc ``i`` at the state-costate ``y`` (8,) at slice time ``t``."""
+        return _arc_H(self, i, y)
+
+    def hamiltonian_reference(self, res, traj):
+        """``H(t) - H(tf)`` the conditions predict: None, ``H`` is constant (discs at rest)."""
+        return None
 
     def arcs(self, res, traj):
         """The arc structure of a solution, as a list of `Arc`."""
@@ -629,7 +651,12 @@ def _solve_structure(problem, seed, structure, solve, report):
     sol, tf = seed
     tol, max_nodes, tols, started = (solve[k] for k in ("tol", "max_nodes", "tolerances",
                                                         "started"))
-    bvp = BoundaryArcBVP(problem, structure)
+    if any(problem.constraints[item[1]].moving for item in structure):
+        from .moving_boundary import MovingBoundaryArcBVP
+
+        bvp = MovingBoundaryArcBVP(problem, structure)
+    else:
+        bvp = BoundaryArcBVP(problem, structure)
     bvp.check_square()
     tau, Y, p = bvp.initial_guess(sol, tf, structure)
     # durations as logarithms with a free final time, as in the multi-arc solve
@@ -671,7 +698,8 @@ def _judged(problem, bvp, res, tols, report, started):
     if np.all(T > 0):
         for k in range(traj.junctions.size):
             left, right = traj.limits(k)
-            jumps.append(float(_arc_H(bvp, k + 1, right) - _arc_H(bvp, k, left)))
+            t_k = float(traj.junctions[k])
+            jumps.append(float(bvp.arc_H(k + 1, right, t_k) - bvp.arc_H(k, left, t_k)))
     violation = dense_violation(problem, traj, traj.tf) if np.all(T > 0) else None
     converged = not why
     kinds = [j[0] for j in bvp.junctions]
@@ -679,8 +707,11 @@ def _judged(problem, bvp, res, tols, report, started):
                f"{kinds.count('touch')} touch point(s)" if converged else reasons_phrase(why, shown=2))
     # H is arc-wise (H_b on a boundary arc): judged as a function of time.
     H_of_t = (lambda t: bvp.hamiltonian(traj, t)) if np.all(T > 0) else None
+    # with a moving disc H is not constant: judged against the conditions' prediction
+    H_ref = bvp.hamiltonian_reference(res, traj) if np.all(T > 0) else None
     result = build_result(problem, SolverOutput(traj, "indirect", converged, message,
                                                 violation=violation, H_of_t=H_of_t,
+                                                H_reference=H_ref,
                                                 stage="boundary-arc solve"), tolerances=tols,
                           report=FailureReport(report["raise_on_failure"], report["warn"],
                                                "boundary-arc solve failed"),
@@ -732,7 +763,11 @@ def _merged_rides(problem, sol, structure, n=401):
                 and prev[1] == item[1] and item[2] > prev[3]):
             c = problem.constraints[item[1]]
             rho = c.params[2]
-            pos = np.asarray(sol(np.linspace(prev[3], item[2], n)), dtype=float)[:2]
+            t = np.linspace(prev[3], item[2], n)
+            pos = np.asarray(sol(t), dtype=float)[:2]
+            if c.moving:  # the chord and the sagitta in the disc's frame
+                pos = pos - np.array(c.centre(t))
+                c = Constraint("circle", (0.0, 0.0, rho), c.name)
             half = 0.5 * float(np.hypot(*(pos[:, -1] - pos[:, 0])))
             sagitta = rho - np.sqrt(max(rho**2 - half**2, 0.0))
             if np.max(np.abs(c.distance(pos[0], pos[1]))) <= RIDE_GAP * sagitta:
@@ -754,7 +789,7 @@ def _refine_boundary_times(problem, sol, tf, structure, n=8001):
     for item in structure:
         if item[0] == "boundary":
             _, index, t1, t2 = item
-            d = problem.constraints[index].distance(pos[0], pos[1])
+            d = problem.constraints[index].distance(pos[0], pos[1], t)
             inside = np.flatnonzero((d <= 0) & (t >= t1) & (t <= t2))
             if inside.size >= 2 and t[inside[-1]] - t[inside[0]] > 0.5 * (t2 - t1):
                 t1, t2 = float(t[inside[0]]), float(t[inside[-1]])

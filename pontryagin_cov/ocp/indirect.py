@@ -379,7 +379,8 @@ class _Route:
         # radius 2.7 across a free extremal sent the boundary-arc BVP to
         # 20000 nodes for 17 s before the touch-point structure, 0.2 s, was tried).
         if name != "free" and any(c.kind == "boundary"
-                                  and problem.constraints[c.index].kind == "circle"
+                                  and problem.constraints[c.index].kind in ("circle",
+                                                                             "moving circle")
                                   for c in contacts):
             found = self._boundary_arc(name, seed, contacts, steps, f"boundary arc from the {label}")
             if found is not None:
@@ -577,10 +578,6 @@ class _Route:
         from .boundary import BoundarySettings, junction_times_valid, solve_boundary_arc
 
         self.stage = stage
-        if any(self.problem.constraints[c.index].moving for c in contacts):
-            # the boundary-arc BVP knows discs at rest only (its junctions' equations)
-            self.tried("one of its contacts is on a moving disc")
-            return None
         if not junction_times_valid(self.problem, seed, contacts):
             # measured: a 16-node direct seed of tail case 179 gave two junctions
             # at one time, which `initial_guess` refuses with a ValueError (a touch
