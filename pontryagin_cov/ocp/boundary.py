@@ -46,13 +46,14 @@ import sympy as sp
 
 from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
+from .moving_boundary import MovingArcFrames
 from .multiarc import LogDurations
 from .problem import Constraint
 from .results import Arc, Trajectory, reasons_phrase
 from .verify import FailureReport, SolverOutput, Tolerances, build_result, dense_violation
 
-__all__ = ["BoundaryArcBVP", "boundary_arc_equations", "boundary_arc_functions",
-           "solve_boundary_arc", "BoundarySettings", "arc_structure"]
+__all__ = ["BoundaryArcBVP", "MovingBoundaryArcBVP", "boundary_arc_equations",
+           "boundary_arc_functions", "solve_boundary_arc", "BoundarySettings", "arc_structure"]
 
 COLLAPSED = 1e-9  # an arc shorter than this times tf has collapsed: the structure is wrong
 ETA_TOL = 1e-9  # eta below -ETA_TOL * max(1, max eta) on a boundary arc has the wrong sign
@@ -572,6 +573,15 @@ class BoundaryArcBVP:
         return out
 
 
+class MovingBoundaryArcBVP(MovingArcFrames, BoundaryArcBVP):
+    """`BoundaryArcBVP` with touch points and boundary arcs on moving discs: each arc
+    on a moving disc is held in the disc's frame (`~pontryagin_cov.ocp.moving_boundary`).
+
+    Parameters are those of `BoundaryArcBVP`; ``frames`` (per arc: the moving
+    disc's index, or None) is added to its attributes.
+    """
+
+
 class BoundarySettings(NamedTuple):
     """How `solve_boundary_arc` solves and reports.
 
@@ -652,8 +662,6 @@ def _solve_structure(problem, seed, structure, solve, report):
     tol, max_nodes, tols, started = (solve[k] for k in ("tol", "max_nodes", "tolerances",
                                                         "started"))
     if any(problem.constraints[item[1]].moving for item in structure):
-        from .moving_boundary import MovingBoundaryArcBVP
-
         bvp = MovingBoundaryArcBVP(problem, structure)
     else:
         bvp = BoundaryArcBVP(problem, structure)

@@ -31,21 +31,24 @@ with ``g_t = -grad_p g . V`` and ``g'_t = -grad_p g' . V``; on the arc
 
 import numpy as np
 
-from .boundary import BoundaryArcBVP, _ConstraintEq
 from .problem import Constraint
 from .results import Trajectory
 
-__all__ = ["MovingBoundaryArcBVP"]
+__all__ = ["MovingArcFrames"]
 
 _ROWS = {"touch": 10, "entry": 11, "exit": 9}
 
 
-class MovingBoundaryArcBVP(BoundaryArcBVP):
-    """`BoundaryArcBVP` with touch points and boundary arcs on moving discs.
+class MovingArcFrames:
+    """What `~pontryagin_cov.ocp.boundary.MovingBoundaryArcBVP` adds to
+    `~pontryagin_cov.ocp.boundary.BoundaryArcBVP` (a mixin, first in its bases):
+    touch points and boundary arcs on moving discs.
 
-    Parameters and attributes are those of `BoundaryArcBVP`, plus ``frames``:
-    per arc, the index of the moving disc in whose frame its block is held (a
-    boundary arc on a moving disc), or None (the fixed frame).
+    Attributes
+    ----------
+    frames : list of int or None
+        Per arc, the index of the moving disc in whose frame its block is held
+        (a boundary arc on a moving disc), or None (the fixed frame).
     """
 
     arc_kinds_solved = ("circle", "moving circle")
@@ -58,8 +61,10 @@ class MovingBoundaryArcBVP(BoundaryArcBVP):
     def _constraint_eq(self, constraint):
         if not constraint.moving:
             return super()._constraint_eq(constraint)
-        return _ConstraintEq(Constraint("circle", (0.0, 0.0, float(constraint.params[2])),
-                                        constraint.name), self.w)
+        # the static circle's functions, of the circle at rest at the frame's origin
+        return super()._constraint_eq(Constraint("circle", (0.0, 0.0,
+                                                            float(constraint.params[2])),
+                                                 constraint.name))
 
     # --- frames ------------------------------------------------------------
     def _shift(self, index, t):
