@@ -1,4 +1,4 @@
-"""Boundary arcs and touch points on moving discs, in the stacked BVP of `~pontryagin_cov.ocp.boundary`.
+"""Boundary arcs and touch points on moving discs, in the BVP of `~pontryagin_cov.ocp.boundary`.
 
 A disc moving at a constant velocity ``V = (va, vb)``, centre
 ``c(t) = (a + va t, b + vb t)``, is at rest in its own frame: there
