@@ -324,10 +324,46 @@ doc.md("Equal, term by term (control and $\\eta$). The entry's jump of $H$ has "
        "\\partial g' / \\partial t = 0$.")
 
 # %% [markdown]
-# **Not solved.** The package derives these conditions but does not solve a
-# boundary arc on a moving circle: the exact solve of a slice with a moving
-# disc tries touch-point structures only (the boundary-arc BVP of
-# `pontryagin_cov.ocp.boundary` takes discs at rest). A slice whose extremal
-# would ride a moving disc gets no verified exact solution; the route then
-# returns its penalty solution (`method='penalty'`, judged as one) or says
-# that it is not solved, never a touch-point extremal that fails the checks.
+# **Solved in the disc's frame.** So the package solves a boundary arc on a
+# moving disc as the static arc of a circle at the origin, with the arc's
+# state held relative to the disc, $(\xi, \zeta)$, and the free arcs in the
+# fixed frame (`MovingBoundaryArcBVP`, `pontryagin_cov.ocp.boundary`). Each
+# junction's conditions are those above at its own time $t_j$ (the sum of
+# the durations before it); $H$ is constant on each free arc, jumps at the
+# entry by $-(\pi_0\, \partial g / \partial t + \pi_1\, \partial g' /
+# \partial t)$, and on the arc, where $H = H_{\text{disc}}(\xi, \zeta,
+# \lambda) + \lambda_p \cdot (v_a, v_b)$, changes at its explicit rate
+# $\eta\, u \cdot (v_a, v_b) / \rho$; the verdict checks $H$ against that
+# prediction.
+#
+# A check that needs none of it: with a fixed final time the cost of a
+# control does not depend on the frame, so a U-turn round a disc at rest
+# (fixed $t_f = 4$) seen from a frame moving at $-V$ is a slice with
+# the disc moving at $V = (0.4, -0.3)$, the end states $p_0' = p_0$,
+# $v_0' = v_0 + V$, $p_f' = p_f + V t_f$, $v_f' = v_f + V$, and the same
+# optimum: the same $J$ and the same entry and exit times, the path
+# $p'(t) = p(t) + V t$.
+
+# %%
+V = np.array([0.4, -0.3])
+x0_u, xf_u = np.array([0.0, 0.0, 1.0, 0.0]), np.array([0.0, 2.0, -1.0, 0.0])
+at_rest = solve_indirect(SliceProblem(x0_u, xf_u, 0.5, obstacles=[Circle(0.3, 1.0, 0.9)], tf=4.0))
+riding = solve_indirect(SliceProblem(x0_u + np.r_[0, 0, V], xf_u + np.r_[4.0 * V, V], 0.5,
+                                     obstacles=[Circle(0.3, 1.0, 0.9, velocity=tuple(V))],
+                                     tf=4.0))
+assert at_rest.success and riding.success
+(arc_rest,) = [a for a in at_rest.arcs if a.kind == "boundary"]
+(arc_moving,) = [a for a in riding.arcs if a.kind == "boundary"]
+doc.check("J riding the moving disc", riding.cost, Reference(at_rest.cost, "value at rest"),
+          rtol=1e-8, digits=9)
+doc.check("entry time", arc_moving.t_start, Reference(arc_rest.t_start, "value at rest"),
+          atol=1e-6, digits=7)
+doc.check("exit time", arc_moving.t_end, Reference(arc_rest.t_end, "value at rest"),
+          atol=1e-6, digits=7)
+tt = np.linspace(0.0, 4.0, 2001)
+doc.check("max |p'(t) - p(t) - V t|",
+          float(np.max(np.abs(riding.sol(tt)[:2] - at_rest.sol(tt)[:2] - V[:, None] * tt))),
+          0.0, atol=1e-6)
+H_entry, H_exit = riding.H_jumps
+doc.md(f"The moving slice's $H$ jumps by {fmt(H_entry, 4)} at the entry (the disc's "
+       f"motion; at rest it is continuous) and by {fmt(H_exit, 4)} at the exit.")

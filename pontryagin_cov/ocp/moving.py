@@ -174,8 +174,8 @@ class MovingConditions:
         and ``eta`` follow from ``dH_b/du = 0`` and ``g'' = 0``; at the entry
         the costate jumps along ``grad g`` and ``grad g'`` (``pi0``, ``pi1``)
         and ``H`` by ``-(pi0 g_t + pi1 g'_t)``; at the exit both are
-        continuous. Derived on first access (not solved by the package: a
-        boundary arc on a moving disc is reported as not solved). Printed in
+        continuous. Derived on first access (the package solves the arc in
+        the disc's frame: `~pontryagin_cov.ocp.boundary.MovingBoundaryArcBVP`). Printed in
         the disc's frame: ``xi = p - c(t)`` and ``zeta = v - (va, vb)``, the
         position and velocity relative to the disc, in which the arc is the
         static one.
