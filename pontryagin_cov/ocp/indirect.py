@@ -624,7 +624,7 @@ def _dipped_circle(problem, bvp, per):
     boundary arc on it.
     """
     names = [problem.constraints[i].name for i in bvp.indices
-             if problem.constraints[i].kind == "circle"]
+             if problem.constraints[i].kind in ("circle", "moving circle")]
     dips = {n: per[n][0] for n in set(names) if names.count(n) >= 2 and per[n][0] < -EXACT_DIP}
     return min(dips, key=dips.get) if dips else None
 
