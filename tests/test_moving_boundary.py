@@ -203,3 +203,44 @@ def test_zero_velocity_is_the_static_solve():
     for a0, a1 in zip(r0.arcs, r1.arcs):
         assert (a1.t_start, a1.t_end) == pytest.approx((a0.t_start, a0.t_end), abs=1e-12)
     assert np.max(np.abs(r1.x - r0.x)) < 1e-12 and np.max(np.abs(r1.lam - r0.lam)) < 1e-12
+
+
+def test_the_slice_start_time_places_the_disc():
+    """The disc at (a, b) at the slice's start t0 = 3 is the t0 = 0 slice's: the same ride."""
+    V = np.array(V_FREE)
+    early = SliceProblem(X0, XF, W, obstacles=[Circle(*DISC, velocity=V_FREE)])
+    late = SliceProblem(X0, XF, W, obstacles=[Circle(*(np.array(DISC[:2]) - 3.0 * V), DISC[2],
+                                                     velocity=V_FREE)], t0=3.0)
+    r0, r1 = solve_indirect(early), solve_indirect(late)
+    assert r0.success and r1.success, r1.message
+    assert r1.cost == pytest.approx(r0.cost, rel=1e-10)
+    (b0,), (b1,) = arcs_of(r0, "boundary"), arcs_of(r1, "boundary")
+    assert (b1.t_start, b1.t_end) == pytest.approx((b0.t_start, b0.t_end), abs=1e-8)
+
+
+def test_junction_jacobian_matches_finite_differences(free_tf):
+    """`bc_jac` of the moving BVP (the frame change, the durations' columns) against
+    central differences of `bc`, at the solution and off it."""
+    from pontryagin_cov.ocp.boundary import MovingBoundaryArcBVP
+
+    problem, res = free_tf
+    structure = [("boundary", 0), ("touch", 0)]
+    bvp = MovingBoundaryArcBVP(problem, structure)
+    bvp.check_square()
+    assert bvp.frames == [None, 0, None, None]
+    rng = np.random.default_rng(3)
+    T = np.diff(np.concatenate([[0.0], res.sol.junctions, [res.tf]]))
+    p = np.concatenate([T, [0.9, 0.3, 2.4]]) + 0.01 * rng.normal(size=7)
+    ya, yb = rng.normal(size=32), rng.normal(size=32)
+    ya[8:10] *= 0.1  # relative positions near the disc
+    dya, dyb, dp = bvp.bc_jac(ya, yb, p)
+    h = 1e-6
+    for arg, jac in ((0, dya), (1, dyb), (2, dp)):
+        base = [ya, yb, p]
+        for col in range(jac.shape[1]):
+            plus, minus = [v.copy() for v in base], [v.copy() for v in base]
+            plus[arg][col] += h
+            minus[arg][col] -= h
+            fd = (bvp.bc(*plus) - bvp.bc(*minus)) / (2 * h)
+            assert np.max(np.abs(fd - jac[:, col])) < 1e-6 * max(1.0, np.max(np.abs(fd))), \
+                (arg, col)
