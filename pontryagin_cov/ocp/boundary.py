@@ -577,8 +577,16 @@ class MovingBoundaryArcBVP(MovingArcFrames, BoundaryArcBVP):
     """`BoundaryArcBVP` with touch points and boundary arcs on moving discs: each arc
     on a moving disc is held in the disc's frame (`~pontryagin_cov.ocp.moving_boundary`).
 
-    Parameters are those of `BoundaryArcBVP`; ``frames`` (per arc: the moving
-    disc's index, or None) is added to its attributes.
+    Parameters
+    ----------
+    problem : SliceProblem
+    structure : list of tuple
+        As in `BoundaryArcBVP`; a ``('boundary', index)`` item may be a moving circle.
+
+    Attributes
+    ----------
+    frames : list of int or None
+        Per arc, the moving disc in whose frame its block is held, or None.
     """
 
 

@@ -44,6 +44,12 @@ class MovingArcFrames:
     `~pontryagin_cov.ocp.boundary.BoundaryArcBVP` (a mixin, first in its bases):
     touch points and boundary arcs on moving discs.
 
+    Parameters
+    ----------
+    problem : SliceProblem
+    structure : list of tuple
+        As in `~pontryagin_cov.ocp.boundary.BoundaryArcBVP`.
+
     Attributes
     ----------
     frames : list of int or None
