@@ -382,7 +382,8 @@ class _Route:
         # radius 2.7 across a free extremal sent the boundary-arc BVP to
         # 20000 nodes for 17 s before the touch-point structure, 0.2 s, was tried).
         if name != "free" and any(c.kind == "boundary"
-                                  and problem.constraints[c.index].kind == "circle"
+                                  and problem.constraints[c.index].kind in ("circle",
+                                                                             "moving circle")
                                   for c in contacts):
             found = self._boundary_arc(name, seed, contacts, steps, f"boundary arc from the {label}")
             if found is not None:
@@ -585,10 +586,6 @@ class _Route:
         from .boundary import BoundarySettings, junction_times_valid, solve_boundary_arc
 
         self.stage = stage
-        if any(self.problem.constraints[c.index].moving for c in contacts):
-            # the boundary-arc BVP knows discs at rest only (its junctions' equations)
-            self.tried("one of its contacts is on a moving disc")
-            return None
         if not junction_times_valid(self.problem, seed, contacts):
             # measured: a 16-node direct seed of tail case 179 gave two junctions
             # at one time, which `initial_guess` refuses with a ValueError (a touch
@@ -635,7 +632,7 @@ def _dipped_circle(problem, bvp, per):
     boundary arc on it.
     """
     names = [problem.constraints[i].name for i in bvp.indices
-             if problem.constraints[i].kind == "circle"]
+             if problem.constraints[i].kind in ("circle", "moving circle")]
     dips = {n: per[n][0] for n in set(names) if names.count(n) >= 2 and per[n][0] < -EXACT_DIP}
     return min(dips, key=dips.get) if dips else None
 
