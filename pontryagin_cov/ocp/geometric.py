@@ -81,6 +81,19 @@ def turns_back(problem, free, n=4001):
     over its chord (the lateral seed refuses it for that reason), and a direct
     solve started there has to undo a loop as well as leave the discs. The
     route (`~pontryagin_cov.ocp.indirect`) then tries the geometric seed sooner.
+
+    Parameters
+    ----------
+    problem : SliceProblem
+    free : callable
+        The free extremal: ``free(t)`` gives its states (rows 0 and 1 the
+        position), ``free.tf`` its final time.
+    n : int
+        Samples of the scan.
+
+    Returns
+    -------
+    bool
     """
     chord = problem.xf[:2] - problem.x0[:2]
     length = float(np.hypot(*chord))
