@@ -3,7 +3,7 @@
 Where no exact structure verifies, 'auto' returns the penalty solution
 (``method='penalty'``). It stands for the exact extremal, so it is a success only
 within ``constraint_tol`` (1e-6), the check every exact success passes. Measured
-(/work/notes/s3/issue14.md): the continuation stalls near 1e-4 and does not reach
+(on the obstacle slice and the tail benchmark's failures): the continuation stalls near 1e-4 and does not reach
 1e-6, and it lies below the exact J (the penalty relaxes the constraint), so
 such a fallback is status 2, reported with its violation, never a success.
 """

@@ -147,7 +147,7 @@ def _handlers_installed(pid):
 def test_interrupt_of_a_slice_solve_is_one_line(tmp_path):
     """SIGINT as soon as `main` has its handlers (during the lazy imports or the
     solves): one line and 130, whatever the load. Before that moment the signal
-    meets Python's own start-up (see /work/notes/s3/issue14.md), not the CLI."""
+    meets Python's own start-up (measured: a signal before the handlers are in place), not the CLI."""
     proc = subprocess.Popen(CLI + ["compare", "--x0", "0", "0.375", "1", "0", "--xf", "10",
                                    "0.375", "1", "0", "--corridor", "0.125", "0.625",
                                    "--obstacle", "5", "0.30", "0.15", "--figure",
