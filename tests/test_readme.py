@@ -131,14 +131,18 @@ CLAIMS = {
     "docs/guide/complete_coverage.md": {"plan.price_of_completeness['time']"},
     "docs/guide/moving_discs.md": {"plan.moving_clearance['clearance']",
                                    "(plan.metrics.coverage_fraction, plan.totals()['time'])"},
-    "docs/learn/index.md": {"(res.tf, res.cost)", "touch.multiplier", "res.cost",
-                            "d.lam_nodes[:, 0]", "ind.lam[:, 0]",
-                            "[round(costate_error(d), 3) for d in one]"},
+    "docs/learn/1_free_slice.md": {"(res.tf, res.cost)"},
+    "docs/learn/2_costate_jump.md": {"touch.multiplier"},
+    "docs/learn/4_boundary_arc.md": {"res.cost"},
+    "docs/learn/5_direct_costates.md": {"d.lam_nodes[:, 0]", "ind.lam[:, 0]",
+                                        "[round(costate_error(d), 3) for d in one]"},
+    "docs/learn/6_moving_disc.md": {"(res.tf, res.cost)", "(touch.t_start, touch.multiplier)",
+                                    "(round(jump, 7), round(-touch.multiplier * g_t, 7))"},
 }
 
 
 def test_the_documents_are_found():
-    assert {"docs/guide/one_slice.md", "docs/learn/index.md"} <= set(DOCUMENTS)
+    assert {"docs/guide/one_slice.md", "docs/learn/1_free_slice.md"} <= set(DOCUMENTS)
     assert set(CLAIMS) <= set(DOCUMENTS)
 
 
