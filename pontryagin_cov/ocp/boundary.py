@@ -46,7 +46,7 @@ import sympy as sp
 
 from .budget import BVP, quiet_iterates, solve_bvp_within
 from .conditions import necessary_conditions
-from .moving_boundary import MovingArcFrames
+from .moving_boundary import MovingArcFrames, junction_rows
 from .multiarc import LogDurations
 from .problem import Constraint
 from .results import Arc, Trajectory, reasons_phrase
@@ -370,20 +370,13 @@ class BoundaryArcBVP:
         for j, (kind, index, k) in enumerate(self.junctions):
             left = yb[8 * j: 8 * j + 8]
             right = ya[8 * (j + 1): 8 * (j + 2)]
-            eq = self.eqs[index]
             r.append(right[:4] - left[:4])
-            if kind == "exit":
-                r += [right[4:] - left[4:], eq("eta", left)]
-                continue
-            jump = p[n + k] * eq("grad_g", left)
-            if kind == "entry":
-                jump = jump + p[n + k + 1] * eq("grad_g1", left)
-            r += [right[4:] - left[4:] - jump, eq("g", left), eq("g1", left)]
-            if kind == "entry":
-                r.append(eq("g2_free", left))
+            r += junction_rows((kind, self.eqs[index], left), right[4:] - left[4:], p[n + k:])
         return np.concatenate(r)
 
-    def bc_jac(self, ya, yb, p):
+    def _end_jac(self, yb, p):
+        """``(dya, dyb, dp)`` of `bc_jac` with the rows of the end states and of
+        ``H(tf) = 0`` (the first 9) filled in, the junctions' rows still zero."""
         n, N = self.n_arcs, self.n_states
         M = N + p.size
         dya, dyb, dp = np.zeros((M, N)), np.zeros((M, N)), np.zeros((M, p.size))
@@ -391,6 +384,11 @@ class BoundaryArcBVP:
         dya[0:4, 0:4] = np.eye(4)
         dyb[4:8, 8 * (n - 1): 8 * (n - 1) + 4] = np.eye(4)
         dyb[8, L_last], dp[8, :n] = self.num.final_time_jac(yb[L_last])
+        return dya, dyb, dp
+
+    def bc_jac(self, ya, yb, p):
+        n = self.n_arcs
+        dya, dyb, dp = self._end_jac(yb, p)
         row = 9
         for j, (kind, index, k) in enumerate(self.junctions):
             L, R = slice(8 * j, 8 * j + 8), slice(8 * (j + 1), 8 * (j + 2))

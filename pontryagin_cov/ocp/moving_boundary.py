@@ -34,9 +34,45 @@ import numpy as np
 from .problem import Constraint
 from .results import Trajectory
 
-__all__ = ["MovingArcFrames"]
+__all__ = ["MovingArcFrames", "junction_rows"]
 
 _ROWS = {"touch": 10, "entry": 11, "exit": 9}
+
+
+def junction_rows(junction, d_lam, mult):
+    """The rows of a junction after its state's continuity, in both boundary-arc BVPs.
+
+    Used by `~pontryagin_cov.ocp.boundary.BoundaryArcBVP` and its moving-disc
+    form: the costate's jump against its multipliers, and the constraint's
+    conditions there (at an exit: ``eta = 0`` and no jump).
+
+    Parameters
+    ----------
+    junction : tuple
+        ``(kind, eq, y)``: ``'touch'``, ``'entry'`` or ``'exit'``; the
+        constraint's equations (``eq(name, y)``); the state and costate where
+        the rows are read (the left limit; relative to a moving disc, in its
+        frame).
+    d_lam : ndarray, shape (4,)
+        ``lam(t+) - lam(t-)``.
+    mult : ndarray
+        The multipliers from the junction's own on (``nu``; ``pi0, pi1`` at an
+        entry).
+
+    Returns
+    -------
+    list of ndarray
+    """
+    kind, eq, y = junction
+    if kind == "exit":
+        return [d_lam, eq("eta", y)]
+    jump = mult[0] * eq("grad_g", y)
+    if kind == "entry":
+        jump = jump + mult[1] * eq("grad_g1", y)
+    rows = [d_lam - jump, eq("g", y), eq("g1", y)]
+    if kind == "entry":
+        rows.append(eq("g2_free", y))
+    return rows
 
 
 class MovingArcFrames:
@@ -114,24 +150,11 @@ class MovingArcFrames:
         y = self._at(j, index, left, t)
         r = [(right[:4] + self._shift(self.frames[j + 1], t)[:4])
              - (left[:4] + self._shift(self.frames[j], t)[:4])]
-        if kind == "exit":
-            return np.concatenate(r + [right[4:] - left[4:], eq("eta", y)])
-        jump = p[n + k] * eq("grad_g", y)
-        if kind == "entry":
-            jump = jump + p[n + k + 1] * eq("grad_g1", y)
-        r += [right[4:] - left[4:] - jump, eq("g", y), eq("g1", y)]
-        if kind == "entry":
-            r.append(eq("g2_free", y))
-        return np.concatenate(r)
+        return np.concatenate(r + junction_rows((kind, eq, y), right[4:] - left[4:], p[n + k:]))
 
     def bc_jac(self, ya, yb, p):
-        n, N = self.n_arcs, self.n_states
-        M = N + p.size
-        dya, dyb, dp = np.zeros((M, N)), np.zeros((M, N)), np.zeros((M, p.size))
-        L_last = slice(8 * (n - 1), 8 * n)
-        dya[0:4, 0:4] = np.eye(4)
-        dyb[4:8, 8 * (n - 1): 8 * (n - 1) + 4] = np.eye(4)
-        dyb[8, L_last], dp[8, :n] = self.num.final_time_jac(yb[L_last])
+        n = self.n_arcs
+        dya, dyb, dp = self._end_jac(yb, p)
         row = 9
         for j, junction in enumerate(self.junctions):
             kind, index, k = junction
