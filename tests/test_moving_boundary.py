@@ -66,15 +66,17 @@ def test_galilean_transform_of_a_static_boundary_arc(galilean):
 
 
 def test_free_tf_against_a_cold_direct_solve(free_tf):
-    """J and tf against a 120-node LGL solve from scratch (one interval: the direct
-    solver places no break at a circle's entry or exit); the junctions within its
+    """J and tf against a 120-node LGL solve from scratch, on one interval by IPOPT
+    (the direct solver places no break at a circle's entry or exit, and its search
+    for segments there ended unsettled on another BLAS kernel); the junctions within its
     contact runs. Measured: J rel. 4.7e-7, tf rel. 1.5e-6; its 1e-6 contact run
     starts 0.018 before the entry and ends 0.037 after the exit (the run of a cubic
     approach within a band), the touch 2.4e-4 from the exact one."""
+    pytest.importorskip("casadi", reason="the ipopt extra (CasADi) is not installed")
     problem, res = free_tf
     assert res.success, res.message
     assert "1 boundary arc(s), 1 touch point(s)" in res.message
-    direct = solve_direct(problem, n_nodes=120, segments="auto", nlp="auto")
+    direct = solve_direct(problem, n_nodes=120, segments=1, nlp="ipopt")
     assert direct.success, direct.message
     assert direct.cost == pytest.approx(res.cost, rel=1e-6)
     assert direct.tf == pytest.approx(res.tf, rel=1e-5)

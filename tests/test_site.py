@@ -214,11 +214,21 @@ class _QuietHandler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+# MathJax loads asynchronously: the page's load event may come before its script has
+# run (seen on a loaded machine), so wait for its startup (-1 if it never comes).
 MATH_DONE = """
 const done = arguments[arguments.length - 1];
-if (!window.MathJax || !MathJax.startup) { done(-1); return; }
-MathJax.startup.promise.then(() => done(document.querySelectorAll('mjx-container').length),
-                             () => done(-2));
+const started = Date.now();
+(function wait() {
+  if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+    MathJax.startup.promise.then(() => done(document.querySelectorAll('mjx-container').length),
+                                 () => done(-2));
+  } else if (Date.now() - started > 50000) {
+    done(-1);
+  } else {
+    setTimeout(wait, 50);
+  }
+})();
 """
 
 
