@@ -214,10 +214,12 @@ class _QuietHandler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
-# MathJax loads asynchronously: the page's load event may come before its script has
-# run (seen on a loaded machine), so wait for its startup (-1 if it never comes).
+# MathJax loads deferred: on a loaded machine the page's load event came before its
+# script had run, so a page that loads it waits for its startup; a page without
+# math loads no MathJax and answers -1 at once.
 MATH_DONE = """
 const done = arguments[arguments.length - 1];
+if (!document.querySelector('script[src*="mathjax/"]')) { done(-1); return; }
 const started = Date.now();
 (function wait() {
   if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
