@@ -520,8 +520,14 @@ class BoundaryArcBVP:
         for i, (kind, index) in enumerate(self.arc_kinds):
             sel = idx == i
             if kind == "boundary" and np.any(sel):
-                out[..., sel] = self.eqs[index](boundary_name, y[:, sel])
+                out[..., sel] = self.eqs[index](boundary_name, self._on_arc(i, y[:, sel], t[sel]))
         return out
+
+    def _on_arc(self, i, y, t):
+        """The states and costates ``y`` at the times ``t`` of boundary arc ``i`` as its
+        constraint's equations read them: as they are (a disc at rest; relative to a
+        moving disc, `~pontryagin_cov.ocp.moving_boundary.MovingArcFrames`)."""
+        return y
 
     def control(self, traj, t):
         """``u(t)``: ``-lam_v / (2 (1 - w))`` on free arcs, ``u_b`` on boundary arcs."""

@@ -240,17 +240,9 @@ class MovingArcFrames:
         traj.control = lambda t: self.control(traj, t)
         return traj
 
-    def _per_arc(self, traj, t, free_fn, boundary_name):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        y = traj(t)
-        idx = traj.piece_index(t)
-        out = free_fn(y)
-        for i, (kind, index) in enumerate(self.arc_kinds):
-            sel = idx == i
-            if kind == "boundary" and np.any(sel):
-                rel = y[:, sel] - self._shift(self.frames[i], t[sel])
-                out[..., sel] = self.eqs[index](boundary_name, rel)
-        return out
+    def _on_arc(self, i, y, t):
+        """``y`` at the times ``t`` of arc ``i`` relative to the disc it rides."""
+        return y - self._shift(self.frames[i], t)
 
     def hamiltonian(self, traj, t):
         """``H(t)`` in the fixed frame: ``H_disc + lam_p . V`` on a moving disc's arc."""
