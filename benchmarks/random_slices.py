@@ -101,6 +101,20 @@ def _ends(rng, corridor):
     return out
 
 
+def _discs(rng, make, x0, xf):
+    """0-5 discs of random kinds, ``make(kind, prev)`` each; none holds an end."""
+    discs, kinds, prev = [], [], None
+    for _ in range(int(rng.integers(0, 6))):
+        kind = DISC_KINDS[int(rng.integers(len(DISC_KINDS)))]
+        d = make(kind, prev)
+        if min(math.hypot(e[0] - d.x, e[1] - d.y) - d.r for e in (x0, xf)) <= 1e-3:
+            continue  # an end inside (or on) the disc: the problem would be refused
+        discs.append(d)
+        kinds.append(kind)
+        prev = d
+    return discs, kinds
+
+
 def random_slices(n=300, seed=0):
     """``n`` pairs ``(label, SliceProblem)``; the same ``seed`` gives the same cases."""
     rng = np.random.default_rng(seed)
@@ -110,15 +124,8 @@ def random_slices(n=300, seed=0):
         y0 = rng.uniform(0, 10)
         corridor = _corridor(rng, ckind, y0)
         x0, xf = _ends(rng, corridor)
-        discs, kinds, prev = [], [], None
-        for _ in range(int(rng.integers(0, 6))):
-            kind = DISC_KINDS[int(rng.integers(len(DISC_KINDS)))]
-            d = _disc(rng, kind, x0, xf, corridor, prev)
-            if min(math.hypot(e[0] - d.x, e[1] - d.y) - d.r for e in (x0, xf)) <= 1e-3:
-                continue  # an end inside (or on) the disc: the problem would be refused
-            discs.append(d)
-            kinds.append(kind)
-            prev = d
+        discs, kinds = _discs(rng, lambda kind, prev: _disc(rng, kind, x0, xf, corridor, prev),
+                              x0, xf)
         try:
             p = SliceProblem(x0, xf, float(rng.uniform(0.05, 0.95)), corridor=corridor,
                              obstacles=discs)
@@ -185,15 +192,7 @@ def hard_slices(n=400, seed=0):
         x0, xf = ends
         if math.hypot(xf[0] - x0[0], xf[1] - x0[1]) < 1e-3:
             continue
-        discs, kinds, prev = [], [], None
-        for _ in range(int(rng.integers(0, 6))):
-            kind = DISC_KINDS[int(rng.integers(len(DISC_KINDS)))]
-            d = _hard_disc(rng, kind, x0, xf, prev)
-            if min(math.hypot(e[0] - d.x, e[1] - d.y) - d.r for e in (x0, xf)) <= 1e-3:
-                continue  # an end inside (or on) the disc: the problem would be refused
-            discs.append(d)
-            kinds.append(kind)
-            prev = d
+        discs, kinds = _discs(rng, lambda kind, prev: _hard_disc(rng, kind, x0, xf, prev), x0, xf)
         try:
             p = SliceProblem(x0, xf, float(rng.uniform(0.05, 0.95)), corridor=corridor,
                              obstacles=discs)

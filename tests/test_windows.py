@@ -6,6 +6,7 @@ import pytest
 from conftest import StepClock
 
 from pontryagin_cov import Circle, SliceProblem, solve_indirect
+from pontryagin_cov.exceptions import ConvergenceWarning
 from pontryagin_cov.ocp import budget, windows
 from pontryagin_cov.ocp.guess import free_extremal
 
@@ -73,7 +74,8 @@ def test_the_windowed_seed_solves_a_slalom_the_whole_slice_seeds_do_not(monkeypa
     # counted on a step clock (256 readings: the same work on every machine)
     monkeypatch.setattr(windows, "MAX_FRACTION", 0.0)
     monkeypatch.setattr(budget, "time", StepClock(2.0**-8))
-    ref = solve_indirect(SLALOM, time_budget=1.0)
+    with pytest.warns(ConvergenceWarning, match="time budget of 1 s"):
+        ref = solve_indirect(SLALOM, time_budget=1.0)
     assert found == [True, False]  # the windowed seed was asked and gave none
     assert not ref.success and ref.status == 1
     assert ref.message.startswith("time budget of 1 s (CPU) ran out in the ")
