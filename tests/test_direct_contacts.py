@@ -125,3 +125,25 @@ def test_contacts_that_did_not_settle_are_no_success(monkeypatch):
     assert "did not settle" in res.message
     # the path itself is the settled one (only the verdict is withheld here)
     assert res.cost == pytest.approx(3.44257937, rel=1e-8)
+
+
+def test_a_fall_back_to_one_interval_says_so(monkeypatch):
+    """``segments='auto'`` whose segments at the contacts all fail falls back to
+    one interval; the result says so in its message (before: only ``1 segment``,
+    as if one interval had been asked for), and it is the one-interval solve
+    (J as ``segments=1`` gives it, above the segmented 3.44257937)."""
+    trials = direct._segment_trials
+
+    def failed(*args):
+        tr, res, _, _, nit, nref = trials(*args)
+        return tr, res, False, False, nit, nref
+    monkeypatch.setattr(direct, "_segment_trials", failed)
+    res = solve_direct(disc_slice(2))
+    assert res.success and res.n_segments == 1
+    # the trial converged and was refused: by its dips (here, made up)
+    assert ", as the segments at the contacts failed: it dipped into a constraint" in res.message
+    monkeypatch.undo()
+    one = solve_direct(disc_slice(2), segments=1)
+    assert one.success and "failed" not in one.message
+    assert res.cost == pytest.approx(one.cost, rel=1e-7)
+    assert res.cost > 3.44257937

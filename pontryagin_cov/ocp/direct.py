@@ -192,6 +192,7 @@ class _FinalSolve(NamedTuple):
     settled: bool
     niter: int
     refinements: int
+    fallback: str = ""  # why ``segments='auto'`` fell back to one interval, if it did
 
 
 def _stages(n_nodes):
@@ -458,8 +459,9 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         extremal is then a cubic on every segment, which the transcription
         represents exactly. Contacts that move off their junctions are
         re-placed (up to ``max_refine`` rounds); if this fails, the solve
-        falls back to one interval. Without constraints: one interval. An
-        int ``K``: ``K`` segments of fixed equal duration.
+        falls back to one interval, and its message says so. Without
+        constraints: one interval. An int ``K``: ``K`` segments of fixed
+        equal duration.
     contacts : {'coarse', 'guess'}
         Where ``segments='auto'`` finds the contacts: ``'coarse'`` (default)
         by the coarse single-interval solve from ``guess``, an independent
@@ -656,6 +658,7 @@ def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
     niter = refinements = 0
     contacts = []
     settled = True
+    fallback = ""
     if auto and contact_guess is not None:
         tf0 = float(np.sum(h))
         contacts = merge_contacts(guess_contacts(opts.problem, contact_guess, y_of_t, tf0,
@@ -689,8 +692,9 @@ def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
             niter += nit
         if not auto:
             settled = True
-            logger.info("direct: segments at the contacts failed (%s); one interval instead",
-                        res.message)
+            why = "it dipped into a constraint between its rows" if res.success else res.message
+            fallback = f"the segments at the contacts failed: {why}"
+            logger.info("direct: %s", fallback)
     if not auto:
         h, y_of_t, u_of_t = coarse
         if segments == "auto":
@@ -698,7 +702,7 @@ def _solve_stages(opts, stages, start, auto, segments, contact_guess=None):
         tr, res, t_dip, nit, nref, contacts, _ = _mesh_loop(opts, stages,
                                                             _Start(h, y_of_t, u_of_t), [], False)
         niter, refinements = niter + nit, refinements + nref
-    return _FinalSolve(tr, res, settled, niter, refinements)
+    return _FinalSolve(tr, res, settled, niter, refinements, fallback)
 
 
 def _segment_trials(opts, stages, coarse, contacts):
@@ -975,7 +979,7 @@ def _direct_result(problem, final, tols, started, raise_on_failure):
     ``final.settled=False``: the segments' contacts did not settle within
     ``max_refine`` rounds; the result is then not converged, whatever SLSQP says.
     """
-    tr, res, settled, niter, refinements = final
+    tr, res, settled, niter, refinements, fallback = final
     X, U, h = tr.unpack(res.x)
     lam, mu = _costates(tr, res)
     multipliers = {name: {"t": t_c, "mu": mu_c, "total": float(np.sum(mu_c))}
@@ -983,7 +987,10 @@ def _direct_result(problem, final, tols, started, raise_on_failure):
     traj = trajectory_of(tr, X, U, h, lam)
     X_seg = np.hstack([tr.segment(k, X, U)[0] for k in range(tr.K)])
     num0 = necessary_conditions().numeric(problem, mu=0.0)
-    message = f"{_NLP_NAMES.get(getattr(res, 'method', ''), 'NLP')} (n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}): {res.message}"
+    layout = f"n={tr.n_ctrl}, {tr.K} segment{'s' if tr.K > 1 else ''}"
+    if fallback:  # one interval where segments were asked for: a solve that says so
+        layout += f", as {fallback}"
+    message = f"{_NLP_NAMES.get(getattr(res, 'method', ''), 'NLP')} ({layout}): {res.message}"
     if not settled:
         message += ("; but the contacts did not settle on their junctions within max_refine "
                     "rounds (a break at its window's edge, or contacts re-placed)")
