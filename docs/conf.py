@@ -13,6 +13,7 @@ The gallery runs ``examples/`` with the test suite's small settings
 """
 
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -86,7 +87,7 @@ _SEEN = set()
 
 def _example_folder(gallery_conf, fname, when="before"):
     """Point the example at its own empty output folder (the tests do the same)."""
-    out = _EXAMPLE_OUT / Path(fname).stem
+    out = _EXAMPLE_OUT / f"{Path(fname).stem}-output"  # the folder a reader's own run writes
     out.mkdir(parents=True, exist_ok=True)
     os.environ["PONTRYAGIN_COV_EXAMPLE_OUT"] = str(out)
 
@@ -107,6 +108,24 @@ def _written_figures(block, block_vars, gallery_conf):
         _SEEN.add(png)
         paths.append(target)
     return figure_rst(paths, gallery_conf["src_dir"])
+
+
+# the temporary folder of a gallery build, as an example's printed output shows it
+_TEMP_OUT = re.compile(re.escape(tempfile.gettempdir())
+                       + r"/pontryagin-cov-gallery-[^/\s]+/(\w+?)(?:-output)?\b")
+
+
+def _reader_paths(app):
+    """The examples' printed output shows the folders a reader's own run writes
+    (``plan_report_field-output/coverage.png``), not the build's temporary ones.
+
+    Runs after sphinx-gallery has written the pages (and on the cached ones too).
+    """
+    for page in (Path(app.srcdir) / "auto_examples").glob("*.rst"):
+        text = page.read_text(encoding="utf-8")
+        clean = _TEMP_OUT.sub(r"\1-output", text)
+        if clean != text:
+            page.write_text(clean, encoding="utf-8")
 
 
 def _argv(gallery_conf, script_vars):
@@ -146,4 +165,5 @@ html_show_sourcelink = False
 
 
 def setup(app):
+    app.connect("builder-inited", _reader_paths, priority=900)  # after the gallery's pages
     app.connect("build-finished", _copy_mathjax)

@@ -165,6 +165,17 @@ def test_the_gallery_pages_have_figures_and_downloads(site):
     assert "jump nu: indirect" in page  # the example's printed output
 
 
+def test_the_gallery_shows_the_folders_a_reader_writes(site):
+    """An example's printed paths are those of a reader's own run
+    (``plan_report_field-output/...``), not the build's temporary folder."""
+    pages = sorted((site / "auto_examples").glob("*.html"))
+    assert len(pages) >= 7
+    for page in pages:
+        assert "pontryagin-cov-gallery-" not in page.read_text(encoding="utf-8"), page.name
+    plan = (site / "auto_examples" / "plan_report_field.html").read_text(encoding="utf-8")
+    assert "plan_report_field-output/coverage.png" in plan
+
+
 # ------------------------------------------------------------------- the browser
 PAGES = {
     "index": "index.html",
