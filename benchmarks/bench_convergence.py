@@ -218,7 +218,7 @@ def figure(curves, out):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nodes", type=int, nargs="+", default=list(NODES))
-    ap.add_argument("--nlp", nargs="+", default=["slsqp", "ipopt"], choices=["slsqp", "ipopt"])
+    ap.add_argument("--nlp", nargs="+", default=["slsqp", "ipopt"], choices=["slsqp", "ipopt", "auto"])
     ap.add_argument("--no-figure", action="store_true")
     args = ap.parse_args(argv)
     refs = closed_forms()

@@ -81,3 +81,27 @@ def test_ipopt_gives_the_costates_to_its_tolerance(exact):
     d = solve_direct(OBSTACLE, n_nodes=24, segments="auto", nlp="ipopt")
     assert costate_error(d, exact) < 1e-8  # measured 1.9e-11
     assert abs(d.cost - J) / J < 1e-12  # measured 1.3e-16
+
+
+# The boundary-arc slice (Bryson-Denham on x2): entry at 3 ell, exit at T - 3 ell,
+# lambda_2 jumps by nu = 4 (1 - w) / (9 ell^2) at the entry (bench_convergence's closed form).
+ARC = SliceProblem([0, 0.375, 1, 1.0], [10, 0.375, 1, -1.0], 0.5, corridor=(0.125, 0.6))
+ELL = 0.6 - 0.375
+ARC_TF, ARC_J = 5.877484899694811, 5.416279407362271
+
+
+@pytest.mark.parametrize("n", [16, 80])
+def test_the_default_direct_solve_rides_the_arc_on_one_segment(n):
+    """``nlp='auto'`` at 16 and 80 nodes: three segments, J at the closed form and
+    the costates those of the exact extremal. Before: at 16 SLSQP stalled on the
+    edge segment and the solve fell back to one interval (J 1.3e-3 high); at 80
+    IPOPT's nodes stood 1.01e-5 off the edge, above the 1e-5 that told a segment
+    on it, so two junctions inside the arc stayed (5 segments, the costate
+    estimates 100 % off)."""
+    pytest.importorskip("casadi")
+    d = solve_direct(ARC, n_nodes=n)
+    assert d.success and d.n_segments == 3
+    assert abs(d.cost - ARC_J) / ARC_J < 1e-9  # measured 8.5e-15 and 1.0e-12
+    np.testing.assert_allclose(d.breaks, [3 * ELL, ARC_TF - 3 * ELL], atol=1e-4)
+    # measured 1.6e-7 and 2.2e-5 of max |lam|
+    assert costate_error(d, solve_indirect(ARC)) < 1e-4

@@ -164,10 +164,13 @@ POLISH_COST = 1e-9  # largest relative cost increase `_polish_breaks` accepts
 # tol of 1e-12, to about 1e-6 on a boundary arc, where ARC_G tells them).
 ACTIVE_G = 1e-7
 # A segment with every node within ARC_G of a half-plane lies on a boundary
-# arc: on it the NLP optimum is degenerate in x2 to the SLSQP tolerance
-# (measured: nodes up to 7e-8 inside the edge with tol=1e-10), so the test
-# is looser than ACTIVE_G.
-ARC_G = 1e-5
+# arc: on it the NLP optimum is degenerate in x2 (measured: SLSQP's nodes up to
+# 7e-8 inside the edge with tol=1e-10; IPOPT's, stopped at its acceptable
+# level, up to 1.01e-5 on the long middle segment of the boundary-arc slice of
+# benchmarks/bench_convergence.py at N = 80, where ARC_G = 1e-5 kept the two
+# junctions inside the arc: 5 segments, costate estimates 100 % off), so the
+# test is looser than ACTIVE_G.
+ARC_G = 1e-4
 
 
 _NLP_NAMES = {"slsqp": "SLSQP", "ipopt": "IPOPT"}
@@ -513,8 +516,9 @@ def solve_direct(problem, n_nodes=40, *, guess=None, segments="auto", contacts="
         ``pip install "pontryagin_cov[ipopt]"``;
         `~pontryagin_cov.exceptions.MissingExtra` without it); ``'auto'``
         (default): SLSQP on small NLPs (the coarse solve, a free slice) and
-        IPOPT on large ones when CasADi is installed, SLSQP everywhere when it
-        is not. Either way the result is judged by the same verdict.
+        IPOPT on large ones when CasADi is installed (and after an SLSQP
+        solve that stalled on a segment along an edge), SLSQP everywhere when
+        it is not. Either way the result is judged by the same verdict.
     nlp_options : dict, optional
         Further options of IPOPT, by name (e.g.
         ``{'hessian_approximation': 'limited-memory'}``); SLSQP takes none.

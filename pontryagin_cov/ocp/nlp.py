@@ -27,7 +27,9 @@ are returned negated, in SLSQP's convention. CasADi is an optional extra
 
 ``'auto'``, the default of `~pontryagin_cov.ocp.direct.solve_direct`, picks
 per NLP: SLSQP when ``n (m_eq + m_in)`` is at most `AUTO_SIZE`, IPOPT above
-(`resolve_nlp`: SLSQP everywhere when CasADi is absent). Measured on the 40
+(`resolve_nlp`: SLSQP everywhere when CasADi is absent); an SLSQP solve that
+stops unconverged on a segment along a half-plane's edge goes on with IPOPT
+from its last iterate (`_has_edge_arc`). Measured on the 40
 slices of the report's field (``benchmarks/bench_nlp.txt``): a dense SLSQP
 iteration costs about ``n^2 m``, 1-4 ms on the 16-node coarse NLPs (89
 unknowns, 1.5e4) and 20-25 ms on the segment NLPs next to discs (230-250
@@ -71,8 +73,8 @@ IPOPT_HINT = ('nlp="ipopt" needs CasADi, which ships IPOPT: '
 # Its final barrier parameter is about a tenth of it, and the rows of a
 # boundary arc, where the cost is nearly flat in x2, stand off the edge by
 # about its square root (measured on the boundary arc of tests/test_direct.py:
-# 1.5e-5 with IPOPT's tol at 1e-10, above the ARC_G = 1e-5 that tells a
-# resolved arc, and 1.5e-6 at 1e-12, J 3e-12 from the closed form).
+# 1.5e-5 with IPOPT's tol at 1e-10, and 1.5e-6 at 1e-12, J 3e-12 from the
+# closed form; `~pontryagin_cov.ocp.direct.ARC_G` tells a resolved arc).
 IPOPT_TOL_SHARE = 1e-2
 IPOPT_TOL_FLOOR = 1e-13
 #: `'auto'`: NLPs with more than ``AUTO_SIZE = n (m_eq + m_in)`` go to IPOPT (see the notes).
@@ -179,15 +181,37 @@ def solve_nlp(tr, z0, settings, scale=None):
     if method == "auto":
         size = tr.n_free * (tr.n_equalities + tr.n_inequalities)
         method = "ipopt" if size > AUTO_SIZE else "slsqp"
+    auto = settings.method == "auto"
     settings = settings._replace(method=method)
     solver = _SOLVERS[settings.method]
     started = time.perf_counter()
     res = solver(tr, np.asarray(z0, dtype=float), settings, sc)
     res.method = settings.method
-    logger.debug("%s: %d unknowns, %d + %d rows, %d iterations, %.3f s: %s", settings.method,
+    if auto and method == "slsqp" and not res.success and _has_edge_arc(tr):
+        logger.debug("slsqp on a segment along an edge: %s; IPOPT from its last iterate",
+                     res.message)
+        res = _ipopt(tr, res.x, settings._replace(method="ipopt"), sc)
+        res.method = "ipopt"
+    logger.debug("%s: %d unknowns, %d + %d rows, %d iterations, %.3f s: %s", res.method,
                  tr.n_free, tr.n_equalities, tr.n_inequalities, res.nit,
                  time.perf_counter() - started, res.message)
     return res
+
+
+def _has_edge_arc(tr):
+    """A segment on a half-plane's edge (between two junctions of that half-plane).
+
+    Its rows are dependent (no LICQ): the edge's bound at every node of the
+    segment, ``g = 0`` at both junctions, and the tangency ``dg/dt = 0`` there,
+    which the bounds and the dynamics rows already imply. SLSQP's active-set
+    subproblem can stall on them (500 iterations without converging, on the
+    boundary-arc slice of ``benchmarks/bench_convergence.py`` at 16-20 nodes,
+    where the J is right to 1e-10); IPOPT's barrier does not. ``'auto'`` then
+    hands SLSQP's last iterate to IPOPT (where SLSQP converges, its answer
+    stands: its arc junctions are the sharper ones).
+    """
+    seen = {(j, id(c)) for j, c in tr.touches if c.kind == "halfplane"}
+    return any((j + 1, key) in seen for j, key in seen)
 
 
 def _slsqp(tr, z0, settings, sc):
