@@ -102,6 +102,9 @@ def test_the_default_direct_solve_rides_the_arc_on_one_segment(n):
     d = solve_direct(ARC, n_nodes=n)
     assert d.success and d.n_segments == 3
     assert abs(d.cost - ARC_J) / ARC_J < 1e-9  # measured 8.5e-15 and 1.0e-12
-    np.testing.assert_allclose(d.breaks, [3 * ELL, ARC_TF - 3 * ELL], atol=1e-4)
-    # measured 1.6e-7 and 2.2e-5 of max |lam|
+    # the breaks only to the NLP's tolerance (the cost is flat in them to third
+    # order): measured 3e-6, and 3.3e-4 with another BLAS kernel (Prescott),
+    # where SLSQP converged at 16 nodes on its own
+    np.testing.assert_allclose(d.breaks, [3 * ELL, ARC_TF - 3 * ELL], atol=1e-3)
+    # measured 1.6e-7 (1.8e-5 with Prescott) and 2.2e-5 of max |lam|
     assert costate_error(d, solve_indirect(ARC)) < 1e-4
