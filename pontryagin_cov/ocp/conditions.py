@@ -117,6 +117,42 @@ class Penalty(_PenaltyFunction):
         return PenaltyD1(self.args[0])
 
 
+def arc_adjoining(g, x, f, H, u, t=None):
+    """The indirect adjoining of a second-order state constraint ``g >= 0``
+    on a boundary arc (Bryson & Ho, sec. 3.11), shared by the disc at rest and
+    the moving one.
+
+    ``g' = grad g . f (+ dg/dt)`` and ``g''`` likewise are the total
+    derivatives (the explicit ``t`` part only with ``t``); ``H_b = H - eta g''``
+    with ``H = L + lam . f``; the control from ``dH_b/du = 0`` and ``eta`` from
+    ``g'' = 0``.
+    Returns ``(g1, g2, eta, H_b, u_arc, eta_value)``.
+    """
+    x, f = sp.Matrix(x), sp.Matrix(f)
+
+    def total(e):
+        return sp.expand((sp.Matrix([e]).jacobian(x) * f)[0] + (e.diff(t) if t is not None else 0))
+
+    g1 = total(g)
+    g2 = total(g1)
+    eta = sp.Symbol("eta", real=True)
+    H_b = H - eta * g2
+    u_arc = sp.solve([H_b.diff(u[0]), H_b.diff(u[1])], list(u), dict=True)[0]
+    eta_arc = sp.solve(g2.subs(u_arc), eta)
+    if len(eta_arc) != 1:
+        raise RuntimeError("g'' = 0 must fix the multiplier eta uniquely")
+    return g1, g2, eta, H_b, u_arc, eta_arc[0]
+
+
+def junction_symbols():
+    """``(pi0, pi1, lambda^-, lambda^+)``: the entry's multipliers and the costates
+    on both sides of a junction, as the boundary-arc conditions print them."""
+    pi0, pi1 = sp.symbols("pi0 pi1", real=True)
+    lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
+    lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
+    return pi0, pi1, lam_minus, lam_plus
+
+
 class NecessaryConditions:
     """The necessary conditions of the slice problem, symbolic and numeric.
 
@@ -328,35 +364,23 @@ class NecessaryConditions:
         x1, x2, x3, x4 = self.x
         g = self.g(x1, x2)
         grad_g = sp.Matrix([g.diff(xi) for xi in self.x])
-        u1, u2 = self.u
-        l3, l4 = self.lam[2:]
-        w, eta = self.w, sp.Symbol("eta", real=True)
-        x = sp.Matrix(self.x)
-        g1 = sp.expand((sp.Matrix([g]).jacobian(x) * self.dynamics)[0])
-        g2 = sp.expand((sp.Matrix([g1]).jacobian(x) * self.dynamics)[0])
-        L = self.running_cost
-        H_b = L + (sp.Matrix(self.lam).T * self.dynamics)[0] - eta * g2
-        u_arc = sp.solve([H_b.diff(u1), H_b.diff(u2)], [u1, u2], dict=True)[0]
-        eta_arc = sp.solve(g2.subs(u_arc), eta)
-        if len(eta_arc) != 1:
-            raise RuntimeError("g'' = 0 must fix the multiplier eta uniquely")
-        pi0, pi1 = sp.symbols("pi0 pi1", real=True)
-        lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
-        lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
-        grad_g1 = sp.Matrix([g1.diff(xi) for xi in x])
+        H = self.running_cost + (sp.Matrix(self.lam).T * self.dynamics)[0]
+        g1, g2, eta, H_b, u_arc, eta_value = arc_adjoining(g, self.x, self.dynamics, H, self.u)
+        pi0, pi1, lam_minus, lam_plus = junction_symbols()
+        grad_g1 = sp.Matrix([g1.diff(xi) for xi in self.x])
         return {
             "g'": sp.Eq(sp.Symbol("g'"), g1),
             "g''": sp.Eq(sp.Symbol("g''"), g2),
             "on the arc": [sp.Eq(g, 0), sp.Eq(g1, 0), sp.Eq(g2, 0)],
             "hamiltonian": sp.Eq(sp.Symbol("H_b"), H_b),
             "control": [sp.Eq(k, v) for k, v in u_arc.items()],
-            "multiplier": sp.Eq(eta, eta_arc[0]),
+            "multiplier": sp.Eq(eta, eta_value),
             "costate": sp.Eq(sp.Matrix([sp.Symbol(f"\\dot{{\\lambda}}_{i + 1}") for i in range(4)]),
                              sp.Matrix([-H_b.diff(xi) for xi in self.x])),
             "entry": sp.Eq(lam_plus, lam_minus + pi0 * grad_g + pi1 * grad_g1),
             "exit": sp.Eq(lam_plus, lam_minus),
             "multiplier_sign": sp.GreaterThan(eta, 0, evaluate=False),
-            "_eta": eta, "_u": u_arc, "_eta_value": eta_arc[0],
+            "_eta": eta, "_u": u_arc, "_eta_value": eta_value,
         }
 
     # ------------------------------------------------------------------ numeric

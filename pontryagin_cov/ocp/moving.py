@@ -42,7 +42,8 @@ import functools
 import numpy as np
 import sympy as sp
 
-from .conditions import necessary_conditions, penalty, penalty_d1, penalty_d2
+from .conditions import (arc_adjoining, junction_symbols, necessary_conditions, penalty,
+                         penalty_d1, penalty_d2)
 from .numeric import NumericConditions
 
 __all__ = ["MovingConditions", "moving_conditions", "MovingNumericConditions",
@@ -180,21 +181,12 @@ class MovingConditions:
         position and velocity relative to the disc, in which the arc is the
         static one.
         """
-        x = sp.Matrix(self.x)
         f = sp.Matrix([self.x[2], self.x[3], self.u[0], self.u[1]])
         g = self.circle
-        g1 = sp.expand((sp.Matrix([g]).jacobian(x) * f)[0] + g.diff(self.t))
-        g2 = sp.expand((sp.Matrix([g1]).jacobian(x) * f)[0] + g1.diff(self.t))
-        eta = sp.Symbol("eta", real=True)
         L = self.w + (1 - self.w) * (self.u[0] ** 2 + self.u[1] ** 2)
-        H_b = L + (sp.Matrix(self.lam).T * f)[0] - eta * g2
-        u_arc = sp.solve([H_b.diff(self.u[0]), H_b.diff(self.u[1])], list(self.u), dict=True)[0]
-        eta_arc = sp.solve(g2.subs(u_arc), eta)
-        if len(eta_arc) != 1:
-            raise RuntimeError("g'' = 0 must fix the multiplier eta uniquely")
-        pi0, pi1 = sp.symbols("pi0 pi1", real=True)
-        lam_minus = sp.Matrix([sp.Symbol(f"lambda{i}^-", real=True) for i in range(1, 5)])
-        lam_plus = sp.Matrix([sp.Symbol(f"lambda{i}^+", real=True) for i in range(1, 5)])
+        H = L + (sp.Matrix(self.lam).T * f)[0]
+        g1, g2, eta, _, u_arc, eta_value = arc_adjoining(g, self.x, f, H, self.u, t=self.t)
+        pi0, pi1, lam_minus, lam_plus = junction_symbols()
         grad = lambda e: sp.Matrix([e.diff(xi) for xi in self.x])  # noqa: E731
         Hp, Hm = sp.Symbol("H(t_1^+)"), sp.Symbol("H(t_1^-)")
         a, b, rho, va, vb = self.circle_params
@@ -207,13 +199,13 @@ class MovingConditions:
         grad_g, grad_g1 = grad(g).applyfunc(rel), grad(g1).applyfunc(rel)
         g1, g2 = rel(g1), rel(g2)
         u_arc = {k: rel(v) for k, v in u_arc.items()}
-        eta_arc = [rel(eta_arc[0])]
+        eta_value = rel(eta_value)
         return {
             "g'": sp.Eq(sp.Symbol("g'"), g1), "g''": sp.Eq(sp.Symbol("g''"), g2),
             "on the arc": [sp.Eq(sp.Symbol("g"), 0), sp.Eq(sp.Symbol("g'"), 0),
                            sp.Eq(sp.Symbol("g''"), 0)],
             "control": [sp.Eq(k, v) for k, v in u_arc.items()],
-            "multiplier": sp.Eq(eta, eta_arc[0]),
+            "multiplier": sp.Eq(eta, eta_value),
             "entry": [sp.Eq(lam_plus, lam_minus + pi0 * grad_g + pi1 * grad_g1),
                       sp.Eq(Hp, Hm - pi0 * g_t - pi1 * g1_t)],
             "exit": [sp.Eq(lam_plus, lam_minus), sp.Eq(Hp, Hm)],
